@@ -1,0 +1,70 @@
+"""The one exception hierarchy of lola-sim (planners and simulator share it)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class LolaSimError(Exception):
+    """Base class of every error lola-sim raises on purpose."""
+
+
+class ModelError(LolaSimError):
+    """The MJCF model lacks something the code relies on (a joint, site, body or keyframe)."""
+
+    def __init__(self, path: str, what: str, name: str, available: Iterable[str] = ()):
+        self.path, self.what, self.name = path, what, name
+        self.available = sorted(available)
+        hint = f"; available: {', '.join(self.available)}" if self.available else ""
+        super().__init__(f"{path}: no {what} named '{name}'{hint}")
+
+
+class ScenarioError(LolaSimError):
+    """A scenario file is malformed: names the file, the field and what is allowed."""
+
+    def __init__(self, file: str, field: str, problem: str, allowed: str | None = None):
+        self.file, self.field, self.problem, self.allowed = file, field, problem, allowed
+        msg = f"{file}: field '{field}': {problem}"
+        if allowed:
+            msg += f" (allowed: {allowed})"
+        super().__init__(msg)
+
+
+class UnknownScenario(LolaSimError):
+    """A scenario name that no shipped or given file provides."""
+
+    def __init__(self, name: str, available: Iterable[str]):
+        self.name, self.available = name, sorted(available)
+        super().__init__(f"unknown scenario '{name}'; available: {', '.join(self.available)}")
+
+
+class UnknownMethod(LolaSimError):
+    """A torso-height strategy name that is not registered."""
+
+    def __init__(self, name: str, available: Iterable[str]):
+        self.name, self.available = name, sorted(available)
+        super().__init__(f"unknown torso-height method '{name}'; available: {', '.join(self.available)}")
+
+
+class PlanningError(LolaSimError):
+    """The planning cycle could not produce a pattern."""
+
+
+class InfeasibleStep(PlanningError):
+    """A step the kinematics cannot reach, with the step index and the time [s] where it fails."""
+
+    def __init__(self, step: int, t: float, reason: str, **values: float):
+        self.step, self.t, self.reason, self.values = step, t, reason, values
+        extra = "".join(f", {k}={v:.4g}" for k, v in values.items())
+        super().__init__(f"step {step} infeasible at t={t:.3f} s: {reason}{extra}")
+
+
+class IKNotConverged(PlanningError):
+    """Inverse kinematics did not reach its tolerance; keeps the residual and the time [s]."""
+
+    def __init__(self, t: float, residual: float, iterations: int, task: str = "pose"):
+        self.t, self.residual, self.iterations, self.task = t, residual, iterations, task
+        super().__init__(
+            f"IK did not converge at t={t:.3f} s: {task} residual {residual:.3g} "
+            f"after {iterations} iterations"
+        )
