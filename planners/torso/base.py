@@ -1,0 +1,81 @@
+"""The torso-height strategy interface (planning-cycle stage 4) and the registry of strategies by name."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Protocol
+
+from ..errors import UnknownMethod
+from ..pattern import PlannedState, Step, TorsoHeightPlan, Trajectory
+from ..robot import RobotDescription
+
+
+@dataclass(frozen=True)
+class TorsoHeightContext:
+    """What every strategy may use to plan z_b(t) over the horizon [t_start, t_end]."""
+
+    robot: RobotDescription
+    steps: tuple[Step, ...]
+    """The horizon's steps (stage 1), ``steps[0]`` starting at ``initial.t``."""
+    foot_position: Mapping[str, Trajectory]
+    """Sole points in world [m] (stage 2)."""
+    foot_pitch: Mapping[str, Trajectory]
+    """The paper's phi [rad] (stage 2)."""
+    toe_angle: Mapping[str, Trajectory]
+    """The paper's phi_toe [rad] (stage 2)."""
+    horizontal_estimate: Trajectory
+    """(x_b, y_b)(t) [m] from the three-mass model run with the estimated height z_b,est (paper)."""
+    initial: PlannedState
+    """r_b state at the start of the horizon; z_b must join it C2-smoothly (position, velocity, accel)."""
+    nominal_height: float
+    """Torso height above the mean foot height the robot walks at on flat ground [m] (z_b,est)."""
+
+    @property
+    def t_start(self) -> float:
+        return self.steps[0].t_start
+
+    @property
+    def t_end(self) -> float:
+        return self.steps[-1].t_end
+
+
+class TorsoHeightStrategy(Protocol):
+    """Plans z_b(t); one implementation per method name (``constant``, ``off``, ``nishiwaki``, ``on``)."""
+
+    name: str
+
+    def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
+        """Return z_b over ``[context.t_start, context.t_end]``, C2-joined to ``context.initial``.
+
+        Raises:
+            InfeasibleStep: no torso height keeps the step reachable (with the step and the time).
+        """
+        ...
+
+
+_REGISTRY: dict[str, Callable[..., TorsoHeightStrategy]] = {}
+
+
+def register_strategy(name: str, factory: Callable[..., TorsoHeightStrategy]) -> None:
+    """Make a strategy available under ``name`` (called at import by each strategy module)."""
+    _REGISTRY[name] = factory
+
+
+def available_strategies() -> tuple[str, ...]:
+    """Names of the registered torso-height strategies, sorted."""
+    from . import _load_all  # noqa: F401  (imports every strategy module, which registers itself)
+
+    return tuple(sorted(_REGISTRY))
+
+
+def make_strategy(name: str, **options: object) -> TorsoHeightStrategy:
+    """Instantiate the strategy registered under ``name`` with its options.
+
+    Raises:
+        UnknownMethod: ``name`` is not registered; the message lists the available names.
+    """
+    names = available_strategies()
+    if name not in _REGISTRY:
+        raise UnknownMethod(name, names)
+    return _REGISTRY[name](**options)
