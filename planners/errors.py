@@ -68,3 +68,11 @@ class IKNotConverged(PlanningError):
             f"IK did not converge at t={t:.3f} s: {task} residual {residual:.3g} "
             f"after {iterations} iterations"
         )
+
+
+class TerrainError(LolaSimError):
+    """A terrain that cannot be built into a scene (for example two boxes with one name)."""
+
+    def __init__(self, box: str, problem: str):
+        self.box, self.problem = box, problem
+        super().__init__(f"terrain box '{box}': {problem}")

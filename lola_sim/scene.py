@@ -1,0 +1,166 @@
+"""Scene building: the flat scene of ``scene.xml`` plus terrain boxes, compiled with dm_control.mjcf."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from planners.errors import ModelError, TerrainError
+from planners.robot import SIDES
+from planners.terrain import Terrain, TerrainBox
+
+from .model import SCENE_PATH
+
+#: Prefix of the static geom that represents a :class:`~planners.terrain.TerrainBox` named ``<name>``.
+TERRAIN_GEOM_PREFIX = "terrain_"
+
+#: Material of the terrain geoms (defined in ``scene.xml``).
+TERRAIN_MATERIAL = "terrain"
+
+#: The floor geom of ``scene.xml``; terrain boxes copy its friction.
+FLOOR_GEOM = "floor"
+
+#: Collision geoms the robot may stand on: a contact of any other robot geom is a fall.
+ROBOT_CONTACT_GEOMS = tuple(f"{side}_{part}_collision" for side in SIDES for part in ("foot", "toe"))
+
+#: Terrain collides with the robot's collision geoms (contype 2, conaffinity 1) like the floor does.
+_TERRAIN_CONTYPE = 1
+_TERRAIN_CONAFFINITY = 1
+
+#: dm_control names unnamed elements "//unnamed_<tag>_<n>"; the built scene drops those names again.
+_UNNAMED_PREFIX = "//unnamed_"
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A compiled scene: robot, floor, light and terrain boxes."""
+
+    model: mujoco.MjModel
+    """The compiled MuJoCo model (keyframes ``stand`` and ``zero`` included)."""
+    xml: str
+    """The MJCF of the whole scene as one string; ``scene.xml`` has no file assets, so
+    ``mujoco.MjModel.from_xml_string(xml)`` compiles it on its own."""
+    terrain: Terrain
+    """The terrain the boxes were built from."""
+    terrain_geoms: tuple[str, ...]
+    """Names of the terrain geoms, ``terrain_<box name>``, in the order of ``terrain.boxes``."""
+    support_geom_ids: frozenset[int] = field(repr=False)
+    """Ids of the robot geoms allowed to touch the ground (:data:`ROBOT_CONTACT_GEOMS`)."""
+
+    def is_support_geom(self, geom_id: int) -> bool:
+        """True if ``geom_id`` is a foot or toe collision geom of the robot."""
+        return int(geom_id) in self.support_geom_ids
+
+    @property
+    def terrain_geom_ids(self) -> tuple[int, ...]:
+        """Ids of :attr:`terrain_geoms` in :attr:`model`."""
+        return tuple(self.model.geom(name).id for name in self.terrain_geoms)
+
+
+def terrain_geom_name(box: TerrainBox) -> str:
+    """Name of the static geom that represents ``box``."""
+    return f"{TERRAIN_GEOM_PREFIX}{box.name}"
+
+
+def support_geom_ids(model: mujoco.MjModel) -> frozenset[int]:
+    """Ids of the foot and toe collision geoms (:data:`ROBOT_CONTACT_GEOMS`) in ``model``.
+
+    Raises:
+        ModelError: one of the geoms is missing.
+    """
+    ids = []
+    for name in ROBOT_CONTACT_GEOMS:
+        gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+        if gid < 0:
+            raise ModelError("scene", "geom", name)
+        ids.append(gid)
+    return frozenset(ids)
+
+
+def is_support_geom(model: mujoco.MjModel, geom_id: int) -> bool:
+    """True if ``geom_id`` is one of the robot's foot or toe collision geoms.
+
+    Raises:
+        ModelError: ``model`` lacks one of :data:`ROBOT_CONTACT_GEOMS`.
+    """
+    return int(geom_id) in support_geom_ids(model)
+
+
+def _check_box_names(terrain: Terrain) -> None:
+    seen: set[str] = set()
+    for box in terrain.boxes:
+        if not box.name or "/" in box.name:
+            raise TerrainError(box.name, "name must be non-empty and must not contain '/'")
+        if box.name in seen:
+            raise TerrainError(box.name, "two terrain boxes share this name; names must be unique")
+        seen.add(box.name)
+
+
+def _add_box(root: mjcf.RootElement, box: TerrainBox, friction: np.ndarray | None) -> None:
+    """Add ``box`` as a static geom: footprint centred on ``center_xy``, from z = 0 to z = height [m]."""
+    sx, sy = box.size_xy
+    root.worldbody.add(
+        "geom",
+        name=terrain_geom_name(box),
+        type="box",
+        pos=[box.center_xy[0], box.center_xy[1], box.height / 2.0],
+        size=[sx / 2.0, sy / 2.0, box.height / 2.0],
+        contype=_TERRAIN_CONTYPE,
+        conaffinity=_TERRAIN_CONAFFINITY,
+        friction=friction,
+        material=TERRAIN_MATERIAL,
+    )
+
+
+def _scene_xml(root: mjcf.RootElement) -> str:
+    """The MJCF of ``root`` with dm_control's placeholder names of unnamed elements removed."""
+    tree = ET.fromstring(root.to_xml_string())
+    for element in tree.iter():
+        if element.get("name", "").startswith(_UNNAMED_PREFIX):
+            del element.attrib["name"]
+    return ET.tostring(tree, encoding="unicode")
+
+
+def build_scene(terrain: Terrain | None = None, scene_path: str | Path = SCENE_PATH) -> Scene:
+    """Build and compile the scene of ``scene_path`` (robot, floor, light) with ``terrain``'s boxes.
+
+    Each :class:`~planners.terrain.TerrainBox` becomes a static box geom ``terrain_<name>`` on the floor,
+    with the floor's friction and the ``terrain`` material.
+
+    Args:
+        terrain: Boxes to add; ``None`` or an empty terrain gives the flat-ground scene.
+        scene_path: The scene MJCF; it must define the floor geom and the ``terrain`` material.
+
+    Raises:
+        ModelError: the scene file, its floor geom or its ``terrain`` material is missing, or the robot
+            lacks a foot or toe collision geom.
+        TerrainError: two boxes share a name, or a name is empty or contains '/'.
+    """
+    terrain = Terrain() if terrain is None else terrain
+    path = Path(scene_path)
+    if not path.is_file():
+        raise ModelError(str(path), "file", path.name)
+    _check_box_names(terrain)
+    root = mjcf.from_path(str(path))
+    floor = root.find("geom", FLOOR_GEOM)
+    if floor is None:
+        raise ModelError(str(path), "geom", FLOOR_GEOM)
+    if root.find("material", TERRAIN_MATERIAL) is None:
+        raise ModelError(str(path), "material", TERRAIN_MATERIAL)
+    friction = None if floor.friction is None else np.asarray(floor.friction)  # None: MuJoCo's default
+    for box in terrain.boxes:
+        _add_box(root, box, friction)
+    xml = _scene_xml(root)
+    model = mujoco.MjModel.from_xml_string(xml, root.get_assets())
+    return Scene(
+        model=model,
+        xml=xml,
+        terrain=terrain,
+        terrain_geoms=tuple(terrain_geom_name(b) for b in terrain.boxes),
+        support_geom_ids=support_geom_ids(model),
+    )
