@@ -30,6 +30,10 @@ class TorsoHeightContext:
     """r_b state at the start of the horizon; z_b must join it C2-smoothly (position, velocity, accel)."""
     nominal_height: float
     """Torso height above the mean foot height the robot walks at on flat ground [m] (z_b,est)."""
+    foot_yaw: Mapping[str, Trajectory] | None = None
+    """Foot heading [rad] per side (stage 2); ``None``: the 2-D model takes it from the steps' footholds."""
+    torso_yaw: Trajectory | None = None
+    """Upper-body heading [rad]; ``None``: the 2-D model uses the mean heading of the two feet."""
 
     @property
     def t_start(self) -> float:
