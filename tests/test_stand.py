@@ -80,5 +80,9 @@ def test_vertical_foot_sensor_forces_add_up_to_the_weight_they_carry(standing):
     # MuJoCo's force sensor reports the force of the ankle link on the foot: downward while standing.
     assert all(f < 0.0 for f in fz)
     assert -sum(fz) == pytest.approx(weight, rel=FORCE_SUM_TOLERANCE)
+    # The check as stated: the raw readings add up to the whole robot's m*g within 2 % (the 1 kg
+    # hanging below the two sensors is 1.7 % of it).
+    total_weight = mujoco.mj_getTotalmass(model) * g
+    assert -sum(fz) == pytest.approx(total_weight, rel=FORCE_SUM_TOLERANCE)
     # Both feet carry a share (symmetric stance).
     assert min(fz) / max(fz) == pytest.approx(1.0, rel=0.2)
