@@ -76,3 +76,14 @@ class TerrainError(LolaSimError):
     def __init__(self, box: str, problem: str):
         self.box, self.problem = box, problem
         super().__init__(f"terrain box '{box}': {problem}")
+
+
+class ConfigError(LolaSimError):
+    """A bad configuration field or option; the message names the config, the field and what is allowed."""
+
+    def __init__(self, config: str, field: str, problem: str, allowed: str | None = None):
+        self.config, self.field, self.problem, self.allowed = config, field, problem, allowed
+        msg = f"{config}: '{field}': {problem}"
+        if allowed:
+            msg += f" (allowed: {allowed})"
+        super().__init__(msg)
