@@ -81,6 +81,9 @@ class Step:
     """Swing apex above the higher foothold [m]."""
     final_torso_height: float | None = None
     """H of the ``off`` method: z_b at ``t_end`` [m]; ``None`` until stage 6 chooses it."""
+    settle_time: float = 0.0
+    """Standing time at the end of the step after its closing double-support half [s] (> 0 only for the
+    walk's closing step: the robot comes to rest at ``t_end - settle_time`` and stays there)."""
 
     @property
     def stance_side(self) -> str:

@@ -1,0 +1,135 @@
+"""Piecewise-polynomial helpers: quintic smoothsteps and C2 quintic Hermite curves as ``scipy`` PPoly."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import PPoly
+
+
+def smoothstep(tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
+    """The rest-to-rest quintic s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 and its derivatives d^nu s / dtau^nu.
+
+    ``tau`` is clipped to [0, 1]: s = 0 before, 1 after, derivatives 0 outside. s' and s'' vanish at both
+    ends, so joining pieces of it at rest is C2.
+
+    Raises:
+        ValueError: ``nu`` is not 0, 1, 2 or 3.
+    """
+    tau = np.asarray(tau, dtype=float)
+    x = np.clip(tau, 0.0, 1.0)
+    inside = (tau >= 0.0) & (tau <= 1.0)
+    if nu == 0:
+        return x**3 * (10.0 + x * (-15.0 + 6.0 * x))
+    if nu == 1:
+        return np.where(inside, 30.0 * x**2 * (1.0 - x) ** 2, 0.0)
+    if nu == 2:
+        return np.where(inside, 60.0 * x * (1.0 - x) * (1.0 - 2.0 * x), 0.0)
+    if nu == 3:
+        return np.where(inside, 60.0 * (1.0 - 6.0 * x + 6.0 * x**2), 0.0)
+    raise ValueError(f"smoothstep: derivative order nu={nu} not available (allowed: 0, 1, 2, 3)")
+
+
+def blend(t: np.ndarray | float, t0: float, t1: float, nu: int = 0) -> np.ndarray:
+    """``nu``-th time derivative of the smoothstep from 0 at ``t0`` to 1 at ``t1`` [s] (clamped outside).
+
+    ``t1 <= t0`` is a jump at ``t0`` (0 before, 1 from ``t0`` on, derivatives 0).
+    """
+    t = np.asarray(t, dtype=float)
+    if t1 <= t0:
+        return np.where(t >= t0, 1.0, 0.0) if nu == 0 else np.zeros_like(t)
+    duration = t1 - t0
+    return smoothstep((t - t0) / duration, nu) / duration**nu
+
+
+def _quintic_coefficients(h: np.ndarray, p0, v0, a0, p1, v1, a1) -> np.ndarray:
+    """Power-basis coefficients (6, m, ...) highest degree first of the quintics on intervals of length h."""
+    h = h.reshape(h.shape + (1,) * (np.ndim(p0) - 1))
+    dp = p1 - p0 - v0 * h - 0.5 * a0 * h**2
+    dv = v1 - v0 - a0 * h
+    da = a1 - a0
+    c3 = (10.0 * dp - 4.0 * dv * h + 0.5 * da * h**2) / h**3
+    c4 = (-15.0 * dp + 7.0 * dv * h - da * h**2) / h**4
+    c5 = (6.0 * dp - 3.0 * dv * h + 0.5 * da * h**2) / h**5
+    return np.stack([c5, c4, c3, 0.5 * a0, v0, p0])
+
+
+def _taylor_piece(p: np.ndarray, v: np.ndarray, a: np.ndarray, shift: float) -> np.ndarray:
+    """Coefficients (6, 1, ...) of p + v (t - t_k) + a/2 (t - t_k)^2 on a piece that starts at t_k + shift."""
+    zero = np.zeros_like(p)
+    c2 = 0.5 * a
+    c1 = v + a * shift
+    c0 = p + v * shift + 0.5 * a * shift**2
+    return np.stack([zero, zero, zero, c2, c1, c0])[:, None]
+
+
+def quintic_hermite(
+    t: np.ndarray,
+    position: np.ndarray,
+    velocity: np.ndarray | None = None,
+    acceleration: np.ndarray | None = None,
+    pad: float = 1.0,
+) -> PPoly:
+    """C2 piecewise quintic through knots with given position, velocity and acceleration.
+
+    Each interval [t_k, t_k+1] holds the unique quintic matching the three values at both knots, so any
+    polynomial of degree <= 5 between knots is reproduced exactly. Beyond the first and last knot the curve
+    continues C2 as its second-order Taylor polynomial (a constant when the curve ends at rest); ``pad`` [s]
+    is the length of those extra pieces (the PPoly extrapolates them further).
+
+    Args:
+        t: strictly increasing knot times (m + 1,) [s].
+        position: values at the knots (m + 1, ...) in any unit u.
+        velocity: first derivatives (m + 1, ...) [u/s]; ``None``: zero.
+        acceleration: second derivatives (m + 1, ...) [u/s^2]; ``None``: zero.
+        pad: length of the extrapolation pieces [s] (> 0).
+
+    Raises:
+        ValueError: fewer than one knot, knots not strictly increasing, or shapes that disagree.
+    """
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(position, dtype=float)
+    v = np.zeros_like(p) if velocity is None else np.asarray(velocity, dtype=float)
+    a = np.zeros_like(p) if acceleration is None else np.asarray(acceleration, dtype=float)
+    if t.ndim != 1 or t.size < 1:
+        raise ValueError(f"quintic_hermite: need a 1-D array of knot times, got shape {t.shape}")
+    if p.shape[0] != t.size or v.shape != p.shape or a.shape != p.shape:
+        raise ValueError(
+            f"quintic_hermite: {t.size} knots but position {p.shape}, velocity {v.shape}, "
+            f"acceleration {a.shape}"
+        )
+    if np.any(np.diff(t) <= 0.0):
+        raise ValueError("quintic_hermite: knot times must be strictly increasing")
+    pieces = [_taylor_piece(p[0], v[0], a[0], -pad)]
+    if t.size > 1:
+        pieces.append(_quintic_coefficients(np.diff(t), p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:]))
+    pieces.append(_taylor_piece(p[-1], v[-1], a[-1], 0.0))
+    breaks = np.concatenate([[t[0] - pad], t, [t[-1] + pad]])
+    return PPoly(np.concatenate(pieces, axis=1), breaks, extrapolate=True)
+
+
+def rest_to_rest(t: np.ndarray, points: np.ndarray, pad: float = 1.0) -> PPoly:
+    """C2 path through ``points`` (m + 1, ...) at knot times ``t`` [s], at rest (v = a = 0) at every knot.
+
+    Between knots the path moves along the straight segment with the smoothstep profile; it is constant
+    before the first and after the last knot.
+    """
+    return quintic_hermite(t, points, pad=pad)
+
+
+def step_function(t_switch: np.ndarray, values: np.ndarray) -> PPoly:
+    """Piecewise-constant PPoly: ``values[0]`` before ``t_switch[0]``, ``values[k+1]`` from ``t_switch[k]``.
+
+    Args:
+        t_switch: strictly increasing switching times (m,) [s].
+        values: the m + 1 values.
+
+    Raises:
+        ValueError: the number of values is not one more than the number of switching times.
+    """
+    t_switch = np.asarray(t_switch, dtype=float)
+    values = np.asarray(values, dtype=float)
+    if values.shape[0] != t_switch.size + 1:
+        raise ValueError(f"step_function: {t_switch.size} switching times need {t_switch.size + 1} values")
+    start = (t_switch[0] if t_switch.size else 0.0) - 1.0
+    breaks = np.concatenate([[start], t_switch, [(t_switch[-1] if t_switch.size else 0.0) + 1.0]])
+    return PPoly(values[None, ...], breaks, extrapolate=True)
