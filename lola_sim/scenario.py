@@ -1,0 +1,278 @@
+"""Scenario files (TOML in ``scenarios/``): terrain plus walking commands, parsed into a validated Scenario.
+
+The format is documented field by field in ``scenarios/README.md``. Angles are degrees in the file and
+radians in :class:`Scenario`; every other quantity is SI in both. Footholds never carry a height in the
+file: the planner takes it from the terrain under the foot.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from planners.errors import ScenarioError, UnknownScenario
+from planners.pattern import StepCommand
+from planners.robot import RobotDescription, describe_robot
+from planners.terrain import Terrain, TerrainBox
+
+from ._toml_table import REQUIRED, Table
+from .scenario_checks import check_footholds
+
+#: The shipped scenario files.
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+
+# Allowed ranges (closed intervals) of the walking commands.
+STEP_TIME_RANGE = (0.4, 1.5)
+"""Step time T_step [s], mid double support to mid double support."""
+DOUBLE_SUPPORT_RANGE = (0.05, 0.5)
+"""Share of the step time in double support [-]."""
+MAX_LENGTH = 0.6
+"""|length| [m]; the reach check (``scenario_checks``) is usually the tighter bound."""
+MAX_LATERAL = 0.3
+"""|lateral| [m]."""
+MAX_TURN_DEG = 30.0
+"""|turn| per step [deg]."""
+CLEARANCE_RANGE = (0.02, 0.2)
+"""Swing-foot clearance [m]."""
+STEP_WIDTH_RANGE = (0.16, 0.4)
+"""Nominal distance between the two sole points [m] (the sole is 0.14 m wide)."""
+SETTLE_TIME_RANGE = (0.0, 10.0)
+"""Standing time after the last step [s]."""
+MAX_REPEAT = 100
+MAX_BOX_HEIGHT = 1.0
+"""Terrain box height [m]."""
+MAX_TERRAIN_EXTENT = 100.0
+"""|x|, |y| and sizes of terrain and start pose [m]."""
+STEP_KEYS = ("length", "lateral", "turn", "step_time", "double_support", "clearance", "repeat")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: terrain plus the commanded steps (SI units, radians)."""
+
+    name: str
+    """The file's stem, e.g. ``flat_walk``."""
+    path: Path
+    description: str
+    terrain: Terrain
+    steps: tuple[StepCommand, ...]
+    """The commanded steps, groups and repeats expanded, in walking order."""
+    first_swing: str
+    """``"left"`` or ``"right"``: the foot that swings in the first step."""
+    step_width: float
+    """Nominal lateral distance between the two sole points [m]."""
+    start: tuple[float, float, float]
+    """x, y [m] and yaw [rad] of the feet midpoint at t = 0."""
+    settle_time: float
+    """Standing time after the last step before the run ends [s]."""
+    step_sources: tuple[str, ...] = ()
+    """For each entry of :attr:`steps`, the field in the file it came from (for error messages)."""
+
+    def swing_side(self, index: int) -> str:
+        """The swing foot of step ``index`` (sides alternate, starting with :attr:`first_swing`)."""
+        other = "right" if self.first_swing == "left" else "left"
+        return self.first_swing if index % 2 == 0 else other
+
+
+def _step_defaults() -> dict[str, float]:
+    """Defaults of step time, double-support share and clearance: those of :class:`StepCommand`."""
+    fields = {f.name: f.default for f in dataclasses.fields(StepCommand)}
+    return {
+        "step_time": fields["duration"],
+        "double_support": fields["double_support_share"],
+        "clearance": fields["clearance"],
+    }
+
+
+def _timing(t: Table, inherited: dict[str, float]) -> dict[str, float]:
+    """Step time, double-support share and clearance of ``t``, falling back to ``inherited``."""
+    return {
+        "step_time": t.number("step_time", inherited["step_time"], lo=STEP_TIME_RANGE[0],
+                              hi=STEP_TIME_RANGE[1], unit="s"),
+        "double_support": t.number("double_support", inherited["double_support"],
+                                   lo=DOUBLE_SUPPORT_RANGE[0], hi=DOUBLE_SUPPORT_RANGE[1]),
+        "clearance": t.number("clearance", inherited["clearance"], lo=CLEARANCE_RANGE[0],
+                              hi=CLEARANCE_RANGE[1], unit="m"),
+    }  # fmt: skip
+
+
+def _step(t: Table, inherited: dict[str, float]) -> StepCommand:
+    timing = _timing(t, inherited)
+    step = StepCommand(
+        length=t.number("length", REQUIRED, lo=-MAX_LENGTH, hi=MAX_LENGTH, unit="m"),
+        lateral=t.number("lateral", 0.0, lo=-MAX_LATERAL, hi=MAX_LATERAL, unit="m"),
+        turn=math.radians(t.number("turn", 0.0, lo=-MAX_TURN_DEG, hi=MAX_TURN_DEG, unit="deg")),
+        duration=timing["step_time"],
+        double_support_share=timing["double_support"],
+        clearance=timing["clearance"],
+    )
+    return step
+
+
+def _walk_entries(entries: list[Table], inherited: dict[str, float]) -> list[tuple[StepCommand, str]]:
+    """Expand steps, ``repeat`` and groups (an entry with ``steps``) into (command, source field) pairs."""
+    out: list[tuple[StepCommand, str]] = []
+    for entry in entries:
+        repeat = entry.integer("repeat", 1, lo=1, hi=MAX_REPEAT)
+        if entry.has("steps"):
+            timing = _timing(entry, inherited)
+            members = entry.tables("steps", required=True)
+            for member in members:
+                if member.has("steps"):
+                    raise member.error(
+                        "steps", "groups cannot be nested", "a step table: " + ", ".join(STEP_KEYS)
+                    )
+            block = _walk_entries(members, timing)
+        else:
+            block = [(_step(entry, inherited), entry.path)]
+        entry.close()
+        for k in range(repeat):
+            out += [
+                (cmd, src if repeat == 1 else f"{src} (repeat {k + 1} of {repeat})") for cmd, src in block
+            ]
+    return out
+
+
+def _box(t: Table) -> TerrainBox:
+    box = TerrainBox(
+        name=t.string("name"),
+        center_xy=t.pair("center", lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m"),
+        size_xy=t.pair("size", lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True),
+        height=t.number("height", lo=0.0, hi=MAX_BOX_HEIGHT, unit="m", positive=True),
+    )
+    t.close()
+    return box
+
+
+def _platform(t: Table) -> list[TerrainBox]:
+    """A box whose near edge lies at x = ``start``, reaching ``length`` further along +x."""
+    name = t.string("name")
+    start = t.number("start", lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m")
+    length = t.number("length", lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
+    width = t.number("width", 1.0, lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
+    y = t.number("y", 0.0, lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m")
+    height = t.number("height", lo=0.0, hi=MAX_BOX_HEIGHT, unit="m", positive=True)
+    t.close()
+    return [TerrainBox(name, (start + length / 2.0, y), (length, width), height)]
+
+
+def _stairs(t: Table) -> list[TerrainBox]:
+    """``n`` treads rising ``rise`` each ``run`` along +x from x = ``start``; the top is ``top`` long.
+
+    With ``down = true`` the stairs descend again after the top, mirrored (a podium).
+    """
+    name = t.string("name")
+    start = t.number("start", lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m")
+    n = t.integer("n", lo=1, hi=20)
+    rise = t.number("rise", lo=0.0, hi=MAX_BOX_HEIGHT / n, unit="m", positive=True)
+    run = t.number("run", lo=0.0, hi=5.0, unit="m", positive=True)
+    top = t.number("top", run, lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
+    width = t.number("width", 1.0, lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
+    y = t.number("y", 0.0, lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m")
+    down = t.boolean("down", False)
+    t.close()
+    lengths = [run] * (n - 1) + [top] + ([run] * (n - 1) if down else [])
+    heights = [rise * (i + 1) for i in range(n)] + (
+        [rise * (n - 1 - i) for i in range(n - 1)] if down else []
+    )
+    names = [f"{name}_{i + 1}" for i in range(n)] + [f"{name}_down_{i + 1}" for i in range(n - 1)]
+    boxes, x = [], start
+    for box_name, length, height in zip(names, lengths, heights, strict=True):
+        boxes.append(TerrainBox(box_name, (x + length / 2.0, y), (length, width), height))
+        x += length
+    return boxes
+
+
+def _terrain(t: Table) -> Terrain:
+    boxes: list[tuple[TerrainBox, Table]] = []
+    for kind, build in (("box", lambda b: [_box(b)]), ("platform", _platform), ("stairs", _stairs)):
+        for entry in t.tables(kind):
+            boxes += [(box, entry) for box in build(entry)]
+    t.close()
+    seen: set[str] = set()
+    for box, entry in boxes:
+        if box.name in seen:
+            raise entry.error("name", f"terrain box name {box.name!r} is used twice", "unique names")
+        seen.add(box.name)
+    return Terrain(tuple(box for box, _ in boxes))
+
+
+def _parse(path: Path, data: dict, robot: RobotDescription) -> Scenario:
+    top = Table(str(path), "", data)
+    description = top.string("description")
+    terrain = _terrain(top.table("terrain"))
+    walk = top.table("walk", required=True)
+    hip_spacing = float(robot.hip_offset["left"][1] - robot.hip_offset["right"][1])
+    start = walk.table("start")
+    start_pose = (
+        start.number("x", 0.0, lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m"),
+        start.number("y", 0.0, lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m"),
+        math.radians(start.number("yaw", 0.0, lo=-180.0, hi=180.0, unit="deg")),
+    )
+    start.close()
+    first_swing = walk.string("first_swing", "left", choices=("left", "right"))
+    step_width = walk.number(
+        "step_width", hip_spacing, lo=STEP_WIDTH_RANGE[0], hi=STEP_WIDTH_RANGE[1], unit="m"
+    )
+    settle = walk.number("settle_time", 1.0, lo=SETTLE_TIME_RANGE[0], hi=SETTLE_TIME_RANGE[1], unit="s")
+    timing = _timing(walk, _step_defaults())
+    steps = _walk_entries(walk.tables("steps", required=True), timing)
+    walk.close()
+    top.close()
+    scenario = Scenario(
+        name=path.stem,
+        path=path,
+        description=description,
+        terrain=terrain,
+        steps=tuple(cmd for cmd, _ in steps),
+        first_swing=first_swing,
+        step_width=step_width,
+        start=start_pose,
+        settle_time=settle,
+        step_sources=tuple(src for _, src in steps),
+    )
+    check_footholds(scenario, robot)
+    return scenario
+
+
+def shipped_names() -> tuple[str, ...]:
+    """Names of the scenario files in ``scenarios/``, sorted."""
+    return tuple(sorted(p.stem for p in SCENARIO_DIR.glob("*.toml")))
+
+
+def load_scenario(name_or_path: str | Path, robot: RobotDescription | None = None) -> Scenario:
+    """Load and validate a shipped scenario by name (``flat_walk``) or any scenario file by path.
+
+    Args:
+        name_or_path: a shipped name, or a path (a ``Path``, or a string ending in ``.toml`` or holding a
+            ``/``).
+        robot: the robot whose reach the footholds are checked against (default: ``describe_robot()``).
+
+    Raises:
+        UnknownScenario: no such shipped scenario or file; the message lists the shipped ones.
+        ScenarioError: the file is not valid TOML or breaks the format (names the file and the field).
+    """
+    text = str(name_or_path)
+    is_path = isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text
+    path = Path(name_or_path) if is_path else SCENARIO_DIR / f"{text}.toml"
+    if not path.is_file():
+        raise UnknownScenario(text, shipped_names())
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(str(path), "(syntax)", str(exc), "TOML 1.0") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(str(path), "(encoding)", str(exc), "UTF-8 text") from None
+    return _parse(path, data, robot if robot is not None else describe_robot())
+
+
+def list_scenarios() -> tuple[Scenario, ...]:
+    """All shipped scenarios, loaded and validated, sorted by name.
+
+    Raises:
+        ScenarioError: a shipped file is broken (never skipped silently).
+    """
+    return tuple(load_scenario(name) for name in shipped_names())

@@ -1,0 +1,279 @@
+"""Scenario files: the shipped ones load and keep their promises; bad files fail naming file and field."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lola_sim.scenario import SCENARIO_DIR, Scenario, list_scenarios, load_scenario, shipped_names
+from lola_sim.scenario_checks import EDGE_MARGIN, nominal_footholds, sole_corners
+from planners.errors import ScenarioError, UnknownScenario
+
+SHIPPED = (
+    "fast_walk", "flat_walk", "platform_10", "platform_12_5", "podium", "side_step", "step_up_7_5", "turn",
+)  # fmt: skip
+
+MINIMAL = """
+description = "test"
+[walk]
+[[walk.steps]]
+length = 0.3
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "case.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_every_shipped_scenario_loads_with_a_description_and_steps():
+    scenarios = list_scenarios()
+    assert tuple(s.name for s in scenarios) == SHIPPED
+    for s in scenarios:
+        assert isinstance(s, Scenario) and s.description and len(s.steps) >= 6
+        assert s.path.parent == SCENARIO_DIR
+        assert len(s.step_sources) == len(s.steps)
+
+
+def test_flat_walk_has_ten_steps_of_0_3_m_at_0_8_s():
+    s = load_scenario("flat_walk")
+    cruise = [c for c in s.steps if c.length == pytest.approx(0.3)]
+    assert len(cruise) >= 10
+    assert all(c.duration == pytest.approx(0.8) for c in cruise)
+    assert s.terrain.boxes == ()
+
+
+def test_turn_scenario_turns_at_least_45_degrees_in_radians():
+    s = load_scenario("turn")
+    total = sum(c.turn for c in s.steps)
+    assert math.degrees(total) >= 45.0
+    assert max(abs(c.turn) for c in s.steps) == pytest.approx(math.radians(7.0))
+    assert nominal_footholds(s)[-1].yaw == pytest.approx(total)
+
+
+def test_side_step_moves_each_foot_left_without_advancing():
+    s = load_scenario("side_step")
+    feet = nominal_footholds(s)
+    assert len(s.steps) == 6 and all(c.length == 0.0 for c in s.steps)
+    for before, after in zip(feet[:-2], feet[2:], strict=True):  # same foot, consecutive footholds
+        assert after.side == before.side
+        assert after.y - before.y == pytest.approx(0.1)
+        assert after.x == pytest.approx(before.x)
+
+
+def test_fast_walk_keeps_0_5_m_at_0_7_s_for_at_least_six_steps():
+    s = load_scenario("fast_walk")
+    fast = [c.length == pytest.approx(0.5) and c.duration == pytest.approx(0.7) for c in s.steps]
+    runs = [len(m) for m in re.findall(r"1+", "".join("1" if f else "0" for f in fast))]
+    assert max(runs) >= 6
+    assert s.steps[0].length < 0.5  # accelerates from rest
+
+
+@pytest.mark.parametrize(
+    ("name", "heights"),
+    [
+        ("step_up_7_5", {0.0, 0.075}),
+        ("platform_10", {0.0, 0.10}),
+        ("platform_12_5", {0.0, 0.125}),
+        ("podium", {0.0, 0.1, 0.2}),
+    ],
+)
+def test_terrain_scenarios_put_footholds_on_every_level_and_never_on_an_edge(name, heights, robot):
+    s = load_scenario(name)
+    feet = nominal_footholds(s)
+    assert {round(f.z, 4) for f in feet} == heights
+    for f in feet:
+        corners = sole_corners(robot, f, EDGE_MARGIN)
+        lo, hi = s.terrain.height_range_under(corners)
+        assert lo == pytest.approx(hi) == pytest.approx(f.z)
+
+
+def test_platform_scenarios_walk_up_and_come_down_again():
+    for name in ("platform_10", "platform_12_5", "podium"):
+        z = [f.z for f in nominal_footholds(load_scenario(name))]
+        assert max(z) > 0.0 and z[0] == z[-1] == 0.0, name
+
+
+def test_readme_example_loads(tmp_path):
+    readme = (SCENARIO_DIR / "README.md").read_text()
+    example = re.search(r"```toml\n(.*?)```", readme, re.S)
+    assert example is not None
+    s = load_scenario(write(tmp_path, example.group(1)))
+    assert s.terrain.boxes[0].height == pytest.approx(0.10)
+    assert len(s.steps) == 1 + 3 + 1 + 4 + 1
+    assert s.steps[4].duration == pytest.approx(1.0)
+
+
+def test_readme_lists_every_shipped_scenario():
+    readme = (SCENARIO_DIR / "README.md").read_text()
+    for name in shipped_names():
+        assert f"| `{name}` |" in readme
+
+
+def test_defaults_come_from_step_command_and_the_robot(tmp_path, robot):
+    s = load_scenario(write(tmp_path, MINIMAL))
+    (step,) = s.steps
+    assert (step.duration, step.double_support_share, step.clearance) == (0.8, 0.2, 0.06)
+    assert s.step_width == pytest.approx(robot.hip_offset["left"][1] - robot.hip_offset["right"][1])
+    assert s.first_swing == "left" and s.start == (0.0, 0.0, 0.0) and s.settle_time == 1.0
+
+
+def test_groups_repeat_and_inherit_timing(tmp_path):
+    text = (
+        MINIMAL
+        + """
+[[walk.steps]]
+repeat = 2
+step_time = 1.0
+steps = [{ length = 0.2 }, { length = 0.1, step_time = 0.6, turn = -10 }]
+"""
+    )
+    s = load_scenario(write(tmp_path, text))
+    assert [c.length for c in s.steps] == [0.3, 0.2, 0.1, 0.2, 0.1]
+    assert [c.duration for c in s.steps] == [0.8, 1.0, 0.6, 1.0, 0.6]
+    assert s.steps[2].turn == pytest.approx(math.radians(-10.0))
+    assert s.step_sources[3] == "walk.steps[1].steps[0] (repeat 2 of 2)"
+
+
+def test_stairs_with_down_make_a_mirrored_podium(tmp_path):
+    text = """
+description = "stairs"
+[[terrain.stairs]]
+name = "s"
+start = 1.0
+n = 3
+rise = 0.05
+run = 0.4
+top = 1.0
+down = true
+[walk]
+[[walk.steps]]
+length = 0.3
+"""
+    boxes = load_scenario(write(tmp_path, text)).terrain.boxes
+    assert [b.name for b in boxes] == ["s_1", "s_2", "s_3", "s_down_1", "s_down_2"]
+    np.testing.assert_allclose([b.height for b in boxes], [0.05, 0.10, 0.15, 0.10, 0.05])
+    np.testing.assert_allclose([b.size_xy[0] for b in boxes], [0.4, 0.4, 1.0, 0.4, 0.4])
+    np.testing.assert_allclose([b.center_xy[0] for b in boxes], [1.2, 1.6, 2.3, 3.0, 3.4])
+
+
+BAD_FILES = [
+    # (case, text appended to or replacing MINIMAL, field, message part)
+    ("missing field", MINIMAL + "[[walk.steps]]\nlateral = 0.1\n", "walk.steps[1].length", "missing field"),
+    ("wrong type", MINIMAL + '[[walk.steps]]\nlength = "far"\n', "walk.steps[1].length", "expected a number"),
+    ("unknown key", MINIMAL.replace("length", "lenght"), "walk.steps[0].length", "found 'lenght'"),
+    ("unknown top key", "colour = 1\n" + MINIMAL, "colour", "unknown key"),
+    (
+        "typo in walk",
+        MINIMAL.replace("[walk]", "[walk]\nstep_tme = 0.7"),
+        "walk.step_tme",
+        "did you mean 'step_time'",
+    ),
+    ("step time", MINIMAL + "step_time = 1.6\n", "walk.steps[0].step_time", "out of range"),
+    ("double support", MINIMAL + "double_support = 0.6\n", "walk.steps[0].double_support", "out of range"),
+    ("length", MINIMAL.replace("0.3", "0.7"), "walk.steps[0].length", "out of range"),
+    ("lateral", MINIMAL + "lateral = 0.31\n", "walk.steps[0].lateral", "out of range"),
+    ("turn", MINIMAL + "turn = 31\n", "walk.steps[0].turn", "31 deg is out of range"),
+    ("clearance", MINIMAL + "clearance = 0.01\n", "walk.steps[0].clearance", "out of range"),
+    ("not finite", MINIMAL + "clearance = nan\n", "walk.steps[0].clearance", "not finite"),
+    ("bool is no number", MINIMAL + "turn = true\n", "walk.steps[0].turn", "expected a number"),
+    (
+        "side",
+        MINIMAL.replace("[walk]", '[walk]\nfirst_swing = "up"'),
+        "walk.first_swing",
+        "'up' is not allowed",
+    ),
+    ("no steps", 'description = "x"\n[walk]\nsteps = []\n', "walk.steps", "is empty"),
+    ("no walk", 'description = "x"\n', "walk", "missing field"),
+    ("no description", MINIMAL.replace('description = "test"', ""), "description", "missing field"),
+    ("syntax", MINIMAL + "length = = 3\n", "(syntax)", "line"),
+    ("reach", MINIMAL.replace("0.3", "0.59"), "walk.steps[0].length", "out of reach"),
+    (
+        "overlap",
+        MINIMAL.replace("0.3", "0.1") + "lateral = -0.05\n",
+        "walk.steps[0].lateral",
+        "overlaps the stance sole",
+    ),
+    (
+        "nested group",
+        MINIMAL + "[[walk.steps]]\nsteps = [{ steps = [{ length = 0.1 }] }]\n",
+        "walk.steps[1].steps[0].steps",
+        "cannot be nested",
+    ),
+    (
+        "pair",
+        MINIMAL + '[[terrain.box]]\nname = "b"\ncenter = [1.0]\nsize = [1, 1]\nheight = 0.1\n',
+        "terrain.box[0].center",
+        "array of two numbers",
+    ),
+    (
+        "pair element",
+        MINIMAL + '[[terrain.box]]\nname = "b"\ncenter = [1.0, 2.0]\nsize = [1, 0]\nheight = 0.1\n',
+        "terrain.box[0].size[1]",
+        "out of range",
+    ),
+    (
+        "duplicate box",
+        MINIMAL
+        + '[[terrain.box]]\nname = "b"\ncenter = [5, 0]\nsize = [1, 1]\nheight = 0.1\n'
+        + '[[terrain.platform]]\nname = "b"\nstart = 7\nlength = 1\nheight = 0.1\n',
+        "terrain.platform[0].name",
+        "used twice",
+    ),
+    (
+        "height out of reach",
+        MINIMAL + '[[terrain.platform]]\nname = "p"\nstart = 0.25\nlength = 1\nheight = 0.25\n',
+        "walk.steps[0]",
+        "out of reach",
+    ),
+    (
+        "edge",
+        MINIMAL + '[[terrain.platform]]\nname = "p"\nstart = 0.4\nlength = 1\nheight = 0.1\n',
+        "walk.steps[0]",
+        "straddles the edge of terrain box 'p'",
+    ),
+    (
+        "start on an edge",
+        MINIMAL + '[[terrain.platform]]\nname = "p"\nstart = 0.1\nlength = 1\nheight = 0.1\n',
+        "walk.start",
+        "straddles",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "field", "message"), BAD_FILES, ids=[b[0] for b in BAD_FILES])
+def test_bad_file_raises_scenario_error_naming_file_field_and_allowed(tmp_path, case, text, field, message):
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    err = info.value
+    assert err.file == str(path)
+    assert err.field == field
+    assert message in str(err)
+    assert str(path) in str(err) and f"'{field}'" in str(err)
+    assert err.allowed  # every error says what is allowed
+
+
+def test_reach_error_names_the_step_and_its_repeat(tmp_path):
+    text = MINIMAL + "[[walk.steps]]\nrepeat = 3\nlength = 0.55\n[[walk.steps]]\nlength = 0.58\n"
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, text))
+    assert info.value.field == "walk.steps[2].length"
+    assert "step 4 (left foot)" in str(info.value)
+
+
+def test_unknown_name_lists_the_shipped_scenarios():
+    with pytest.raises(UnknownScenario) as info:
+        load_scenario("stairs_of_doom")
+    assert info.value.available == sorted(SHIPPED)
+    assert "flat_walk" in str(info.value) and "stairs_of_doom" in str(info.value)
+
+
+def test_missing_file_path_is_an_unknown_scenario(tmp_path):
+    with pytest.raises(UnknownScenario):
+        load_scenario(tmp_path / "absent.toml")
