@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lola_sim.scenario import SCENARIO_DIR, Scenario, list_scenarios, load_scenario, shipped_names
-from lola_sim.scenario_checks import EDGE_MARGIN, nominal_footholds, sole_corners
+from lola_sim.scenario_checks import EDGE_MARGIN, initial_feet, planned_steps, sole_outline
 from planners.errors import ScenarioError, UnknownScenario
 
 SHIPPED = (
@@ -31,11 +31,17 @@ def write(tmp_path: Path, text: str, name: str = "case.toml") -> Path:
     return path
 
 
+def footholds(scenario: Scenario, robot) -> list[tuple[str, np.ndarray, float]]:
+    """(side, sole point, yaw) of the initial feet, then of every landing foot (closing step included)."""
+    feet = [(side, pose.position, pose.yaw) for side, pose in initial_feet(scenario).items()]
+    return feet + [(s.swing_side, s.target.position, s.target.yaw) for s in planned_steps(scenario, robot)]
+
+
 def test_every_shipped_scenario_loads_with_a_description_and_steps():
     scenarios = list_scenarios()
     assert tuple(s.name for s in scenarios) == SHIPPED
     for s in scenarios:
-        assert isinstance(s, Scenario) and s.description and len(s.steps) >= 6
+        assert isinstance(s, Scenario) and s.description and len(s.steps) >= 5
         assert s.path.parent == SCENARIO_DIR
         assert len(s.step_sources) == len(s.steps)
 
@@ -48,22 +54,22 @@ def test_flat_walk_has_ten_steps_of_0_3_m_at_0_8_s():
     assert s.terrain.boxes == ()
 
 
-def test_turn_scenario_turns_at_least_45_degrees_in_radians():
+def test_turn_scenario_turns_at_least_45_degrees_in_radians(robot):
     s = load_scenario("turn")
     total = sum(c.turn for c in s.steps)
     assert math.degrees(total) >= 45.0
     assert max(abs(c.turn) for c in s.steps) == pytest.approx(math.radians(7.0))
-    assert nominal_footholds(s)[-1].yaw == pytest.approx(total)
+    assert footholds(s, robot)[-1][2] == pytest.approx(total)
 
 
-def test_side_step_moves_each_foot_left_without_advancing():
+def test_side_step_moves_each_foot_left_without_advancing(robot):
     s = load_scenario("side_step")
-    feet = nominal_footholds(s)
-    assert len(s.steps) == 6 and all(c.length == 0.0 for c in s.steps)
+    feet = footholds(s, robot)
+    assert len(feet) == 2 + 6 and all(c.length == 0.0 for c in s.steps)
     for before, after in zip(feet[:-2], feet[2:], strict=True):  # same foot, consecutive footholds
-        assert after.side == before.side
-        assert after.y - before.y == pytest.approx(0.1)
-        assert after.x == pytest.approx(before.x)
+        assert after[0] == before[0]
+        assert after[1][1] - before[1][1] == pytest.approx(0.1)
+        assert after[1][0] == pytest.approx(before[1][0])
 
 
 def test_fast_walk_keeps_0_5_m_at_0_7_s_for_at_least_six_steps():
@@ -85,17 +91,16 @@ def test_fast_walk_keeps_0_5_m_at_0_7_s_for_at_least_six_steps():
 )
 def test_terrain_scenarios_put_footholds_on_every_level_and_never_on_an_edge(name, heights, robot):
     s = load_scenario(name)
-    feet = nominal_footholds(s)
-    assert {round(f.z, 4) for f in feet} == heights
-    for f in feet:
-        corners = sole_corners(robot, f, EDGE_MARGIN)
-        lo, hi = s.terrain.height_range_under(corners)
-        assert lo == pytest.approx(hi) == pytest.approx(f.z)
+    steps = planned_steps(s, robot)
+    assert {round(float(st.target.position[2]), 4) for st in steps} | {0.0} == heights
+    for st in steps:
+        lo, hi = s.terrain.height_range_under(sole_outline(robot, st.target, EDGE_MARGIN))
+        assert lo == pytest.approx(hi) == pytest.approx(st.target.position[2])
 
 
-def test_platform_scenarios_walk_up_and_come_down_again():
+def test_platform_scenarios_walk_up_and_come_down_again(robot):
     for name in ("platform_10", "platform_12_5", "podium"):
-        z = [f.z for f in nominal_footholds(load_scenario(name))]
+        z = [float(f[1][2]) for f in footholds(load_scenario(name), robot)]
         assert max(z) > 0.0 and z[0] == z[-1] == 0.0, name
 
 
@@ -105,7 +110,7 @@ def test_readme_example_loads(tmp_path):
     assert example is not None
     s = load_scenario(write(tmp_path, example.group(1)))
     assert s.terrain.boxes[0].height == pytest.approx(0.10)
-    assert len(s.steps) == 1 + 3 + 1 + 4 + 1
+    assert len(s.steps) == 1 + 3 + 1 + 4
     assert s.steps[4].duration == pytest.approx(1.0)
 
 
@@ -192,12 +197,25 @@ BAD_FILES = [
     ("no walk", 'description = "x"\n', "walk", "missing field"),
     ("no description", MINIMAL.replace('description = "test"', ""), "description", "missing field"),
     ("syntax", MINIMAL + "length = = 3\n", "(syntax)", "line"),
-    ("reach", MINIMAL.replace("0.3", "0.59"), "walk.steps[0].length", "out of reach"),
+    ("reach", MINIMAL.replace("0.3", "0.59"), "walk.steps[0].length", "longer than the legs reach"),
     (
-        "overlap",
-        MINIMAL.replace("0.3", "0.1") + "lateral = -0.05\n",
+        "crossing",
+        MINIMAL + "lateral = -0.05\n",
         "walk.steps[0].lateral",
-        "overlaps the stance sole",
+        "would cross the stance foot",
+    ),
+    ("too wide", MINIMAL + "lateral = 0.3\n", "walk.steps[0].lateral", "wider than the legs reach"),
+    (
+        "near an edge",
+        MINIMAL + '[[terrain.platform]]\nname = "p"\nstart = 0.23\nlength = 1\nheight = 0.1\n',
+        "walk.steps[0]",
+        "within 0.02 m of the edge of terrain box 'p'",
+    ),
+    (
+        "closing step on an edge",
+        MINIMAL + '[[terrain.box]]\nname = "p"\ncenter = [0.5, -0.09]\nsize = [0.2, 0.16]\nheight = 0.1\n',
+        "walk.steps[0]",
+        "the closing step",
     ),
     (
         "nested group",
@@ -227,21 +245,21 @@ BAD_FILES = [
     ),
     (
         "height out of reach",
-        MINIMAL + '[[terrain.platform]]\nname = "p"\nstart = 0.25\nlength = 1\nheight = 0.25\n',
+        MINIMAL + '[[terrain.platform]]\nname = "p"\nstart = 0.23\nlength = 1\nheight = 0.25\n',
         "walk.steps[0]",
-        "out of reach",
+        "higher than the legs reach",
     ),
     (
         "edge",
         MINIMAL + '[[terrain.platform]]\nname = "p"\nstart = 0.4\nlength = 1\nheight = 0.1\n',
         "walk.steps[0]",
-        "straddles the edge of terrain box 'p'",
+        "straddles a terrain edge",
     ),
     (
         "start on an edge",
         MINIMAL + '[[terrain.platform]]\nname = "p"\nstart = 0.1\nlength = 1\nheight = 0.1\n',
         "walk.start",
-        "straddles",
+        "edge of terrain box 'p'",
     ),
 ]
 
