@@ -1,0 +1,202 @@
+"""The result of one run (DESIGN.md "Scenarios, runs and benchmarks"): JSON file and terminal summary."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import platform
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planners.errors import LolaSimError
+
+#: Written into every result file; bump when a field changes meaning.
+SCHEMA = "lola-sim/result/1"
+
+#: Outcomes of a run; only ``completed`` exits the command line with status 0.
+OUTCOMES = ("completed", "fell", "plan_failed", "interrupted")
+
+#: Distributions whose versions go into every result file.
+_PACKAGES = ("lola-sim", "mujoco", "pin", "numpy", "scipy", "nlopt", "rerun-sdk", "dm-control")
+
+#: Float fields that JSON stores as null when not finite, and that read back as NaN.
+_FLOAT_FIELDS = ("sim_time", "wall_time", "real_time_factor", "joint_velocity_cost", "final_position_error")
+
+
+def package_versions() -> dict[str, str | None]:
+    """Python and the versions of the packages a run depends on (``None``: not installed)."""
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def to_jsonable(value: Any) -> Any:
+    """``value`` as plain JSON data: numpy to Python, tuples to lists, NaN and +-inf to ``None``."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return to_jsonable(value.item())
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return to_jsonable({f.name: getattr(value, f.name) for f in dataclasses.fields(value)})
+    if value is None or isinstance(value, bool | int | str):
+        return value
+    return repr(value)
+
+
+@dataclass
+class RunResult:
+    """Everything one run measured; the JSON file holds exactly these fields plus ``schema``."""
+
+    scenario: str
+    method: str
+    """Torso-height strategy name."""
+    outcome: str
+    """One of :data:`OUTCOMES`."""
+    message: str
+    """Why the run ended (the fall, the planning error, or "walked to the end")."""
+    fall_time: float | None
+    """Simulated time of the fall [s], ``None`` when the robot did not fall."""
+    sim_time: float
+    """Simulated time at the end of the run [s]."""
+    wall_time: float
+    """Wall-clock time of the run [s]."""
+    real_time_factor: float
+    """sim_time / wall_time [-]."""
+    planning_time: dict
+    """Planning cycles: ``{"median": s, "max": s, "cycles": [s, ...]}``."""
+    torso_optimization_time: dict
+    """Torso-height strategy alone, same shape as :attr:`planning_time`."""
+    controller_tick_time: dict
+    """1 kHz controller: ``{"median": s, "max": s}``."""
+    joint_limit_margin: dict
+    """Per joint: smallest distance to the hardware limit over the run [rad] (negative: beyond it)."""
+    time_at_limit: dict
+    """Per joint: time within 1 deg of a hardware limit [s]."""
+    joint_velocity_cost: float
+    """Integral of qdot^T qdot over the run, full model, all joints [rad^2/s]."""
+    com_tracking_error: dict
+    """Measured against planned CoM: ``{"rms": m, "max": m}``."""
+    zmp_tracking_error: dict
+    """Measured against planned ZMP: ``{"rms": m, "max": m}``."""
+    final_position: list
+    """Feet midpoint (x, y) at the end [m]."""
+    planned_final_position: list
+    """Planned feet midpoint (x, y) at the end of the walk [m]."""
+    final_position_error: float
+    """|final_position - planned_final_position| [m]."""
+    config: dict
+    """The resolved configuration of the run (scenario file, method, options, horizon, paths)."""
+    extra: dict = field(default_factory=dict)
+    """Anything else worth keeping (torso-height diagnostics per cycle, ...)."""
+    versions: dict = field(default_factory=package_versions)
+    """Python and package versions of the run."""
+
+    def __post_init__(self) -> None:
+        if self.outcome not in OUTCOMES:
+            raise LolaSimError(f"RunResult.outcome: '{self.outcome}' is not one of {', '.join(OUTCOMES)}")
+
+    @property
+    def completed(self) -> bool:
+        return self.outcome == "completed"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON data (NaN and inf as ``None``), with the :data:`SCHEMA` tag first."""
+        return {"schema": SCHEMA, **to_jsonable(self)}
+
+    def to_json(self, path: str | Path) -> None:
+        """Write the result as JSON (via a temporary file, so a reader never sees half a file)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        os.replace(tmp, path)
+
+    @classmethod
+    def from_json(cls, path: str | Path) -> RunResult:
+        """Read a file written by :meth:`to_json`; ``null`` floats come back as NaN (``fall_time``: None).
+
+        Raises:
+            LolaSimError: the file is not a result file (not JSON, other schema, fields missing or unknown).
+        """
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise LolaSimError(f"{path}: not a readable result file: {exc}") from None
+        if not isinstance(data, dict) or data.pop("schema", None) != SCHEMA:
+            raise LolaSimError(f"{path}: not a result file of schema '{SCHEMA}'")
+        names = {f.name for f in dataclasses.fields(cls)}
+        required = {f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING
+                    and f.default_factory is dataclasses.MISSING}  # fmt: skip
+        missing, unknown = sorted(required - set(data)), sorted(set(data) - names)
+        if missing or unknown:
+            raise LolaSimError(
+                f"{path}: result fields missing: {missing or 'none'}; unknown: {unknown or 'none'}"
+            )
+        for name in _FLOAT_FIELDS:
+            data[name] = math.nan if data[name] is None else float(data[name])
+        return cls(**data)
+
+    def summary(self) -> str:
+        """A short Markdown table of the headline numbers, for the terminal."""
+
+        def ms(d: dict) -> str:
+            v = [d.get(k) if isinstance(d, dict) else None for k in ("median", "max")]
+            if any(x is None or not math.isfinite(x) for x in v):
+                return "n/a"
+            return f"{1e3 * v[0]:.2f} ms / {1e3 * v[1]:.2f} ms"
+
+        def num(v: float | None, unit: str = "", fmt: str = ".3f") -> str:
+            return "n/a" if v is None or not math.isfinite(v) else f"{v:{fmt}}{' ' + unit if unit else ''}"
+
+        margins = {k: v for k, v in self.joint_limit_margin.items() if v is not None}
+        worst = min(margins, key=margins.get) if margins else None
+        at_limit = sum(v for v in self.time_at_limit.values() if v is not None)
+        rows = [
+            ("scenario", self.scenario),
+            ("torso-height method", self.method),
+            ("outcome", self.outcome + (f" at t = {self.fall_time:.3f} s" if self.fall_time is not None
+                                        else "")),
+            ("message", self.message.replace("|", "/")),
+            ("simulated time", num(self.sim_time, "s")),
+            ("wall-clock time", num(self.wall_time, "s")),
+            ("real-time factor", num(self.real_time_factor, "x", ".1f")),
+            ("planning cycle median / max", ms(self.planning_time)),
+            ("torso optimization median / max", ms(self.torso_optimization_time)),
+            ("controller tick median / max", ms(self.controller_tick_time)),
+            ("smallest joint-limit margin",
+             f"{math.degrees(margins[worst]):.1f} deg ({worst})" if worst else "n/a"),
+            ("time within 1 deg of a limit (all joints)", num(at_limit, "s")),
+            ("joint-velocity cost", num(self.joint_velocity_cost, "rad^2/s")),
+            ("CoM tracking error rms / max", _rms_max(self.com_tracking_error)),
+            ("ZMP tracking error rms / max", _rms_max(self.zmp_tracking_error)),
+            ("final position error", num(self.final_position_error, "m")),
+        ]  # fmt: skip
+        lines = ["| quantity | value |", "| --- | --- |"]
+        lines += [f"| {name} | {value} |" for name, value in rows]
+        return "\n".join(lines)
+
+
+def _rms_max(d: dict) -> str:
+    rms, mx = d.get("rms"), d.get("max")
+    if rms is None or mx is None or not (math.isfinite(rms) and math.isfinite(mx)):
+        return "n/a"
+    return f"{1e3 * rms:.1f} / {1e3 * mx:.1f} mm"
