@@ -1,0 +1,244 @@
+"""State estimation from the simulated sensors: IMU tilt, leg odometry, measured CoM and ZMP, in world."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from planners.errors import LolaSimError
+from planners.robot import SIDES, RobotDescription, load_pinocchio_model
+
+from .model import JointTable
+from .sensors import SensorFrame
+
+GRAVITY = 9.81
+"""Magnitude of gravity [m/s^2] (MuJoCo's default)."""
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Contact detection and filtering of the leg odometry."""
+
+    contact_on_force: float = 60.0
+    """A foot enters contact when its vertical ground reaction force rises above this [N]."""
+    contact_off_force: float = 25.0
+    """A foot leaves contact when its vertical force falls below this [N] (hysteresis)."""
+    zmp_min_force: float = 5.0
+    """Feet with less vertical force are left out of the measured ZMP [N]."""
+    velocity_cutoff: float = 40.0
+    """Cut-off frequency of the first-order low-pass on the differentiated base and CoM positions [Hz]."""
+    dt: float = 0.001
+    """Tick of the estimator [s]."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.contact_off_force < self.contact_on_force:
+            raise LolaSimError(
+                f"EstimatorConfig: need 0 < contact_off_force < contact_on_force, got "
+                f"{self.contact_off_force} and {self.contact_on_force} N"
+            )
+        if self.velocity_cutoff <= 0.0 or self.dt <= 0.0:
+            raise LolaSimError("EstimatorConfig: velocity_cutoff [Hz] and dt [s] must be positive")
+
+
+@dataclass(frozen=True)
+class EstimatedState:
+    """The robot state as the controller sees it; everything in world axes [m, rad, N]."""
+
+    t: float
+    q: np.ndarray
+    """Estimated Pinocchio configuration (base position, quaternion x y z w, 24 joint angles)."""
+    base_position: np.ndarray
+    """Floating-base (upper body) origin [m]."""
+    base_rotation: np.ndarray
+    """world_R_base (3, 3)."""
+    base_velocity: np.ndarray
+    """Filtered linear velocity of the base origin [m/s]."""
+    angular_velocity: np.ndarray
+    """Angular velocity of the upper body [rad/s]."""
+    tilt: np.ndarray
+    """(roll, pitch) of the upper body [rad] (Z-Y-X Euler angles)."""
+    tilt_rate: np.ndarray
+    """(roll, pitch) rates [rad/s]: the angular velocity in the heading frame."""
+    com: np.ndarray
+    """Whole-body centre of mass [m] (Pinocchio, full model)."""
+    com_velocity: np.ndarray
+    """Filtered CoM velocity [m/s]."""
+    zmp: np.ndarray
+    """Measured ZMP (x, y, z) from the two foot wrenches [m]; NaN without ground contact."""
+    contact: Mapping[str, bool]
+    """Per side: is the foot in contact (vertical force with hysteresis)."""
+    foot_position: Mapping[str, np.ndarray]
+    """Sole points [m]."""
+    foot_rotation: Mapping[str, np.ndarray]
+    """world_R_sole (3, 3)."""
+    foot_force: Mapping[str, np.ndarray]
+    """Ground reaction force on each foot, world-aligned [N]."""
+    foot_torque: Mapping[str, np.ndarray]
+    """Ground reaction torque about each sole point, world-aligned [N m]."""
+
+
+def measured_zmp(
+    foot_position: Mapping[str, np.ndarray],
+    foot_force: Mapping[str, np.ndarray],
+    foot_torque: Mapping[str, np.ndarray],
+    min_force: float,
+) -> np.ndarray:
+    """ZMP (x, y, z) [m] of the summed ground reaction wrenches, on the force-weighted sole plane height.
+
+    The ground wrench of foot i (force f_i at p_i, torque tau_i about p_i) has zero horizontal moment about
+    p = (x, y, z0) where x = sum(p_ix f_iz - (p_iz - z0) f_ix - tau_iy) / F_z and
+    y = sum(p_iy f_iz - (p_iz - z0) f_iy + tau_ix) / F_z. Returns NaN when no foot carries ``min_force``.
+    """
+    x = y = z = total = sum_fx = sum_fy = 0.0
+    for s, f in foot_force.items():
+        fx, fy, fz = f.tolist()
+        if fz <= min_force:
+            continue
+        px, py, pz = foot_position[s].tolist()
+        tx, ty, _ = foot_torque[s].tolist()
+        total += fz
+        sum_fx += fx
+        sum_fy += fy
+        z += pz * fz
+        x += px * fz - pz * fx - ty
+        y += py * fz - pz * fy + tx
+    if total == 0.0:
+        return np.full(3, np.nan)
+    z0 = z / total
+    return np.array([(x + z0 * sum_fx) / total, (y + z0 * sum_fy) / total, z0])
+
+
+class StateEstimator:
+    """Base orientation from the IMU, base position by leg odometry from the stance feet, CoM and ZMP.
+
+    Leg odometry: each foot in contact keeps an anchor, the world position of its sole point fixed when it
+    touched down. The base position is the vertical-force-weighted mean over the contact feet of
+    ``anchor_i - world_R_base r_i(q)``, with ``r_i`` the sole point relative to the base from Pinocchio's
+    forward kinematics at the encoder angles. A foot that touches down is anchored where the current
+    estimate puts it, so switching stance feet does not make the estimate jump. The feet anchored by
+    :meth:`reset` stay in contact until they have once carried ``contact_on_force`` and then unload.
+    """
+
+    def __init__(
+        self, robot: RobotDescription, joints: JointTable, config: EstimatorConfig = EstimatorConfig()
+    ):
+        self.robot, self.config = robot, config
+        self._model = load_pinocchio_model(robot.model_path)
+        self._data = self._model.createData()
+        self._pin_q = joints.pin_q
+        self._sole = {s: self._model.getFrameId(f"{s}_sole") for s in SIDES}
+        imu = self._model.frames[self._model.getFrameId("imu")]
+        if imu.parentJoint != 1:
+            raise LolaSimError("the IMU site must sit on the floating-base body (upper_body)")
+        imu_R_base = imu.placement.rotation.T.copy()
+        self._imu_R_base = None if np.allclose(imu_R_base, np.eye(3), atol=1e-12) else imu_R_base
+        self._alpha = 1.0 - np.exp(-2.0 * np.pi * config.velocity_cutoff * config.dt)
+        self._q = robot.stand_configuration.copy()
+        self._anchor: dict[str, np.ndarray] = {}
+        self._contact = dict.fromkeys(SIDES, False)
+        self._loaded = dict.fromkeys(SIDES, False)
+        self._state: EstimatedState | None = None
+
+    @property
+    def state(self) -> EstimatedState | None:
+        """The last estimate (``None`` before :meth:`reset`)."""
+        return self._state
+
+    def reset(self, frame: SensorFrame, foot_position: Mapping[str, np.ndarray]) -> EstimatedState:
+        """Start the odometry with both feet in contact at known sole positions [m] (the start pose).
+
+        Raises:
+            LolaSimError: ``foot_position`` lacks a side.
+        """
+        missing = [s for s in SIDES if s not in foot_position]
+        if missing:
+            raise LolaSimError(f"StateEstimator.reset: foot_position lacks {missing}; give {list(SIDES)}")
+        self._anchor = {s: np.array(foot_position[s], dtype=float) for s in SIDES}
+        self._contact = dict.fromkeys(SIDES, True)
+        self._loaded = dict.fromkeys(SIDES, False)
+        self._state = None
+        return self.update(frame)
+
+    def update(self, frame: SensorFrame) -> EstimatedState:
+        """Fold in one sensor frame and return the new estimate.
+
+        Raises:
+            LolaSimError: called before :meth:`reset`.
+        """
+        if self._state is None and not self._anchor:
+            raise LolaSimError("StateEstimator.update called before reset")
+        model, data, q, cfg = self._model, self._data, self._q, self.config
+        rot = frame.imu_rotation if self._imu_R_base is None else frame.imu_rotation @ self._imu_R_base
+        q[:3] = 0.0
+        q[3:7] = pin.Quaternion(rot).coeffs()
+        q[self._pin_q] = frame.q
+        com_rel = pin.centerOfMass(model, data, q, False)
+        rel = {}
+        for s, fid in self._sole.items():
+            rel[s] = pin.updateFramePlacement(model, data, fid)
+        force = {s: rel[s].rotation @ frame.foot_force[s] for s in SIDES}
+        torque = {s: rel[s].rotation @ frame.foot_torque[s] for s in SIDES}
+        base = self._odometry(rel, force)
+        q[:3] = base
+        com = base + com_rel
+        feet = {s: base + rel[s].translation for s in SIDES}
+        omega = frame.imu_rotation @ frame.imu_gyro
+        r = rot.tolist()
+        roll = math.atan2(r[2][1], r[2][2])
+        pitch = math.asin(max(-1.0, min(1.0, -r[2][0])))
+        yaw = math.atan2(r[1][0], r[0][0])
+        c, s_ = math.cos(yaw), math.sin(yaw)
+        w = omega.tolist()
+        prev = self._state
+        if prev is None:
+            v_base, v_com = np.zeros(3), np.zeros(3)
+        else:
+            k = self._alpha / max(frame.t - prev.t, cfg.dt)
+            v_base = (1.0 - self._alpha) * prev.base_velocity + k * (base - prev.base_position)
+            v_com = (1.0 - self._alpha) * prev.com_velocity + k * (com - prev.com)
+        self._state = EstimatedState(
+            t=frame.t,
+            q=q.copy(),
+            base_position=base,
+            base_rotation=rot,
+            base_velocity=v_base,
+            angular_velocity=omega,
+            tilt=np.array([roll, pitch]),
+            tilt_rate=np.array([c * w[0] + s_ * w[1], -s_ * w[0] + c * w[1]]),
+            com=com,
+            com_velocity=v_com,
+            zmp=measured_zmp(feet, force, torque, cfg.zmp_min_force),
+            contact=dict(self._contact),
+            foot_position=feet,
+            foot_rotation={s: rel[s].rotation for s in SIDES},
+            foot_force=force,
+            foot_torque=torque,
+        )
+        return self._state
+
+    def _odometry(self, rel: Mapping[str, pin.SE3], force: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Update the contact flags and anchors; return the base position [m] (eq. in the class docstring)."""
+        cfg, prev = self.config, self._state
+        base_prev = None if prev is None else prev.base_position
+        if base_prev is None:  # right after reset: both anchors are known
+            base_prev = np.mean([self._anchor[s] - rel[s].translation for s in SIDES], axis=0)
+        for s in SIDES:
+            fz = float(force[s][2])
+            if self._contact[s]:
+                # A foot anchored at reset counts as loaded once it has carried contact_on_force.
+                self._loaded[s] = self._loaded[s] or fz > cfg.contact_on_force
+                if self._loaded[s] and fz < cfg.contact_off_force:
+                    self._contact[s] = self._loaded[s] = False
+                    self._anchor.pop(s, None)
+            elif fz > cfg.contact_on_force:
+                self._contact[s] = self._loaded[s] = True
+                self._anchor[s] = base_prev + rel[s].translation
+        if not self._anchor:  # no foot on the ground: coast with the last velocity
+            return base_prev + (np.zeros(3) if prev is None else prev.base_velocity * cfg.dt)
+        w = {s: max(force[s][2], 1.0) for s in self._anchor}
+        total = sum(w.values())
+        return sum(w[s] * (self._anchor[s] - rel[s].translation) for s in self._anchor) / total

@@ -1,0 +1,154 @@
+"""Reading the simulated sensors (encoders, IMU, foot force/torque) by name into one frozen frame per tick.
+
+The force/torque sign convention. MuJoCo's ``force`` and ``torque`` sensors at a site report the wrench
+that the site's body (with its subtree) receives from its parent body, expressed in the site frame and, for
+the torque, taken about the site. The sole sites sit on the ``<side>_foot`` bodies, so the standing robot
+reads about -289 N along the sole z axis per foot: the ankle pushes the foot down. A real six-axis sensor
+between ankle and sole plate measures the same load. Neglecting the foot's own weight and inertia (0.5 kg,
+about 5 N), the ground reaction wrench on the foot about the sole point is the negative of that reading.
+:class:`SensorFrame` holds that ground reaction wrench (force [N], torque about the sole point [N m]) in
+the sole frame; the estimator rotates it into world-aligned axes with the measured foot orientation.
+
+Timing: ``mj_step`` evaluates the sensors before it integrates, so a frame read right after ``mj_step``
+describes the state at the start of that step. The controller thus sees the robot 1 ms late, as through
+a real sensor bus; call ``mj_forward`` first to read the current state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from planners.errors import LolaSimError, ModelError
+from planners.robot import SIDES
+
+from .model import JointTable
+
+IMU_ORIENTATION = "imu_orientation"
+IMU_GYRO = "imu_gyro"
+IMU_ACCEL = "imu_accel"
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Optional Gaussian noise and constant bias on the simulated sensors (all zero: ideal sensors)."""
+
+    encoder_std: float = 0.0
+    """Joint angle noise [rad] (one sigma)."""
+    encoder_velocity_std: float = 0.0
+    """Joint velocity noise [rad/s]."""
+    gyro_std: float = 0.0
+    """Angular rate noise per axis [rad/s]."""
+    gyro_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Constant angular rate bias in the IMU frame [rad/s]."""
+    accel_std: float = 0.0
+    """Linear acceleration noise per axis [m/s^2]."""
+    tilt_std: float = 0.0
+    """Orientation noise: a small random rotation about each IMU axis [rad]."""
+    force_std: float = 0.0
+    """Foot force noise per axis [N]."""
+    torque_std: float = 0.0
+    """Foot torque noise per axis [N m]."""
+    seed: int = 0
+    """Seed of the noise generator (runs are reproducible)."""
+
+    def __post_init__(self) -> None:
+        stds = ("encoder_std", "encoder_velocity_std", "gyro_std", "accel_std", "tilt_std", "force_std")
+        for name in (*stds, "torque_std"):
+            if getattr(self, name) < 0.0:
+                raise LolaSimError(f"SensorNoise.{name} must be >= 0, got {getattr(self, name)}")
+
+    @property
+    def is_ideal(self) -> bool:
+        """True when no noise and no bias is configured."""
+        stds = (self.encoder_std, self.encoder_velocity_std, self.gyro_std, self.accel_std, self.tilt_std)
+        return max(*stds, self.force_std, self.torque_std) == 0.0 and not any(self.gyro_bias)
+
+
+@dataclass(frozen=True)
+class SensorFrame:
+    """What the robot's sensors report at one tick; the only input of the estimator and the controller."""
+
+    t: float
+    """Simulation time [s]."""
+    q: np.ndarray
+    """Joint encoder angles [rad], (24,) in :attr:`RobotDescription.joint_names` order."""
+    q_dot: np.ndarray
+    """Joint velocities [rad/s], (24,)."""
+    imu_rotation: np.ndarray
+    """Orientation of the IMU site in world, world_R_imu (3, 3)."""
+    imu_gyro: np.ndarray
+    """Angular velocity of the IMU in the IMU frame [rad/s] (3,)."""
+    imu_accel: np.ndarray
+    """Specific force (acceleration minus gravity) in the IMU frame [m/s^2] (3,)."""
+    foot_force: dict[str, np.ndarray] = field(default_factory=dict)
+    """Ground reaction force on each foot in its sole frame [N] (3,) (+z: the ground pushes up)."""
+    foot_torque: dict[str, np.ndarray] = field(default_factory=dict)
+    """Ground reaction torque on each foot about its sole point, in the sole frame [N m] (3,)."""
+
+
+def _sensor_adr(mj_model: mujoco.MjModel, name: str, dim: int) -> int:
+    sid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    if sid < 0:
+        names = [mj_model.sensor(i).name for i in range(mj_model.nsensor)]
+        raise ModelError("lola.xml", "sensor", name, names)
+    if int(mj_model.sensor_dim[sid]) != dim:
+        raise ModelError("lola.xml", f"{dim}-dimensional sensor", name)
+    return int(mj_model.sensor_adr[sid])
+
+
+class SensorReader:
+    """Gathers the named sensors from ``MjData.sensordata`` with precomputed addresses (no ground truth)."""
+
+    def __init__(self, mj_model: mujoco.MjModel, joints: JointTable, noise: SensorNoise = SensorNoise()):
+        """Look up every sensor address once.
+
+        Raises:
+            ModelError: a sensor the reader needs is missing or has the wrong dimension.
+        """
+        self._pos = joints.mj_pos_sensor
+        self._vel = joints.mj_vel_sensor
+        self._quat = _sensor_adr(mj_model, IMU_ORIENTATION, 4)
+        self._gyro = _sensor_adr(mj_model, IMU_GYRO, 3)
+        self._accel = _sensor_adr(mj_model, IMU_ACCEL, 3)
+        self._force = {s: _sensor_adr(mj_model, f"{s}_foot_force", 3) for s in SIDES}
+        self._torque = {s: _sensor_adr(mj_model, f"{s}_foot_torque", 3) for s in SIDES}
+        self.noise = noise
+        self._rng = None if noise.is_ideal else np.random.default_rng(noise.seed)
+        self._mat = np.zeros(9)
+
+    def read(self, data: mujoco.MjData) -> SensorFrame:
+        """The sensor frame of the current ``data`` (after ``mj_step`` or ``mj_forward``)."""
+        s = data.sensordata
+        mujoco.mju_quat2Mat(self._mat, s[self._quat : self._quat + 4])
+        frame = SensorFrame(
+            t=float(data.time),
+            q=s[self._pos],
+            q_dot=s[self._vel],
+            imu_rotation=self._mat.reshape(3, 3).copy(),
+            imu_gyro=s[self._gyro : self._gyro + 3].copy(),
+            imu_accel=s[self._accel : self._accel + 3].copy(),
+            foot_force={side: -s[a : a + 3] for side, a in self._force.items()},
+            foot_torque={side: -s[a : a + 3] for side, a in self._torque.items()},
+        )
+        return frame if self._rng is None else self._noisy(frame)
+
+    def _noisy(self, f: SensorFrame) -> SensorFrame:
+        n, rng = self.noise, self._rng
+        tilt = rng.normal(0.0, n.tilt_std, 3) if n.tilt_std > 0.0 else np.zeros(3)
+        quat = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(quat, tilt / max(np.linalg.norm(tilt), 1e-12), np.linalg.norm(tilt))
+        dmat = np.zeros(9)
+        mujoco.mju_quat2Mat(dmat, quat)
+        return SensorFrame(
+            t=f.t,
+            q=f.q + rng.normal(0.0, n.encoder_std, f.q.shape),
+            q_dot=f.q_dot + rng.normal(0.0, n.encoder_velocity_std, f.q_dot.shape),
+            imu_rotation=f.imu_rotation @ dmat.reshape(3, 3),
+            imu_gyro=f.imu_gyro + np.asarray(n.gyro_bias) + rng.normal(0.0, n.gyro_std, 3),
+            imu_accel=f.imu_accel + rng.normal(0.0, n.accel_std, 3),
+            foot_force={k: v + rng.normal(0.0, n.force_std, 3) for k, v in f.foot_force.items()},
+            foot_torque={k: v + rng.normal(0.0, n.torque_std, 3) for k, v in f.foot_torque.items()},
+        )
