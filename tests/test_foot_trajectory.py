@@ -1,0 +1,249 @@
+"""Tests of the foot and toe trajectories (planners/foot_trajectory.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planners.errors import ConfigError, InfeasibleStep
+from planners.foot_trajectory import FootTrajectoryConfig, contact_soles, foot_trajectories
+from planners.frames import rot_y, rot_z
+from planners.pattern import FootPose, StepCommand
+from planners.robot import SIDES, describe_robot
+from planners.steps import plan_steps
+from planners.terrain import Terrain, TerrainBox
+
+WIDTH = 0.18
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return describe_robot()
+
+
+def _feet() -> dict[str, FootPose]:
+    return {
+        s: FootPose(np.array([0.0, sign * WIDTH / 2, 0.0]), 0.0) for s, sign in (("left", 1), ("right", -1))
+    }
+
+
+def _stairs(n: int = 3, x0: float = 0.3, tread: float = 0.35, rise: float = 0.1) -> Terrain:
+    """n stairs up, each box from its riser to a common far end (the highest box wins)."""
+    far_end = x0 + n * tread + 1.0
+    boxes = []
+    for i in range(n):
+        start = x0 + i * tread
+        boxes.append(
+            TerrainBox(f"stair{i}", ((start + far_end) / 2, 0.0), (far_end - start, 1.0), (i + 1) * rise)
+        )
+    return Terrain(tuple(boxes))
+
+
+SCENARIOS = {
+    "flat": (Terrain(), [StepCommand(0.4)] * 4 + [StepCommand(0.0)] * 2),
+    "platform": (
+        Terrain((TerrainBox("platform", (1.13, 0.0), (0.6, 1.0), 0.125),)),
+        [StepCommand(0.3)] * 4 + [StepCommand(0.0), StepCommand(0.4), StepCommand(0.0)],
+    ),
+    "stairs": (
+        _stairs(),
+        [StepCommand(0.405)] + [StepCommand(0.35)] * 2 + [StepCommand(0.35, clearance=0.05)],
+    ),
+    "turn": (Terrain(), [StepCommand(0.15, turn=0.3, duration=0.7)] * 4),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(SCENARIOS))
+def walk(request, robot):
+    terrain, commands = SCENARIOS[request.param]
+    steps = plan_steps(commands, terrain, robot, _feet(), "right", WIDTH)
+    return request.param, terrain, steps, foot_trajectories(steps, robot, terrain)
+
+
+def _piece_jumps(ppoly, nu: int) -> np.ndarray:
+    """|left piece at its end - right piece at its start| of the nu-th derivative at every inner knot."""
+    c, x = ppoly.c, ppoly.x
+    order = c.shape[0] - 1
+    h = np.diff(x)[:-1].reshape((-1,) + (1,) * (c.ndim - 2))
+    left = np.zeros_like(c[0, :-1])
+    for j in range(order + 1):
+        power = order - j
+        if power >= nu:
+            factor = np.prod(np.arange(power - nu + 1, power + 1))
+            left = left + c[j, :-1] * factor * h ** (power - nu)
+    right = c[order - nu, 1:] * np.prod(np.arange(1, nu + 1))
+    return np.abs(left - right)
+
+
+def test_all_foot_curves_are_c2_at_every_knot(walk):
+    _, _, _, feet = walk
+    checked = 0
+    for name in ("position", "yaw", "pitch", "toe_angle"):
+        for side in SIDES:
+            curve = getattr(feet, name)[side]
+            scale = 1.0 + np.abs(curve.c).max()
+            for nu in range(3):
+                jumps = _piece_jumps(curve, nu)
+                assert jumps.max() < 1e-9 * scale, (name, side, nu, jumps.max())
+                checked += jumps.size
+    assert checked > 100
+
+
+def test_feet_rest_at_liftoff_and_touchdown(walk):
+    _, _, _, feet = walk
+    for plan in feet.swings:
+        for t in (plan.t_liftoff, plan.t_touchdown):
+            for nu in (1, 2):
+                np.testing.assert_allclose(feet.position[plan.side](t, nu), 0.0, atol=1e-9)
+                np.testing.assert_allclose(feet.pitch[plan.side](t, nu), 0.0, atol=1e-9)
+    assert feet.swings
+
+
+def test_stance_feet_do_not_move(walk):
+    _, _, steps, feet = walk
+    for step in steps:
+        t = np.arange(step.t_start, step.t_end, DT)
+        side = step.stance_side
+        np.testing.assert_allclose(
+            feet.position[side](t), np.broadcast_to(step.start[side].position, (t.size, 3)), atol=1e-12
+        )
+        np.testing.assert_allclose(feet.pitch[side](t), 0.0, atol=1e-12)
+        assert np.all(feet.contact[side](t) == 1.0)
+
+
+def test_swing_foot_reaches_its_target_flat_at_step_end(walk):
+    _, _, steps, feet = walk
+    for step in steps:
+        side = step.swing_side
+        np.testing.assert_allclose(feet.position[side](step.t_end), step.target.position, atol=1e-12)
+        assert feet.yaw[side](step.t_end) == pytest.approx(step.target.yaw, abs=1e-12)
+        assert feet.pitch[side](step.t_end) == pytest.approx(0.0, abs=1e-12)
+        assert feet.toe_angle[side](step.t_end) == pytest.approx(0.0, abs=1e-12)
+        t = np.arange(step.t_liftoff + DT, step.t_touchdown - DT / 2, DT)
+        assert np.all(feet.contact[side](t) == 0.0)
+
+
+def _toe_axis_world(feet, side, t, robot):
+    pos, yaw, pitch = feet.position[side](t), feet.yaw[side](t), feet.pitch[side](t)
+    offset = np.array(
+        [rot_z(y) @ rot_y(p) @ [robot.toe_axis_x, 0.0, 0.0] for y, p in zip(yaw, pitch, strict=True)]
+    )
+    return pos + offset
+
+
+def test_toe_stays_flat_and_fixed_during_heel_off(walk, robot):
+    _, _, _, feet = walk
+    rolled = [p for p in feet.swings if p.heel_off_pitch > 0.0]
+    for plan in rolled:
+        t = np.arange(plan.t_heel_off, plan.t_liftoff + DT / 2, DT)
+        axis = _toe_axis_world(feet, plan.side, t, robot)
+        np.testing.assert_allclose(axis, np.broadcast_to(plan.toe_axis, axis.shape), atol=1e-8)
+        np.testing.assert_allclose(feet.toe_angle[plan.side](t), -feet.pitch[plan.side](t), atol=1e-12)
+        assert np.all(feet.contact[plan.side](t[:-1]) == 1.0)
+    assert rolled or walk[0] == "turn"
+
+
+def test_heel_edge_stays_fixed_during_the_roll(walk, robot):
+    _, _, _, feet = walk
+    rolled = [p for p in feet.swings if p.heel_strike_pitch > 0.0]
+    for plan in rolled:
+        t = np.arange(plan.t_touchdown, plan.t_flat + DT / 2, DT)
+        pos, yaw, pitch = (getattr(feet, n)[plan.side](t) for n in ("position", "yaw", "pitch"))
+        heel = pos + np.array(
+            [rot_z(y) @ rot_y(p) @ [-robot.heel_length, 0, 0] for y, p in zip(yaw, pitch, strict=True)]
+        )
+        np.testing.assert_allclose(heel, np.broadcast_to(plan.heel_edge, heel.shape), atol=1e-8)
+        assert pitch[0] == pytest.approx(-plan.heel_strike_pitch) and pitch[-1] == pytest.approx(
+            0.0, abs=1e-12
+        )
+    assert rolled
+
+
+def test_heel_off_scales_with_step_length(robot):
+    terrain = Terrain()
+    long = plan_steps([StepCommand(0.45)] * 3, terrain, robot, _feet(), "right", WIDTH)
+    swings = foot_trajectories(long, robot, terrain).swings
+    assert swings[0].heel_off_pitch == 0.0  # first step from standing: the swing foot does not trail
+    for plan in swings[1:]:
+        assert np.deg2rad(15.0) <= plan.heel_off_pitch <= np.deg2rad(25.0)
+    for plan in swings[:-1]:
+        assert np.deg2rad(5.0) <= plan.heel_strike_pitch <= np.deg2rad(10.0)
+    assert swings[-1].heel_strike_pitch == 0.0  # closing step: length 0
+    short = plan_steps([StepCommand(0.2)] * 3, terrain, robot, _feet(), "right", WIDTH)
+    assert 0.0 < foot_trajectories(short, robot, terrain).swings[2].heel_off_pitch < swings[2].heel_off_pitch
+    in_place = plan_steps([StepCommand(0.0)] * 3, terrain, robot, _feet(), "right", WIDTH)
+    assert all(
+        p.heel_off_pitch == 0.0 and p.heel_strike_pitch == 0.0
+        for p in foot_trajectories(in_place, robot, terrain).swings
+    )
+
+
+def _sole_rectangle_world(feet, side, t, robot, n_x=27, n_y=7):
+    """Dense grid (n, n_x * n_y, 3) over the real sole (foot and toe part) in world, via rotation matrices."""
+    x = np.linspace(-robot.heel_length, robot.toe_axis_x + robot.toe_length, n_x)
+    y = np.linspace(-robot.foot_width / 2, robot.foot_width / 2, n_y)
+    gx, gy = (g.ravel() for g in np.meshgrid(x, y, indexing="ij"))
+    pos, yaw, pitch, toe = (getattr(feet, n)[side](t) for n in ("position", "yaw", "pitch", "toe_angle"))
+    rot = np.array([rot_z(ya) @ rot_y(ph) for ya, ph in zip(yaw, pitch, strict=True)])
+    rot_toe = rot @ np.array([rot_y(th) for th in toe])
+    foot_local = np.stack([gx, gy, 0 * gx], axis=-1)
+    toe_local = np.stack([gx - robot.toe_axis_x, gy, 0 * gx], axis=-1)
+    axis = pos + rot[:, :, 0] * robot.toe_axis_x
+    on_foot = pos[:, None] + np.einsum("nij,kj->nki", rot, foot_local)
+    on_toe = axis[:, None] + np.einsum("nij,kj->nki", rot_toe, toe_local)
+    return np.where((gx <= robot.toe_axis_x)[None, :, None], on_foot, on_toe)
+
+
+def test_whole_sole_clears_the_terrain_during_every_swing(walk, robot):
+    _, terrain, steps, feet = walk
+    for step, plan in zip(steps, feet.swings, strict=True):
+        t = np.arange(plan.t_heel_off, plan.t_flat, DT)
+        pts = _sole_rectangle_world(feet, plan.side, t, robot)
+        gap = pts[..., 2] - terrain.height_at(pts[..., 0], pts[..., 1])
+        assert gap.min() >= -1e-6, (step.index, t[np.argmin(gap.min(axis=1))], gap.min())
+        highest = max(step.start[plan.side].position[2], step.target.position[2])
+        apex = feet.position[plan.side](np.arange(plan.t_liftoff, plan.t_touchdown, DT))[:, 2].max()
+        assert apex >= highest + step.clearance - 1e-9
+    assert len(feet.swings) == len(steps)
+
+
+def test_stepping_up_lifts_before_moving_and_down_moves_before_lowering(robot):
+    terrain, commands = SCENARIOS["platform"]
+    steps = plan_steps(commands, terrain, robot, _feet(), "right", WIDTH)
+    feet = foot_trajectories(steps, robot, terrain)
+    up = next(p for s, p in zip(steps, feet.swings, strict=True) if s.height_change > 0)
+    down = next(p for s, p in zip(steps, feet.swings, strict=True) if s.height_change < 0)
+    assert up.t_apex - up.t_liftoff < up.t_touchdown - up.t_apex
+    assert down.t_apex - down.t_liftoff > down.t_touchdown - down.t_apex
+    assert down.t_touchdown - down.t_arrive > 0.0 and up.t_move > up.t_liftoff
+
+
+def test_contact_soles_shrink_to_toe_and_heel(robot):
+    terrain, commands = SCENARIOS["flat"]
+    steps = plan_steps(commands, terrain, robot, _feet(), "right", WIDTH)
+    feet = foot_trajectories(steps, robot, terrain)
+    plan = feet.swings[2]
+    heel_off = contact_soles(feet, robot, 0.5 * (plan.t_heel_off + plan.t_liftoff))[plan.side]
+    np.testing.assert_allclose(np.ptp(heel_off[:, 0]), robot.toe_length, atol=1e-12)
+    assert plan.side not in contact_soles(feet, robot, 0.5 * (plan.t_liftoff + plan.t_touchdown))
+    strike = contact_soles(feet, robot, 0.5 * (plan.t_touchdown + plan.t_flat))[plan.side]
+    np.testing.assert_allclose(strike[:, :2].mean(axis=0), plan.heel_edge[:2], atol=1e-12)
+    flat = contact_soles(feet, robot, steps[0].t_start)
+    assert set(flat) == set(SIDES) and all(len(v) == 4 for v in flat.values())
+
+
+def test_obstacle_right_before_the_toe_is_infeasible(robot):
+    # A tall post 3 mm before the target's toe tip: no time to get over it and down beside it.
+    post = TerrainBox("post", (0.3 + 0.2 + 0.003 + 0.025, -0.09), (0.05, 0.05), 0.5)
+    terrain = Terrain((post,))
+    steps = plan_steps([StepCommand(0.3)], terrain, robot, _feet(), "right", WIDTH)
+    with pytest.raises(InfeasibleStep, match="clear the terrain") as info:
+        foot_trajectories(steps, robot, terrain)
+    assert info.value.step == 0 and steps[0].t_liftoff <= info.value.t <= steps[0].t_touchdown
+
+
+@pytest.mark.parametrize("field", ["heel_off_duration", "roll_duration", "lift_share", "heel_off_pitch"])
+def test_bad_config_raises_config_error(field):
+    with pytest.raises(ConfigError, match=field):
+        FootTrajectoryConfig(**{field: -0.1})
