@@ -13,6 +13,19 @@ from .errors import (
     UnknownMethod as UnknownMethod,
     UnknownScenario as UnknownScenario,
 )
+from .evaluation import (
+    PatternEvaluation as PatternEvaluation,
+    evaluate_pattern as evaluate_pattern,
+    multibody_zmp as multibody_zmp,
+)
+from .ik import (
+    IKConfig as IKConfig,
+    IKResult as IKResult,
+    IKTargets as IKTargets,
+    WholeBodyIK as WholeBodyIK,
+    targets_from_pattern as targets_from_pattern,
+)
+from .kinematics import RobotKinematics as RobotKinematics
 from .pattern import Pattern as Pattern, Step as Step, StepCommand as StepCommand
 from .robot import RobotDescription as RobotDescription, describe_robot as describe_robot
 from .terrain import Terrain as Terrain, TerrainBox as TerrainBox

@@ -1,0 +1,419 @@
+"""Whole-body inverse kinematics (CoM, upper-body orientation, sole poses, toes, posture) by weighted DLS."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dposv
+
+from .errors import IKNotConverged
+from .frames import rot_y, rot_z
+from .kinematics import LWA, RobotKinematics
+from .pattern import Pattern
+from .robot import SIDES, RobotDescription
+
+
+@dataclass(frozen=True)
+class IKConfig:
+    """Weights and numerics of :class:`WholeBodyIK`.
+
+    Every weight multiplies the squared task error in the least-squares cost. The tasks (CoM 3, upper-body
+    orientation 3, two soles 6 each, two toes, the 10 posture joints) make a square 30 x 30 system, so at a
+    reachable target every weight only shapes the path, not the solution; near singular or unreachable
+    targets (stretched knees) the weights choose what gives way first: the posture, then CoM and upper-body
+    orientation, last the feet.
+    """
+
+    com_weight: float = 1.0
+    """Whole-body CoM task [1/m^2]."""
+    torso_weight: float = 1.0
+    """Upper-body orientation task [1/rad^2]."""
+    foot_position_weight: float = 10.0
+    """Sole-site position tasks [1/m^2]."""
+    foot_rotation_weight: float = 10.0
+    """Sole-frame orientation tasks [1/rad^2]."""
+    toe_weight: float = 1.0
+    """Toe joint-angle tasks [1/rad^2]."""
+    posture_weight: float = 1e-2
+    """Posture task on pelvis, arms and head [1/rad^2] (weak)."""
+    damping: float = 1e-10
+    """Constant regularization of the step, added to the normal equations' diagonal [-]."""
+    error_damping: float = 1e-3
+    """Levenberg-Marquardt term: the diagonal also gets this times the weighted squared error [-]."""
+    max_step: float = 0.3
+    """Largest change of one coordinate per iteration [rad or m]; longer steps are scaled down."""
+
+    def __post_init__(self) -> None:
+        for name in (
+            "com_weight",
+            "torso_weight",
+            "foot_position_weight",
+            "foot_rotation_weight",
+            "toe_weight",
+            "posture_weight",
+            "max_step",
+        ):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"IKConfig.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("damping", "error_damping"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"IKConfig.{name} must be >= 0, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class IKTargets:
+    """Task targets of one instant, all in world coordinates."""
+
+    com: np.ndarray
+    """Whole-body CoM [m], (3,)."""
+    torso_rotation: np.ndarray
+    """Upper-body (floating base) orientation, (3, 3)."""
+    foot_position: Mapping[str, np.ndarray]
+    """Sole site [m], (3,) per side."""
+    foot_rotation: Mapping[str, np.ndarray]
+    """Sole frame orientation, (3, 3) per side."""
+    toe_angle: Mapping[str, float]
+    """Toe joint angle [rad] per side."""
+    posture: np.ndarray | None = None
+    """(24,) reference joint angles [rad] (``robot.joint_names`` order) for pelvis, arms and head; entries
+    of leg joints are ignored. ``None``: the ``stand`` keyframe (pelvis yaw and roll 0)."""
+
+    def __post_init__(self) -> None:
+        if np.shape(self.com) != (3,) or np.shape(self.torso_rotation) != (3, 3):
+            raise ValueError("IKTargets: com must have shape (3,) and torso_rotation (3, 3)")
+        for side in SIDES:
+            if side not in self.foot_position or side not in self.foot_rotation or side not in self.toe_angle:
+                raise ValueError(
+                    f"IKTargets: foot_position, foot_rotation and toe_angle need both sides {SIDES}"
+                )
+            if np.shape(self.foot_position[side]) != (3,) or np.shape(self.foot_rotation[side]) != (3, 3):
+                raise ValueError(f"IKTargets: {side} foot position must be (3,) and rotation (3, 3)")
+        if self.posture is not None and np.ndim(self.posture) != 1:
+            raise ValueError("IKTargets: posture must be a (24,) vector or None")
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of :meth:`WholeBodyIK.solve`."""
+
+    q: np.ndarray
+    """Pinocchio configuration (quaternion x, y, z, w); after any step, joints within the hardware limits."""
+    residual: float
+    """Largest task error at ``q`` [m or rad] (max norm over all task components, posture included)."""
+    iterations: int
+    """Gauss-Newton steps taken."""
+    converged: bool
+    """``residual <= tolerance``."""
+    worst_task: str = ""
+    """When not converged: the task holding the largest error component (``com``, ``torso``,
+    ``left_foot``, ``right_foot``, ``toe``, ``posture:<joint>``); empty when converged."""
+
+
+#: Rows of the stacked task vector: (name, start, stop). The sole tasks are 6-D (position, then rotation).
+_TASK_ROWS = (
+    ("com", 0, 3),
+    ("torso", 3, 6),
+    (f"{SIDES[0]}_foot", 6, 12),
+    (f"{SIDES[1]}_foot", 12, 18),
+    ("toe", 18, 20),
+)
+_POSTURE_START = 20
+
+
+class WholeBodyIK:
+    """Weighted damped least squares over all velocity DoF (base and joints), on the configuration manifold.
+
+    One iteration: ``computeJointJacobians`` (forward kinematics and joint Jacobians in one pass), the CoM
+    Jacobian, two sole and one upper-body frame Jacobian (LOCAL_WORLD_ALIGNED), the stacked errors
+    ``e`` (positions as differences, rotations as ``log3(R_target R^T)`` in world), then
+    ``dv = (J^T W J + lambda I)^-1 J^T W e`` by one Cholesky solve and ``q <- integrate(q, dv)``.
+    ``lambda = damping + error_damping * e^T W e`` (Levenberg-Marquardt), so the step is plain Gauss-Newton
+    at convergence and damped far from it or near the stretched-knee singularity.
+
+    Joint limits: after every step the 24 joint angles are **clamped** to the hardware limits. A target that
+    needs a joint past its limit therefore leaves a residual and ``converged = False`` instead of an
+    illegal configuration. The base coordinates are never clamped.
+    """
+
+    def __init__(self, robot: RobotDescription, config: IKConfig | None = None):
+        """Build the solver and its work arrays.
+
+        Raises:
+            ModelError: the MJCF lacks a frame or joint the tasks use.
+        """
+        self.robot = robot
+        self.config = config if config is not None else IKConfig()
+        self.kinematics = kin = RobotKinematics(robot)
+        self._model, self._data = kin.model, kin.data
+        nv = kin.nv
+        leg = {i for s in SIDES for i in robot.leg_joint_indices(s)}
+        self._posture_joints = np.array([i for i in range(len(robot.joint_names)) if i not in leg], dtype=int)
+        self._posture_q = kin.joint_q_index[self._posture_joints]
+        self._toe_joints = np.array([robot.joint_index(f"{s}_toe") for s in SIDES], dtype=int)
+        self._toe_q = kin.joint_q_index[self._toe_joints]
+        self._stand_posture = kin.joint_angles(robot.stand_configuration)[self._posture_joints].copy()
+        # Hardware limits in the order of the joint coordinates in q (a contiguous block, clamped as a view).
+        self._joint_slice = _contiguous_slice(kin.joint_q_index)
+        order = np.argsort(kin.joint_q_index)
+        self._lower = robot.hardware_limits.lower[order].copy()
+        self._upper = robot.hardware_limits.upper[order].copy()
+        self._max_step = self.config.max_step
+        n_rows = _POSTURE_START + len(self._posture_joints)
+        self._J = np.zeros((n_rows, nv))
+        self._e = np.zeros(n_rows)
+        for k, vi in enumerate(kin.joint_v_index[self._toe_joints]):
+            self._J[_TASK_ROWS[-1][1] + k, vi] = 1.0
+        for k, vi in enumerate(kin.joint_v_index[self._posture_joints]):
+            self._J[_POSTURE_START + k, vi] = 1.0
+        c = self.config
+        w = np.empty(n_rows)
+        w[0:3], w[3:6] = c.com_weight, c.torso_weight
+        for start in (6, 12):
+            w[start : start + 3], w[start + 3 : start + 6] = c.foot_position_weight, c.foot_rotation_weight
+        w[18:20], w[_POSTURE_START:] = c.toe_weight, c.posture_weight
+        self._sqrt_w = np.sqrt(w)[:, None]
+        self._Jw = np.empty_like(self._J)
+        self._ew = np.empty(n_rows)
+        self._abs_e = np.empty(n_rows)
+        self._A = np.empty((nv, nv))
+        self._b = np.empty(nv)
+        self._A_diagonal = self._A.reshape(-1)[:: nv + 1]  # a view of A's diagonal
+        self._frames = (kin.upper_body_frame, kin.sole_frame[SIDES[0]], kin.sole_frame[SIDES[1]])
+
+    # ------------------------------------------------------------------ public API
+    def solve(
+        self, targets: IKTargets, q_init: np.ndarray, *, max_iterations: int, tolerance: float, t: float = 0.0
+    ) -> IKResult:
+        """Iterate from ``q_init`` until every task error is within ``tolerance`` or the budget is spent.
+
+        Args:
+            targets: the task targets (world).
+            q_init: warm start, a Pinocchio configuration (nq,); not modified.
+            max_iterations: most Gauss-Newton steps (1-2 for the 1 kHz controller, ~50 for pattern IK).
+            tolerance: convergence bound on the max-norm task error [m or rad].
+            t: time [s] of the sample, only for messages.
+
+        Returns:
+            The configuration after the last step and its residual (the error is re-evaluated at the
+            returned ``q``; the controller's 1-iteration tick costs one linearization more than one step).
+
+        Raises:
+            ValueError: ``q_init`` or ``targets.posture`` has the wrong shape, ``max_iterations < 0``, or the
+                task error is not finite (a NaN in ``q_init`` or in the targets).
+        """
+        q = np.asarray(q_init, dtype=float)  # never written: every step makes a new array
+        if q.shape != (self._model.nq,):
+            raise ValueError(
+                f"q_init must be a Pinocchio configuration of shape ({self._model.nq},), got {q.shape}"
+            )
+        if max_iterations < 0:
+            raise ValueError(f"max_iterations must be >= 0, got {max_iterations}")
+        if targets.posture is None:
+            posture = self._stand_posture
+        elif len(targets.posture) == len(self.robot.joint_names):
+            posture = np.asarray(targets.posture, dtype=float)[self._posture_joints]
+        else:
+            raise ValueError(f"targets.posture must have {len(self.robot.joint_names)} joint angles")
+        it = 0
+        while True:
+            residual = self._errors(q, targets, posture, jacobians=it < max_iterations)
+            if not math.isfinite(residual):
+                raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
+            if residual <= tolerance or it >= max_iterations:
+                break
+            q = self._step(q)
+            it += 1
+        if it == 0:
+            q = q.copy()  # the result never aliases the caller's array
+        converged = residual <= tolerance
+        worst = "" if converged else self._worst_task()
+        return IKResult(q=q, residual=residual, iterations=it, converged=converged, worst_task=worst)
+
+    def solve_or_raise(
+        self, targets: IKTargets, q_init: np.ndarray, *, max_iterations: int, tolerance: float, t: float = 0.0
+    ) -> IKResult:
+        """:meth:`solve`, raising when the tolerance is not reached.
+
+        Raises:
+            IKNotConverged: with ``t``, the residual, the iterations and the worst task.
+            ValueError: as :meth:`solve`.
+        """
+        result = self.solve(targets, q_init, max_iterations=max_iterations, tolerance=tolerance, t=t)
+        if not result.converged:
+            raise IKNotConverged(t, result.residual, result.iterations, task=result.worst_task)
+        return result
+
+    def solve_sequence(
+        self,
+        targets_seq: Sequence[IKTargets],
+        q_init: np.ndarray,
+        *,
+        max_iterations: int = 50,
+        tolerance: float = 1e-6,
+    ) -> list[IKResult]:
+        """Solve each sample warm-started from the previous one's solution (pattern IK); never raises on
+        non-convergence: each :class:`IKResult` says whether it converged.
+
+        Raises:
+            ValueError: as :meth:`solve`.
+        """
+        results, q = [], q_init
+        for targets in targets_seq:
+            res = self.solve(targets, q, max_iterations=max_iterations, tolerance=tolerance)
+            results.append(res)
+            q = res.q
+        return results
+
+    def solve_trajectory(
+        self,
+        targets_seq: Sequence[IKTargets],
+        q_init: np.ndarray,
+        *,
+        max_iterations: int = 50,
+        tolerance: float = 1e-6,
+        times: Sequence[float] | None = None,
+    ) -> np.ndarray:
+        """Pattern IK to convergence, warm-started sample to sample: configurations (n, nq).
+
+        Raises:
+            IKNotConverged: at the first sample that misses ``tolerance`` (``t`` from ``times`` if given,
+                else the sample index).
+            ValueError: as :meth:`solve`, or ``times`` has another length than ``targets_seq``.
+        """
+        if times is not None and len(times) != len(targets_seq):
+            raise ValueError(f"times has {len(times)} entries, targets_seq {len(targets_seq)}")
+        out = np.empty((len(targets_seq), self._model.nq))
+        q = q_init
+        for k, targets in enumerate(targets_seq):
+            t = float(times[k]) if times is not None else float(k)
+            q = self.solve_or_raise(targets, q, max_iterations=max_iterations, tolerance=tolerance, t=t).q
+            out[k] = q
+        return out
+
+    def initial_guess(self, targets: IKTargets) -> np.ndarray:
+        """A cold start: the ``stand`` configuration turned to the torso target and moved so that its CoM
+        lies on the CoM target."""
+        kin = self.kinematics
+        stand = self.robot.stand_configuration
+        position, rotation = kin.base_pose(stand)
+        com = kin.com(stand)
+        new_rotation = np.asarray(targets.torso_rotation) @ rotation.T
+        lever = com - position
+        new_position = np.asarray(targets.com) - new_rotation @ lever
+        return kin.configuration(new_position, new_rotation @ rotation, kin.joint_angles(stand))
+
+    # ------------------------------------------------------------------ internals
+    def _errors(self, q: np.ndarray, targets: IKTargets, posture: np.ndarray, jacobians: bool) -> float:
+        """Forward kinematics and the stacked task error at ``q``; return its max norm.
+
+        With ``jacobians``, the same kinematics pass also computes the joint Jacobians and the CoM Jacobian
+        for a following :meth:`_step`.
+        """
+        model, data, e = self._model, self._data, self._e
+        torso_frame, first_frame, second_frame = self._frames
+        first, second = SIDES
+        if jacobians:
+            pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians in one pass
+            self._J[0:3] = pin.jacobianCenterOfMass(model, data, False)  # also sets data.com[0]
+            e[0:3] = targets.com - data.com[0]
+        else:
+            e[0:3] = targets.com - pin.centerOfMass(model, data, q, False)  # runs forward kinematics too
+        oMt = pin.updateFramePlacement(model, data, torso_frame)
+        e[3:6] = pin.log3(targets.torso_rotation @ oMt.rotation.T)
+        oMf = pin.updateFramePlacement(model, data, first_frame)
+        e[6:9] = targets.foot_position[first] - oMf.translation
+        e[9:12] = pin.log3(targets.foot_rotation[first] @ oMf.rotation.T)
+        oMf = pin.updateFramePlacement(model, data, second_frame)
+        e[12:15] = targets.foot_position[second] - oMf.translation
+        e[15:18] = pin.log3(targets.foot_rotation[second] @ oMf.rotation.T)
+        e[18] = targets.toe_angle[first] - q[self._toe_q[0]]
+        e[19] = targets.toe_angle[second] - q[self._toe_q[1]]
+        e[_POSTURE_START:] = posture - q[self._posture_q]
+        return float(np.abs(e, out=self._abs_e).max())
+
+    def _step(self, q: np.ndarray) -> np.ndarray:
+        """One damped Gauss-Newton step after ``_errors(q, ..., jacobians=True)`` at the same ``q``.
+
+        The Jacobian rows of the toe and posture tasks are constant unit rows set once in ``__init__``.
+        """
+        model, data, J = self._model, self._data, self._J
+        torso_frame, first_frame, second_frame = self._frames
+        J[3:6] = pin.getFrameJacobian(model, data, torso_frame, LWA)[3:6]
+        J[6:12] = pin.getFrameJacobian(model, data, first_frame, LWA)
+        J[12:18] = pin.getFrameJacobian(model, data, second_frame, LWA)
+        Jw, ew, A, b = self._Jw, self._ew, self._A, self._b
+        np.multiply(J, self._sqrt_w, out=Jw)
+        np.multiply(self._e, self._sqrt_w[:, 0], out=ew)
+        np.dot(Jw.T, Jw, out=A)
+        np.dot(Jw.T, ew, out=b)
+        self._A_diagonal += self.config.damping + self.config.error_damping * float(ew @ ew)
+        _, dv, info = dposv(A, b, lower=0, overwrite_a=1, overwrite_b=0)
+        if info != 0:  # cannot happen with damping > 0; without it, a singular system: minimum-norm step
+            dv = np.linalg.lstsq(Jw, ew, rcond=None)[0]
+        peak = float(np.abs(dv).max())
+        if peak > self._max_step:
+            dv *= self._max_step / peak
+        q = pin.integrate(model, q, dv)
+        joints = q[self._joint_slice]  # a view: the 24 joint coordinates, contiguous in q
+        np.minimum(joints, self._upper, out=joints)
+        np.maximum(joints, self._lower, out=joints)
+        return q
+
+    def _worst_task(self) -> str:
+        k = int(np.argmax(np.abs(self._e)))
+        if k >= _POSTURE_START:
+            return f"posture:{self.robot.joint_names[self._posture_joints[k - _POSTURE_START]]}"
+        return next(name for name, start, stop in _TASK_ROWS if start <= k < stop)
+
+
+def _contiguous_slice(indices: np.ndarray) -> slice:
+    """The slice covering ``indices`` when they are a permutation of a contiguous range.
+
+    Raises:
+        ValueError: they are not (the joint coordinates must then be gathered one by one).
+    """
+    lo, hi = int(indices.min()), int(indices.max()) + 1
+    if hi - lo != len(indices) or len(set(indices.tolist())) != len(indices):
+        raise ValueError(f"joint coordinates {indices.tolist()} are not one contiguous block of q")
+    return slice(lo, hi)
+
+
+def _foot_rotation(yaw: float, pitch: float) -> np.ndarray:
+    """The pattern's foot frame R = Rz(yaw) Ry(pitch) (planners/pattern.py conventions)."""
+    return rot_z(yaw) @ rot_y(pitch)
+
+
+def targets_from_pattern(pattern: Pattern, t: float, robot: RobotDescription) -> IKTargets:
+    """IK targets of a pattern sample: sole poses, toe angles, CoM and torso heading at ``t`` [s].
+
+    ``robot`` is the description the pattern was planned for; the posture task keeps its ``stand`` posture.
+    """
+    return targets_from_pattern_samples(pattern, np.array([t], dtype=float), robot)[0]
+
+
+def targets_from_pattern_samples(
+    pattern: Pattern, times: np.ndarray, robot: RobotDescription
+) -> list[IKTargets]:
+    """:func:`targets_from_pattern` at many times [s], evaluating each trajectory once (vectorized)."""
+    del robot  # part of the agreed signature; posture None already means this robot's stand posture
+    times = np.asarray(times, dtype=float)
+    com = np.asarray(pattern.com(times))
+    torso_yaw = np.asarray(pattern.torso_yaw(times)).reshape(len(times))
+    feet = {s: np.asarray(pattern.foot_position[s](times)).reshape(len(times), 3) for s in SIDES}
+    yaw = {s: np.asarray(pattern.foot_yaw[s](times)).reshape(len(times)) for s in SIDES}
+    pitch = {s: np.asarray(pattern.foot_pitch[s](times)).reshape(len(times)) for s in SIDES}
+    toe = {s: np.asarray(pattern.toe_angle[s](times)).reshape(len(times)) for s in SIDES}
+    return [
+        IKTargets(
+            com=com[k].copy(),
+            torso_rotation=rot_z(torso_yaw[k]),
+            foot_position={s: feet[s][k].copy() for s in SIDES},
+            foot_rotation={s: _foot_rotation(yaw[s][k], pitch[s][k]) for s in SIDES},
+            toe_angle={s: float(toe[s][k]) for s in SIDES},
+        )
+        for k in range(len(times))
+    ]

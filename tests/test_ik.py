@@ -1,0 +1,202 @@
+"""WholeBodyIK: reaching reachable targets, warm-started 1 kHz tracking, joint limits, pattern targets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.interpolate import PPoly
+
+from planners.errors import IKNotConverged
+from planners.frames import rot_y, rot_z
+from planners.ik import IKConfig, IKTargets, WholeBodyIK, targets_from_pattern
+from planners.pattern import Pattern, TorsoHeightPlan
+from planners.robot import SIDES
+
+
+@pytest.fixture(scope="module")
+def ik(robot) -> WholeBodyIK:
+    return WholeBodyIK(robot)
+
+
+def _targets_of(ik: WholeBodyIK, q: np.ndarray, with_posture: bool = True) -> IKTargets:
+    """The targets that configuration ``q`` reaches exactly (forward kinematics)."""
+    kin, robot = ik.kinematics, ik.robot
+    soles = {s: kin.sole_pose(q, s) for s in SIDES}
+    angles = kin.joint_angles(q)
+    return IKTargets(
+        com=kin.com(q),
+        torso_rotation=kin.upper_body_rotation(q),
+        foot_position={s: soles[s].translation.copy() for s in SIDES},
+        foot_rotation={s: soles[s].rotation.copy() for s in SIDES},
+        toe_angle={s: float(angles[robot.joint_index(f"{s}_toe")]) for s in SIDES},
+        posture=angles if with_posture else None,
+    )
+
+
+def _near_stand(ik: WholeBodyIK, rng: np.random.Generator, scale: float) -> np.ndarray:
+    kin = ik.kinematics
+    q = pin.integrate(kin.model, ik.robot.stand_configuration, rng.normal(size=kin.nv) * scale)
+    lim = ik.robot.hardware_limits
+    return kin.with_joint_angles(q, np.clip(kin.joint_angles(q), lim.lower + 0.05, lim.upper - 0.05))
+
+
+def test_reaches_random_reachable_targets_within_20_iterations(ik):
+    rng = np.random.default_rng(0)
+    iterations = []
+    for _ in range(30):
+        target_q = _near_stand(ik, rng, scale=0.15)
+        result = ik.solve(
+            _targets_of(ik, target_q), ik.robot.stand_configuration, max_iterations=20, tolerance=1e-6
+        )
+        assert result.converged and result.residual < 1e-6
+        assert result.worst_task == ""
+        iterations.append(result.iterations)
+    assert len(iterations) == 30 and max(iterations) < 20
+
+
+def test_solution_reproduces_the_generating_configuration(ik):
+    rng = np.random.default_rng(1)
+    target_q = _near_stand(ik, rng, scale=0.1)
+    result = ik.solve(
+        _targets_of(ik, target_q), ik.robot.stand_configuration, max_iterations=20, tolerance=1e-10
+    )
+    # 20 tasks + 10 posture joints determine all 30 DoF: the solution is the generating configuration.
+    np.testing.assert_allclose(pin.difference(ik.kinematics.model, target_q, result.q), 0.0, atol=1e-8)
+
+
+def test_without_posture_the_pelvis_stays_at_zero_yaw_and_roll(ik, robot):
+    rng = np.random.default_rng(2)
+    targets = _targets_of(ik, _near_stand(ik, rng, scale=0.05), with_posture=False)
+    result = ik.solve(targets, robot.stand_configuration, max_iterations=20, tolerance=1e-9)
+    angles = ik.kinematics.joint_angles(result.q)
+    assert result.converged
+    for name in ("pelvis_yaw", "pelvis_roll"):
+        assert abs(angles[robot.joint_index(name)]) < 1e-9
+
+
+def test_warm_started_one_iteration_per_tick_tracks_a_smooth_trajectory(ik, robot):
+    # A reachable target path: forward kinematics of a smooth joint and base motion (about 1 rad/s).
+    kin = ik.kinematics
+    rng = np.random.default_rng(3)
+    direction = rng.normal(size=kin.nv)
+    direction *= 0.15 / np.abs(direction).max()
+    q_path = [
+        pin.integrate(kin.model, robot.stand_configuration, np.sin(2.0 * np.pi * t) * direction)
+        for t in np.arange(0.0, 0.5, 1e-3)
+    ]
+    q = q_path[0]
+    errors = []
+    for q_target in q_path[1:]:
+        result = ik.solve(_targets_of(ik, q_target), q, max_iterations=1, tolerance=0.0)
+        errors.append(result.residual)
+        q = result.q
+    assert len(errors) == 499
+    assert max(errors) < 1e-4
+
+
+def test_result_stays_within_hardware_limits_and_reports_non_convergence(ik, robot):
+    # The left foot turned 1 rad inward: more than hip yaw and pelvis yaw can give together.
+    kin = ik.kinematics
+    lim = robot.hardware_limits
+    targets = _targets_of(ik, robot.stand_configuration)
+    turned = IKTargets(**{**targets.__dict__, "foot_rotation": {**targets.foot_rotation, "left": rot_z(1.0)}})
+    result = ik.solve(turned, robot.stand_configuration, max_iterations=30, tolerance=1e-6)
+    angles = kin.joint_angles(result.q)
+    assert np.all(angles >= lim.lower) and np.all(angles <= lim.upper)
+    hip_yaw = robot.joint_index("left_hip_yaw")
+    assert angles[hip_yaw] == pytest.approx(lim.upper[hip_yaw], abs=1e-12)
+    assert not result.converged and result.residual > 1e-2
+    assert result.worst_task == "left_foot"
+
+
+def test_solve_or_raise_raises_ik_not_converged_with_time_and_residual(ik, robot):
+    far = IKTargets(
+        com=np.array([0.0, 0.0, 2.0]),  # 1 m above the stand CoM: legs cannot reach
+        torso_rotation=np.eye(3),
+        foot_position={s: ik.kinematics.sole_pose(robot.stand_configuration, s).translation for s in SIDES},
+        foot_rotation={s: np.eye(3) for s in SIDES},
+        toe_angle={s: 0.0 for s in SIDES},
+    )
+    with pytest.raises(IKNotConverged) as info:
+        ik.solve_or_raise(far, robot.stand_configuration, max_iterations=10, tolerance=1e-6, t=1.25)
+    assert info.value.t == 1.25 and info.value.iterations == 10 and info.value.residual > 0.1
+
+
+def test_solve_trajectory_returns_configurations_and_raises_at_the_failing_sample(ik, robot):
+    rng = np.random.default_rng(4)
+    qs = [_near_stand(ik, rng, scale=0.02) for _ in range(3)]
+    seq = [_targets_of(ik, q) for q in qs]
+    out = ik.solve_trajectory(seq, robot.stand_configuration)
+    assert out.shape == (3, ik.kinematics.nq)
+    for q_solved, q_true in zip(out, qs, strict=True):
+        np.testing.assert_allclose(pin.difference(ik.kinematics.model, q_true, q_solved), 0.0, atol=1e-5)
+    bad = IKTargets(**{**seq[1].__dict__, "com": seq[1].com + np.array([0.0, 0.0, 1.0])})
+    with pytest.raises(IKNotConverged) as info:
+        ik.solve_trajectory([seq[0], bad, seq[2]], robot.stand_configuration, times=[0.5, 0.6, 0.7])
+    assert info.value.t == pytest.approx(0.6)
+
+
+def test_initial_guess_puts_the_com_on_target(ik, robot):
+    targets = _targets_of(ik, robot.stand_configuration, with_posture=False)
+    moved = IKTargets(
+        **{**targets.__dict__, "com": targets.com + np.array([3.0, -1.0, 0.0]), "torso_rotation": rot_z(1.0)}
+    )
+    q0 = ik.initial_guess(moved)
+    np.testing.assert_allclose(ik.kinematics.com(q0), moved.com, atol=1e-12)
+    np.testing.assert_allclose(ik.kinematics.upper_body_rotation(q0), rot_z(1.0), atol=1e-12)
+
+
+def test_non_finite_target_and_bad_shapes_raise_value_error(ik, robot):
+    targets = _targets_of(ik, robot.stand_configuration)
+    nan = IKTargets(**{**targets.__dict__, "com": np.array([np.nan, 0.0, 1.0])})
+    with pytest.raises(ValueError, match="non-finite"):
+        ik.solve(nan, robot.stand_configuration, max_iterations=3, tolerance=1e-6)
+    with pytest.raises(ValueError, match="shape"):
+        ik.solve(targets, robot.stand_configuration[:-1], max_iterations=3, tolerance=1e-6)
+    with pytest.raises(ValueError, match="com"):
+        IKTargets(**{**targets.__dict__, "com": np.zeros(2)})
+    with pytest.raises(ValueError, match="posture_weight"):
+        IKConfig(posture_weight=0.0)
+
+
+def _const(value, t0: float, t1: float) -> PPoly:
+    v = np.asarray(value, dtype=float)
+    return PPoly(v.reshape(1, 1, *v.shape), [t0, t1])
+
+
+def _line(start, end, t0: float, t1: float) -> PPoly:
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    return PPoly(np.stack([(end - start) / (t1 - t0), start])[:, None, ...], [t0, t1])
+
+
+def test_targets_from_pattern_samples_feet_toes_com_and_torso_heading(robot):
+    t0, t1 = 0.0, 1.0
+    pattern = Pattern(
+        steps=(),
+        t_start=t0,
+        t_end=t1,
+        t_replan=t1,
+        foot_position={
+            "left": _line([0, 0.09, 0], [0.4, 0.09, 0.1], t0, t1),
+            "right": _const([0, -0.09, 0], t0, t1),
+        },
+        foot_yaw={"left": _line(0.0, 0.4, t0, t1), "right": _const(-0.1, t0, t1)},
+        foot_pitch={"left": _line(0.0, 0.3, t0, t1), "right": _const(0.0, t0, t1)},
+        toe_angle={"left": _line(0.0, -0.3, t0, t1), "right": _const(0.0, t0, t1)},
+        torso_point=_const([0, 0, 1.0], t0, t1),
+        com=_line([0, 0, 0.95], [0.2, 0.0, 0.95], t0, t1),
+        torso_yaw=_line(0.0, 0.2, t0, t1),
+        zmp=_const([0, 0], t0, t1),
+        contact_moments=_const([0, 0], t0, t1),
+        torso_height=TorsoHeightPlan("constant", _const(1.0, t0, t1)),
+        contact={s: _const(1.0, t0, t1) for s in SIDES},
+    )
+    targets = targets_from_pattern(pattern, 0.5, robot)
+    np.testing.assert_allclose(targets.foot_position["left"], [0.2, 0.09, 0.05])
+    np.testing.assert_allclose(targets.foot_rotation["left"], rot_z(0.2) @ rot_y(0.15), atol=1e-15)
+    np.testing.assert_allclose(targets.foot_rotation["right"], rot_z(-0.1), atol=1e-15)
+    assert targets.toe_angle["left"] == pytest.approx(-0.15)
+    np.testing.assert_allclose(targets.com, [0.1, 0.0, 0.95])
+    np.testing.assert_allclose(targets.torso_rotation, rot_z(0.1), atol=1e-15)
+    assert targets.posture is None
