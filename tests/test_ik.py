@@ -95,17 +95,21 @@ def test_warm_started_one_iteration_per_tick_tracks_a_smooth_trajectory(ik, robo
     assert max(errors) < 1e-4
 
 
-def test_result_stays_within_hardware_limits_and_reports_non_convergence(ik, robot):
-    # The left foot turned 1 rad inward: more than hip yaw and pelvis yaw can give together.
+@pytest.mark.parametrize("turn", [1.0, -1.0])
+def test_result_stays_within_hardware_limits_and_reports_non_convergence(ik, robot, turn):
+    # The left foot turned by 1 rad either way: more than hip yaw and pelvis yaw can give together.
     kin = ik.kinematics
     lim = robot.hardware_limits
     targets = _targets_of(ik, robot.stand_configuration)
-    turned = IKTargets(**{**targets.__dict__, "foot_rotation": {**targets.foot_rotation, "left": rot_z(1.0)}})
+    turned = IKTargets(
+        **{**targets.__dict__, "foot_rotation": {**targets.foot_rotation, "left": rot_z(turn)}}
+    )
     result = ik.solve(turned, robot.stand_configuration, max_iterations=30, tolerance=1e-6)
     angles = kin.joint_angles(result.q)
     assert np.all(angles >= lim.lower) and np.all(angles <= lim.upper)
     hip_yaw = robot.joint_index("left_hip_yaw")
-    assert angles[hip_yaw] == pytest.approx(lim.upper[hip_yaw], abs=1e-12)
+    limit = lim.upper[hip_yaw] if turn > 0 else lim.lower[hip_yaw]
+    assert angles[hip_yaw] == pytest.approx(limit, abs=1e-12)
     assert not result.converged and result.residual > 1e-2
     assert result.worst_task == "left_foot"
 
