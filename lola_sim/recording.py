@@ -1,0 +1,337 @@
+"""Rerun recording of a run: buffered in numpy during the run, sent as columns once at close().
+
+The entity layout and the blueprint are in :mod:`lola_sim.recording_layout`. The file is written headless
+(a ``RecordingStream`` saving to disk, no viewer) under a temporary name and renamed at :meth:`close`, which
+the simulation calls in a ``finally``: a fall, a planning failure or Ctrl-C still leave a complete file.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import uuid
+from collections.abc import Mapping
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from planners.errors import LolaSimError
+from planners.frames import quat_wxyz_to_xyzw
+from planners.pattern import Pattern
+from planners.robot import SIDES, RobotDescription
+from planners.terrain import Terrain
+
+from . import recording_layout as layout
+from .result import RunResult
+
+POSE_RATE = 50.0
+"""Rate of the 3-D body poses and points [Hz] (the scalar series keep every tick)."""
+LIMIT_PERIOD = 0.1
+"""Spacing of the (constant) joint-limit samples [s]."""
+PATH_SAMPLES = 60
+"""Samples per planned path (CoM, feet) drawn per planning cycle."""
+
+
+class _Rows:
+    """A growing (n, width) float array: amortized O(1) appends of one row."""
+
+    def __init__(self, width: int, capacity: int = 4096):
+        self._data = np.empty((capacity, width))
+        self.n = 0
+
+    def append(self, row: np.ndarray) -> None:
+        if self.n == len(self._data):
+            self._data = np.concatenate([self._data, np.empty_like(self._data)])
+        self._data[self.n] = row
+        self.n += 1
+
+    @property
+    def data(self) -> np.ndarray:
+        return self._data[: self.n]
+
+
+class Recorder:
+    """Buffers one run and writes it to an .rrd file at :meth:`close` (idempotent)."""
+
+    def __init__(
+        self,
+        path: str | Path,
+        mj_model: mujoco.MjModel,
+        robot: RobotDescription,
+        terrain: Terrain,
+        *,
+        scalar_rate: float | None = None,
+    ):
+        """Open the recording and log the static content (terrain, robot shapes, series styles).
+
+        Args:
+            path: the .rrd file to write (its folder is created).
+            mj_model: the compiled scene; its visual geoms (group 2) draw the robot.
+            robot: joint names and limits.
+            terrain: the boxes to draw (the same the scene was built from).
+            scalar_rate: keep ticks at this rate [Hz] for the scalar series; ``None``: every tick.
+
+        Raises:
+            LolaSimError: ``scalar_rate`` is not positive.
+        """
+        if scalar_rate is not None and not scalar_rate > 0.0:
+            raise LolaSimError(f"Recorder: scalar_rate must be > 0 Hz or None, got {scalar_rate}")
+        self._scalar_period = 0.0 if scalar_rate is None else 1.0 / scalar_rate
+        self._next_tick_t = -math.inf
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._partial = self.path.with_name(self.path.name + ".partial")
+        self.robot, self.terrain = robot, terrain
+        self._joints = robot.joint_names
+        self._bodies = [b for b in range(1, mj_model.nbody) if layout.body_shapes(mj_model, b)]
+        self._body_names = [layout.body_name(mj_model, b) for b in self._bodies]
+        n = len(self._joints)
+        # Columns of one tick row: t, q, q_planned, z_b, z_b planned, com, com planned, zmp, zmp planned,
+        # left wrench, right wrench.
+        widths = dict(t=1, q=n, q_planned=n, z=1, z_planned=1, com=3, com_planned=3, zmp=2, zmp_planned=2)
+        widths.update(left=6, right=6)
+        self._cols, start = {}, 0
+        for name, width in widths.items():
+            self._cols[name] = slice(start, start + width)
+            start += width
+        self._ticks = _Rows(start)
+        self._poses = _Rows(1 + 7 * len(self._bodies), capacity=512)
+        self._next_pose_t = -math.inf
+        self._plans: list[dict] = []
+        self._footholds: dict[tuple[int, str], tuple[np.ndarray, float]] = {}
+        self._closed = False
+        self._rec = rr.RecordingStream("lola-sim", recording_id=str(uuid.uuid4()))
+        self._rec.set_log_time_enabled(False)  # one timeline only: sim_time
+        self._rec.set_log_tick_enabled(False)
+        self._rec.save(self._partial, default_blueprint=layout.blueprint(self._joints))
+        self._log_static(mj_model)
+
+    # -- during the run -------------------------------------------------------------------------------------
+
+    def log_plan(self, pattern: Pattern) -> None:
+        """Keep one planning cycle: footholds, planned paths, z_min/z_max and 2-D joint angles when present.
+
+        Only the samples before ``pattern.t_replan`` (the part of the plan that is executed) are drawn, so
+        that the cycles join into one curve.
+        """
+        t0, t_replan, t_end = float(pattern.t_start), float(pattern.t_replan), float(pattern.t_end)
+        if not self._footholds:  # the initial stance, drawn as "start"
+            for side, pose in pattern.steps[0].start.items():
+                self._footholds[(-1, side)] = (np.asarray(pose.position, float), float(pose.yaw))
+        for step in pattern.steps:
+            target = step.target
+            self._footholds[(step.index, step.swing_side)] = (
+                np.asarray(target.position, float),
+                float(target.yaw),
+            )
+        ts = np.linspace(t0, t_end, PATH_SAMPLES)
+        plan = {
+            "t": t0,
+            "footholds": dict(self._footholds),
+            "horizon": {(s.index, s.swing_side) for s in pattern.steps[1:]},
+            "com": np.asarray(pattern.com(ts), float),
+            "feet": {side: np.asarray(pattern.foot_position[side](ts), float) for side in SIDES},
+        }
+        diag = pattern.torso_height.diagnostics
+        if "t" in diag:
+            t = np.asarray(diag["t"], float)
+            keep = (t >= t0) & ((t < t_replan) if math.isfinite(t_replan) else (t <= t_end))
+            plan["diag_t"] = t[keep]
+            for key in ("z_min", "z_max"):
+                if key in diag:
+                    plan[key] = np.asarray(diag[key], float)[keep]
+            if isinstance(diag.get("q_2d"), Mapping):
+                plan["q_2d"] = {j: np.asarray(v, float)[keep] for j, v in diag["q_2d"].items()}
+        self._plans.append(plan)
+
+    def log_tick(
+        self,
+        t: float,
+        *,
+        q: np.ndarray,
+        q_planned: np.ndarray,
+        torso_height: float,
+        torso_height_planned: float,
+        com: np.ndarray,
+        com_planned: np.ndarray,
+        zmp: np.ndarray,
+        zmp_planned: np.ndarray,
+        foot_wrench: Mapping[str, np.ndarray],
+        xpos: np.ndarray,
+        xquat: np.ndarray,
+    ) -> None:
+        """Keep one controller tick.
+
+        Args:
+            t: simulated time [s].
+            q: measured joint angles [rad], in ``robot.joint_names`` order.
+            q_planned: the controller's joint targets [rad], same order.
+            torso_height: measured z_b [m] (site ``torso_point``).
+            torso_height_planned: planned z_b [m].
+            com: measured CoM, world [m] (3,).
+            com_planned: planned CoM, world [m] (3,).
+            zmp: measured ZMP (x, y), world [m].
+            zmp_planned: planned ZMP (x, y), world [m].
+            foot_wrench: per side, (6,) force [N] and torque [N m] at the sole site, world frame.
+            xpos: MuJoCo body positions (nbody, 3) [m]; kept at :data:`POSE_RATE`.
+            xquat: MuJoCo body orientations (nbody, 4), quaternion (w, x, y, z).
+
+        Raises:
+            LolaSimError: an array of the wrong length (the joint vectors must follow ``robot.joint_names``).
+        """
+        n = len(self._joints)
+        q, q_planned = np.asarray(q, float).ravel(), np.asarray(q_planned, float).ravel()
+        if q.size != n or q_planned.size != n:
+            raise LolaSimError(
+                f"Recorder.log_tick: q and q_planned need {n} joint angles, got {q.size}, {q_planned.size}"
+            )
+        row = np.concatenate(
+            [
+                [t],
+                q,
+                q_planned,
+                [torso_height, torso_height_planned],
+                np.asarray(com, float)[:3],
+                np.asarray(com_planned, float)[:3],
+                np.asarray(zmp, float)[:2],
+                np.asarray(zmp_planned, float)[:2],
+                np.asarray(foot_wrench["left"], float)[:6],
+                np.asarray(foot_wrench["right"], float)[:6],
+            ]
+        )
+        if row.size != self._ticks.data.shape[1]:
+            raise LolaSimError("Recorder.log_tick: com/com_planned need 3 values, zmp 2, each foot wrench 6")
+        if t >= self._next_tick_t:
+            self._next_tick_t = t + self._scalar_period - 1e-9
+            self._ticks.append(row)
+        if t >= self._next_pose_t:
+            self._next_pose_t = t + 1.0 / POSE_RATE - 1e-9
+            pos = np.asarray(xpos, float)[self._bodies]
+            quat = quat_wxyz_to_xyzw(np.asarray(xquat, float)[self._bodies])
+            self._poses.append(np.concatenate([[t], np.hstack([pos, quat]).ravel()]))
+
+    # -- at the end -----------------------------------------------------------------------------------------
+
+    def close(self, result: RunResult | None = None) -> None:
+        """Send everything buffered (and the result table), finish the file and move it to :attr:`path`.
+
+        Idempotent; the file is finished and renamed even when sending fails (the error still propagates).
+        """
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._send_ticks()
+            self._send_poses()
+            self._send_plans()
+            if result is not None:
+                self._rec.log(
+                    "result", rr.TextDocument(result.summary(), media_type="text/markdown"), static=True
+                )
+        finally:
+            self._rec.flush()
+            self._rec.disconnect()
+            os.replace(self._partial, self.path)
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- helpers --------------------------------------------------------------------------------------------
+
+    def _scalars(self, entity: str, t: np.ndarray, values: np.ndarray) -> None:
+        if len(t):
+            self._rec.send_columns(
+                entity,
+                indexes=[rr.TimeColumn(layout.TIMELINE, duration=t)],
+                columns=rr.Scalars.columns(scalars=values),
+            )
+
+    def _log_static(self, mj_model: mujoco.MjModel) -> None:
+        for entity, style in layout.series_styles(self._joints).items():
+            self._rec.log(entity, style, static=True)
+        for entity, archetype in layout.world_statics(mj_model, self._bodies, self.terrain).items():
+            self._rec.log(entity, archetype, static=True)
+
+    def _send_ticks(self) -> None:
+        data, c = self._ticks.data, self._cols
+        t = data[:, 0]
+        for j, joint in enumerate(self._joints):
+            self._scalars(f"joints/{joint}/measured", t, data[:, c["q"]][:, j])
+            self._scalars(f"joints/{joint}/planned", t, data[:, c["q_planned"]][:, j])
+        t_last = float(t[-1]) if len(t) else 0.0
+        t_lim = np.unique(np.r_[np.arange(0.0, t_last, LIMIT_PERIOD), t_last])
+        limits = {
+            "lower": self.robot.hardware_limits.lower,
+            "upper": self.robot.hardware_limits.upper,
+            "soft_lower": self.robot.software_limits.lower,
+            "soft_upper": self.robot.software_limits.upper,
+        }
+        for j, joint in enumerate(self._joints):
+            for series, values in limits.items():
+                self._scalars(f"joints/{joint}/{series}", t_lim, np.full(len(t_lim), values[j]))
+        self._scalars("torso_height/measured", t, data[:, c["z"]][:, 0])
+        self._scalars("torso_height/planned", t, data[:, c["z_planned"]][:, 0])
+        for series, width in (("com", 3), ("zmp", 2)):
+            for k, axis in enumerate("xyz"[:width]):
+                self._scalars(f"{series}/{axis}/measured", t, data[:, c[series]][:, k])
+                self._scalars(f"{series}/{axis}/planned", t, data[:, c[f"{series}_planned"]][:, k])
+        for side in SIDES:
+            for k, comp in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
+                group = "forces" if k < 3 else "torques"
+                self._scalars(f"{group}/{side}/{comp}", t, data[:, c[side]][:, k])
+        if len(t):
+            self._points("world/com/measured", t, data[:, c["com"]], (31, 119, 180))
+            self._points("world/com/planned", t, data[:, c["com_planned"]], (255, 127, 14))
+
+    def _points(self, entity: str, t: np.ndarray, xyz: np.ndarray, color: tuple[int, int, int]) -> None:
+        keep = np.unique(np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, 1.0 / POSE_RATE)))
+        self._rec.log(entity, rr.Points3D.from_fields(colors=color, radii=0.02), static=True)
+        self._rec.send_columns(
+            entity,
+            indexes=[rr.TimeColumn(layout.TIMELINE, duration=t[keep])],
+            columns=rr.Points3D.columns(positions=xyz[keep]),
+        )
+
+    def _send_poses(self) -> None:
+        data = self._poses.data
+        if not len(data):
+            return
+        t = data[:, 0]
+        per_body = data[:, 1:].reshape(len(t), len(self._bodies), 7)
+        for b, name in enumerate(self._body_names):
+            self._rec.send_columns(
+                f"world/robot/{name}",
+                indexes=[rr.TimeColumn(layout.TIMELINE, duration=t)],
+                columns=rr.Transform3D.columns(translation=per_body[:, b, :3], quaternion=per_body[:, b, 3:]),
+            )
+
+    def _send_plans(self) -> None:
+        rec = self._rec
+        for plan in self._plans:
+            rec.set_time(layout.TIMELINE, duration=plan["t"])
+            rec.log("world/footsteps", layout.footstep_boxes(self.robot, plan["footholds"], plan["horizon"]))
+            rec.log("world/plan/com", rr.LineStrips3D([plan["com"]], colors=(255, 127, 14), radii=0.005))
+            for side in SIDES:
+                rec.log(
+                    f"world/plan/feet/{side}",
+                    rr.LineStrips3D([plan["feet"][side]], colors=layout.SIDE_COLORS[side], radii=0.004),
+                )
+        rec.reset_time()
+        diag = [p for p in self._plans if "diag_t" in p]
+        if diag:
+            t = np.concatenate([p["diag_t"] for p in diag])
+            order = np.argsort(t, kind="stable")
+            for key in ("z_min", "z_max"):
+                if all(key in p for p in diag):
+                    self._scalars(
+                        f"torso_height/{key}", t[order], np.concatenate([p[key] for p in diag])[order]
+                    )
+            joints_2d = set.intersection(*[set(p.get("q_2d", {})) for p in diag])
+            for joint in sorted(joints_2d):
+                entity = f"joints/{joint}/planned_2d" if joint in self._joints else f"joints_2d/{joint}"
+                self._scalars(entity, t[order], np.concatenate([p["q_2d"][joint] for p in diag])[order])
