@@ -4,76 +4,24 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from footstep_walks import SCENARIOS, WIDTH, piece_jumps, standing_feet
 
 from planners.errors import ConfigError, InfeasibleStep
 from planners.foot_trajectory import FootTrajectoryConfig, contact_soles, foot_trajectories
 from planners.frames import rot_y, rot_z
-from planners.pattern import FootPose, StepCommand
-from planners.robot import SIDES, describe_robot
+from planners.pattern import StepCommand
+from planners.robot import SIDES
 from planners.steps import plan_steps
 from planners.terrain import Terrain, TerrainBox
 
-WIDTH = 0.18
 DT = 1e-3
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return describe_robot()
-
-
-def _feet() -> dict[str, FootPose]:
-    return {
-        s: FootPose(np.array([0.0, sign * WIDTH / 2, 0.0]), 0.0) for s, sign in (("left", 1), ("right", -1))
-    }
-
-
-def _stairs(n: int = 3, x0: float = 0.3, tread: float = 0.35, rise: float = 0.1) -> Terrain:
-    """n stairs up, each box from its riser to a common far end (the highest box wins)."""
-    far_end = x0 + n * tread + 1.0
-    boxes = []
-    for i in range(n):
-        start = x0 + i * tread
-        boxes.append(
-            TerrainBox(f"stair{i}", ((start + far_end) / 2, 0.0), (far_end - start, 1.0), (i + 1) * rise)
-        )
-    return Terrain(tuple(boxes))
-
-
-SCENARIOS = {
-    "flat": (Terrain(), [StepCommand(0.4)] * 4 + [StepCommand(0.0)] * 2),
-    "platform": (
-        Terrain((TerrainBox("platform", (1.13, 0.0), (0.6, 1.0), 0.125),)),
-        [StepCommand(0.3)] * 4 + [StepCommand(0.0), StepCommand(0.4), StepCommand(0.0)],
-    ),
-    "stairs": (
-        _stairs(),
-        [StepCommand(0.405)] + [StepCommand(0.35)] * 2 + [StepCommand(0.35, clearance=0.05)],
-    ),
-    "turn": (Terrain(), [StepCommand(0.15, turn=0.3, duration=0.7)] * 4),
-}
 
 
 @pytest.fixture(scope="module", params=sorted(SCENARIOS))
 def walk(request, robot):
     terrain, commands = SCENARIOS[request.param]
-    steps = plan_steps(commands, terrain, robot, _feet(), "right", WIDTH)
+    steps = plan_steps(commands, terrain, robot, standing_feet(), "right", WIDTH)
     return request.param, terrain, steps, foot_trajectories(steps, robot, terrain)
-
-
-def _piece_jumps(ppoly, nu: int) -> np.ndarray:
-    """|left piece at its end - right piece at its start| of the nu-th derivative at every inner knot."""
-    c, x = ppoly.c, ppoly.x
-    order = c.shape[0] - 1
-    h = np.diff(x)[:-1].reshape((-1,) + (1,) * (c.ndim - 2))
-    left = np.zeros_like(c[0, :-1])
-    for j in range(order + 1):
-        power = order - j
-        if power >= nu:
-            factor = np.prod(np.arange(power - nu + 1, power + 1))
-            left = left + c[j, :-1] * factor * h ** (power - nu)
-    right = c[order - nu, 1:] * np.prod(np.arange(1, nu + 1))
-    return np.abs(left - right)
 
 
 def test_all_foot_curves_are_c2_at_every_knot(walk):
@@ -84,7 +32,7 @@ def test_all_foot_curves_are_c2_at_every_knot(walk):
             curve = getattr(feet, name)[side]
             scale = 1.0 + np.abs(curve.c).max()
             for nu in range(3):
-                jumps = _piece_jumps(curve, nu)
+                jumps = piece_jumps(curve, nu)
                 assert jumps.max() < 1e-9 * scale, (name, side, nu, jumps.max())
                 checked += jumps.size
     assert checked > 100
@@ -162,7 +110,7 @@ def test_heel_edge_stays_fixed_during_the_roll(walk, robot):
 
 def test_heel_off_scales_with_step_length(robot):
     terrain = Terrain()
-    long = plan_steps([StepCommand(0.45)] * 3, terrain, robot, _feet(), "right", WIDTH)
+    long = plan_steps([StepCommand(0.45)] * 3, terrain, robot, standing_feet(), "right", WIDTH)
     swings = foot_trajectories(long, robot, terrain).swings
     assert swings[0].heel_off_pitch == 0.0  # first step from standing: the swing foot does not trail
     for plan in swings[1:]:
@@ -170,9 +118,9 @@ def test_heel_off_scales_with_step_length(robot):
     for plan in swings[:-1]:
         assert np.deg2rad(5.0) <= plan.heel_strike_pitch <= np.deg2rad(10.0)
     assert swings[-1].heel_strike_pitch == 0.0  # closing step: length 0
-    short = plan_steps([StepCommand(0.2)] * 3, terrain, robot, _feet(), "right", WIDTH)
+    short = plan_steps([StepCommand(0.2)] * 3, terrain, robot, standing_feet(), "right", WIDTH)
     assert 0.0 < foot_trajectories(short, robot, terrain).swings[2].heel_off_pitch < swings[2].heel_off_pitch
-    in_place = plan_steps([StepCommand(0.0)] * 3, terrain, robot, _feet(), "right", WIDTH)
+    in_place = plan_steps([StepCommand(0.0)] * 3, terrain, robot, standing_feet(), "right", WIDTH)
     assert all(
         p.heel_off_pitch == 0.0 and p.heel_strike_pitch == 0.0
         for p in foot_trajectories(in_place, robot, terrain).swings
@@ -210,7 +158,7 @@ def test_whole_sole_clears_the_terrain_during_every_swing(walk, robot):
 
 def test_stepping_up_lifts_before_moving_and_down_moves_before_lowering(robot):
     terrain, commands = SCENARIOS["platform"]
-    steps = plan_steps(commands, terrain, robot, _feet(), "right", WIDTH)
+    steps = plan_steps(commands, terrain, robot, standing_feet(), "right", WIDTH)
     feet = foot_trajectories(steps, robot, terrain)
     up = next(p for s, p in zip(steps, feet.swings, strict=True) if s.height_change > 0)
     down = next(p for s, p in zip(steps, feet.swings, strict=True) if s.height_change < 0)
@@ -221,7 +169,7 @@ def test_stepping_up_lifts_before_moving_and_down_moves_before_lowering(robot):
 
 def test_contact_soles_shrink_to_toe_and_heel(robot):
     terrain, commands = SCENARIOS["flat"]
-    steps = plan_steps(commands, terrain, robot, _feet(), "right", WIDTH)
+    steps = plan_steps(commands, terrain, robot, standing_feet(), "right", WIDTH)
     feet = foot_trajectories(steps, robot, terrain)
     plan = feet.swings[2]
     heel_off = contact_soles(feet, robot, 0.5 * (plan.t_heel_off + plan.t_liftoff))[plan.side]
@@ -237,7 +185,7 @@ def test_obstacle_right_before_the_toe_is_infeasible(robot):
     # A tall post 3 mm before the target's toe tip: no time to get over it and down beside it.
     post = TerrainBox("post", (0.3 + 0.2 + 0.003 + 0.025, -0.09), (0.05, 0.05), 0.5)
     terrain = Terrain((post,))
-    steps = plan_steps([StepCommand(0.3)], terrain, robot, _feet(), "right", WIDTH)
+    steps = plan_steps([StepCommand(0.3)], terrain, robot, standing_feet(), "right", WIDTH)
     with pytest.raises(InfeasibleStep, match="clear the terrain") as info:
         foot_trajectories(steps, robot, terrain)
     assert info.value.step == 0 and steps[0].t_liftoff <= info.value.t <= steps[0].t_touchdown

@@ -7,16 +7,10 @@ import pytest
 
 from planners.errors import InfeasibleStep, PlanningError
 from planners.pattern import FootPose, StepCommand
-from planners.robot import describe_robot
 from planners.steps import StepLimits, plan_steps, sole_points
 from planners.terrain import Terrain, TerrainBox
 
 WIDTH = 0.18
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return describe_robot()
 
 
 def _feet(x: float = 0.0, z: float = 0.0, yaw: float = 0.0) -> dict[str, FootPose]:
