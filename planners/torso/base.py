@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
-from typing import Protocol
+from dataclasses import dataclass, fields
+from typing import Protocol, TypeVar
 
-from ..errors import UnknownMethod
+from ..errors import ConfigError, UnknownMethod
 from ..pattern import PlannedState, Step, TorsoHeightPlan, Trajectory
 from ..robot import RobotDescription
 
@@ -83,3 +83,19 @@ def make_strategy(name: str, **options: object) -> TorsoHeightStrategy:
     if name not in _REGISTRY:
         raise UnknownMethod(name, names)
     return _REGISTRY[name](**options)
+
+
+_Config = TypeVar("_Config")
+
+
+def config_from_options(config_type: type[_Config], options: Mapping[str, object], method: str) -> _Config:
+    """Build a strategy's frozen config dataclass from ``make_strategy`` options (field name -> value).
+
+    Raises:
+        ConfigError: an option that is not a field of ``config_type`` (the message lists the fields).
+    """
+    names = [f.name for f in fields(config_type)]
+    for key in options:
+        if key not in names:
+            raise ConfigError(f"torso method '{method}'", key, "unknown option", ", ".join(names))
+    return config_type(**options)

@@ -1,0 +1,288 @@
+"""The paper's 2-D sagittal leg model (Appendix eqs. 1A-1D, eqs. 2-3): joint angles and torso-height bounds.
+
+Each leg is the triangle hip - knee - ankle with sides l1, l2 and h, in the vertical plane through the hip
+along the foot's heading (hip yaw turns the leg into that plane; the rolls are zero in 2-D). Inputs are
+r_b = (x_b, y_b, z_b), the sole points r_fi, the foot pitch phi and the toe angle phi_toe. The torso is
+upright, so the hip is r_b + Rz(torso yaw) hip_offset and only its height depends on z_b.
+
+Sign mapping to the MJCF (all pitch joints rotate about +y): with psi = atan2(h_x, h_z) the signed angle
+of the hip->ankle line ahead of the downward vertical (h_x > 0: ankle ahead of the hip),
+
+* q0 (``hip_pitch``)   = -gamma_2 - psi            (eq. 1D, the same for both signs of h_x),
+* q1 (``knee``)        = pi - alpha                (eq. 1D),
+* q2 (``ankle_pitch``) = phi - q0 - q1 = phi + psi - gamma_1;  the paper's q2 (180 deg - gamma_1 + psi,
+  a geometric angle for a flat foot) is ours plus pi minus phi.
+
+So hip flexion is negative, knee flexion positive and ankle dorsiflexion negative, as in the MJCF.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InfeasibleStep
+from ..pattern import Step, Trajectory
+from ..robot import SIDES, JointLimits, RobotDescription
+from .base import TorsoHeightContext
+
+#: The 2-D model's joints per leg, in the order of the first axis of its joint-angle arrays.
+SAGITTAL_JOINTS = ("hip_pitch", "knee", "ankle_pitch")
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class SagittalInputs:
+    """The 2-D model's inputs sampled at ``t``: everything that does not depend on z_b.
+
+    Per-leg arrays have shape (2, n) with the legs in :data:`planners.robot.SIDES` order.
+    """
+
+    t: np.ndarray
+    """Sample times [s], shape (n,)."""
+    h_x: np.ndarray
+    """Ankle minus hip along the foot heading [m] (> 0: ankle ahead of the hip)."""
+    z_ankle: np.ndarray
+    """Ankle height in world [m]."""
+    foot_pitch: np.ndarray
+    """The paper's phi [rad] (> 0: heel up)."""
+    toe_angle: np.ndarray
+    """The paper's phi_toe [rad] (toe joint angle)."""
+
+
+def horizon_samples(steps: tuple[Step, ...], dt: float) -> np.ndarray:
+    """Sample times [s] over the steps at about ``dt`` [s], with every step's start and end among them."""
+    pieces = [np.linspace(s.t_start, s.t_end, max(2, int(np.ceil(s.duration / dt))) + 1)[:-1] for s in steps]
+    return np.concatenate([*pieces, [steps[-1].t_end]])
+
+
+def _heading_from_steps(steps: tuple[Step, ...], side: str, t: np.ndarray) -> np.ndarray:
+    """Foot yaw [rad] from the steps: held in stance, blended (smoothstep) from lift-off to touch-down."""
+    yaw = np.full(t.shape, steps[0].start[side].yaw, dtype=float)
+    for step in steps:
+        start = step.start[side].yaw
+        yaw = np.where(t >= step.t_start, start, yaw)
+        if step.swing_side == side:
+            span = max(step.t_touchdown - step.t_liftoff, _EPS)
+            s = np.clip((t - step.t_liftoff) / span, 0.0, 1.0)
+            blend = start + (s * s * (3.0 - 2.0 * s)) * (step.target.yaw - start)
+            yaw = np.where(t >= step.t_start, blend, yaw)
+    return yaw
+
+
+def headings(context: TorsoHeightContext, t: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Foot yaw per side and torso yaw [rad] at ``t`` [s], each shape (n,).
+
+    From the context when it has them; otherwise the feet hold their foothold headings (blended through
+    the swing) and the torso faces the mean of the two feet.
+    """
+    t = np.asarray(t, dtype=float)
+    if context.foot_yaw is not None:
+        foot_yaw = {s: np.asarray(context.foot_yaw[s](t), dtype=float).reshape(t.shape) for s in SIDES}
+    else:
+        foot_yaw = {s: _heading_from_steps(context.steps, s, t) for s in SIDES}
+    if context.torso_yaw is not None:
+        return foot_yaw, np.asarray(context.torso_yaw(t), dtype=float).reshape(t.shape)
+    left, right = foot_yaw["left"], foot_yaw["right"]
+    return foot_yaw, right + 0.5 * np.angle(np.exp(1j * (left - right)))
+
+
+class Model2D:
+    """The sagittal 2-D kinematic model of both legs (paper: "Simplified kinematic model", Appendix)."""
+
+    def __init__(self, robot: RobotDescription):
+        self.robot = robot
+        self.l1 = robot.thigh_length
+        self.l2 = robot.shank_length
+        self.leg_max = robot.leg_length_max
+        self.ankle_height = robot.ankle_height
+        self.joint_names = tuple(f"{s}_{j}" for j in SAGITTAL_JOINTS for s in SIDES)
+        offsets = np.array([robot.hip_offset[s] for s in SIDES])  # (2, 3) in the upper-body frame
+        self._hip_xy = offsets[:, :2]
+        self.hip_drop = -float(offsets[0, 2])
+        """Hip pitch axis below the torso point r_b with the torso upright [m] (the same for both legs)."""
+        self.hardware_lower, self.hardware_upper = self._limit_arrays(robot.hardware_limits)
+        self.software_lower, self.software_upper = self._limit_arrays(robot.software_limits)
+
+    def _limit_arrays(self, limits: JointLimits) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper limits [rad] of the 2-D joints as (3, 2, 1) arrays (joint, leg, -)."""
+        idx = np.array([[self.robot.joint_index(f"{s}_{j}") for s in SIDES] for j in SAGITTAL_JOINTS])
+        return limits.lower[idx][..., None], limits.upper[idx][..., None]
+
+    # -- inputs ----------------------------------------------------------------------------------------
+    def sample(
+        self,
+        t: np.ndarray,
+        torso_xy: Trajectory,
+        foot_position: Mapping[str, Trajectory],
+        foot_pitch: Mapping[str, Trajectory],
+        toe_angle: Mapping[str, Trajectory],
+        torso_yaw: np.ndarray,
+        foot_yaw: Mapping[str, np.ndarray],
+    ) -> SagittalInputs:
+        """Sample the model's inputs at ``t`` [s].
+
+        Args:
+            t: sample times [s], shape (n,).
+            torso_xy: (x_b, y_b)(t) [m] (shape (n, 2) or more columns; the first two are used).
+            foot_position: sole points in world [m] per side.
+            foot_pitch: phi(t) [rad] per side.
+            toe_angle: phi_toe(t) [rad] per side.
+            torso_yaw: upper-body yaw [rad] at ``t``, shape (n,).
+            foot_yaw: foot yaw [rad] at ``t`` per side, shape (n,).
+        """
+        t = np.asarray(t, dtype=float)
+        xy = np.asarray(torso_xy(t))[:, :2]
+        c, s = np.cos(torso_yaw), np.sin(torso_yaw)
+        h_x, z_ankle, pitch, toe = [], [], [], []
+        for k, side in enumerate(SIDES):
+            off = self._hip_xy[k]
+            hip = xy + np.stack([c * off[0] - s * off[1], s * off[0] + c * off[1]], axis=-1)
+            sole = np.asarray(foot_position[side](t))
+            phi = np.asarray(foot_pitch[side](t), dtype=float).reshape(t.shape)
+            yaw = np.asarray(foot_yaw[side], dtype=float)
+            heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)
+            # ankle = sole + Rz(yaw) Ry(phi) (0, 0, ankle height): forward by a sin(phi), up by a cos(phi)
+            ankle_xy = sole[:, :2] + (self.ankle_height * np.sin(phi))[:, None] * heading
+            h_x.append(np.sum((ankle_xy - hip) * heading, axis=-1))
+            z_ankle.append(sole[:, 2] + self.ankle_height * np.cos(phi))
+            pitch.append(phi)
+            toe.append(np.asarray(toe_angle[side](t), dtype=float).reshape(t.shape))
+        return SagittalInputs(t, np.array(h_x), np.array(z_ankle), np.array(pitch), np.array(toe))
+
+    def sample_context(self, context: TorsoHeightContext, t: np.ndarray) -> SagittalInputs:
+        """Sample the inputs from a :class:`~planners.torso.base.TorsoHeightContext` at ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        foot_yaw, torso_yaw = headings(context, t)
+        return self.sample(
+            t,
+            context.horizontal_estimate,
+            context.foot_position,
+            context.foot_pitch,
+            context.toe_angle,
+            torso_yaw,
+            foot_yaw,
+        )
+
+    def check_reach(self, inputs: SagittalInputs, steps: tuple[Step, ...]) -> None:
+        """Raise if a foot lies farther ahead of or behind its hip than the stretched leg reaches.
+
+        Raises:
+            InfeasibleStep: with the step and the first time [s] where |h_x| >= l1 + l2.
+        """
+        bad = np.abs(inputs.h_x) >= self.leg_max
+        if not bad.any():
+            return
+        first = int(np.flatnonzero(bad.any(axis=0))[0])
+        leg = int(np.argmax(bad[:, first]))
+        t = float(inputs.t[first])
+        step = next((s for s in steps if s.t_start <= t <= s.t_end), steps[-1])
+        raise InfeasibleStep(
+            step.index,
+            t,
+            f"{SIDES[leg]} foot out of the stretched leg's horizontal reach",
+            h_x=float(inputs.h_x[leg, first]),
+            leg_length_max=self.leg_max,
+        )
+
+    # -- joint angles ----------------------------------------------------------------------------------
+    def joint_angles(self, inputs: SagittalInputs, z_b: np.ndarray) -> np.ndarray:
+        """Joint angles q0, q1, q2 [rad] of both legs for the torso height ``z_b`` [m] (shape (n,)).
+
+        Returns an array (3, 2, n): joint (:data:`SAGITTAL_JOINTS`), leg (``SIDES``), sample. Where a leg
+        cannot reach (h > l1 + l2) it is stretched toward the ankle (q1 = 0), never NaN.
+        """
+        return self._solve(inputs, z_b, with_slopes=False)[0]
+
+    def joint_angles_and_slopes(
+        self, inputs: SagittalInputs, z_b: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (3, 2, n) [rad] and their derivatives d q / d z_b (3, 2, n) [rad/m]."""
+        return self._solve(inputs, z_b, with_slopes=True)
+
+    def _solve(self, inputs: SagittalInputs, z_b: np.ndarray, with_slopes: bool):
+        l1, l2 = self.l1, self.l2
+        h_x = inputs.h_x
+        h_z = np.asarray(z_b)[None, :] - self.hip_drop - inputs.z_ankle
+        h2 = h_x * h_x + h_z * h_z
+        h = np.sqrt(h2)
+        c_alpha = (l1 * l1 + l2 * l2 - h2) / (2.0 * l1 * l2)  # eq. (1A)
+        c_gamma2 = (l1 * l1 + h2 - l2 * l2) / (2.0 * l1 * h)  # eq. (1C)
+        alpha = np.arccos(np.clip(c_alpha, -1.0, 1.0))
+        gamma2 = np.arccos(np.clip(c_gamma2, -1.0, 1.0))
+        psi = np.arctan2(h_x, h_z)
+        q = np.empty((3, *h.shape))
+        q[0] = -gamma2 - psi  # eq. (1D), both signs of h_x
+        q[1] = np.pi - alpha
+        q[2] = inputs.foot_pitch - q[0] - q[1]
+        if not with_slopes:
+            return q, None
+        inside = np.abs(c_alpha) < 1.0
+        sin_alpha = np.sqrt(np.maximum(1.0 - c_alpha * c_alpha, _EPS))
+        sin_gamma2 = np.sqrt(np.maximum(1.0 - c_gamma2 * c_gamma2, _EPS))
+        dh_dz = h_z / h
+        dq1_dh = np.where(inside, -h / (l1 * l2 * sin_alpha), 0.0)
+        dc_gamma2_dh = 1.0 / (2.0 * l1) - (l1 * l1 - l2 * l2) / (2.0 * l1 * h2)
+        dgamma2_dh = np.where(np.abs(c_gamma2) < 1.0, -dc_gamma2_dh / sin_gamma2, 0.0)
+        dq = np.empty_like(q)
+        dq[0] = -dgamma2_dh * dh_dz + h_x / h2
+        dq[1] = dq1_dh * dh_dz
+        dq[2] = -dq[0] - dq[1]
+        return q, dq
+
+    def as_dict(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """A (3, 2, n) joint-angle array as ``{"left_knee": (n,), ...}`` (RobotDescription names)."""
+        return {f"{s}_{j}": q[a, b] for a, j in enumerate(SAGITTAL_JOINTS) for b, s in enumerate(SIDES)}
+
+    @staticmethod
+    def joint_velocities(q: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Joint velocities [rad/s] by finite differences over the samples (central; one-sided at ends)."""
+        return np.gradient(q, t, axis=-1)
+
+    # -- bounds on z_b -----------------------------------------------------------------------------------
+    def z_bounds(self, inputs: SagittalInputs) -> tuple[np.ndarray, np.ndarray]:
+        """Lowest and highest torso height z_b [m] the legs allow at each sample (eqs. 2-3), shape (n,).
+
+        Both use the hardware limits (the mechanical range; the optimization penalizes leaving the software
+        range). z_max: the stretched leg (q1 = 0, eq. 2), the lower of the two legs (eq. 3). z_min: the
+        ankle dorsiflexion limit and the knee flexion limit, the higher of the two legs. Stepping down,
+        z_min may exceed z_max (no valid height in the 2-D model); both stay finite. A leg whose ankle is
+        beyond dorsiflexion even when stretched gets z_min = its own z_max.
+        """
+        hip_max, hip_min = self.hip_height_bounds(inputs)
+        return hip_min.max(axis=0) + self.hip_drop, hip_max.min(axis=0) + self.hip_drop
+
+    def hip_height_bounds(self, inputs: SagittalInputs) -> tuple[np.ndarray, np.ndarray]:
+        """Per leg (2, n): highest hip height (eq. 2) and lowest one (ankle and knee limits) [m]."""
+        l1, l2, h_x, z_a = self.l1, self.l2, inputs.h_x, inputs.z_ankle
+        hip_max = z_a + np.sqrt(np.maximum(self.leg_max**2 - h_x * h_x, 0.0))  # eq. (2) at the hip
+        # Knee flexion limit: h >= h_knee, the hip-ankle distance at q1 = upper limit.
+        q1_max = self.hardware_upper[1]
+        h_knee2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * np.cos(q1_max)
+        knee_min = z_a + np.sqrt(np.maximum(h_knee2 - h_x * h_x, 0.0))
+        # Ankle dorsiflexion limit: shank pitch beta = q0 + q1 = phi - q2 <= beta_lim. Put the knee on the
+        # limit line above the ankle, the hip at x = 0 at distance l1 above the knee (closed form).
+        beta_lim = inputs.foot_pitch - self.hardware_lower[2]
+        k_x = h_x + l2 * np.sin(beta_lim)  # knee ahead of the hip [m]
+        reach = l1 * l1 - k_x * k_x
+        ankle_min = z_a + l2 * np.cos(beta_lim) + np.sqrt(np.maximum(reach, 0.0))
+        # The stretched leg tells which side is feasible: beta decreases as the hip rises.
+        psi_top = np.arctan2(h_x, hip_max - z_a)
+        beta_top = -psi_top
+        top_ok = beta_top <= beta_lim
+        # The closed form is the ankle limit only where the 2-D IK reaches that configuration there.
+        q = self._ankle_at(inputs, ankle_min)
+        on_branch = (reach >= 0.0) & (np.abs(q - self.hardware_lower[2]) < 1e-6) & (ankle_min <= hip_max)
+        ankle_min = np.where(top_ok, np.where(on_branch, ankle_min, -np.inf), hip_max)
+        return hip_max, np.maximum(ankle_min, knee_min)
+
+    def _ankle_at(self, inputs: SagittalInputs, hip_z: np.ndarray) -> np.ndarray:
+        """Ankle pitch q2 [rad] of each leg (2, n) with the hip at the per-leg heights ``hip_z``."""
+        l1, l2 = self.l1, self.l2
+        h_z = hip_z - inputs.z_ankle
+        h2 = inputs.h_x**2 + h_z**2
+        gamma1 = np.arccos(np.clip((h2 + l2 * l2 - l1 * l1) / (2.0 * l2 * np.sqrt(h2)), -1.0, 1.0))  # (1B)
+        return inputs.foot_pitch + np.arctan2(inputs.h_x, h_z) - gamma1

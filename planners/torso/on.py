@@ -1,0 +1,303 @@
+"""The paper's torso-height method "on": a C2 cubic spline optimized on the 2-D model (eqs. 4-7, SLSQP)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import nlopt
+import numpy as np
+
+from ..errors import ConfigError, PlanningError
+from ..pattern import Step, TorsoHeightPlan
+from ..robot import RobotDescription
+from .base import TorsoHeightContext, config_from_options, register_strategy
+from .model2d import Model2D, SagittalInputs, horizon_samples
+from .spline import LinearMap, TorsoSpline
+
+_STATUS = {
+    nlopt.SUCCESS: "success",
+    nlopt.STOPVAL_REACHED: "stopval_reached",
+    nlopt.FTOL_REACHED: "ftol_reached",
+    nlopt.XTOL_REACHED: "xtol_reached",
+    nlopt.MAXEVAL_REACHED: "maxeval_reached",
+    nlopt.MAXTIME_REACHED: "maxtime_reached",
+    nlopt.FAILURE: "failure",
+    nlopt.ROUNDOFF_LIMITED: "roundoff_limited",
+}
+
+
+@dataclass(frozen=True)
+class OnConfig:
+    """Settings of the "on" method (paper sections "Initial solution" and "Optimization")."""
+
+    dt: float = 0.012
+    """Integration step dt_exp of the 2-D model [s] (paper: 8 x 1.5 ms)."""
+    p_tune_up: float = 1.5
+    """p_tune of eq. (4) for steps going up or on level ground [-]."""
+    p_tune_down: float = 1.5
+    """p_tune of eq. (4) for steps going down [-]."""
+    w_velocity: float = 1.0
+    """w of eq. (7): weight of q_dot^T q_dot of the 2-D joints, both legs [cost per rad^2/s^2 per s]."""
+    w_joint_limit: float = 1e5
+    """w_jl of eq. (7): weight of the squared excess over the software limits [cost per rad^2 per s]."""
+    knee_limit_factor: float = 0.1
+    """Factor on w_jl for the knees: the 2-D knee is conservative (paper, "Validation") [-]."""
+    w_z_max: float = 1e6
+    """w_zm of eq. (7): weight of the squared excess of z_b over z_max [cost per m^2 per s]."""
+    max_time: float = 0.4
+    """Wall-clock cap of the optimization [s] (paper: T_opt = 400 ms); the best point found is kept."""
+    ftol_rel: float = 1e-6
+    """Relative cost change at which SLSQP stops [-]."""
+    xtol_abs: float = 1e-5
+    """Parameter change at which SLSQP stops [m]."""
+    level_tolerance: float = 0.02
+    """|Height change| of a step below which it counts as level (t1 near lift-off) [m]."""
+    same_step_tolerance: float = 0.01
+    """Step length and height differences below which eq. (6) takes a step as a repetition [m]."""
+    min_knot_spacing: float = 0.04
+    """Least time between two control points [s]."""
+    bound_margin: float = 0.2
+    """Box bounds of the parameters: this far below min z_min and above max z_max [m]."""
+
+    def __post_init__(self) -> None:
+        positive = ("dt", "max_time", "ftol_rel", "xtol_abs", "min_knot_spacing", "bound_margin")
+        for name in positive:
+            if not getattr(self, name) > 0.0:
+                raise ConfigError("OnConfig", name, f"must be > 0, got {getattr(self, name)}")
+        for name in ("w_velocity", "w_joint_limit", "knee_limit_factor", "w_z_max", "level_tolerance"):
+            if not getattr(self, name) >= 0.0:
+                raise ConfigError("OnConfig", name, f"must be >= 0, got {getattr(self, name)}")
+
+
+def _same_as_previous(step: Step, tolerance: float) -> bool:
+    """Eq. (6)'s test: step length and height equal the previous step's (read off the start footholds)."""
+    stance = step.start[step.stance_side]
+    heading = np.array([np.cos(stance.yaw), np.sin(stance.yaw)])
+    swing_start, target, p = step.start[step.swing_side].position, step.target.position, stance.position
+    length, previous_length = heading @ (target - p)[:2], heading @ (p - swing_start)[:2]
+    height, previous_height = target[2] - p[2], p[2] - swing_start[2]
+    return abs(length - previous_length) < tolerance and abs(height - previous_height) < tolerance
+
+
+class TorsoCost:
+    """Eq. (7) on the 2-D model, f(params) and its analytic gradient through the spline's linear map.
+
+    f = sum of w |dq|^2 / dt over sample intervals (the integral of w q_dot^T q_dot, both legs' hip, knee,
+    ankle) + the trapezoidal integral of w_jl H_jl (squared excess over the software limits, the knees
+    weighted by ``knee_limit_factor``) + w_zm H_zm (squared excess of z_b over z_max).
+    """
+
+    def __init__(
+        self, model: Model2D, inputs: SagittalInputs, z_map: LinearMap, z_max: np.ndarray, cfg: OnConfig
+    ):
+        self.model, self.inputs, self.z_map, self.z_max, self.cfg = model, inputs, z_map, z_max, cfg
+        dt = np.diff(inputs.t)
+        self.inv_dt = 1.0 / dt
+        self.weights = np.zeros(inputs.t.size)  # trapezoidal rule
+        self.weights[:-1] += 0.5 * dt
+        self.weights[1:] += 0.5 * dt
+        factor = np.ones((3, 1, 1))
+        factor[1] = cfg.knee_limit_factor
+        self.limit_weight = cfg.w_joint_limit * factor * self.weights
+        self.evaluations = 0
+
+    def __call__(self, params: np.ndarray) -> tuple[float, np.ndarray]:
+        """Cost and its gradient with respect to the spline parameters."""
+        self.evaluations += 1
+        cfg, model = self.cfg, self.model
+        z = self.z_map(params)
+        q, dq_dz = model.joint_angles_and_slopes(self.inputs, z)
+        rate = np.diff(q, axis=-1) * self.inv_dt  # joint velocities between samples
+        cost = cfg.w_velocity * np.sum(rate * rate / self.inv_dt)
+        g_q = np.zeros_like(q)
+        g_q[..., :-1] -= 2.0 * cfg.w_velocity * rate
+        g_q[..., 1:] += 2.0 * cfg.w_velocity * rate
+        over = np.maximum(q - model.software_upper, 0.0) - np.maximum(model.software_lower - q, 0.0)
+        cost += np.sum(self.limit_weight * over * over)
+        g_q += 2.0 * self.limit_weight * over
+        above = np.maximum(z - self.z_max, 0.0)
+        cost += cfg.w_z_max * np.sum(self.weights * above * above)
+        g_z = np.sum(g_q * dq_dz, axis=(0, 1)) + 2.0 * cfg.w_z_max * self.weights * above
+        return float(cost), self.z_map.matrix.T @ g_z
+
+
+@dataclass(frozen=True)
+class OnProblem:
+    """One cycle's optimization problem: the sampled 2-D model, the spline and the cost, before solving."""
+
+    model: Model2D
+    inputs: SagittalInputs
+    """The 2-D model's inputs at the integration samples ``inputs.t``."""
+    z_min: np.ndarray
+    """Lowest torso height the 2-D model allows at the samples [m]."""
+    z_max: np.ndarray
+    """Highest torso height (eq. 3) at the samples [m]."""
+    t1: tuple[float, ...]
+    """The control point t1 of each step [s]."""
+    spline: TorsoSpline
+    z_map: LinearMap
+    """z_b at the samples as ``B @ params + b0``."""
+    cost: TorsoCost
+    p_init: np.ndarray
+    """Parameters of the initial solution z_b,init (eqs. 4-6)."""
+
+
+class OnStrategy:
+    """Torso height by the paper's method: spline with four control points per step, optimized (eq. 7)."""
+
+    name = "on"
+
+    def __init__(self, config: OnConfig | None = None):
+        self.config = config or OnConfig()
+        self._models: dict[int, Model2D] = {}
+
+    def _model(self, robot: RobotDescription) -> Model2D:
+        return self._models.setdefault(id(robot), Model2D(robot))
+
+    def control_times(self, step: Step, t: np.ndarray, z_max: np.ndarray) -> tuple[float, float]:
+        """t1 and t2 of one step [s]: t1 where z_max has its minimum near lift-off (up, level) or
+        touch-down (down), t2 in the middle of single support (paper, "Timing of set points")."""
+        gap = self.config.min_knot_spacing
+        t2 = float(np.clip(step.mid_single_support, step.t_start + 2 * gap, step.t_end - 2 * gap))
+        if step.height_change < -self.config.level_tolerance:
+            lo, hi, nominal = t2 + gap, step.t_end - gap, step.t_touchdown
+        else:
+            lo, hi, nominal = step.t_start + gap, t2 - gap, step.t_liftoff
+        window = (t >= lo) & (t <= hi)
+        t1 = float(np.clip(nominal, lo, hi))
+        if window.any() and np.ptp(z_max[window]) > 1e-3:
+            t1 = float(t[window][np.argmin(z_max[window])])
+        return t1, t2
+
+    def initial_solution(
+        self,
+        spline: TorsoSpline,
+        steps: tuple[Step, ...],
+        t1: tuple[float, ...],
+        t: np.ndarray,
+        z_max: np.ndarray,
+    ) -> np.ndarray:
+        """Parameters of z_b,init: eqs. (4)-(6) per step, with the initial state fixed."""
+        cfg = self.config
+        rows, rhs = [], []
+
+        def condition(time_a: float, nu: int, time_b: float | None = None, value: float = 0.0) -> None:
+            a = spline.linear_map(np.array([time_a]), nu)
+            row, offset = a.matrix[0], a.offset[0]
+            if time_b is not None:
+                b = spline.linear_map(np.array([time_b]), nu)
+                row, offset = row - b.matrix[0], offset - b.offset[0]
+            rows.append(row)
+            rhs.append(value - offset)
+
+        for step, time1 in zip(steps, t1, strict=True):
+            i0, i3 = np.searchsorted(t, [step.t_start, step.t_end])
+            dz_max = float(z_max[i3] - z_max[i0])
+            down = step.height_change < -cfg.level_tolerance
+            p_tune = cfg.p_tune_down if down else cfg.p_tune_up
+            condition(time1, 1, value=dz_max / step.duration * p_tune)  # eq. (4)
+            condition(step.t_end, 0, step.t_start, value=dz_max)  # eq. (5)
+            if _same_as_previous(step, cfg.same_step_tolerance):  # eq. (6)
+                condition(step.t_end, 1, step.t_start)
+            else:
+                condition(step.t_end, 1)
+        return spline.solve_conditions(np.array(rows), np.array(rhs))
+
+    def setup(self, context: TorsoHeightContext) -> OnProblem:
+        """Sample the 2-D model, place the control points, build the spline, the cost and z_b,init.
+
+        Raises:
+            InfeasibleStep: a foot beyond the stretched leg's reach.
+            PlanningError: the initial state is not at the first step's start, or the control points
+                do not determine an initial solution.
+        """
+        cfg, steps = self.config, context.steps
+        if abs(context.initial.t - context.t_start) > 1e-6:
+            raise PlanningError(
+                f"on: initial state at t={context.initial.t} s, horizon starts {context.t_start}"
+            )
+        model = self._model(context.robot)
+        t = horizon_samples(steps, cfg.dt)
+        inputs = model.sample_context(context, t)
+        model.check_reach(inputs, steps)
+        z_min, z_max = model.z_bounds(inputs)
+        times = [self.control_times(s, t, z_max) for s in steps]
+        knots = [steps[0].t_start]
+        for step, (t1, t2) in zip(steps, times, strict=True):
+            knots += [*sorted([t1, t2]), step.t_end]
+        initial = [float(context.initial.position[2]), float(context.initial.velocity[2])]
+        spline = TorsoSpline(knots, [*initial, float(context.initial.acceleration[2])])
+        z_map = spline.linear_map(t)
+        t1 = tuple(t1 for t1, _ in times)
+        p_init = self.initial_solution(spline, steps, t1, t, z_max)
+        cost = TorsoCost(model, inputs, z_map, z_max, cfg)
+        return OnProblem(model, inputs, z_min, z_max, t1, spline, z_map, cost, p_init)
+
+    def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
+        """Optimize z_b over the horizon (``context.steps``) on the 2-D model.
+
+        Raises:
+            InfeasibleStep: a foot beyond the stretched leg's reach.
+            PlanningError: see :meth:`setup`.
+        """
+        problem = self.setup(context)
+        cfg, p_init = self.config, problem.p_init
+        f_init = problem.cost(p_init)[0]
+        lower = min(float(problem.z_min.min()), float(p_init.min())) - cfg.bound_margin
+        upper = max(float(problem.z_max.max()), float(p_init.max())) + cfg.bound_margin
+        start = time.perf_counter()
+        p_best, f_best, status = self._optimize(problem.cost, p_init, f_init, lower, upper)
+        solve_time = time.perf_counter() - start
+        model, inputs = problem.model, problem.inputs
+        return TorsoHeightPlan(
+            method=self.name,
+            z_b=problem.spline.ppoly(p_best),
+            solve_time=solve_time,
+            diagnostics={
+                "t": inputs.t,
+                "z_min": problem.z_min,
+                "z_max": problem.z_max,
+                "z_init": problem.z_map(p_init),
+                "q_2d": model.as_dict(model.joint_angles(inputs, problem.z_map(p_best))),
+                "knots": problem.spline.knots,
+                "knot_heights": problem.spline.knot_heights(p_best),
+                "cost_initial": f_init,
+                "cost_final": f_best,
+                "status": status,
+                "evaluations": problem.cost.evaluations,
+            },
+        )
+
+    def _optimize(self, cost: TorsoCost, p_init: np.ndarray, f_init: float, lower: float, upper: float):
+        """SLSQP under the wall-clock cap; returns the best point seen (never worse than the start)."""
+        best = {"p": p_init.copy(), "f": f_init}
+
+        def objective(p: np.ndarray, grad: np.ndarray) -> float:
+            f, g = cost(p)
+            if grad.size:
+                grad[:] = g
+            if f < best["f"]:
+                best["p"], best["f"] = p.copy(), f
+            return f
+
+        opt = nlopt.opt(nlopt.LD_SLSQP, p_init.size)
+        opt.set_min_objective(objective)
+        opt.set_lower_bounds(np.full(p_init.size, lower))
+        opt.set_upper_bounds(np.full(p_init.size, upper))
+        opt.set_maxtime(self.config.max_time)
+        opt.set_ftol_rel(self.config.ftol_rel)
+        opt.set_xtol_abs(self.config.xtol_abs)
+        try:
+            opt.optimize(p_init)
+            status = _STATUS.get(opt.last_optimize_result(), str(opt.last_optimize_result()))
+        except nlopt.RoundoffLimited:
+            status = "roundoff_limited"  # SLSQP cannot improve further in floating point: keep the best
+        except RuntimeError:
+            if opt.last_optimize_result() != nlopt.FAILURE:
+                raise
+            status = "failure"  # SLSQP's line search gave up: the best point seen is still valid
+        return best["p"], best["f"], status
+
+
+register_strategy("on", lambda **options: OnStrategy(config_from_options(OnConfig, options, "on")))

@@ -1,0 +1,89 @@
+"""The "nishiwaki" baseline: below z_max - margin, within rate bounds, as high as allowed, C2-joined."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from torso_contexts import NOMINAL_HEIGHT, walk_context
+
+from planners.errors import ConfigError
+from planners.torso import make_strategy
+from planners.torso.nishiwaki import NishiwakiConfig, NishiwakiStrategy
+
+UP = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0, 0.0, 0.125, 0.125, 0.125, 0.125])
+FLAT = ([0.0, 0.0, 0.4, 0.8, 1.2, 1.6], [0.0] * 6)
+
+
+@pytest.fixture(params=["flat", "up"])
+def context(request, robot):
+    xs, zs = {"flat": FLAT, "up": UP}[request.param]
+    return walk_context(robot, xs, zs, heel_off=0.2, z0=NOMINAL_HEIGHT - 0.05)
+
+
+def test_height_stays_below_z_max_minus_the_margin(context):
+    strategy = NishiwakiStrategy()
+    plan = strategy.plan(context)
+    d = plan.diagnostics
+    assert d["max_slack"] < 1e-9
+    np.testing.assert_array_less(plan.z_b(d["t"]), d["z_max"] - strategy.config.margin + 1e-7)
+
+
+def test_height_keeps_the_velocity_and_acceleration_bounds(context):
+    cfg = NishiwakiConfig()
+    plan = NishiwakiStrategy(cfg).plan(context)
+    t = plan.diagnostics["t"]
+    assert np.max(np.abs(plan.z_b(t, 1))) <= cfg.max_velocity + 1e-7
+    assert np.max(np.abs(plan.z_b(t, 2))) <= cfg.max_acceleration + 1e-7
+
+
+def test_height_is_as_high_as_the_bounds_allow(context):
+    plan = NishiwakiStrategy().plan(context)
+    d = plan.diagnostics
+    gap = d["z_max"] - plan.z_b(d["t"])
+    assert np.median(gap) < 0.03  # hugs the upper limit
+    # A tighter margin raises it: the LP really pushes up against the limit.
+    higher = NishiwakiStrategy(NishiwakiConfig(margin=0.0)).plan(context)
+    assert np.mean(higher.z_b(d["t"])) > np.mean(plan.z_b(d["t"])) + 0.005
+
+
+def test_lower_limit_is_ignored_as_in_the_baseline(robot):
+    """Stepping down a long step: the upper limit drops below z_min and the baseline follows it down."""
+    xs, zs = [0.0, 0.0, 0.55, 1.1, 1.65, 2.2], [0.125, 0.125, 0.0, 0.0, 0.0, 0.0]
+    plan = NishiwakiStrategy().plan(walk_context(robot, xs, zs, first=1))
+    d = plan.diagnostics
+    assert np.any(plan.z_b(d["t"]) < d["z_min"])
+    assert np.all(np.isfinite(plan.z_b(d["t"])))
+
+
+def test_plan_joins_the_initial_state_c2(context):
+    moved = dataclasses.replace(
+        context,
+        initial=dataclasses.replace(
+            context.initial,
+            velocity=context.initial.velocity + np.array([0.0, 0.0, 0.1]),
+            acceleration=context.initial.acceleration + np.array([0.0, 0.0, -0.5]),
+        ),
+    )
+    z_b = NishiwakiStrategy().plan(moved).z_b
+    state = (moved.initial.position[2], moved.initial.velocity[2], moved.initial.acceleration[2])
+    for nu in range(3):
+        assert z_b(moved.t_start, nu) == pytest.approx(state[nu], abs=1e-9)
+
+
+def test_a_start_above_the_limit_still_gives_the_closest_plan(robot):
+    context = walk_context(robot, *UP, z0=NOMINAL_HEIGHT + 0.1)
+    plan = NishiwakiStrategy().plan(context)
+    d = plan.diagnostics
+    assert d["max_slack"] > 0.01
+    assert plan.z_b(context.t_end) < d["z_max"][-1]  # it comes down below the limit
+    assert "q_2d" in d and "z_min" in d
+
+
+def test_options_become_the_config_and_bad_values_raise_config_error():
+    assert make_strategy("nishiwaki", margin=0.02).config.margin == 0.02
+    with pytest.raises(ConfigError, match="max_velocity"):
+        NishiwakiConfig(max_velocity=0.0)
+    with pytest.raises(ConfigError, match="unknown option"):
+        make_strategy("nishiwaki", speed=1.0)

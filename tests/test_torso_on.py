@@ -1,0 +1,208 @@
+"""The "on" method: initial solution (eqs. 4-6), cost gradient (eq. 7), SLSQP result, C2 join, options."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from torso_contexts import NOMINAL_HEIGHT, walk_context
+
+from planners.errors import ConfigError, PlanningError
+from planners.torso import make_strategy
+from planners.torso.on import OnConfig, OnStrategy
+
+FLAT = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0] * 6)
+LONG = ([0.0, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5], [0.0] * 7)
+UP = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0, 0.0, 0.125, 0.125, 0.125, 0.125])
+DOWN = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.125, 0.125, 0.0, 0.0, 0.0, 0.0])
+CASES = {
+    "flat": (FLAT, 0, 0.0),
+    "long": (LONG, 1, 0.25),
+    "up": (UP, 0, 0.25),
+    "up_trailing": (UP, 1, 0.0),
+    "down": (DOWN, 0, 0.25),
+    "down_trailing": (DOWN, 1, 0.0),
+}
+
+
+def _context(robot, name, lower=0.0):
+    (xs, zs), first, heel = CASES[name]
+    z0 = 0.5 * (zs[first] + zs[first + 1]) + NOMINAL_HEIGHT - lower
+    return walk_context(robot, xs, zs, first=first, heel_off=heel, z0=z0)
+
+
+@pytest.mark.parametrize("name", ["flat", "up", "down"])
+def test_initial_solution_satisfies_eqs_4_to_6(robot, name):
+    strategy = OnStrategy()
+    context = _context(robot, name)
+    problem = strategy.setup(context)
+    z = problem.spline.ppoly(problem.p_init)
+    t = problem.inputs.t
+    cfg = strategy.config
+    # The first step starts next to the stance foot (previous length 0): eq. (6) "else" branch;
+    # the second repeats the first's length and height on the flat walk: eq. (6) "same" branch.
+    same = {"flat": [False, True], "up": [False, False], "down": [False, False]}[name]
+    for step, t1, repeat in zip(context.steps, problem.t1, same, strict=True):
+        i0, i3 = np.searchsorted(t, [step.t_start, step.t_end])
+        dz_max = problem.z_max[i3] - problem.z_max[i0]
+        p_tune = cfg.p_tune_down if step.height_change < -cfg.level_tolerance else cfg.p_tune_up
+        assert z(t1, 1) == pytest.approx(dz_max / step.duration * p_tune, abs=1e-9)  # eq. (4)
+        assert z(step.t_end) - z(step.t_start) == pytest.approx(dz_max, abs=1e-9)  # eq. (5)
+        expected_slope = z(step.t_start, 1) if repeat else 0.0
+        assert z(step.t_end, 1) == pytest.approx(expected_slope, abs=1e-9)  # eq. (6)
+
+
+def _check_gradient(problem, shift: float, rng) -> tuple[int, int]:
+    """Compare the cost gradient with central differences at random points ``p_init + shift + noise``.
+
+    Only where the cost is smooth: no sample within 2 mm of a leg's stretched height (there q1 ~ sqrt).
+    Returns (points checked, points with H_zm active).
+    """
+    stretched = problem.model.hip_height_bounds(problem.inputs)[0] + problem.model.hip_drop
+    eps, checked, above = 1e-6, 0, 0
+    for _ in range(20):
+        p = problem.p_init + shift + 0.01 * rng.standard_normal(problem.p_init.size)
+        z = problem.z_map(p)
+        if np.min(np.abs(z - stretched)) < 2e-3:
+            continue
+        _, gradient = problem.cost(p)
+        numeric = np.array(
+            [
+                (problem.cost(p + eps * e)[0] - problem.cost(p - eps * e)[0]) / (2 * eps)
+                for e in np.eye(p.size)
+            ]
+        )
+        np.testing.assert_allclose(gradient, numeric, rtol=1e-4, atol=1e-5 * np.abs(numeric).max())
+        checked += 1
+        above += bool(np.any(z > problem.z_max))
+    return checked, above
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_cost_gradient_matches_finite_differences(robot, name):
+    problem = OnStrategy().setup(_context(robot, name, lower=0.05))
+    checked, _ = _check_gradient(problem, -0.03, np.random.default_rng(7))
+    assert checked >= 3
+
+
+@pytest.mark.parametrize("name", ["flat", "up", "down"])
+def test_cost_gradient_matches_finite_differences_above_z_max(robot, name):
+    """z_b above z_max throughout: the limiting leg is clipped stretched and H_zm is active."""
+    problem = OnStrategy().setup(_context(robot, name, lower=-0.25))
+    checked, above = _check_gradient(problem, 0.3, np.random.default_rng(8))
+    assert checked >= 3 and above == checked
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_optimized_cost_never_exceeds_the_initial_solution(robot, name):
+    plan = OnStrategy().plan(_context(robot, name))
+    d = plan.diagnostics
+    assert d["cost_final"] <= d["cost_initial"]
+    assert d["evaluations"] > 1
+    assert plan.solve_time > 0.0
+
+
+def test_a_spent_time_budget_still_returns_a_plan_no_worse_than_the_start(robot):
+    context = _context(robot, "up")
+    plan = OnStrategy(OnConfig(max_time=1e-6)).plan(context)
+    d = plan.diagnostics
+    assert d["status"] == "maxtime_reached"
+    assert d["cost_final"] <= d["cost_initial"]
+    assert np.all(np.isfinite(plan.z_b(d["t"])))
+
+
+def test_optimization_lowers_the_cost_of_stepping_up(robot):
+    d = OnStrategy().plan(_context(robot, "up")).diagnostics
+    assert d["cost_final"] < 0.9 * d["cost_initial"]
+
+
+@pytest.mark.parametrize("name", ["flat", "down_trailing"])
+def test_plan_joins_the_initial_state_c2(robot, name):
+    context = _context(robot, name)
+    context = dataclasses.replace(
+        context,
+        initial=dataclasses.replace(
+            context.initial,
+            velocity=context.initial.velocity + np.array([0.0, 0.0, 0.04]),
+            acceleration=context.initial.acceleration + np.array([0.0, 0.0, -0.3]),
+        ),
+    )
+    z_b = OnStrategy().plan(context).z_b
+    for nu in range(3):
+        expected = [context.initial.position, context.initial.velocity, context.initial.acceleration][nu][2]
+        assert z_b(context.t_start, nu) == pytest.approx(expected, abs=1e-9)
+
+
+def test_stepping_down_where_the_bounds_cross_gives_a_finite_plan(robot):
+    """A long step down from a 12.5 cm platform: no height satisfies the 2-D limits for a while."""
+    xs, zs = [0.0, 0.0, 0.55, 1.1, 1.65, 2.2], [0.125, 0.125, 0.0, 0.0, 0.0, 0.0]
+    context = walk_context(robot, xs, zs, first=1)
+    plan = OnStrategy().plan(context)
+    d = plan.diagnostics
+    assert np.any(d["z_min"] > d["z_max"])
+    assert np.all(np.isfinite(plan.z_b(d["t"])))
+    assert all(np.all(np.isfinite(v)) for v in d["q_2d"].values())
+    assert np.isfinite(d["cost_final"]) and d["cost_final"] <= d["cost_initial"]
+
+
+def test_control_points_follow_the_z_max_minimum_near_lift_off_up_and_touch_down_down(robot):
+    strategy = OnStrategy()
+    for name, after_mid in (("up", False), ("down", True)):
+        problem = strategy.setup(_context(robot, name))
+        step = _context(robot, name).steps[0]
+        t1 = problem.t1[0]
+        assert (t1 > step.mid_single_support) is after_mid
+        event = step.t_touchdown if after_mid else step.t_liftoff
+        assert abs(t1 - event) < 0.25 * step.duration
+        knots = problem.spline.knots
+        assert knots.size == 3 * len(_context(robot, name).steps) + 1 and np.all(np.diff(knots) > 0)
+
+
+def test_flat_walking_is_highest_in_single_support(robot):
+    """The paper's fast-walking result: the optimized height resembles the human cosine oscillation."""
+    context = _context(robot, "long")
+    z_b = OnStrategy().plan(context).z_b
+    step = context.steps[0]
+    assert z_b(step.mid_single_support) > z_b(step.t_end) + 0.01
+
+
+def test_diagnostics_hold_what_the_recorder_and_benchmarks_read(robot):
+    plan = make_strategy("on").plan(_context(robot, "flat"))
+    d = plan.diagnostics
+    for key in (
+        "t",
+        "z_min",
+        "z_max",
+        "q_2d",
+        "cost_initial",
+        "cost_final",
+        "status",
+        "evaluations",
+        "z_init",
+    ):
+        assert key in d, key
+    n = d["t"].size
+    assert d["z_min"].shape == d["z_max"].shape == d["z_init"].shape == (n,)
+    assert set(d["q_2d"]) == {
+        f"{s}_{j}" for s in ("left", "right") for j in ("hip_pitch", "knee", "ankle_pitch")
+    }
+    assert plan.method == "on"
+
+
+def test_options_become_the_config_and_unknown_options_raise_config_error():
+    strategy = make_strategy("on", max_time=0.1, p_tune_up=2.0)
+    assert strategy.config.max_time == 0.1 and strategy.config.p_tune_up == 2.0
+    with pytest.raises(ConfigError, match="p_tune_up"):
+        make_strategy("on", ptune=1.0)
+    with pytest.raises(ConfigError, match="dt"):
+        OnConfig(dt=0.0)
+
+
+def test_an_initial_state_off_the_horizon_start_raises_planning_error(robot):
+    context = _context(robot, "flat")
+    moved = dataclasses.replace(
+        context, initial=dataclasses.replace(context.initial, t=context.t_start + 0.1)
+    )
+    with pytest.raises(PlanningError, match="initial state"):
+        OnStrategy().plan(moved)
