@@ -1,0 +1,177 @@
+"""The lola-sim command line: listing, exit statuses, bad-input messages, run and demo plumbing."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lola_sim import cli
+from lola_sim.result import RunResult
+from lola_sim.scenario import list_scenarios
+from planners.torso import available_strategies
+
+VENV_BIN = Path(sys.executable).parent
+GOOD = """
+description = "test"
+[walk]
+[[walk.steps]]
+length = 0.3
+"""
+
+
+needs_constant = pytest.mark.skipif(
+    "constant" not in available_strategies(),
+    reason="the 'constant' torso-height strategy is not registered yet",
+)
+
+
+def scenario_file(tmp_path: Path, text: str) -> str:
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def fake_result(config, outcome: str) -> RunResult:
+    return RunResult(
+        scenario=config.scenario.name, method=config.torso_height, outcome=outcome,
+        message="fake run", fall_time=1.5 if outcome == "fell" else None, sim_time=1.5, wall_time=0.1,
+        real_time_factor=15.0, planning_time={"median": 0.01, "max": 0.02, "cycles": [0.01, 0.02]},
+        torso_optimization_time={"median": 0.001, "max": 0.002, "cycles": [0.001, 0.002]},
+        controller_tick_time={"median": 5e-5, "max": 1e-4}, joint_limit_margin={"left_knee": 0.3},
+        time_at_limit={"left_knee": 0.0}, joint_velocity_cost=1.0,
+        com_tracking_error={"rms": 0.001, "max": 0.002}, zmp_tracking_error={"rms": 0.01, "max": 0.02},
+        final_position=[0.3, 0.0],
+        planned_final_position=[0.3, 0.0], final_position_error=0.0,
+        config={"max_steps": config.max_steps, "n_steps": config.n_steps, "record": str(config.record_path)},
+    )  # fmt: skip
+
+
+@pytest.fixture
+def fake_simulation(monkeypatch):
+    """Replace the closed-loop run by a stub that records its configuration and returns a result."""
+    simulation = pytest.importorskip("lola_sim.simulation")
+    calls = []
+
+    def fake_run(config):
+        calls.append(config)
+        return fake_result(config, calls_outcome[0])
+
+    calls_outcome = ["completed"]
+    monkeypatch.setattr(simulation, "run", fake_run)
+    return calls, calls_outcome
+
+
+def test_scenarios_lists_every_shipped_scenario_with_its_description(capsys):
+    assert cli.main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    listed = 0
+    for s in list_scenarios():
+        assert f"| {s.name} |" in out and s.description in out
+        listed += 1
+    assert listed == 8
+    assert "platform 12.5 cm" in out
+
+
+BAD_INPUT = [
+    ("missing field", lambda p: ["run", scenario_file(p, GOOD.replace("length = 0.3", "lateral = 0.1"))],
+     "field 'walk.steps[0].length': missing field"),
+    ("wrong type", lambda p: ["run", scenario_file(p, GOOD.replace("0.3", '"far"'))],
+     "field 'walk.steps[0].length': expected a number, got the string 'far'"),
+    ("unknown scenario", lambda p: ["run", "stairway_to_heaven"],
+     "unknown scenario 'stairway_to_heaven'; available: fast_walk, flat_walk"),
+    ("foothold out of reach", lambda p: ["run", scenario_file(p, GOOD.replace("0.3", "0.59"))],
+     "step 0 (left foot): infeasible step: step longer than the legs reach"),
+    ("unknown method", lambda p: ["run", "flat_walk", "--torso-height", "magic"],
+     "unknown torso-height method 'magic'; available:"),
+    ("bad step count", lambda p: ["run", "flat_walk", "--steps", "0"], "expected a positive integer, got 0"),
+    ("bad horizon", lambda p: ["run", "flat_walk", "--n-steps", "two"],
+     "expected a positive integer, got 'two'"),
+    ("unknown option", lambda p: ["run", "flat_walk", "--fast"], "unrecognized arguments: --fast"),
+    ("no command", lambda p: [], "required: COMMAND"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("case", "argv", "message"), BAD_INPUT, ids=[b[0] for b in BAD_INPUT])
+def test_bad_input_exits_2_with_the_message_and_no_traceback(tmp_path, capsys, case, argv, message):
+    assert cli.main(argv(tmp_path)) == 2
+    captured = capsys.readouterr()
+    assert message in captured.err
+    assert "Traceback" not in captured.err and captured.out == ""
+
+
+def test_help_exits_0(capsys):
+    assert cli.main(["run", "--help"]) == 0
+    assert "--torso-height METHOD" in capsys.readouterr().out
+
+
+def test_installed_entry_point_reports_a_broken_file_with_status_2(tmp_path):
+    exe = VENV_BIN / "lola-sim"
+    assert exe.is_file(), "the package is installed in the venv (pip install -e .)"
+    path = scenario_file(tmp_path, GOOD.replace("length", "lenght"))
+    proc = subprocess.run([str(exe), "run", path], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert f"{path}: field 'walk.steps[0].length': missing field (found 'lenght': a typo?)" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_installed_entry_point_lists_scenarios(tmp_path):
+    proc = subprocess.run(
+        [str(VENV_BIN / "lola-sim"), "scenarios"], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0 and "| podium |" in proc.stdout
+
+
+@pytest.mark.parametrize(("outcome", "status"), [("completed", 0), ("fell", 1), ("plan_failed", 1),
+                                                 ("interrupted", 1)])  # fmt: skip
+def test_run_writes_the_json_prints_the_summary_and_maps_the_outcome(tmp_path, capsys, fake_simulation,
+                                                                     outcome, status):  # fmt: skip
+    calls, outcomes = fake_simulation
+    outcomes[0] = outcome
+    method = available_strategies()[0]
+    argv = ["run", "flat_walk", "--torso-height", method, "--json", str(tmp_path / "r.json"),
+            "--record", str(tmp_path / "r.rrd"), "--steps", "3", "--n-steps", "3"]  # fmt: skip
+    assert cli.main(argv) == status
+    (config,) = calls
+    assert config.scenario.name == "flat_walk" and config.torso_height == method
+    assert (config.max_steps, config.n_steps, config.record_path) == (3, 3, tmp_path / "r.rrd")
+    data = json.loads((tmp_path / "r.json").read_text())
+    assert data["outcome"] == outcome and data["scenario"] == "flat_walk"
+    out = capsys.readouterr().out
+    assert f"| outcome | {outcome}" in out and str(tmp_path / "r.json") in out
+
+
+@needs_constant
+def test_demo_runs_flat_walk_into_the_folder(tmp_path, capsys, fake_simulation):
+    calls, _ = fake_simulation
+    assert cli.main(["demo", "--out", str(tmp_path / "demo")]) == 0
+    (config,) = calls
+    assert config.scenario.name == "flat_walk" and config.record_path == tmp_path / "demo" / "run.rrd"
+    assert RunResult.from_json(tmp_path / "demo" / "result.json").outcome == "completed"
+    assert "| scenario | flat_walk |" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+@needs_constant
+def test_real_run_of_two_steps_writes_result_and_recording(tmp_path):
+    from rerun.chunk import RrdReader
+
+    argv = ["run", "flat_walk", "--steps", "2", "--json", str(tmp_path / "r.json"), "--record",
+            str(tmp_path / "r.rrd")]  # fmt: skip
+    status = cli.main(argv)
+    result = RunResult.from_json(tmp_path / "r.json")
+    assert status == (0 if result.completed else 1)
+    assert result.scenario == "flat_walk" and result.sim_time > 0.0
+    entities = {c.entity_path for c in RrdReader(str(tmp_path / "r.rrd")).stream().to_chunks()}
+    assert "/joints/left_knee/measured" in entities and "/result" in entities
+
+
+@pytest.mark.slow
+@needs_constant
+def test_real_demo_walks_flat_walk_to_the_end(tmp_path):
+    assert cli.main(["demo", "--out", str(tmp_path)]) == 0
+    assert RunResult.from_json(tmp_path / "result.json").completed
+    assert (tmp_path / "run.rrd").stat().st_size > 0
