@@ -1,4 +1,4 @@
-"""Tests of the foot and toe trajectories (planners/foot_trajectory.py)."""
+"""Tests of the foot and toe trajectories (planners/foot_trajectory.py, planners/swing.py)."""
 
 from __future__ import annotations
 
@@ -195,3 +195,18 @@ def test_obstacle_right_before_the_toe_is_infeasible(robot):
 def test_bad_config_raises_config_error(field):
     with pytest.raises(ConfigError, match=field):
         FootTrajectoryConfig(**{field: -0.1})
+
+
+def test_a_horizon_window_reproduces_the_full_walk(robot):
+    terrain, commands = SCENARIOS["platform"]
+    steps = plan_steps(commands, terrain, robot, standing_feet(), "right", WIDTH)
+    full = foot_trajectories(steps, robot, terrain)
+    window = steps[2:4]
+    part = foot_trajectories(window, robot, terrain)
+    t = np.arange(window[0].t_start, window[-1].t_end, DT)
+    for name in ("position", "yaw", "pitch", "toe_angle", "contact"):
+        for side in SIDES:
+            for nu in (0, 1, 2):
+                np.testing.assert_allclose(
+                    getattr(part, name)[side](t, nu), getattr(full, name)[side](t, nu), atol=1e-9
+                )

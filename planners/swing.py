@@ -1,0 +1,304 @@
+"""One step's swing-foot motion (stage 2): heel-off about the toe axis, an edge-clearing swing, heel strike.
+
+Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + = heel up) goes through
+
+1. flat, from ``t_start`` (mid double support: both feet flat and at rest) to the heel-off start;
+2. heel-off, ending at lift-off: the foot rotates about its toe axis while the toe segment stays flat and
+   fixed (``toe_angle = -pitch``), so the sole point moves on a circle of radius ``toe_axis_x`` about the
+   axis; the pitch at lift-off grows with how far the foot trails the stance foot (0 when it does not);
+3. swing, lift-off to touch-down, at rest at both ends: height rises to the apex and falls to the target
+   (two rest-to-rest quintics), the horizontal motion and the yaw run inside a window that opens late when
+   stepping up (lift before moving forward) and closes early when stepping down (move forward before
+   lowering); pitch and toe blend to the heel-strike pose (toe up, toe joint 0, toe segment never below the
+   foot's plane); the window is chosen so that the whole sole (toe included) stays above the terrain;
+4. heel strike: touch-down on the heel edge, then the foot rolls flat about it (toe up -> flat).
+
+Every piece starts and ends at rest, so joining them (planners/foot_trajectory.py) is C2. The motions
+return (value, first, second time derivative) stacked on the first axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from .errors import ConfigError, InfeasibleStep
+from .pattern import Step
+from .polynomial import blend
+from .robot import RobotDescription
+from .steps import sole_points
+from .terrain import Terrain
+
+_TOLERANCE = 1e-7
+"""Penetration the clearance check tolerates [m] (rounding)."""
+
+
+@dataclass(frozen=True)
+class FootTrajectoryConfig:
+    """Shape parameters of the foot trajectories."""
+
+    heel_off_pitch: float = np.deg2rad(20.0)
+    """Pitch at lift-off when the swing foot trails the stance foot by ``heel_off_length`` or more [rad]."""
+    heel_off_length: float = 0.4
+    """Trailing distance (along the stance heading) at which heel-off reaches ``heel_off_pitch`` [m]."""
+    heel_off_duration: float = 0.3
+    """Longest heel-off [s]; it ends at lift-off and never starts before the step's ``t_start``."""
+    max_pitch_rate: float = 8.0
+    """Cap on the peak pitch rate of heel-off and heel-strike roll [rad/s] (smaller pitch if too short)."""
+    heel_strike_pitch: float = np.deg2rad(7.0)
+    """Toe-up pitch at touch-down for a step of ``heel_strike_length`` or longer [rad] (magnitude)."""
+    heel_strike_length: float = 0.3
+    """Forward distance of the target ahead of the stance foot for the full heel-strike pitch [m]."""
+    roll_duration: float = 0.1
+    """Longest roll from heel strike to flat [s] (ends by the step's ``t_end``)."""
+    lift_share: float = 0.15
+    """Share of the swing time spent lifting before the horizontal motion (and lowering after it) [-]."""
+    edge_margin: float = 0.01
+    """While moving horizontally the sole keeps above all terrain within this horizontal distance [m]."""
+    knot_spacing: float = 0.01
+    """Knot spacing of the sampled heel-off and roll pieces [s]."""
+    check_spacing: float = 0.004
+    """Time step of the clearance check [s]."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value, may_be_zero = getattr(self, f.name), f.name in ("heel_off_pitch", "heel_strike_pitch")
+            if not (value >= 0.0 if may_be_zero else value > 0.0):
+                raise ConfigError(
+                    "FootTrajectoryConfig", f.name, f"{value} out of range", ">= 0" if may_be_zero else "> 0"
+                )
+        if self.lift_share >= 0.3:
+            raise ConfigError(
+                "FootTrajectoryConfig", "lift_share", f"{self.lift_share} too large", "(0, 0.3)"
+            )
+
+
+@dataclass(frozen=True)
+class SwingPlan:
+    """How one step's swing foot moves (world frame, SI units)."""
+
+    step: int
+    side: str
+    t_heel_off: float
+    t_liftoff: float
+    t_touchdown: float
+    t_flat: float
+    """End of the heel-strike roll [s]."""
+    heel_off_pitch: float
+    """Pitch at lift-off [rad] (>= 0, heel up)."""
+    heel_strike_pitch: float
+    """Magnitude of the toe-up pitch at touch-down [rad] (pitch = -heel_strike_pitch)."""
+    toe_axis: np.ndarray
+    """Centre of the toe axis during heel-off (fixed on the ground) [m]."""
+    heel_edge: np.ndarray
+    """Centre of the heel edge during the heel-strike roll (fixed on the ground) [m]."""
+    liftoff_position: np.ndarray
+    touchdown_position: np.ndarray
+    yaw_start: float
+    yaw_target: float
+    apex_height: float
+    """Sole-point height at the swing apex [m]."""
+    t_apex: float
+    t_move: float
+    """Start of the horizontal motion [s]."""
+    t_arrive: float
+    """End of the horizontal motion [s]."""
+    min_clearance: float
+    """Smallest height of the sole grid above the terrain under it while the foot moves horizontally [m]."""
+
+
+def _angle_terms(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos(phi(t)), sin(phi(t)) and their first two time derivatives, from phi (3, n) = (phi, phi', phi'')."""
+    p, dp, ddp = phi
+    c, s = np.cos(p), np.sin(p)
+    cos_terms = np.stack([c, -s * dp, -c * dp**2 - s * ddp])
+    sin_terms = np.stack([s, c * dp, -s * dp**2 + c * ddp])
+    return cos_terms, sin_terms
+
+
+def _blend3(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    return np.stack([blend(t, t0, t1, nu) for nu in range(3)])
+
+
+def _heading(yaw: float) -> np.ndarray:
+    return np.array([np.cos(yaw), np.sin(yaw), 0.0])
+
+
+def heel_off_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tuple[np.ndarray, ...]:
+    """(position (3, n, 3), yaw, pitch, toe (3, n)) during heel-off: rotation about the fixed toe axis."""
+    pitch = plan.heel_off_pitch * _blend3(t, plan.t_heel_off, plan.t_liftoff)
+    c, s = _angle_terms(pitch)
+    a, u, ez = robot.toe_axis_x, _heading(plan.yaw_start), np.array([0.0, 0.0, 1.0])
+    pos = -a * c[..., None] * u + a * s[..., None] * ez
+    pos[0] += plan.toe_axis
+    yaw = np.zeros_like(pitch)
+    yaw[0] = plan.yaw_start
+    return pos, yaw, pitch, -pitch
+
+
+def roll_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tuple[np.ndarray, ...]:
+    """Heel strike: rotation about the fixed heel edge from toe up to flat."""
+    pitch = -plan.heel_strike_pitch * (
+        np.array([1.0, 0.0, 0.0])[:, None] - _blend3(t, plan.t_touchdown, plan.t_flat)
+    )
+    c, s = _angle_terms(pitch)
+    h, u, ez = robot.heel_length, _heading(plan.yaw_target), np.array([0.0, 0.0, 1.0])
+    pos = h * c[..., None] * u - h * s[..., None] * ez
+    pos[0] += plan.heel_edge
+    yaw = np.zeros_like(pitch)
+    yaw[0] = plan.yaw_target
+    return pos, yaw, pitch, np.zeros_like(pitch)
+
+
+def swing_motion(plan: SwingPlan, t: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Lift-off to touch-down, at rest at both ends."""
+    p0, p1 = plan.liftoff_position, plan.touchdown_position
+    s_all = _blend3(t, plan.t_liftoff, plan.t_touchdown)
+    s_xy = _blend3(t, plan.t_move, plan.t_arrive)
+    rise, lower = _blend3(t, plan.t_liftoff, plan.t_apex), _blend3(t, plan.t_apex, plan.t_touchdown)
+    pos = np.empty((3, t.size, 3))
+    pos[..., :2] = s_xy[..., None] * (p1[:2] - p0[:2])
+    pos[..., 2] = (plan.apex_height - p0[2]) * rise + (p1[2] - plan.apex_height) * lower
+    pos[0] += p0
+    yaw = (plan.yaw_target - plan.yaw_start) * s_xy
+    yaw[0] += plan.yaw_start
+    pitch = -(plan.heel_strike_pitch + plan.heel_off_pitch) * s_all
+    pitch[0] += plan.heel_off_pitch
+    toe = plan.heel_off_pitch * s_all
+    toe[0] -= plan.heel_off_pitch
+    return pos, yaw, pitch, toe
+
+
+def sole_points_world(
+    position: np.ndarray,
+    yaw: np.ndarray,
+    pitch: np.ndarray,
+    toe_angle: np.ndarray,
+    robot: RobotDescription,
+    local_points: np.ndarray,
+) -> np.ndarray:
+    """World positions (n, k, 3) [m] of sole points given in the flat sole frame (k, 2) [m].
+
+    Points ahead of the toe axis lie on the toe segment and turn with ``pitch + toe_angle`` about the axis.
+    ``position`` (n, 3) is the sole point; ``yaw``, ``pitch``, ``toe_angle`` (n,) in [rad].
+    """
+    px, py = local_points[:, 0][None], local_points[:, 1][None]
+    phi = np.asarray(pitch)[:, None]
+    a = robot.toe_axis_x
+    on_toe = px > a
+    along = np.where(on_toe, a * np.cos(phi) + (px - a) * np.cos(phi + toe_angle[:, None]), px * np.cos(phi))
+    down = np.where(on_toe, a * np.sin(phi) + (px - a) * np.sin(phi + toe_angle[:, None]), px * np.sin(phi))
+    cy, sy = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    out = np.empty((*along.shape, 3))
+    out[..., 0] = position[:, None, 0] + cy * along - sy * py
+    out[..., 1] = position[:, None, 1] + sy * along + cy * py
+    out[..., 2] = position[:, None, 2] - down
+    return out
+
+
+def _clearance(plan: SwingPlan, robot: RobotDescription, terrain: Terrain, config: FootTrajectoryConfig):
+    """(smallest clearance while moving [m]; worst of penetration and edge-margin violation [m], when [s]).
+
+    Penetration is checked over the whole swing, the edge margin only while the foot moves horizontally."""
+    n = int(np.ceil((plan.t_touchdown - plan.t_liftoff) / config.check_spacing)) + 1
+    t = np.linspace(plan.t_liftoff, plan.t_touchdown, n)
+    pos, yaw, pitch, toe = swing_motion(plan, t)
+    pts = sole_points_world(pos[0], yaw[0], pitch[0], toe[0], robot, sole_points(robot))
+    d = pts[..., 2] - terrain.height_at(pts[..., 0], pts[..., 1])
+    moving = (t > plan.t_move) & (t < plan.t_arrive)
+    m = config.edge_margin
+    around = [
+        terrain.height_at(pts[moving, :, 0] + dx, pts[moving, :, 1] + dy)
+        for dx in (-m, 0, m)
+        for dy in (-m, 0, m)
+    ]
+    d_margin = np.full_like(d, np.inf)
+    d_margin[moving] = pts[moving, :, 2] - np.max(around, axis=0)
+    worst = np.minimum(d, d_margin).min(axis=1)
+    i = int(np.argmin(worst))
+    moving_clearance = float(d[moving].min()) if np.any(moving) else float(d.min())
+    return moving_clearance, float(t[i]), float(worst[i])
+
+
+def plan_swing(
+    step: Step, robot: RobotDescription, terrain: Terrain, config: FootTrajectoryConfig
+) -> SwingPlan:
+    """The swing of one step: heel-off and heel-strike pitches, timing and a shape that clears the terrain.
+
+    The horizontal window is tried from the nominal shape towards later starts (stepping up), earlier ends
+    (stepping down) or both (level) until the sole grid neither enters the terrain nor, while moving,
+    comes within ``config.edge_margin`` of terrain above it.
+
+    Raises:
+        InfeasibleStep: no tried shape clears the terrain (with the step, the worst time and clearance).
+    """
+    swing, stance = step.start[step.swing_side], step.start[step.stance_side]
+    u_stance = _heading(stance.yaw)[:2]
+    trailing = float((stance.position[:2] - swing.position[:2]) @ u_stance)
+    ahead = float((step.target.position[:2] - stance.position[:2]) @ u_stance)
+    t_ho = max(step.t_start, step.t_liftoff - config.heel_off_duration)
+    t_flat = min(step.t_end, step.t_touchdown + config.roll_duration)
+    phi_lo = config.heel_off_pitch * np.clip(trailing / config.heel_off_length, 0.0, 1.0)
+    phi_lo = float(min(phi_lo, config.max_pitch_rate * (step.t_liftoff - t_ho) / 1.875))
+    phi_hs = config.heel_strike_pitch * np.clip(ahead / config.heel_strike_length, 0.0, 1.0)
+    phi_hs = float(min(phi_hs, config.max_pitch_rate * (t_flat - step.t_touchdown) / 1.875))
+    a, h = robot.toe_axis_x, robot.heel_length
+    u0, u1, ez = _heading(swing.yaw), _heading(step.target.yaw), np.array([0.0, 0.0, 1.0])
+    toe_axis = np.asarray(swing.position, float) + a * u0
+    heel_edge = np.asarray(step.target.position, float) - h * u1
+    p_lo = toe_axis - a * np.cos(phi_lo) * u0 + a * np.sin(phi_lo) * ez
+    p_td = heel_edge + h * np.cos(phi_hs) * u1 + h * np.sin(phi_hs) * ez
+
+    # Highest terrain under the straight horizontal path of the (flat) sole, within the edge margin.
+    s = np.linspace(0.0, 1.0, 41)
+    path_xy = p_lo[:2] + s[:, None] * (p_td[:2] - p_lo[:2])
+    path_yaw = swing.yaw + s * (step.target.yaw - swing.yaw)
+    grid = sole_points(robot, inflate=config.edge_margin)
+    flat = sole_points_world(np.c_[path_xy, np.zeros_like(s)], path_yaw, 0 * s, 0 * s, robot, grid)
+    z_high = max(
+        float(swing.position[2]),
+        float(step.target.position[2]),
+        float(terrain.height_at(flat[..., 0], flat[..., 1]).max()),
+    )
+    apex = max(z_high + step.clearance, p_lo[2], p_td[2])
+
+    dz = float(step.target.position[2] - swing.position[2])
+    duration = step.t_touchdown - step.t_liftoff
+    ls, best = config.lift_share, None
+    for beta in (0.0, 0.25, 0.5, 0.75, 1.0):
+        if dz > 1e-6:
+            f_apex, f_move, f_arrive = 0.4 - 0.15 * beta, ls + 0.05 + 0.25 * beta, ls
+        elif dz < -1e-6:
+            f_apex, f_move, f_arrive = 0.6 + 0.15 * beta, ls, ls + 0.05 + 0.25 * beta
+        else:
+            f_apex, f_move, f_arrive = 0.5, ls + 0.2 * beta, ls + 0.2 * beta
+        plan = SwingPlan(
+            step=step.index,
+            side=step.swing_side,
+            t_heel_off=t_ho,
+            t_liftoff=step.t_liftoff,
+            t_touchdown=step.t_touchdown,
+            t_flat=t_flat,
+            heel_off_pitch=phi_lo,
+            heel_strike_pitch=phi_hs,
+            toe_axis=toe_axis,
+            heel_edge=heel_edge,
+            liftoff_position=p_lo,
+            touchdown_position=p_td,
+            yaw_start=float(swing.yaw),
+            yaw_target=float(step.target.yaw),
+            apex_height=float(apex),
+            t_apex=step.t_liftoff + f_apex * duration,
+            t_move=step.t_liftoff + f_move * duration,
+            t_arrive=step.t_touchdown - f_arrive * duration,
+            min_clearance=0.0,
+        )
+        d_min, t_worst, worst = _clearance(plan, robot, terrain, config)
+        if worst >= -_TOLERANCE:
+            return replace(plan, min_clearance=d_min)
+        if best is None or worst > best[1]:
+            best = (t_worst, worst)
+    raise InfeasibleStep(
+        step.index, best[0], f"the {step.swing_side} swing foot cannot clear the terrain", clearance=best[1]
+    )

@@ -1,0 +1,68 @@
+"""Tests of the piecewise-polynomial helpers (planners/polynomial.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from footstep_walks import piece_jumps
+
+from planners.polynomial import blend, quintic_hermite, rest_to_rest, smoothstep, step_function
+
+
+def test_smoothstep_derivatives_match_finite_differences():
+    tau = np.linspace(0.05, 0.95, 19)
+    eps = 1e-6
+    for nu in range(3):
+        numeric = (smoothstep(tau + eps, nu) - smoothstep(tau - eps, nu)) / (2 * eps)
+        np.testing.assert_allclose(numeric, smoothstep(tau, nu + 1), atol=1e-5)
+    assert smoothstep(-1.0) == 0.0 and smoothstep(2.0) == 1.0 and smoothstep(2.0, 1) == 0.0
+    with pytest.raises(ValueError, match="nu=4"):
+        smoothstep(0.5, 4)
+
+
+def test_blend_scales_time():
+    assert blend(1.5, 1.0, 2.0) == pytest.approx(0.5)
+    assert blend(1.5, 1.0, 2.0, 1) == pytest.approx(smoothstep(0.5, 1))
+    assert blend(0.5, 1.0, 2.0) == 0.0 and blend(2.5, 1.0, 2.0) == 1.0
+
+
+def test_quintic_hermite_reproduces_a_quintic_and_extends_c2():
+    rng = np.random.default_rng(0)
+    coeffs = rng.normal(size=(6, 2))
+    t = np.array([0.0, 0.3, 0.5, 1.2])
+    values = [np.stack([np.polyval(np.polyder(c, nu), t) for c in coeffs.T], axis=-1) for nu in range(3)]
+    curve = quintic_hermite(t, *values)
+    s = np.linspace(0.0, 1.2, 50)
+    expected = np.stack([np.polyval(c, s) for c in coeffs.T], axis=-1)
+    np.testing.assert_allclose(curve(s), expected, atol=1e-10)
+    for nu in range(3):
+        assert piece_jumps(curve, nu).max() < 1e-9
+    # Beyond the ends: the second-order Taylor polynomial.
+    dt = 0.7
+    taylor = values[0][-1] + values[1][-1] * dt + 0.5 * values[2][-1] * dt**2
+    np.testing.assert_allclose(curve(t[-1] + dt), taylor, atol=1e-10)
+
+
+def test_rest_to_rest_stops_at_every_waypoint():
+    points = np.array([[0.0, 0.0], [1.0, 2.0], [1.0, -1.0]])
+    path = rest_to_rest(np.array([0.0, 1.0, 3.0]), points)
+    for t, p in zip([0.0, 1.0, 3.0], points, strict=True):
+        np.testing.assert_allclose(path(t), p, atol=1e-12)
+        np.testing.assert_allclose(path(t, 1), 0.0, atol=1e-12)
+    np.testing.assert_allclose(path(-5.0), points[0])
+    np.testing.assert_allclose(path(9.0), points[-1])
+
+
+def test_quintic_hermite_rejects_bad_knots():
+    with pytest.raises(ValueError, match="increasing"):
+        quintic_hermite(np.array([0.0, 0.0]), np.zeros(2))
+    with pytest.raises(ValueError, match="knots"):
+        quintic_hermite(np.array([0.0, 1.0]), np.zeros(3))
+
+
+def test_step_function_switches_values():
+    f = step_function(np.array([1.0, 2.0]), np.array([1.0, 0.0, 1.0]))
+    np.testing.assert_array_equal(f(np.array([0.5, 1.5, 2.5])), [1.0, 0.0, 1.0])
+    np.testing.assert_array_equal(f(np.array([0.5, 1.5]), 1), [0.0, 0.0])
+    with pytest.raises(ValueError, match="switching"):
+        step_function(np.array([1.0]), np.array([1.0]))
