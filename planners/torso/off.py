@@ -1,0 +1,287 @@
+"""The paper's former torso-height method "off": a quintic per step to a final height H set on the 3-D model.
+
+z_b runs, step by step, as a quintic from the current state (C2) to H at the step's end, at rest there
+(paper, "Limitations of the current approach"). H of the executed step is the paper's Parameter
+Optimization (ref. 21): a bounded 1-D search (Brent) over H that scores each candidate on the full
+3-D model (Pinocchio whole-body IK) over that step, with the full-model cost of eq. (7) from
+planners/evaluation.py: joint velocities of all 24 joints, the joint-limit band penalty and the IK residual.
+
+The IK tracks the CoM, as Lola's feedback control does: the candidate r_b = (x_b, y_b from
+``context.horizontal_estimate``, z_b) and the foot mass points give the three-mass model's superposed CoM.
+Preview steps end at the nominal height above their mean foot height (or their ``final_torso_height``),
+kept below the 2-D z_max; a step with ``final_torso_height`` set is not searched.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from ..errors import ConfigError, PlanningError
+from ..evaluation import (
+    EvaluationConfig,
+    finite_difference_velocities,
+    joint_limit_penalty,
+    joint_velocity_cost,
+    sample_weights,
+)
+from ..frames import rot_y, rot_z
+from ..ik import IKTargets, WholeBodyIK
+from ..pattern import Step, TorsoHeightPlan
+from ..polynomial import quintic_hermite
+from ..robot import SIDES, RobotDescription
+from .base import TorsoHeightContext, config_from_options, register_strategy
+from .model2d import Model2D, headings, horizon_samples
+
+
+@dataclass(frozen=True)
+class OffConfig:
+    """Settings of the "off" method."""
+
+    dt: float = 0.04
+    """Sample step of the 3-D evaluation over the executed step [s] (coarse: it runs per candidate)."""
+    dt_2d: float = 0.012
+    """Sample step of the 2-D model for the search range and the diagnostics [s]."""
+    search_span: float = 0.2
+    """H is searched in [max(z_min, z_max - span), z_max - top_margin] at the step's end [m]."""
+    top_margin: float = 0.005
+    """Distance below the 2-D z_max at the step's end that bounds H [m]."""
+    h_tolerance: float = 0.003
+    """Bracket width at which the search stops [m]."""
+    max_candidates: int = 10
+    """Most candidate heights evaluated on the 3-D model per cycle."""
+    max_time: float = 0.05
+    """Wall-clock budget of the search [s]; when spent, the best candidate so far is kept."""
+    ik_tolerance: float = 1e-5
+    """IK convergence bound per sample [m or rad]."""
+    ik_max_iterations: int = 8
+    """IK iterations per sample (warm-started from the previous candidate or sample)."""
+    evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
+    """Weights of eq. (7) on the full model (the same as the run evaluation's)."""
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "dt_2d", "search_span", "h_tolerance", "max_time", "ik_tolerance"):
+            if not getattr(self, name) > 0.0:
+                raise ConfigError("OffConfig", name, f"must be > 0, got {getattr(self, name)}")
+        if not self.top_margin >= 0.0:
+            raise ConfigError("OffConfig", "top_margin", f"must be >= 0, got {self.top_margin}")
+        for name in ("max_candidates", "ik_max_iterations"):
+            if getattr(self, name) < 1:
+                raise ConfigError("OffConfig", name, f"must be >= 1, got {getattr(self, name)}")
+
+
+class _BudgetSpent(Exception):
+    """Raised inside the search's cost function when the wall-clock budget is used up (control flow only)."""
+
+
+class FinalHeightCost:
+    """Eq. (7) on the full 3-D model over one step, as a function of that step's final height H [m].
+
+    z_b(t) is the quintic from the step's initial state to (H, 0, 0) at its end, so z_b = base + H shape.
+    Each call solves the whole-body IK at the samples (each warm-started from the previous call's solution
+    at the same sample, the first call from the previous sample) and returns the cost; every call is kept
+    in :attr:`record` as (H, cost, largest IK residual).
+    """
+
+    def __init__(
+        self,
+        context: TorsoHeightContext,
+        ik: WholeBodyIK,
+        state: tuple[float, float, float],
+        config: OffConfig,
+    ):
+        step = context.steps[0]
+        self.context, self.ik, self.config = context, ik, config
+        n = max(3, int(np.ceil(step.duration / config.dt)) + 1)
+        self.t = np.linspace(step.t_start, step.t_end, n)
+        knots = np.array([step.t_start, step.t_end])
+        v, a = np.array([state[1], 0.0]), np.array([state[2], 0.0])
+        self._base = np.asarray(quintic_hermite(knots, np.array([state[0], 0.0]), v, a)(self.t))
+        self._shape = np.asarray(
+            quintic_hermite(knots, np.array([0.0, 1.0]), np.zeros(2), np.zeros(2))(self.t)
+        )
+        self._fixed = _fixed_targets(context, self.t)
+        self._weights = sample_weights(self.t)
+        self._warm: list[np.ndarray | None] = [None] * n
+        self.configurations = np.empty((n, ik.kinematics.nq))
+        """The IK solution of the last call, per sample (Pinocchio configurations)."""
+        self.record: list[tuple[float, float, float]] = []
+
+    def z_b(self, height: float) -> np.ndarray:
+        """The candidate torso height at the samples [m]."""
+        return self._base + height * self._shape
+
+    def __call__(self, height: float) -> float:
+        cfg, ik, e = self.config, self.ik, self.config.evaluation
+        z = self.z_b(height)
+        residual = np.empty(self.t.size)
+        q_prev = None
+        for k in range(self.t.size):
+            targets = _targets(self._fixed, k, z[k])
+            q0 = self._warm[k] if self._warm[k] is not None else q_prev
+            q0 = ik.initial_guess(targets) if q0 is None else q0
+            result = ik.solve(targets, q0, max_iterations=cfg.ik_max_iterations, tolerance=cfg.ik_tolerance)
+            self.configurations[k], residual[k] = result.q, result.residual
+            q_prev = self._warm[k] = result.q
+        angles = ik.kinematics.joint_angles(self.configurations)
+        velocity = joint_velocity_cost(self.t, finite_difference_velocities(self.t, angles))
+        band = e.joint_limit_band
+        limits = float(self._weights @ joint_limit_penalty(angles, self.context.robot.software_limits, band))
+        unreachable = float(self._weights @ (residual / e.residual_scale) ** 2)
+        f = e.velocity_weight * velocity + e.joint_limit_weight * limits + e.residual_weight * unreachable
+        self.record.append((float(height), f, float(residual.max())))
+        return f
+
+
+class OffStrategy:
+    """Quintic per step to H; H of the executed step by a 1-D search on the full 3-D model."""
+
+    name = "off"
+
+    def __init__(self, config: OffConfig | None = None):
+        self.config = config or OffConfig()
+        self._tools: dict[int, tuple[Model2D, WholeBodyIK]] = {}
+
+    def _tools_for(self, robot: RobotDescription) -> tuple[Model2D, WholeBodyIK]:
+        if id(robot) not in self._tools:
+            self._tools[id(robot)] = (Model2D(robot), WholeBodyIK(robot))
+        return self._tools[id(robot)]
+
+    def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
+        """Choose H for ``context.steps[0]`` on the 3-D model and return the quintic z_b over the horizon.
+
+        Raises:
+            InfeasibleStep: a foot beyond the stretched leg's reach (2-D check).
+            PlanningError: the initial state is not at the first step's start.
+        """
+        cfg, steps = self.config, context.steps
+        if abs(context.initial.t - context.t_start) > 1e-6:
+            raise PlanningError(
+                f"off: initial state at t={context.initial.t} s, horizon starts {context.t_start}"
+            )
+        start = time.perf_counter()
+        model, ik = self._tools_for(context.robot)
+        t2d = horizon_samples(steps, cfg.dt_2d)
+        inputs = model.sample_context(context, t2d)
+        model.check_reach(inputs, steps)
+        z_min, z_max = model.z_bounds(inputs)
+        ends = np.searchsorted(t2d, [s.t_end for s in steps])
+        state = (
+            float(context.initial.position[2]),
+            float(context.initial.velocity[2]),
+            float(context.initial.acceleration[2]),
+        )
+        finals = [self._preview_height(context, s, float(z_max[i])) for s, i in zip(steps, ends, strict=True)]
+        search = {"status": "given", "candidates": np.empty((0, 2)), "cost_final": np.nan, "evaluations": 0}
+        if steps[0].final_torso_height is None:
+            top, low = self.search_range(float(z_min[ends[0]]), float(z_max[ends[0]]))
+            finals[0], search = self._search(FinalHeightCost(context, ik, state, cfg), low, top)
+        knots = np.array([context.t_start] + [s.t_end for s in steps])
+        zeros = np.zeros(len(steps))
+        z_b = quintic_hermite(
+            knots,
+            np.array([state[0], *finals]),
+            np.array([state[1], *zeros]),
+            np.array([state[2], *zeros]),
+        )
+        return TorsoHeightPlan(
+            method=self.name,
+            z_b=z_b,
+            solve_time=time.perf_counter() - start,
+            diagnostics={
+                "t": t2d,
+                "z_min": z_min,
+                "z_max": z_max,
+                "q_2d": model.as_dict(model.joint_angles(inputs, np.asarray(z_b(t2d)))),
+                "final_heights": np.array(finals),
+                **search,
+            },
+        )
+
+    def search_range(self, z_min_end: float, z_max_end: float) -> tuple[float, float]:
+        """(top, low) of the H search from the 2-D bounds at the step's end [m]; a span below the top
+        when the bounds cross."""
+        top = z_max_end - self.config.top_margin
+        low = max(z_min_end, top - self.config.search_span)
+        return top, (top - self.config.search_span if low >= top else low)
+
+    def _preview_height(self, context: TorsoHeightContext, step: Step, z_max_end: float) -> float:
+        """H of a step that is not searched: its ``final_torso_height`` or the nominal height, below z_max."""
+        if step.final_torso_height is not None:
+            return float(step.final_torso_height)
+        feet = np.mean([np.asarray(context.foot_position[s](step.t_end))[2] for s in SIDES])
+        return min(float(feet) + context.nominal_height, z_max_end - self.config.top_margin)
+
+    def _search(self, cost: FinalHeightCost, low: float, top: float) -> tuple[float, dict]:
+        """Bounded Brent search of H in [low, top] under the time budget; returns H and the search record."""
+        cfg = self.config
+        deadline = time.perf_counter() + cfg.max_time
+
+        def capped(height: float) -> float:
+            if cost.record and time.perf_counter() > deadline:
+                raise _BudgetSpent
+            return cost(height)
+
+        try:
+            result = minimize_scalar(
+                capped,
+                bounds=(low, top),
+                method="bounded",
+                options={"xatol": cfg.h_tolerance, "maxiter": cfg.max_candidates},
+            )
+            status = "converged" if result.success else "max_candidates"
+        except _BudgetSpent:
+            status = "max_time"
+        best = min(cost.record, key=lambda r: r[1])
+        return best[0], {
+            "status": status,
+            "candidates": np.array([r[:2] for r in cost.record]),
+            "cost_final": best[1],
+            "evaluations": len(cost.record),
+            "ik_residual_max": best[2],
+            "search_range": (low, top),
+        }
+
+
+def _fixed_targets(context: TorsoHeightContext, t: np.ndarray) -> dict:
+    """Everything of the IK targets at ``t`` that does not depend on z_b (vectorized over t)."""
+    robot = context.robot
+    foot_yaw, torso_yaw = headings(context, t)
+    feet = {s: np.asarray(context.foot_position[s](t)).reshape(t.size, 3) for s in SIDES}
+    pitch = {s: np.asarray(context.foot_pitch[s](t)).reshape(t.size) for s in SIDES}
+    offset = robot.foot_mass_point
+    feet_mass = np.zeros((t.size, 3))
+    for s in SIDES:  # foot mass points as in the three-mass model: the offset turned by the foot yaw
+        c, si = np.cos(foot_yaw[s]), np.sin(foot_yaw[s])
+        turned = np.stack([c * offset[0] - si * offset[1], si * offset[0] + c * offset[1]], axis=-1)
+        feet_mass += feet[s] + np.concatenate([turned, np.full((t.size, 1), offset[2])], axis=-1)
+    return {
+        "xy": np.asarray(context.horizontal_estimate(t))[:, :2],
+        "feet_mass": robot.foot_mass * feet_mass,
+        "masses": (robot.upper_body_mass, robot.total_mass),
+        "torso": [rot_z(y) for y in torso_yaw],
+        "feet": feet,
+        "rotation": {
+            s: [rot_z(y) @ rot_y(p) for y, p in zip(foot_yaw[s], pitch[s], strict=True)] for s in SIDES
+        },
+        "toe": {s: np.asarray(context.toe_angle[s](t)).reshape(t.size) for s in SIDES},
+    }
+
+
+def _targets(fixed: dict, k: int, z_b: float) -> IKTargets:
+    """IK targets of sample ``k`` for the torso height ``z_b`` [m]: the superposed CoM of r_b and m_f."""
+    m_b, m_total = fixed["masses"]
+    r_b = np.array([fixed["xy"][k, 0], fixed["xy"][k, 1], z_b])
+    return IKTargets(
+        com=(m_b * r_b + fixed["feet_mass"][k]) / m_total,
+        torso_rotation=fixed["torso"][k],
+        foot_position={s: fixed["feet"][s][k] for s in SIDES},
+        foot_rotation={s: fixed["rotation"][s][k] for s in SIDES},
+        toe_angle={s: float(fixed["toe"][s][k]) for s in SIDES},
+    )
+
+
+register_strategy("off", lambda **options: OffStrategy(config_from_options(OffConfig, options, "off")))

@@ -1,0 +1,113 @@
+"""The "off" method: quintic per step to H, H searched on the full 3-D model (whole-body IK on the CoM)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from torso_contexts import NOMINAL_HEIGHT, walk_context
+
+from planners.errors import ConfigError
+from planners.ik import WholeBodyIK
+from planners.torso import make_strategy
+from planners.torso.off import FinalHeightCost, OffConfig, OffStrategy
+
+FLAT = ([0.0, 0.0, 0.35, 0.7, 1.05, 1.4], [0.0] * 6)
+UP = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0, 0.0, 0.125, 0.125, 0.125, 0.125])
+
+
+@pytest.fixture(scope="module")
+def strategy() -> OffStrategy:
+    return OffStrategy()
+
+
+@pytest.fixture(params=["flat", "up"])
+def context(request, robot):
+    xs, zs = {"flat": FLAT, "up": UP}[request.param]
+    z0 = 0.5 * (zs[1] + zs[2]) + NOMINAL_HEIGHT - 0.04  # start reachable (below z_max)
+    return walk_context(robot, xs, zs, first=1, heel_off=0.2, z0=z0)
+
+
+def test_each_step_ends_at_its_final_height_at_rest(strategy, context):
+    plan = strategy.plan(context)
+    finals = plan.diagnostics["final_heights"]
+    assert finals.size == len(context.steps)
+    for step, height in zip(context.steps, finals, strict=True):
+        assert plan.z_b(step.t_end) == pytest.approx(height, abs=1e-9)
+        assert plan.z_b(step.t_end, 1) == pytest.approx(0.0, abs=1e-9)
+        assert plan.z_b(step.t_end, 2) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_plan_joins_the_initial_state_c2(strategy, context):
+    moved = dataclasses.replace(
+        context,
+        initial=dataclasses.replace(
+            context.initial,
+            velocity=context.initial.velocity + np.array([0.0, 0.0, 0.05]),
+            acceleration=context.initial.acceleration + np.array([0.0, 0.0, 0.4]),
+        ),
+    )
+    z_b = strategy.plan(moved).z_b
+    state = (moved.initial.position[2], moved.initial.velocity[2], moved.initial.acceleration[2])
+    for nu in range(3):
+        assert z_b(moved.t_start, nu) == pytest.approx(state[nu], abs=1e-9)
+
+
+def test_chosen_height_is_the_best_candidate_and_beats_both_ends_of_the_range(strategy, context, robot):
+    d = strategy.plan(context).diagnostics
+    low, top = d["search_range"]
+    height = d["final_heights"][0]
+    assert low <= height <= top
+    assert d["cost_final"] == pytest.approx(d["candidates"][:, 1].min())
+    assert d["evaluations"] >= 3 and d["ik_residual_max"] < 1e-3
+    cost = FinalHeightCost(context, WholeBodyIK(robot), _state(context), strategy.config)
+    best = cost(height)
+    assert best == pytest.approx(d["cost_final"], rel=1e-3)
+    assert best <= cost(low) and best <= cost(top)
+
+
+def _state(context) -> tuple[float, float, float]:
+    i = context.initial
+    return float(i.position[2]), float(i.velocity[2]), float(i.acceleration[2])
+
+
+def test_ik_on_the_three_mass_com_puts_the_torso_point_near_the_candidate_height(context, robot):
+    """The IK tracks the superposed CoM; the full model's torso point then lands near z_b (a few cm)."""
+    ik = WholeBodyIK(robot)
+    cost = FinalHeightCost(context, ik, _state(context), OffConfig())
+    height = float(context.initial.position[2])
+    cost(height)
+    z_torso = np.array([ik.kinematics.torso_point(q)[2] for q in cost.configurations])
+    assert np.max(np.abs(z_torso - cost.z_b(height))) < 0.03
+
+
+def test_a_given_final_torso_height_is_used_without_search(strategy, context):
+    first = dataclasses.replace(context.steps[0], final_torso_height=NOMINAL_HEIGHT - 0.02)
+    given = dataclasses.replace(context, steps=(first, *context.steps[1:]))
+    plan = strategy.plan(given)
+    assert plan.diagnostics["status"] == "given" and plan.diagnostics["evaluations"] == 0
+    assert plan.z_b(first.t_end) == pytest.approx(NOMINAL_HEIGHT - 0.02, abs=1e-9)
+
+
+def test_a_spent_time_budget_keeps_the_best_candidate_so_far(robot):
+    context = walk_context(robot, *FLAT, first=1)
+    plan = OffStrategy(OffConfig(max_time=1e-6)).plan(context)
+    d = plan.diagnostics
+    assert d["status"] == "max_time" and d["evaluations"] == 1
+    assert d["final_heights"][0] == pytest.approx(d["candidates"][0, 0])
+
+
+def test_diagnostics_carry_the_2d_bounds_and_angles_for_the_recording(strategy, context):
+    plan = strategy.plan(context)
+    d = plan.diagnostics
+    assert d["z_min"].shape == d["z_max"].shape == d["t"].shape
+    assert len(d["q_2d"]) == 6 and plan.method == "off" and plan.solve_time > 0.0
+
+
+def test_options_become_the_config_and_bad_values_raise_config_error():
+    assert make_strategy("off", dt=0.05).config.dt == 0.05
+    with pytest.raises(ConfigError, match="max_candidates"):
+        OffConfig(max_candidates=0)
+    with pytest.raises(ConfigError, match="unknown option"):
+        make_strategy("off", height=1.0)
