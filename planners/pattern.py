@@ -162,6 +162,8 @@ class Pattern:
     """1.0 while a foot is (planned to be) in contact, else 0.0, per side (piecewise constant)."""
     timings: Mapping[str, float] = field(default_factory=dict)
     """Wall-clock time [s] of each stage of the cycle that made this pattern, and ``"total"``."""
+    diagnostics: Mapping[str, object] = field(default_factory=dict)
+    """Numbers of the cycle beyond timings (e.g. the CoM solution's collocation times and ZMP residual)."""
 
     def state_at(self, t: float) -> PlannedState:
         """The planned r_b state at ``t``, for the next cycle to join C2-smoothly."""

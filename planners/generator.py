@@ -1,0 +1,396 @@
+"""The planning cycle (DESIGN.md stages 1-5): once per step, a C2-joined Pattern over the next n_steps."""
+
+from __future__ import annotations
+
+import functools
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ConfigError, PlanningError
+from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
+from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand, Trajectory
+from .polynomial import blend, quintic_hermite
+from .robot import SIDES, RobotDescription, load_pinocchio_model
+from .steps import plan_steps
+from .terrain import Terrain
+from .three_mass import GRAVITY, CollocationConfig, ThreeMassModel, solve_horizontal
+from .torso import TorsoHeightContext, make_strategy
+from .zmp import ZmpConfig, reference_zmp, transfer_point, zmp_support_height
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Settings of the planning cycle."""
+
+    n_steps: int = 2
+    """Planning horizon [steps] (paper: 2); the first step is executed, the rest is preview."""
+    torso_height: str = "constant"
+    """Torso-height strategy, a name from ``planners.torso.available_strategies()``."""
+    torso_options: Mapping[str, object] = field(default_factory=dict)
+    """Options of that strategy (its config fields)."""
+    nominal_height: float | None = None
+    """z_b above the mean foot height on flat ground, z_b,est [m]; ``None``: as in the ``stand`` keyframe."""
+    step_width: float | None = None
+    """Nominal lateral distance of the two sole points [m]; ``None``: that of the initial feet."""
+    start_shift_time: float = 0.8
+    """First double-support half of the walk: the weight shift from standing [s]."""
+    collocation: CollocationConfig = field(default_factory=CollocationConfig)
+    """Discretization of the three-mass CoM problem (stage 5)."""
+    feet: FootTrajectoryConfig = field(default_factory=FootTrajectoryConfig)
+    """Shape of the foot trajectories (stage 2)."""
+    zmp: ZmpConfig = field(default_factory=ZmpConfig)
+    """Where the reference ZMP goes on each foot (stage 3)."""
+
+    def __post_init__(self) -> None:
+        if self.n_steps < 1:
+            raise ConfigError("PlannerConfig", "n_steps", f"{self.n_steps} steps", ">= 1 (paper: 2)")
+        for name in ("nominal_height", "step_width"):
+            value = getattr(self, name)
+            if value is not None and not value > 0.0:
+                raise ConfigError("PlannerConfig", name, f"{value} m", "> 0 or None")
+        if not self.start_shift_time > 0.0:
+            raise ConfigError("PlannerConfig", "start_shift_time", f"{self.start_shift_time} s", "> 0")
+
+
+@functools.cache
+def _stand_torso_height(model_path: Path) -> float:
+    """Height of the site ``torso_point`` above the mean sole height in the ``stand`` keyframe [m]."""
+    model = load_pinocchio_model(model_path)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, model.referenceConfigurations["stand"])
+    z = {
+        name: data.oMf[model.getFrameId(name)].translation[2]
+        for name in ("torso_point", *(f"{s}_sole" for s in SIDES))
+    }
+    return float(z["torso_point"] - np.mean([z[f"{s}_sole"] for s in SIDES]))
+
+
+def stand_torso_height(robot: RobotDescription) -> float:
+    """The ``stand`` keyframe's torso point r_b above the mean of its two sole points [m] (Pinocchio)."""
+    return _stand_torso_height(Path(robot.model_path))
+
+
+@dataclass(frozen=True)
+class _SupportHeight:
+    """p_z(t): height of the ZMP [m]. Constant on the stance sole in single support; in double support a
+    smoothstep between the stance height and the mean of the two footholds at mid double support."""
+
+    steps: tuple[Step, ...]
+
+    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        first = self.steps[0]
+        z = (
+            np.full(t.shape, np.mean([first.start[s].position[2] for s in SIDES]))
+            if nu == 0
+            else np.zeros(t.shape)
+        )
+        for s in self.steps:
+            z_mid0 = np.mean([s.start[side].position[2] for side in SIDES])
+            z_stance = float(s.start[s.stance_side].position[2])
+            z_mid1 = 0.5 * (z_stance + float(s.target.position[2]))
+            z = z + (z_stance - z_mid0) * blend(t, s.t_start, s.t_liftoff, nu)
+            z = z + (z_mid1 - z_stance) * blend(t, s.t_touchdown, s.t_end - s.settle_time, nu)
+        return z
+
+
+@dataclass(frozen=True)
+class _TorsoPoint:
+    """r_b(t) = (x_b, y_b, z_b); after ``t_hold`` (the walk's end, at rest) it holds its value."""
+
+    xy: Trajectory
+    z: Trajectory
+    t_hold: float = np.inf
+
+    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        tc = np.minimum(t, self.t_hold)
+        r = np.concatenate([np.asarray(self.xy(tc, nu)), np.asarray(self.z(tc, nu))[..., None]], axis=-1)
+        return r if nu == 0 else np.where((t > self.t_hold)[..., None], 0.0, r)
+
+
+@dataclass(frozen=True)
+class _MeanYaw:
+    """Upper-body heading [rad]: the mean of the two (unwrapped, C2) foot yaws."""
+
+    foot_yaw: Mapping[str, Trajectory]
+
+    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        return 0.5 * sum(np.asarray(self.foot_yaw[s](t, nu)) for s in SIDES)
+
+
+@dataclass(frozen=True)
+class _OfMotion:
+    """ZMP (x, y) [m] or contact moments (T_x, T_y) [N m] of the planned three-mass motion.
+
+    ``nu`` > 0 by central differences (step 1e-4 s)."""
+
+    model: ThreeMassModel
+    torso_point: Trajectory
+    quantity: str
+
+    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        if nu > 0:
+            h = 1e-4
+            t = np.asarray(t, dtype=float)
+            return (self(t + h, nu - 1) - self(t - h, nu - 1)) / (2.0 * h)
+        method = self.model.zmp if self.quantity == "zmp" else self.model.contact_moments
+        return method(self.torso_point, t)
+
+
+def _height_estimate(steps: Sequence[Step], initial: PlannedState, nominal: float) -> Trajectory:
+    """z_b,est(t): C2 quintics from the current height to ``nominal`` above the mean foothold at step ends."""
+    t = [steps[0].t_start] + [s.t_end for s in steps]
+    z_end = [nominal + 0.5 * (s.start[s.stance_side].position[2] + s.target.position[2]) for s in steps]
+    zero = np.zeros(len(steps))
+    return quintic_hermite(
+        np.array(t),
+        np.r_[initial.position[2], z_end],
+        np.r_[initial.velocity[2], zero],
+        np.r_[initial.acceleration[2], zero],
+    )
+
+
+def _virtual_zmp_waypoints(
+    steps: Sequence[Step], robot: RobotDescription, config: ZmpConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Waypoint times [s] and (x, y) [m] of the body's virtual ZMP p_b = (M p - m_f (r_f1 + r_f2)) / m_b
+    over the steps: p the reference ZMP's waypoints (planners/zmp.py: transfer point, rear, ahead per step,
+    the final transfer point), r_fi the foot mass points (the swing foot's moves from lift-off to touch-down).
+    """
+    offset = np.asarray(robot.foot_mass_point[:2], float)
+
+    def mass_point(pose: FootPose) -> np.ndarray:
+        c, s = np.cos(pose.yaw), np.sin(pose.yaw)
+        return np.asarray(pose.position[:2], float) + np.array(
+            [c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]]
+        )
+
+    def along(pose: FootPose, d: float) -> np.ndarray:
+        return np.asarray(pose.position[:2], float) + d * np.array([np.cos(pose.yaw), np.sin(pose.yaw)])
+
+    m_f, m_b = robot.foot_mass, robot.upper_body_mass
+    times, virtual = [], []
+    for st in steps:
+        stance, swing = st.start[st.stance_side], st.start[st.swing_side]
+        feet_before = mass_point(stance) + mass_point(swing)
+        feet_after = mass_point(stance) + mass_point(st.target)
+        for t, p, f in (
+            (st.t_start, transfer_point(swing, stance, robot, config), feet_before),
+            (st.t_liftoff, along(stance, -config.behind_ankle), feet_before),
+            (st.t_touchdown, along(stance, config.ahead_ankle), feet_after),
+        ):
+            times.append(t)
+            virtual.append(((m_b + 2 * m_f) * p - m_f * f) / m_b)
+    last = steps[-1]
+    final = transfer_point(last.start[last.stance_side], last.target, robot, config)
+    final_feet = mass_point(last.start[last.stance_side]) + mass_point(last.target)
+    times.append(last.t_end - last.settle_time)
+    virtual.append(((m_b + 2 * m_f) * final - m_f * final_feet) / m_b)
+    return np.array(times), np.array(virtual)
+
+
+def _divergent_component(times: np.ndarray, points: np.ndarray, t_ref: float, omega: float) -> np.ndarray:
+    """xi_b(t_ref) = integral_t_ref^inf omega e^(-omega (s - t_ref)) p_b(s) ds [m] for the piecewise-linear
+    virtual ZMP through the waypoints from ``t_ref`` on (a waypoint must lie at ``t_ref``), constant after.
+
+    Three-mass model with the body at constant height, omega^2 = g / height: the body is a linear inverted
+    pendulum about p_b, and this xi_b = x_b + x_b'/omega is the one that stays bounded (walks on over the
+    later steps and comes to rest at the end): the terminal condition of a horizon that the steps continue.
+    """
+    keep = times >= t_ref - 1e-9
+    t, p = times[keep], points[keep]
+    e = np.exp(-omega * (t - t_ref))[:, None]
+    slope = np.diff(p, axis=0) / np.diff(t)[:, None]
+    # integral over [a, b] of omega e^(-omega (s - T)) (p_a + slope (s - a)) ds, then the constant tail.
+    pieces = e[:-1] * p[:-1] - e[1:] * p[1:] + slope / omega * (e[:-1] - e[1:])
+    return pieces.sum(axis=0) + e[-1] * p[-1]
+
+
+class PatternGenerator:
+    """The walking-pattern generator: plans all steps once, then one planning cycle per step.
+
+    Each cycle (``first_pattern``, ``next_pattern``) takes the window of ``config.n_steps`` steps that starts
+    with the step to execute and runs stage 2 (foot trajectories), 3 (reference ZMP), 4 (torso height from
+    the strategy, given the three-mass solution with the estimated height z_b,est) and 5 (three-mass CoM
+    with the strategy's z_b). The pattern's ``zmp`` and ``contact_moments`` are those of the planned motion
+    (the reference up to the collocation residual), so that they agree with ``com``.
+    """
+
+    def __init__(
+        self,
+        robot: RobotDescription,
+        terrain: Terrain,
+        commands: Sequence[StepCommand],
+        initial_feet: Mapping[str, FootPose],
+        first_swing: str,
+        config: PlannerConfig = PlannerConfig(),
+        settle_time: float = 1.0,
+    ):
+        """Plan the walking parameters of every step (stage 1).
+
+        Raises:
+            PlanningError: a side missing in ``initial_feet`` or a bad ``first_swing`` (from ``plan_steps``).
+            InfeasibleStep: a step the legs cannot make (from ``plan_steps``).
+            UnknownMethod: ``config.torso_height`` is not a registered strategy.
+            ConfigError: an option the strategy does not know.
+        """
+        self.robot, self.terrain, self.config = robot, terrain, config
+        self._strategy = make_strategy(config.torso_height, **dict(config.torso_options))
+        missing = [s for s in SIDES if s not in initial_feet]
+        if missing:
+            raise PlanningError(f"initial_feet lacks the {', '.join(missing)} foot (need both of {SIDES})")
+        width = config.step_width
+        if width is None:
+            left, right = (np.asarray(initial_feet[s].position, float) for s in SIDES)
+            yaw = 0.5 * (initial_feet["left"].yaw + initial_feet["right"].yaw)
+            width = float((left - right)[:2] @ np.array([-np.sin(yaw), np.cos(yaw)]))
+        tic = time.perf_counter()
+        self.steps: tuple[Step, ...] = plan_steps(
+            commands,
+            terrain,
+            robot,
+            initial_feet,
+            first_swing,
+            width,
+            start_shift_time=config.start_shift_time,
+            settle_time=settle_time,
+        )
+        # Beyond each horizon: the reference ZMP's waypoints of all later steps (for the terminal condition).
+        self._virtual_zmp = (
+            _virtual_zmp_waypoints(self.steps[1:], robot, config.zmp) if len(self.steps) > 1 else None
+        )
+        self._steps_time = time.perf_counter() - tic
+        self.nominal_height = (
+            stand_torso_height(robot) if config.nominal_height is None else config.nominal_height
+        )
+
+    @property
+    def t_final(self) -> float:
+        """When the planned walk, settling included, ends [s]."""
+        return self.steps[-1].t_end
+
+    def final_feet_midpoint(self) -> np.ndarray:
+        """Planned final (x, y) of the midpoint of the two sole points [m]."""
+        last = self.steps[-1]
+        feet = {**last.start, last.swing_side: last.target}
+        return 0.5 * sum(np.asarray(feet[s].position[:2], float) for s in SIDES)
+
+    def first_pattern(self) -> Pattern:
+        """The first cycle: the robot at rest in ``stand`` at ``t = steps[0].t_start``, r_b over the feet
+        (the superposed CoM above the reference ZMP) at the nominal height above the mean foot height."""
+        return self._cycle(0, None, self._steps_time)
+
+    def next_pattern(self, previous: Pattern) -> Pattern:
+        """The cycle at ``previous.t_replan``, starting from ``previous.state_at(t_replan)`` (a C2 join).
+
+        Raises:
+            PlanningError: ``previous`` is the last pattern (``t_replan`` is infinite) or does not come from
+                this generator's steps.
+            InfeasibleStep: a step the feet or the torso height cannot make (stages 2 and 4).
+        """
+        if not np.isfinite(previous.t_replan):
+            raise PlanningError(
+                f"the pattern from t={previous.t_start:.3f} s is the last one: it holds at rest"
+            )
+        k = previous.steps[0].index + 1
+        if k >= len(self.steps) or abs(self.steps[k].t_start - previous.t_replan) > 1e-9:
+            raise PlanningError(
+                f"pattern with t_replan={previous.t_replan:.3f} s does not match step {k} of this generator"
+            )
+        return self._cycle(k, previous.state_at(previous.t_replan))
+
+    def _cycle(self, k: int, initial: PlannedState | None, steps_time: float = 0.0) -> Pattern:
+        t_total = time.perf_counter()
+        timings: dict[str, float] = {}
+
+        def lap(name: str, since: float) -> float:
+            now = time.perf_counter()
+            timings[name] = now - since
+            return now
+
+        tic = time.perf_counter()
+        window = self.steps[k : k + self.config.n_steps]
+        is_last = window[-1].index == self.steps[-1].index
+        tic = lap("steps", tic)
+        timings["steps"] += steps_time
+        feet = foot_trajectories(window, self.robot, self.terrain, self.config.feet)
+        tic = lap("feet", tic)
+        zmp_ref = reference_zmp(window, feet, self.robot, self.config.zmp)
+        tic = lap("zmp", tic)
+
+        support = zmp_support_height(window, feet, self.robot, self.config.zmp)
+        model = ThreeMassModel.from_feet(self.robot, feet.position, feet.yaw, support)
+        t0, t_end = window[0].t_start, window[-1].t_end
+        omega = np.sqrt(GRAVITY / self.nominal_height)
+        if initial is None:
+            z0 = self.nominal_height + float(np.mean([window[0].start[s].position[2] for s in SIDES]))
+            xy0 = model.rest_position(np.asarray(zmp_ref(t0)), t0)
+            initial = PlannedState(t0, np.r_[xy0, z0], np.zeros(3), np.zeros(3))
+        # Knots at every phase change: the reference ZMP moves fast in double support.
+        phases = [(s.t_liftoff, s.t_touchdown, s.t_end - s.settle_time, s.t_end) for s in window]
+        breaks = np.unique(np.round(np.r_[t0, np.ravel(phases)], 12))
+        kinks = [t for w in feet.swings for t in (w.t_heel_off, w.t_move, w.t_apex, w.t_arrive, w.t_flat)]
+        terminal = "rest" if is_last else "capture"
+        point = None
+        if not is_last:  # the CoM's divergent component that walks on over the later steps
+            xi_b = _divergent_component(*self._virtual_zmp, window[-1].t_end, omega)
+            feet_t = sum(np.asarray(f(t_end))[:2] for f in model.foot_points.values())
+            point = (model.body_mass * xi_b + model.foot_mass * feet_t) / model.total_mass
+        torso_yaw = _MeanYaw(feet.yaw)
+        z_est = _height_estimate(window, initial, self.nominal_height)
+        estimate = solve_horizontal(
+            model, z_est, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
+        )
+        tic = lap("estimate", tic)
+        context = TorsoHeightContext(
+            robot=self.robot,
+            steps=window,
+            foot_position=feet.position,
+            foot_pitch=feet.pitch,
+            toe_angle=feet.toe_angle,
+            horizontal_estimate=estimate.torso_xy,
+            initial=initial,
+            nominal_height=self.nominal_height,
+            foot_yaw=feet.yaw,
+            torso_yaw=torso_yaw,
+        )
+        height = self._strategy.plan(context)
+        tic = lap("torso_height", tic)
+        solution = solve_horizontal(
+            model, height.z_b, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
+        )
+        torso_point = _TorsoPoint(solution.torso_xy, height.z_b, t_end if is_last else np.inf)
+        lap("com", tic)
+        timings["total"] = time.perf_counter() - t_total + steps_time
+        return Pattern(
+            steps=window,
+            t_start=t0,
+            t_end=t_end,
+            t_replan=np.inf if window[0].index == self.steps[-1].index else window[0].t_end,
+            foot_position=feet.position,
+            foot_yaw=feet.yaw,
+            foot_pitch=feet.pitch,
+            toe_angle=feet.toe_angle,
+            torso_point=torso_point,
+            com=functools.partial(model.com, torso_point),
+            torso_yaw=torso_yaw,
+            zmp=_OfMotion(model, torso_point, "zmp"),
+            contact_moments=_OfMotion(model, torso_point, "contact_moments"),
+            torso_height=height,
+            contact=feet.contact,
+            timings=timings,
+            diagnostics={
+                "terminal": terminal,
+                "t_collocation": solution.t_collocation,
+                "zmp_residual": solution.zmp_residual,
+                "zmp_residual_max": solution.max_residual,
+                "estimate_zmp_residual_max": estimate.max_residual,
+                "reference_zmp": zmp_ref,
+            },
+        )
