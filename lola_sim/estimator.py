@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from planners.errors import LolaSimError
+from planners.errors import ConfigError, LolaSimError
 from planners.robot import SIDES, RobotDescription, load_pinocchio_model
 
 from .model import JointTable
@@ -36,12 +36,14 @@ class EstimatorConfig:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.contact_off_force < self.contact_on_force:
-            raise LolaSimError(
-                f"EstimatorConfig: need 0 < contact_off_force < contact_on_force, got "
-                f"{self.contact_off_force} and {self.contact_on_force} N"
+            raise ConfigError(
+                "EstimatorConfig",
+                "contact_off_force",
+                f"{self.contact_off_force} N with contact_on_force {self.contact_on_force} N",
+                "0 < contact_off_force < contact_on_force",
             )
         if self.velocity_cutoff <= 0.0 or self.dt <= 0.0:
-            raise LolaSimError("EstimatorConfig: velocity_cutoff [Hz] and dt [s] must be positive")
+            raise ConfigError("EstimatorConfig", "velocity_cutoff, dt", "not positive", "> 0 Hz and > 0 s")
 
 
 @dataclass(frozen=True)
@@ -115,10 +117,12 @@ def measured_zmp(
 class StateEstimator:
     """Base orientation from the IMU, base position by leg odometry from the stance feet, CoM and ZMP.
 
-    Leg odometry: each foot in contact keeps an anchor, the world position of its sole point fixed when it
-    touched down. The base position is the vertical-force-weighted mean over the contact feet of
-    ``anchor_i - world_R_base r_i(q)``, with ``r_i`` the sole point relative to the base from Pinocchio's
-    forward kinematics at the encoder angles. A foot that touches down is anchored where the current
+    Leg odometry: each foot in contact keeps an anchor, the world position of its toe-joint axis point
+    (site ``<side>_toe_axis``, on the sole plane) fixed when it touched down; that point stays put both
+    with the foot flat and during heel-off, which rotates the foot about the toe axis. The base position
+    is the vertical-force-weighted mean over the contact feet of ``anchor_i - world_R_base r_i(q)``, with
+    ``r_i`` the toe-axis point relative to the base from Pinocchio's forward kinematics at the encoder
+    angles. A foot that touches down is anchored where the current
     estimate puts it, so switching stance feet does not make the estimate jump. The feet anchored by
     :meth:`reset` stay in contact until they have once carried ``contact_on_force`` and then unload.
     """
@@ -131,6 +135,7 @@ class StateEstimator:
         self._data = self._model.createData()
         self._pin_q = joints.pin_q
         self._sole = {s: self._model.getFrameId(f"{s}_sole") for s in SIDES}
+        self._toe_axis = {s: self._model.getFrameId(f"{s}_toe_axis") for s in SIDES}
         imu = self._model.frames[self._model.getFrameId("imu")]
         if imu.parentJoint != 1:
             raise LolaSimError("the IMU site must sit on the floating-base body (upper_body)")
@@ -139,6 +144,7 @@ class StateEstimator:
         self._alpha = 1.0 - np.exp(-2.0 * np.pi * config.velocity_cutoff * config.dt)
         self._q = robot.stand_configuration.copy()
         self._anchor: dict[str, np.ndarray] = {}
+        self._reset_soles: dict[str, np.ndarray] | None = None
         self._contact = dict.fromkeys(SIDES, False)
         self._loaded = dict.fromkeys(SIDES, False)
         self._state: EstimatedState | None = None
@@ -157,7 +163,8 @@ class StateEstimator:
         missing = [s for s in SIDES if s not in foot_position]
         if missing:
             raise LolaSimError(f"StateEstimator.reset: foot_position lacks {missing}; give {list(SIDES)}")
-        self._anchor = {s: np.array(foot_position[s], dtype=float) for s in SIDES}
+        self._anchor = {}
+        self._reset_soles = {s: np.array(foot_position[s], dtype=float) for s in SIDES}
         self._contact = dict.fromkeys(SIDES, True)
         self._loaded = dict.fromkeys(SIDES, False)
         self._state = None
@@ -169,7 +176,7 @@ class StateEstimator:
         Raises:
             LolaSimError: called before :meth:`reset`.
         """
-        if self._state is None and not self._anchor:
+        if self._state is None and self._reset_soles is None:
             raise LolaSimError("StateEstimator.update called before reset")
         model, data, q, cfg = self._model, self._data, self._q, self.config
         rot = frame.imu_rotation if self._imu_R_base is None else frame.imu_rotation @ self._imu_R_base
@@ -177,12 +184,14 @@ class StateEstimator:
         q[3:7] = pin.Quaternion(rot).coeffs()
         q[self._pin_q] = frame.q
         com_rel = pin.centerOfMass(model, data, q, False)
-        rel = {}
-        for s, fid in self._sole.items():
-            rel[s] = pin.updateFramePlacement(model, data, fid)
+        rel = {s: pin.updateFramePlacement(model, data, fid) for s, fid in self._sole.items()}
+        toe = {s: pin.updateFramePlacement(model, data, fid).translation for s, fid in self._toe_axis.items()}
         force = {s: rel[s].rotation @ frame.foot_force[s] for s in SIDES}
         torque = {s: rel[s].rotation @ frame.foot_torque[s] for s in SIDES}
-        base = self._odometry(rel, force)
+        if self._reset_soles is not None:  # anchors from the known sole positions of the start pose
+            self._anchor = {s: self._reset_soles[s] + toe[s] - rel[s].translation for s in SIDES}
+            self._reset_soles = None
+        base = self._odometry(toe, force)
         q[:3] = base
         com = base + com_rel
         feet = {s: base + rel[s].translation for s in SIDES}
@@ -220,12 +229,13 @@ class StateEstimator:
         )
         return self._state
 
-    def _odometry(self, rel: Mapping[str, pin.SE3], force: Mapping[str, np.ndarray]) -> np.ndarray:
-        """Update the contact flags and anchors; return the base position [m] (eq. in the class docstring)."""
+    def _odometry(self, rel: Mapping[str, np.ndarray], force: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Update the contact flags and anchors from the anchor points ``rel`` relative to the base [m];
+        return the base position [m] (eq. in the class docstring)."""
         cfg, prev = self.config, self._state
         base_prev = None if prev is None else prev.base_position
         if base_prev is None:  # right after reset: both anchors are known
-            base_prev = np.mean([self._anchor[s] - rel[s].translation for s in SIDES], axis=0)
+            base_prev = np.mean([self._anchor[s] - rel[s] for s in SIDES], axis=0)
         for s in SIDES:
             fz = float(force[s][2])
             if self._contact[s]:
@@ -236,9 +246,9 @@ class StateEstimator:
                     self._anchor.pop(s, None)
             elif fz > cfg.contact_on_force:
                 self._contact[s] = self._loaded[s] = True
-                self._anchor[s] = base_prev + rel[s].translation
+                self._anchor[s] = base_prev + rel[s]
         if not self._anchor:  # no foot on the ground: coast with the last velocity
             return base_prev + (np.zeros(3) if prev is None else prev.base_velocity * cfg.dt)
         w = {s: max(force[s][2], 1.0) for s in self._anchor}
         total = sum(w.values())
-        return sum(w[s] * (self._anchor[s] - rel[s].translation) for s in self._anchor) / total
+        return sum(w[s] * (self._anchor[s] - rel[s]) for s in self._anchor) / total

@@ -1,0 +1,188 @@
+"""One closed-loop tick in MuJoCo (sense, estimate, control, step), the start pose and the fall detector."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from planners.errors import ConfigError, LolaSimError
+from planners.frames import mujoco_qpos_to_pinocchio, rot_z
+from planners.pattern import FootPose
+from planners.robot import SIDES, RobotDescription, load_pinocchio_model
+
+from .controller import ControllerConfig, ControllerOutput, WalkingController
+from .estimator import EstimatedState, EstimatorConfig, StateEstimator
+from .model import build_joint_table
+from .reference import ReferenceSamples
+from .scene import Scene
+from .sensors import SensorFrame, SensorNoise, SensorReader
+
+STAND_KEYFRAME = "stand"
+UPPER_BODY = "upper_body"
+TORSO_POINT = "torso_point"
+
+
+@dataclass(frozen=True)
+class FallDetection:
+    """When the simulation counts the robot as fallen."""
+
+    min_upper_body_height: float = 0.6
+    """The upper-body origin must stay this high above the terrain under it [m] (``stand``: 1.03 m)."""
+
+    def __post_init__(self) -> None:
+        if not self.min_upper_body_height > 0.0:
+            value = self.min_upper_body_height
+            raise ConfigError("FallDetection", "min_upper_body_height", f"{value} m", "> 0")
+
+
+def stand_at(
+    mj_model: mujoco.MjModel, robot: RobotDescription, start: tuple[float, float, float], ground_height: float
+) -> tuple[np.ndarray, dict[str, FootPose]]:
+    """The ``stand`` keyframe moved so that its feet midpoint is at ``start`` (x, y [m], yaw [rad]).
+
+    Returns:
+        MuJoCo ``qpos`` and the two sole poses (world) of that configuration.
+
+    Raises:
+        ModelError: the model has no ``stand`` keyframe.
+    """
+    qpos = np.array(mj_model.key(STAND_KEYFRAME).qpos, dtype=float)
+    model = load_pinocchio_model(robot.model_path)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, mujoco_qpos_to_pinocchio(qpos))
+    soles = [data.oMf[model.getFrameId(f"{s}_sole")].translation.copy() for s in SIDES]
+    mid = 0.5 * (soles[0] + soles[1])
+    x, y, yaw = start
+    rz = rot_z(yaw)
+    offset = np.array([x, y, ground_height]) - rz @ np.array([mid[0], mid[1], 0.0])
+    qpos[0:3] = rz @ qpos[0:3] + offset
+    turned = np.zeros(4)
+    mujoco.mju_mulQuat(turned, np.array([math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0)]), qpos[3:7])
+    qpos[3:7] = turned
+    feet = {s: FootPose(position=rz @ p + offset, yaw=float(yaw)) for s, p in zip(SIDES, soles, strict=True)}
+    return qpos, feet
+
+
+class ClosedLoop:
+    """MuJoCo data plus the sensor reader, estimator and controller that run on it at 1 ms.
+
+    The controller side sees only :class:`SensorFrame`s. The loop itself reads ground truth for two things
+    that are not control: the fall detector and the evaluation quantities of :meth:`ground_truth_com`.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        robot: RobotDescription,
+        controller: ControllerConfig | None = None,
+        estimator: EstimatorConfig | None = None,
+        noise: SensorNoise | None = None,
+        fall: FallDetection | None = None,
+    ):
+        """Raises:
+        ModelError: the scene lacks a sensor, joint or body the loop needs.
+        LolaSimError: the model's time step differs from the controller tick.
+        """
+        controller = ControllerConfig() if controller is None else controller
+        estimator = EstimatorConfig() if estimator is None else estimator
+        noise = SensorNoise() if noise is None else noise
+        self.scene, self.robot, self.model = scene, robot, scene.model
+        if abs(self.model.opt.timestep - controller.dt) > 1e-12:
+            raise LolaSimError(
+                f"model time step {self.model.opt.timestep} s differs from the controller tick "
+                f"{controller.dt} s"
+            )
+        self.data = mujoco.MjData(self.model)
+        joints = build_joint_table(self.model, load_pinocchio_model(robot.model_path))
+        self.actuators = joints.mj_actuator
+        self.sensors = SensorReader(self.model, joints, noise)
+        self.estimator = StateEstimator(robot, joints, estimator)
+        self.controller = WalkingController(robot, controller)
+        self.fall = FallDetection() if fall is None else fall
+        self._upper_body = self.model.body(UPPER_BODY).id
+        self.torso_point_site = self.model.site(TORSO_POINT).id
+        self._sole_sites = [self.model.site(f"{s}_sole").id for s in SIDES]
+        robot_bodies = _subtree(self.model, self._upper_body)
+        self._bad_geom = np.zeros(self.model.ngeom, dtype=bool)
+        for g in range(self.model.ngeom):
+            if self.model.geom_bodyid[g] in robot_bodies and not scene.is_support_geom(g):
+                self._bad_geom[g] = self.model.geom_contype[g] != 0 or self.model.geom_conaffinity[g] != 0
+        self._terrain_top = max((b.height for b in scene.terrain.boxes), default=0.0)
+        self.frame: SensorFrame | None = None
+        self.state: EstimatedState | None = None
+        self.output: ControllerOutput | None = None
+        self.tick_time = 0.0
+        """Wall-clock time [s] of the last tick's sensing, estimation and control (not the physics)."""
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def reset(self, qpos: np.ndarray, feet: dict[str, FootPose], reference: ReferenceSamples) -> None:
+        """Put the robot at ``qpos`` at rest, start the odometry at ``feet`` and the IK at the IK solution
+        of the reference's first sample (solved to convergence from ``qpos``)."""
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        d.qpos[:] = qpos
+        mujoco.mj_forward(self.model, d)
+        self.controller.set_reference(reference)
+        self.controller.reset(self.controller.converged_ik(mujoco_qpos_to_pinocchio(qpos), reference.t0))
+        self.frame = self.sensors.read(d)
+        self.state = self.estimator.reset(self.frame, {s: f.position for s, f in feet.items()})
+        d.ctrl[self.actuators] = self.controller.joint_targets_now()
+
+    def step(self) -> None:
+        """One tick: control from the current sensors, then one MuJoCo step, then read the sensors."""
+        t0 = time.perf_counter()
+        self.output = self.controller.update(self.state)
+        self.data.ctrl[self.actuators] = self.output.joint_targets
+        self.tick_time = time.perf_counter() - t0
+        mujoco.mj_step(self.model, self.data)
+        t1 = time.perf_counter()
+        self.frame = self.sensors.read(self.data)
+        self.state = self.estimator.update(self.frame)
+        self.tick_time += time.perf_counter() - t1
+
+    def fallen(self) -> str | None:
+        """Why the robot counts as fallen now, or ``None``."""
+        d = self.data
+        if d.ncon:
+            geoms = d.contact.geom[: d.ncon]
+            bad = self._bad_geom[geoms]
+            if bad.any():
+                k = int(np.argmax(bad.any(axis=1)))
+                g = int(geoms[k][0] if bad[k][0] else geoms[k][1])
+                return f"robot geom '{self.model.geom(g).name or g}' touched the ground at t={d.time:.3f} s"
+        x, y, z = d.xpos[self._upper_body].tolist()
+        if z < self.fall.min_upper_body_height + self._terrain_top:
+            ground = float(self.scene.terrain.height_at(x, y))
+            if z - ground < self.fall.min_upper_body_height:
+                return (
+                    f"upper body {z - ground:.3f} m above the terrain at t={d.time:.3f} s "
+                    f"(threshold {self.fall.min_upper_body_height} m)"
+                )
+        return None
+
+    def feet_midpoint(self) -> np.ndarray:
+        """Midpoint (x, y) of the two sole sites from MuJoCo [m] (evaluation only)."""
+        return self.data.site_xpos[self._sole_sites, :2].mean(axis=0)
+
+    def ground_truth_com(self) -> np.ndarray:
+        """Whole-body CoM from MuJoCo [m] (evaluation only, never fed to the controller)."""
+        return self.data.subtree_com[self._upper_body].copy()
+
+
+def _subtree(model: mujoco.MjModel, root: int) -> set[int]:
+    bodies = {root}
+    for b in range(model.nbody):
+        parent = b
+        while parent > 0 and parent not in bodies:
+            parent = int(model.body_parentid[parent])
+        if parent in bodies:
+            bodies.add(b)
+    return bodies

@@ -1,0 +1,298 @@
+"""The 1 kHz stabilizing controller: inclination, foot force/moment admittance, CoM tracking, whole-body IK.
+
+Hybrid force/position control as on Lola (LOLA_SPEC.md section 8.3, DESIGN.md "Feedback control"). Every
+tick, from the estimated state (sensors only) and the pattern sampled at that tick:
+
+(a) inclination control: the upper-body tilt error (roll, pitch) corrects the desired contact moments,
+    dT = -(K_p theta + K_d theta_dot), i.e. shifts the desired ZMP by dT / F_z;
+(c) CoM tracking: the divergent component of motion (DCM) xi = c + c_dot / omega feeds back into the
+    desired ZMP, p_d = p_ref + K_xi (xi - xi_ref) + dp_tilt, and a leaky integral of the CoM error shifts
+    the CoM target of the IK;
+(b) force/moment control: p_d is split between the contact feet (force share alpha along the line between
+    the soles, the rest as a common CoP offset, clamped to each sole); each contact foot is rotated
+    (roll, pitch) and, in double support, lifted or lowered against the other, by a leaky, limited
+    admittance law on the low-passed measured wrench: d(phi)/dt = K_T (T_meas - T_des) - phi / T_leak;
+(d) whole-body IK (planners.ik.WholeBodyIK, 1-2 iterations warm-started from the last tick) turns the
+    modified CoM, foot and torso targets into joint position targets for the position actuators.
+
+The IK works in its own copy of the world, shifted by the measured foothold errors (lola_sim.support);
+the joint targets carry the feedback only through the modified targets. Torque sign conventions (ground
+reaction moment about the sole point, foot heading frame): T_x = p_y F_z, T_y = -p_x F_z for a CoP
+offset (p_x, p_y).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planners.errors import ConfigError, LolaSimError
+from planners.ik import IKTargets, WholeBodyIK
+from planners.robot import SIDES, RobotDescription
+
+from .estimator import EstimatedState
+from .force_control import (
+    AdmittanceGains,
+    FootAdmittance,
+    SolePlacement,
+    SoleRegion,
+    distribute_zmp,
+    roll_pitch_matrix,
+)
+from .reference import ReferenceSamples
+from .support import SupportOffsets
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains and limits of the stabilizer (defaults: tuned for the Lola-like model at 1 kHz)."""
+
+    tilt_kp: float = 600.0
+    """(a) Contact-moment correction per rad of upper-body tilt error [N m/rad]."""
+    tilt_kd: float = 60.0
+    """(a) Contact-moment correction per rad/s of tilt rate [N m s/rad]."""
+    dcm_gain: float = 1.0
+    """(c) Desired-ZMP shift per metre of DCM error, K_xi [-] (0 disables)."""
+    com_gain: float = 2.0
+    """(c) Integral gain of the CoM error into the IK's CoM target [1/s]."""
+    com_leak: float = 0.5
+    """(c) Leak rate of the CoM-target correction [1/s]."""
+    com_correction_limit: float = 0.03
+    """(c) Largest horizontal CoM-target correction [m]."""
+    zmp_margin: float = 0.015
+    """(b) Desired CoPs stay this far inside the sole's edges [m]."""
+    foot_moment_gain: float = 0.006
+    """(b) Foot-rotation admittance K_T [rad/(N m s)]."""
+    foot_rotation_leak: float = 2.0
+    """(b) Leak rate of the foot rotation back to the plan, 1 / T_leak [1/s]."""
+    foot_rotation_limit: float = 0.1
+    """(b) Largest foot roll or pitch modification [rad]."""
+    foot_force_gain: float = 1e-4
+    """(b) Foot-height admittance on the vertical force difference of the two feet [m/(N s)]."""
+    foot_height_leak: float = 2.0
+    """(b) Leak rate of the height modification [1/s]."""
+    foot_height_limit: float = 0.03
+    """(b) Largest foot height modification [m]."""
+    swing_leak: float = 10.0
+    """(b) Leak rate of the modifications of a foot without contact [1/s]."""
+    track_footholds: bool = True
+    """Shift the IK frame by the measured foothold errors (lola_sim.support) so that contact feet stay
+    where they stand and the next foothold lands on its planned world position."""
+    foothold_offset_decay: float = 5.0
+    """How fast a swinging foot's foothold offset returns to zero [1/s]."""
+    wrench_cutoff: float = 50.0
+    """Cut-off of the first-order low-pass on the measured foot wrenches [Hz]."""
+    ik_iterations: int = 1
+    """(d) Gauss-Newton iterations of the whole-body IK per tick (warm-started)."""
+    ik_tolerance: float = 1e-7
+    """(d) IK stops early below this task error [m or rad]."""
+    dt: float = 0.001
+    """Controller tick [s]."""
+
+    def __post_init__(self) -> None:
+        for name, value in self.__dict__.items():
+            if isinstance(value, float) and (not math.isfinite(value) or value < 0.0):
+                raise ConfigError("ControllerConfig", name, f"got {value}", "a finite number >= 0")
+        if self.dt <= 0.0:
+            raise ConfigError("ControllerConfig", "dt", f"got {self.dt} s", "> 0")
+        if self.ik_iterations < 1:
+            raise ConfigError("ControllerConfig", "ik_iterations", f"got {self.ik_iterations}", ">= 1")
+
+
+@dataclass(frozen=True)
+class ControllerOutput:
+    """What one tick commands, plus the intermediate quantities the recording and the result use."""
+
+    joint_targets: np.ndarray
+    """Position-actuator targets [rad], (24,) in ``robot.joint_names`` order."""
+    q_ik: np.ndarray
+    """The IK configuration (pattern world frame) the targets come from."""
+    com_reference: np.ndarray
+    """Planned CoM [m]."""
+    com_target: np.ndarray
+    """CoM target handed to the IK (plan plus correction, in the IK frame of lola_sim.support) [m]."""
+    zmp_reference: np.ndarray
+    """Planned ZMP (x, y) [m]."""
+    zmp_desired: np.ndarray
+    """Desired ZMP after inclination and DCM feedback (x, y) [m]."""
+    ik_residual: float
+    """Largest IK task error after this tick's iterations [m or rad]."""
+
+
+class WalkingController:
+    """The stabilizer of the module docstring; :meth:`set_reference` after each planning cycle."""
+
+    def __init__(self, robot: RobotDescription, config: ControllerConfig = ControllerConfig()):
+        self.robot, self.config = robot, config
+        self.ik = WholeBodyIK(robot)
+        self._joint_q = self.ik.kinematics.joint_q_index
+        self._ref: ReferenceSamples | None = None
+        self._q_ik: np.ndarray | None = None
+        self._region = SoleRegion.of(robot, config.zmp_margin)
+        self.admittance = FootAdmittance(
+            AdmittanceGains(
+                moment_gain=config.foot_moment_gain,
+                rotation_leak=config.foot_rotation_leak,
+                rotation_limit=config.foot_rotation_limit,
+                force_gain=config.foot_force_gain,
+                height_leak=config.foot_height_leak,
+                height_limit=config.foot_height_limit,
+                swing_leak=config.swing_leak,
+                dt=config.dt,
+            )
+        )
+        self.support = SupportOffsets(config.foothold_offset_decay, config.dt)
+        self._alpha_wrench = 1.0 - math.exp(-2.0 * math.pi * config.wrench_cutoff * config.dt)
+        self.reset_feedback()
+
+    def reset_feedback(self) -> None:
+        """Zero every feedback state (admittance, CoM integral, wrench filters)."""
+        self.admittance.reset()
+        self.support.reset()
+        self._dc = [0.0, 0.0]  # CoM target correction (x, y) [m]
+        self._wrench = {s: [0.0, 0.0, 0.0] for s in SIDES}  # filtered (T_x, T_y, F_z), heading frame
+
+    @property
+    def reference(self) -> ReferenceSamples | None:
+        """The pre-sampled pattern in use."""
+        return self._ref
+
+    def set_reference(self, reference: ReferenceSamples) -> None:
+        """Use a new pre-sampled pattern from now on (after a planning cycle)."""
+        self._ref = reference
+
+    def reset(self, q_ik: np.ndarray) -> None:
+        """Warm start of the IK: a Pinocchio configuration in the pattern's world frame."""
+        self._q_ik = np.array(q_ik, dtype=float)
+        self.reset_feedback()
+
+    def update(self, state: EstimatedState) -> ControllerOutput:
+        """One tick: the joint targets for the estimated state at ``state.t``.
+
+        Raises:
+            LolaSimError: called before :meth:`set_reference` and :meth:`reset`.
+        """
+        if self._ref is None or self._q_ik is None:
+            raise LolaSimError("WalkingController.update called before set_reference and reset")
+        cfg, ref = self.config, self._ref
+        k = ref.index(state.t)
+        com_ref, com_vel_ref = ref.com[k], ref.com_velocity[k]
+        zmp_ref = ref.zmp[k]
+        force = self._filter_wrenches(state, ref, k)
+        f_total = max(force["left"][2] + force["right"][2], 1.0)
+        planned = {s: ref.foot_position[s][k, :2].tolist() for s in SIDES}
+        if cfg.track_footholds:
+            self.support.update(state, planned, {s: force[s][2] for s in SIDES})
+        offset = self.support.offset
+
+        # (a) inclination control: desired contact moments from the tilt, as a ZMP shift (heading frame).
+        (roll, pitch), (roll_rate, pitch_rate) = state.tilt.tolist(), state.tilt_rate.tolist()
+        dtx = -(cfg.tilt_kp * roll + cfg.tilt_kd * roll_rate)
+        dty = -(cfg.tilt_kp * pitch + cfg.tilt_kd * pitch_rate)
+        cy, sy = ref.torso_cos[k], ref.torso_sin[k]
+        dpx_h, dpy_h = -dty / f_total, dtx / f_total
+        # (c) DCM feedback into the desired ZMP and the CoM integral.
+        omega = ref.omega[k]
+        ex, ey = (state.com[0] - com_ref[0]), (state.com[1] - com_ref[1])
+        evx, evy = (state.com_velocity[0] - com_vel_ref[0]), (state.com_velocity[1] - com_vel_ref[1])
+        px = zmp_ref[0] + cfg.dcm_gain * (ex + evx / omega) + cy * dpx_h - sy * dpy_h
+        py = zmp_ref[1] + cfg.dcm_gain * (ey + evy / omega) + sy * dpx_h + cy * dpy_h
+        lim = cfg.com_correction_limit
+        dc = self._dc
+        dc[0] = min(lim, max(-lim, dc[0] + cfg.dt * (-cfg.com_gain * ex - cfg.com_leak * dc[0])))
+        dc[1] = min(lim, max(-lim, dc[1] + cfg.dt * (-cfg.com_gain * ey - cfg.com_leak * dc[1])))
+
+        # (b) force distribution and admittance.
+        soles = {
+            s: SolePlacement(
+                planned[s][0] + offset[s][0],
+                planned[s][1] + offset[s][1],
+                ref.foot_cos[s][k],
+                ref.foot_sin[s][k],
+            )
+            for s in SIDES
+            if state.contact[s]
+        }
+        self.admittance.update(distribute_zmp((px, py), f_total, soles, self._region), force)
+
+        # (d) whole-body IK on the modified targets.
+        shift = self.support.shift
+        com_target = np.array([com_ref[0] + dc[0] - shift[0], com_ref[1] + dc[1] - shift[1], com_ref[2]])
+        targets = self._targets(k, com_target)
+        result = self.ik.solve(
+            targets, self._q_ik, max_iterations=cfg.ik_iterations, tolerance=cfg.ik_tolerance, t=state.t
+        )
+        self._q_ik = result.q
+        return ControllerOutput(
+            joint_targets=result.q[self._joint_q],
+            q_ik=result.q,
+            com_reference=com_ref,
+            com_target=com_target,
+            zmp_reference=zmp_ref,
+            zmp_desired=np.array([px, py]),
+            ik_residual=result.residual,
+        )
+
+    def converged_ik(self, q_init: np.ndarray, t: float) -> np.ndarray:
+        """The IK of the unmodified reference at ``t`` [s], iterated to convergence from ``q_init``.
+
+        Raises:
+            LolaSimError: no reference yet.
+            IKNotConverged: the reference is not reachable from ``q_init``.
+        """
+        if self._ref is None:
+            raise LolaSimError("WalkingController.converged_ik called before set_reference")
+        k = self._ref.index(t)
+        targets = self._targets(k, self._ref.com[k], modified=False)
+        return self.ik.solve_or_raise(targets, q_init, max_iterations=200, tolerance=1e-9, t=t).q
+
+    def joint_targets_now(self) -> np.ndarray:
+        """Joint angles [rad] of the current IK configuration (24,), for the first tick's actuators.
+
+        Raises:
+            LolaSimError: called before :meth:`reset`.
+        """
+        if self._q_ik is None:
+            raise LolaSimError("WalkingController.joint_targets_now called before reset")
+        return self._q_ik[self._joint_q]
+
+    # ------------------------------------------------------------------ internals
+    def _targets(self, k: int, com_target: np.ndarray, modified: bool = True) -> IKTargets:
+        """IK targets of sample ``k``: CoM target, torso heading, soles with the admittance modifications."""
+        ref = self._ref
+        foot_position, foot_rotation = {}, {}
+        for s in SIDES:
+            p = ref.foot_position[s][k].copy()
+            if modified:
+                o, d = self.support.offset[s], self.support.shift
+                p[0] += o[0] - d[0]
+                p[1] += o[1] - d[1]
+                p[2] += self.admittance.height(s)
+                foot_rotation[s] = ref.foot_rotation[s][k] @ roll_pitch_matrix(*self.admittance.rotation[s])
+            else:
+                foot_rotation[s] = ref.foot_rotation[s][k]
+            foot_position[s] = p
+        return IKTargets(
+            com=com_target,
+            torso_rotation=ref.torso_rotation[k],
+            foot_position=foot_position,
+            foot_rotation=foot_rotation,
+            toe_angle={s: float(ref.toe_angle[s][k]) for s in SIDES},
+        )
+
+    def _filter_wrenches(
+        self, state: EstimatedState, ref: ReferenceSamples, k: int
+    ) -> dict[str, list[float]]:
+        """Low-pass the measured (T_x, T_y, F_z) of each foot, moments in the foot's heading frame."""
+        a = self._alpha_wrench
+        for s in SIDES:
+            tx, ty, _ = state.foot_torque[s].tolist()
+            fz = float(state.foot_force[s][2])
+            c, sn = ref.foot_cos[s][k], ref.foot_sin[s][k]
+            w = self._wrench[s]
+            w[0] += a * (c * tx + sn * ty - w[0])
+            w[1] += a * (-sn * tx + c * ty - w[1])
+            w[2] += a * (fz - w[2])
+        return self._wrench
