@@ -1,4 +1,14 @@
-"""The planning cycle (DESIGN.md stages 1-5): once per step, a C2-joined Pattern over the next n_steps."""
+"""The planning cycle (DESIGN.md stages 1-5): once per step, a C2-joined Pattern over the next n_steps.
+
+Boundary conditions of the three-mass CoM problem (``planners.three_mass.solve_horizontal``): the start is
+pinned to the previous pattern's r_b at its ``t_replan`` (position, velocity, acceleration: a C2 join; the
+first pattern starts at rest). The end of a horizon that later steps continue is a terminal condition on
+the divergent component: the value that lets a linear inverted pendulum follow the reference ZMP of all
+later steps and come to rest after the last (``_divergent_component``), so a short horizon (paper: two
+steps) neither stops the robot at its end nor leaves a mismatch for the next cycle to repair; the horizon
+that holds the walk's closing step ends at rest over the final feet and holds there (``t_replan = inf``
+for the pattern that executes it).
+"""
 
 from __future__ import annotations
 
@@ -14,7 +24,7 @@ import pinocchio as pin
 from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
 from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand, Trajectory
-from .polynomial import blend, quintic_hermite
+from .polynomial import quintic_hermite
 from .robot import SIDES, RobotDescription, load_pinocchio_model
 from .steps import plan_steps
 from .terrain import Terrain
@@ -73,30 +83,6 @@ def _stand_torso_height(model_path: Path) -> float:
 def stand_torso_height(robot: RobotDescription) -> float:
     """The ``stand`` keyframe's torso point r_b above the mean of its two sole points [m] (Pinocchio)."""
     return _stand_torso_height(Path(robot.model_path))
-
-
-@dataclass(frozen=True)
-class _SupportHeight:
-    """p_z(t): height of the ZMP [m]. Constant on the stance sole in single support; in double support a
-    smoothstep between the stance height and the mean of the two footholds at mid double support."""
-
-    steps: tuple[Step, ...]
-
-    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
-        t = np.asarray(t, dtype=float)
-        first = self.steps[0]
-        z = (
-            np.full(t.shape, np.mean([first.start[s].position[2] for s in SIDES]))
-            if nu == 0
-            else np.zeros(t.shape)
-        )
-        for s in self.steps:
-            z_mid0 = np.mean([s.start[side].position[2] for side in SIDES])
-            z_stance = float(s.start[s.stance_side].position[2])
-            z_mid1 = 0.5 * (z_stance + float(s.target.position[2]))
-            z = z + (z_stance - z_mid0) * blend(t, s.t_start, s.t_liftoff, nu)
-            z = z + (z_mid1 - z_stance) * blend(t, s.t_touchdown, s.t_end - s.settle_time, nu)
-        return z
 
 
 @dataclass(frozen=True)
@@ -282,8 +268,14 @@ class PatternGenerator:
         return 0.5 * sum(np.asarray(feet[s].position[:2], float) for s in SIDES)
 
     def first_pattern(self) -> Pattern:
-        """The first cycle: the robot at rest in ``stand`` at ``t = steps[0].t_start``, r_b over the feet
-        (the superposed CoM above the reference ZMP) at the nominal height above the mean foot height."""
+        """The first cycle: the robot at rest in ``stand`` at ``t = steps[0].t_start``: r_b at the ``stand``
+        keyframe's torso-point height above the mean foot height, over the feet midpoint such that the
+        superposed CoM stands above the reference ZMP (r_b about 1 cm behind the midpoint: the foot masses
+        sit ahead of the sole points).
+
+        Raises:
+            InfeasibleStep: a step the feet or the torso height cannot make (stages 2 and 4).
+        """
         return self._cycle(0, None, self._steps_time)
 
     def next_pattern(self, previous: Pattern) -> Pattern:
@@ -328,8 +320,12 @@ class PatternGenerator:
         model = ThreeMassModel.from_feet(self.robot, feet.position, feet.yaw, support)
         t0, t_end = window[0].t_start, window[-1].t_end
         omega = np.sqrt(GRAVITY / self.nominal_height)
-        if initial is None:
-            z0 = self.nominal_height + float(np.mean([window[0].start[s].position[2] for s in SIDES]))
+        if (
+            initial is None
+        ):  # at rest in `stand`: r_b at its height, the superposed CoM over the reference ZMP
+            z0 = stand_torso_height(self.robot) + float(
+                np.mean([window[0].start[s].position[2] for s in SIDES])
+            )
             xy0 = model.rest_position(np.asarray(zmp_ref(t0)), t0)
             initial = PlannedState(t0, np.r_[xy0, z0], np.zeros(3), np.zeros(3))
         # Knots at every phase change: the reference ZMP moves fast in double support.

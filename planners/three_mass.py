@@ -184,6 +184,15 @@ class CollocationConfig:
             raise ValueError(f"CollocationConfig.min_intervals={self.min_intervals}: need >= 1")
         if self.points_per_interval < 2:
             raise ValueError(f"CollocationConfig.points_per_interval={self.points_per_interval}: need >= 2")
+        if not 2 <= self.break_continuity <= self.degree - 1:
+            raise ValueError(
+                f"CollocationConfig.break_continuity={self.break_continuity}: need 2 .. degree - 1 "
+                f"= {self.degree - 1} (C2 at least, for the joins)"
+            )
+        if self.deviation_time_constant < 0.0:
+            raise ValueError(
+                f"CollocationConfig.deviation_time_constant={self.deviation_time_constant} s: need >= 0"
+            )
 
 
 @dataclass(frozen=True)
@@ -243,11 +252,15 @@ def solve_horizontal(
 ) -> HorizontalSolution:
     """Solve the three-mass model (eq. 1 and its sagittal twin) for x_b(t), y_b(t) by spline collocation.
 
-    x_b and y_b are one clamped B-spline each on knots that split every segment of ``breaks`` (the step
-    boundaries) into intervals of at most ``config.knot_spacing``. Both share the ODE operator, so one
-    least-squares system with two right-hand sides gives both. Rows: the ZMP of the motion minus the
-    reference ZMP [m] at ``points_per_interval`` Gauss points per interval (more rows than free
-    coefficients). Hard boundary conditions, eliminated exactly from the least squares:
+    x_b and y_b are one clamped B-spline each (degree ``config.degree``) on knots that split every segment
+    of ``breaks`` (the phase changes) into at least ``min_intervals`` intervals of at most ``knot_spacing``,
+    with a knot moved onto each of ``kinks``; at breaks and kinks the spline is only C^break_continuity.
+    Both coordinates share the ODE operator, so one least-squares system with two right-hand sides gives
+    both. The collocation residual r(t) is the ZMP of the motion minus the reference ZMP [m], taken at
+    ``points_per_interval`` Gauss points per interval (about twice as many as free coefficients); the cost
+    is the integral of r^2 + tau^2 (dr/dt)^2 (Gauss quadrature; dr/dt by differences of consecutive
+    points, starting from the start, where the initial state fixes r). Hard boundary conditions are
+    eliminated exactly from the least squares:
 
     * start: r_b's (x, y) position, velocity and acceleration equal ``initial`` (a C2 join with the
       previous plan). The clamped basis makes these three rows involve only the first three coefficients.
@@ -321,8 +334,7 @@ def solve_horizontal(
     d_start = np.vstack([initial.position[:2], initial.velocity[:2], initial.acceleration[:2]])
     point = np.asarray(zmp_reference(t_e) if terminal_point is None else terminal_point, dtype=float)
     end_rest = model.rest_position(point, t_e)
-    b_end = [basis(t_e - 1e-12 * max(1.0, abs(t_e)), nu) for nu in range(3)]  # left limit at t_e
-    b_end = [np.nan_to_num(row) for row in b_end]
+    b_end = [basis(t_e, nu) for nu in range(3)]
     if terminal == "capture":
         omega = np.sqrt((float(z_b(t_e, 2)) + GRAVITY) / (float(z_b(t_e)) - float(model.support_height(t_e))))
         end, d_end, pinned_end = (b_end[0] + b_end[1] / omega)[None, :], end_rest[None, :], [n - 1]

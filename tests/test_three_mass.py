@@ -72,6 +72,15 @@ def _split(torso: PPoly):
     )
 
 
+def _torso_of(sol, z_b):
+    """r_b(t) of a solution: its (x_b, y_b) with the given z_b."""
+
+    def torso(t, nu=0):
+        return np.concatenate([sol.torso_xy(t, nu), np.asarray(z_b(t, nu))[..., None]], -1)
+
+    return torso
+
+
 def _state(torso: PPoly, t: float) -> PlannedState:
     return PlannedState(t, torso(t), torso(t, 1), torso(t, 2))
 
@@ -114,7 +123,7 @@ def test_zmp_of_solution_matches_reference_at_and_between_collocation_points(rob
     motion = _SmoothMotion(z_b)
     reference = lambda t, nu=0: model.zmp(motion, t)  # noqa: E731
     sol = solve_horizontal(model, z_b, reference, _state(motion, 0.0), np.array([0.0, 1.0, T_END]))
-    torso = lambda t, nu=0: np.concatenate([sol.torso_xy(t, nu), np.asarray(z_b(t, nu))[..., None]], -1)  # noqa: E731
+    torso = _torso_of(sol, z_b)
     at_points = model.zmp(torso, sol.t_collocation) - reference(sol.t_collocation)
     np.testing.assert_allclose(at_points, sol.zmp_residual, atol=1e-12)
     assert sol.t_collocation.size >= 2 * 10
@@ -219,3 +228,50 @@ def test_bad_arguments_raise_value_error(robot):
         solve_horizontal(model, z_b, reference, initial, [0.5, 1.0])
     with pytest.raises(ValueError, match="knot_spacing"):
         CollocationConfig(knot_spacing=0.0)
+
+
+def test_knots_at_kinks_let_the_body_compensate_a_fast_foot_motion(robot):
+    """A 0.08 s foot lift against a smooth reference: only C2 knots at its start and end resolve it."""
+    lift = _chain(
+        [0.55, 0.63, 1.4, 1.48],
+        [[-0.2, -0.09, 0.0], [-0.2, -0.09, 0.04], [0.2, -0.09, 0.04], [0.2, -0.09, 0.0]],
+    )
+    yaw = {s: _scalar(_constant(0.0)) for s in ("left", "right")}
+    flat = _scalar(_constant(0.0))
+    model = ThreeMassModel.from_feet(robot, {"left": _constant([0.0, 0.09, 0.0]), "right": lift}, yaw, flat)
+    still = ThreeMassModel.from_feet(
+        robot, {"left": _constant([0.0, 0.09, 0.0]), "right": _constant([-0.2, -0.09, 0.0])}, yaw, flat
+    )
+    _, z_b = _split(_torso())
+    motion = _SmoothMotion(z_b)
+    reference = lambda t, nu=0: still.zmp(motion, t)  # noqa: E731
+    t = np.linspace(0.0, T_END, 4001)
+    deviation = {}
+    for kinks in ((), (0.55, 0.63, 1.4, 1.48)):
+        sol = solve_horizontal(model, z_b, reference, _state(motion, 0.0), [0.0, T_END], "rest", kinks=kinks)
+        torso = _torso_of(sol, z_b)
+        deviation[kinks] = np.max(np.abs(model.zmp(torso, t) - reference(t)))
+    assert deviation[(0.55, 0.63, 1.4, 1.48)] < 0.005 < 0.03 < deviation[()]
+
+
+def test_deviation_time_constant_spreads_the_start_from_rest(robot):
+    """At rest, a reference ZMP off the CoM: the ZMP must swing out; tau > 0 makes that swing gentler."""
+    model = _model(robot)
+    _, z_b = _split(_torso())
+    reference = lambda t, nu=0: np.broadcast_to([0.0, -0.06] if nu == 0 else [0.0, 0.0], (*np.shape(t), 2))  # noqa: E731
+    start = np.r_[model.rest_position(np.zeros(2), 0.0), z_b(0.0)]
+    initial = PlannedState(0.0, start, np.zeros(3), np.zeros(3))
+    t = np.linspace(0.0, T_END, 2001)
+    rate = {}
+    for tau in (0.0, 0.2):
+        sol = solve_horizontal(
+            model,
+            z_b,
+            reference,
+            initial,
+            [0.0, 1.0, T_END],
+            config=CollocationConfig(deviation_time_constant=tau),
+        )
+        torso = _torso_of(sol, z_b)
+        rate[tau] = np.max(np.abs(np.diff(model.zmp(torso, t), axis=0)) / np.diff(t)[:, None])
+    assert rate[0.2] < 0.25 * rate[0.0]
