@@ -1,0 +1,99 @@
+"""Per-tick quantities of a closed-loop run and the result numbers computed from them at the end."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners.robot import RobotDescription
+
+#: A joint is "at its limit" within this distance of a hardware limit [rad] (1 deg).
+AT_LIMIT = np.deg2rad(1.0)
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    """{"median", "max"} [s] of a list of timings (zeros when empty)."""
+    if not values:
+        return {"median": 0.0, "max": 0.0}
+    return {"median": float(np.median(values)), "max": float(np.max(values))}
+
+
+def timing_stats(values: list[float], with_cycles: bool = False) -> dict[str, object]:
+    """Median and max of wall-clock times [s]; with ``with_cycles`` also the list itself."""
+    out: dict[str, object] = dict(_stats(values))
+    if with_cycles:
+        out["cycles"] = [float(v) for v in values]
+    return out
+
+
+class RunLog:
+    """Collects what the result needs, one row per tick; arrays are built once in :meth:`result_fields`."""
+
+    def __init__(self, robot: RobotDescription, dt: float):
+        self.robot, self.dt = robot, dt
+        self.q: list[np.ndarray] = []
+        self.q_dot: list[np.ndarray] = []
+        self.com: list[np.ndarray] = []
+        self.com_planned: list[np.ndarray] = []
+        self.zmp: list[np.ndarray] = []
+        self.zmp_planned: list[np.ndarray] = []
+        self.tick_time: list[float] = []
+        self.ik_residual: list[float] = []
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    def append(
+        self,
+        *,
+        q: np.ndarray,
+        q_dot: np.ndarray,
+        com: np.ndarray,
+        com_planned: np.ndarray,
+        zmp: np.ndarray,
+        zmp_planned: np.ndarray,
+        tick_time: float,
+        ik_residual: float,
+    ) -> None:
+        """One tick: encoder angles [rad] and rates [rad/s], true and planned CoM [m], measured and
+        planned ZMP (x, y) [m], controller wall time [s], IK residual [m or rad]."""
+        self.q.append(q)
+        self.q_dot.append(q_dot)
+        self.com.append(com)
+        self.com_planned.append(com_planned)
+        self.zmp.append(zmp)
+        self.zmp_planned.append(zmp_planned)
+        self.tick_time.append(tick_time)
+        self.ik_residual.append(ik_residual)
+
+    def result_fields(self) -> dict[str, object]:
+        """Joint-limit margins and time at limit, joint-velocity cost, CoM/ZMP errors, tick timing."""
+        names = self.robot.joint_names
+        if not self.q:
+            return {
+                "joint_limit_margin": {},
+                "time_at_limit": {},
+                "joint_velocity_cost": 0.0,
+                "com_tracking_error": {"rms": 0.0, "max": 0.0},
+                "zmp_tracking_error": {"rms": 0.0, "max": 0.0},
+                "controller_tick_time": _stats([]),
+            }
+        q, q_dot = np.array(self.q), np.array(self.q_dot)
+        margin = self.robot.hardware_limits.margin(q)
+        at_limit = (margin < AT_LIMIT).sum(axis=0) * self.dt
+        com_err = np.linalg.norm(np.array(self.com) - np.array(self.com_planned), axis=1)
+        zmp_err = np.linalg.norm(np.array(self.zmp)[:, :2] - np.array(self.zmp_planned)[:, :2], axis=1)
+        zmp_err = zmp_err[np.isfinite(zmp_err)]
+        return {
+            "joint_limit_margin": {n: float(v) for n, v in zip(names, margin.min(axis=0), strict=True)},
+            "time_at_limit": {n: float(v) for n, v in zip(names, at_limit, strict=True)},
+            "joint_velocity_cost": float(np.sum(q_dot * q_dot) * self.dt),
+            "com_tracking_error": _error_stats(com_err),
+            "zmp_tracking_error": _error_stats(zmp_err),
+            "controller_tick_time": _stats(self.tick_time),
+        }
+
+
+def _error_stats(err: np.ndarray) -> dict[str, float]:
+    if err.size == 0:
+        return {"rms": float("nan"), "max": float("nan")}
+    return {"rms": float(np.sqrt(np.mean(err**2))), "max": float(np.max(err))}

@@ -1,0 +1,259 @@
+"""One closed-loop run: a scenario planned cycle by cycle and walked in MuJoCo with the 1 kHz controller."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from planners.errors import ConfigError, LolaSimError
+from planners.generator import PatternGenerator, PlannerConfig
+from planners.pattern import Pattern
+from planners.robot import SIDES, RobotDescription, describe_robot
+from planners.torso.base import make_strategy
+
+from .closed_loop import ClosedLoop, FallDetection, stand_at
+from .controller import ControllerConfig
+from .estimator import EstimatorConfig
+from .recording import Recorder
+from .reference import sample_pattern
+from .result import RunResult
+from .run_metrics import RunLog, timing_stats
+from .scenario import Scenario
+from .scene import build_scene
+from .sensors import SensorNoise
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One run: scenario x torso-height method x settings."""
+
+    scenario: Scenario
+    torso_height: str = "constant"
+    """A name from ``planners.torso.available_strategies()``."""
+    torso_options: Mapping[str, object] = field(default_factory=dict)
+    """Options of the torso-height strategy (its config fields)."""
+    n_steps: int = 2
+    """Planning horizon [steps]."""
+    record_path: Path | None = None
+    """Where to write the Rerun recording (.rrd); ``None``: no recording."""
+    max_steps: int | None = None
+    """Walk only the first N commanded steps (short CI versions); ``None``: all."""
+    max_sim_time: float | None = None
+    """Stop the run at this simulation time [s]; ``None``: when the pattern ends (``t_final``)."""
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    """Gains of the stabilizer."""
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    """Contact detection and filters of the state estimator."""
+    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+    """Noise on the simulated sensors (default: ideal sensors)."""
+    fall: FallDetection = field(default_factory=FallDetection)
+    """When the robot counts as fallen."""
+
+    def __post_init__(self) -> None:
+        if self.n_steps < 1:
+            raise ConfigError("RunConfig", "n_steps", f"got {self.n_steps}", "an integer >= 1")
+        if self.max_steps is not None and self.max_steps < 1:
+            raise ConfigError("RunConfig", "max_steps", f"got {self.max_steps}", "None or an integer >= 1")
+        if self.max_sim_time is not None and not self.max_sim_time > 0.0:
+            raise ConfigError("RunConfig", "max_sim_time", f"got {self.max_sim_time}", "None or > 0 s")
+        # UnknownMethod for a bad name, ConfigError for an option the strategy does not know.
+        make_strategy(self.torso_height, **dict(self.torso_options))
+
+    def resolved(self) -> dict[str, object]:
+        """The configuration as plain data, for the result file."""
+        out: dict[str, object] = {
+            "scenario": self.scenario.name,
+            "scenario_path": str(self.scenario.path),
+            "torso_height": self.torso_height,
+            "torso_options": dict(self.torso_options),
+            "n_steps": self.n_steps,
+            "record_path": None if self.record_path is None else str(self.record_path),
+            "max_steps": self.max_steps,
+            "max_sim_time": self.max_sim_time,
+        }
+        for name in ("controller", "estimator", "sensor_noise", "fall"):
+            out[name] = dataclasses.asdict(getattr(self, name))
+        return out
+
+
+def run(config: RunConfig) -> RunResult:
+    """Plan and walk ``config.scenario`` in closed loop; the outcome is data, not an exception.
+
+    A fall, a planning failure (any ``LolaSimError`` from the planner) and Ctrl-C end the run with the
+    outcomes "fell", "plan_failed" and "interrupted"; the recording is written in every case.
+
+    Raises:
+        LolaSimError: the scene or the model cannot be built (bad configuration raises in RunConfig).
+    """
+    return _Run(config).execute()
+
+
+class _Run:
+    """The state of one run: the closed loop, the planner, the recorder and what the result needs."""
+
+    def __init__(self, config: RunConfig):
+        self.config = config
+        self.robot: RobotDescription = describe_robot()
+        scenario = config.scenario
+        self.scene = build_scene(scenario.terrain)
+        self.loop = ClosedLoop(
+            self.scene, self.robot, config.controller, config.estimator, config.sensor_noise, config.fall
+        )
+        ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
+        self.qpos, self.feet = stand_at(self.scene.model, self.robot, scenario.start, ground)
+        self.log = RunLog(self.robot, config.controller.dt)
+        self.planning: list[float] = []
+        self.torso_time: list[float] = []
+        self.torso_cycles: list[dict[str, object]] = []
+        self.generator: PatternGenerator | None = None
+        self.recorder: Recorder | None = None
+        if config.record_path is not None:
+            self.recorder = Recorder(config.record_path, self.scene.model, self.robot, self.scene.terrain)
+
+    def execute(self) -> RunResult:
+        outcome, message, fall_time = "interrupted", "", None
+        wall0 = time.perf_counter()
+        try:
+            outcome, message, fall_time = self._plan_and_walk()
+        except KeyboardInterrupt:
+            message = f"interrupted at t={self.loop.time:.3f} s"
+        finally:
+            wall = time.perf_counter() - wall0
+            result = self._result(outcome, message, fall_time, wall)
+            if self.recorder is not None:
+                t0 = time.perf_counter()
+                self.recorder.close(result)
+                result.extra["recording_close_time"] = time.perf_counter() - t0
+        return result
+
+    def _plan(self, previous: Pattern | None) -> Pattern:
+        t0 = time.perf_counter()
+        pattern = (
+            self.generator.first_pattern() if previous is None else self.generator.next_pattern(previous)
+        )
+        self.planning.append(time.perf_counter() - t0)
+        self.torso_time.append(float(pattern.torso_height.solve_time))
+        scalars = {k: _plain(v) for k, v in pattern.torso_height.diagnostics.items() if np.isscalar(v)}
+        self.torso_cycles.append({"t": float(pattern.t_start), **scalars})
+        if self.recorder is not None:
+            self.recorder.log_plan(pattern)
+        return pattern
+
+    def _plan_and_walk(self) -> tuple[str, str, float | None]:
+        cfg, scenario, loop = self.config, self.config.scenario, self.loop
+        commands = scenario.steps if cfg.max_steps is None else scenario.steps[: cfg.max_steps]
+        planner = PlannerConfig(
+            n_steps=cfg.n_steps,
+            torso_height=cfg.torso_height,
+            torso_options=dict(cfg.torso_options),
+            step_width=scenario.step_width,
+        )
+        try:
+            t0 = time.perf_counter()
+            self.generator = PatternGenerator(
+                self.robot, scenario.terrain, commands, self.feet, scenario.first_swing, planner,
+                settle_time=scenario.settle_time,
+            )  # fmt: skip
+            setup = time.perf_counter() - t0
+            pattern = self._plan(None)
+            self.planning[0] += setup
+            loop.reset(self.qpos, self.feet, sample_pattern(pattern, 0.0))
+        except LolaSimError as exc:
+            return "plan_failed", f"first planning cycle: {exc}", None
+        t_end = (
+            self.generator.t_final
+            if cfg.max_sim_time is None
+            else min(self.generator.t_final, cfg.max_sim_time)
+        )
+        dt = cfg.controller.dt
+        for _ in range(math.floor(t_end / dt + 1e-9)):
+            t = loop.time
+            if t >= pattern.t_replan - 0.5 * dt:
+                try:
+                    pattern = self._plan(pattern)
+                except LolaSimError as exc:
+                    return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}", None
+                loop.controller.set_reference(sample_pattern(pattern, t))
+            loop.step()
+            self._log_tick()
+            why = loop.fallen()
+            if why is not None:
+                return "fell", why, loop.time
+        return "completed", f"walked to t={loop.time:.3f} s without falling", None
+
+    def _log_tick(self) -> None:
+        loop = self.loop
+        out, frame, state, data = loop.output, loop.frame, loop.state, loop.data
+        com = loop.ground_truth_com()
+        self.log.append(
+            q=frame.q,
+            q_dot=frame.q_dot,
+            com=com,
+            com_planned=out.com_reference,
+            zmp=state.zmp,
+            zmp_planned=out.zmp_reference,
+            tick_time=loop.tick_time,
+            ik_residual=out.ik_residual,
+        )
+        if self.recorder is None:
+            return
+        ref = loop.controller.reference
+        self.recorder.log_tick(
+            data.time,
+            q=frame.q,
+            q_planned=out.joint_targets,
+            torso_height=float(data.site_xpos[loop.torso_point_site][2]),
+            torso_height_planned=float(ref.torso_point[ref.index(data.time)][2]),
+            com=com,
+            com_planned=out.com_reference,
+            zmp=state.zmp[:2],
+            zmp_planned=out.zmp_reference,
+            foot_wrench={s: np.concatenate([state.foot_force[s], state.foot_torque[s]]) for s in SIDES},
+            xpos=data.xpos,
+            xquat=data.xquat,
+        )
+
+    def _result(self, outcome: str, message: str, fall_time: float | None, wall: float) -> RunResult:
+        fields = self.log.result_fields()
+        sim_time = self.loop.time
+        final = self.loop.feet_midpoint()
+        planned = (
+            None if self.generator is None else np.asarray(self.generator.final_feet_midpoint(), float)[:2]
+        )
+        return RunResult(
+            scenario=self.config.scenario.name,
+            method=self.config.torso_height,
+            outcome=outcome,
+            message=message,
+            fall_time=fall_time,
+            sim_time=sim_time,
+            wall_time=wall,
+            real_time_factor=sim_time / wall if wall > 0.0 else 0.0,
+            planning_time=timing_stats(self.planning, with_cycles=True),
+            torso_optimization_time=timing_stats(self.torso_time, with_cycles=True),
+            controller_tick_time=fields["controller_tick_time"],
+            joint_limit_margin=fields["joint_limit_margin"],
+            time_at_limit=fields["time_at_limit"],
+            joint_velocity_cost=fields["joint_velocity_cost"],
+            com_tracking_error=fields["com_tracking_error"],
+            zmp_tracking_error=fields["zmp_tracking_error"],
+            final_position=[float(v) for v in final],
+            planned_final_position=[] if planned is None else [float(v) for v in planned],
+            final_position_error=float("nan") if planned is None else float(np.linalg.norm(final - planned)),
+            config=self.config.resolved(),
+            extra={
+                "torso_height_cycles": self.torso_cycles,
+                "ik_residual_max": float(max(self.log.ik_residual, default=0.0)),
+                "ticks": len(self.log),
+            },
+        )
+
+
+def _plain(value: object) -> object:
+    return value.item() if isinstance(value, np.generic) else value

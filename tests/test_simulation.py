@@ -1,0 +1,141 @@
+"""run(): a short closed-loop walk, its result and recording; the outcomes fell, plan_failed, interrupted."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from lola_sim import closed_loop
+from lola_sim.closed_loop import ClosedLoop, FallDetection, stand_at
+from lola_sim.result import RunResult
+from lola_sim.scenario import load_scenario
+from lola_sim.scene import build_scene
+from lola_sim.simulation import RunConfig, run
+from planners.errors import ConfigError, UnknownMethod
+from planners.pattern import StepCommand
+
+FINAL_POSITION_TOLERANCE = 0.05
+"""Distance [m] of the feet midpoint at the end from the planned one."""
+
+
+@pytest.fixture(scope="module")
+def flat_walk():
+    return load_scenario("flat_walk")
+
+
+@pytest.fixture(scope="module")
+def short_walk(flat_walk, tmp_path_factory):
+    """flat_walk's first three steps, walked in closed loop with a recording."""
+    path = tmp_path_factory.mktemp("run") / "short.rrd"
+    return run(RunConfig(flat_walk, max_steps=3, record_path=path)), path
+
+
+def test_three_steps_of_flat_walk_are_walked_to_the_planned_end(short_walk):
+    result, _ = short_walk
+    assert result.outcome == "completed", result.message
+    assert result.fall_time is None
+    assert result.planned_final_position == pytest.approx([0.75, 0.0], abs=1e-9)
+    assert result.final_position_error < FINAL_POSITION_TOLERANCE
+    assert result.sim_time > 4.0
+
+
+def test_result_holds_the_timings_margins_and_errors(short_walk, robot):
+    result, _ = short_walk
+    # first pattern plus one cycle per executed step (three steps and the closing one)
+    assert len(result.planning_time["cycles"]) >= 4
+    assert 0.0 < result.planning_time["median"] <= result.planning_time["max"]
+    assert 0.0 < result.controller_tick_time["median"] <= result.controller_tick_time["max"]
+    assert result.real_time_factor > 0.0
+    assert set(result.joint_limit_margin) == set(robot.joint_names)
+    assert all(m > 0.0 for m in result.joint_limit_margin.values())  # no joint beyond a hardware limit
+    assert result.joint_velocity_cost > 0.0
+    assert 0.0 < result.com_tracking_error["rms"] <= result.com_tracking_error["max"] < 0.05
+    assert result.extra["ticks"] == round(result.sim_time * 1000)
+    assert result.config["max_steps"] == 3
+
+
+def test_result_survives_a_json_round_trip(short_walk, tmp_path):
+    result, _ = short_walk
+    result.to_json(tmp_path / "result.json")
+    again = RunResult.from_json(tmp_path / "result.json")
+    assert again.outcome == result.outcome
+    assert again.final_position_error == pytest.approx(result.final_position_error)
+
+
+def test_the_recording_is_written(short_walk):
+    _, path = short_walk
+    assert path.is_file() and path.stat().st_size > 10_000
+
+
+def test_a_fall_is_an_outcome_with_its_reason(flat_walk):
+    # An upper body that must stay 1.2 m up (it stands at 1.03 m) counts as fallen at once.
+    result = run(RunConfig(flat_walk, max_steps=1, fall=FallDetection(min_upper_body_height=1.2)))
+    assert result.outcome == "fell"
+    assert "upper body" in result.message and "1.2 m" in result.message
+    assert result.fall_time == pytest.approx(0.001)
+
+
+def test_a_robot_geom_on_the_floor_is_a_fall(robot):
+    scene = build_scene()
+    loop = ClosedLoop(scene, robot)
+    qpos, _ = stand_at(scene.model, robot, (0.0, 0.0, 0.0), 0.0)
+    qpos[2] = 0.2  # the upper body's collision box in the floor
+    loop.data.qpos[:] = qpos
+    mujoco.mj_forward(scene.model, loop.data)
+    assert "touched the ground" in loop.fallen()
+
+
+def test_an_unplannable_step_is_plan_failed(flat_walk):
+    scenario = dataclasses.replace(flat_walk, steps=(StepCommand(length=1.5),))
+    result = run(RunConfig(scenario))
+    assert result.outcome == "plan_failed"
+    assert "first planning cycle" in result.message
+    assert result.sim_time == 0.0
+
+
+def test_ctrl_c_is_interrupted_and_still_records(flat_walk, tmp_path, monkeypatch):
+    ticks = {"n": 0}
+    original = closed_loop.ClosedLoop.step
+
+    def step_then_interrupt(self):
+        ticks["n"] += 1
+        if ticks["n"] == 300:
+            raise KeyboardInterrupt
+        original(self)
+
+    monkeypatch.setattr(closed_loop.ClosedLoop, "step", step_then_interrupt)
+    path = tmp_path / "interrupted.rrd"
+    result = run(RunConfig(flat_walk, max_steps=1, record_path=path))
+    assert result.outcome == "interrupted"
+    assert result.sim_time == pytest.approx(0.299)
+    assert path.is_file() and path.stat().st_size > 1000
+
+
+def test_max_sim_time_stops_the_run(flat_walk):
+    result = run(RunConfig(flat_walk, max_sim_time=0.25))
+    assert result.outcome == "completed"
+    assert result.sim_time == pytest.approx(0.25)
+    assert math.isfinite(result.final_position_error)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "error"),
+    [("n_steps", 0, ConfigError), ("max_steps", 0, ConfigError), ("max_sim_time", -1.0, ConfigError),
+     ("torso_height", "tallest", UnknownMethod)],
+)  # fmt: skip
+def test_bad_configuration_raises(flat_walk, field, value, error):
+    with pytest.raises(error):
+        RunConfig(flat_walk, **{field: value})
+
+
+def test_the_start_pose_is_the_stand_keyframe_at_the_scenario_start(robot, scene_model):
+    qpos, feet = stand_at(scene_model, robot, (1.0, -2.0, 0.5), 0.1)
+    mid = 0.5 * (feet["left"].position + feet["right"].position)
+    np.testing.assert_allclose(mid, [1.0, -2.0, 0.1], atol=1e-3)
+    assert feet["left"].yaw == feet["right"].yaw == 0.5
+    key = scene_model.key("stand").qpos
+    np.testing.assert_allclose(qpos[7:], key[7:])
