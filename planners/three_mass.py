@@ -167,7 +167,7 @@ class CollocationConfig:
     min_intervals: int = 4
     """Fewest knot intervals per segment [-]: short segments (double-support halves) get finer knots."""
     points_per_interval: int = 2
-    """Gauss-Legendre collocation points per knot interval [-]."""
+    """Gauss-Legendre collocation points per knot interval [-] (more after a multiple knot)."""
     deviation_time_constant: float = 0.2
     """tau [s] of the least-squares cost, the integral of r^2 + tau^2 (dr/dt)^2 over the horizon with r the
     ZMP deviation from the reference: tau > 0 spreads unavoidable deviations (a start from rest) in time."""
@@ -239,6 +239,28 @@ def _knots(breaks: np.ndarray, kinks: np.ndarray, config: CollocationConfig) -> 
     return x, mask
 
 
+def _collocation_points(
+    x: np.ndarray, repeat: np.ndarray, per_interval: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre points in each knot interval and the square roots of their quadrature weights.
+
+    An interval gains ``multiplicity - 1`` free coefficients at a multiple knot on its left (the start: the
+    three pinned ones aside), so it gets as many extra points: every interval stays over-determined and the
+    spline cannot swing between the points."""
+    h = np.diff(x)
+    extra = repeat[:-1] - 1
+    extra[0] = repeat[0] - 4
+    counts = per_interval + extra
+    t, w = np.empty(0), np.empty(0)
+    for count in np.unique(counts):
+        nodes, weights = np.polynomial.legendre.leggauss(int(count))
+        sel = counts == count
+        t = np.r_[t, (x[:-1][sel, None] + 0.5 * h[sel, None] * (nodes[None, :] + 1.0)).ravel()]
+        w = np.r_[w, (0.5 * h[sel, None] * weights[None, :]).ravel()]
+    order = np.argsort(t)
+    return t[order], np.sqrt(w[order])
+
+
 def solve_horizontal(
     model: ThreeMassModel,
     z_b: Trajectory,
@@ -306,10 +328,7 @@ def solve_horizontal(
     knots = np.repeat(x, repeat)
     n = len(knots) - k - 1
     basis = BSpline(knots, np.eye(n), k, extrapolate=False)
-    nodes, gauss_w = np.polynomial.legendre.leggauss(config.points_per_interval)
-    h = np.diff(x)
-    tc = (x[:-1, None] + 0.5 * h[:, None] * (nodes[None, :] + 1.0)).ravel()
-    quad_w = np.sqrt((0.5 * h[:, None] * gauss_w[None, :]).ravel())  # rows weighted to integrate r^2 dt
+    tc, quad_w = _collocation_points(x, repeat, config.points_per_interval)
 
     # Rows: ZMP(u)(tc) - p_ref(tc) = A c - b, ZMP(u) = [m_b (z''+g) u - m_b (z-p_z) u'' + S] / F_z.
     ts = np.r_[breaks[0], tc]  # the start too: the deviation there is fixed by the initial state

@@ -22,6 +22,11 @@ FEET = {
 FLAT_WALK = [StepCommand(0.15)] + [StepCommand(0.3)] * 10
 PLATFORM = Terrain((TerrainBox("platform", (1.30 + 0.625, 0.0), (1.25, 1.0), 0.10),))
 PLATFORM_WALK = [StepCommand(0.15)] + [StepCommand(0.3)] * 3 + [StepCommand(0.35)] + [StepCommand(0.3)] * 3
+FAST_WALK = (
+    [StepCommand(0.15, duration=0.8), StepCommand(0.25, duration=0.75)]
+    + [StepCommand(x, duration=0.7) for x in (0.35, 0.45, 0.5, 0.5, 0.5, 0.5, 0.35)]
+    + [StepCommand(0.2, duration=0.75), StepCommand(0.0, duration=0.8)]
+)
 
 
 def _walk(generator: PatternGenerator) -> list[Pattern]:
@@ -43,6 +48,13 @@ def platform(robot) -> tuple[PatternGenerator, list[Pattern]]:
     return generator, _walk(generator)
 
 
+@pytest.fixture(scope="module")
+def fast(robot) -> tuple[PatternGenerator, list[Pattern]]:
+    """The paper's fast walk: up to 0.5 m steps at 0.7 s (a long first horizon, many swing kinks)."""
+    generator = PatternGenerator(robot, Terrain(), FAST_WALK, FEET, "left", PlannerConfig())
+    return generator, _walk(generator)
+
+
 def _executed(pattern: Pattern, dt: float = 0.002) -> np.ndarray:
     """Sample times [s] of the part of a pattern that is executed (to the next replanning, or the end)."""
     return np.arange(pattern.t_start, min(pattern.t_replan, pattern.t_end), dt)
@@ -59,7 +71,7 @@ def _recomputed_zmp(
     return model.zmp(pattern.torso_point, t), reference_zmp(pattern.steps, feet, robot)(t)
 
 
-@pytest.mark.parametrize("case", ["flat", "platform"])
+@pytest.mark.parametrize("case", ["flat", "platform", "fast"])
 def test_generated_zmp_equals_reference_at_collocation_points_and_closely_between(robot, case, request):
     generator, patterns = request.getfixturevalue(case)
     assert len(patterns) == len(generator.steps)
@@ -73,7 +85,7 @@ def test_generated_zmp_equals_reference_at_collocation_points_and_closely_betwee
         assert np.max(np.abs(zmp - reference)) < 0.008, pattern.steps[0].index
 
 
-@pytest.mark.parametrize("case", ["flat", "platform"])
+@pytest.mark.parametrize("case", ["flat", "platform", "fast"])
 def test_generated_zmp_stays_inside_the_support_polygon(robot, case, request):
     generator, patterns = request.getfixturevalue(case)
     checked = 0
@@ -120,15 +132,16 @@ def test_consecutive_patterns_join_c2_at_the_replanning_instant(case, request):
     assert len(patterns) > 5
 
 
-def test_com_stays_bounded_over_every_horizon(flat):
-    _, patterns = flat
+@pytest.mark.parametrize("case", ["flat", "fast"])
+def test_com_stays_bounded_over_every_horizon(case, request):
+    _, patterns = request.getfixturevalue(case)
     for pattern in patterns:
         t = np.linspace(pattern.t_start, pattern.t_end, 400)
         feet = np.stack([pattern.foot_position[s](t) for s in ("left", "right")])
         com = pattern.com(t)
         assert np.all(com[:, 0] > feet[..., 0].min() - 0.05) and np.all(com[:, 0] < feet[..., 0].max() + 0.05)
         assert np.all(np.abs(com[:, 1]) < 0.08)
-        assert np.all(np.abs(pattern.com(t, 1)[:, 0]) < 1.0)
+        assert np.all(np.abs(pattern.com(t, 1)) < 1.2)
 
 
 def test_long_walk_replans_every_step_without_drift_and_ends_at_rest(robot, flat):
