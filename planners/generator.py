@@ -13,6 +13,7 @@ for the pattern that executes it).
 from __future__ import annotations
 
 import functools
+import itertools
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from scipy.interpolate import PPoly
 
 from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
@@ -55,6 +57,9 @@ class PlannerConfig:
     """Shape of the foot trajectories (stage 2)."""
     zmp: ZmpConfig = field(default_factory=ZmpConfig)
     """Where the reference ZMP goes on each foot (stage 3)."""
+    sample_spacing: float = 0.005
+    """Longest spacing [s] of the Hermite tables of the pattern's CoM, ZMP and contact moments (also sampled
+    at every spline knot); between samples they interpolate the three-mass model."""
 
     def __post_init__(self) -> None:
         if self.n_steps < 1:
@@ -63,6 +68,8 @@ class PlannerConfig:
             value = getattr(self, name)
             if value is not None and not value > 0.0:
                 raise ConfigError("PlannerConfig", name, f"{value} m", "> 0 or None")
+        if not self.sample_spacing > 0.0:
+            raise ConfigError("PlannerConfig", "sample_spacing", f"{self.sample_spacing} s", "> 0")
         if not self.start_shift_time > 0.0:
             raise ConfigError("PlannerConfig", "start_shift_time", f"{self.start_shift_time} s", "> 0")
 
@@ -110,23 +117,37 @@ class _MeanYaw:
         return 0.5 * sum(np.asarray(self.foot_yaw[s](t, nu)) for s in SIDES)
 
 
-@dataclass(frozen=True)
-class _OfMotion:
-    """ZMP (x, y) [m] or contact moments (T_x, T_y) [N m] of the planned three-mass motion.
+_STEP = 1e-4
+"""Time step [s] of the one-sided differences that give the tables' slopes."""
 
-    ``nu`` > 0 by central differences (step 1e-4 s)."""
 
-    model: ThreeMassModel
-    torso_point: Trajectory
-    quantity: str
+def _one_sided_table(grid: np.ndarray, samples: np.ndarray) -> PPoly:
+    """Cubic Hermite pieces through the values at the grid times [s] and the one-sided slopes at each
+    piece's ends (second-order differences), C1 where the sampled function is; constant after the last.
 
-    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
-        if nu > 0:
-            h = 1e-4
-            t = np.asarray(t, dtype=float)
-            return (self(t + h, nu - 1) - self(t - h, nu - 1)) / (2.0 * h)
-        method = self.model.zmp if self.quantity == "zmp" else self.model.contact_moments
-        return method(self.torso_point, t)
+    ``samples`` (5, n, ...) holds the function at ``grid + k * _STEP`` for k = -2 .. 2. For the ZMP and the
+    contact moments, whose slope jumps where a foot's or the CoM's jerk does (at the grid's knots)."""
+    p = dict(zip((-2, -1, 0, 1, 2), samples, strict=True))
+    right = (-3.0 * p[0] + 4.0 * p[1] - p[2]) / (2.0 * _STEP)  # slope at each sample, from its right
+    left = (3.0 * p[0] - 4.0 * p[-1] + p[-2]) / (2.0 * _STEP)
+    dt = np.diff(grid).reshape(-1, *([1] * (p[0].ndim - 1)))
+    y0, y1, s0, s1 = p[0][:-1], p[0][1:], right[:-1], left[1:]
+    c3 = (s0 + s1 - 2.0 * (y1 - y0) / dt) / dt**2
+    c2 = (3.0 * (y1 - y0) / dt - 2.0 * s0 - s1) / dt
+    last = np.zeros((4, 1, *p[0].shape[1:]))
+    last[3, 0] = p[0][-1]  # the walk's end is at rest
+    return PPoly(np.concatenate([np.stack([c3, c2, s0, y0]), last], axis=1), np.r_[grid, grid[-1] + 1.0])
+
+
+def _tables(model: ThreeMassModel, torso_point: Trajectory, grid: np.ndarray) -> tuple[PPoly, PPoly, PPoly]:
+    """CoM (C2 quintic Hermite, exact derivatives), ZMP and contact moments (:func:`_one_sided_table`) of
+    the motion at the grid times [s]: PPolys the 1 kHz controller evaluates in a few us (model: 100 us)."""
+    com = quintic_hermite(grid, *(model.com(torso_point, grid, nu) for nu in range(3)))
+    t = (grid[None, :] + _STEP * np.arange(-2, 3)[:, None]).ravel()
+    zmp = model.zmp(torso_point, t)
+    moments = model.contact_moments(torso_point, t, zmp)
+    shape = (5, grid.size, 2)
+    return com, _one_sided_table(grid, zmp.reshape(shape)), _one_sided_table(grid, moments.reshape(shape))
 
 
 def _height_estimate(steps: Sequence[Step], initial: PlannedState, nominal: float) -> Trajectory:
@@ -205,7 +226,9 @@ class PatternGenerator:
     with the step to execute and runs stage 2 (foot trajectories), 3 (reference ZMP), 4 (torso height from
     the strategy, given the three-mass solution with the estimated height z_b,est) and 5 (three-mass CoM
     with the strategy's z_b). The pattern's ``zmp`` and ``contact_moments`` are those of the planned motion
-    (the reference up to the collocation residual), so that they agree with ``com``.
+    (the reference up to the collocation residual), so that they agree with ``com``; ``com`` (C2),
+    ``zmp`` and ``contact_moments`` (C0, C1 where the model is) are tables of the model, exact at the samples
+    (``PlannerConfig.sample_spacing``).
     """
 
     def __init__(
@@ -362,6 +385,16 @@ class PatternGenerator:
             model, height.z_b, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
         )
         torso_point = _TorsoPoint(solution.torso_xy, height.z_b, t_end if is_last else np.inf)
+        # Samples at every knot of the inputs (slopes of the ZMP jump there), filled to sample_spacing.
+        inputs = [solution.torso_xy, height.z_b, *feet.position.values(), *feet.yaw.values()]
+        knots = np.unique(np.concatenate([np.asarray(getattr(f, "x", [])) for f in inputs] + [[t0, t_end]]))
+        knots = knots[(knots >= t0) & (knots <= t_end)]
+        fill = [
+            np.linspace(a, b, int(np.ceil((b - a) / self.config.sample_spacing)) + 1)[1:]
+            for a, b in itertools.pairwise(knots)
+        ]
+        grid = np.concatenate([knots[:1], *fill])
+        com, zmp, moments = _tables(model, torso_point, grid)
         lap("com", tic)
         timings["total"] = time.perf_counter() - t_total + steps_time
         return Pattern(
@@ -374,10 +407,10 @@ class PatternGenerator:
             foot_pitch=feet.pitch,
             toe_angle=feet.toe_angle,
             torso_point=torso_point,
-            com=functools.partial(model.com, torso_point),
+            com=com,
             torso_yaw=torso_yaw,
-            zmp=_OfMotion(model, torso_point, "zmp"),
-            contact_moments=_OfMotion(model, torso_point, "contact_moments"),
+            zmp=zmp,
+            contact_moments=moments,
             torso_height=height,
             contact=feet.contact,
             timings=timings,

@@ -133,10 +133,14 @@ class ThreeMassModel:
         f[..., 2] += self.total_mass * GRAVITY
         return f
 
-    def contact_moments(self, torso_point: Trajectory, t: np.ndarray | float) -> np.ndarray:
-        """(T_x, T_y) [N m] about the world origin: T = p x F with p the ZMP at height p_z (eq. 1)."""
+    def contact_moments(
+        self, torso_point: Trajectory, t: np.ndarray | float, zmp: np.ndarray | None = None
+    ) -> np.ndarray:
+        """(T_x, T_y) [N m] about the world origin: T = p x F with p the ZMP at height p_z (eq. 1).
+
+        ``zmp``: :meth:`zmp` at ``t`` if already computed."""
         t = np.asarray(t, dtype=float)
-        p = self.zmp(torso_point, t)
+        p = self.zmp(torso_point, t) if zmp is None else zmp
         p_z = np.asarray(self.support_height(t))
         f = self.contact_forces(torso_point, t)
         t_x = p[..., 1] * f[..., 2] - p_z * f[..., 1]

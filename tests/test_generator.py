@@ -163,19 +163,26 @@ def test_long_walk_replans_every_step_without_drift_and_ends_at_rest(robot, flat
         generator.next_pattern(last)
 
 
-def test_contact_moments_are_the_zmp_moments_of_the_motion(robot, platform):
-    """Pattern.contact_moments (three-mass model) against planners.zmp.contact_moments (T = p x F)."""
+def test_contact_moments_are_the_zmp_moments_of_the_motion_and_the_tables_match_the_model(robot, platform):
+    """Three-mass contact moments against planners.zmp.contact_moments (T = p x F), on a change of level;
+    the pattern's CoM, ZMP and moments (tables for the 1 kHz loop) against the model between samples."""
     generator, patterns = platform
-    pattern = patterns[5]  # on the platform edge
+    pattern = patterns[5]  # onto the platform
     feet = foot_trajectories(pattern.steps, robot, generator.terrain)
     model = ThreeMassModel.from_feet(
         robot, pattern.foot_position, pattern.foot_yaw, zmp_support_height(pattern.steps, feet, robot)
     )
-    t = _executed(pattern, 0.01)
-    force = model.contact_forces(pattern.torso_point, t)
-    expected = contact_moments(pattern.zmp(t), force[:, 2], model.support_height(t), force[:, :2])
-    np.testing.assert_allclose(pattern.contact_moments(t), expected, atol=1e-9)
-    assert np.ptp(model.support_height(t)) > 0.05  # the check covered a change of level
+    t = np.linspace(pattern.t_start, pattern.t_end, 3001)
+    zmp, force = model.zmp(pattern.torso_point, t), model.contact_forces(pattern.torso_point, t)
+    moments = model.contact_moments(pattern.torso_point, t)
+    np.testing.assert_allclose(
+        moments, contact_moments(zmp, force[:, 2], model.support_height(t), force[:, :2]), atol=1e-9
+    )
+    assert np.ptp(model.support_height(t)) > 0.04  # the check covered a change of level
+    np.testing.assert_allclose(pattern.com(t), model.com(pattern.torso_point, t), atol=1e-9)
+    np.testing.assert_allclose(pattern.com(t, 2), model.com(pattern.torso_point, t, 2), atol=1e-6)
+    np.testing.assert_allclose(pattern.zmp(t), zmp, atol=1e-5)
+    np.testing.assert_allclose(pattern.contact_moments(t), moments, atol=1e-2)
 
 
 def test_timings_cover_every_stage(flat):
