@@ -10,6 +10,7 @@ from torso_contexts import NOMINAL_HEIGHT, walk_context
 
 from planners.errors import ConfigError, PlanningError
 from planners.torso import make_strategy
+from planners.torso.cost2d import nominal_reference
 from planners.torso.on import OnConfig, OnStrategy
 
 FLAT = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0] * 6)
@@ -163,8 +164,8 @@ def test_flat_walking_is_highest_in_single_support(robot):
     """The paper's fast-walking result: the optimized height resembles the human cosine oscillation."""
     context = _context(robot, "long")
     z_b = OnStrategy().plan(context).z_b
-    step = context.steps[0]
-    assert z_b(step.mid_single_support) > z_b(step.t_end) + 0.01
+    rise = [z_b(s.mid_single_support) - 0.5 * (z_b(s.t_start) + z_b(s.t_end)) for s in context.steps]
+    assert min(rise) > 0.002, rise
 
 
 def test_diagnostics_hold_what_the_recorder_and_benchmarks_read(robot):
@@ -206,3 +207,52 @@ def test_an_initial_state_off_the_horizon_start_raises_planning_error(robot):
     )
     with pytest.raises(PlanningError, match="initial state"):
         OnStrategy().plan(moved)
+
+
+def test_a_huge_initial_cost_is_still_optimized(robot):
+    """NLopt's bounded SLSQP stops after one evaluation on gradients ~1e6 unless the cost is scaled."""
+    cfg = OnConfig(max_acceleration=0.2, w_acceleration_limit=1e8)
+    d = OnStrategy(cfg).plan(_context(robot, "up")).diagnostics
+    assert d["cost_initial"] > 1e5
+    assert d["evaluations"] > 5 and d["cost_final"] < 0.2 * d["cost_initial"]
+
+
+@pytest.mark.parametrize("name", ["up", "down"])
+def test_cost_gradient_matches_finite_differences_with_every_extra_term(robot, name):
+    cfg = OnConfig(w_nominal=50.0, w_acceleration=0.5, max_acceleration=0.3)
+    problem = OnStrategy(cfg).setup(_context(robot, name, lower=0.05))
+    acc = problem.cost.acceleration_map(problem.p_init)
+    assert np.abs(acc).max() > cfg.max_acceleration  # the soft bound is active at the check points
+    checked, _ = _check_gradient(problem, -0.03, np.random.default_rng(9))
+    assert checked >= 3
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_vertical_acceleration_stays_near_its_soft_bound(robot, name):
+    cfg = OnConfig()
+    plan = OnStrategy(cfg).plan(_context(robot, name))
+    t = np.linspace(plan.diagnostics["t"][0], plan.diagnostics["t"][-1], 500)
+    assert np.abs(plan.z_b(t, 2)).max() < cfg.max_acceleration + 0.5
+    assert np.all(plan.z_b(t, 2) > -9.81)  # the feet stay loaded
+
+
+def test_nominal_weight_pulls_the_height_toward_the_nominal(robot):
+    context = _context(robot, "long")
+    t = np.linspace(context.t_start, context.t_end, 100)
+    reference = nominal_reference(context.steps, t, context.nominal_height)
+    np.testing.assert_allclose(reference, NOMINAL_HEIGHT)  # flat ground: the lifted swing foot does not count
+
+    def distance(w: float) -> float:
+        z = OnStrategy(OnConfig(w_nominal=w)).plan(context).z_b(t)
+        return float(np.sqrt(np.mean((z - reference) ** 2)))
+
+    assert distance(1e5) < 0.5 * distance(0.0)
+
+
+def test_nominal_reference_follows_the_footholds_up_a_platform(robot):
+    context = _context(robot, "up_trailing")  # one foot up, the trailing foot steps up
+    first, second = context.steps
+    t = np.array([first.t_start, first.t_touchdown, second.t_touchdown])
+    up = CASES["up_trailing"][0][1][2]
+    expected = NOMINAL_HEIGHT + np.array([0.5 * up, 0.5 * up + 0.5 * first.height_change, up])
+    np.testing.assert_allclose(nominal_reference(context.steps, t, NOMINAL_HEIGHT), expected, atol=1e-12)

@@ -12,6 +12,7 @@ from ..errors import ConfigError, PlanningError
 from ..pattern import Step, TorsoHeightPlan
 from ..robot import RobotDescription
 from .base import TorsoHeightContext, config_from_options, register_strategy
+from .cost2d import TorsoCost, nominal_reference
 from .model2d import Model2D, SagittalInputs, horizon_samples
 from .spline import LinearMap, TorsoSpline
 
@@ -33,9 +34,9 @@ class OnConfig:
 
     dt: float = 0.012
     """Integration step dt_exp of the 2-D model [s] (paper: 8 x 1.5 ms)."""
-    p_tune_up: float = 1.5
+    p_tune_up: float = 1.0
     """p_tune of eq. (4) for steps going up or on level ground [-]."""
-    p_tune_down: float = 1.5
+    p_tune_down: float = 1.0
     """p_tune of eq. (4) for steps going down [-]."""
     w_velocity: float = 1.0
     """w of eq. (7): weight of q_dot^T q_dot of the 2-D joints, both legs [cost per rad^2/s^2 per s]."""
@@ -45,6 +46,18 @@ class OnConfig:
     """Factor on w_jl for the knees: the 2-D knee is conservative (paper, "Validation") [-]."""
     w_z_max: float = 1e6
     """w_zm of eq. (7): weight of the squared excess of z_b over z_max [cost per m^2 per s]."""
+    w_nominal: float = 0.0
+    """Not in the paper (0 = eq. 7 as published): weight of the squared distance of z_b from the nominal
+    height above the mean sole height [cost per m^2 per s]. Eq. (7) alone prefers ever more bent knees
+    (lower joint velocities), so z_b sinks from cycle to cycle; this term holds it near the nominal."""
+    max_acceleration: float = 4.0
+    """|z_b_ddot| beyond which the soft acceleration bound acts [m/s^2]. Not in the paper: a physical guard
+    (the feet stay loaded only while z_b_ddot > -g); without it the spline's free end can bend below -g."""
+    w_acceleration_limit: float = 1e4
+    """Weight of the squared excess of |z_b_ddot| over ``max_acceleration`` [cost per (m/s^2)^2 per s]."""
+    w_acceleration: float = 0.0
+    """Not in the paper (0 = eq. 7 as published): weight of z_b_ddot^2 [cost per (m/s^2)^2 per s]. Eq. (7)
+    alone trades large vertical accelerations (up to ~0.5 g) for lower joint velocities."""
     max_time: float = 0.4
     """Wall-clock cap of the optimization [s] (paper: T_opt = 400 ms); the best point found is kept."""
     ftol_rel: float = 1e-6
@@ -55,8 +68,10 @@ class OnConfig:
     """|Height change| of a step below which it counts as level (t1 near lift-off) [m]."""
     same_step_tolerance: float = 0.01
     """Step length and height differences below which eq. (6) takes a step as a repetition [m]."""
-    min_knot_spacing: float = 0.04
-    """Least time between two control points [s]."""
+    min_knot_spacing: float = 0.1
+    """Least time between two control points [s]: t1 (lift-off comes 0.08 s after a step's start at
+    0.8 s and 20 % double support) stays this far from the step's ends, so that eq. (4) does not demand
+    a slope right after the fixed initial state."""
     bound_margin: float = 0.2
     """Box bounds of the parameters: this far below min z_min and above max z_max [m]."""
 
@@ -65,7 +80,15 @@ class OnConfig:
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ConfigError("OnConfig", name, f"must be > 0, got {getattr(self, name)}")
-        for name in ("w_velocity", "w_joint_limit", "knee_limit_factor", "w_z_max", "level_tolerance"):
+        weights = (
+            "w_velocity",
+            "w_joint_limit",
+            "knee_limit_factor",
+            "w_z_max",
+            "w_nominal",
+            "w_acceleration",
+        )
+        for name in (*weights, "level_tolerance"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("OnConfig", name, f"must be >= 0, got {getattr(self, name)}")
 
@@ -78,48 +101,6 @@ def _same_as_previous(step: Step, tolerance: float) -> bool:
     length, previous_length = heading @ (target - p)[:2], heading @ (p - swing_start)[:2]
     height, previous_height = target[2] - p[2], p[2] - swing_start[2]
     return abs(length - previous_length) < tolerance and abs(height - previous_height) < tolerance
-
-
-class TorsoCost:
-    """Eq. (7) on the 2-D model, f(params) and its analytic gradient through the spline's linear map.
-
-    f = sum of w |dq|^2 / dt over sample intervals (the integral of w q_dot^T q_dot, both legs' hip, knee,
-    ankle) + the trapezoidal integral of w_jl H_jl (squared excess over the software limits, the knees
-    weighted by ``knee_limit_factor``) + w_zm H_zm (squared excess of z_b over z_max).
-    """
-
-    def __init__(
-        self, model: Model2D, inputs: SagittalInputs, z_map: LinearMap, z_max: np.ndarray, cfg: OnConfig
-    ):
-        self.model, self.inputs, self.z_map, self.z_max, self.cfg = model, inputs, z_map, z_max, cfg
-        dt = np.diff(inputs.t)
-        self.inv_dt = 1.0 / dt
-        self.weights = np.zeros(inputs.t.size)  # trapezoidal rule
-        self.weights[:-1] += 0.5 * dt
-        self.weights[1:] += 0.5 * dt
-        factor = np.ones((3, 1, 1))
-        factor[1] = cfg.knee_limit_factor
-        self.limit_weight = cfg.w_joint_limit * factor * self.weights
-        self.evaluations = 0
-
-    def __call__(self, params: np.ndarray) -> tuple[float, np.ndarray]:
-        """Cost and its gradient with respect to the spline parameters."""
-        self.evaluations += 1
-        cfg, model = self.cfg, self.model
-        z = self.z_map(params)
-        q, dq_dz = model.joint_angles_and_slopes(self.inputs, z)
-        rate = np.diff(q, axis=-1) * self.inv_dt  # joint velocities between samples
-        cost = cfg.w_velocity * np.sum(rate * rate / self.inv_dt)
-        g_q = np.zeros_like(q)
-        g_q[..., :-1] -= 2.0 * cfg.w_velocity * rate
-        g_q[..., 1:] += 2.0 * cfg.w_velocity * rate
-        over = np.maximum(q - model.software_upper, 0.0) - np.maximum(model.software_lower - q, 0.0)
-        cost += np.sum(self.limit_weight * over * over)
-        g_q += 2.0 * self.limit_weight * over
-        above = np.maximum(z - self.z_max, 0.0)
-        cost += cfg.w_z_max * np.sum(self.weights * above * above)
-        g_z = np.sum(g_q * dq_dz, axis=(0, 1)) + 2.0 * cfg.w_z_max * self.weights * above
-        return float(cost), self.z_map.matrix.T @ g_z
 
 
 @dataclass(frozen=True)
@@ -231,7 +212,17 @@ class OnStrategy:
         z_map = spline.linear_map(t)
         t1 = tuple(t1 for t1, _ in times)
         p_init = self.initial_solution(spline, steps, t1, t, z_max)
-        cost = TorsoCost(model, inputs, z_map, z_max, cfg)
+        use_acceleration = cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0
+        acceleration = spline.linear_map(t, 2) if use_acceleration else None
+        cost = TorsoCost(
+            model,
+            inputs,
+            z_map,
+            z_max,
+            cfg,
+            nominal_reference(steps, t, context.nominal_height),
+            acceleration,
+        )
         return OnProblem(model, inputs, z_min, z_max, t1, spline, z_map, cost, p_init)
 
     def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
@@ -272,14 +263,17 @@ class OnStrategy:
     def _optimize(self, cost: TorsoCost, p_init: np.ndarray, f_init: float, lower: float, upper: float):
         """SLSQP under the wall-clock cap; returns the best point seen (never worse than the start)."""
         best = {"p": p_init.copy(), "f": f_init}
+        # NLopt's SLSQP with box bounds stops after one evaluation when the gradient is huge (~1e6, a bad
+        # initial solution): it sees a scaled cost, of order one at the start.
+        scale = 1.0 / max(f_init, 1.0)
 
         def objective(p: np.ndarray, grad: np.ndarray) -> float:
             f, g = cost(p)
             if grad.size:
-                grad[:] = g
+                grad[:] = scale * g
             if f < best["f"]:
                 best["p"], best["f"] = p.copy(), f
-            return f
+            return scale * f
 
         opt = nlopt.opt(nlopt.LD_SLSQP, p_init.size)
         opt.set_min_objective(objective)

@@ -1,0 +1,99 @@
+"""The cost of eq. (7) on the 2-D model, with its analytic gradient through the torso spline's linear map."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import PlanningError
+from ..pattern import Step
+from .model2d import Model2D, SagittalInputs
+from .spline import LinearMap
+
+if TYPE_CHECKING:
+    from .on import OnConfig
+
+
+def nominal_reference(steps: tuple[Step, ...], t: np.ndarray, nominal_height: float) -> np.ndarray:
+    """The nominal height above the mean foothold height at ``t`` [m] (for ``w_nominal``).
+
+    The swing foot counts with its start foothold until lift-off and its target from touch-down on,
+    blended (smoothstep) in between; its lift above the ground does not raise the reference.
+    """
+    t = np.asarray(t, dtype=float)
+    feet = 0.5 * (steps[0].start["left"].position[2] + steps[0].start["right"].position[2]) * np.ones(t.shape)
+    for step in steps:
+        stance = step.start[step.stance_side].position[2]
+        swing = step.start[step.swing_side].position[2]
+        s = np.clip((t - step.t_liftoff) / max(step.t_touchdown - step.t_liftoff, 1e-9), 0.0, 1.0)
+        blend = swing + s * s * (3.0 - 2.0 * s) * (step.target.position[2] - swing)
+        feet = np.where(t >= step.t_start, 0.5 * (stance + blend), feet)
+    return feet + nominal_height
+
+
+class TorsoCost:
+    """Eq. (7) on the 2-D model, f(params) and its analytic gradient through the spline's linear map.
+
+    f = sum of w |dq|^2 / dt over sample intervals (the integral of w q_dot^T q_dot, both legs' hip, knee,
+    ankle) + the trapezoidal integral of w_jl H_jl (squared excess over the software limits, the knees
+    weighted by ``knee_limit_factor``) + w_zm H_zm (squared excess of z_b over z_max). Beyond the paper:
+    the soft bound on |z_b_ddot| and, when their weights are set, the terms ``w_nominal`` and
+    ``w_acceleration`` (see :class:`OnConfig`).
+    """
+
+    def __init__(
+        self,
+        model: Model2D,
+        inputs: SagittalInputs,
+        z_map: LinearMap,
+        z_max: np.ndarray,
+        cfg: OnConfig,
+        z_nominal: np.ndarray | None = None,
+        acceleration_map: LinearMap | None = None,
+    ):
+        self.model, self.inputs, self.z_map, self.z_max, self.cfg = model, inputs, z_map, z_max, cfg
+        self.z_nominal = np.zeros_like(z_max) if z_nominal is None else z_nominal
+        self.acceleration_map = acceleration_map
+        if (cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0) and acceleration_map is None:
+            raise PlanningError("on: the acceleration terms need the spline's acceleration map")
+        dt = np.diff(inputs.t)
+        self.inv_dt = 1.0 / dt
+        self.weights = np.zeros(inputs.t.size)  # trapezoidal rule
+        self.weights[:-1] += 0.5 * dt
+        self.weights[1:] += 0.5 * dt
+        factor = np.ones((3, 1, 1))
+        factor[1] = cfg.knee_limit_factor
+        self.limit_weight = cfg.w_joint_limit * factor * self.weights
+        self.evaluations = 0
+
+    def __call__(self, params: np.ndarray) -> tuple[float, np.ndarray]:
+        """Cost and its gradient with respect to the spline parameters."""
+        self.evaluations += 1
+        cfg, model = self.cfg, self.model
+        z = self.z_map(params)
+        q, dq_dz = model.joint_angles_and_slopes(self.inputs, z)
+        rate = np.diff(q, axis=-1) * self.inv_dt  # joint velocities between samples
+        cost = cfg.w_velocity * np.sum(rate * rate / self.inv_dt)
+        g_q = np.zeros_like(q)
+        g_q[..., :-1] -= 2.0 * cfg.w_velocity * rate
+        g_q[..., 1:] += 2.0 * cfg.w_velocity * rate
+        over = np.maximum(q - model.software_upper, 0.0) - np.maximum(model.software_lower - q, 0.0)
+        cost += np.sum(self.limit_weight * over * over)
+        g_q += 2.0 * self.limit_weight * over
+        above = np.maximum(z - self.z_max, 0.0)
+        cost += cfg.w_z_max * np.sum(self.weights * above * above)
+        g_z = np.sum(g_q * dq_dz, axis=(0, 1)) + 2.0 * cfg.w_z_max * self.weights * above
+        if cfg.w_nominal > 0.0:
+            off = z - self.z_nominal
+            cost += cfg.w_nominal * np.sum(self.weights * off * off)
+            g_z += 2.0 * cfg.w_nominal * self.weights * off
+        gradient = self.z_map.matrix.T @ g_z
+        if self.acceleration_map is not None:
+            acc = self.acceleration_map(params)
+            excess = np.maximum(acc - cfg.max_acceleration, 0.0) + np.minimum(acc + cfg.max_acceleration, 0.0)
+            cost += cfg.w_acceleration * np.sum(self.weights * acc * acc)
+            cost += cfg.w_acceleration_limit * np.sum(self.weights * excess * excess)
+            g_acc = 2.0 * self.weights * (cfg.w_acceleration * acc + cfg.w_acceleration_limit * excess)
+            gradient += self.acceleration_map.matrix.T @ g_acc
+        return float(cost), gradient
