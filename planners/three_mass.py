@@ -17,6 +17,7 @@ same operator  m_b (z_b - p_z) u'' - m_b (z_b'' + g) u.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from collections.abc import Mapping, Sequence
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import BSpline, PPoly
+from scipy.linalg import solveh_banded
 
 from .errors import PlanningError
 from .pattern import PlannedState, Trajectory
@@ -243,6 +245,32 @@ def _knots(breaks: np.ndarray, kinks: np.ndarray, config: CollocationConfig) -> 
     return x, mask
 
 
+def _banded_least_squares(lhs: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """argmin ||lhs x - rhs|| for a banded ``lhs`` (each row's nonzeros in a few consecutive columns, as
+    for B-spline collocation): the normal equations in symmetric band storage, solved by banded Cholesky.
+
+    Raises:
+        PlanningError: the normal matrix is not positive definite (too few collocation rows).
+    """
+    nonzero = lhs != 0.0
+    first, last = np.argmax(nonzero, axis=1), lhs.shape[1] - 1 - np.argmax(nonzero[:, ::-1], axis=1)
+    width = int(np.max(last - first))
+    n = lhs.shape[1]
+    band = np.zeros((width + 1, n))  # upper form: band[width + i - j, j] = N[i, j]
+    for d in range(width + 1):
+        band[width - d, d:] = np.einsum("ri,ri->i", lhs[:, : n - d], lhs[:, d:])
+    try:
+        return solveh_banded(band, lhs.T @ rhs)
+    except np.linalg.LinAlgError as exc:
+        raise PlanningError(f"three-mass collocation: singular normal equations ({exc})") from None
+
+
+@functools.cache
+def _gauss_legendre(count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1] (cached: numpy computes them by an eigenproblem)."""
+    return np.polynomial.legendre.leggauss(count)
+
+
 def _collocation_points(
     x: np.ndarray, repeat: np.ndarray, per_interval: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -257,7 +285,7 @@ def _collocation_points(
     counts = per_interval + extra
     t, w = np.empty(0), np.empty(0)
     for count in np.unique(counts):
-        nodes, weights = np.polynomial.legendre.leggauss(int(count))
+        nodes, weights = _gauss_legendre(int(count))
         sel = counts == count
         t = np.r_[t, (x[:-1][sel, None] + 0.5 * h[sel, None] * (nodes[None, :] + 1.0)).ravel()]
         w = np.r_[w, (0.5 * h[sel, None] * weights[None, :]).ravel()]
@@ -379,7 +407,7 @@ def solve_horizontal(
     tau = config.deviation_time_constant
     lhs = np.vstack([quad_w[:, None] * a_red[1:], tau * np.diff(a_red, axis=0) / np.sqrt(dt)])
     rhs = np.vstack([quad_w[:, None] * b_red[1:], tau * np.diff(b_red, axis=0) / np.sqrt(dt)])
-    c_free = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+    c_free = _banded_least_squares(lhs, rhs)
     coef = np.empty((n, 2))
     coef[free], coef[pinned] = c_free, e - hmat @ c_free
     if not np.all(np.isfinite(coef)):
