@@ -158,12 +158,13 @@ class ClosedLoop:
                 k = int(np.argmax(bad.any(axis=1)))
                 g = int(geoms[k][0] if bad[k][0] else geoms[k][1])
                 return f"robot geom '{self.model.geom(g).name or g}' touched the ground at t={d.time:.3f} s"
-        x, y, z = d.xpos[self._upper_body].tolist()
-        if z < self.fall.min_upper_body_height + self._terrain_top:
-            ground = float(self.scene.terrain.height_at(x, y))
-            if z - ground < self.fall.min_upper_body_height:
+        z = float(d.xpos[self._upper_body, 2])
+        if z < self.fall.min_upper_body_height + self._terrain_top:  # else: high enough over any terrain
+            x, y = d.xpos[self._upper_body, :2].tolist()
+            height = z - float(self.scene.terrain.height_at(x, y))
+            if height < self.fall.min_upper_body_height:
                 return (
-                    f"upper body {z - ground:.3f} m above the terrain at t={d.time:.3f} s "
+                    f"upper body {height:.3f} m above the terrain at t={d.time:.3f} s "
                     f"(threshold {self.fall.min_upper_body_height} m)"
                 )
         return None

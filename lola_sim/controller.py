@@ -195,10 +195,12 @@ class WalkingController:
         dpx_h, dpy_h = -dty / f_total, dtx / f_total
         # (c) DCM feedback into the desired ZMP and the CoM integral.
         omega = ref.omega[k]
-        ex, ey = (state.com[0] - com_ref[0]), (state.com[1] - com_ref[1])
-        evx, evy = (state.com_velocity[0] - com_vel_ref[0]), (state.com_velocity[1] - com_vel_ref[1])
-        px = zmp_ref[0] + cfg.dcm_gain * (ex + evx / omega) + cy * dpx_h - sy * dpy_h
-        py = zmp_ref[1] + cfg.dcm_gain * (ey + evy / omega) + sy * dpx_h + cy * dpy_h
+        (cx, cy_, cz), (vx, vy, _) = com_ref.tolist(), com_vel_ref.tolist()
+        (mx, my, _), (mvx, mvy, _) = state.com.tolist(), state.com_velocity.tolist()
+        ex, ey, evx, evy = mx - cx, my - cy_, mvx - vx, mvy - vy
+        zx, zy = zmp_ref.tolist()
+        px = zx + cfg.dcm_gain * (ex + evx / omega) + cy * dpx_h - sy * dpy_h
+        py = zy + cfg.dcm_gain * (ey + evy / omega) + sy * dpx_h + cy * dpy_h
         lim = cfg.com_correction_limit
         dc = self._dc
         dc[0] = min(lim, max(-lim, dc[0] + cfg.dt * (-cfg.com_gain * ex - cfg.com_leak * dc[0])))
@@ -219,7 +221,7 @@ class WalkingController:
 
         # (d) whole-body IK on the modified targets.
         shift = self.support.shift
-        com_target = np.array([com_ref[0] + dc[0] - shift[0], com_ref[1] + dc[1] - shift[1], com_ref[2]])
+        com_target = np.array([cx + dc[0] - shift[0], cy_ + dc[1] - shift[1], cz])
         targets = self._targets(k, com_target)
         result = self.ik.solve(
             targets, self._q_ik, max_iterations=cfg.ik_iterations, tolerance=cfg.ik_tolerance, t=state.t

@@ -18,6 +18,10 @@ from .sensors import SensorFrame
 GRAVITY = 9.81
 """Magnitude of gravity [m/s^2] (MuJoCo's default)."""
 
+#: A standing foot's anchor moves from heel edge to toe axis (or back) once the other point is this much
+#: lower in world z [m]: flat feet keep their anchor.
+_ROLL_HYSTERESIS = 0.002
+
 
 @dataclass(frozen=True)
 class EstimatorConfig:
@@ -117,12 +121,14 @@ def measured_zmp(
 class StateEstimator:
     """Base orientation from the IMU, base position by leg odometry from the stance feet, CoM and ZMP.
 
-    Leg odometry: each foot in contact keeps an anchor, the world position of its toe-joint axis point
-    (site ``<side>_toe_axis``, on the sole plane) fixed when it touched down; that point stays put both
-    with the foot flat and during heel-off, which rotates the foot about the toe axis. The base position
-    is the vertical-force-weighted mean over the contact feet of ``anchor_i - world_R_base r_i(q)``, with
-    ``r_i`` the toe-axis point relative to the base from Pinocchio's forward kinematics at the encoder
-    angles. A foot that touches down is anchored where the current
+    Leg odometry: each foot in contact keeps an anchor, the world position of the point it rolls about:
+    the middle of the heel edge or the toe-joint axis (both on the sole plane), whichever is lower in
+    world axes (with a small hysteresis). That point stays put while the foot lands on its heel, stands
+    flat, and lifts its heel about the toe axis; when the foot rolls over from one to the other, the new
+    point is anchored where the old anchor puts it. The base position is the vertical-force-weighted mean
+    over the contact feet of ``anchor_i - r_i``, with ``r_i`` the anchored point relative to the base
+    (world axes) from Pinocchio's forward kinematics at the encoder angles and the IMU orientation. A foot
+    that touches down is anchored where the current
     estimate puts it, so switching stance feet does not make the estimate jump. The feet anchored by
     :meth:`reset` stay in contact until they have once carried ``contact_on_force`` and then unload.
     """
@@ -135,7 +141,8 @@ class StateEstimator:
         self._data = self._model.createData()
         self._pin_q = joints.pin_q
         self._sole = {s: self._model.getFrameId(f"{s}_sole") for s in SIDES}
-        self._toe_axis = {s: self._model.getFrameId(f"{s}_toe_axis") for s in SIDES}
+        self._rolling_x = (-robot.heel_length, robot.toe_axis_x)  # heel edge, toe axis: sole-frame x [m]
+        self._point = dict.fromkeys(SIDES, 0)  # index into _rolling_x of each foot's anchored point
         imu = self._model.frames[self._model.getFrameId("imu")]
         if imu.parentJoint != 1:
             raise LolaSimError("the IMU site must sit on the floating-base body (upper_body)")
@@ -143,6 +150,7 @@ class StateEstimator:
         self._imu_R_base = None if np.allclose(imu_R_base, np.eye(3), atol=1e-12) else imu_R_base
         self._alpha = 1.0 - np.exp(-2.0 * np.pi * config.velocity_cutoff * config.dt)
         self._q = robot.stand_configuration.copy()
+        self._q[:3] = 0.0  # forward kinematics with the base at the origin; the estimate adds the position
         self._anchor: dict[str, np.ndarray] = {}
         self._reset_soles: dict[str, np.ndarray] | None = None
         self._contact = dict.fromkeys(SIDES, False)
@@ -180,28 +188,28 @@ class StateEstimator:
             raise LolaSimError("StateEstimator.update called before reset")
         model, data, q, cfg = self._model, self._data, self._q, self.config
         rot = frame.imu_rotation if self._imu_R_base is None else frame.imu_rotation @ self._imu_R_base
-        q[:3] = 0.0
         q[3:7] = pin.Quaternion(rot).coeffs()
         q[self._pin_q] = frame.q
-        com_rel = pin.centerOfMass(model, data, q, False)
-        rel = {s: pin.updateFramePlacement(model, data, fid) for s, fid in self._sole.items()}
-        toe = {s: pin.updateFramePlacement(model, data, fid).translation for s, fid in self._toe_axis.items()}
-        force = {s: rel[s].rotation @ frame.foot_force[s] for s in SIDES}
-        torque = {s: rel[s].rotation @ frame.foot_torque[s] for s in SIDES}
+        com_rel = pin.centerOfMass(model, data, q, False)  # q keeps the base at the origin
+        soles, points, wrench = {}, {}, {}
+        for s in SIDES:
+            soles[s] = sole = pin.updateFramePlacement(model, data, self._sole[s])
+            axis = sole.rotation[:, 0]
+            points[s] = [sole.translation + x * axis for x in self._rolling_x]
+            wrench[s] = frame.foot_wrench[s] @ sole.rotation.T  # rows: force, torque (world axes)
         if self._reset_soles is not None:  # anchors from the known sole positions of the start pose
-            self._anchor = {s: self._reset_soles[s] + toe[s] - rel[s].translation for s in SIDES}
+            self._point = dict.fromkeys(SIDES, 0)
+            self._anchor = {s: self._reset_soles[s] + points[s][0] - soles[s].translation for s in SIDES}
             self._reset_soles = None
-        base = self._odometry(toe, force)
-        q[:3] = base
+        fz = {s: float(wrench[s][0, 2]) for s in SIDES}
+        base = self._odometry(points, fz)
         com = base + com_rel
-        feet = {s: base + rel[s].translation for s in SIDES}
+        feet = {s: base + soles[s].translation for s in SIDES}
         omega = frame.imu_rotation @ frame.imu_gyro
         r = rot.tolist()
-        roll = math.atan2(r[2][1], r[2][2])
-        pitch = math.asin(max(-1.0, min(1.0, -r[2][0])))
         yaw = math.atan2(r[1][0], r[0][0])
         c, s_ = math.cos(yaw), math.sin(yaw)
-        w = omega.tolist()
+        wx, wy, _ = omega.tolist()
         prev = self._state
         if prev is None:
             v_base, v_com = np.zeros(3), np.zeros(3)
@@ -209,46 +217,61 @@ class StateEstimator:
             k = self._alpha / max(frame.t - prev.t, cfg.dt)
             v_base = (1.0 - self._alpha) * prev.base_velocity + k * (base - prev.base_position)
             v_com = (1.0 - self._alpha) * prev.com_velocity + k * (com - prev.com)
+        force = {s: w[0] for s, w in wrench.items()}
+        torque = {s: w[1] for s, w in wrench.items()}
+        q_out = q.copy()
+        q_out[:3] = base
         self._state = EstimatedState(
             t=frame.t,
-            q=q.copy(),
+            q=q_out,
             base_position=base,
             base_rotation=rot,
             base_velocity=v_base,
             angular_velocity=omega,
-            tilt=np.array([roll, pitch]),
-            tilt_rate=np.array([c * w[0] + s_ * w[1], -s_ * w[0] + c * w[1]]),
+            tilt=np.array([math.atan2(r[2][1], r[2][2]), math.asin(max(-1.0, min(1.0, -r[2][0])))]),
+            tilt_rate=np.array([c * wx + s_ * wy, -s_ * wx + c * wy]),
             com=com,
             com_velocity=v_com,
             zmp=measured_zmp(feet, force, torque, cfg.zmp_min_force),
             contact=dict(self._contact),
             foot_position=feet,
-            foot_rotation={s: rel[s].rotation for s in SIDES},
+            foot_rotation={s: soles[s].rotation for s in SIDES},
             foot_force=force,
             foot_torque=torque,
         )
         return self._state
 
-    def _odometry(self, rel: Mapping[str, np.ndarray], force: Mapping[str, np.ndarray]) -> np.ndarray:
-        """Update the contact flags and anchors from the anchor points ``rel`` relative to the base [m];
-        return the base position [m] (eq. in the class docstring)."""
-        cfg, prev = self.config, self._state
-        base_prev = None if prev is None else prev.base_position
-        if base_prev is None:  # right after reset: both anchors are known
-            base_prev = np.mean([self._anchor[s] - rel[s] for s in SIDES], axis=0)
+    def _odometry(self, points: Mapping[str, list[np.ndarray]], fz: Mapping[str, float]) -> np.ndarray:
+        """Update the contact flags and anchors from each foot's rolling points relative to the base [m]
+        and the vertical forces ``fz`` [N]; return the base position [m] (eq. in the class docstring)."""
+        cfg, prev, anchor, point = self.config, self._state, self._anchor, self._point
+        if prev is None:  # right after reset: both anchors are known
+            left, right = (anchor[s] - points[s][point[s]] for s in SIDES)
+            base_prev = 0.5 * (left + right)
+        else:
+            base_prev = prev.base_position
         for s in SIDES:
-            fz = float(force[s][2])
+            f = fz[s]
             if self._contact[s]:
                 # A foot anchored at reset counts as loaded once it has carried contact_on_force.
-                self._loaded[s] = self._loaded[s] or fz > cfg.contact_on_force
-                if self._loaded[s] and fz < cfg.contact_off_force:
+                self._loaded[s] = self._loaded[s] or f > cfg.contact_on_force
+                if self._loaded[s] and f < cfg.contact_off_force:
                     self._contact[s] = self._loaded[s] = False
-                    self._anchor.pop(s, None)
-            elif fz > cfg.contact_on_force:
+                    del anchor[s]
+                    continue
+                other = 1 - point[s]
+                if points[s][other][2] < points[s][point[s]][2] - _ROLL_HYSTERESIS:  # rolled over
+                    anchor[s] = anchor[s] - points[s][point[s]] + points[s][other]
+                    point[s] = other
+            elif f > cfg.contact_on_force:
                 self._contact[s] = self._loaded[s] = True
-                self._anchor[s] = base_prev + rel[s]
-        if not self._anchor:  # no foot on the ground: coast with the last velocity
-            return base_prev + (np.zeros(3) if prev is None else prev.base_velocity * cfg.dt)
-        w = {s: max(force[s][2], 1.0) for s in self._anchor}
-        total = sum(w.values())
-        return sum(w[s] * (self._anchor[s] - rel[s]) for s in self._anchor) / total
+                point[s] = 0 if points[s][0][2] <= points[s][1][2] else 1
+                anchor[s] = base_prev + points[s][point[s]]
+        if not anchor:  # no foot on the ground: coast with the last velocity
+            return base_prev + (0.0 if prev is None else prev.base_velocity * cfg.dt)
+        if len(anchor) == 1:
+            ((s, a),) = anchor.items()
+            return a - points[s][point[s]]
+        wl, wr = max(fz[SIDES[0]], 1.0), max(fz[SIDES[1]], 1.0)
+        left, right = (anchor[s] - points[s][point[s]] for s in SIDES)
+        return (wl * left + wr * right) / (wl + wr)

@@ -13,6 +13,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import numpy as np
+
 from planners.robot import SIDES, RobotDescription
 
 #: A foot's wrench as the controller tracks it: (T_x [N m], T_y [N m], F_z [N]) in its heading frame.
@@ -153,7 +155,7 @@ class FootAdmittance:
         self.height_difference = min(g.height_limit, max(-g.height_limit, dz + dt * ddz))
 
 
-def roll_pitch_matrix(roll: float, pitch: float) -> list[list[float]]:
-    """Rx(roll) @ Ry(pitch) as nested lists: the admittance rotation in the foot frame."""
+def roll_pitch_matrix(roll: float, pitch: float) -> np.ndarray:
+    """Rx(roll) @ Ry(pitch): the admittance rotation in the foot frame, (3, 3)."""
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    return [[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]]
+    return np.array([[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])

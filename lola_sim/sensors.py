@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from planners.errors import LolaSimError, ModelError
+from planners.errors import ConfigError, ModelError
 from planners.robot import SIDES
 
 from .model import JointTable
@@ -58,7 +58,7 @@ class SensorNoise:
         stds = ("encoder_std", "encoder_velocity_std", "gyro_std", "accel_std", "tilt_std", "force_std")
         for name in (*stds, "torque_std"):
             if getattr(self, name) < 0.0:
-                raise LolaSimError(f"SensorNoise.{name} must be >= 0, got {getattr(self, name)}")
+                raise ConfigError("SensorNoise", name, f"got {getattr(self, name)}", ">= 0")
 
     @property
     def is_ideal(self) -> bool:
@@ -87,6 +87,8 @@ class SensorFrame:
     """Ground reaction force on each foot in its sole frame [N] (3,) (+z: the ground pushes up)."""
     foot_torque: dict[str, np.ndarray] = field(default_factory=dict)
     """Ground reaction torque on each foot about its sole point, in the sole frame [N m] (3,)."""
+    foot_wrench: dict[str, np.ndarray] = field(default_factory=dict)
+    """Both as rows of one (2, 3) array per foot: force [N], torque [N m] (views of the same data)."""
 
 
 def _sensor_adr(mj_model: mujoco.MjModel, name: str, dim: int) -> int:
@@ -113,8 +115,16 @@ class SensorReader:
         self._quat = _sensor_adr(mj_model, IMU_ORIENTATION, 4)
         self._gyro = _sensor_adr(mj_model, IMU_GYRO, 3)
         self._accel = _sensor_adr(mj_model, IMU_ACCEL, 3)
-        self._force = {s: _sensor_adr(mj_model, f"{s}_foot_force", 3) for s in SIDES}
-        self._torque = {s: _sensor_adr(mj_model, f"{s}_foot_torque", 3) for s in SIDES}
+        self._wrench = np.array(
+            [
+                [
+                    _sensor_adr(mj_model, f"{s}_foot_{kind}", 3) + i
+                    for kind in ("force", "torque")
+                    for i in range(3)
+                ]
+                for s in SIDES
+            ]
+        )
         self.noise = noise
         self._rng = None if noise.is_ideal else np.random.default_rng(noise.seed)
         self._mat = np.zeros(9)
@@ -123,6 +133,7 @@ class SensorReader:
         """The sensor frame of the current ``data`` (after ``mj_step`` or ``mj_forward``)."""
         s = data.sensordata
         mujoco.mju_quat2Mat(self._mat, s[self._quat : self._quat + 4])
+        wrench = -s[self._wrench].reshape(len(SIDES), 2, 3)
         frame = SensorFrame(
             t=float(data.time),
             q=s[self._pos],
@@ -130,8 +141,9 @@ class SensorReader:
             imu_rotation=self._mat.reshape(3, 3).copy(),
             imu_gyro=s[self._gyro : self._gyro + 3].copy(),
             imu_accel=s[self._accel : self._accel + 3].copy(),
-            foot_force={side: -s[a : a + 3] for side, a in self._force.items()},
-            foot_torque={side: -s[a : a + 3] for side, a in self._torque.items()},
+            foot_force={side: wrench[i, 0] for i, side in enumerate(SIDES)},
+            foot_torque={side: wrench[i, 1] for i, side in enumerate(SIDES)},
+            foot_wrench={side: wrench[i] for i, side in enumerate(SIDES)},
         )
         return frame if self._rng is None else self._noisy(frame)
 
@@ -142,6 +154,8 @@ class SensorReader:
         mujoco.mju_axisAngle2Quat(quat, tilt / max(np.linalg.norm(tilt), 1e-12), np.linalg.norm(tilt))
         dmat = np.zeros(9)
         mujoco.mju_quat2Mat(dmat, quat)
+        std = np.array([[n.force_std] * 3, [n.torque_std] * 3])
+        wrench = {k: w + rng.normal(0.0, 1.0, (2, 3)) * std for k, w in f.foot_wrench.items()}
         return SensorFrame(
             t=f.t,
             q=f.q + rng.normal(0.0, n.encoder_std, f.q.shape),
@@ -149,6 +163,7 @@ class SensorReader:
             imu_rotation=f.imu_rotation @ dmat.reshape(3, 3),
             imu_gyro=f.imu_gyro + np.asarray(n.gyro_bias) + rng.normal(0.0, n.gyro_std, 3),
             imu_accel=f.imu_accel + rng.normal(0.0, n.accel_std, 3),
-            foot_force={k: v + rng.normal(0.0, n.force_std, 3) for k, v in f.foot_force.items()},
-            foot_torque={k: v + rng.normal(0.0, n.torque_std, 3) for k, v in f.foot_torque.items()},
+            foot_force={k: w[0] for k, w in wrench.items()},
+            foot_torque={k: w[1] for k, w in wrench.items()},
+            foot_wrench=wrench,
         )

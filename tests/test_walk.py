@@ -1,0 +1,70 @@
+"""Closed-loop walking in MuJoCo: the shipped scenarios are walked without falling to the planned end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lola_sim.closed_loop import ClosedLoop, stand_at
+from lola_sim.reference import sample_pattern
+from lola_sim.scenario import load_scenario
+from lola_sim.scene import build_scene
+from lola_sim.simulation import RunConfig, run
+from planners.generator import PatternGenerator, PlannerConfig
+
+FINAL_POSITION_TOLERANCE = 0.05
+"""Distance [m] of the feet midpoint at the end from the planned one."""
+ESTIMATE_TOLERANCE = 0.01
+"""Largest error [m] of the estimated CoM and base height against MuJoCo while walking."""
+
+
+def test_estimated_com_and_base_height_follow_ground_truth_while_walking(robot):
+    scenario = load_scenario("flat_walk")
+    scene = build_scene(scenario.terrain)
+    loop = ClosedLoop(scene, robot)
+    qpos, feet = stand_at(scene.model, robot, scenario.start, 0.0)
+    generator = PatternGenerator(robot, scenario.terrain, scenario.steps[:2], feet, scenario.first_swing,
+                                 PlannerConfig())  # fmt: skip
+    pattern = generator.first_pattern()
+    loop.reset(qpos, feet, sample_pattern(pattern, 0.0))
+    com_err = base_err = 0.0
+    single_support = 0
+    for _ in range(round(generator.t_final * 1000)):
+        if loop.time >= pattern.t_replan - 5e-4:
+            pattern = generator.next_pattern(pattern)
+            loop.controller.set_reference(sample_pattern(pattern, loop.time))
+        previous_com, previous_base_z = loop.ground_truth_com(), float(loop.data.qpos[2])
+        loop.step()  # the sensors read after mj_step describe the state before it (1 ms delay)
+        assert loop.fallen() is None
+        com_err = max(com_err, float(np.linalg.norm(loop.state.com - previous_com)))
+        base_err = max(base_err, abs(float(loop.state.base_position[2]) - previous_base_z))
+        single_support += sum(loop.state.contact.values()) == 1
+    assert single_support > 500  # two steps of single support were checked
+    assert com_err < ESTIMATE_TOLERANCE
+    assert base_err < ESTIMATE_TOLERANCE
+
+
+def _walk(name: str, **options):
+    result = run(RunConfig(load_scenario(name), **options))
+    assert result.outcome == "completed", result.message
+    assert result.final_position_error < FINAL_POSITION_TOLERANCE
+    return result
+
+
+@pytest.mark.slow
+def test_flat_walk_is_walked_to_its_end():
+    result = _walk("flat_walk")
+    assert result.planned_final_position[0] > 3.0  # ten 0.3 m steps after a 0.15 m one
+    assert len(result.planning_time["cycles"]) >= 12
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["turn", "side_step"])
+def test_turns_and_side_steps_are_walked_to_their_end(name):
+    _walk(name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["platform_10", "step_up_7_5"])
+def test_platforms_are_walked_with_the_optimized_torso_height(name):
+    _walk(name, torso_height="on")
