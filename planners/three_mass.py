@@ -27,7 +27,7 @@ import numpy as np
 from scipy.interpolate import BSpline, PPoly
 from scipy.linalg import solveh_banded
 
-from .errors import PlanningError
+from .errors import ConfigError, PlanningError
 from .pattern import PlannedState, Trajectory
 from .robot import RobotDescription
 
@@ -182,23 +182,17 @@ class CollocationConfig:
     between; C2 lets the body acceleration kink where the feet start or stop abruptly."""
 
     def __post_init__(self) -> None:
-        if self.degree < 3:
-            raise ValueError(f"CollocationConfig.degree={self.degree}: need >= 3 (C2 joins)")
-        if self.knot_spacing <= 0.0:
-            raise ValueError(f"CollocationConfig.knot_spacing={self.knot_spacing} s: must be > 0")
-        if self.min_intervals < 1:
-            raise ValueError(f"CollocationConfig.min_intervals={self.min_intervals}: need >= 1")
-        if self.points_per_interval < 2:
-            raise ValueError(f"CollocationConfig.points_per_interval={self.points_per_interval}: need >= 2")
-        if not 2 <= self.break_continuity <= self.degree - 1:
-            raise ValueError(
-                f"CollocationConfig.break_continuity={self.break_continuity}: need 2 .. degree - 1 "
-                f"= {self.degree - 1} (C2 at least, for the joins)"
-            )
-        if self.deviation_time_constant < 0.0:
-            raise ValueError(
-                f"CollocationConfig.deviation_time_constant={self.deviation_time_constant} s: need >= 0"
-            )
+        checks = (
+            ("degree", self.degree >= 3, ">= 3 (C2 joins)"),
+            ("knot_spacing", self.knot_spacing > 0.0, "> 0 s"),
+            ("min_intervals", self.min_intervals >= 1, ">= 1"),
+            ("points_per_interval", self.points_per_interval >= 2, ">= 2"),
+            ("break_continuity", 2 <= self.break_continuity <= self.degree - 1, "2 .. degree - 1"),
+            ("deviation_time_constant", self.deviation_time_constant >= 0.0, ">= 0 s"),
+        )
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ConfigError("CollocationConfig", name, f"{getattr(self, name)} out of range", allowed)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline, PPoly
 
-from planners.errors import PlanningError
+from planners.errors import ConfigError, PlanningError
 from planners.pattern import PlannedState
 from planners.three_mass import (
     GRAVITY,
@@ -226,8 +226,10 @@ def test_bad_arguments_raise_value_error(robot):
         solve_horizontal(model, z_b, reference, initial, [0.0, 1.0], "periodic")
     with pytest.raises(ValueError, match="breaks"):
         solve_horizontal(model, z_b, reference, initial, [0.5, 1.0])
-    with pytest.raises(ValueError, match="knot_spacing"):
+    with pytest.raises(ConfigError, match="knot_spacing"):
         CollocationConfig(knot_spacing=0.0)
+    with pytest.raises(ConfigError, match="break_continuity"):
+        CollocationConfig(break_continuity=5)
 
 
 def test_knots_at_kinks_let_the_body_compensate_a_fast_foot_motion(robot):
