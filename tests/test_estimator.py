@@ -9,7 +9,7 @@ import pytest
 from lola_sim.estimator import EstimatorConfig, StateEstimator, measured_zmp
 from lola_sim.model import build_joint_table
 from lola_sim.sensors import SensorReader
-from planners.errors import LolaSimError
+from planners.errors import ConfigError, LolaSimError
 from planners.robot import SIDES
 
 SWAY_AMPLITUDE = 0.06
@@ -114,5 +114,5 @@ def test_update_before_reset_is_an_error(scene_model, joints, robot):
 
 
 def test_bad_hysteresis_is_rejected():
-    with pytest.raises(LolaSimError, match="contact_off_force"):
+    with pytest.raises(ConfigError, match="contact_off_force"):
         EstimatorConfig(contact_on_force=20.0, contact_off_force=30.0)

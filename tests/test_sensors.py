@@ -8,7 +8,7 @@ import pytest
 
 from lola_sim.model import build_joint_table
 from lola_sim.sensors import SensorNoise, SensorReader
-from planners.errors import LolaSimError
+from planners.errors import ConfigError
 from planners.robot import SIDES
 
 GRAVITY = 9.81
@@ -115,5 +115,5 @@ def test_noise_is_reproducible_and_off_by_default(scene_model, joints, standing)
 
 
 def test_negative_noise_is_rejected():
-    with pytest.raises(LolaSimError, match="encoder_std"):
+    with pytest.raises(ConfigError, match="encoder_std"):
         SensorNoise(encoder_std=-1.0)
