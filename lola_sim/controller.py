@@ -93,7 +93,7 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
-            if isinstance(value, float) and (not math.isfinite(value) or value < 0.0):
+            if isinstance(value, int | float) and not isinstance(value, bool) and not 0.0 <= value < math.inf:
                 raise ConfigError("ControllerConfig", name, f"got {value}", "a finite number >= 0")
         if self.dt <= 0.0:
             raise ConfigError("ControllerConfig", "dt", f"got {self.dt} s", "> 0")
@@ -108,7 +108,7 @@ class ControllerOutput:
     joint_targets: np.ndarray
     """Position-actuator targets [rad], (24,) in ``robot.joint_names`` order."""
     q_ik: np.ndarray
-    """The IK configuration (pattern world frame) the targets come from."""
+    """The IK configuration (the IK frame of lola_sim.support) the targets come from."""
     com_reference: np.ndarray
     """Planned CoM [m]."""
     com_target: np.ndarray

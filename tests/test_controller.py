@@ -14,6 +14,7 @@ from lola_sim.estimator import measured_zmp
 from lola_sim.force_control import AdmittanceGains, FootAdmittance, SolePlacement, SoleRegion, distribute_zmp
 from lola_sim.reference import sample_pattern
 from lola_sim.scene import build_scene
+from lola_sim.support import SupportOffsets
 from planners.errors import ConfigError
 from planners.robot import SIDES
 
@@ -168,3 +169,33 @@ def test_the_feedback_saves_a_forward_push_that_topples_the_position_controlled_
     assert fallen_without is not None
     _, fallen_with, _, _ = _stand(flat_scene, robot, ControllerConfig(), 200.0, 0)
     assert fallen_with is None
+
+
+class _Contact:
+    """The part of an EstimatedState that SupportOffsets reads."""
+
+    def __init__(self, contact, foot_position):
+        self.contact, self.foot_position = contact, foot_position
+
+
+def test_a_foothold_error_shifts_the_ik_frame_and_fades_during_the_next_swing():
+    support = SupportOffsets(decay_rate=5.0, dt=0.001)
+    planned = {"left": (0.3, 0.09), "right": (0.0, -0.09)}
+    both = {"left": np.array([0.3, 0.09, 0.0]), "right": np.array([0.004, -0.09, 0.0])}  # right 4 mm ahead
+    support.start(_Contact({"left": True, "right": True}, both), planned)
+    assert support.shift == pytest.approx([0.002, 0.0])
+    # The left foot swings and lands 1 cm short of its planned foothold.
+    support.update(_Contact({"left": False, "right": True}, both), planned, {"left": 0.0, "right": 600.0})
+    assert support.shift == pytest.approx([0.004, 0.0])
+    landed = dict(both, left=np.array([0.29, 0.09, 0.0]))
+    support.update(_Contact({"left": True, "right": True}, landed), planned, {"left": 300.0, "right": 300.0})
+    assert support.offset["left"] == pytest.approx([-0.01, 0.0])
+    assert support.shift == pytest.approx([-0.003, 0.0])  # force-weighted mean of both offsets
+    # On the left foot alone the IK frame carries that foot's error; the right foot's offset fades during
+    # its swing, so its IK target (planned + offset - shift) lands it on its planned world position.
+    for _ in range(1000):
+        support.update(
+            _Contact({"left": True, "right": False}, landed), planned, {"left": 600.0, "right": 0.0}
+        )
+    assert support.shift == pytest.approx([-0.01, 0.0])
+    assert np.abs(support.offset["right"]).max() < 1e-4
