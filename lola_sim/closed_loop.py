@@ -84,9 +84,11 @@ class ClosedLoop:
         noise: SensorNoise | None = None,
         fall: FallDetection | None = None,
     ):
-        """Raises:
-        ModelError: the scene lacks a sensor, joint or body the loop needs.
-        LolaSimError: the model's time step differs from the controller tick.
+        """Build the sensor reader, estimator and controller for ``scene`` (default configurations).
+
+        Raises:
+            ModelError: the scene lacks a sensor, joint or body the loop needs.
+            LolaSimError: the model's time step differs from the controller tick.
         """
         controller = ControllerConfig() if controller is None else controller
         estimator = EstimatorConfig() if estimator is None else estimator
@@ -125,7 +127,11 @@ class ClosedLoop:
 
     def reset(self, qpos: np.ndarray, feet: dict[str, FootPose], reference: ReferenceSamples) -> None:
         """Put the robot at ``qpos`` at rest, start the odometry at ``feet`` and the IK at the IK solution
-        of the reference's first sample (solved to convergence from ``qpos``)."""
+        of the reference's first sample (solved to convergence from ``qpos``).
+
+        Raises:
+            IKNotConverged: the reference's first sample is out of reach from ``qpos``.
+        """
         d = self.data
         mujoco.mj_resetData(self.model, d)
         d.qpos[:] = qpos

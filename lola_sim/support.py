@@ -29,9 +29,11 @@ class SupportOffsets:
     """The offsets o_i and the IK-frame shift delta of the module docstring (horizontal only)."""
 
     def __init__(self, decay_rate: float, dt: float):
-        """Args:
-        decay_rate: how fast a swinging foot's offset returns to zero [1/s].
-        dt: tick [s].
+        """Start with zero offsets.
+
+        Args:
+            decay_rate: how fast a swinging foot's offset returns to zero [1/s].
+            dt: tick [s].
         """
         self._keep = math.exp(-decay_rate * dt)
         self.reset()
