@@ -1,14 +1,15 @@
-"""The ``lola-sim`` command line: list scenarios, run one (result JSON, optional recording), the demo.
+"""The ``lola-sim`` command line: scenarios, run, demo, bench, figures, perf, render, view.
 
-Exit status: 0 the run completed; 1 the robot fell, the plan failed or the run was interrupted (the result
-file and the recording are still written); 2 bad input (arguments, scenario file, method name), with the
-message on stderr and no traceback.
+Exit status: 0 the run (every bench run) completed; 1 the robot fell, the plan failed or the run was
+interrupted (the result file and the recording are still written); 2 bad input (arguments, scenario file,
+method name) or no display for ``view``, with the message on stderr and no traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -105,6 +106,92 @@ def print_scenarios(out: TextIO | None = None) -> int:
     return EXIT_COMPLETED
 
 
+def bench(args: argparse.Namespace, command: str) -> int:
+    """``lola-sim bench``: the matrix, then the table's path; 1 when any run did not complete."""
+    from .bench import BenchConfig, run_bench
+
+    config = BenchConfig(
+        scenarios=tuple(args.scenarios or ()),
+        methods=tuple(args.methods),
+        out=args.out,
+        jobs=args.jobs,
+        max_steps=args.max_steps,
+        n_steps=args.n_steps,
+        figures=not args.no_figures,
+        command=command,
+    )
+    result = run_bench(config)
+    print(result.results_md.read_text(encoding="utf-8"))
+    print(f"results: {result.results_md}  (JSON rows and recordings in {config.out / 'runs'})")
+    print(f"bench wall time: {result.wall_time:.1f} s")
+    return EXIT_COMPLETED if all(r.completed for r in result.rows) else EXIT_FAILED
+
+
+def figures(args: argparse.Namespace) -> int:
+    """``lola-sim figures DIR``: redraw the figures of an existing bench folder."""
+    from .figures import make_figures
+
+    if not (args.dir / "runs").is_dir():
+        raise LolaSimError(f"{args.dir}: not a bench folder (no runs/ inside); make one with lola-sim bench")
+    paths = make_figures(args.dir, dt_exp=False if args.no_dt_exp else None)
+    print(paths[-1].read_text(encoding="utf-8"))
+    print(f"figures: {paths[-1].parent}")
+    return EXIT_COMPLETED
+
+
+def perf(args: argparse.Namespace, command: str) -> int:
+    """``lola-sim perf``: speed and memory into ``DIR/perf.md`` and ``perf.json``."""
+    from .perf import PerfConfig, run_perf
+
+    config = PerfConfig(
+        out=args.out, scenario=args.scenario, long_run_time=args.long_run_time, bench=args.bench
+    )
+    result = run_perf(config, command=command)
+    print(result.markdown.read_text(encoding="utf-8"))
+    print(f"perf: {result.markdown}, {result.json}")
+    return EXIT_COMPLETED
+
+
+def render(args: argparse.Namespace) -> int:
+    """``lola-sim render SCENARIO``: a GIF or PNG strip of the walk; 1 when the run did not complete."""
+    from .render import RenderConfig, render_run
+
+    scenario = load_scenario(args.scenario)
+    _check_method(args.method)
+    out = args.out or Path("out/render") / f"{scenario.name}.png"
+    config = RenderConfig(
+        out=out,
+        method=args.method,
+        fps=args.fps,
+        width=args.width,
+        height=args.height,
+        strip_frames=args.frames,
+        max_steps=args.max_steps,
+        shadows=not args.fast,
+    )
+    rendered = render_run(scenario, config, recording_path=args.recording)
+    print(
+        f"{rendered.path}: {rendered.size[0]} x {rendered.size[1]} px, {rendered.frames} frame(s); "
+        f"run: {rendered.outcome}"
+    )
+    return EXIT_FAILED if rendered.outcome not in ("completed", "replayed") else EXIT_COMPLETED
+
+
+def view(args: argparse.Namespace) -> int:
+    """``lola-sim view SCENARIO``: the interactive viewer (exit 2 without a display)."""
+    from .viewer import view as open_viewer
+
+    scenario = load_scenario(args.scenario)
+    _check_method(args.method)
+    outcome = open_viewer(scenario, args.method, args.max_steps, speed=args.speed)
+    return EXIT_COMPLETED if outcome == "completed" else EXIT_FAILED
+
+
+def _check_method(method: str) -> None:
+    if method not in available_strategies():
+        raise UnknownMethod(method, available_strategies())
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -148,21 +235,96 @@ def _parser() -> argparse.ArgumentParser:
                    help="stop at this simulated time")  # fmt: skip
     d = sub.add_parser("demo", help=f"run {DEMO_SCENARIO} with recording and JSON into a folder")
     d.add_argument("--out", metavar="DIR", type=Path, default=DEMO_DIR, help=f"default: {DEMO_DIR}")
+    _bench_parsers(sub)
     return parser
+
+
+def _bench_parsers(sub: argparse._SubParsersAction) -> None:
+    from .bench import DEFAULT_METHODS
+
+    b = sub.add_parser("bench", help="run the scenario x method matrix headless: table, JSON rows, figures")
+    b.add_argument("--scenarios", nargs="+", metavar="SCENARIO", help="default: every shipped scenario")
+    b.add_argument(
+        "--methods",
+        nargs="+",
+        metavar="METHOD",
+        default=list(DEFAULT_METHODS),
+        help=f"default: {' '.join(DEFAULT_METHODS)}",
+    )
+    b.add_argument("--out", metavar="DIR", type=Path, default=Path("out/bench"), help="default: out/bench")
+    b.add_argument("--jobs", metavar="N", type=_positive_int, help="worker processes (default: CPU count)")
+    b.add_argument(
+        "--steps",
+        metavar="N",
+        type=_positive_int,
+        dest="max_steps",
+        help="walk only the first N commanded steps of each scenario",
+    )
+    b.add_argument(
+        "--n-steps", metavar="N", type=_positive_int, default=2, help="planning horizon (default: 2)"
+    )
+    b.add_argument("--no-figures", action="store_true", help="skip the figures")
+    f = sub.add_parser("figures", help="redraw the paper's figures from a bench folder")
+    f.add_argument("dir", metavar="DIR", type=Path, help="a lola-sim bench output folder")
+    f.add_argument("--no-dt-exp", action="store_true", help="skip the planner-only dt_exp figure (fig. 15)")
+    p = sub.add_parser("perf", help="speed and memory numbers against the budgets (perf.md, perf.json)")
+    p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/perf"), help="default: out/perf")
+    p.add_argument(
+        "--scenario", default="platform_12_5", help="planner-only timings (default: platform_12_5)"
+    )
+    p.add_argument(
+        "--long-run-time",
+        metavar="SECONDS",
+        type=_positive_float,
+        default=60.0,
+        help="simulated time of the long recorded run (default: 60)",
+    )
+    p.add_argument("--long-run-method", metavar="METHOD", default="constant",
+                   help="torso-height method of the long run (default: constant)")  # fmt: skip
+    p.add_argument("--bench", metavar="DIR", type=Path, help="also summarize the timings of a bench folder")
+    r = sub.add_parser("render", help="pictures of a walk, headless: animated GIF or PNG strip")
+    r.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
+    r.add_argument(
+        "--out", metavar="FILE", type=Path, help="FILE.gif or FILE.png (default: out/render/<scenario>.png)"
+    )
+    r.add_argument("--method", default="on", help="torso-height method (default: on)")
+    r.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps", help="first N steps only")
+    r.add_argument("--fps", type=_positive_float, default=10.0, help="GIF frames per simulated second (10)")
+    r.add_argument("--width", type=_positive_int, default=640, help="frame width [px] (640)")
+    r.add_argument("--height", type=_positive_int, default=360, help="frame height [px] (360)")
+    r.add_argument("--frames", type=_positive_int, default=6, help="frames in a PNG strip (6)")
+    r.add_argument("--fast", action="store_true", help="no shadows or reflections (about 5x faster)")
+    r.add_argument(
+        "--recording",
+        metavar="FILE.rrd",
+        type=Path,
+        help="replay this recording of the scenario instead of running it",
+    )
+    v = sub.add_parser("view", help="walk a scenario in the interactive MuJoCo viewer (needs a display)")
+    v.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
+    v.add_argument("--method", default="on", help="torso-height method (default: on)")
+    v.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps", help="first N steps only")
+    v.add_argument("--speed", type=_positive_float, default=1.0, help="times real time (default: 1)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the command line and run the command; returns the exit status (see the module docstring)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command_line = shlex.join(["lola-sim", *argv])
     parser = _parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    if args.command != "view":  # headless unless the caller chose; the viewer needs the default (glfw)
+        os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         if args.command == "scenarios":
             return print_scenarios()
         if args.command == "demo":
             return demo(args.out)
+        if args.command in _COMMANDS:
+            return _COMMANDS[args.command](args, command_line)
         command = RunCommand(
             scenario=args.scenario,
             torso_height=args.torso_height,
@@ -176,6 +338,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except LolaSimError as exc:
         print(f"lola-sim: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:  # bench, perf, render: what finished is written
+        print("lola-sim: interrupted", file=sys.stderr)
+        return EXIT_FAILED
+
+
+_COMMANDS = {
+    "bench": bench,
+    "figures": lambda args, _: figures(args),
+    "perf": perf,
+    "render": lambda args, _: render(args),
+    "view": lambda args, _: view(args),
+}
 
 
 if __name__ == "__main__":

@@ -19,8 +19,9 @@ from planners.errors import LolaSimError
 #: Written into every result file; bump when a field changes meaning.
 SCHEMA = "lola-sim/result/1"
 
-#: Outcomes of a run; only ``completed`` exits the command line with status 0.
-OUTCOMES = ("completed", "fell", "plan_failed", "interrupted")
+#: Outcomes of a run; only ``completed`` exits the command line with status 0. ``error``: the run itself
+#: raised (a bug, not a fall); ``lola-sim bench`` keeps such a run as a row whose message holds the traceback.
+OUTCOMES = ("completed", "fell", "plan_failed", "interrupted", "error")
 
 #: Distributions whose versions go into every result file.
 _PACKAGES = ("lola-sim", "mujoco", "pin", "numpy", "scipy", "nlopt", "rerun-sdk", "dm-control")

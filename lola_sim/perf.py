@@ -1,0 +1,229 @@
+"""``lola-sim perf``: speed and memory, reported next to DESIGN.md's budgets (never asserted).
+
+Three measurements: (1) planner-only cycles (:mod:`lola_sim.planner_only`) of one scenario per method and
+horizon n_steps, timing the whole planning cycle and the torso-height strategy alone; (2) one long closed-loop
+walk with recording (flat ground, ``long_walk``), run in a fresh worker process so that its peak resident
+memory (``ru_maxrss``) is the run's: controller time per tick, real-time factor, peak memory, recording size
+per simulated minute; (3) optionally the timings of a bench folder's runs.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import json
+import math
+import multiprocessing
+import os
+import resource
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from planners.errors import ConfigError, UnknownMethod
+from planners.torso import available_strategies
+
+from .bench import DEFAULT_METHODS
+from .perf_report import perf_markdown
+from .result import RunResult, package_versions, to_jsonable
+from .scenario import Scenario, load_scenario
+
+#: DESIGN.md "Performance budgets".
+BUDGETS = {
+    "torso_optimization_median": 0.010,
+    "torso_optimization_max": 0.040,
+    "planning_cycle_median": 0.050,
+    "real_time_factor_min": 10.0,
+}
+
+
+@dataclass(frozen=True)
+class PerfConfig:
+    """What ``lola-sim perf`` measures."""
+
+    out: Path = Path("out/perf")
+    """Folder for ``perf.md`` and ``perf.json`` (and the long run's recording)."""
+    scenario: str = "platform_12_5"
+    """Scenario of the planner-only timings."""
+    methods: tuple[str, ...] = DEFAULT_METHODS
+    horizons: tuple[int, ...] = (1, 2, 3, 4)
+    """Planning horizons n_steps of the torso-optimization timings [steps]."""
+    repeats: int = 2
+    """Planner-only walks per method and horizon (all their cycles are pooled)."""
+    long_run_time: float = 60.0
+    """Simulated time of the long closed-loop walk with recording [s]."""
+    long_run_method: str = "constant"
+    """Torso-height method of the long walk (what it measures depends on its length, hardly on the method)."""
+    bench: Path | None = None
+    """A ``lola-sim bench`` folder whose runs' timings to summarize too; ``None``: none."""
+
+    def __post_init__(self) -> None:
+        if not self.long_run_time > 0.0:
+            raise ConfigError("PerfConfig", "long_run_time", f"got {self.long_run_time}", "> 0 s")
+        if self.repeats < 1:
+            raise ConfigError("PerfConfig", "repeats", f"got {self.repeats}", "an integer >= 1")
+        if not self.horizons or min(self.horizons) < 1:
+            raise ConfigError("PerfConfig", "horizons", f"got {self.horizons}", "integers >= 1")
+        for method in (*self.methods, self.long_run_method):
+            if method not in available_strategies():
+                raise UnknownMethod(method, available_strategies())
+
+
+def _stats(values) -> dict[str, float]:
+    values = np.asarray(list(values), dtype=float)
+    return {"median": float(np.median(values)), "max": float(values.max()), "n": int(values.size)}
+
+
+def long_walk(duration: float, base: str = "flat_walk") -> Scenario:
+    """``base`` (flat ground) with its regular step repeated until the walk lasts at least ``duration`` [s].
+
+    The first commanded step is kept; every later one repeats the base's second step.
+    """
+    scenario = load_scenario(base)
+    first, regular = scenario.steps[0], scenario.steps[min(1, len(scenario.steps) - 1)]
+    n = math.ceil(duration / regular.duration) + 1
+    steps = (first, *([regular] * n))
+    return dataclasses.replace(scenario, name=f"{base}_{duration:g}s", steps=steps, step_sources=())
+
+
+def planner_timings(config: PerfConfig, progress: TextIO | None = None) -> list[dict]:
+    """Planning-cycle and torso-strategy timings [s] per method and horizon (planner only)."""
+    from .planner_only import plan_walk
+
+    scenario = load_scenario(config.scenario)
+    rows = []
+    for method in config.methods:
+        for n_steps in config.horizons:
+            cycles, torso, failures = [], [], []
+            for _ in range(config.repeats):
+                walk = plan_walk(scenario, method, n_steps=n_steps)
+                cycles += walk.cycle_time
+                torso += walk.torso_time
+                if walk.failure:
+                    failures.append(walk.failure)
+            rows.append(
+                {
+                    "method": method,
+                    "n_steps": n_steps,
+                    "planning_cycle": _stats(cycles),
+                    "torso_optimization": _stats(torso),
+                    "failures": failures,
+                }
+            )
+            if progress is not None:
+                print(
+                    f"perf: planner {method} n_steps={n_steps}: cycle median "
+                    f"{1e3 * rows[-1]['planning_cycle']['median']:.1f} ms",
+                    file=progress,
+                )
+    return rows
+
+
+def long_run_task(duration: float, method: str, record_path: str) -> dict:
+    """Worker: the long walk with recording; peak memory of this process and the recording's size."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from . import simulation
+
+    scenario = long_walk(duration)
+    rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: kB
+    config = simulation.RunConfig(
+        scenario=scenario, torso_height=method, record_path=Path(record_path), max_sim_time=duration
+    )
+    result = simulation.run(config)
+    rss_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return {
+        "result": result.to_dict(),
+        "rss_after_imports": rss_before,
+        "rss_peak": rss_peak,
+        "recording_bytes": Path(record_path).stat().st_size,
+    }
+
+
+def long_run(config: PerfConfig) -> dict:
+    """The long walk in a fresh (spawned) process: its numbers, summarized."""
+    path = Path(config.out) / "long_run.rrd"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with cf.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        raw = pool.submit(long_run_task, config.long_run_time, config.long_run_method, str(path)).result()
+    result = raw["result"]
+    sim_time = result["sim_time"] or 0.0
+    return {
+        "scenario": result["scenario"],
+        "method": result["method"],
+        "outcome": result["outcome"],
+        "message": result["message"],
+        "sim_time": sim_time,
+        "wall_time": result["wall_time"],
+        "real_time_factor": result["real_time_factor"],
+        "controller_tick_time": result["controller_tick_time"],
+        "planning_cycle": {k: result["planning_time"].get(k) for k in ("median", "max")},
+        "torso_optimization": {k: result["torso_optimization_time"].get(k) for k in ("median", "max")},
+        "rss_after_imports": raw["rss_after_imports"],
+        "rss_peak": raw["rss_peak"],
+        "recording": str(path),
+        "recording_bytes": raw["recording_bytes"],
+        "recording_bytes_per_sim_minute": raw["recording_bytes"] / sim_time * 60.0 if sim_time > 0 else None,
+    }
+
+
+def bench_timings(bench_dir: Path) -> list[dict]:
+    """Per run of a bench folder: planning, torso optimization and controller tick times, real-time factor."""
+    rows = []
+    for path in sorted(Path(bench_dir, "runs").glob("*__*.json")):
+        r = RunResult.from_json(path)
+        rows.append(
+            {
+                "scenario": r.scenario,
+                "method": r.method,
+                "outcome": r.outcome,
+                "planning_cycle": {k: r.planning_time.get(k) for k in ("median", "max")},
+                "torso_optimization": {k: r.torso_optimization_time.get(k) for k in ("median", "max")},
+                "controller_tick_time": r.controller_tick_time,
+                "real_time_factor": r.real_time_factor,
+            }
+        )
+    return rows
+
+
+@dataclass(frozen=True)
+class PerfResult:
+    data: dict = field(default_factory=dict)
+    """Everything measured (what ``perf.json`` holds)."""
+    markdown: Path | None = None
+    json: Path | None = None
+
+
+def run_perf(
+    config: PerfConfig, progress: TextIO | None = sys.stderr, command: str = "lola-sim perf"
+) -> PerfResult:
+    """Measure, then write ``perf.md`` and ``perf.json`` into ``config.out``.
+
+    Raises:
+        UnknownScenario, ScenarioError, UnknownMethod, ConfigError: bad configuration.
+        PlanningError: the first planning cycle of the planner-only scenario fails.
+    """
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = {
+        "command": command,
+        "budgets": BUDGETS,
+        "cpu_count": os.cpu_count(),
+        "versions": package_versions(),
+        "planner": {
+            "scenario": config.scenario,
+            "repeats": config.repeats,
+            "rows": planner_timings(config, progress),
+        },
+    }
+    if progress is not None:
+        print(f"perf: long run, {config.long_run_time:g} s simulated with recording ...", file=progress)
+    data["long_run"] = long_run(config)
+    if config.bench is not None:
+        data["bench"] = {"folder": str(config.bench), "rows": bench_timings(config.bench)}
+    json_path, md_path = out / "perf.json", out / "perf.md"
+    json_path.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    md_path.write_text(perf_markdown(data), encoding="utf-8")
+    return PerfResult(data=data, markdown=md_path, json=json_path)

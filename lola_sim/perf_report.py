@@ -1,0 +1,105 @@
+"""``perf.md``: the numbers of ``lola-sim perf`` as Markdown tables, each next to its DESIGN.md budget."""
+
+from __future__ import annotations
+
+import math
+from datetime import datetime
+
+MIB = 1024.0 * 1024.0
+
+
+def _ms(d: dict | None, keys: tuple[str, str] = ("median", "max"), fmt: str = ".2f") -> str:
+    if not isinstance(d, dict):
+        return "n/a"
+    values = [d.get(k) for k in keys]
+    if any(not isinstance(v, int | float) or not math.isfinite(v) for v in values):
+        return "n/a"
+    return " / ".join(f"{1e3 * v:{fmt}}" for v in values)
+
+
+def _verdict(ok: bool) -> str:
+    return "within" if ok else "**over**"
+
+
+def _finite(v: object) -> bool:
+    return isinstance(v, int | float) and math.isfinite(v)
+
+
+def perf_markdown(data: dict) -> str:
+    """The report of :func:`lola_sim.perf.run_perf`'s data (see ``perf.json`` for every number)."""
+    b = data["budgets"]
+    t_med, t_max = 1e3 * b["torso_optimization_median"], 1e3 * b["torso_optimization_max"]
+    torso_budget = f"median < {t_med:g} ms, max < {t_max:g} ms"
+    cycle_budget = f"median < {1e3 * b['planning_cycle_median']:g} ms"
+    lines = [
+        "# lola-sim perf",
+        "",
+        f"- date: {datetime.now().astimezone().isoformat(timespec='seconds')}",
+        f"- command: `{data['command']}`",
+        f"- machine: {data['cpu_count']} CPU(s); Python {data['versions'].get('python')}, "
+        f"mujoco {data['versions'].get('mujoco')}, pin {data['versions'].get('pin')}",
+        "- Numbers are wall-clock times on this machine, reported, never asserted.",
+        "",
+        f"## Planning cycle, planner only ({data['planner']['scenario']}, "
+        f"{data['planner']['repeats']} walk(s) per row)",
+        "",
+        f"Budgets (two-step horizon): torso optimization {torso_budget}; planning cycle {cycle_budget}.",
+        "",
+        "| method | n_steps | planning cycle median / max [ms] | torso-height strategy median / max [ms] "
+        "| cycles | budget (n_steps = 2) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in data["planner"]["rows"]:
+        verdict = ""
+        if row["n_steps"] == 2:
+            t, c = row["torso_optimization"], row["planning_cycle"]
+            torso_ok = t["median"] < b["torso_optimization_median"] and t["max"] < b["torso_optimization_max"]
+            verdict = (
+                f"torso {_verdict(torso_ok)}, cycle {_verdict(c['median'] < b['planning_cycle_median'])}"
+            )
+        failed = f" ({len(row['failures'])} stopped early)" if row["failures"] else ""
+        lines.append(
+            f"| {row['method']} | {row['n_steps']} | {_ms(row['planning_cycle'], fmt='.1f')} | "
+            f"{_ms(row['torso_optimization'])} | {row['planning_cycle']['n']}{failed} | {verdict} |"
+        )
+    run = data["long_run"]
+    rtf = run["real_time_factor"]
+    rss, rss0 = run["rss_peak"] / MIB, run["rss_after_imports"] / MIB
+    per_minute = run["recording_bytes_per_sim_minute"]
+    lines += [
+        "",
+        f"## Long closed-loop run with recording ({run['scenario']}, {run['method']}, {run['outcome']})",
+        "",
+        f"Outcome: {run['outcome']}: {run['message']}",
+        "",
+        "| quantity | value | budget |",
+        "| --- | --- | --- |",
+        f"| simulated / wall-clock time | {run['sim_time']:.1f} s / {run['wall_time']:.1f} s | |",
+        f"| real-time factor | {rtf:.2f} x | >= {b['real_time_factor_min']:g} x: "
+        f"{_verdict(_finite(rtf) and rtf >= b['real_time_factor_min'])} |",
+        f"| controller tick (sensors, estimator, controller; MuJoCo step excluded) median / max [ms] | "
+        f"{_ms(run['controller_tick_time'], fmt='.3f')} | |",
+        f"| planning cycle median / max [ms] | {_ms(run['planning_cycle'], fmt='.1f')} | {cycle_budget} |",
+        f"| torso-height strategy median / max [ms] | {_ms(run['torso_optimization'])} | {torso_budget} |",
+        f"| peak resident memory (ru_maxrss) | {rss:.0f} MiB ({rss0:.0f} MiB after imports, run "
+        f"+{rss - rss0:.0f} MiB) | |",
+        f"| recording size | {run['recording_bytes'] / MIB:.1f} MiB, "
+        + (f"{per_minute / MIB:.1f} MiB per simulated minute" if per_minute else "n/a")
+        + " | |",
+    ]
+    if "bench" in data:
+        lines += [
+            "",
+            f"## Bench runs ({data['bench']['folder']})",
+            "",
+            "| scenario | method | outcome | planning median / max [ms] | torso opt. median / max [ms] "
+            "| controller tick median / max [ms] | real-time factor |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for r in data["bench"]["rows"]:
+            rtf = f"{r['real_time_factor']:.1f}" if _finite(r["real_time_factor"]) else "n/a"
+            lines.append(
+                f"| {r['scenario']} | {r['method']} | {r['outcome']} | {_ms(r['planning_cycle'], fmt='.1f')} "
+                f"| {_ms(r['torso_optimization'])} | {_ms(r['controller_tick_time'], fmt='.3f')} | {rtf} |"
+            )
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,155 @@
+"""lola-sim bench: a reduced matrix end to end (table against JSON rows, figures), error rows, bad input."""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from lola_sim import cli
+from lola_sim.bench import BenchConfig, BenchTask, error_result, run_task, tasks_of
+from lola_sim.bench_table import COLUMNS, NA, results_markdown
+from lola_sim.result import RunResult
+
+SCENARIOS = ("flat_walk", "platform_12_5")
+METHODS = ("on", "constant")
+ARGS = ["bench", "--scenarios", *SCENARIOS, "--methods", *METHODS, "--steps", "2", "--jobs", "2"]
+
+
+def parse_table(text: str) -> list[dict[str, str]]:
+    """The rows of results.md's table as {column: cell} (the header, then the separator, then the rows)."""
+    lines = [line for line in text.splitlines() if line.startswith("| ")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    return [
+        dict(zip(header, (c.strip() for c in line.strip("|").split("|")), strict=True)) for line in lines[2:]
+    ]
+
+
+def pair(cell: str) -> tuple[float, float]:
+    a, b = cell.split(" / ")
+    return float(a), float(b)
+
+
+@pytest.fixture(scope="module")
+def bench_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    status = cli.main([*ARGS, "--out", str(out)])
+    return out, status
+
+
+def test_reduced_bench_writes_a_row_and_a_recording_per_run(bench_out):
+    out, status = bench_out
+    rows = [RunResult.from_json(out / "runs" / f"{s}__{m}.json") for s in SCENARIOS for m in METHODS]
+    assert status == (0 if all(r.completed for r in rows) else 1)
+    for r in rows:
+        assert (out / "runs" / f"{r.scenario}__{r.method}.rrd").stat().st_size > 0
+        assert r.config["max_steps"] == 2 and r.versions["mujoco"]
+
+
+def test_results_table_holds_the_numbers_of_the_json_rows(bench_out):
+    out, _ = bench_out
+    table = parse_table((out / "results.md").read_text())
+    assert [(r["scenario"], r["method"]) for r in table] == [(s, m) for s in SCENARIOS for m in METHODS]
+    assert list(table[0]) == list(COLUMNS)
+    for cells in table:
+        r = RunResult.from_json(out / "runs" / f"{cells['scenario']}__{cells['method']}.json")
+        assert cells["outcome"] == r.outcome
+        assert cells["fall time [s]"] == ("-" if r.fall_time is None else f"{r.fall_time:.2f}")
+        worst = min(r.joint_limit_margin, key=r.joint_limit_margin.get)
+        margin, joint = re.fullmatch(
+            r"(-?[\d.]+) \((\w+)\)", cells["min joint-limit margin [deg] (joint)"]
+        ).groups()
+        assert joint == worst and float(margin) == pytest.approx(
+            math.degrees(r.joint_limit_margin[worst]), abs=0.051
+        )
+        at_limit = float(cells["time at a limit [s] (joint)"].split()[0])
+        assert at_limit == pytest.approx(sum(r.time_at_limit.values()), abs=5e-4)
+        assert float(cells["joint-velocity cost [rad^2/s]"]) == pytest.approx(
+            r.joint_velocity_cost, abs=0.051
+        )
+        for column, d, keys in (
+            ("CoM error rms / max [mm]", r.com_tracking_error, ("rms", "max")),
+            ("ZMP error rms / max [mm]", r.zmp_tracking_error, ("rms", "max")),
+            ("planning median / max [ms]", r.planning_time, ("median", "max")),
+        ):
+            assert pair(cells[column]) == pytest.approx((1e3 * d[keys[0]], 1e3 * d[keys[1]]), abs=0.051)
+        torso = (1e3 * r.torso_optimization_time["median"], 1e3 * r.torso_optimization_time["max"])
+        assert pair(cells["torso opt. median / max [ms]"]) == pytest.approx(torso, abs=0.0051)
+        assert float(cells["real-time factor"]) == pytest.approx(r.real_time_factor, abs=0.051)
+
+
+def test_results_md_names_the_date_and_the_exact_command(bench_out):
+    out, _ = bench_out
+    text = (out / "results.md").read_text()
+    assert re.search(r"- date: \d{4}-\d\d-\d\dT\d\d:\d\d:\d\d", text)
+    assert f"- command: `lola-sim {' '.join(ARGS)} --out {out}`" in text
+
+
+def test_reduced_bench_draws_the_figures_its_runs_allow(bench_out):
+    out, _ = bench_out
+    md = (out / "figures" / "figures.md").read_text()
+    made = re.findall(r"^\| \[([\w.]+\.png)\]", md, flags=re.M)
+    assert "torso_height_platform_12_5.png" in made and "knee_2d_vs_3d_platform_12_5.png" in made
+    for name in made:
+        assert (out / "figures" / name).stat().st_size > 10_000
+    assert "needs the run platform_12_5 x off" in md  # the ankle figure compares on with off
+
+
+def test_a_run_that_raises_becomes_an_error_row(tmp_path):
+    task = BenchTask("ghost", str(tmp_path / "ghost.toml"), "on", str(tmp_path), None, 2)
+    path = run_task(task)
+    row = RunResult.from_json(path)
+    assert row.outcome == "error" and "Traceback" in row.message and "ghost" in row.message
+    cells = results_markdown([row], command="c", date="d", wall_time=0.0, jobs=1)
+    assert "| ghost | on | error | - | n/a | n/a | n/a | n/a | n/a | n/a | n/a | n/a |" in cells
+    assert "- ghost x on: error: " in cells
+
+
+def test_failed_runs_are_listed_under_the_table():
+    task = BenchTask("flat_walk", "flat_walk.toml", "off", "/nowhere", None, 2)
+    fell = error_result(task, "the torso touched the floor")
+    fell.outcome, fell.fall_time = "fell", 2.5
+    text = results_markdown([fell], command="c", date="d", wall_time=1.0, jobs=1)
+    assert "| flat_walk | off | fell | 2.50 |" in text
+    assert "- flat_walk x off: fell: the torso touched the floor" in text
+    assert "Completed per method: off 0/1." in text
+    assert NA in text
+
+
+def test_default_matrix_is_every_shipped_scenario_times_four_methods(tmp_path):
+    from lola_sim.scenario import list_scenarios
+
+    tasks = tasks_of(BenchConfig(out=tmp_path))
+    assert len(tasks) == 4 * len(list_scenarios()) > 0
+    assert {t.method for t in tasks} == {"on", "off", "constant", "nishiwaki"}
+    assert all(Path(t.runs_dir) == tmp_path / "runs" for t in tasks)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--methods", "tallest"], "unknown torso-height method 'tallest'"),
+        (["--scenarios", "moon_walk"], "unknown scenario 'moon_walk'"),
+        (["--jobs", "0"], "expected a positive integer"),
+        (["--steps", "-1"], "expected a positive integer"),
+    ],
+)
+def test_bad_bench_input_exits_2_with_a_message(args, message, tmp_path, capsys):
+    assert cli.main(["bench", *args, "--out", str(tmp_path)]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()
+
+
+def test_progress_without_a_terminal_prints_one_line_per_run():
+    from lola_sim.bench import _Progress
+
+    stream = io.StringIO()
+    bar = _Progress(2, stream)
+    bar.update("a x on: completed")
+    bar.update("b x on: fell")
+    bar.close()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 2 and lines[1].startswith("[" + "#" * 24 + "] 2/2") and lines[1].endswith("fell")

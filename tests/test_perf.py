@@ -1,0 +1,68 @@
+"""lola-sim perf: a tiny configuration writes perf.json and a perf.md that shows its numbers and budgets."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from lola_sim.perf import BUDGETS, PerfConfig, long_walk, run_perf
+from lola_sim.planner_only import plan_walk
+from planners.errors import ConfigError, UnknownMethod
+
+
+@pytest.fixture(scope="module")
+def perf_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("perf")
+    config = PerfConfig(out=out, scenario="flat_walk", methods=("constant",), horizons=(1, 2), repeats=1,
+                        long_run_time=1.5, long_run_method="constant")  # fmt: skip
+    result = run_perf(config, progress=None, command="lola-sim perf --test")
+    return out, result
+
+
+def test_perf_json_holds_planner_rows_and_the_long_run(perf_out):
+    out, _ = perf_out
+    data = json.loads((out / "perf.json").read_text())
+    assert data["budgets"] == BUDGETS
+    rows = data["planner"]["rows"]
+    assert [(r["method"], r["n_steps"]) for r in rows] == [("constant", 1), ("constant", 2)]
+    for r in rows:
+        assert 0.0 < r["torso_optimization"]["median"] <= r["torso_optimization"]["max"]
+        assert r["planning_cycle"]["n"] >= 3
+    run = data["long_run"]
+    assert run["sim_time"] == pytest.approx(1.5, abs=1e-3)
+    assert run["rss_peak"] >= run["rss_after_imports"] > 0
+    assert run["recording_bytes"] == (out / "long_run.rrd").stat().st_size > 0
+    assert run["recording_bytes_per_sim_minute"] == pytest.approx(
+        run["recording_bytes"] / 1.5 * 60.0, rel=1e-3
+    )
+
+
+def test_perf_md_prints_the_numbers_next_to_the_budgets(perf_out):
+    out, result = perf_out
+    md = (out / "perf.md").read_text()
+    run = result.data["long_run"]
+    assert "`lola-sim perf --test`" in md
+    assert "median < 10 ms, max < 40 ms" in md and "median < 50 ms" in md and ">= 10 x" in md
+    assert f"| real-time factor | {run['real_time_factor']:.2f} x |" in md
+    row = result.data["planner"]["rows"][1]
+    cycle = row["planning_cycle"]
+    assert f"| constant | 2 | {1e3 * cycle['median']:.1f} / {1e3 * cycle['max']:.1f} |" in md
+    assert f"{run['rss_peak'] / 2**20:.0f} MiB" in md
+
+
+def test_long_walk_lasts_at_least_the_asked_time():
+    scenario = long_walk(20.0)
+    walk = plan_walk(scenario, "constant", max_steps=None)
+    assert walk.failure is None and walk.t_final >= 20.0
+    assert scenario.name == "flat_walk_20s" and len(scenario.steps) > 20
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error"),
+    [({"long_run_time": 0.0}, ConfigError), ({"horizons": (0,)}, ConfigError), ({"repeats": 0}, ConfigError),
+     ({"methods": ("tallest",)}, UnknownMethod)],
+)  # fmt: skip
+def test_bad_perf_configuration_is_rejected(kwargs, error):
+    with pytest.raises(error):
+        PerfConfig(**kwargs)
