@@ -24,12 +24,12 @@ offset (p_x, p_y).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from planners.errors import ConfigError, LolaSimError
-from planners.ik import IKTargets, WholeBodyIK
+from planners.ik import IKConfig, IKTargets, WholeBodyIK
 from planners.robot import SIDES, RobotDescription
 
 from .estimator import EstimatedState
@@ -86,6 +86,11 @@ class ControllerConfig:
     """Cut-off of the first-order low-pass on the measured foot wrenches [Hz]."""
     ik_iterations: int = 1
     """(d) Gauss-Newton iterations of the whole-body IK per tick (warm-started)."""
+    ik: IKConfig = field(
+        default_factory=lambda: IKConfig(foot_position_weight=100.0, foot_rotation_weight=100.0)
+    )
+    """(d) Task weights of the IK. The soles weigh 100x the CoM and torso: when a target is out of reach (a
+    joint at its limit), the CoM and torso give way, never a standing foot (which would tip the robot)."""
     ik_tolerance: float = 1e-7
     """(d) IK stops early below this task error [m or rad]."""
     dt: float = 0.001
@@ -126,7 +131,7 @@ class WalkingController:
 
     def __init__(self, robot: RobotDescription, config: ControllerConfig = ControllerConfig()):
         self.robot, self.config = robot, config
-        self.ik = WholeBodyIK(robot)
+        self.ik = WholeBodyIK(robot, config.ik)
         self._joint_q = self.ik.kinematics.joint_q_index
         self._ref: ReferenceSamples | None = None
         self._q_ik: np.ndarray | None = None
