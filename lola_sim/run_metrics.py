@@ -11,10 +11,15 @@ AT_LIMIT = np.deg2rad(1.0)
 
 
 def _stats(values: list[float]) -> dict[str, float]:
-    """{"median", "max"} [s] of a list of timings (zeros when empty)."""
+    """{"median", "p99", "max"} [s] of a list of timings (zeros when empty); the 99th percentile tells a
+    slow tick from the odd one the operating system or the garbage collector stretched."""
     if not values:
-        return {"median": 0.0, "max": 0.0}
-    return {"median": float(np.median(values)), "max": float(np.max(values))}
+        return {"median": 0.0, "p99": 0.0, "max": 0.0}
+    return {
+        "median": float(np.median(values)),
+        "p99": float(np.percentile(values, 99.0)),
+        "max": float(np.max(values)),
+    }
 
 
 def timing_stats(values: list[float], with_cycles: bool = False) -> dict[str, object]:
