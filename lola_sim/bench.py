@@ -104,7 +104,7 @@ class BenchResult:
     results_md: Path
     figures: tuple[Path, ...]
     wall_time: float
-    """Wall-clock time of the whole bench, figures included [s]."""
+    """Wall-clock time of the whole bench, figures included [s] (``results.md`` gives the runs' alone)."""
 
 
 def error_result(task: BenchTask, message: str) -> RunResult:
@@ -241,20 +241,20 @@ def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> Benc
         pool.shutdown(wait=True, cancel_futures=True)
         bar.close()
     ordered = tuple(rows[t.stem] for t in tasks)
+    text = results_markdown(  # written before the figures: the table stands even if a figure fails
+        ordered,
+        command=config.command,
+        date=datetime.now().astimezone().isoformat(timespec="seconds"),
+        wall_time=time.perf_counter() - t0,
+        jobs=jobs,
+        figures_md="figures/figures.md" if config.figures else None,
+    )
+    results_md = out / "results.md"
+    results_md.write_text(text, encoding="utf-8")
     figure_paths: tuple[Path, ...] = ()
     if config.figures:
         from .figures import make_figures
 
         figure_paths = tuple(make_figures(out, only=[(t.scenario, t.method) for t in tasks]))
     wall = time.perf_counter() - t0
-    text = results_markdown(
-        ordered,
-        command=config.command,
-        date=datetime.now().astimezone().isoformat(timespec="seconds"),
-        wall_time=wall,
-        jobs=jobs,
-        figures_md="figures/figures.md" if config.figures else None,
-    )
-    results_md = out / "results.md"
-    results_md.write_text(text, encoding="utf-8")
     return BenchResult(rows=ordered, results_md=results_md, figures=figure_paths, wall_time=wall)

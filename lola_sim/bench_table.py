@@ -87,7 +87,7 @@ def results_markdown(
         results: the runs, in table order.
         command: the exact command line that made them.
         date: when (ISO 8601).
-        wall_time: wall-clock time of the whole bench [s].
+        wall_time: wall-clock time of the runs [s].
         jobs: worker processes used.
         figures_md: relative link to the figures' index, if there is one.
     """
@@ -96,7 +96,7 @@ def results_markdown(
         "",
         f"- date: {date}",
         f"- command: `{command}`",
-        f"- runs: {len(results)} on {jobs} worker process(es), wall time {wall_time:.1f} s",
+        f"- runs: {len(results)} on {jobs} process(es), wall time {wall_time:.1f} s (without the figures)",
     ]
     if figures_md:
         lines.append(f"- figures: [{figures_md}]({figures_md})")

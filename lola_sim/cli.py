@@ -290,9 +290,9 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--method", default="on", help="torso-height method (default: on)")
     r.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps", help="first N steps only")
     r.add_argument("--fps", type=_positive_float, default=10.0, help="GIF frames per simulated second (10)")
-    r.add_argument("--width", type=_positive_int, default=640, help="frame width [px] (640)")
-    r.add_argument("--height", type=_positive_int, default=360, help="frame height [px] (360)")
-    r.add_argument("--frames", type=_positive_int, default=6, help="frames in a PNG strip (6)")
+    r.add_argument("--width", type=_positive_int, default=480, help="frame width [px] (480)")
+    r.add_argument("--height", type=_positive_int, default=400, help="frame height [px] (400)")
+    r.add_argument("--frames", type=_positive_int, default=4, help="frames in a PNG strip (4)")
     r.add_argument("--fast", action="store_true", help="no shadows or reflections (about 5x faster)")
     r.add_argument(
         "--recording",

@@ -21,7 +21,7 @@ import numpy as np
 
 from planners.errors import LolaSimError
 
-from .recording_reader import Recording, read_recording
+from .recording_reader import MissingSeries, Recording, read_recording
 
 #: Method colours, the same in every figure.
 COLORS = {"on": "tab:green", "off": "tab:blue", "constant": "tab:gray", "nishiwaki": "tab:purple"}
@@ -182,6 +182,8 @@ def velocity_rate(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
         raise MissingRun(f"{rec.path}: no measured joint angles")
     t = rec.series(f"joints/{joints[0]}/measured")[0]
     q = np.stack([rec.series(f"joints/{j}/measured")[1] for j in joints], axis=1)
+    if t.size < 2:
+        raise MissingRun(f"{rec.path}: fewer than two ticks of joint angles")
     q_dot = np.diff(q, axis=0) / np.diff(t)[:, None]
     return 0.5 * (t[1:] + t[:-1]), np.sum(q_dot**2, axis=1)
 
@@ -289,7 +291,7 @@ def make_figures(
     for name, make in makers:
         try:
             figures.append(make())
-        except MissingRun as exc:
+        except (MissingRun, MissingSeries) as exc:  # listed in figures.md as not made, with the reason
             skipped.append(f"{name}: {exc}")
     lines = ["# Figures", "", "| file | paper | shows | numbers |", "| --- | --- | --- | --- |"]
     lines += [f"| [{f.file}]({f.file}) | {f.paper} | {f.title} | {_cell(f.numbers)} |" for f in figures]

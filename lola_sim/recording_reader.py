@@ -31,6 +31,10 @@ def _column(batch: pa.RecordBatch, name: str) -> np.ndarray:
     return np.asarray(values, dtype=float).reshape(batch.num_rows, -1)
 
 
+class MissingSeries(LolaSimError):
+    """A recording lacks a series (for example a run that failed before its first tick)."""
+
+
 @dataclass(frozen=True)
 class Recording:
     """The time-varying content of one .rrd file (static content and blueprints are left out)."""
@@ -49,11 +53,11 @@ class Recording:
         """(sim_time [s], values) of the scalar series ``entity`` (e.g. ``torso_height/z_max``).
 
         Raises:
-            LolaSimError: the recording has no such series.
+            MissingSeries: the recording has no such series.
         """
         if entity not in self.scalars:
             near = sorted(e for e in self.scalars if e.split("/")[0] == entity.split("/")[0])
-            raise LolaSimError(
+            raise MissingSeries(
                 f"{self.path}: no scalar series '{entity}'; series under '{entity.split('/')[0]}': "
                 f"{', '.join(near) or 'none'}"
             )
@@ -63,10 +67,10 @@ class Recording:
         """(sim_time [s], translation (n, 3), quaternion (n, 4) xyzw) of ``world/robot/<body>`` poses.
 
         Raises:
-            LolaSimError: the recording has no poses at ``entity``.
+            MissingSeries: the recording has no poses at ``entity``.
         """
         if entity not in self.transforms:
-            raise LolaSimError(f"{self.path}: no body poses at '{entity}' ({len(self.transforms)} bodies)")
+            raise MissingSeries(f"{self.path}: no body poses at '{entity}' ({len(self.transforms)} bodies)")
         return self.transforms[entity]
 
 

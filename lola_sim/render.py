@@ -36,21 +36,21 @@ class RenderConfig:
     """Torso-height method of the run."""
     fps: float = 10.0
     """Frames per simulated second [1/s]."""
-    width: int = 640
+    width: int = 480
     """Frame width [px] (at most the scene's offscreen width, 1280)."""
-    height: int = 360
+    height: int = 400
     """Frame height [px] (at most 720)."""
-    strip_frames: int = 6
+    strip_frames: int = 4
     """Frames side by side in a PNG strip (evenly spaced over the run)."""
     max_steps: int | None = None
     """Walk only the first N commanded steps; ``None``: all."""
     shadows: bool = True
     """Shadows and floor reflections (about 5x the render time per frame with the software renderer)."""
-    distance: float = 3.6
+    distance: float = 3.4
     """Camera distance from the upper body [m]."""
-    azimuth: float = 120.0
-    """Camera azimuth [deg] (90: from the robot's left side, looking along -y)."""
-    elevation: float = -12.0
+    azimuth: float = 135.0
+    """Camera azimuth [deg]: the view direction in the xy plane from +x (135: from ahead and to the right)."""
+    elevation: float = -20.0
     """Camera elevation [deg]."""
 
     def __post_init__(self) -> None:

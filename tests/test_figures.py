@@ -11,9 +11,8 @@ from synthetic_runs import write_run
 
 from lola_sim.figures import BenchRuns, MissingRun, make_figures, velocity_rate
 from lola_sim.planner_only import plan_walk
-from lola_sim.recording_reader import read_recording
+from lola_sim.recording_reader import MissingSeries, read_recording
 from lola_sim.scenario import load_scenario
-from planners.errors import LolaSimError
 
 AMPLITUDE = 0.1
 """Joint oscillation of the synthetic 'on' runs [rad]."""
@@ -111,8 +110,24 @@ def test_only_restricts_the_runs_a_figure_may_use(bench_dir):
 
 def test_a_missing_series_names_the_series_and_the_file(bench_dir):
     rec = read_recording(bench_dir / "runs" / "fast_walk__on.rrd")
-    with pytest.raises(LolaSimError, match=r"torso_height/nope.*z_max"):
+    with pytest.raises(MissingSeries, match=r"torso_height/nope.*z_max"):
         rec.series("torso_height/nope")
+
+
+def test_a_run_without_ticks_leaves_its_figures_not_made(tmp_path, scene_model, robot):
+    import rerun as rr
+
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    write_run(runs / "fast_walk__off.rrd", scene_model, robot, velocity_amplitude=AMPLITUDE)
+    empty = rr.RecordingStream("lola-sim-test", recording_id="empty")  # a run that failed at its first plan
+    empty.save(runs / "fast_walk__on.rrd")
+    empty.flush()
+    empty.disconnect()
+    paths = make_figures(tmp_path, dt_exp=False)
+    md = (tmp_path / "figures" / "figures.md").read_text()
+    assert "- joint-velocity cost: " in md and "fast_walk__on.rrd" in md
+    assert "torso_height_fast_walk.png" not in md and [p.name for p in paths] == ["figures.md"]
 
 
 def test_planner_only_walk_joins_its_cycles_and_covers_the_walk():
