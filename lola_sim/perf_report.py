@@ -17,6 +17,12 @@ def _ms(d: dict | None, keys: tuple[str, str] = ("median", "max"), fmt: str = ".
     return " / ".join(f"{1e3 * v:{fmt}}" for v in values)
 
 
+def _tick(d: dict | None) -> str:
+    """Controller tick times: median / p99 / max when the run kept the 99th percentile [ms]."""
+    keys = ("median", "p99", "max") if isinstance(d, dict) and "p99" in d else ("median", "max")
+    return _ms(d, keys, fmt=".3f")
+
+
 def _verdict(ok: bool) -> str:
     return "within" if ok else "**over**"
 
@@ -77,8 +83,8 @@ def perf_markdown(data: dict) -> str:
         f"| simulated / wall-clock time | {run['sim_time']:.1f} s / {run['wall_time']:.1f} s | |",
         f"| real-time factor | {rtf:.2f} x | >= {b['real_time_factor_min']:g} x: "
         f"{_verdict(_finite(rtf) and rtf >= b['real_time_factor_min'])} |",
-        f"| controller tick (sensors, estimator, controller; MuJoCo step excluded) median / max [ms] | "
-        f"{_ms(run['controller_tick_time'], fmt='.3f')} | |",
+        f"| controller tick (sensors, estimator, controller; no MuJoCo step) median / (p99 /) max [ms] | "
+        f"{_tick(run['controller_tick_time'])} | |",
         f"| planning cycle median / max [ms] | {_ms(run['planning_cycle'], fmt='.1f')} | {cycle_budget} |",
         f"| torso-height strategy median / max [ms] | {_ms(run['torso_optimization'])} | {torso_budget} |",
         f"| peak resident memory (ru_maxrss) | {rss:.0f} MiB ({rss0:.0f} MiB after imports, run "
@@ -93,13 +99,13 @@ def perf_markdown(data: dict) -> str:
             f"## Bench runs ({data['bench']['folder']})",
             "",
             "| scenario | method | outcome | planning median / max [ms] | torso opt. median / max [ms] "
-            "| controller tick median / max [ms] | real-time factor |",
+            "| controller tick median / (p99 /) max [ms] | real-time factor |",
             "| --- | --- | --- | --- | --- | --- | --- |",
         ]
         for r in data["bench"]["rows"]:
             rtf = f"{r['real_time_factor']:.1f}" if _finite(r["real_time_factor"]) else "n/a"
             lines.append(
                 f"| {r['scenario']} | {r['method']} | {r['outcome']} | {_ms(r['planning_cycle'], fmt='.1f')} "
-                f"| {_ms(r['torso_optimization'])} | {_ms(r['controller_tick_time'], fmt='.3f')} | {rtf} |"
+                f"| {_ms(r['torso_optimization'])} | {_tick(r['controller_tick_time'])} | {rtf} |"
             )
     return "\n".join(lines) + "\n"
