@@ -91,6 +91,7 @@
       <inertial pos="0 0 0.20" mass="27.0" diaginertia="0.731 0.596 0.416"/>
       <geom class="visual" type="box" pos="0 0 0.24" size="0.125 0.175 0.225" material="shell"/>
       <geom name="upper_body_collision" class="collision" type="box" pos="0 0 0.24" size="0.125 0.175 0.225"/>
+      <geom class="visual" type="cylinder" fromto="0 0 0.46 0 0 0.65" size="0.035" material="drive"/>
       <site name="imu" pos="0 0 0.20" size="0.015"/>
       <site name="torso_point" pos="0.009 0 0.103" size="0.02" rgba="1 0.8 0 1"/>
       <body name="pelvis_yaw_link">
