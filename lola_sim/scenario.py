@@ -178,7 +178,9 @@ def _stairs(t: Table) -> list[TerrainBox]:
     heights = [rise * (i + 1) for i in range(n)] + (
         [rise * (n - 1 - i) for i in range(n - 1)] if down else []
     )
-    names = [f"{name}_{i + 1}" for i in range(n)] + [f"{name}_down_{i + 1}" for i in range(n - 1)]
+    names = [f"{name}_{i + 1}" for i in range(n)] + (
+        [f"{name}_down_{i + 1}" for i in range(n - 1)] if down else []
+    )
     boxes, x = [], start
     for box_name, length, height in zip(names, lengths, heights, strict=True):
         boxes.append(TerrainBox(box_name, (x + length / 2.0, y), (length, width), height))

@@ -167,6 +167,26 @@ length = 0.3
     np.testing.assert_allclose([b.center_xy[0] for b in boxes], [1.2, 1.6, 2.3, 3.0, 3.4])
 
 
+def test_stairs_without_down_end_on_their_top_tread(tmp_path):
+    text = """
+description = "stairs"
+[[terrain.stairs]]
+name = "s"
+start = 1.0
+n = 2
+rise = 0.1
+run = 0.35
+top = 1.0
+[walk]
+[[walk.steps]]
+length = 0.3
+"""
+    boxes = load_scenario(write(tmp_path, text)).terrain.boxes
+    assert [b.name for b in boxes] == ["s_1", "s_2"]
+    np.testing.assert_allclose([b.height for b in boxes], [0.1, 0.2])
+    np.testing.assert_allclose([b.size_xy[0] for b in boxes], [0.35, 1.0])
+
+
 BAD_FILES = [
     # (case, text appended to or replacing MINIMAL, field, message part)
     ("missing field", MINIMAL + "[[walk.steps]]\nlateral = 0.1\n", "walk.steps[1].length", "missing field"),
