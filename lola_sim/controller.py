@@ -12,7 +12,7 @@ tick, from the estimated state (sensors only) and the pattern sampled at that ti
     the soles, the rest as a common CoP offset, clamped to each sole); each contact foot is rotated
     (roll, pitch) and, in double support, lifted or lowered against the other, by a leaky, limited
     admittance law on the low-passed measured wrench: d(phi)/dt = K_T (T_meas - T_des) - phi / T_leak;
-(d) whole-body IK (planners.ik.WholeBodyIK, 1-2 iterations warm-started from the last tick) turns the
+(d) whole-body IK (planners.ik.WholeBodyIK.track: one step warm-started from the last tick) turns the
     modified CoM, foot and torso targets into joint position targets for the position actuators.
 
 The IK works in its own copy of the world, shifted by the measured foothold errors (lola_sim.support);
@@ -123,7 +123,9 @@ class ControllerOutput:
     zmp_desired: np.ndarray
     """Desired ZMP after inclination and DCM feedback (x, y) [m]."""
     ik_residual: float
-    """Largest IK task error after this tick's iterations [m or rad]."""
+    """Largest IK task error after this tick's iterations [m or rad]. With the default single iteration it is
+    linearized at the warm start (``planners.ik.IKStep``): it leaves out the step's second-order terms, which
+    matter only when a target jumps (a touch-down shifting the IK frame)."""
 
 
 class WalkingController:
@@ -228,9 +230,20 @@ class WalkingController:
         shift = self.support.shift
         com_target = np.array([cx + dc[0] - shift[0], cy_ + dc[1] - shift[1], cz])
         targets = self._targets(k, com_target)
-        result = self.ik.solve(
-            targets, self._q_ik, max_iterations=cfg.ik_iterations, tolerance=cfg.ik_tolerance, t=state.t
-        )
+        if cfg.ik_iterations == 1:  # the default: one step, no second model evaluation for the residual
+            result = self.ik.track(
+                self._q_ik,
+                targets.com,
+                targets.torso_rotation,
+                targets.foot_position,
+                targets.foot_rotation,
+                targets.toe_angle,
+                t=state.t,
+            )
+        else:
+            result = self.ik.solve(
+                targets, self._q_ik, max_iterations=cfg.ik_iterations, tolerance=cfg.ik_tolerance, t=state.t
+            )
         self._q_ik = result.q
         return ControllerOutput(
             joint_targets=result.q[self._joint_q],

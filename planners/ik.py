@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -113,6 +114,17 @@ class IKResult:
     ``left_foot``, ``right_foot``, ``toe``, ``posture:<joint>``); empty when converged."""
 
 
+class IKStep(NamedTuple):
+    """Outcome of :meth:`WholeBodyIK.track`: one Gauss-Newton step, no second model evaluation."""
+
+    q: np.ndarray
+    """Pinocchio configuration after the step (a new array); joints within the hardware limits."""
+    residual: float
+    """Largest task error after the step [m or rad], linearized at the warm start: ``max |e - J dv|`` with
+    ``dv`` the step actually taken (joint clamping included). It omits the step's second-order terms
+    (about ``|dv|^2``, ~1e-6 for a 1 ms tick) but keeps what the damping and the limits leave."""
+
+
 #: Rows of the stacked task vector: (name, start, stop). The sole tasks are 6-D (position, then rotation).
 _TASK_ROWS = (
     ("com", 0, 3),
@@ -163,26 +175,46 @@ class WholeBodyIK:
         self._upper = robot.hardware_limits.upper[order].copy()
         self._max_step = self.config.max_step
         n_rows = _POSTURE_START + len(self._posture_joints)
-        self._J = np.zeros((n_rows, nv))
-        self._e = np.zeros(n_rows)
-        for k, vi in enumerate(kin.joint_v_index[self._toe_joints]):
-            self._J[_TASK_ROWS[-1][1] + k, vi] = 1.0
-        for k, vi in enumerate(kin.joint_v_index[self._posture_joints]):
-            self._J[_POSTURE_START + k, vi] = 1.0
         c = self.config
         w = np.empty(n_rows)
         w[0:3], w[3:6] = c.com_weight, c.torso_weight
         for start in (6, 12):
             w[start : start + 3], w[start + 3 : start + 6] = c.foot_position_weight, c.foot_rotation_weight
         w[18:20], w[_POSTURE_START:] = c.toe_weight, c.posture_weight
-        self._sqrt_w = np.sqrt(w)[:, None]
-        self._Jw = np.empty_like(self._J)
+        self._sqrt_w = np.sqrt(w)
+        self._inv_sqrt_w = 1.0 / self._sqrt_w
+        # The weighted Jacobian W^1/2 J: the toe and posture rows are constant (weighted unit rows), set here;
+        # the CoM, upper-body and sole rows are written in place every linearization.
+        self._Jw = np.zeros((n_rows, nv))
+        for k, vi in enumerate(kin.joint_v_index[self._toe_joints]):
+            self._Jw[_TASK_ROWS[-1][1] + k, vi] = self._sqrt_w[_TASK_ROWS[-1][1] + k]
+        for k, vi in enumerate(kin.joint_v_index[self._posture_joints]):
+            self._Jw[_POSTURE_START + k, vi] = self._sqrt_w[_POSTURE_START + k]
+        self._Jw_com, self._Jw_torso = self._Jw[0:3], self._Jw[3:6]
+        self._Jw_feet = (self._Jw[6:12], self._Jw[12:18])
+        self._sqrt_w_com, self._sqrt_w_torso = self._sqrt_w[0:3, None], self._sqrt_w[3:6, None]
+        self._sqrt_w_feet = (self._sqrt_w[6:12, None], self._sqrt_w[12:18, None])
+        self._e = np.zeros(n_rows)
         self._ew = np.empty(n_rows)
         self._abs_e = np.empty(n_rows)
+        self._r = np.empty(n_rows)
         self._A = np.empty((nv, nv))
-        self._b = np.empty(nv)
+        # A is symmetric: A.T is the same matrix in Fortran order, which LAPACK takes without a copy (its
+        # lower triangle, lower=1, holds the upper triangle of A).
+        self._A_fortran = self._A.T
         self._A_diagonal = self._A.reshape(-1)[:: nv + 1]  # a view of A's diagonal
+        self._b = np.empty(nv)  # J^T W e, overwritten in place by the step dv
+        self._damping, self._error_damping = c.damping, c.error_damping
         self._frames = (kin.upper_body_frame, kin.sole_frame[SIDES[0]], kin.sole_frame[SIDES[1]])
+        # Views of the task error, one per task block (written in place every linearization).
+        self._e_com, self._e_torso = self._e[0:3], self._e[3:6]
+        self._e_feet = tuple((self._e[a : a + 3], self._e[a + 3 : a + 6]) for a in (6, 12))
+        self._e_posture = self._e[_POSTURE_START:]
+        # The joint velocity coordinates, contiguous and in the order of the joint coordinates in q: the step
+        # actually taken on a joint is then the change of its angle (for the linearized residual of track()).
+        self._joint_v_slice = _contiguous_slice(kin.joint_v_index)
+        if not np.array_equal(np.argsort(kin.joint_v_index), order):
+            raise ValueError("the joint coordinates of q and v are not in the same order")
 
     # ------------------------------------------------------------------ public API
     def solve(
@@ -225,7 +257,7 @@ class WholeBodyIK:
                 raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
             if residual <= tolerance or it >= max_iterations:
                 break
-            q = self._step(q)
+            q = self._step(q, t)
             it += 1
         if it == 0:
             q = q.copy()  # the result never aliases the caller's array
@@ -246,6 +278,48 @@ class WholeBodyIK:
         if not result.converged:
             raise IKNotConverged(t, result.residual, result.iterations, task=result.worst_task)
         return result
+
+    def track(
+        self,
+        q: np.ndarray,
+        com: np.ndarray,
+        torso_rotation: np.ndarray,
+        foot_position: Mapping[str, np.ndarray],
+        foot_rotation: Mapping[str, np.ndarray],
+        toe_angle: Mapping[str, float],
+        *,
+        t: float = 0.0,
+    ) -> IKStep:
+        """One Gauss-Newton step from ``q`` toward the targets: the 1 kHz controller's tick.
+
+        The step is the one of ``solve(IKTargets(...), q, max_iterations=1)`` (same ``q`` out), without
+        its second model evaluation: the residual is linearized at ``q`` (see :class:`IKStep`). The targets
+        are :class:`IKTargets`' fields (world, ``foot_*`` and ``toe_angle`` per side) and are not checked
+        here (the caller builds them from a checked pattern); the posture task keeps the ``stand`` posture.
+
+        Args:
+            q: warm start, a Pinocchio configuration (nq,); not modified.
+            com: CoM target [m] (3,).
+            torso_rotation: upper-body orientation target (3, 3).
+            foot_position: sole-site targets [m] (3,) per side.
+            foot_rotation: sole-frame orientation targets (3, 3) per side.
+            toe_angle: toe joint-angle targets [rad] per side.
+            t: time [s], only for messages.
+
+        Raises:
+            ValueError: the task error is not finite (a NaN in ``q`` or in the targets).
+        """
+        self._task_errors(
+            q, com, torso_rotation, foot_position, foot_rotation, toe_angle, self._stand_posture, True
+        )
+        q_new = self._step(q, t)
+        # The step actually taken: joint coordinates as clamped (revolute joints: dv_j = q_j,new - q_j).
+        dv, js, r = self._b, self._joint_slice, self._r
+        np.subtract(q_new[js], q[js], out=dv[self._joint_v_slice])
+        np.dot(self._Jw, dv, out=r)
+        np.subtract(self._ew, r, out=r)  # W^1/2 (e - J dv)
+        np.multiply(r, self._inv_sqrt_w, out=r)
+        return IKStep(q_new, float(np.abs(r, out=r).max()))
 
     def solve_sequence(
         self,
@@ -313,51 +387,90 @@ class WholeBodyIK:
         With ``jacobians``, the same kinematics pass also computes the joint Jacobians and the CoM Jacobian
         for a following :meth:`_step`.
         """
+        self._task_errors(
+            q,
+            targets.com,
+            targets.torso_rotation,
+            targets.foot_position,
+            targets.foot_rotation,
+            targets.toe_angle,
+            posture,
+            jacobians,
+        )
+        return float(np.abs(self._e, out=self._abs_e).max())
+
+    def _task_errors(
+        self,
+        q: np.ndarray,
+        com: np.ndarray,
+        torso_rotation: np.ndarray,
+        foot_position: Mapping[str, np.ndarray],
+        foot_rotation: Mapping[str, np.ndarray],
+        toe_angle: Mapping[str, float],
+        posture: np.ndarray,
+        jacobians: bool,
+    ) -> None:
+        """Fill ``self._e`` (and with ``jacobians`` the CoM rows of ``self._Jw``) at ``q``."""
         model, data, e = self._model, self._data, self._e
         torso_frame, first_frame, second_frame = self._frames
         first, second = SIDES
         if jacobians:
             pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians in one pass
-            self._J[0:3] = pin.jacobianCenterOfMass(model, data, False)  # also sets data.com[0]
-            e[0:3] = targets.com - data.com[0]
+            # also sets data.com[0]
+            np.multiply(pin.jacobianCenterOfMass(model, data, False), self._sqrt_w_com, out=self._Jw_com)
+            np.subtract(com, data.com[0], out=self._e_com)
         else:
-            e[0:3] = targets.com - pin.centerOfMass(model, data, q, False)  # runs forward kinematics too
-        oMt = pin.updateFramePlacement(model, data, torso_frame)
-        e[3:6] = pin.log3(targets.torso_rotation @ oMt.rotation.T)
+            np.subtract(com, pin.centerOfMass(model, data, q, False), out=self._e_com)  # runs FK too
+        rotation = pin.updateFramePlacement(model, data, torso_frame).rotation
+        self._e_torso[:] = pin.log3(torso_rotation.dot(rotation.T))
+        (first_position, first_rotation), (second_position, second_rotation) = self._e_feet
         oMf = pin.updateFramePlacement(model, data, first_frame)
-        e[6:9] = targets.foot_position[first] - oMf.translation
-        e[9:12] = pin.log3(targets.foot_rotation[first] @ oMf.rotation.T)
+        np.subtract(foot_position[first], oMf.translation, out=first_position)
+        first_rotation[:] = pin.log3(foot_rotation[first].dot(oMf.rotation.T))
         oMf = pin.updateFramePlacement(model, data, second_frame)
-        e[12:15] = targets.foot_position[second] - oMf.translation
-        e[15:18] = pin.log3(targets.foot_rotation[second] @ oMf.rotation.T)
-        e[18] = targets.toe_angle[first] - q[self._toe_q[0]]
-        e[19] = targets.toe_angle[second] - q[self._toe_q[1]]
-        e[_POSTURE_START:] = posture - q[self._posture_q]
-        return float(np.abs(e, out=self._abs_e).max())
+        np.subtract(foot_position[second], oMf.translation, out=second_position)
+        second_rotation[:] = pin.log3(foot_rotation[second].dot(oMf.rotation.T))
+        e[18] = toe_angle[first] - q[self._toe_q[0]]
+        e[19] = toe_angle[second] - q[self._toe_q[1]]
+        np.subtract(posture, q[self._posture_q], out=self._e_posture)
 
-    def _step(self, q: np.ndarray) -> np.ndarray:
-        """One damped Gauss-Newton step after ``_errors(q, ..., jacobians=True)`` at the same ``q``.
+    def _step(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """One damped Gauss-Newton step after ``_task_errors(q, ..., jacobians=True)`` at the same ``q``;
+        the step taken (after the max-step scaling, before the joint clamp) is left in ``self._b``.
 
-        The Jacobian rows of the toe and posture tasks are constant unit rows set once in ``__init__``.
+        The weighted Jacobian rows of the toe and posture tasks are constant and set once in ``__init__``.
+
+        Raises:
+            ValueError: the task error is not finite.
         """
-        model, data, J = self._model, self._data, self._J
+        model, data = self._model, self._data
         torso_frame, first_frame, second_frame = self._frames
-        J[3:6] = pin.getFrameJacobian(model, data, torso_frame, LWA)[3:6]
-        J[6:12] = pin.getFrameJacobian(model, data, first_frame, LWA)
-        J[12:18] = pin.getFrameJacobian(model, data, second_frame, LWA)
+        np.multiply(
+            pin.getFrameJacobian(model, data, torso_frame, LWA)[3:6], self._sqrt_w_torso, out=self._Jw_torso
+        )
+        np.multiply(
+            pin.getFrameJacobian(model, data, first_frame, LWA), self._sqrt_w_feet[0], out=self._Jw_feet[0]
+        )
+        np.multiply(
+            pin.getFrameJacobian(model, data, second_frame, LWA), self._sqrt_w_feet[1], out=self._Jw_feet[1]
+        )
         Jw, ew, A, b = self._Jw, self._ew, self._A, self._b
-        np.multiply(J, self._sqrt_w, out=Jw)
-        np.multiply(self._e, self._sqrt_w[:, 0], out=ew)
+        np.multiply(self._e, self._sqrt_w, out=ew)
         np.dot(Jw.T, Jw, out=A)
         np.dot(Jw.T, ew, out=b)
-        self._A_diagonal += self.config.damping + self.config.error_damping * float(ew @ ew)
-        _, dv, info = dposv(A, b, lower=0, overwrite_a=1, overwrite_b=0)
+        weighted = float(ew.dot(ew))
+        if not math.isfinite(weighted):
+            raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
+        self._A_diagonal += self._damping + self._error_damping * weighted
+        _, dv, info = dposv(self._A_fortran, b, lower=1, overwrite_a=1, overwrite_b=1)
         if info != 0:  # cannot happen with damping > 0; without it, a singular system: minimum-norm step
-            dv = np.linalg.lstsq(Jw, ew, rcond=None)[0]
-        peak = float(np.abs(dv).max())
+            b[:] = np.linalg.lstsq(Jw, ew, rcond=None)[0]
+        elif dv is not b:
+            b[:] = dv
+        peak = float(np.abs(b).max())
         if peak > self._max_step:
-            dv *= self._max_step / peak
-        q = pin.integrate(model, q, dv)
+            b *= self._max_step / peak
+        q = pin.integrate(model, q, b)
         joints = q[self._joint_slice]  # a view: the 24 joint coordinates, contiguous in q
         np.minimum(joints, self._upper, out=joints)
         np.maximum(joints, self._lower, out=joints)

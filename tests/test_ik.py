@@ -95,6 +95,71 @@ def test_warm_started_one_iteration_per_tick_tracks_a_smooth_trajectory(ik, robo
     assert max(errors) < 1e-4
 
 
+def _track(ik: WholeBodyIK, targets: IKTargets, q: np.ndarray, t: float = 0.0):
+    return ik.track(
+        q,
+        targets.com,
+        targets.torso_rotation,
+        targets.foot_position,
+        targets.foot_rotation,
+        targets.toe_angle,
+        t=t,
+    )
+
+
+def test_track_takes_the_step_of_one_solve_iteration_and_linearizes_its_residual(ik, robot):
+    # Along the smooth path of the test above: track's q is solve's q; its residual is solve's re-evaluated
+    # residual up to the second-order terms of a 1 ms step.
+    kin = ik.kinematics
+    rng = np.random.default_rng(5)
+    direction = rng.normal(size=kin.nv)
+    direction *= 0.15 / np.abs(direction).max()
+    q = robot.stand_configuration
+    ratios = []
+    for t in np.arange(1e-3, 0.2, 1e-3):
+        q_target = pin.integrate(kin.model, robot.stand_configuration, np.sin(2.0 * np.pi * t) * direction)
+        targets = _targets_of(ik, q_target, with_posture=False)
+        step = _track(ik, targets, q)
+        result = ik.solve(targets, q, max_iterations=1, tolerance=0.0)
+        np.testing.assert_array_equal(step.q, result.q)
+        peak = float(np.abs(pin.difference(kin.model, q, step.q)).max())
+        ratios.append(abs(step.residual - result.residual) / peak**2)
+        q = step.q
+    assert len(ratios) == 199
+    assert max(ratios) < 2.0  # |residual difference| <= 2 |dv|^2 (steps of about 1e-3)
+
+
+def test_track_residual_reports_what_a_joint_limit_leaves(ik, robot):
+    # The left foot turned by 1 rad: hip yaw stops at its limit, the residual stays near 1 rad minus what
+    # the hip and pelvis give, and agrees with the re-evaluated one within the linearization.
+    targets = _targets_of(ik, robot.stand_configuration, with_posture=False)
+    turned = IKTargets(**{**targets.__dict__, "foot_rotation": {**targets.foot_rotation, "left": rot_z(1.0)}})
+    q = robot.stand_configuration
+    for _ in range(30):
+        step = _track(ik, turned, q)
+        q = step.q
+    angles = ik.kinematics.joint_angles(q)
+    hip_yaw = robot.joint_index("left_hip_yaw")
+    assert angles[hip_yaw] == pytest.approx(robot.hardware_limits.upper[hip_yaw], abs=1e-12)
+    exact = ik.solve(turned, q, max_iterations=0, tolerance=0.0).residual
+    assert step.residual > 1e-2
+    assert step.residual == pytest.approx(exact, rel=0.05)
+
+
+def test_track_raises_on_a_non_finite_target(ik, robot):
+    targets = _targets_of(ik, robot.stand_configuration, with_posture=False)
+    with pytest.raises(ValueError, match=r"t=0\.250 s give a non-finite"):
+        ik.track(
+            robot.stand_configuration,
+            np.array([np.nan, 0.0, 1.0]),
+            targets.torso_rotation,
+            targets.foot_position,
+            targets.foot_rotation,
+            targets.toe_angle,
+            t=0.25,
+        )
+
+
 @pytest.mark.parametrize("turn", [1.0, -1.0])
 def test_result_stays_within_hardware_limits_and_reports_non_convergence(ik, robot, turn):
     # The left foot turned by 1 rad either way: more than hip yaw and pelvis yaw can give together.
