@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -21,6 +22,9 @@ GRAVITY = 9.81
 #: A standing foot's anchor moves from heel edge to toe axis (or back) once the other point is this much
 #: lower in world z [m]: flat feet keep their anchor.
 _ROLL_HYSTERESIS = 0.002
+
+#: A point or vector [m] as three floats (the estimator's scalar math).
+Vec3 = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -50,9 +54,10 @@ class EstimatorConfig:
             raise ConfigError("EstimatorConfig", "velocity_cutoff, dt", "not positive", "> 0 Hz and > 0 s")
 
 
-@dataclass(frozen=True)
-class EstimatedState:
-    """The robot state as the controller sees it; everything in world axes [m, rad, N]."""
+class EstimatedState(NamedTuple):
+    """The robot state as the controller sees it; everything in world axes [m, rad, N].
+
+    A NamedTuple (immutable, built every tick at less than half the cost of a frozen dataclass)."""
 
     t: float
     q: np.ndarray
@@ -101,11 +106,11 @@ def measured_zmp(
     """
     x = y = z = total = sum_fx = sum_fy = 0.0
     for s, f in foot_force.items():
-        fx, fy, fz = f.tolist()
+        fx, fy, fz = _floats(f)
         if fz <= min_force:
             continue
-        px, py, pz = foot_position[s].tolist()
-        tx, ty, _ = foot_torque[s].tolist()
+        px, py, pz = _floats(foot_position[s])
+        tx, ty, _ = _floats(foot_torque[s])
         total += fz
         sum_fx += fx
         sum_fy += fy
@@ -116,6 +121,10 @@ def measured_zmp(
         return np.full(3, np.nan)
     z0 = z / total
     return np.array([(x + z0 * sum_fx) / total, (y + z0 * sum_fy) / total, z0])
+
+
+def _floats(v: np.ndarray | Sequence[float]) -> list[float] | Sequence[float]:
+    return v.tolist() if isinstance(v, np.ndarray) else v
 
 
 class StateEstimator:
@@ -156,6 +165,8 @@ class StateEstimator:
         self._contact = dict.fromkeys(SIDES, False)
         self._loaded = dict.fromkeys(SIDES, False)
         self._state: EstimatedState | None = None
+        # (t, base, base velocity, CoM, CoM velocity) of the last estimate, as floats.
+        self._previous: tuple[float, Vec3, Vec3, Vec3, Vec3] | None = None
 
     @property
     def state(self) -> EstimatedState | None:
@@ -175,7 +186,7 @@ class StateEstimator:
         self._reset_soles = {s: np.array(foot_position[s], dtype=float) for s in SIDES}
         self._contact = dict.fromkeys(SIDES, True)
         self._loaded = dict.fromkeys(SIDES, False)
-        self._state = None
+        self._state = self._previous = None
         return self.update(frame)
 
     def update(self, frame: SensorFrame) -> EstimatedState:
@@ -190,66 +201,80 @@ class StateEstimator:
         rot = frame.imu_rotation if self._imu_R_base is None else frame.imu_rotation @ self._imu_R_base
         q[3:7] = pin.Quaternion(rot).coeffs()
         q[self._pin_q] = frame.q
-        com_rel = pin.centerOfMass(model, data, q, False)  # q keeps the base at the origin
-        soles, points, wrench = {}, {}, {}
-        for s in SIDES:
-            soles[s] = sole = pin.updateFramePlacement(model, data, self._sole[s])
-            axis = sole.rotation[:, 0]
-            points[s] = [sole.translation + x * axis for x in self._rolling_x]
-            wrench[s] = frame.foot_wrench[s] @ sole.rotation.T  # rows: force, torque (world axes)
+        # One kinematics pass (CoM and frames) with the base at the origin: everything relative to the base.
+        cx, cy, cz = pin.centerOfMass(model, data, q, False).tolist()
+        heel_x, toe_x = self._rolling_x
+        points, soles, rotations, force, torque, fz = {}, {}, {}, {}, {}, {}
+        for s in SIDES:  # scalar math on 3-tuples: cheaper than numpy on (3,) arrays
+            sole = pin.updateFramePlacement(model, data, self._sole[s])
+            rotation = sole.rotation
+            soles[s] = p = sole.translation.tolist()
+            rotations[s] = rotation
+            ax, ay, az = rotation[:, 0].tolist()
+            points[s] = (
+                (p[0] + heel_x * ax, p[1] + heel_x * ay, p[2] + heel_x * az),
+                (p[0] + toe_x * ax, p[1] + toe_x * ay, p[2] + toe_x * az),
+            )
+            wrench = frame.foot_wrench[s] @ rotation.T  # rows: force, torque (world axes)
+            force[s], torque[s] = wrench
+            fz[s] = float(wrench[0, 2])
         if self._reset_soles is not None:  # anchors from the known sole positions of the start pose
             self._point = dict.fromkeys(SIDES, 0)
-            self._anchor = {s: self._reset_soles[s] + points[s][0] - soles[s].translation for s in SIDES}
+            self._anchor = {
+                s: _sub(_add(self._reset_soles[s].tolist(), points[s][0]), soles[s]) for s in SIDES
+            }
             self._reset_soles = None
-        fz = {s: float(wrench[s][0, 2]) for s in SIDES}
-        base = self._odometry(points, fz)
-        com = base + com_rel
-        feet = {s: base + soles[s].translation for s in SIDES}
-        omega = frame.imu_rotation @ frame.imu_gyro
+        bx, by, bz = base = self._odometry(points, fz)
+        com = (bx + cx, by + cy, bz + cz)
+        feet = {s: (bx + p[0], by + p[1], bz + p[2]) for s, p in soles.items()}
+        wx, wy, wz = (frame.imu_rotation @ frame.imu_gyro).tolist()
         r = rot.tolist()
         yaw = math.atan2(r[1][0], r[0][0])
         c, s_ = math.cos(yaw), math.sin(yaw)
-        wx, wy, _ = omega.tolist()
-        prev = self._state
+        prev = self._previous
         if prev is None:
-            v_base, v_com = np.zeros(3), np.zeros(3)
+            v_base = v_com = (0.0, 0.0, 0.0)
         else:
-            k = self._alpha / max(frame.t - prev.t, cfg.dt)
-            v_base = (1.0 - self._alpha) * prev.base_velocity + k * (base - prev.base_position)
-            v_com = (1.0 - self._alpha) * prev.com_velocity + k * (com - prev.com)
-        force = {s: w[0] for s, w in wrench.items()}
-        torque = {s: w[1] for s, w in wrench.items()}
+            t_prev, base_prev, v_base_prev, com_prev, v_com_prev = prev
+            a = self._alpha
+            k = a / max(frame.t - t_prev, cfg.dt)
+            keep = 1.0 - a
+            v_base = tuple(
+                keep * v + k * (x - x0) for v, x, x0 in zip(v_base_prev, base, base_prev, strict=True)
+            )
+            v_com = tuple(keep * v + k * (x - x0) for v, x, x0 in zip(v_com_prev, com, com_prev, strict=True))
+        self._previous = (frame.t, base, v_base, com, v_com)
         q_out = q.copy()
         q_out[:3] = base
         self._state = EstimatedState(
             t=frame.t,
             q=q_out,
-            base_position=base,
+            base_position=np.array(base),
             base_rotation=rot,
-            base_velocity=v_base,
-            angular_velocity=omega,
-            tilt=np.array([math.atan2(r[2][1], r[2][2]), math.asin(max(-1.0, min(1.0, -r[2][0])))]),
-            tilt_rate=np.array([c * wx + s_ * wy, -s_ * wx + c * wy]),
-            com=com,
-            com_velocity=v_com,
+            base_velocity=np.array(v_base),
+            angular_velocity=np.array((wx, wy, wz)),
+            tilt=np.array((math.atan2(r[2][1], r[2][2]), math.asin(max(-1.0, min(1.0, -r[2][0]))))),
+            tilt_rate=np.array((c * wx + s_ * wy, -s_ * wx + c * wy)),
+            com=np.array(com),
+            com_velocity=np.array(v_com),
             zmp=measured_zmp(feet, force, torque, cfg.zmp_min_force),
             contact=dict(self._contact),
-            foot_position=feet,
-            foot_rotation={s: soles[s].rotation for s in SIDES},
+            foot_position={s: np.array(f) for s, f in feet.items()},
+            foot_rotation=rotations,
             foot_force=force,
             foot_torque=torque,
         )
         return self._state
 
-    def _odometry(self, points: Mapping[str, list[np.ndarray]], fz: Mapping[str, float]) -> np.ndarray:
+    def _odometry(self, points: Mapping[str, tuple[Vec3, Vec3]], fz: Mapping[str, float]) -> Vec3:
         """Update the contact flags and anchors from each foot's rolling points relative to the base [m]
         and the vertical forces ``fz`` [N]; return the base position [m] (eq. in the class docstring)."""
-        cfg, prev, anchor, point = self.config, self._state, self._anchor, self._point
+        cfg, prev, anchor, point = self.config, self._previous, self._anchor, self._point
         if prev is None:  # right after reset: both anchors are known
-            left, right = (anchor[s] - points[s][point[s]] for s in SIDES)
-            base_prev = 0.5 * (left + right)
+            left, right = (_sub(anchor[s], points[s][point[s]]) for s in SIDES)
+            base_prev = tuple(0.5 * (a + b) for a, b in zip(left, right, strict=True))
         else:
-            base_prev = prev.base_position
+            base_prev = prev[1]
         for s in SIDES:
             f = fz[s]
             if self._contact[s]:
@@ -261,17 +286,28 @@ class StateEstimator:
                     continue
                 other = 1 - point[s]
                 if points[s][other][2] < points[s][point[s]][2] - _ROLL_HYSTERESIS:  # rolled over
-                    anchor[s] = anchor[s] - points[s][point[s]] + points[s][other]
+                    anchor[s] = _add(_sub(anchor[s], points[s][point[s]]), points[s][other])
                     point[s] = other
             elif f > cfg.contact_on_force:
                 self._contact[s] = self._loaded[s] = True
                 point[s] = 0 if points[s][0][2] <= points[s][1][2] else 1
-                anchor[s] = base_prev + points[s][point[s]]
+                anchor[s] = _add(base_prev, points[s][point[s]])
         if not anchor:  # no foot on the ground: coast with the last velocity
-            return base_prev + (0.0 if prev is None else prev.base_velocity * cfg.dt)
+            if prev is None:
+                return tuple(x + 0.0 for x in base_prev)
+            return tuple(x + v * cfg.dt for x, v in zip(base_prev, prev[2], strict=True))
         if len(anchor) == 1:
             ((s, a),) = anchor.items()
-            return a - points[s][point[s]]
+            return _sub(a, points[s][point[s]])
         wl, wr = max(fz[SIDES[0]], 1.0), max(fz[SIDES[1]], 1.0)
-        left, right = (anchor[s] - points[s][point[s]] for s in SIDES)
-        return (wl * left + wr * right) / (wl + wr)
+        left, right = (_sub(anchor[s], points[s][point[s]]) for s in SIDES)
+        total = wl + wr
+        return tuple((wl * a + wr * b) / total for a, b in zip(left, right, strict=True))
+
+
+def _add(a: Vec3, b: Vec3) -> Vec3:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _sub(a: Vec3, b: Vec3) -> Vec3:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])

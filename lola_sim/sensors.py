@@ -16,7 +16,8 @@ a real sensor bus; call ``mj_forward`` first to read the current state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -67,9 +68,10 @@ class SensorNoise:
         return max(*stds, self.force_std, self.torque_std) == 0.0 and not any(self.gyro_bias)
 
 
-@dataclass(frozen=True)
-class SensorFrame:
-    """What the robot's sensors report at one tick; the only input of the estimator and the controller."""
+class SensorFrame(NamedTuple):
+    """What the robot's sensors report at one tick; the only input of the estimator and the controller.
+
+    A NamedTuple (immutable, built every tick at less than half the cost of a frozen dataclass)."""
 
     t: float
     """Simulation time [s]."""
@@ -83,11 +85,11 @@ class SensorFrame:
     """Angular velocity of the IMU in the IMU frame [rad/s] (3,)."""
     imu_accel: np.ndarray
     """Specific force (acceleration minus gravity) in the IMU frame [m/s^2] (3,)."""
-    foot_force: dict[str, np.ndarray] = field(default_factory=dict)
+    foot_force: dict[str, np.ndarray]
     """Ground reaction force on each foot in its sole frame [N] (3,) (+z: the ground pushes up)."""
-    foot_torque: dict[str, np.ndarray] = field(default_factory=dict)
+    foot_torque: dict[str, np.ndarray]
     """Ground reaction torque on each foot about its sole point, in the sole frame [N m] (3,)."""
-    foot_wrench: dict[str, np.ndarray] = field(default_factory=dict)
+    foot_wrench: dict[str, np.ndarray]
     """Both as rows of one (2, 3) array per foot: force [N], torque [N m] (views of the same data)."""
 
 
@@ -115,35 +117,37 @@ class SensorReader:
         self._quat = _sensor_adr(mj_model, IMU_ORIENTATION, 4)
         self._gyro = _sensor_adr(mj_model, IMU_GYRO, 3)
         self._accel = _sensor_adr(mj_model, IMU_ACCEL, 3)
+        # sensordata indices of each foot's wrench, shaped (side, force/torque, xyz).
         self._wrench = np.array(
             [
                 [
-                    _sensor_adr(mj_model, f"{s}_foot_{kind}", 3) + i
+                    [_sensor_adr(mj_model, f"{s}_foot_{kind}", 3) + i for i in range(3)]
                     for kind in ("force", "torque")
-                    for i in range(3)
                 ]
                 for s in SIDES
             ]
         )
         self.noise = noise
         self._rng = None if noise.is_ideal else np.random.default_rng(noise.seed)
-        self._mat = np.zeros(9)
 
     def read(self, data: mujoco.MjData) -> SensorFrame:
         """The sensor frame of the current ``data`` (after ``mj_step`` or ``mj_forward``)."""
         s = data.sensordata
-        mujoco.mju_quat2Mat(self._mat, s[self._quat : self._quat + 4])
-        wrench = -s[self._wrench].reshape(len(SIDES), 2, 3)
+        mat = np.empty(9)
+        mujoco.mju_quat2Mat(mat, s[self._quat : self._quat + 4])
+        first, second = SIDES
+        wrench = np.negative(s[self._wrench])  # the ground reaction: minus the reading (module docstring)
+        w_first, w_second = wrench
         frame = SensorFrame(
             t=float(data.time),
             q=s[self._pos],
             q_dot=s[self._vel],
-            imu_rotation=self._mat.reshape(3, 3).copy(),
+            imu_rotation=mat.reshape(3, 3),
             imu_gyro=s[self._gyro : self._gyro + 3].copy(),
             imu_accel=s[self._accel : self._accel + 3].copy(),
-            foot_force={side: wrench[i, 0] for i, side in enumerate(SIDES)},
-            foot_torque={side: wrench[i, 1] for i, side in enumerate(SIDES)},
-            foot_wrench={side: wrench[i] for i, side in enumerate(SIDES)},
+            foot_force={first: w_first[0], second: w_second[0]},
+            foot_torque={first: w_first[1], second: w_second[1]},
+            foot_wrench={first: w_first, second: w_second},
         )
         return frame if self._rng is None else self._noisy(frame)
 
