@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -106,9 +107,10 @@ class ControllerConfig:
             raise ConfigError("ControllerConfig", "ik_iterations", f"got {self.ik_iterations}", ">= 1")
 
 
-@dataclass(frozen=True)
-class ControllerOutput:
-    """What one tick commands, plus the intermediate quantities the recording and the result use."""
+class ControllerOutput(NamedTuple):
+    """What one tick commands, plus the intermediate quantities the recording and the result use.
+
+    A NamedTuple (immutable, built every tick at less than half the cost of a frozen dataclass)."""
 
     joint_targets: np.ndarray
     """Position-actuator targets [rad], (24,) in ``robot.joint_names`` order."""
@@ -229,20 +231,24 @@ class WalkingController:
         # (d) whole-body IK on the modified targets.
         shift = self.support.shift
         com_target = np.array([cx + dc[0] - shift[0], cy_ + dc[1] - shift[1], cz])
-        targets = self._targets(k, com_target)
         if cfg.ik_iterations == 1:  # the default: one step, no second model evaluation for the residual
+            foot_position, foot_rotation = self._modified_feet(k)
             result = self.ik.track(
                 self._q_ik,
-                targets.com,
-                targets.torso_rotation,
-                targets.foot_position,
-                targets.foot_rotation,
-                targets.toe_angle,
+                com_target,
+                ref.torso_rotation[k],
+                foot_position,
+                foot_rotation,
+                {s: float(ref.toe_angle[s][k]) for s in SIDES},
                 t=state.t,
             )
         else:
             result = self.ik.solve(
-                targets, self._q_ik, max_iterations=cfg.ik_iterations, tolerance=cfg.ik_tolerance, t=state.t
+                self._targets(k, com_target),
+                self._q_ik,
+                max_iterations=cfg.ik_iterations,
+                tolerance=cfg.ik_tolerance,
+                t=state.t,
             )
         self._q_ik = result.q
         return ControllerOutput(
@@ -279,6 +285,19 @@ class WalkingController:
         return self._q_ik[self._joint_q]
 
     # ------------------------------------------------------------------ internals
+    def _modified_feet(self, k: int) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """Sole targets of sample ``k`` in the IK frame with the admittance modifications: positions [m] and
+        orientations per side (what :meth:`_targets` puts into its :class:`IKTargets`)."""
+        ref, admittance, offset = self._ref, self.admittance, self.support.offset
+        d0, d1 = self.support.shift
+        position, rotation = {}, {}
+        for s in SIDES:
+            x, y, z = ref.foot_position[s][k].tolist()
+            o = offset[s]
+            position[s] = np.array((x + (o[0] - d0), y + (o[1] - d1), z + admittance.height(s)))
+            rotation[s] = ref.foot_rotation[s][k] @ roll_pitch_matrix(*admittance.rotation[s])
+        return position, rotation
+
     def _targets(self, k: int, com_target: np.ndarray, modified: bool = True) -> IKTargets:
         """IK targets of sample ``k``: CoM target, torso heading, soles with the admittance modifications."""
         ref = self._ref

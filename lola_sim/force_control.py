@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -38,9 +39,8 @@ class SoleRegion:
         return min(self.x_max, max(self.x_min, x)), min(self.half_width, max(-self.half_width, y))
 
 
-@dataclass(frozen=True)
-class SolePlacement:
-    """A contact sole: sole point (x, y) in world [m] and the cos/sin of its heading."""
+class SolePlacement(NamedTuple):
+    """A contact sole: sole point (x, y) in world [m] and the cos/sin of its heading (built every tick)."""
 
     x: float
     y: float
@@ -62,24 +62,27 @@ def distribute_zmp(
         return {}
     px, py = zmp
     if len(soles) == 2:
-        left, right = soles[SIDES[0]], soles[SIDES[1]]
+        first, second = SIDES
+        left, right = soles[first], soles[second]
         ax, ay = left.x - right.x, left.y - right.y
         alpha = ((px - right.x) * ax + (py - right.y) * ay) / max(ax * ax + ay * ay, 1e-12)
         alpha = min(1.0, max(0.0, alpha))
-        share = {SIDES[0]: alpha, SIDES[1]: 1.0 - alpha}
         ox, oy = px - (right.x + alpha * ax), py - (right.y + alpha * ay)
-        offsets = {s: (ox, oy) for s in soles}
-    else:
-        ((side, sole),) = soles.items()
-        share = {side: 1.0}
-        offsets = {side: (px - sole.x, py - sole.y)}
-    out = {}
-    for s, sole in soles.items():
-        ox, oy = offsets[s]
-        hx, hy = region.clamp(sole.cos_yaw * ox + sole.sin_yaw * oy, -sole.sin_yaw * ox + sole.cos_yaw * oy)
-        fz = share[s] * total_force
-        out[s] = (hy * fz, -hx * fz, fz)
-    return out
+        return {
+            first: _sole_wrench(left, ox, oy, alpha * total_force, region),
+            second: _sole_wrench(right, ox, oy, (1.0 - alpha) * total_force, region),
+        }
+    ((side, sole),) = soles.items()
+    return {side: _sole_wrench(sole, px - sole.x, py - sole.y, total_force, region)}
+
+
+def _sole_wrench(sole: SolePlacement, ox: float, oy: float, fz: float, region: SoleRegion) -> Wrench:
+    """The wrench of a CoP offset (ox, oy) (world axes) from the sole point under ``fz``, clamped to
+    ``region`` in the foot's heading frame."""
+    c, s = sole.cos_yaw, sole.sin_yaw
+    hx = min(region.x_max, max(region.x_min, c * ox + s * oy))
+    hy = min(region.half_width, max(-region.half_width, -s * ox + c * oy))
+    return (hy * fz, -hx * fz, fz)
 
 
 @dataclass(frozen=True)

@@ -63,21 +63,27 @@ class SupportOffsets:
             planned: planned sole point (x, y) [m] per side at this tick.
             force: vertical force [N] per side (weights of delta).
         """
+        contact, keep = state.contact, self._keep
         for s in SIDES:
             o = self.offset[s]
-            if state.contact[s]:
+            if contact[s]:
                 if not self._contact[s]:  # touch-down
                     p = state.foot_position[s]
                     o[0], o[1] = float(p[0]) - planned[s][0], float(p[1]) - planned[s][1]
             else:
-                o[0] *= self._keep
-                o[1] *= self._keep
-            self._contact[s] = state.contact[s]
+                o[0] *= keep
+                o[1] *= keep
+            self._contact[s] = contact[s]
         self._update_shift(state, force)
 
     def _update_shift(self, state: EstimatedState, force: Mapping[str, float]) -> None:
-        w = {s: max(force[s], 1.0) for s in SIDES if state.contact[s]}
-        if not w:
+        total = sx = sy = 0.0  # delta: the mean offset of the contact feet weighted by max(F_z, 1 N)
+        for s in SIDES:
+            if state.contact[s]:
+                w, o = max(force[s], 1.0), self.offset[s]
+                total += w
+                sx += w * o[0]
+                sy += w * o[1]
+        if total == 0.0:
             return  # no support: keep the last shift
-        total = sum(w.values())
-        self.shift = [sum(w[s] * self.offset[s][i] for s in w) / total for i in (0, 1)]
+        self.shift = [sx / total, sy / total]
