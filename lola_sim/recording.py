@@ -27,7 +27,12 @@ from . import recording_layout as layout
 from .result import RunResult
 
 POSE_RATE = 50.0
-"""Rate of the 3-D body poses and points [Hz] (the scalar series keep every tick)."""
+"""Rate of the 3-D body poses and points [Hz]."""
+SCALAR_RATE = 200.0
+"""Rate of the scalar series (joints, torso height, CoM, ZMP, forces) in a run's recording [Hz]: ``run()``
+passes it as ``scalar_rate``. 200 Hz resolves every feature of a walk in the plots (steps last 0.6-1.2 s,
+impacts a few ms) at a fifth of the cost of the 1 kHz tick; the result's metrics come from the 1 kHz
+``RunLog``, never from the recording. A ``Recorder`` built without ``scalar_rate`` keeps every tick."""
 LIMIT_PERIOD = 0.1
 """Spacing of the (constant) joint-limit samples [s]."""
 PATH_SAMPLES = 60
@@ -145,6 +150,11 @@ class Recorder:
             if isinstance(diag.get("q_2d"), Mapping):
                 plan["q_2d"] = {j: np.asarray(v, float)[keep] for j, v in diag["q_2d"].items()}
         self._plans.append(plan)
+
+    def due(self, t: float) -> bool:
+        """Whether :meth:`log_tick` at simulated time ``t`` [s] would keep anything (scalars or poses): the
+        caller can skip gathering a tick's values otherwise."""
+        return t >= self._next_tick_t or t >= self._next_pose_t
 
     def log_tick(
         self,

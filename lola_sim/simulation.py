@@ -20,7 +20,7 @@ from planners.torso.base import make_strategy
 from .closed_loop import ClosedLoop, FallDetection, stand_at
 from .controller import ControllerConfig
 from .estimator import EstimatorConfig
-from .recording import Recorder
+from .recording import SCALAR_RATE, Recorder
 from .reference import sample_pattern
 from .result import RunResult
 from .run_metrics import RunLog, timing_stats
@@ -114,7 +114,9 @@ class _Run:
         self.generator: PatternGenerator | None = None
         self.recorder: Recorder | None = None
         if config.record_path is not None:
-            self.recorder = Recorder(config.record_path, self.scene.model, self.robot, self.scene.terrain)
+            self.recorder = Recorder(
+                config.record_path, self.scene.model, self.robot, self.scene.terrain, scalar_rate=SCALAR_RATE
+            )
 
     def execute(self) -> RunResult:
         outcome, message, fall_time = "interrupted", "", None
@@ -201,7 +203,7 @@ class _Run:
             tick_time=loop.tick_time,
             ik_residual=out.ik_residual,
         )
-        if self.recorder is None:
+        if self.recorder is None or not self.recorder.due(data.time):
             return
         ref = loop.controller.reference
         self.recorder.log_tick(
