@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: setup test test-fast demo lint format bench clean
+.PHONY: setup test test-fast demo lint format bench docs clean
 
 setup: $(STAMP)
 
@@ -36,6 +36,13 @@ format: setup
 
 bench: setup
 	$(VENV)/bin/lola-sim bench --out out/bench
+
+## Regenerate the README's results: the full bench, perf, the picture, then copy them into README.md.
+docs: setup
+	$(VENV)/bin/lola-sim bench --out docs/bench
+	$(VENV)/bin/lola-sim perf --out docs/bench --bench docs/bench
+	$(VENV)/bin/lola-sim render platform_12_5 --out docs/bench/platform_12_5.png
+	$(PY) -m lola_sim.docs_sync
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache
