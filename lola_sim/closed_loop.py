@@ -158,9 +158,9 @@ class ClosedLoop:
         """Why the robot counts as fallen now, or ``None``."""
         d = self.data
         if d.ncon:
-            geoms = d.contact.geom[: d.ncon]
+            geoms = d.contact.geom  # (ncon, 2): the contact list holds the active contacts only
             bad = self._bad_geom[geoms]
-            if bad.any():
+            if np.count_nonzero(bad):  # cheaper than bad.any() on a few elements
                 k = int(np.argmax(bad.any(axis=1)))
                 g = int(geoms[k][0] if bad[k][0] else geoms[k][1])
                 return f"robot geom '{self.model.geom(g).name or g}' touched the ground at t={d.time:.3f} s"

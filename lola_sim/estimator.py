@@ -226,7 +226,9 @@ class StateEstimator:
             self._reset_soles = None
         bx, by, bz = base = self._odometry(points, fz)
         com = (bx + cx, by + cy, bz + cz)
-        feet = {s: (bx + p[0], by + p[1], bz + p[2]) for s, p in soles.items()}
+        first, second = SIDES
+        (lx, ly, lz), (rx, ry, rz) = soles[first], soles[second]
+        feet = {first: (bx + lx, by + ly, bz + lz), second: (bx + rx, by + ry, bz + rz)}
         wx, wy, wz = (frame.imu_rotation @ frame.imu_gyro).tolist()
         r = rot.tolist()
         yaw = math.atan2(r[1][0], r[0][0])
@@ -234,32 +236,49 @@ class StateEstimator:
         prev = self._previous
         if prev is None:
             v_base = v_com = (0.0, 0.0, 0.0)
-        else:
-            t_prev, base_prev, v_base_prev, com_prev, v_com_prev = prev
+        else:  # first-order low-pass on the differentiated positions
+            t_prev, (px, py, pz), (vx, vy, vz), (qx, qy, qz), (ux, uy, uz) = prev
             a = self._alpha
             k = a / max(frame.t - t_prev, cfg.dt)
             keep = 1.0 - a
-            v_base = tuple(
-                keep * v + k * (x - x0) for v, x, x0 in zip(v_base_prev, base, base_prev, strict=True)
-            )
-            v_com = tuple(keep * v + k * (x - x0) for v, x, x0 in zip(v_com_prev, com, com_prev, strict=True))
+            v_base = (keep * vx + k * (bx - px), keep * vy + k * (by - py), keep * vz + k * (bz - pz))
+            mx, my, mz = com
+            v_com = (keep * ux + k * (mx - qx), keep * uy + k * (my - qy), keep * uz + k * (mz - qz))
         self._previous = (frame.t, base, v_base, com, v_com)
         q_out = q.copy()
         q_out[:3] = base
+        tilt = (math.atan2(r[2][1], r[2][2]), math.asin(max(-1.0, min(1.0, -r[2][0]))))
+        # One array holds every vector of the estimate (one allocation per tick); the fields are views of it.
+        v = np.array(
+            (
+                *base,
+                *v_base,
+                wx,
+                wy,
+                wz,
+                *tilt,
+                c * wx + s_ * wy,
+                -s_ * wx + c * wy,
+                *com,
+                *v_com,
+                *feet[first],
+            )
+            + feet[second]
+        )
         self._state = EstimatedState(
             t=frame.t,
             q=q_out,
-            base_position=np.array(base),
+            base_position=v[0:3],
             base_rotation=rot,
-            base_velocity=np.array(v_base),
-            angular_velocity=np.array((wx, wy, wz)),
-            tilt=np.array((math.atan2(r[2][1], r[2][2]), math.asin(max(-1.0, min(1.0, -r[2][0]))))),
-            tilt_rate=np.array((c * wx + s_ * wy, -s_ * wx + c * wy)),
-            com=np.array(com),
-            com_velocity=np.array(v_com),
+            base_velocity=v[3:6],
+            angular_velocity=v[6:9],
+            tilt=v[9:11],
+            tilt_rate=v[11:13],
+            com=v[13:16],
+            com_velocity=v[16:19],
             zmp=measured_zmp(feet, force, torque, cfg.zmp_min_force),
             contact=dict(self._contact),
-            foot_position={s: np.array(f) for s, f in feet.items()},
+            foot_position={first: v[19:22], second: v[22:25]},
             foot_rotation=rotations,
             foot_force=force,
             foot_torque=torque,
