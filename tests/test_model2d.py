@@ -128,6 +128,39 @@ def test_z_max_is_where_the_limiting_leg_is_stretched(robot):
     assert np.all(model.joint_angles(inputs, z_max - 0.01)[1] > 0.01)
 
 
+def test_z_at_knee_leaves_the_straighter_leg_exactly_that_flexion(robot):
+    model = Model2D(robot)
+    rng = np.random.default_rng(4)
+    inputs = _inputs(model, rng.uniform(-0.3, 0.3, (2, 30)), rng.uniform(0.0, 0.2, (2, 30)))
+    np.testing.assert_allclose(model.z_at_knee(inputs, 0.0), model.z_bounds(inputs)[1], atol=1e-12)
+    checked = 0
+    for knee in np.deg2rad([10.0, 30.0, 40.0]):
+        z = model.z_at_knee(inputs, knee)
+        q1 = model.joint_angles(inputs, z)[1]
+        np.testing.assert_allclose(q1.min(axis=0), knee, atol=1e-6)
+        assert np.all(z < model.z_bounds(inputs)[1])
+        checked += 1
+    assert checked == 3
+
+
+def test_software_z_min_lies_above_the_hardware_one_and_keeps_the_software_limits(robot):
+    model = Model2D(robot)
+    rng = np.random.default_rng(5)
+    n = 200
+    inputs = _inputs(
+        model, rng.uniform(-0.45, 0.45, (2, n)), rng.uniform(0.0, 0.15, (2, n)), rng.uniform(-0.2, 0.4, n)
+    )
+    z_hw, z_max = model.z_bounds(inputs)
+    z_sw, z_max_sw = model.z_bounds(inputs, software=True)
+    np.testing.assert_array_equal(z_max, z_max_sw)
+    assert np.all(z_sw >= z_hw - 1e-12) and np.any(z_sw > z_hw + 1e-3)
+    open_ = z_sw < z_max - 2e-3
+    assert open_.sum() > n // 4
+    q = model.joint_angles(inputs, z_sw + 1e-6)
+    ok = (q[2] >= model.software_lower[2] - 1e-9) & (q[1] <= model.software_upper[1] + 1e-9)
+    assert np.all(ok.all(axis=0)[open_])
+
+
 def _feasible(model: Model2D, inputs: SagittalInputs, z: np.ndarray) -> np.ndarray:
     """Per sample: both ankles above the dorsiflexion limit and both knees below full flexion (hardware)."""
     q = model.joint_angles(inputs, z)

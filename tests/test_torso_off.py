@@ -8,7 +8,11 @@ import numpy as np
 import pytest
 from torso_contexts import NOMINAL_HEIGHT, walk_context
 
+from lola_sim.planner_only import plan_walk
+from lola_sim.scenario import load_scenario
 from planners.errors import ConfigError
+from planners.evaluation import sample_weights
+from planners.generator import stand_torso_height
 from planners.ik import WholeBodyIK
 from planners.torso import make_strategy
 from planners.torso.off import FinalHeightCost, OffConfig, OffStrategy
@@ -61,7 +65,8 @@ def test_chosen_height_is_the_best_candidate_and_beats_both_ends_of_the_range(st
     assert low <= height <= top
     assert d["cost_final"] == pytest.approx(d["candidates"][:, 1].min())
     assert d["evaluations"] >= 3 and d["ik_residual_max"] < 1e-3
-    cost = FinalHeightCost(context, WholeBodyIK(robot), _state(context), strategy.config)
+    floor = (d["t"], d["z_floor"])
+    cost = FinalHeightCost(context, WholeBodyIK(robot), _state(context), strategy.config, floor)
     best = cost(height)
     assert best == pytest.approx(d["cost_final"], rel=1e-3)
     assert best <= cost(low) and best <= cost(top)
@@ -109,5 +114,37 @@ def test_options_become_the_config_and_bad_values_raise_config_error():
     assert make_strategy("off", dt=0.05).config.dt == 0.05
     with pytest.raises(ConfigError, match="max_candidates"):
         OffConfig(max_candidates=0)
+    with pytest.raises(ConfigError, match="w_floor"):
+        OffConfig(w_floor=-1.0)
     with pytest.raises(ConfigError, match="unknown option"):
         make_strategy("off", height=1.0)
+
+
+def test_the_floor_term_adds_exactly_its_weighted_squared_distance_below_the_floor(context, robot):
+    cfg = OffConfig()
+    state = _state(context)
+    floor_t = np.linspace(context.t_start, context.t_end, 50)
+    floor_z = np.full(floor_t.size, float(context.initial.position[2]) + 0.02)
+    plain = FinalHeightCost(context, WholeBodyIK(robot), state, cfg)
+    floored = FinalHeightCost(context, WholeBodyIK(robot), state, cfg, (floor_t, floor_z))
+    checked = 0
+    for height in (floor_z[0] - 0.05, floor_z[0] + 0.01):
+        below = np.maximum(np.interp(plain.t, floor_t, floor_z) - plain.z_b(height), 0.0)
+        expected = cfg.w_floor * float(sample_weights(plain.t) @ below**2)
+        assert floored(height) - plain(height) == pytest.approx(expected, rel=1e-6, abs=1e-9)
+        checked += int(expected > 0.0)
+    assert checked >= 1
+
+
+def test_a_ten_step_flat_walk_with_off_stays_near_the_nominal_height_without_drifting(robot):
+    walk = plan_walk(load_scenario("flat_walk"), "off")
+    nominal = stand_torso_height(robot)
+    means = []
+    for pattern in walk.patterns[2:-2]:  # the steady 0.3 m steps
+        step = pattern.steps[0]
+        t = np.linspace(step.t_start, step.t_end, 50)
+        feet = 0.5 * (step.start[step.stance_side].position[2] + step.target.position[2])
+        means.append(float(np.mean(np.asarray(pattern.torso_point(t))[:, 2] - feet - nominal)))
+    means = np.array(means)
+    assert means.size >= 6 and abs(means.mean()) < 0.03, means
+    assert abs(means[-3:].mean() - means[:3].mean()) < 0.005, means

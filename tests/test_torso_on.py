@@ -8,9 +8,13 @@ import numpy as np
 import pytest
 from torso_contexts import NOMINAL_HEIGHT, walk_context
 
+from lola_sim.planner_only import plan_walk
+from lola_sim.scenario import load_scenario
 from planners.errors import ConfigError, PlanningError
+from planners.generator import stand_torso_height
+from planners.robot import describe_robot
 from planners.torso import make_strategy
-from planners.torso.cost2d import nominal_reference
+from planners.torso.cost2d import height_floor, nominal_reference
 from planners.torso.on import OnConfig, OnStrategy
 
 FLAT = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0] * 6)
@@ -219,10 +223,11 @@ def test_a_huge_initial_cost_is_still_optimized(robot):
 
 @pytest.mark.parametrize("name", ["up", "down"])
 def test_cost_gradient_matches_finite_differences_with_every_extra_term(robot, name):
-    cfg = OnConfig(w_nominal=50.0, w_acceleration=0.5, max_acceleration=0.3)
+    cfg = OnConfig(w_acceleration=0.5, max_acceleration=0.3)
     problem = OnStrategy(cfg).setup(_context(robot, name, lower=0.05))
     acc = problem.cost.acceleration_map(problem.p_init)
     assert np.abs(acc).max() > cfg.max_acceleration  # the soft bound is active at the check points
+    assert np.any(problem.z_map(problem.p_init - 0.03) < problem.z_floor)  # and so is the floor
     checked, _ = _check_gradient(problem, -0.03, np.random.default_rng(9))
     assert checked >= 3
 
@@ -236,17 +241,86 @@ def test_vertical_acceleration_stays_near_its_soft_bound(robot, name):
     assert np.all(plan.z_b(t, 2) > -9.81)  # the feet stay loaded
 
 
-def test_nominal_weight_pulls_the_height_toward_the_nominal(robot):
+def test_height_floor_is_the_nominal_capped_by_the_knee_reserve(robot):
+    context = _context(robot, "up")
+    cfg = OnConfig()
+    problem = OnStrategy(cfg).setup(context)
+    t = problem.inputs.t
+    nominal = nominal_reference(context.steps, t, context.nominal_height)
+    reserve = problem.model.z_at_knee(problem.inputs, cfg.floor_knee)
+    np.testing.assert_allclose(problem.z_floor, np.minimum(nominal, reserve), atol=1e-12)
+    np.testing.assert_allclose(
+        problem.z_floor,
+        height_floor(problem.model, problem.inputs, context.steps, context.nominal_height, cfg.floor_knee),
+    )
+    assert np.all(problem.z_floor < problem.z_max)
+
+
+def test_floor_weight_holds_the_height_up_where_eq_7_alone_sinks(robot):
     context = _context(robot, "long")
-    t = np.linspace(context.t_start, context.t_end, 100)
-    reference = nominal_reference(context.steps, t, context.nominal_height)
-    np.testing.assert_allclose(reference, NOMINAL_HEIGHT)  # flat ground: the lifted swing foot does not count
+    t = np.linspace(context.t_start, context.t_end, 200)
 
-    def distance(w: float) -> float:
-        z = OnStrategy(OnConfig(w_nominal=w)).plan(context).z_b(t)
-        return float(np.sqrt(np.mean((z - reference) ** 2)))
+    def below_floor(w: float) -> float:
+        plan = OnStrategy(OnConfig(w_floor=w)).plan(context)
+        d = plan.diagnostics
+        return float(np.mean(np.maximum(np.interp(t, d["t"], d["z_floor"]) - plan.z_b(t), 0.0)))
 
-    assert distance(1e5) < 0.5 * distance(0.0)
+    alone, held = below_floor(0.0), below_floor(OnConfig().w_floor)
+    assert alone > 0.01  # eq. (7) alone: more than 1 cm below the floor on average
+    assert held < 0.3 * alone
+
+
+def test_z_max_penalty_starts_at_the_knee_reserve_below_the_stretched_leg(robot):
+    cfg = OnConfig(w_velocity=0.0, w_joint_limit=0.0, w_floor=0.0, w_acceleration_limit=0.0)
+    problem = OnStrategy(cfg).setup(_context(robot, "flat"))
+    z_top = problem.model.z_at_knee(problem.inputs, cfg.top_knee)
+    weights, between = problem.cost.weights, 0
+    for shift in np.linspace(-0.02, 0.06, 9):
+        p = problem.p_init + shift
+        z = problem.z_map(p)
+        expected = cfg.w_z_max * np.sum(weights * np.maximum(z - z_top, 0.0) ** 2)
+        assert problem.cost(p)[0] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+        between += int(np.any((z > z_top) & (z < problem.z_max)))
+    assert between >= 2
+
+
+def test_a_ten_step_flat_walk_stays_near_the_nominal_height_without_drifting(robot):
+    step_means = _steady_step_heights("flat_walk", "on")
+    assert abs(np.mean(step_means)) < 0.03, step_means
+    assert abs(step_means[-3:].mean() - step_means[:3].mean()) < 0.005, step_means
+
+
+def test_the_podium_plan_keeps_the_2d_joints_inside_their_limits_on_the_stairs(robot):
+    """Stepping down the podium leaves a few mm between the back ankle's and the front knee's limits."""
+    walk = plan_walk(load_scenario("podium"), "on")
+    checked = 0
+    for pattern in walk.patterns:
+        d, step = pattern.torso_height.diagnostics, pattern.steps[0]
+        executed = (d["t"] >= step.t_start) & (d["t"] <= step.t_end)
+        z = np.asarray(pattern.torso_height.z_b(d["t"]))[executed]
+        assert np.all(z >= d["z_min"][executed]) and np.all(z <= d["z_max"][executed])
+        for side in ("left", "right"):
+            ankle = d["q_2d"][f"{side}_ankle_pitch"][executed]
+            knee = d["q_2d"][f"{side}_knee"][executed]
+            lower = robot.software_limits.lower[robot.joint_index(f"{side}_ankle_pitch")]
+            assert ankle.min() > lower - np.deg2rad(0.5), (step.index, side)
+            assert knee.min() > np.deg2rad(5.0), (step.index, side)
+        checked += 1
+    assert walk.failure is None and checked == len(walk.patterns) >= 12
+
+
+def _steady_step_heights(scenario: str, method: str) -> np.ndarray:
+    """Per steady step (all but the first two and the last two cycles): mean of z_b minus the nominal
+    height above the mean foothold height [m], over the executed step."""
+    walk = plan_walk(load_scenario(scenario), method)
+    nominal = stand_torso_height(describe_robot())
+    means = []
+    for pattern in walk.patterns[2:-2]:
+        step = pattern.steps[0]
+        t = np.linspace(step.t_start, step.t_end, 50)
+        feet = 0.5 * (step.start[step.stance_side].position[2] + step.target.position[2])
+        means.append(float(np.mean(np.asarray(pattern.torso_point(t))[:, 2] - feet - nominal)))
+    return np.array(means)
 
 
 def test_nominal_reference_follows_the_footholds_up_a_platform(robot):

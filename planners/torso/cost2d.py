@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 
 
 def nominal_reference(steps: tuple[Step, ...], t: np.ndarray, nominal_height: float) -> np.ndarray:
-    """The nominal height above the mean foothold height at ``t`` [m] (for ``w_nominal``).
+    """The nominal height above the mean foothold height at ``t`` [m] (the floor of ``w_floor``).
 
     The swing foot counts with its start foothold until lift-off and its target from touch-down on,
     blended (smoothstep) in between; its lift above the ground does not raise the reference.
@@ -32,14 +32,30 @@ def nominal_reference(steps: tuple[Step, ...], t: np.ndarray, nominal_height: fl
     return feet + nominal_height
 
 
+def height_floor(
+    model: Model2D,
+    inputs: SagittalInputs,
+    steps: tuple[Step, ...],
+    nominal_height: float,
+    knee: float,
+) -> np.ndarray:
+    """z_floor(t) [m] at ``inputs.t``: the nominal height above the footholds, but never higher than the
+    height at which the straighter leg keeps ``knee`` [rad] of flexion (:meth:`Model2D.z_at_knee`).
+
+    The one-sided term ``w_floor`` of :class:`TorsoCost` penalizes z_b below it (see planners/torso/on.py).
+    """
+    nominal = nominal_reference(steps, inputs.t, nominal_height)
+    return np.minimum(nominal, model.z_at_knee(inputs, knee))
+
+
 class TorsoCost:
     """Eq. (7) on the 2-D model, f(params) and its analytic gradient through the spline's linear map.
 
     f = sum of w |dq|^2 / dt over sample intervals (the integral of w q_dot^T q_dot, both legs' hip, knee,
     ankle) + the trapezoidal integral of w_jl H_jl (squared excess over the software limits, the knees
-    weighted by ``knee_limit_factor``) + w_zm H_zm (squared excess of z_b over z_max). Beyond the paper:
-    the soft bound on |z_b_ddot| and, when their weights are set, the terms ``w_nominal`` and
-    ``w_acceleration`` (see :class:`OnConfig`).
+    weighted by ``knee_limit_factor``) + w_zm H_zm (squared excess of z_b over z_max). Beyond the paper
+    (see planners/torso/on.py): the one-sided height floor ``w_floor`` (squared distance of z_b below
+    ``z_floor``), the soft bound on |z_b_ddot| and, when its weight is set, ``w_acceleration``.
     """
 
     def __init__(
@@ -49,11 +65,11 @@ class TorsoCost:
         z_map: LinearMap,
         z_max: np.ndarray,
         cfg: OnConfig,
-        z_nominal: np.ndarray | None = None,
+        z_floor: np.ndarray | None = None,
         acceleration_map: LinearMap | None = None,
     ):
         self.model, self.inputs, self.z_map, self.z_max, self.cfg = model, inputs, z_map, z_max, cfg
-        self.z_nominal = np.zeros_like(z_max) if z_nominal is None else z_nominal
+        self.z_floor = np.full_like(z_max, -np.inf) if z_floor is None else np.asarray(z_floor, dtype=float)
         self.acceleration_map = acceleration_map
         if (cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0) and acceleration_map is None:
             raise PlanningError("on: the acceleration terms need the spline's acceleration map")
@@ -84,10 +100,10 @@ class TorsoCost:
         above = np.maximum(z - self.z_max, 0.0)
         cost += cfg.w_z_max * np.sum(self.weights * above * above)
         g_z = np.sum(g_q * dq_dz, axis=(0, 1)) + 2.0 * cfg.w_z_max * self.weights * above
-        if cfg.w_nominal > 0.0:
-            off = z - self.z_nominal
-            cost += cfg.w_nominal * np.sum(self.weights * off * off)
-            g_z += 2.0 * cfg.w_nominal * self.weights * off
+        if cfg.w_floor > 0.0:
+            below = np.maximum(self.z_floor - z, 0.0)
+            cost += cfg.w_floor * np.sum(self.weights * below * below)
+            g_z -= 2.0 * cfg.w_floor * self.weights * below
         gradient = self.z_map.matrix.T @ g_z
         if self.acceleration_map is not None:
             acc = self.acceleration_map(params)

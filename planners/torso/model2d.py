@@ -243,29 +243,49 @@ class Model2D:
         return np.gradient(q, t, axis=-1)
 
     # -- bounds on z_b -----------------------------------------------------------------------------------
-    def z_bounds(self, inputs: SagittalInputs) -> tuple[np.ndarray, np.ndarray]:
+    def z_bounds(self, inputs: SagittalInputs, software: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Lowest and highest torso height z_b [m] the legs allow at each sample (eqs. 2-3), shape (n,).
 
         Both use the hardware limits (the mechanical range; the optimization penalizes leaving the software
-        range). z_max: the stretched leg (q1 = 0, eq. 2), the lower of the two legs (eq. 3). z_min: the
-        ankle dorsiflexion limit and the knee flexion limit, the higher of the two legs. Stepping down,
+        range); with ``software``, z_min uses the software limits (the range eq. (7)'s H_jl leaves free).
+        z_max: the stretched leg (q1 = 0, eq. 2), the lower of the two legs (eq. 3). z_min: the ankle
+        dorsiflexion limit and the knee flexion limit, the higher of the two legs. Stepping down,
         z_min may exceed z_max (no valid height in the 2-D model); both stay finite. A leg whose ankle is
         beyond dorsiflexion even when stretched gets z_min = its own z_max.
         """
-        hip_max, hip_min = self.hip_height_bounds(inputs)
+        hip_max, hip_min = self.hip_height_bounds(inputs, software)
         return hip_min.max(axis=0) + self.hip_drop, hip_max.min(axis=0) + self.hip_drop
 
-    def hip_height_bounds(self, inputs: SagittalInputs) -> tuple[np.ndarray, np.ndarray]:
-        """Per leg (2, n): highest hip height (eq. 2) and lowest one (ankle and knee limits) [m]."""
+    def z_at_knee(self, inputs: SagittalInputs, knee: float) -> np.ndarray:
+        """Highest torso height z_b [m] at which both legs keep at least ``knee`` [rad] of knee flexion, (n,).
+
+        Eqs. (2)-(3) with the hip-ankle distance of a leg bent by ``knee`` in place of L_max (``knee = 0``
+        gives z_max).
+        """
+        l1, l2, h_x = self.l1, self.l2, inputs.h_x
+        reach2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * np.cos(knee)
+        hip = inputs.z_ankle + np.sqrt(np.maximum(reach2 - h_x * h_x, 0.0))
+        return hip.min(axis=0) + self.hip_drop
+
+    def hip_height_bounds(
+        self, inputs: SagittalInputs, software: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per leg (2, n): highest hip height (eq. 2) and lowest one (ankle and knee limits, hardware or
+        ``software``) [m]."""
         l1, l2, h_x, z_a = self.l1, self.l2, inputs.h_x, inputs.z_ankle
+        lower, upper = (
+            (self.software_lower, self.software_upper)
+            if software
+            else (self.hardware_lower, self.hardware_upper)
+        )
         hip_max = z_a + np.sqrt(np.maximum(self.leg_max**2 - h_x * h_x, 0.0))  # eq. (2) at the hip
         # Knee flexion limit: h >= h_knee, the hip-ankle distance at q1 = upper limit.
-        q1_max = self.hardware_upper[1]
+        q1_max = upper[1]
         h_knee2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * np.cos(q1_max)
         knee_min = z_a + np.sqrt(np.maximum(h_knee2 - h_x * h_x, 0.0))
         # Ankle dorsiflexion limit: shank pitch beta = q0 + q1 = phi - q2 <= beta_lim. Put the knee on the
         # limit line above the ankle, the hip at x = 0 at distance l1 above the knee (closed form).
-        beta_lim = inputs.foot_pitch - self.hardware_lower[2]
+        beta_lim = inputs.foot_pitch - lower[2]
         k_x = h_x + l2 * np.sin(beta_lim)  # knee ahead of the hip [m]
         reach = l1 * l1 - k_x * k_x
         ankle_min = z_a + l2 * np.cos(beta_lim) + np.sqrt(np.maximum(reach, 0.0))
@@ -275,7 +295,7 @@ class Model2D:
         top_ok = beta_top <= beta_lim
         # The closed form is the ankle limit only where the 2-D IK reaches that configuration there.
         q = self._ankle_at(inputs, ankle_min)
-        on_branch = (reach >= 0.0) & (np.abs(q - self.hardware_lower[2]) < 1e-6) & (ankle_min <= hip_max)
+        on_branch = (reach >= 0.0) & (np.abs(q - lower[2]) < 1e-6) & (ankle_min <= hip_max)
         ankle_min = np.where(top_ok, np.where(on_branch, ankle_min, -np.inf), hip_max)
         return hip_max, np.maximum(ankle_min, knee_min)
 

@@ -10,6 +10,11 @@ The IK tracks the CoM, as Lola's feedback control does: the candidate r_b = (x_b
 ``context.horizontal_estimate``, z_b) and the foot mass points give the three-mass model's superposed CoM.
 Preview steps end at the nominal height above their mean foot height (or their ``final_torso_height``),
 kept below the 2-D z_max; a step with ``final_torso_height`` set is not searched.
+
+Deviation, on by default (``w_floor``): the full-model joint velocities, like the 2-D ones of "on", fall as
+the torso lowers, so H sank from cycle to cycle (flat walk: 7 cm below the standing height). The cost gets
+the same one-sided height floor as "on" (planners/torso/on.py): the squared distance of z_b below
+min(nominal height above the footholds, the 2-D height at which the straighter leg keeps ``floor_knee``).
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from ..pattern import Step, TorsoHeightPlan
 from ..polynomial import quintic_hermite
 from ..robot import SIDES, RobotDescription
 from .base import TorsoHeightContext, config_from_options, register_strategy
+from .cost2d import height_floor
 from .model2d import Model2D, headings, horizon_samples
 
 
@@ -51,6 +57,10 @@ class OffConfig:
     """Distance below the 2-D z_max at the step's end that bounds H [m]."""
     h_tolerance: float = 0.003
     """Bracket width at which the search stops [m]."""
+    w_floor: float = 1e4
+    """Weight of the squared distance of z_b below the height floor [cost per m^2 per s]; 0: none."""
+    floor_knee: float = float(np.deg2rad(40.0))
+    """Knee flexion the floor leaves the straighter leg [rad] (as ``OnConfig.floor_knee``)."""
     max_candidates: int = 10
     """Most candidate heights evaluated on the 3-D model per cycle."""
     max_time: float = 0.05
@@ -66,8 +76,9 @@ class OffConfig:
         for name in ("dt", "dt_2d", "search_span", "h_tolerance", "max_time", "ik_tolerance"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError("OffConfig", name, f"must be > 0, got {getattr(self, name)}")
-        if not self.top_margin >= 0.0:
-            raise ConfigError("OffConfig", "top_margin", f"must be >= 0, got {self.top_margin}")
+        for name in ("top_margin", "w_floor", "floor_knee"):
+            if not getattr(self, name) >= 0.0:
+                raise ConfigError("OffConfig", name, f"must be >= 0, got {getattr(self, name)}")
         for name in ("max_candidates", "ik_max_iterations"):
             if getattr(self, name) < 1:
                 raise ConfigError("OffConfig", name, f"must be >= 1, got {getattr(self, name)}")
@@ -83,7 +94,8 @@ class FinalHeightCost:
     z_b(t) is the quintic from the step's initial state to (H, 0, 0) at its end, so z_b = base + H shape.
     Each call solves the whole-body IK at the samples (each warm-started from the previous call's solution
     at the same sample, the first call from the previous sample) and returns the cost; every call is kept
-    in :attr:`record` as (H, cost, largest IK residual).
+    in :attr:`record` as (H, cost, largest IK residual). ``floor`` (times [s], heights [m]) is the height
+    floor of ``config.w_floor``, interpolated at the samples; ``None``: no floor term.
     """
 
     def __init__(
@@ -92,6 +104,7 @@ class FinalHeightCost:
         ik: WholeBodyIK,
         state: tuple[float, float, float],
         config: OffConfig,
+        floor: tuple[np.ndarray, np.ndarray] | None = None,
     ):
         step = context.steps[0]
         self.context, self.ik, self.config = context, ik, config
@@ -106,6 +119,7 @@ class FinalHeightCost:
         self._fixed = _fixed_targets(context, self.t)
         self._weights = sample_weights(self.t)
         self._warm: list[np.ndarray | None] = [None] * n
+        self._floor = np.full(n, -np.inf) if floor is None else np.interp(self.t, *floor)
         self.configurations = np.empty((n, ik.kinematics.nq))
         """The IK solution of the last call, per sample (Pinocchio configurations)."""
         self.record: list[tuple[float, float, float]] = []
@@ -132,6 +146,8 @@ class FinalHeightCost:
         limits = float(self._weights @ joint_limit_penalty(angles, self.context.robot.software_limits, band))
         unreachable = float(self._weights @ (residual / e.residual_scale) ** 2)
         f = e.velocity_weight * velocity + e.joint_limit_weight * limits + e.residual_weight * unreachable
+        below = np.maximum(self._floor - z, 0.0)
+        f += cfg.w_floor * float(self._weights @ (below * below))
         self.record.append((float(height), f, float(residual.max())))
         return f
 
@@ -176,9 +192,11 @@ class OffStrategy:
         )
         finals = [self._preview_height(context, s, float(z_max[i])) for s, i in zip(steps, ends, strict=True)]
         search = {"status": "given", "candidates": np.empty((0, 2)), "cost_final": np.nan, "evaluations": 0}
+        z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
         if steps[0].final_torso_height is None:
             top, low = self.search_range(float(z_min[ends[0]]), float(z_max[ends[0]]))
-            finals[0], search = self._search(FinalHeightCost(context, ik, state, cfg), low, top)
+            floor = (t2d, z_floor) if cfg.w_floor > 0.0 else None
+            finals[0], search = self._search(FinalHeightCost(context, ik, state, cfg, floor), low, top)
         knots = np.array([context.t_start] + [s.t_end for s in steps])
         zeros = np.zeros(len(steps))
         z_b = quintic_hermite(
@@ -195,6 +213,7 @@ class OffStrategy:
                 "t": t2d,
                 "z_min": z_min,
                 "z_max": z_max,
+                "z_floor": z_floor,
                 "q_2d": model.as_dict(model.joint_angles(inputs, np.asarray(z_b(t2d)))),
                 "final_heights": np.array(finals),
                 **search,

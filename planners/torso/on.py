@@ -1,4 +1,25 @@
-"""The paper's torso-height method "on": a C2 cubic spline optimized on the 2-D model (eqs. 4-7, SLSQP)."""
+"""The paper's torso-height method "on": a C2 cubic spline optimized on the 2-D model (eqs. 4-7, SLSQP).
+
+Documented deviations from eq. (7), each on by default:
+
+* Height floor (``w_floor``). Eq. (7) alone makes z_b sink from cycle to cycle (flat walk: about 9 cm below
+  the standing height, knees near 80 deg). The cause is the cost itself: the 2-D joint velocities fall
+  monotonically as the torso lowers (knee rate ~ 1/sin(q1) for a given hip-ankle distance change), until
+  H_jl stops it; SLSQP reaches the same low optimum from initial solutions 5 cm apart (eqs. 4-6 are not
+  the cause) and a terminal condition at the horizon's end alone still lets the executed step dip 10 cm.
+  The term penalizes the squared distance of z_b *below* z_floor = min(nominal height above the
+  footholds, the height at which the straighter leg keeps ``floor_knee`` of flexion): "z_max minus a
+  margin" where the paper's trajectories run, the margin a knee reserve, never above z_b,est (which the
+  paper's x_b,est assumes). Above the floor eq. (7) decides alone (the cosine of fast walking remains).
+  40 deg (stand: 30 deg) leaves the 1 kHz stabilizer room to extend the legs: with 30 deg the closed-loop
+  fast walk lost CoM tracking after several 0.5 m steps.
+* Knee reserve under z_max (``top_knee``): H_zm acts 10 deg of knee flexion below the stretched leg. At
+  z_max the clamped 2-D leg has no joint velocity, so the optimizer parked the front leg there at the
+  touch-down of a podium step down; in closed loop the knee hit its limit and the robot fell.
+* Soft |z_b_ddot| bound (``max_acceleration``): the feet stay loaded only while z_b_ddot > -g.
+* Weights: the paper gives none; w_jl and w_zm are high enough that the software limits hold where the
+  2-D model leaves a range between z_min and z_max (stepping down a podium stair: 7-14 mm).
+"""
 
 from __future__ import annotations
 
@@ -12,7 +33,7 @@ from ..errors import ConfigError, PlanningError
 from ..pattern import Step, TorsoHeightPlan
 from ..robot import RobotDescription
 from .base import TorsoHeightContext, config_from_options, register_strategy
-from .cost2d import TorsoCost, nominal_reference
+from .cost2d import TorsoCost, height_floor
 from .model2d import Model2D, SagittalInputs, horizon_samples
 from .spline import LinearMap, TorsoSpline
 
@@ -40,16 +61,21 @@ class OnConfig:
     """p_tune of eq. (4) for steps going down [-]."""
     w_velocity: float = 1.0
     """w of eq. (7): weight of q_dot^T q_dot of the 2-D joints, both legs [cost per rad^2/s^2 per s]."""
-    w_joint_limit: float = 1e5
+    w_joint_limit: float = 1e6
     """w_jl of eq. (7): weight of the squared excess over the software limits [cost per rad^2 per s]."""
     knee_limit_factor: float = 0.1
     """Factor on w_jl for the knees: the 2-D knee is conservative (paper, "Validation") [-]."""
-    w_z_max: float = 1e6
-    """w_zm of eq. (7): weight of the squared excess of z_b over z_max [cost per m^2 per s]."""
-    w_nominal: float = 0.0
-    """Not in the paper (0 = eq. 7 as published): weight of the squared distance of z_b from the nominal
-    height above the mean sole height [cost per m^2 per s]. Eq. (7) alone prefers ever more bent knees
-    (lower joint velocities), so z_b sinks from cycle to cycle; this term holds it near the nominal."""
+    w_z_max: float = 1e7
+    """w_zm of eq. (7): weight of the squared excess of z_b over z_max (see ``top_knee``) [cost per m^2
+    per s]."""
+    top_knee: float = float(np.deg2rad(10.0))
+    """H_zm acts above the height at which the straighter leg keeps this knee flexion [rad] (module
+    docstring); 0: above the paper's z_max (eq. 3)."""
+    w_floor: float = 1e4
+    """Not in the paper (0 = eq. 7 as published): weight of the squared distance of z_b below the height
+    floor (module docstring) [cost per m^2 per s]."""
+    floor_knee: float = float(np.deg2rad(40.0))
+    """Knee flexion the floor leaves the straighter leg [rad] (module docstring; ``stand``: 30 deg)."""
     max_acceleration: float = 4.0
     """|z_b_ddot| beyond which the soft acceleration bound acts [m/s^2]. Not in the paper: a physical guard
     (the feet stay loaded only while z_b_ddot > -g); without it the spline's free end can bend below -g."""
@@ -85,7 +111,9 @@ class OnConfig:
             "w_joint_limit",
             "knee_limit_factor",
             "w_z_max",
-            "w_nominal",
+            "w_floor",
+            "floor_knee",
+            "top_knee",
             "w_acceleration",
         )
         for name in (*weights, "level_tolerance"):
@@ -114,6 +142,8 @@ class OnProblem:
     """Lowest torso height the 2-D model allows at the samples [m]."""
     z_max: np.ndarray
     """Highest torso height (eq. 3) at the samples [m]."""
+    z_floor: np.ndarray
+    """The height floor of ``w_floor`` at the samples [m]."""
     t1: tuple[float, ...]
     """The control point t1 of each step [s]."""
     spline: TorsoSpline
@@ -214,16 +244,10 @@ class OnStrategy:
         p_init = self.initial_solution(spline, steps, t1, t, z_max)
         use_acceleration = cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0
         acceleration = spline.linear_map(t, 2) if use_acceleration else None
-        cost = TorsoCost(
-            model,
-            inputs,
-            z_map,
-            z_max,
-            cfg,
-            nominal_reference(steps, t, context.nominal_height),
-            acceleration,
-        )
-        return OnProblem(model, inputs, z_min, z_max, t1, spline, z_map, cost, p_init)
+        z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
+        z_top = model.z_at_knee(inputs, cfg.top_knee)  # z_max for top_knee = 0
+        cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration)
+        return OnProblem(model, inputs, z_min, z_max, z_floor, t1, spline, z_map, cost, p_init)
 
     def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
         """Optimize z_b over the horizon (``context.steps``) on the 2-D model.
@@ -249,6 +273,8 @@ class OnStrategy:
                 "t": inputs.t,
                 "z_min": problem.z_min,
                 "z_max": problem.z_max,
+                "z_min_software": model.z_bounds(inputs, software=True)[0],
+                "z_floor": problem.z_floor,
                 "z_init": problem.z_map(p_init),
                 "q_2d": model.as_dict(model.joint_angles(inputs, problem.z_map(p_best))),
                 "knots": problem.spline.knots,
