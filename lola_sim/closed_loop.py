@@ -103,8 +103,9 @@ class ClosedLoop:
         joints = build_joint_table(self.model, load_pinocchio_model(robot.model_path))
         self.actuators = joints.mj_actuator
         self.sensors = SensorReader(self.model, joints, noise)
-        self.estimator = StateEstimator(robot, joints, estimator)
         self.controller = WalkingController(robot, controller)
+        # The estimator reads the IK's Pinocchio model (each has its own data): one model in the caches.
+        self.estimator = StateEstimator(robot, joints, estimator, model=self.controller.ik.kinematics.model)
         self.fall = FallDetection() if fall is None else fall
         self._upper_body = self.model.body(UPPER_BODY).id
         self.torso_point_site = self.model.site(TORSO_POINT).id

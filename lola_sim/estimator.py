@@ -143,10 +143,27 @@ class StateEstimator:
     """
 
     def __init__(
-        self, robot: RobotDescription, joints: JointTable, config: EstimatorConfig = EstimatorConfig()
+        self,
+        robot: RobotDescription,
+        joints: JointTable,
+        config: EstimatorConfig = EstimatorConfig(),
+        model: pin.Model | None = None,
     ):
+        """Set up the kinematics of ``robot`` (its own ``pin.Data``).
+
+        Args:
+            robot: the robot description (model file, foot geometry).
+            joints: the joint-index table.
+            config: contact detection and filters.
+            model: the Pinocchio model of ``robot.model_path`` when the caller has one already (read only:
+                sharing the IK's keeps one model in the caches); ``None``: load it.
+
+        Raises:
+            ModelError: the model file is missing.
+            LolaSimError: the IMU site is not on the floating-base body.
+        """
         self.robot, self.config = robot, config
-        self._model = load_pinocchio_model(robot.model_path)
+        self._model = load_pinocchio_model(robot.model_path) if model is None else model
         self._data = self._model.createData()
         self._pin_q = joints.pin_q
         self._sole = {s: self._model.getFrameId(f"{s}_sole") for s in SIDES}

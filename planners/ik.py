@@ -149,6 +149,10 @@ class WholeBodyIK:
     Joint limits: after every step the 24 joint angles are **clamped** to the hardware limits. A target that
     needs a joint past its limit therefore leaves a residual and ``converged = False`` instead of an
     illegal configuration. The base coordinates are never clamped.
+
+    Two entry points: :meth:`solve` iterates to a tolerance and re-evaluates the error at the result (pattern
+    IK); :meth:`track` takes exactly one step and linearizes the residual instead (the 1 kHz tick, about
+    half the cost of ``solve(max_iterations=1)``).
     """
 
     def __init__(self, robot: RobotDescription, config: IKConfig | None = None):
@@ -156,6 +160,7 @@ class WholeBodyIK:
 
         Raises:
             ModelError: the MJCF lacks a frame or joint the tasks use.
+            ValueError: the joint coordinates of ``q`` or ``v`` are not one contiguous block in one order.
         """
         self.robot = robot
         self.config = config if config is not None else IKConfig()

@@ -269,6 +269,33 @@ def test_scalar_rate_keeps_fewer_ticks(tmp_path, scene_model, robot):
     assert len(t) == 20 and np.diff(t) == pytest.approx(0.01)
 
 
+def test_due_tells_which_ticks_a_decimated_recorder_keeps(tmp_path, scene_model, robot):
+    data = mujoco.MjData(scene_model)
+    q0 = robot.stand_configuration[7:]
+    kept = []
+    with Recorder(tmp_path / "due.rrd", scene_model, robot, TERRAIN, scalar_rate=200.0) as recorder:
+        for i in range(100):
+            t = i * 1e-3
+            if not recorder.due(t):
+                continue
+            kept.append(i)
+            recorder.log_tick(
+                t,
+                q=q0,
+                q_planned=q0,
+                torso_height=0.9,
+                torso_height_planned=0.9,
+                com=np.zeros(3),
+                com_planned=np.zeros(3),
+                zmp=np.zeros(2),
+                zmp_planned=np.zeros(2),
+                foot_wrench={s: np.zeros(6) for s in SIDES},
+                xpos=data.xpos,
+                xquat=data.xquat,
+            )
+    assert kept == list(range(0, 100, 5))  # 200 Hz; the 50 Hz poses fall on the same ticks
+
+
 def test_wrong_joint_vector_length_is_an_error(tmp_path, scene_model, robot):
     with Recorder(tmp_path / "bad.rrd", scene_model, robot, TERRAIN) as recorder:
         with pytest.raises(LolaSimError, match="24 joint angles"):
