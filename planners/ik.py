@@ -135,6 +135,9 @@ _TASK_ROWS = (
 )
 _POSTURE_START = 20
 
+#: ``ndarray.max`` without its Python-level wrapper (the tick calls it twice).
+_max = np.maximum.reduce
+
 
 class WholeBodyIK:
     """Weighted damped least squares over all velocity DoF (base and joints), on the configuration manifold.
@@ -209,6 +212,7 @@ class WholeBodyIK:
         self._A_fortran = self._A.T
         self._A_diagonal = self._A.reshape(-1)[:: nv + 1]  # a view of A's diagonal
         self._b = np.empty(nv)  # J^T W e, overwritten in place by the step dv
+        self._abs_dv = np.empty(nv)
         self._damping, self._error_damping = c.damping, c.error_damping
         self._frames = (kin.upper_body_frame, kin.sole_frame[SIDES[0]], kin.sole_frame[SIDES[1]])
         # Views of the task error, one per task block (written in place every linearization).
@@ -324,7 +328,7 @@ class WholeBodyIK:
         np.dot(self._Jw, dv, out=r)
         np.subtract(self._ew, r, out=r)  # W^1/2 (e - J dv)
         np.multiply(r, self._inv_sqrt_w, out=r)
-        return IKStep(q_new, float(np.abs(r, out=r).max()))
+        return IKStep(q_new, float(_max(np.abs(r, out=r))))
 
     def solve_sequence(
         self,
@@ -402,7 +406,7 @@ class WholeBodyIK:
             posture,
             jacobians,
         )
-        return float(np.abs(self._e, out=self._abs_e).max())
+        return float(_max(np.abs(self._e, out=self._abs_e)))
 
     def _task_errors(
         self,
@@ -472,7 +476,7 @@ class WholeBodyIK:
             b[:] = np.linalg.lstsq(Jw, ew, rcond=None)[0]
         elif dv is not b:
             b[:] = dv
-        peak = float(np.abs(b).max())
+        peak = float(_max(np.abs(b, out=self._abs_dv)))
         if peak > self._max_step:
             b *= self._max_step / peak
         q = pin.integrate(model, q, b)
