@@ -17,8 +17,9 @@ Documented deviations from eq. (7), each on by default:
   z_max the clamped 2-D leg has no joint velocity, so the optimizer parked the front leg there at the
   touch-down of a podium step down; in closed loop the knee hit its limit and the robot fell.
 * Soft |z_b_ddot| bound (``max_acceleration``): the feet stay loaded only while z_b_ddot > -g.
-* Weights: the paper gives none; w_jl and w_zm are high enough that the software limits hold where the
-  2-D model leaves a range between z_min and z_max (stepping down a podium stair: 7-14 mm).
+* Weights: the paper gives none. With w_jl = 1e5 the back ankle went 0.5-1 deg past its software limit
+  stepping down (a quadratic penalty that cheap loses to the front knee's velocities near z_max); 1e6
+  (w_zm 1e7) keeps the shipped stairs within 0.2 deg where a range of 7-14 mm is left between them.
 """
 
 from __future__ import annotations
@@ -256,12 +257,13 @@ class OnStrategy:
             InfeasibleStep: a foot beyond the stretched leg's reach.
             PlanningError: see :meth:`setup`.
         """
+        start = time.perf_counter()  # the whole stage, as the other strategies time it
         problem = self.setup(context)
         cfg, p_init = self.config, problem.p_init
         f_init = problem.cost(p_init)[0]
         lower = min(float(problem.z_min.min()), float(p_init.min())) - cfg.bound_margin
         upper = max(float(problem.z_max.max()), float(p_init.max())) + cfg.bound_margin
-        start = time.perf_counter()
+        optimize_start = time.perf_counter()
         p_best, f_best, status = self._optimize(problem.cost, p_init, f_init, lower, upper)
         solve_time = time.perf_counter() - start
         model, inputs = problem.model, problem.inputs
@@ -283,6 +285,7 @@ class OnStrategy:
                 "cost_final": f_best,
                 "status": status,
                 "evaluations": problem.cost.evaluations,
+                "optimize_time": solve_time - (optimize_start - start),
             },
         )
 

@@ -1,0 +1,105 @@
+"""lola_sim.findings: structure and signs of the measured paper findings (closed-loop part: slow)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lola_sim import findings
+from planners.errors import LolaSimError
+
+
+@pytest.fixture(scope="module")
+def knee() -> findings.KneeModelGap:
+    return findings.knee_model_gap()
+
+
+@pytest.fixture(scope="module")
+def fast() -> findings.FastWalkCost:
+    return findings.fast_walk_cost(closed_loop=False)
+
+
+@pytest.fixture(scope="module")
+def dt_exp() -> findings.DtExpDifference:
+    return findings.dt_exp_difference()
+
+
+@pytest.fixture(scope="module")
+def budget() -> dict:
+    return findings.torso_budget(["step_up_7_5", "side_step"])
+
+
+def test_cosine_fit_gives_one_for_a_cosine_and_zero_for_noise():
+    rng = np.random.default_rng(0)
+    t = np.linspace(0.0, 2.8, 300)
+    z = 1.1 + 0.02 * np.cos(2.0 * np.pi * t / 0.7 + 0.4)
+    r2, amplitude = findings.cosine_fit(t, z, 0.7)
+    assert r2 == pytest.approx(1.0, abs=1e-12) and amplitude == pytest.approx(0.02, rel=1e-9)
+    r2_noisy, _ = findings.cosine_fit(t, z + 0.02 * rng.standard_normal(t.size), 0.7)
+    assert 0.0 < r2_noisy < 0.9
+    r2_noise, _ = findings.cosine_fit(t, rng.standard_normal(t.size), 0.7)
+    assert r2_noise < 0.05
+
+
+def test_knee_gap_is_measured_while_stepping_up_with_its_sign(knee):
+    assert knee.joint in ("left_knee", "right_knee")
+    assert knee.max_abs_difference == pytest.approx(abs(knee.difference)) and knee.max_abs_difference > 0.0
+    assert 3.9 < knee.t < 5.6  # platform_12_5 steps up between 3.92 s and 5.52 s
+    assert 0.0 <= knee.share_2d_below <= 1.0
+    assert knee.pelvis_roll_max >= 0.0 and knee.hip_roll_max >= 0.0 and knee.torso_height_error_max >= 0.0
+    assert isinstance(knee.converged, bool)
+
+
+def test_fast_walk_cost_and_cosine_come_from_the_steady_steps(fast):
+    t0, t1 = fast.window
+    assert 0.0 < t0 < t1
+    assert set(fast.planned_cost) == {"on", "off"} and all(c > 0.0 for c in fast.planned_cost.values())
+    assert fast.planned_ratio == pytest.approx(fast.planned_cost["on"] / fast.planned_cost["off"])
+    for method in ("on", "off"):
+        assert 0.0 <= fast.cosine_r2[method] <= 1.0 and fast.cosine_amplitude[method] >= 0.0
+    assert fast.cost == {} and np.isnan(fast.ratio)  # no closed loop asked for
+
+
+def test_dt_exp_difference_is_a_bounded_height_difference(dt_exp):
+    assert dt_exp.max_abs_difference >= dt_exp.rms_difference >= 0.0
+    assert dt_exp.max_abs_difference < 0.1 and dt_exp.t > 0.0
+    assert set(dt_exp.torso_time) == {0.012, 0.0015}
+    assert all(0.0 < median <= peak for median, peak in dt_exp.torso_time.values())
+
+
+def test_torso_budget_reports_every_cycle_of_each_scenario(budget):
+    assert set(budget) == {"step_up_7_5", "side_step"}
+    for row in budget.values():
+        assert 0.0 < row["median"] <= row["max"] and row["cycles"] >= 5
+        assert 0.0 < row["optimizer_median"] <= row["optimizer_max"] <= row["max"]
+        assert 0 <= row["capped"] <= row["cycles"]
+
+
+def test_a_walk_without_a_step_up_has_no_knee_finding():
+    with pytest.raises(LolaSimError, match="no step goes up"):
+        findings.knee_model_gap("flat_walk")
+
+
+def test_main_prints_one_markdown_row_per_finding(monkeypatch, capsys, knee, fast, dt_exp, budget):
+    monkeypatch.setattr(findings, "knee_model_gap", lambda: knee)
+    monkeypatch.setattr(findings, "fast_walk_cost", lambda closed_loop: fast)
+    monkeypatch.setattr(findings, "dt_exp_difference", lambda: dt_exp)
+    monkeypatch.setattr(findings, "torso_budget", lambda names: budget)
+    assert findings.main(["--no-closed-loop"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    for tag in ("| (b) ", "| (c) fast_walk, joint", "| (c) fast_walk, z_b", "| (d) "):
+        assert sum(line.startswith(tag) for line in lines) == 1, tag
+    assert not any(line.startswith("| (a) ") for line in lines)
+    assert sum(line.startswith(("| step_up_7_5 ", "| side_step ")) for line in lines) == 2
+
+
+@pytest.mark.slow
+def test_ankle_margins_while_stepping_down_are_measured_for_both_methods():
+    rows = findings.ankle_step_down()
+    assert set(rows) == {"on", "off"}
+    for method, row in rows.items():
+        assert row.method == method and row.outcome == "completed"
+        assert row.joint in ("left_ankle_pitch", "right_ankle_pitch") and isinstance(row.back_leg, bool)
+        assert 7.12 <= row.t <= 8.72  # platform_12_5 steps down between 7.12 s and 8.72 s
+        assert row.hardware_margin > row.software_margin  # the software range lies inside the hardware one
+        assert row.time_at_limit >= 0.0 and row.time_beyond_software >= 0.0
