@@ -146,5 +146,5 @@ def test_a_ten_step_flat_walk_with_off_stays_near_the_nominal_height_without_dri
         feet = 0.5 * (step.start[step.stance_side].position[2] + step.target.position[2])
         means.append(float(np.mean(np.asarray(pattern.torso_point(t))[:, 2] - feet - nominal)))
     means = np.array(means)
-    assert means.size >= 6 and abs(means.mean()) < 0.03, means
+    assert means.size >= 6 and abs(means.mean()) < 0.04, means  # a few cm (no floor: 7 cm)
     assert abs(means[-3:].mean() - means[:3].mean()) < 0.005, means

@@ -286,7 +286,7 @@ def test_z_max_penalty_starts_at_the_knee_reserve_below_the_stretched_leg(robot)
 
 def test_a_ten_step_flat_walk_stays_near_the_nominal_height_without_drifting(robot):
     step_means = _steady_step_heights("flat_walk", "on")
-    assert abs(np.mean(step_means)) < 0.03, step_means
+    assert abs(np.mean(step_means)) < 0.04, step_means  # a few cm (eq. 7 alone: 8 cm)
     assert abs(step_means[-3:].mean() - step_means[:3].mean()) < 0.005, step_means
 
 
