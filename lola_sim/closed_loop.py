@@ -121,6 +121,8 @@ class ClosedLoop:
         self.output: ControllerOutput | None = None
         self.tick_time = 0.0
         """Wall-clock time [s] of the last tick's sensing, estimation and control (not the physics)."""
+        self.section_times = (0.0, 0.0, 0.0)
+        """Wall-clock times [s] of the last tick's (control, physics, sensing and estimation)."""
 
     @property
     def time(self) -> float:
@@ -145,15 +147,18 @@ class ClosedLoop:
 
     def step(self) -> None:
         """One tick: control from the current sensors, then one MuJoCo step, then read the sensors."""
-        t0 = time.perf_counter()
+        clock = time.perf_counter
+        t0 = clock()
         self.output = self.controller.update(self.state)
         self.data.ctrl[self.actuators] = self.output.joint_targets
-        self.tick_time = time.perf_counter() - t0
+        t1 = clock()
         mujoco.mj_step(self.model, self.data)
-        t1 = time.perf_counter()
+        t2 = clock()
         self.frame = self.sensors.read(self.data)
         self.state = self.estimator.update(self.frame)
-        self.tick_time += time.perf_counter() - t1
+        t3 = clock()
+        self.section_times = (t1 - t0, t2 - t1, t3 - t2)
+        self.tick_time = (t1 - t0) + (t3 - t2)
 
     def fallen(self) -> str | None:
         """Why the robot counts as fallen now, or ``None``."""

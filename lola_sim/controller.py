@@ -24,6 +24,7 @@ offset (p_x, p_y).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -154,6 +155,8 @@ class WalkingController:
         )
         self.support = SupportOffsets(config.foothold_offset_decay, config.dt)
         self._alpha_wrench = 1.0 - math.exp(-2.0 * math.pi * config.wrench_cutoff * config.dt)
+        self.ik_time = 0.0
+        """Wall-clock time [s] of the last tick's IK (targets and step), for the timing breakdown."""
         self.reset_feedback()
 
     def reset_feedback(self) -> None:
@@ -231,6 +234,7 @@ class WalkingController:
         # (d) whole-body IK on the modified targets.
         shift = self.support.shift
         com_target = np.array([cx + dc[0] - shift[0], cy_ + dc[1] - shift[1], cz])
+        t_ik = time.perf_counter()
         if cfg.ik_iterations == 1:  # the default: one step, no second model evaluation for the residual
             foot_position, foot_rotation = self._modified_feet(k)
             result = self.ik.track(
@@ -251,6 +255,7 @@ class WalkingController:
                 t=state.t,
             )
         self._q_ik = result.q
+        self.ik_time = time.perf_counter() - t_ik
         return ControllerOutput(
             joint_targets=result.q[self._joint_q],
             q_ik=result.q,

@@ -9,6 +9,10 @@ from planners.robot import RobotDescription
 #: A joint is "at its limit" within this distance of a hardware limit [rad] (1 deg).
 AT_LIMIT = np.deg2rad(1.0)
 
+#: The parts of a closed-loop tick timed separately: the controller without its IK, the whole-body IK, the
+#: MuJoCo step, sensor read plus state estimation, the recording of the tick, the fall check.
+TICK_SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
+
 
 def _stats(values: list[float]) -> dict[str, float]:
     """{"median", "p99", "max"} [s] of a list of timings (zeros when empty); the 99th percentile tells a
@@ -43,6 +47,8 @@ class RunLog:
         self.zmp_planned: list[np.ndarray] = []
         self.tick_time: list[float] = []
         self.ik_residual: list[float] = []
+        self.sections: dict[str, list[float]] = {name: [] for name in TICK_SECTIONS}
+        self._section_lists = tuple(self.sections.values())
 
     def __len__(self) -> int:
         return len(self.q)
@@ -69,6 +75,15 @@ class RunLog:
         self.zmp_planned.append(zmp_planned)
         self.tick_time.append(tick_time)
         self.ik_residual.append(ik_residual)
+
+    def append_sections(self, times: tuple[float, ...]) -> None:
+        """Wall-clock times [s] of one tick's parts, in :data:`TICK_SECTIONS` order."""
+        for values, value in zip(self._section_lists, times, strict=True):
+            values.append(value)
+
+    def section_stats(self) -> dict[str, dict[str, float]]:
+        """Median, 99th percentile and max [s] of each tick section that was logged."""
+        return {name: _stats(values) for name, values in self.sections.items() if values}
 
     def result_fields(self) -> dict[str, object]:
         """Joint-limit margins and time at limit, joint-velocity cost, CoM/ZMP errors, tick timing."""

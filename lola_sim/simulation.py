@@ -173,7 +173,7 @@ class _Run:
             if cfg.max_sim_time is None
             else min(self.generator.t_final, cfg.max_sim_time)
         )
-        dt = cfg.controller.dt
+        dt, clock = cfg.controller.dt, time.perf_counter
         for _ in range(math.floor(t_end / dt + 1e-9)):
             t = loop.time
             if t >= pattern.t_replan - 0.5 * dt:
@@ -183,8 +183,14 @@ class _Run:
                     return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}", None
                 loop.controller.set_reference(sample_pattern(pattern, t))
             loop.step()
+            t0 = clock()
             self._log_tick()
+            t1 = clock()
             why = loop.fallen()
+            t2 = clock()
+            control, physics, sensing = loop.section_times
+            ik = loop.controller.ik_time
+            self.log.append_sections((control - ik, ik, physics, sensing, t1 - t0, t2 - t1))
             if why is not None:
                 return "fell", why, loop.time
         return "completed", f"walked to t={loop.time:.3f} s without falling", None
@@ -252,6 +258,7 @@ class _Run:
             extra={
                 "torso_height_cycles": self.torso_cycles,
                 "ik_residual_max": float(max(self.log.ik_residual, default=0.0)),
+                "tick_sections": self.log.section_stats(),
                 "ticks": len(self.log),
             },
         )

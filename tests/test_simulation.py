@@ -12,6 +12,7 @@ import pytest
 from lola_sim import closed_loop
 from lola_sim.closed_loop import ClosedLoop, FallDetection, stand_at
 from lola_sim.result import RunResult
+from lola_sim.run_metrics import TICK_SECTIONS
 from lola_sim.scenario import load_scenario
 from lola_sim.scene import build_scene
 from lola_sim.simulation import RunConfig, run
@@ -55,6 +56,9 @@ def test_result_holds_the_timings_margins_and_errors(short_walk, robot):
     assert result.joint_velocity_cost > 0.0
     assert 0.0 < result.com_tracking_error["rms"] <= result.com_tracking_error["max"] < 0.05
     assert result.extra["ticks"] == round(result.sim_time * 1000)
+    sections = result.extra["tick_sections"]
+    assert set(sections) == set(TICK_SECTIONS)
+    assert all(0.0 < s["median"] <= s["p99"] <= s["max"] for s in sections.values())
     assert result.config["max_steps"] == 3
 
 
