@@ -199,6 +199,17 @@ class WholeBodyIK:
         for k, vi in enumerate(kin.joint_v_index[self._posture_joints]):
             self._Jw[_POSTURE_START + k, vi] = self._sqrt_w[_POSTURE_START + k]
         self._Jw_com, self._Jw_torso = self._Jw[0:3], self._Jw[3:6]
+        # The upper body is the floating base: when its frame is the free-flyer joint frame (no rotation
+        # offset), its orientation Jacobian (world axes) is its rotation R in the base angular-velocity
+        # columns and zero elsewhere, exactly what getFrameJacobian returns; the step then writes R instead.
+        torso = kin.model.frames[kin.upper_body_frame]
+        b = kin.base_v_index
+        self._Jw_torso_angular = (
+            self._Jw[3:6, b + 3 : b + 6]
+            if torso.parentJoint == kin.base_joint_id and np.array_equal(torso.placement.rotation, np.eye(3))
+            else None
+        )
+        self._torso_R = np.eye(3)
         self._Jw_feet = (self._Jw[6:12], self._Jw[12:18])
         self._sqrt_w_com, self._sqrt_w_torso = self._sqrt_w[0:3, None], self._sqrt_w[3:6, None]
         self._sqrt_w_feet = (self._sqrt_w[6:12, None], self._sqrt_w[12:18, None])
@@ -430,7 +441,7 @@ class WholeBodyIK:
             np.subtract(com, data.com[0], out=self._e_com)
         else:
             np.subtract(com, pin.centerOfMass(model, data, q, False), out=self._e_com)  # runs FK too
-        rotation = pin.updateFramePlacement(model, data, torso_frame).rotation
+        self._torso_R = rotation = pin.updateFramePlacement(model, data, torso_frame).rotation
         self._e_torso[:] = pin.log3(torso_rotation.dot(rotation.T))
         (first_position, first_rotation), (second_position, second_rotation) = self._e_feet
         oMf = pin.updateFramePlacement(model, data, first_frame)
@@ -454,9 +465,11 @@ class WholeBodyIK:
         """
         model, data = self._model, self._data
         torso_frame, first_frame, second_frame = self._frames
-        np.multiply(
-            pin.getFrameJacobian(model, data, torso_frame, LWA)[3:6], self._sqrt_w_torso, out=self._Jw_torso
-        )
+        if self._Jw_torso_angular is not None:
+            np.multiply(self._torso_R, self._sqrt_w_torso, out=self._Jw_torso_angular)
+        else:
+            torso_jacobian = pin.getFrameJacobian(model, data, torso_frame, LWA)[3:6]
+            np.multiply(torso_jacobian, self._sqrt_w_torso, out=self._Jw_torso)
         np.multiply(
             pin.getFrameJacobian(model, data, first_frame, LWA), self._sqrt_w_feet[0], out=self._Jw_feet[0]
         )
