@@ -3,6 +3,10 @@
 The entity layout and the blueprint are in :mod:`lola_sim.recording_layout`. The file is written headless
 (a ``RecordingStream`` saving to disk, no viewer) under a temporary name and renamed at :meth:`close`, which
 the simulation calls in a ``finally``: a fall, a planning failure or Ctrl-C still leave a complete file.
+
+Rates: a run's recording keeps the scalar series at :data:`SCALAR_RATE` (200 Hz) and the 3-D poses at
+:data:`POSE_RATE` (50 Hz); nothing is recorded at the 1 kHz tick (the result's metrics use the 1 kHz
+``RunLog``). The loop asks :meth:`Recorder.due` before gathering a tick's values.
 """
 
 from __future__ import annotations
