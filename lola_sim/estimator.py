@@ -215,13 +215,17 @@ class StateEstimator:
         if self._state is None and self._reset_soles is None:
             raise LolaSimError("StateEstimator.update called before reset")
         model, data, q, cfg = self._model, self._data, self._q, self.config
-        rot = frame.imu_rotation if self._imu_R_base is None else frame.imu_rotation @ self._imu_R_base
-        q[3:7] = pin.Quaternion(rot).coeffs()
+        if self._imu_R_base is None:  # the IMU frame is the base frame
+            rot = frame.imu_rotation
+            q[3:7] = pin.Quaternion(rot).coeffs() if frame.imu_quaternion is None else frame.imu_quaternion
+        else:
+            rot = frame.imu_rotation @ self._imu_R_base
+            q[3:7] = pin.Quaternion(rot).coeffs()
         q[self._pin_q] = frame.q
         # One kinematics pass (CoM and frames) with the base at the origin: everything relative to the base.
         cx, cy, cz = pin.centerOfMass(model, data, q, False).tolist()
         heel_x, toe_x = self._rolling_x
-        points, soles, rotations, force, torque, fz = {}, {}, {}, {}, {}, {}
+        points, soles, rotations, force, torque, rows, fz = {}, {}, {}, {}, {}, {}, {}
         for s in SIDES:  # scalar math on 3-tuples: cheaper than numpy on (3,) arrays
             sole = pin.updateFramePlacement(model, data, self._sole[s])
             rotation = sole.rotation
@@ -234,7 +238,8 @@ class StateEstimator:
             )
             wrench = frame.foot_wrench[s] @ rotation.T  # rows: force, torque (world axes)
             force[s], torque[s] = wrench
-            fz[s] = float(wrench[0, 2])
+            rows[s] = w = wrench.tolist()  # the same as floats, for the ZMP and the contact logic
+            fz[s] = w[0][2]
         if self._reset_soles is not None:  # anchors from the known sole positions of the start pose
             self._point = dict.fromkeys(SIDES, 0)
             self._anchor = {
@@ -293,7 +298,12 @@ class StateEstimator:
             tilt_rate=v[11:13],
             com=v[13:16],
             com_velocity=v[16:19],
-            zmp=measured_zmp(feet, force, torque, cfg.zmp_min_force),
+            zmp=measured_zmp(
+                feet,
+                {s: w[0] for s, w in rows.items()},
+                {s: w[1] for s, w in rows.items()},
+                cfg.zmp_min_force,
+            ),
             contact=dict(self._contact),
             foot_position={first: v[19:22], second: v[22:25]},
             foot_rotation=rotations,

@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from planners.errors import ConfigError, ModelError
+from planners.frames import WXYZ_TO_XYZW
 from planners.robot import SIDES
 
 from .model import JointTable
@@ -91,6 +92,10 @@ class SensorFrame(NamedTuple):
     """Ground reaction torque on each foot about its sole point, in the sole frame [N m] (3,)."""
     foot_wrench: dict[str, np.ndarray]
     """Both as rows of one (2, 3) array per foot: force [N], torque [N m] (views of the same data)."""
+    imu_quaternion: np.ndarray | None = None
+    """world_R_imu of :attr:`imu_rotation` as a unit quaternion in Pinocchio order (x, y, z, w), gathered
+    from the sensor with ``planners.frames.WXYZ_TO_XYZW``; ``None`` when only the matrix is given (noisy
+    frames)."""
 
 
 def _sensor_adr(mj_model: mujoco.MjModel, name: str, dim: int) -> int:
@@ -115,6 +120,7 @@ class SensorReader:
         self._pos = joints.mj_pos_sensor
         self._vel = joints.mj_vel_sensor
         self._quat = _sensor_adr(mj_model, IMU_ORIENTATION, 4)
+        self._quat_xyzw = self._quat + np.array(WXYZ_TO_XYZW)  # gathers the quaternion in Pinocchio order
         self._gyro = _sensor_adr(mj_model, IMU_GYRO, 3)
         self._accel = _sensor_adr(mj_model, IMU_ACCEL, 3)
         # sensordata indices of each foot's wrench, shaped (side, force/torque, xyz).
@@ -148,6 +154,7 @@ class SensorReader:
             foot_force={first: w_first[0], second: w_second[0]},
             foot_torque={first: w_first[1], second: w_second[1]},
             foot_wrench={first: w_first, second: w_second},
+            imu_quaternion=s[self._quat_xyzw],
         )
         return frame if self._rng is None else self._noisy(frame)
 

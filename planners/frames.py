@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Positions of x, y, z, w in a MuJoCo quaternion: ``quat_wxyz[WXYZ_TO_XYZW]`` is Pinocchio's order (a
+#: gather that converts as it copies, e.g. straight out of ``MjData.sensordata``).
+WXYZ_TO_XYZW = (1, 2, 3, 0)
+
 
 def quat_wxyz_to_xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
     """Convert a quaternion from MuJoCo order (w, x, y, z) to Pinocchio order (x, y, z, w)."""
