@@ -1,0 +1,59 @@
+"""The README's commands, snippet, scenario example and generated numbers stay true."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from lola_sim import load_scenario
+from lola_sim.docs_sync import ROOT, SECTIONS, synced
+
+README = (ROOT / "README.md").read_text()
+
+
+def _code_blocks(language: str) -> list[str]:
+    return re.findall(rf"```{language}\n(.*?)```", README, flags=re.S)
+
+
+def test_readme_starts_with_the_demo_and_test_commands_and_ci_calls_the_test_command():
+    first = _code_blocks("bash")[0]
+    assert [line.split()[:2] for line in first.strip().splitlines()] == [["make", "demo"], ["make", "test"]]
+    assert README.index("make demo") < README.index("## ")
+    assert "make test" in (ROOT / ".ci" / "run").read_text()
+
+
+def test_readme_python_snippet_runs_and_writes_its_result_and_recording(tmp_path, monkeypatch):
+    (snippet,) = _code_blocks("python")
+    monkeypatch.chdir(tmp_path)
+    exec(compile(snippet, "README.md", "exec"), {})
+    result = json.loads((tmp_path / "out/api/result.json").read_text())
+    assert result["scenario"] == "platform_12_5"
+    assert result["method"] == "on"
+    assert result["outcome"] == "completed"
+    assert (tmp_path / "out/api/run.rrd").stat().st_size > 0
+
+
+def test_readme_scenario_example_loads_and_takes_heights_from_its_stairs(tmp_path):
+    (example,) = _code_blocks("toml")
+    path = tmp_path / "stairs.toml"
+    path.write_text(example)
+    scenario = load_scenario(path)
+    assert len(scenario.steps) == 8
+    heights = sorted({box.height for box in scenario.terrain.boxes})
+    assert heights == pytest.approx([0.10, 0.20])
+
+
+@pytest.mark.parametrize("name", sorted(SECTIONS))
+def test_readme_generated_sections_hold_exactly_the_committed_reports(name):
+    assert f"<!-- generated:{name} " in README
+    assert (ROOT / SECTIONS[name]).is_file(), f"{SECTIONS[name]} missing: run `make docs`"
+    assert synced(README) == README, "README.md is out of date: run `make docs`"
+
+
+def test_readme_links_point_to_files_that_exist():
+    links = re.findall(r"\]\(([^)#:]+)\)", README)
+    assert links, "the README links nothing"
+    missing = [link for link in links if not (ROOT / link).exists()]
+    assert not missing, missing
