@@ -5,10 +5,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from planners.errors import ConfigError, LolaSimError
@@ -54,6 +55,9 @@ class RunConfig:
     """Noise on the simulated sensors (default: ideal sensors)."""
     fall: FallDetection = field(default_factory=FallDetection)
     """When the robot counts as fallen."""
+    on_tick: Callable[[mujoco.MjModel, mujoco.MjData], bool] | None = field(default=None, compare=False)
+    """Called after every 1 ms tick with the simulation's model and data (the viewer syncs its window
+    here); returning ``False`` stops the run with the outcome ``interrupted``. Not part of the result."""
 
     def __post_init__(self) -> None:
         if self.n_steps < 1:
@@ -193,6 +197,8 @@ class _Run:
             self.log.append_sections((control - ik, ik, physics, sensing, t1 - t0, t2 - t1))
             if why is not None:
                 return "fell", why, loop.time
+            if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
+                return "interrupted", f"stopped at t={loop.time:.3f} s (on_tick)", None
         return "completed", f"walked to t={loop.time:.3f} s without falling", None
 
     def _log_tick(self) -> None:

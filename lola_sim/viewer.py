@@ -1,18 +1,16 @@
 """``lola-sim view``: a scenario walked in closed loop inside MuJoCo's interactive viewer (needs a display).
 
-The loop (:func:`walk_live`) is the one :func:`lola_sim.simulation.run` runs, built from the same public
-pieces (scene, ``stand_at``, ``PatternGenerator``, ``ClosedLoop``), with a per-tick callback instead of
-the metrics and the recording; the viewer's callback syncs the window and paces the run to real time.
+The loop (:func:`walk_live`) is :func:`lola_sim.simulation.run` itself, through its ``on_tick`` hook: the
+viewer's callback syncs the window and paces the run to real time.
 """
 
 from __future__ import annotations
 
-import math
 import os
 import time
 from collections.abc import Callable
 
-from planners.errors import LolaSimError, UnknownMethod
+from planners.errors import LolaSimError
 
 from .scenario import Scenario
 
@@ -47,6 +45,8 @@ def walk_live(
 ) -> tuple[str, str]:
     """Plan and walk ``scenario`` in closed loop, calling ``on_tick(mj_model, mj_data)`` after every tick.
 
+    This is :func:`lola_sim.simulation.run` with its ``on_tick`` hook and no recording.
+
     Args:
         scenario: the walk.
         on_tick: called after each 1 ms tick; return ``False`` to stop (outcome ``interrupted``).
@@ -60,53 +60,10 @@ def walk_live(
         UnknownMethod: no such torso-height method.
         LolaSimError: the scene or the closed loop cannot be built (a planning error is the outcome).
     """
-    from planners.torso import available_strategies
+    from .simulation import RunConfig, run
 
-    if method not in available_strategies():
-        raise UnknownMethod(method, available_strategies())
-    from planners.generator import PatternGenerator, PlannerConfig
-    from planners.robot import describe_robot
-
-    from .closed_loop import ClosedLoop, stand_at
-    from .reference import sample_pattern
-    from .scene import build_scene
-
-    robot = describe_robot()
-    scene = build_scene(scenario.terrain)
-    loop = ClosedLoop(scene, robot)
-    ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
-    qpos, feet = stand_at(scene.model, robot, scenario.start, ground)
-    commands = scenario.steps if max_steps is None else scenario.steps[:max_steps]
-    try:
-        generator = PatternGenerator(
-            robot,
-            scenario.terrain,
-            commands,
-            feet,
-            scenario.first_swing,
-            PlannerConfig(torso_height=method),
-            settle_time=scenario.settle_time,
-        )
-        pattern = generator.first_pattern()
-    except LolaSimError as exc:  # as in simulation.run: any planner error is the outcome
-        return "plan_failed", f"first planning cycle: {exc}"
-    loop.reset(qpos, feet, sample_pattern(pattern, 0.0))
-    dt = loop.controller.config.dt
-    for _ in range(math.floor(generator.t_final / dt + 1e-9)):
-        t = loop.time
-        if t >= pattern.t_replan - 0.5 * dt:
-            try:
-                pattern = generator.next_pattern(pattern)
-            except LolaSimError as exc:
-                return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}"
-            loop.controller.set_reference(sample_pattern(pattern, t))
-        loop.step()
-        if not on_tick(loop.model, loop.data):
-            return "interrupted", f"stopped at t={loop.time:.3f} s"
-        why = loop.fallen()
-        if why is not None:
-            return "fell", why
-    return "completed", f"walked to t={loop.time:.3f} s without falling"
+    result = run(RunConfig(scenario=scenario, torso_height=method, max_steps=max_steps, on_tick=on_tick))
+    return result.outcome, result.message
 
 
 def view(scenario: Scenario, method: str = "on", max_steps: int | None = None, speed: float = 1.0) -> str:
