@@ -46,7 +46,12 @@ def section_text(name: str, root: Path = ROOT) -> str:
     # The report's own level-1 title is replaced by the README's section heading.
     if lines and lines[0].startswith("# "):
         lines = lines[1:]
-    return "\n".join(line if not line.startswith("## ") else "#" + line for line in lines).strip()
+    body = "\n".join(line if not line.startswith("## ") else "#" + line for line in lines).strip()
+    if name == "figures":
+        # Show the pictures themselves under their table, in the table's order.
+        pictures = dict.fromkeys(re.findall(r"\]\(([^)]+\.png)\)", body))
+        body += "\n\n" + "\n".join(f"![{Path(p).stem}]({p})" for p in pictures)
+    return body
 
 
 def synced(readme: str, root: Path = ROOT) -> str:
