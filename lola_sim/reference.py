@@ -92,8 +92,10 @@ def sample_pattern(
         LolaSimError: the span is empty, or the pattern gives a non-finite value in it.
     """
     t_to = pattern.t_end if t_to is None else t_to
+    if not (np.isfinite(t_from) and np.isfinite(t_to)):
+        raise LolaSimError(f"sample_pattern: span [{t_from}, {t_to}] s is not finite")
     n = int(np.floor((t_to - t_from) / dt + 1e-9)) + 1
-    if not (np.isfinite(t_from) and np.isfinite(t_to)) or n < 1:
+    if n < 1:
         raise LolaSimError(f"sample_pattern: empty span [{t_from}, {t_to}] s")
     t = t_from + dt * np.arange(n)
     com = np.asarray(pattern.com(t), dtype=float).reshape(n, 3)

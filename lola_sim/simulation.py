@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import traceback
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -90,7 +91,9 @@ def run(config: RunConfig) -> RunResult:
     """Plan and walk ``config.scenario`` in closed loop; the outcome is data, not an exception.
 
     A fall, a planning failure (any ``LolaSimError`` from the planner) and Ctrl-C end the run with the
-    outcomes "fell", "plan_failed" and "interrupted"; the recording is written in every case.
+    outcomes "fell", "plan_failed" and "interrupted"; any other exception during the walk (a bug, a
+    non-finite IK error) ends it with the outcome "error", its message, and the traceback in
+    ``result.extra["traceback"]``. The recording is written in every case.
 
     Raises:
         LolaSimError: the scene or the model cannot be built (bad configuration raises in RunConfig).
@@ -129,9 +132,14 @@ class _Run:
             outcome, message, fall_time = self._plan_and_walk()
         except KeyboardInterrupt:
             message = f"interrupted at t={self.loop.time:.3f} s"
+        except Exception as exc:  # a bug or a numerical failure mid-run: keep the result and the recording
+            outcome, message = "error", f"{type(exc).__name__} at t={self.loop.time:.3f} s: {exc}"
+            trace = traceback.format_exc()
         finally:
             wall = time.perf_counter() - wall0
             result = self._result(outcome, message, fall_time, wall)
+            if outcome == "error":
+                result.extra["traceback"] = trace
             if self.recorder is not None:
                 t0 = time.perf_counter()
                 self.recorder.close(result)

@@ -143,3 +143,28 @@ def test_the_start_pose_is_the_stand_keyframe_at_the_scenario_start(robot, scene
     assert feet["left"].yaw == feet["right"].yaw == 0.5
     key = scene_model.key("stand").qpos
     np.testing.assert_allclose(qpos[7:], key[7:])
+
+
+def test_an_unexpected_exception_mid_walk_is_the_outcome_error_with_result_and_recording(
+    tmp_path, monkeypatch
+):
+    from lola_sim.closed_loop import ClosedLoop
+    from lola_sim.scenario import load_scenario
+    from lola_sim.simulation import RunConfig, run
+
+    original = ClosedLoop.step
+    calls = []
+
+    def failing_step(self):
+        calls.append(None)
+        if len(calls) == 20:
+            raise ValueError("non-finite task error (injected)")
+        return original(self)
+
+    monkeypatch.setattr(ClosedLoop, "step", failing_step)
+    path = tmp_path / "run.rrd"
+    result = run(RunConfig(scenario=load_scenario("flat_walk"), max_steps=1, record_path=path))
+    assert result.outcome == "error"
+    assert "ValueError" in result.message and "injected" in result.message
+    assert "failing_step" in result.extra["traceback"]
+    assert path.stat().st_size > 0

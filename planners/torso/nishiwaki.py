@@ -57,10 +57,15 @@ class NishiwakiStrategy:
 
     def __init__(self, config: NishiwakiConfig | None = None):
         self.config = config or NishiwakiConfig()
-        self._models: dict[int, Model2D] = {}
+        self._models: dict[int, tuple[RobotDescription, Model2D]] = {}
 
     def _model(self, robot: RobotDescription) -> Model2D:
-        return self._models.setdefault(id(robot), Model2D(robot))
+        # Keyed by identity (a RobotDescription holds arrays, so it is not hashable); the stored robot
+        # guards against a reused id() after garbage collection.
+        cached = self._models.get(id(robot))
+        if cached is None or cached[0] is not robot:
+            cached = self._models[id(robot)] = (robot, Model2D(robot))
+        return cached[1]
 
     def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
         """Plan z_b over the horizon.

@@ -162,10 +162,15 @@ class OnStrategy:
 
     def __init__(self, config: OnConfig | None = None):
         self.config = config or OnConfig()
-        self._models: dict[int, Model2D] = {}
+        self._models: dict[int, tuple[RobotDescription, Model2D]] = {}
 
     def _model(self, robot: RobotDescription) -> Model2D:
-        return self._models.setdefault(id(robot), Model2D(robot))
+        # Keyed by identity (a RobotDescription holds arrays, so it is not hashable); the stored robot
+        # guards against a reused id() after garbage collection.
+        cached = self._models.get(id(robot))
+        if cached is None or cached[0] is not robot:
+            cached = self._models[id(robot)] = (robot, Model2D(robot))
+        return cached[1]
 
     def control_times(self, step: Step, t: np.ndarray, z_max: np.ndarray) -> tuple[float, float]:
         """t1 and t2 of one step [s]: t1 where z_max has its minimum near lift-off (up, level) or
