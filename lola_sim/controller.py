@@ -304,20 +304,14 @@ class WalkingController:
         return position, rotation
 
     def _targets(self, k: int, com_target: np.ndarray, modified: bool = True) -> IKTargets:
-        """IK targets of sample ``k``: CoM target, torso heading, soles with the admittance modifications."""
+        """IK targets of sample ``k``: CoM target, torso heading, soles with the admittance modifications of
+        :meth:`_modified_feet` (``modified``) or as planned."""
         ref = self._ref
-        foot_position, foot_rotation = {}, {}
-        for s in SIDES:
-            p = ref.foot_position[s][k].copy()
-            if modified:
-                o, d = self.support.offset[s], self.support.shift
-                p[0] += o[0] - d[0]
-                p[1] += o[1] - d[1]
-                p[2] += self.admittance.height(s)
-                foot_rotation[s] = ref.foot_rotation[s][k] @ roll_pitch_matrix(*self.admittance.rotation[s])
-            else:
-                foot_rotation[s] = ref.foot_rotation[s][k]
-            foot_position[s] = p
+        if modified:
+            foot_position, foot_rotation = self._modified_feet(k)
+        else:
+            foot_position = {s: ref.foot_position[s][k].copy() for s in SIDES}
+            foot_rotation = {s: ref.foot_rotation[s][k] for s in SIDES}
         return IKTargets(
             com=com_target,
             torso_rotation=ref.torso_rotation[k],
