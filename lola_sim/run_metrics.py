@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from planners.evaluation import AT_LIMIT_BAND, joint_limit_margins, joint_velocity_cost, time_at_limit
 from planners.robot import RobotDescription
-
-#: A joint is "at its limit" within this distance of a hardware limit [rad] (1 deg).
-AT_LIMIT = np.deg2rad(1.0)
 
 #: The parts of a closed-loop tick timed separately: the controller without its IK, the whole-body IK, the
 #: MuJoCo step, sensor read plus state estimation, the recording of the tick, the fall check.
@@ -86,7 +84,11 @@ class RunLog:
         return {name: _stats(values) for name, values in self.sections.items() if values}
 
     def result_fields(self) -> dict[str, object]:
-        """Joint-limit margins and time at limit, joint-velocity cost, CoM/ZMP errors, tick timing."""
+        """Joint-limit margins and time at limit, joint-velocity cost, CoM/ZMP errors, tick timing.
+
+        The joint measures are those of :mod:`planners.evaluation` on the tick times ``arange(n) * dt``
+        (trapezoid weights), so closed-loop and planned numbers come from one implementation.
+        """
         names = self.robot.joint_names
         if not self.q:
             return {
@@ -98,15 +100,17 @@ class RunLog:
                 "controller_tick_time": _stats([]),
             }
         q, q_dot = np.array(self.q), np.array(self.q_dot)
-        margin = self.robot.hardware_limits.margin(q)
-        at_limit = (margin < AT_LIMIT).sum(axis=0) * self.dt
+        t = np.arange(len(q)) * self.dt
+        limits = self.robot.hardware_limits
+        margin = joint_limit_margins(q, limits)
+        at_limit = time_at_limit(t, q, limits, AT_LIMIT_BAND)
         com_err = np.linalg.norm(np.array(self.com) - np.array(self.com_planned), axis=1)
         zmp_err = np.linalg.norm(np.array(self.zmp)[:, :2] - np.array(self.zmp_planned)[:, :2], axis=1)
         zmp_err = zmp_err[np.isfinite(zmp_err)]
         return {
-            "joint_limit_margin": {n: float(v) for n, v in zip(names, margin.min(axis=0), strict=True)},
+            "joint_limit_margin": {n: float(v) for n, v in zip(names, margin, strict=True)},
             "time_at_limit": {n: float(v) for n, v in zip(names, at_limit, strict=True)},
-            "joint_velocity_cost": float(np.sum(q_dot * q_dot) * self.dt),
+            "joint_velocity_cost": joint_velocity_cost(t, q_dot),
             "com_tracking_error": _error_stats(com_err),
             "zmp_tracking_error": _error_stats(zmp_err),
             "controller_tick_time": _stats(self.tick_time),
