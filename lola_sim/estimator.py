@@ -16,9 +16,6 @@ from planners.robot import SIDES, RobotDescription, load_pinocchio_model
 from .model import JointTable
 from .sensors import SensorFrame
 
-GRAVITY = 9.81
-"""Magnitude of gravity [m/s^2] (MuJoCo's default)."""
-
 #: A standing foot's anchor moves from heel edge to toe axis (or back) once the other point is this much
 #: lower in world z [m]: flat feet keep their anchor.
 _ROLL_HYSTERESIS = 0.002

@@ -10,9 +10,7 @@ import numpy as np
 from planners.errors import LolaSimError
 from planners.pattern import Pattern
 from planners.robot import SIDES
-
-GRAVITY = 9.81
-"""Magnitude of gravity [m/s^2]."""
+from planners.three_mass import GRAVITY
 
 #: Smallest CoM height above the support used for the LIPM frequency omega [m] (guards a bad pattern).
 _MIN_PENDULUM_HEIGHT = 0.3
