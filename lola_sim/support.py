@@ -45,14 +45,6 @@ class SupportOffsets:
         """delta (x, y) [m]."""
         self._contact = dict.fromkeys(SIDES, True)
 
-    def start(self, state: EstimatedState, planned: Mapping[str, tuple[float, float]]) -> None:
-        """Both feet standing at the start: offsets from the estimate against the planned positions."""
-        self.reset()
-        for s in SIDES:
-            p = state.foot_position[s]
-            self.offset[s] = [float(p[0]) - planned[s][0], float(p[1]) - planned[s][1]]
-        self._update_shift(state, {s: 1.0 for s in SIDES})
-
     def update(
         self, state: EstimatedState, planned: Mapping[str, tuple[float, float]], force: Mapping[str, float]
     ) -> None:

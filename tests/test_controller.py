@@ -182,7 +182,10 @@ def test_a_foothold_error_shifts_the_ik_frame_and_fades_during_the_next_swing():
     support = SupportOffsets(decay_rate=5.0, dt=0.001)
     planned = {"left": (0.3, 0.09), "right": (0.0, -0.09)}
     both = {"left": np.array([0.3, 0.09, 0.0]), "right": np.array([0.004, -0.09, 0.0])}  # right 4 mm ahead
-    support.start(_Contact({"left": True, "right": True}, both), planned)
+    # The right foot lifts and touches down 4 mm ahead; both feet carry the same load.
+    support.update(_Contact({"left": True, "right": False}, both), planned, {"left": 600.0, "right": 0.0})
+    support.update(_Contact({"left": True, "right": True}, both), planned, {"left": 300.0, "right": 300.0})
+    assert support.offset["right"] == pytest.approx([0.004, 0.0])
     assert support.shift == pytest.approx([0.002, 0.0])
     # The left foot swings and lands 1 cm short of its planned foothold.
     support.update(_Contact({"left": False, "right": True}, both), planned, {"left": 0.0, "right": 600.0})
