@@ -177,7 +177,7 @@ class _Run:
             setup = time.perf_counter() - t0
             pattern = self._plan(None)
             self.planning[0] += setup
-            loop.reset(self.qpos, self.feet, sample_pattern(pattern, 0.0))
+            loop.reset(self.qpos, self.feet, sample_pattern(pattern, 0.0, dt=cfg.controller.dt))
         except LolaSimError as exc:
             return "plan_failed", f"first planning cycle: {exc}", None
         t_end = (
@@ -193,7 +193,7 @@ class _Run:
                     pattern = self._plan(pattern)
                 except LolaSimError as exc:
                     return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}", None
-                loop.controller.set_reference(sample_pattern(pattern, t))
+                loop.controller.set_reference(sample_pattern(pattern, t, dt=dt))
             loop.step()
             t0 = clock()
             self._log_tick()
