@@ -306,3 +306,20 @@ class Model2D:
         h2 = inputs.h_x**2 + h_z**2
         gamma1 = np.arccos(np.clip((h2 + l2 * l2 - l1 * l1) / (2.0 * l2 * np.sqrt(h2)), -1.0, 1.0))  # (1B)
         return inputs.foot_pitch + np.arctan2(inputs.h_x, h_z) - gamma1
+
+
+class Model2DCache:
+    """One :class:`Model2D` per robot, built on first use (strategies plan many cycles with one robot).
+
+    Keyed by identity (a RobotDescription holds arrays, so it is not hashable); the stored robot guards
+    against an id() reused after garbage collection.
+    """
+
+    def __init__(self) -> None:
+        self._models: dict[int, tuple[RobotDescription, Model2D]] = {}
+
+    def __call__(self, robot: RobotDescription) -> Model2D:
+        cached = self._models.get(id(robot))
+        if cached is None or cached[0] is not robot:
+            cached = self._models[id(robot)] = (robot, Model2D(robot))
+        return cached[1]

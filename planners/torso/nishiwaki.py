@@ -19,9 +19,8 @@ from scipy.optimize import linprog
 
 from ..errors import ConfigError, PlanningError
 from ..pattern import TorsoHeightPlan
-from ..robot import RobotDescription
 from .base import TorsoHeightContext, config_from_options, register_strategy
-from .model2d import Model2D, horizon_samples
+from .model2d import Model2DCache, horizon_samples
 from .spline import TorsoSpline
 
 
@@ -57,15 +56,7 @@ class NishiwakiStrategy:
 
     def __init__(self, config: NishiwakiConfig | None = None):
         self.config = config or NishiwakiConfig()
-        self._models: dict[int, tuple[RobotDescription, Model2D]] = {}
-
-    def _model(self, robot: RobotDescription) -> Model2D:
-        # Keyed by identity (a RobotDescription holds arrays, so it is not hashable); the stored robot
-        # guards against a reused id() after garbage collection.
-        cached = self._models.get(id(robot))
-        if cached is None or cached[0] is not robot:
-            cached = self._models[id(robot)] = (robot, Model2D(robot))
-        return cached[1]
+        self._model = Model2DCache()
 
     def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
         """Plan z_b over the horizon.

@@ -32,10 +32,9 @@ import numpy as np
 
 from ..errors import ConfigError, PlanningError
 from ..pattern import Step, TorsoHeightPlan
-from ..robot import RobotDescription
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .cost2d import TorsoCost, height_floor
-from .model2d import Model2D, SagittalInputs, horizon_samples
+from .model2d import Model2D, Model2DCache, SagittalInputs, horizon_samples
 from .spline import LinearMap, TorsoSpline
 
 _STATUS = {
@@ -162,15 +161,7 @@ class OnStrategy:
 
     def __init__(self, config: OnConfig | None = None):
         self.config = config or OnConfig()
-        self._models: dict[int, tuple[RobotDescription, Model2D]] = {}
-
-    def _model(self, robot: RobotDescription) -> Model2D:
-        # Keyed by identity (a RobotDescription holds arrays, so it is not hashable); the stored robot
-        # guards against a reused id() after garbage collection.
-        cached = self._models.get(id(robot))
-        if cached is None or cached[0] is not robot:
-            cached = self._models[id(robot)] = (robot, Model2D(robot))
-        return cached[1]
+        self._model = Model2DCache()
 
     def control_times(self, step: Step, t: np.ndarray, z_max: np.ndarray) -> tuple[float, float]:
         """t1 and t2 of one step [s]: t1 where z_max has its minimum near lift-off (up, level) or
