@@ -48,6 +48,8 @@ class RunCommand:
     """Planning horizon [steps]."""
     max_sim_time: float | None = None
     """Stop at this simulated time [s]; ``None``: when the walk is over."""
+    torso_options: tuple[tuple[str, object], ...] = ()
+    """Options of the torso-height method as (field, value) pairs (``--torso-option w_floor=1e4``)."""
 
 
 def run(command: RunCommand, out: TextIO | None = None) -> int:
@@ -77,6 +79,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         record_path=command.record,
         max_steps=command.max_steps,
         max_sim_time=command.max_sim_time,
+        torso_options=dict(command.torso_options),
     )
     result = simulation.run(config)
     json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.torso_height}.json"
@@ -212,6 +215,24 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _torso_option(text: str) -> tuple[str, object]:
+    """``KEY=VALUE`` of ``--torso-option``: the value as an int, else a float, else true/false, else text."""
+    key, sep, raw = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE (e.g. w_floor=1e4), got '{text}'")
+    value: object = raw.strip()
+    for convert in (int, float):
+        try:
+            value = convert(raw)
+            break
+        except ValueError:
+            continue
+    else:
+        if raw.strip().lower() in ("true", "false"):
+            value = raw.strip().lower() == "true"
+    return key.strip(), value
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lola-sim",
@@ -233,6 +254,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="planning horizon in steps (default: 2)")  # fmt: skip
     p.add_argument("--max-sim-time", metavar="SECONDS", type=_positive_float,
                    help="stop at this simulated time")  # fmt: skip
+    p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
+                   dest="torso_options",
+                   help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip
     d = sub.add_parser("demo", help=f"run {DEMO_SCENARIO} with recording and JSON into a folder")
     d.add_argument("--out", metavar="DIR", type=Path, default=DEMO_DIR, help=f"default: {DEMO_DIR}")
     _bench_parsers(sub)
@@ -333,6 +357,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             max_steps=args.max_steps,
             n_steps=args.n_steps,
             max_sim_time=args.max_sim_time,
+            torso_options=tuple(args.torso_options),
         )
         return run(command)
     except LolaSimError as exc:

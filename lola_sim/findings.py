@@ -162,22 +162,37 @@ def knee_model_gap(scenario: str = "platform_12_5", method: str = "on", dt: floa
     return KneeModelGap(*best, below / total, pelvis, hip, dz, bool(converged))
 
 
+#: The methods finding (c) compares: label -> (torso-height method, its options). "off" is the paper's former
+#: method (no height floor); "off+floor" gets the height floor of "on", a comparison on equal terms.
+FAST_WALK_VARIANTS: dict[str, tuple[str, dict[str, object]]] = {
+    "on": ("on", {}),
+    "off": ("off", {}),
+    "off+floor": ("off", {"w_floor": 1e4}),
+}
+
+
 @dataclass(frozen=True)
 class FastWalkCost:
-    """Finding (c): the full-model joint-velocity cost of "on" against "off", and the cosine of z_b."""
+    """Finding (c): the full-model joint-velocity cost of "on" against "off", and the cosine of z_b.
+
+    Every dict is keyed by the labels of :data:`FAST_WALK_VARIANTS`.
+    """
 
     cost: dict
-    """Closed loop, all joints, the whole walk: {method: integral of q_dot^T q_dot [rad^2/s]}."""
+    """Closed loop, all joints, the whole walk: {label: integral of q_dot^T q_dot [rad^2/s]}."""
     outcome: dict
-    ratio: float
-    """cost["on"] / cost["off"] [-]."""
+    ratio: dict
+    """{label: cost["on"] / cost[label]} for the labels other than "on" [-]."""
     planned_cost: dict
-    """Planned patterns' full 3-D IK over the steady steps: {method: [rad^2/s]}."""
-    planned_ratio: float
+    """Planned patterns' full 3-D IK over the steady steps: {label: [rad^2/s]}."""
+    planned_ratio: dict
+    """{label: planned_cost["on"] / planned_cost[label]} [-]."""
     cosine_r2: dict
-    """{method: R^2 of a + b cos(2 pi t / T_step + c) fitted to the planned z_b over the steady steps}."""
+    """{label: R^2 of a + b cos(2 pi t / T_step + c) fitted to the planned z_b over the steady steps}."""
     cosine_amplitude: dict
-    """{method: |b| [m]}."""
+    """{label: |b| [m]}."""
+    mean_height: dict
+    """{label: mean planned z_b over the steady steps [m]} (the former method sinks without the floor)."""
     window: tuple[float, float]
     """The steady steps [s]: all steps of the longest length but the first and the last."""
 
@@ -193,9 +208,10 @@ def cosine_fit(t: np.ndarray, z: np.ndarray, period: float) -> tuple[float, floa
 
 
 def fast_walk_cost(scenario: str = "fast_walk", closed_loop: bool = True) -> FastWalkCost:
-    """Finding (c): cost ratio on/off (closed loop and planned) and the cosine R^2 of z_b (planner only)."""
+    """Finding (c): cost ratios on / off (closed loop and planned) and the cosine R^2 of z_b, for each of
+    :data:`FAST_WALK_VARIANTS`."""
     robot, sc = describe_robot(), load_scenario(scenario)
-    walks = {m: plan_walk(sc, m) for m in ("on", "off")}
+    walks = {label: plan_walk(sc, m, options) for label, (m, options) in FAST_WALK_VARIANTS.items()}
     steps = _steps(walks["on"])
     lengths = np.array(
         [np.linalg.norm((s.target.position - s.start[s.stance_side].position)[:2]) for s in steps]
@@ -204,24 +220,27 @@ def fast_walk_cost(scenario: str = "fast_walk", closed_loop: bool = True) -> Fas
     indices = {s.index for s in steady}
     t0, t1 = steady[0].t_start, steady[-1].t_end
     period = float(np.mean([s.duration for s in steady]))
-    planned, r2, amp = {}, {}, {}
+    planned, r2, amp, mean = {}, {}, {}, {}
     ik = WholeBodyIK(robot)
-    for m, walk in walks.items():
+    for label, walk in walks.items():
         t, z = walk.executed(lambda p, t: np.asarray(p.torso_point(t))[..., 2], dt=0.005)
         keep = (t >= t0) & (t < t1)
-        r2[m], amp[m] = cosine_fit(t[keep], z[keep], period)
-        planned[m] = sum(
+        r2[label], amp[label] = cosine_fit(t[keep], z[keep], period)
+        mean[label] = float(z[keep].mean())
+        planned[label] = sum(
             evaluate_pattern(p, robot, p.steps[0].t_start, p.steps[0].t_end, ik=ik).joint_velocity_cost
             for p in walk.patterns
             if p.steps[0].index in indices
         )
     cost, outcome = {}, {}
     if closed_loop:
-        for m in ("on", "off"):
-            result = run(RunConfig(sc, m))
-            cost[m], outcome[m] = result.joint_velocity_cost, result.outcome
-    ratio = cost["on"] / cost["off"] if cost else float("nan")
-    return FastWalkCost(cost, outcome, ratio, planned, planned["on"] / planned["off"], r2, amp, (t0, t1))
+        for label, (m, options) in FAST_WALK_VARIANTS.items():
+            result = run(RunConfig(sc, m, torso_options=options))
+            cost[label], outcome[label] = result.joint_velocity_cost, result.outcome
+    others = [label for label in FAST_WALK_VARIANTS if label != "on"]
+    ratio = {label: cost["on"] / cost[label] for label in others} if cost else {}
+    planned_ratio = {label: planned["on"] / planned[label] for label in others}
+    return FastWalkCost(cost, outcome, ratio, planned, planned_ratio, r2, amp, mean, (t0, t1))
 
 
 @dataclass(frozen=True)
@@ -312,22 +331,24 @@ def markdown(
         f"{_deg(knee.hip_roll_max)} deg, torso point within {1e3 * knee.torso_height_error_max:.1f} mm "
         "of z_b |"
     )
-    closed = (
-        f"closed loop: on {fast.cost['on']:.1f} / off {fast.cost['off']:.1f} rad^2/s = {fast.ratio:.3f} "
-        f"({fast.outcome['on']}, {fast.outcome['off']}); "
-        if fast.cost
-        else ""
+    for label in fast.planned_ratio:
+        closed = (
+            f"closed loop: on {fast.cost['on']:.1f} / {label} {fast.cost[label]:.1f} rad^2/s = "
+            f"{fast.ratio[label]:.3f} ({fast.outcome['on']}, {fast.outcome[label]}); "
+            if fast.cost
+            else ""
+        )
+        rows.append(
+            f"| (c) fast_walk, joint-velocity cost on / {label} | on lower | {closed}planned 3-D IK over the "
+            f"steady steps {fast.window[0]:.2f}-{fast.window[1]:.2f} s: on {fast.planned_cost['on']:.1f} / "
+            f"{label} {fast.planned_cost[label]:.1f} = {fast.planned_ratio[label]:.3f}; mean z_b on "
+            f"{fast.mean_height['on']:.3f} m, {label} {fast.mean_height[label]:.3f} m |"
+        )
+    cosine = ", ".join(
+        f"{label} {fast.cosine_r2[label]:.3f} ({1e3 * fast.cosine_amplitude[label]:.1f} mm)"
+        for label in fast.cosine_r2
     )
-    rows.append(
-        f"| (c) fast_walk, joint-velocity cost on / off | on lower | {closed}planned 3-D IK over the "
-        f"steady steps {fast.window[0]:.2f}-{fast.window[1]:.2f} s: on {fast.planned_cost['on']:.1f} / off "
-        f"{fast.planned_cost['off']:.1f} = {fast.planned_ratio:.3f} |"
-    )
-    rows.append(
-        f"| (c) fast_walk, z_b like a cosine | strongly resembles | R^2 on {fast.cosine_r2['on']:.3f} "
-        f"(amplitude {1e3 * fast.cosine_amplitude['on']:.1f} mm), off {fast.cosine_r2['off']:.3f} "
-        f"({1e3 * fast.cosine_amplitude['off']:.1f} mm) |"
-    )
+    rows.append(f"| (c) fast_walk, z_b like a cosine | strongly resembles | R^2 (amplitude): {cosine} |")
     times = "; ".join(
         f"{1e3 * dt:g} ms: torso stage median {1e3 * a:.1f} / max {1e3 * b:.1f} ms"
         for dt, (a, b) in dt_exp.torso_time.items()

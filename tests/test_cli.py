@@ -91,6 +91,10 @@ BAD_INPUT = [
     ("bad horizon", lambda p: ["run", "flat_walk", "--n-steps", "two"],
      "expected a positive integer, got 'two'"),
     ("unknown option", lambda p: ["run", "flat_walk", "--fast"], "unrecognized arguments: --fast"),
+    ("torso option without value", lambda p: ["run", "flat_walk", "--torso-option", "w_floor"],
+     "expected KEY=VALUE (e.g. w_floor=1e4), got 'w_floor'"),
+    ("unknown torso option", lambda p: ["run", "flat_walk", "--torso-height", "off", "--torso-option", "w=1"],
+     "torso method 'off': 'w': unknown option (allowed: dt,"),
     ("no command", lambda p: [], "required: COMMAND"),
 ]  # fmt: skip
 
@@ -155,6 +159,16 @@ def test_demo_runs_flat_walk_into_the_folder(tmp_path, capsys, fake_simulation):
 
 
 @pytest.mark.slow
+def test_torso_options_reach_the_run_config_with_their_types(tmp_path, fake_simulation):
+    calls, _ = fake_simulation
+    argv = ["run", "flat_walk", "--torso-height", "off", "--json", str(tmp_path / "r.json"),
+            "--torso-option", "w_floor=1e4", "--torso-option", "max_candidates=4"]  # fmt: skip
+    assert cli.main(argv) == 0
+    (config,) = calls
+    assert dict(config.torso_options) == {"w_floor": 1e4, "max_candidates": 4}
+    assert isinstance(config.torso_options["max_candidates"], int)
+
+
 @needs_constant
 def test_real_run_of_two_steps_writes_result_and_recording(tmp_path):
     from rerun.chunk import RrdReader

@@ -53,11 +53,16 @@ def test_knee_gap_is_measured_while_stepping_up_with_its_sign(knee):
 def test_fast_walk_cost_and_cosine_come_from_the_steady_steps(fast):
     t0, t1 = fast.window
     assert 0.0 < t0 < t1
-    assert set(fast.planned_cost) == {"on", "off"} and all(c > 0.0 for c in fast.planned_cost.values())
-    assert fast.planned_ratio == pytest.approx(fast.planned_cost["on"] / fast.planned_cost["off"])
-    for method in ("on", "off"):
-        assert 0.0 <= fast.cosine_r2[method] <= 1.0 and fast.cosine_amplitude[method] >= 0.0
-    assert fast.cost == {} and np.isnan(fast.ratio)  # no closed loop asked for
+    labels = set(findings.FAST_WALK_VARIANTS)
+    assert set(fast.planned_cost) == labels and all(c > 0.0 for c in fast.planned_cost.values())
+    assert set(fast.planned_ratio) == labels - {"on"}
+    for label, ratio in fast.planned_ratio.items():
+        assert ratio == pytest.approx(fast.planned_cost["on"] / fast.planned_cost[label])
+    for label in labels:
+        assert 0.0 <= fast.cosine_r2[label] <= 1.0 and fast.cosine_amplitude[label] >= 0.0
+    # the paper's former method sinks without the floor (module docstring of planners/torso/off.py)
+    assert fast.mean_height["off"] < fast.mean_height["off+floor"] - 0.01, fast.mean_height
+    assert fast.cost == {} and fast.ratio == {}  # no closed loop asked for
 
 
 def test_dt_exp_difference_is_a_bounded_height_difference(dt_exp):
@@ -87,8 +92,9 @@ def test_main_prints_one_markdown_row_per_finding(monkeypatch, capsys, knee, fas
     monkeypatch.setattr(findings, "torso_budget", lambda names: budget)
     assert findings.main(["--no-closed-loop"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    for tag in ("| (b) ", "| (c) fast_walk, joint", "| (c) fast_walk, z_b", "| (d) "):
+    for tag in ("| (b) ", "| (c) fast_walk, z_b", "| (d) "):
         assert sum(line.startswith(tag) for line in lines) == 1, tag
+    assert sum(line.startswith("| (c) fast_walk, joint") for line in lines) == len(fast.planned_ratio) == 2
     assert not any(line.startswith("| (a) ") for line in lines)
     assert sum(line.startswith(("| step_up_7_5 ", "| side_step ")) for line in lines) == 2
 

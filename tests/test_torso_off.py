@@ -121,7 +121,7 @@ def test_options_become_the_config_and_bad_values_raise_config_error():
 
 
 def test_the_floor_term_adds_exactly_its_weighted_squared_distance_below_the_floor(context, robot):
-    cfg = OffConfig()
+    cfg = OffConfig(w_floor=1e4)
     state = _state(context)
     floor_t = np.linspace(context.t_start, context.t_end, 50)
     floor_z = np.full(floor_t.size, float(context.initial.position[2]) + 0.02)
@@ -136,8 +136,8 @@ def test_the_floor_term_adds_exactly_its_weighted_squared_distance_below_the_flo
     assert checked >= 1
 
 
-def test_a_ten_step_flat_walk_with_off_stays_near_the_nominal_height_without_drifting(robot):
-    walk = plan_walk(load_scenario("flat_walk"), "off")
+def _steady_height_offsets(walk, robot) -> np.ndarray:
+    """Mean z_b above the mean foothold height minus the standing height, per steady 0.3 m step [m]."""
     nominal = stand_torso_height(robot)
     means = []
     for pattern in walk.patterns[2:-2]:  # the steady 0.3 m steps
@@ -145,6 +145,23 @@ def test_a_ten_step_flat_walk_with_off_stays_near_the_nominal_height_without_dri
         t = np.linspace(step.t_start, step.t_end, 50)
         feet = 0.5 * (step.start[step.stance_side].position[2] + step.target.position[2])
         means.append(float(np.mean(np.asarray(pattern.torso_point(t))[:, 2] - feet - nominal)))
-    means = np.array(means)
-    assert means.size >= 6 and abs(means.mean()) < 0.04, means  # a few cm (no floor: 7 cm)
+    return np.array(means)
+
+
+def test_with_the_height_floor_a_ten_step_flat_walk_with_off_stays_near_the_nominal_height(robot):
+    means = _steady_height_offsets(
+        plan_walk(load_scenario("flat_walk"), "off", torso_options={"w_floor": 1e4}), robot
+    )
+    assert means.size >= 6 and abs(means.mean()) < 0.04, means  # a few cm
     assert abs(means[-3:].mean() - means[:3].mean()) < 0.005, means
+
+
+def test_without_the_floor_off_sinks_below_the_floored_height_as_the_papers_former_method(robot):
+    walk = plan_walk(load_scenario("flat_walk"), "off")
+    assert OffConfig().w_floor == 0.0
+    plain = _steady_height_offsets(walk, robot)
+    floored = _steady_height_offsets(
+        plan_walk(load_scenario("flat_walk"), "off", torso_options={"w_floor": 1e4}), robot
+    )
+    assert plain.size == floored.size >= 6
+    assert plain.mean() < floored.mean() - 0.02, (plain, floored)  # the joint-velocity cost pulls z_b down

@@ -11,10 +11,13 @@ The IK tracks the CoM, as Lola's feedback control does: the candidate r_b = (x_b
 Preview steps end at the nominal height above their mean foot height (or their ``final_torso_height``),
 kept below the 2-D z_max; a step with ``final_torso_height`` set is not searched.
 
-Deviation, on by default (``w_floor``): the full-model joint velocities, like the 2-D ones of "on", fall as
-the torso lowers, so H sank from cycle to cycle (flat walk: 7 cm below the standing height). The cost gets
-the same one-sided height floor as "on" (planners/torso/on.py): the squared distance of z_b below
-min(nominal height above the footholds, the 2-D height at which the straighter leg keeps ``floor_knee``).
+No height floor by default: the former method as the paper describes it. The full-model joint velocities
+fall as the torso lowers, so H sinks from cycle to cycle (flat walk: about 7 cm below the standing height)
+until a joint-limit band stops it; stepping down a platform that brings the back leg's ankle to its
+dorsiflexion limit (the paper's Figure 12). ``w_floor > 0`` adds the same one-sided height floor as "on"
+(planners/torso/on.py): the squared distance of z_b below min(nominal height above the footholds, the 2-D
+height at which the straighter leg keeps ``floor_knee``), for a comparison of the two methods on equal
+terms (``lola-sim run SCENARIO --torso-height off --torso-option w_floor=1e4``).
 """
 
 from __future__ import annotations
@@ -57,8 +60,9 @@ class OffConfig:
     """Distance below the 2-D z_max at the step's end that bounds H [m]."""
     h_tolerance: float = 0.003
     """Bracket width at which the search stops [m]."""
-    w_floor: float = 1e4
-    """Weight of the squared distance of z_b below the height floor [cost per m^2 per s]; 0: none."""
+    w_floor: float = 0.0
+    """Weight of the squared distance of z_b below the height floor [cost per m^2 per s]; 0 (default, the
+    paper's former method): none; 1e4: the floor of "on"."""
     floor_knee: float = float(np.deg2rad(40.0))
     """Knee flexion the floor leaves the straighter leg [rad] (as ``OnConfig.floor_knee``)."""
     max_candidates: int = 10
