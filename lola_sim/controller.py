@@ -129,6 +129,9 @@ class ControllerOutput(NamedTuple):
     """Largest IK task error after this tick's iterations [m or rad]. With the default single iteration it is
     linearized at the warm start (``planners.ik.IKStep``): it leaves out the step's second-order terms, which
     matter only when a target jumps (a touch-down shifting the IK frame)."""
+    reference_index: int = 0
+    """Index of the reference sample this tick tracked (``reference.index(state.t)``): every planned
+    quantity logged for the tick comes from this sample."""
 
 
 class WalkingController:
@@ -264,6 +267,7 @@ class WalkingController:
             zmp_reference=zmp_ref,
             zmp_desired=np.array([px, py]),
             ik_residual=result.residual,
+            reference_index=k,
         )
 
     def converged_ik(self, q_init: np.ndarray, t: float) -> np.ndarray:

@@ -225,13 +225,13 @@ class _Run:
         )
         if self.recorder is None or not self.recorder.due(data.time):
             return
-        ref = loop.controller.reference
+        ref = loop.controller.reference  # the sample the controller tracked, as for the other planned series
         self.recorder.log_tick(
             data.time,
             q=frame.q,
             q_planned=out.joint_targets,
             torso_height=float(data.site_xpos[loop.torso_point_site][2]),
-            torso_height_planned=float(ref.torso_point[ref.index(data.time)][2]),
+            torso_height_planned=float(ref.torso_point[out.reference_index][2]),
             com=com,
             com_planned=out.com_reference,
             zmp=state.zmp[:2],

@@ -168,3 +168,41 @@ def test_an_unexpected_exception_mid_walk_is_the_outcome_error_with_result_and_r
     assert "ValueError" in result.message and "injected" in result.message
     assert "failing_step" in result.extra["traceback"]
     assert path.stat().st_size > 0
+
+
+def test_every_planned_series_of_a_recorded_tick_comes_from_the_sample_the_controller_tracked(
+    flat_walk, tmp_path, monkeypatch
+):
+    """The controller of the tick logged at ``data.time`` = t tracked the sample of its state time t - dt
+    (sensors lag one tick, module sensors); the planned torso height is read from that sample too."""
+    from lola_sim.controller import WalkingController
+    from lola_sim.recording import Recorder
+
+    events = []
+    set_reference, log_tick = WalkingController.set_reference, Recorder.log_tick
+
+    def spy_reference(self, reference):
+        events.append(("reference", reference))
+        set_reference(self, reference)
+
+    def spy_tick(self, t, **values):
+        events.append(("tick", t, values))
+        log_tick(self, t, **values)
+
+    monkeypatch.setattr(WalkingController, "set_reference", spy_reference)
+    monkeypatch.setattr(Recorder, "log_tick", spy_tick)
+    # 'off' (no torso-height optimization) lets the planned torso height vary from sample to sample.
+    run(RunConfig(flat_walk, torso_height="off", max_sim_time=1.5, record_path=tmp_path / "r.rrd"))
+    ref, checked, varying = None, 0, 0
+    for event in events:
+        if event[0] == "reference":
+            ref = event[1]
+            continue
+        _, t, values = event
+        k = ref.index(t - ref.dt)
+        np.testing.assert_array_equal(values["com_planned"], ref.com[k])
+        assert values["torso_height_planned"] == ref.torso_point[k][2]
+        checked += 1
+        varying += ref.torso_point[ref.index(t)][2] != ref.torso_point[k][2]
+    assert checked > 100
+    assert varying > 10  # the sample one tick later gives another height: the check can fail
