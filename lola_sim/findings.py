@@ -19,7 +19,7 @@ import numpy as np
 
 from planners.errors import LolaSimError, PlanningError
 from planners.evaluation import AT_LIMIT_BAND, evaluate_pattern
-from planners.ik import WholeBodyIK
+from planners.ik import IKConfig, WholeBodyIK
 from planners.pattern import Step
 from planners.robot import SIDES, describe_robot
 
@@ -123,6 +123,8 @@ class KneeModelGap:
     """Share of the window's samples (both knees) with q_2d < q_3d [-]."""
     pelvis_roll_max: float
     """Largest |pelvis_roll| of the 3-D IK [rad] (the paper credits hip and pelvis DoF for the gap)."""
+    pelvis_yaw_max: float
+    """Largest |pelvis_yaw| of the 3-D IK [rad]."""
     hip_roll_max: float
     """Largest |hip_roll| of the 3-D IK, both legs [rad]."""
     torso_height_error_max: float
@@ -130,8 +132,22 @@ class KneeModelGap:
     converged: bool
 
 
-def knee_model_gap(scenario: str = "platform_12_5", method: str = "on", dt: float = 0.01) -> KneeModelGap:
+#: The 3-D models finding (b) compares the 2-D model with: label -> whole-body IK settings.
+#: "null space": the redundancy resolved as Lola's IK does (pelvis free, leg joint-limit avoidance);
+#: "posture held": the 1 kHz controller's square IK (pelvis, arms and head held at the stand posture).
+KNEE_IK_VARIANTS: dict[str, IKConfig] = {
+    "null space": IKConfig(null_space=True),
+    "posture held": IKConfig(),
+}
+
+
+def knee_model_gap(
+    scenario: str = "platform_12_5", method: str = "on", dt: float = 0.01, ik_config: IKConfig | None = None
+) -> KneeModelGap:
     """Finding (b): max |q_2d - q_3d| of the knees stepping up, on the planned patterns (planner only).
+
+    Args:
+        ik_config: the 3-D IK (default: ``KNEE_IK_VARIANTS["null space"]``).
 
     Raises:
         LolaSimError: the scenario has no step up.
@@ -139,8 +155,9 @@ def knee_model_gap(scenario: str = "platform_12_5", method: str = "on", dt: floa
     robot = describe_robot()
     walk = plan_walk(load_scenario(scenario), method)
     up = {s.index for s in _window(_steps(walk), 1.0)[2]}
-    ik, names = WholeBodyIK(robot), robot.joint_names
-    best, below, total, pelvis, hip, dz, converged = None, 0, 0, 0.0, 0.0, 0.0, True
+    config = KNEE_IK_VARIANTS["null space"] if ik_config is None else ik_config
+    ik, names = WholeBodyIK(robot, config), robot.joint_names
+    best, below, total, pelvis, yaw, hip, dz, converged = None, 0, 0, 0.0, 0.0, 0.0, 0.0, True
     for pattern in walk.patterns:
         step = pattern.steps[0]
         if step.index not in up:
@@ -149,6 +166,7 @@ def knee_model_gap(scenario: str = "platform_12_5", method: str = "on", dt: floa
         d = pattern.torso_height.diagnostics
         converged &= ev.converged
         pelvis = max(pelvis, float(np.abs(ev.joint_angles[:, names.index("pelvis_roll")]).max()))
+        yaw = max(yaw, float(np.abs(ev.joint_angles[:, names.index("pelvis_yaw")]).max()))
         for side in SIDES:
             q3 = ev.joint_angles[:, names.index(f"{side}_knee")]
             diff = np.interp(ev.times, d["t"], d["q_2d"][f"{side}_knee"]) - q3
@@ -159,7 +177,7 @@ def knee_model_gap(scenario: str = "platform_12_5", method: str = "on", dt: floa
                 best = (f"{side}_knee", float(ev.times[k]), abs(float(diff[k])), float(diff[k]))
         z3 = np.array([ik.kinematics.torso_point(q)[2] for q in ev.configurations])
         dz = max(dz, float(np.abs(z3 - np.asarray(pattern.torso_height.z_b(ev.times))).max()))
-    return KneeModelGap(*best, below / total, pelvis, hip, dz, bool(converged))
+    return KneeModelGap(*best, below / total, pelvis, yaw, hip, dz, bool(converged))
 
 
 #: The methods finding (c) compares: label -> (torso-height method, its options). "off" is the paper's former
@@ -309,7 +327,11 @@ def _deg(x: float) -> str:
 
 
 def markdown(
-    ankle: dict | None, knee: KneeModelGap, fast: FastWalkCost, dt_exp: DtExpDifference, budget: dict
+    ankle: dict | None,
+    knee: dict[str, KneeModelGap],
+    fast: FastWalkCost,
+    dt_exp: DtExpDifference,
+    budget: dict,
 ) -> str:
     """The findings as Markdown tables (closed-loop rows are left out when ``ankle`` is ``None``)."""
     rows = ["| finding | paper | measured |", "|---|---|---|"]
@@ -323,14 +345,16 @@ def markdown(
                 f"{a.time_at_limit:.2f} s within 1 deg of the limit, {a.time_beyond_software:.2f} s beyond "
                 "the software limit |"
             )
-    rows.append(
-        f"| (b) platform_12_5, stepping up, knee 2-D vs 3-D | > 15 deg, 2-D conservative toward the lower "
-        f"limit | max abs = {_deg(knee.max_abs_difference)} deg ({knee.joint}, t = {knee.t:.2f} s, q_2d - "
-        f"q_3d = {_deg(knee.difference)} deg); q_2d < q_3d in {100 * knee.share_2d_below:.0f} % of the "
-        f"samples; 3-D IK: pelvis roll <= {_deg(knee.pelvis_roll_max)} deg, hip roll <= "
-        f"{_deg(knee.hip_roll_max)} deg, torso point within {1e3 * knee.torso_height_error_max:.1f} mm "
-        "of z_b |"
-    )
+    for label, gap in knee.items():
+        rows.append(
+            f"| (b) platform_12_5, stepping up, knee 2-D vs 3-D ({label} IK) | > 15 deg, 2-D conservative "
+            f"toward the lower limit | max abs = {_deg(gap.max_abs_difference)} deg ({gap.joint}, t = "
+            f"{gap.t:.2f} s, q_2d - q_3d = {_deg(gap.difference)} deg); q_2d < q_3d in "
+            f"{100 * gap.share_2d_below:.0f} % of the samples; 3-D IK: pelvis roll <= "
+            f"{_deg(gap.pelvis_roll_max)} deg, pelvis yaw <= {_deg(gap.pelvis_yaw_max)} deg, hip roll <= "
+            f"{_deg(gap.hip_roll_max)} deg, torso point within {1e3 * gap.torso_height_error_max:.1f} mm "
+            f"of z_b; IK converged: {gap.converged} |"
+        )
     for label in fast.planned_ratio:
         closed = (
             f"closed loop: on {fast.cost['on']:.1f} / {label} {fast.cost[label]:.1f} rad^2/s = "
@@ -379,7 +403,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     closed = not args.no_closed_loop
     text = markdown(
         ankle_step_down() if closed else None,
-        knee_model_gap(),
+        {label: knee_model_gap(ik_config=config) for label, config in KNEE_IK_VARIANTS.items()},
         fast_walk_cost(closed_loop=closed),
         dt_exp_difference(),
         torso_budget(shipped_names()),

@@ -9,6 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import solve
 from scipy.linalg.lapack import dposv
 
 from .errors import IKNotConverged
@@ -47,6 +48,18 @@ class IKConfig:
     """Levenberg-Marquardt term: the diagonal also gets this times the weighted squared error [-]."""
     max_step: float = 0.3
     """Largest change of one coordinate per iteration [rad or m]; longer steps are scaled down."""
+    null_space: bool = False
+    """Redundancy resolution instead of the square system. The CoM, upper-body, sole and toe tasks (20 rows)
+    become constraints; the 10 DoF they leave (pelvis, arms, head) minimize a secondary cost in their null
+    space: the posture task (``posture_weight``, arms and head; ``pelvis_weight``, pelvis) plus joint-limit
+    avoidance of the 12 leg joints below the toes, ``limit_avoidance_weight * ((q - q_mid) / range)^2``
+    with the hardware ranges. Lola's IK resolves its redundancy the same way; the paper credits the hip and
+    pelvis DoF for the gap between the 2-D model and the full kinematics. ``False``: pelvis, arms and head
+    stay at the posture (the 1 kHz controller's choice)."""
+    pelvis_weight: float = 1e-2
+    """Posture weight of the two pelvis joints in the null-space cost [1/rad^2] (``null_space`` only)."""
+    limit_avoidance_weight: float = 1e-2
+    """Weight of the leg joints' limit-avoidance cost [-] (``null_space`` only)."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -57,6 +70,8 @@ class IKConfig:
             "toe_weight",
             "posture_weight",
             "max_step",
+            "pelvis_weight",
+            "limit_avoidance_weight",
         ):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"IKConfig.{name} must be > 0, got {getattr(self, name)!r}")
@@ -104,7 +119,8 @@ class IKResult:
     q: np.ndarray
     """Pinocchio configuration (quaternion x, y, z, w); after any step, joints within the hardware limits."""
     residual: float
-    """Largest task error at ``q`` [m or rad] (max norm over all task components, posture included)."""
+    """Largest task error at ``q`` [m or rad] (max norm over all task components; the posture counts only
+    without ``IKConfig.null_space``)."""
     iterations: int
     """Gauss-Newton steps taken."""
     converged: bool
@@ -235,6 +251,33 @@ class WholeBodyIK:
         self._joint_v_slice = _contiguous_slice(kin.joint_v_index)
         if not np.array_equal(np.argsort(kin.joint_v_index), order):
             raise ValueError("the joint coordinates of q and v are not in the same order")
+        self._last_step = math.inf
+        """Max-norm of the last step taken [rad or m] (``null_space`` convergence)."""
+        self._null_space = c.null_space
+        if self._null_space:
+            self._setup_null_space()
+
+    def _setup_null_space(self) -> None:
+        """The constant secondary rows of ``IKConfig.null_space`` and the KKT work arrays."""
+        c, robot, kin = self.config, self.robot, self.kinematics
+        toes = set(self._toe_joints.tolist())
+        legs = np.array([i for s in SIDES for i in robot.leg_joint_indices(s) if i not in toes], dtype=int)
+        pelvis = {i for i, name in enumerate(robot.joint_names) if name.startswith("pelvis")}
+        posture_w = [c.pelvis_weight if i in pelvis else c.posture_weight for i in self._posture_joints]
+        lower, upper = robot.hardware_limits.lower[legs], robot.hardware_limits.upper[legs]
+        self._leg_q = kin.joint_q_index[legs]
+        self._leg_mid = 0.5 * (lower + upper)
+        self._sqrt_w2 = np.sqrt(np.concatenate([posture_w, c.limit_avoidance_weight / (upper - lower) ** 2]))
+        n2, n1, nv = self._sqrt_w2.size, _POSTURE_START, kin.nv
+        columns = np.concatenate([kin.joint_v_index[self._posture_joints], kin.joint_v_index[legs]])
+        self._J2w = np.zeros((n2, nv))
+        self._J2w[np.arange(n2), columns] = self._sqrt_w2
+        self._e2 = np.empty(n2)
+        self._K = np.zeros((nv + n1, nv + n1))
+        self._K[:nv, :nv] = self._J2w.T @ self._J2w + c.damping * np.eye(nv)
+        n = nv + n1
+        self._K_delta = self._K.reshape(-1)[nv * n + nv :: n + 1]  # a view of the lower-right diagonal
+        self._rhs = np.empty(nv + n1)
 
     # ------------------------------------------------------------------ public API
     def solve(
@@ -275,7 +318,9 @@ class WholeBodyIK:
             residual = self._errors(q, targets, posture, jacobians=it < max_iterations)
             if not math.isfinite(residual):
                 raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
-            if residual <= tolerance or it >= max_iterations:
+            # null_space: the secondary cost has converged when a step no longer moves q
+            settled = not self._null_space or (it > 0 and self._last_step <= tolerance)
+            if (residual <= tolerance and settled) or it >= max_iterations:
                 break
             q = self._step(q, t)
             it += 1
@@ -339,7 +384,8 @@ class WholeBodyIK:
         np.dot(self._Jw, dv, out=r)
         np.subtract(self._ew, r, out=r)  # W^1/2 (e - J dv)
         np.multiply(r, self._inv_sqrt_w, out=r)
-        return IKStep(q_new, float(_max(np.abs(r, out=r))))
+        rows = r[:_POSTURE_START] if self._null_space else r  # null_space: the posture is no task
+        return IKStep(q_new, float(_max(np.abs(rows, out=rows))))
 
     def solve_sequence(
         self,
@@ -417,7 +463,8 @@ class WholeBodyIK:
             posture,
             jacobians,
         )
-        return float(_max(np.abs(self._e, out=self._abs_e)))
+        np.abs(self._e, out=self._abs_e)
+        return float(_max(self._abs_e[:_POSTURE_START] if self._null_space else self._abs_e))
 
     def _task_errors(
         self,
@@ -459,23 +506,14 @@ class WholeBodyIK:
         the step taken (after the max-step scaling, before the joint clamp) is left in ``self._b``.
 
         The weighted Jacobian rows of the toe and posture tasks are constant and set once in ``__init__``.
+        With ``IKConfig.null_space`` the step is :meth:`_null_space_step`'s instead.
 
         Raises:
             ValueError: the task error is not finite.
         """
-        model, data = self._model, self._data
-        torso_frame, first_frame, second_frame = self._frames
-        if self._Jw_torso_angular is not None:
-            np.multiply(self._torso_R, self._sqrt_w_torso, out=self._Jw_torso_angular)
-        else:
-            torso_jacobian = pin.getFrameJacobian(model, data, torso_frame, LWA)[3:6]
-            np.multiply(torso_jacobian, self._sqrt_w_torso, out=self._Jw_torso)
-        np.multiply(
-            pin.getFrameJacobian(model, data, first_frame, LWA), self._sqrt_w_feet[0], out=self._Jw_feet[0]
-        )
-        np.multiply(
-            pin.getFrameJacobian(model, data, second_frame, LWA), self._sqrt_w_feet[1], out=self._Jw_feet[1]
-        )
+        self._fill_jacobians()
+        if self._null_space:
+            return self._null_space_step(q, t)
         Jw, ew, A, b = self._Jw, self._ew, self._A, self._b
         np.multiply(self._e, self._sqrt_w, out=ew)
         np.dot(Jw.T, Jw, out=A)
@@ -489,17 +527,67 @@ class WholeBodyIK:
             b[:] = np.linalg.lstsq(Jw, ew, rcond=None)[0]
         elif dv is not b:
             b[:] = dv
+        return self._integrate(q)
+
+    def _fill_jacobians(self) -> None:
+        """Write the upper-body and sole rows of ``self._Jw`` from the joint Jacobians of the last pass."""
+        model, data = self._model, self._data
+        torso_frame, first_frame, second_frame = self._frames
+        if self._Jw_torso_angular is not None:
+            np.multiply(self._torso_R, self._sqrt_w_torso, out=self._Jw_torso_angular)
+        else:
+            torso_jacobian = pin.getFrameJacobian(model, data, torso_frame, LWA)[3:6]
+            np.multiply(torso_jacobian, self._sqrt_w_torso, out=self._Jw_torso)
+        np.multiply(
+            pin.getFrameJacobian(model, data, first_frame, LWA), self._sqrt_w_feet[0], out=self._Jw_feet[0]
+        )
+        np.multiply(
+            pin.getFrameJacobian(model, data, second_frame, LWA), self._sqrt_w_feet[1], out=self._Jw_feet[1]
+        )
+
+    def _null_space_step(self, q: np.ndarray, t: float) -> np.ndarray:
+        """The step of ``IKConfig.null_space``: the 20 task rows as (LM-damped) constraints, the secondary
+        cost (posture, leg joint-limit avoidance) minimized in their null space.
+
+        It solves the KKT system ``[[H, J1^T], [J1, -delta I]] [dv; -lambda] = [J2^T e2; e1]`` (all rows
+        weighted): H = J2^T J2 + damping I is constant (the secondary rows are joint rows), ``delta`` is the
+        Levenberg-Marquardt term of the task rows (``damping + error_damping * e1^T e1``), so the tasks
+        are met exactly at convergence and damped far from it, like the square system's.
+        """
+        n1, nv = _POSTURE_START, self._model.nv
+        ew, K, rhs, e2 = self._ew, self._K, self._rhs, self._e2
+        np.multiply(self._e, self._sqrt_w, out=ew)
+        e1w, J1w = ew[:n1], self._Jw[:n1]
+        weighted = float(e1w.dot(e1w))
+        if not math.isfinite(weighted):
+            raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
+        n_posture = self._e_posture.size
+        e2[:n_posture] = self._e_posture
+        np.subtract(self._leg_mid, q[self._leg_q], out=e2[n_posture:])
+        e2 *= self._sqrt_w2
+        K[nv:, :nv] = J1w
+        K[:nv, nv:] = J1w.T
+        self._K_delta[:] = -(self._damping + self._error_damping * weighted)
+        np.dot(self._J2w.T, e2, out=rhs[:nv])
+        rhs[nv:] = e1w
+        self._b[:] = solve(K, rhs, assume_a="sym", check_finite=False)[:nv]
+        return self._integrate(q)
+
+    def _integrate(self, q: np.ndarray) -> np.ndarray:
+        """``q`` moved by the step in ``self._b`` (scaled to ``max_step``), joints clamped to the limits."""
+        b = self._b
         peak = float(_max(np.abs(b, out=self._abs_dv)))
         if peak > self._max_step:
             b *= self._max_step / peak
-        q = pin.integrate(model, q, b)
+        self._last_step = min(peak, self._max_step)
+        q = pin.integrate(self._model, q, b)
         joints = q[self._joint_slice]  # a view: the 24 joint coordinates, contiguous in q
         np.minimum(joints, self._upper, out=joints)
         np.maximum(joints, self._lower, out=joints)
         return q
 
     def _worst_task(self) -> str:
-        k = int(np.argmax(np.abs(self._e)))
+        k = int(np.argmax(np.abs(self._e[:_POSTURE_START] if self._null_space else self._e)))
         if k >= _POSTURE_START:
             return f"posture:{self.robot.joint_names[self._posture_joints[k - _POSTURE_START]]}"
         return next(name for name, start, stop in _TASK_ROWS if start <= k < stop)

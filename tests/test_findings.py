@@ -47,7 +47,14 @@ def test_knee_gap_is_measured_while_stepping_up_with_its_sign(knee):
     assert 3.9 < knee.t < 5.6  # platform_12_5 steps up between 3.92 s and 5.52 s
     assert 0.0 <= knee.share_2d_below <= 1.0
     assert knee.pelvis_roll_max >= 0.0 and knee.hip_roll_max >= 0.0 and knee.torso_height_error_max >= 0.0
-    assert isinstance(knee.converged, bool)
+    assert knee.converged
+
+
+def test_the_null_space_ik_moves_the_pelvis_and_widens_the_knee_gap_over_the_posture_held_ik(knee):
+    held = findings.knee_model_gap(ik_config=findings.KNEE_IK_VARIANTS["posture held"])
+    assert held.converged and max(held.pelvis_roll_max, held.pelvis_yaw_max) < 1e-6  # the posture task
+    assert max(knee.pelvis_roll_max, knee.pelvis_yaw_max) > np.deg2rad(1.0)
+    assert knee.max_abs_difference > held.max_abs_difference
 
 
 def test_fast_walk_cost_and_cosine_come_from_the_steady_steps(fast):
@@ -86,13 +93,14 @@ def test_a_walk_without_a_step_up_has_no_knee_finding():
 
 
 def test_main_prints_one_markdown_row_per_finding(monkeypatch, capsys, knee, fast, dt_exp, budget):
-    monkeypatch.setattr(findings, "knee_model_gap", lambda: knee)
+    monkeypatch.setattr(findings, "knee_model_gap", lambda ik_config: knee)
     monkeypatch.setattr(findings, "fast_walk_cost", lambda closed_loop: fast)
     monkeypatch.setattr(findings, "dt_exp_difference", lambda: dt_exp)
     monkeypatch.setattr(findings, "torso_budget", lambda names: budget)
     assert findings.main(["--no-closed-loop"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    for tag in ("| (b) ", "| (c) fast_walk, z_b", "| (d) "):
+    assert sum(line.startswith("| (b) ") for line in lines) == len(findings.KNEE_IK_VARIANTS) == 2
+    for tag in ("| (c) fast_walk, z_b", "| (d) "):
         assert sum(line.startswith(tag) for line in lines) == 1, tag
     assert sum(line.startswith("| (c) fast_walk, joint") for line in lines) == len(fast.planned_ratio) == 2
     assert not any(line.startswith("| (a) ") for line in lines)

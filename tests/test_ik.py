@@ -269,3 +269,74 @@ def test_targets_from_pattern_samples_feet_toes_com_and_torso_heading(robot):
     np.testing.assert_allclose(targets.com, [0.1, 0.0, 0.95])
     np.testing.assert_allclose(targets.torso_rotation, rot_z(0.1), atol=1e-15)
     assert targets.posture is None
+
+
+@pytest.fixture(scope="module")
+def null_space_ik(robot) -> WholeBodyIK:
+    return WholeBodyIK(robot, IKConfig(null_space=True))
+
+
+def _secondary_cost(ik: WholeBodyIK, q: np.ndarray) -> float:
+    """IKConfig.null_space's secondary cost, written out from its docstring (stand posture as reference)."""
+    robot, c = ik.robot, ik.config
+    angles, stand = ik.kinematics.joint_angles(q), ik.kinematics.joint_angles(robot.stand_configuration)
+    lim, cost = robot.hardware_limits, 0.0
+    for i, name in enumerate(robot.joint_names):
+        if name.endswith("_toe"):
+            continue
+        if any(name.startswith(f"{s}_") for s in SIDES) and not name.split("_", 1)[1].startswith(
+            ("shoulder", "elbow")
+        ):  # a leg joint: limit avoidance
+            mid, span = 0.5 * (lim.lower[i] + lim.upper[i]), lim.upper[i] - lim.lower[i]
+            cost += c.limit_avoidance_weight * ((angles[i] - mid) / span) ** 2
+        else:
+            weight = c.pelvis_weight if name.startswith("pelvis") else c.posture_weight
+            cost += weight * (angles[i] - stand[i]) ** 2
+    return cost
+
+
+def test_null_space_ik_meets_the_tasks_and_lowers_the_secondary_cost_below_the_square_ik(ik, null_space_ik):
+    rng = np.random.default_rng(7)
+    lowered = 0
+    for _ in range(5):
+        targets = _targets_of(ik, _near_stand(ik, rng, scale=0.1), with_posture=False)
+        start = ik.robot.stand_configuration
+        square = ik.solve(targets, start, max_iterations=30, tolerance=1e-9)
+        free = null_space_ik.solve(targets, start, max_iterations=30, tolerance=1e-9)
+        assert square.converged and free.converged and free.residual < 1e-9
+        # the square solution meets the same tasks, so the constrained minimum cannot cost more
+        assert _secondary_cost(null_space_ik, free.q) <= _secondary_cost(null_space_ik, square.q) + 1e-12
+        lowered += _secondary_cost(null_space_ik, free.q) < 0.99 * _secondary_cost(null_space_ik, square.q)
+        pelvis = null_space_ik.kinematics.joint_angles(free.q)[:2]
+        assert np.abs(pelvis).max() > 1e-4  # the pelvis takes part
+    assert lowered >= 4
+
+
+def test_null_space_ik_reaches_the_same_optimum_from_two_warm_starts(ik, null_space_ik):
+    rng = np.random.default_rng(8)
+    target_q = _near_stand(ik, rng, scale=0.1)
+    targets = _targets_of(ik, target_q, with_posture=False)
+    a = null_space_ik.solve(targets, ik.robot.stand_configuration, max_iterations=40, tolerance=1e-10)
+    b = null_space_ik.solve(targets, target_q, max_iterations=40, tolerance=1e-10)
+    assert a.converged and b.converged
+    assert np.abs(a.q - b.q).max() < 1e-7
+
+
+def test_null_space_track_converges_to_the_solution_of_solve(ik, null_space_ik):
+    rng = np.random.default_rng(9)
+    targets = _targets_of(ik, _near_stand(ik, rng, scale=0.05), with_posture=False)
+    solved = null_space_ik.solve(targets, ik.robot.stand_configuration, max_iterations=40, tolerance=1e-10)
+    q = ik.robot.stand_configuration
+    for _ in range(30):
+        step = null_space_ik.track(
+            q, targets.com, targets.torso_rotation, targets.foot_position, targets.foot_rotation,
+            targets.toe_angle,
+        )  # fmt: skip
+        q = step.q
+    assert solved.converged and np.abs(q - solved.q).max() < 1e-8
+
+
+@pytest.mark.parametrize("name", ["pelvis_weight", "limit_avoidance_weight"])
+def test_null_space_weights_must_be_positive(name):
+    with pytest.raises(ValueError, match=name):
+        IKConfig(null_space=True, **{name: 0.0})
