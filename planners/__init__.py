@@ -21,10 +21,9 @@ from .evaluation import (
 from .ik import (
     IKConfig as IKConfig,
     IKResult as IKResult,
-    IKTargets as IKTargets,
     WholeBodyIK as WholeBodyIK,
-    targets_from_pattern as targets_from_pattern,
 )
+from .ik_targets import IKTargets as IKTargets, targets_from_pattern as targets_from_pattern
 from .kinematics import RobotKinematics as RobotKinematics
 from .pattern import Pattern as Pattern, Step as Step, StepCommand as StepCommand
 from .robot import RobotDescription as RobotDescription, describe_robot as describe_robot

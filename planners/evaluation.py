@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .ik import WholeBodyIK, targets_from_pattern_samples
+from .ik import WholeBodyIK
+from .ik_targets import targets_from_pattern_samples
 from .kinematics import RobotKinematics
 from .pattern import Pattern
 from .robot import SIDES, JointLimits, RobotDescription

@@ -13,9 +13,8 @@ from scipy.linalg import solve
 from scipy.linalg.lapack import dposv
 
 from .errors import IKNotConverged
-from .frames import rot_y, rot_z
+from .ik_targets import IKTargets
 from .kinematics import LWA, RobotKinematics
-from .pattern import Pattern
 from .robot import SIDES, RobotDescription
 
 
@@ -78,38 +77,6 @@ class IKConfig:
         for name in ("damping", "error_damping"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"IKConfig.{name} must be >= 0, got {getattr(self, name)!r}")
-
-
-@dataclass(frozen=True)
-class IKTargets:
-    """Task targets of one instant, all in world coordinates."""
-
-    com: np.ndarray
-    """Whole-body CoM [m], (3,)."""
-    torso_rotation: np.ndarray
-    """Upper-body (floating base) orientation, (3, 3)."""
-    foot_position: Mapping[str, np.ndarray]
-    """Sole site [m], (3,) per side."""
-    foot_rotation: Mapping[str, np.ndarray]
-    """Sole frame orientation, (3, 3) per side."""
-    toe_angle: Mapping[str, float]
-    """Toe joint angle [rad] per side."""
-    posture: np.ndarray | None = None
-    """(24,) reference joint angles [rad] (``robot.joint_names`` order) for pelvis, arms and head; entries
-    of leg joints are ignored. ``None``: the ``stand`` keyframe (pelvis yaw and roll 0)."""
-
-    def __post_init__(self) -> None:
-        if np.shape(self.com) != (3,) or np.shape(self.torso_rotation) != (3, 3):
-            raise ValueError("IKTargets: com must have shape (3,) and torso_rotation (3, 3)")
-        for side in SIDES:
-            if side not in self.foot_position or side not in self.foot_rotation or side not in self.toe_angle:
-                raise ValueError(
-                    f"IKTargets: foot_position, foot_rotation and toe_angle need both sides {SIDES}"
-                )
-            if np.shape(self.foot_position[side]) != (3,) or np.shape(self.foot_rotation[side]) != (3, 3):
-                raise ValueError(f"IKTargets: {side} foot position must be (3,) and rotation (3, 3)")
-        if self.posture is not None and np.ndim(self.posture) != 1:
-            raise ValueError("IKTargets: posture must be a (24,) vector or None")
 
 
 @dataclass(frozen=True)
@@ -603,40 +570,3 @@ def _contiguous_slice(indices: np.ndarray) -> slice:
     if hi - lo != len(indices) or len(set(indices.tolist())) != len(indices):
         raise ValueError(f"joint coordinates {indices.tolist()} are not one contiguous block of q")
     return slice(lo, hi)
-
-
-def _foot_rotation(yaw: float, pitch: float) -> np.ndarray:
-    """The pattern's foot frame R = Rz(yaw) Ry(pitch) (planners/pattern.py conventions)."""
-    return rot_z(yaw) @ rot_y(pitch)
-
-
-def targets_from_pattern(pattern: Pattern, t: float, robot: RobotDescription) -> IKTargets:
-    """IK targets of a pattern sample: sole poses, toe angles, CoM and torso heading at ``t`` [s].
-
-    ``robot`` is the description the pattern was planned for; the posture task keeps its ``stand`` posture.
-    """
-    return targets_from_pattern_samples(pattern, np.array([t], dtype=float), robot)[0]
-
-
-def targets_from_pattern_samples(
-    pattern: Pattern, times: np.ndarray, robot: RobotDescription
-) -> list[IKTargets]:
-    """:func:`targets_from_pattern` at many times [s], evaluating each trajectory once (vectorized)."""
-    del robot  # part of the agreed signature; posture None already means this robot's stand posture
-    times = np.asarray(times, dtype=float)
-    com = np.asarray(pattern.com(times))
-    torso_yaw = np.asarray(pattern.torso_yaw(times)).reshape(len(times))
-    feet = {s: np.asarray(pattern.foot_position[s](times)).reshape(len(times), 3) for s in SIDES}
-    yaw = {s: np.asarray(pattern.foot_yaw[s](times)).reshape(len(times)) for s in SIDES}
-    pitch = {s: np.asarray(pattern.foot_pitch[s](times)).reshape(len(times)) for s in SIDES}
-    toe = {s: np.asarray(pattern.toe_angle[s](times)).reshape(len(times)) for s in SIDES}
-    return [
-        IKTargets(
-            com=com[k].copy(),
-            torso_rotation=rot_z(torso_yaw[k]),
-            foot_position={s: feet[s][k].copy() for s in SIDES},
-            foot_rotation={s: _foot_rotation(yaw[s][k], pitch[s][k]) for s in SIDES},
-            toe_angle={s: float(toe[s][k]) for s in SIDES},
-        )
-        for k in range(len(times))
-    ]

@@ -15,7 +15,8 @@ from planners.evaluation import (
     sample_weights,
     time_at_limit,
 )
-from planners.ik import WholeBodyIK, targets_from_pattern
+from planners.ik import WholeBodyIK
+from planners.ik_targets import targets_from_pattern
 from planners.kinematics import RobotKinematics
 from planners.pattern import Pattern, TorsoHeightPlan
 from planners.robot import SIDES, JointLimits

@@ -9,7 +9,8 @@ from scipy.interpolate import PPoly
 
 from planners.errors import IKNotConverged
 from planners.frames import rot_y, rot_z
-from planners.ik import IKConfig, IKTargets, WholeBodyIK, targets_from_pattern
+from planners.ik import IKConfig, WholeBodyIK
+from planners.ik_targets import IKTargets, targets_from_pattern
 from planners.pattern import Pattern, TorsoHeightPlan
 from planners.robot import SIDES
 

@@ -37,7 +37,8 @@ from ..evaluation import (
     sample_weights,
 )
 from ..frames import rot_y, rot_z
-from ..ik import IKTargets, WholeBodyIK
+from ..ik import WholeBodyIK
+from ..ik_targets import IKTargets
 from ..pattern import Step, TorsoHeightPlan
 from ..polynomial import quintic_hermite
 from ..robot import SIDES, RobotDescription
