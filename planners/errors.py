@@ -78,8 +78,10 @@ class TerrainError(LolaSimError):
         super().__init__(f"terrain box '{box}': {problem}")
 
 
-class ConfigError(LolaSimError):
-    """A bad configuration field or option; the message names the config, the field and what is allowed."""
+class ConfigError(LolaSimError, ValueError):
+    """A bad configuration field or option; the message names the config, the field and what is allowed.
+
+    Also a ``ValueError`` (a bad value), so that code catching either sees it."""
 
     def __init__(self, config: str, field: str, problem: str, allowed: str | None = None):
         self.config, self.field, self.problem, self.allowed = config, field, problem, allowed

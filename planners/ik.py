@@ -12,7 +12,7 @@ import pinocchio as pin
 from scipy.linalg import solve
 from scipy.linalg.lapack import dposv
 
-from .errors import IKNotConverged
+from .errors import ConfigError, IKNotConverged
 from .ik_targets import IKTargets
 from .kinematics import LWA, RobotKinematics
 from .robot import SIDES, RobotDescription
@@ -27,6 +27,9 @@ class IKConfig:
     reachable target every weight only shapes the path, not the solution; near singular or unreachable
     targets (stretched knees) the weights choose what gives way first: the posture, then CoM and upper-body
     orientation, last the feet.
+
+    Raises (on construction):
+        ConfigError: a weight or ``max_step`` is not > 0, or a damping is negative.
     """
 
     com_weight: float = 1.0
@@ -73,10 +76,10 @@ class IKConfig:
             "limit_avoidance_weight",
         ):
             if not getattr(self, name) > 0.0:
-                raise ValueError(f"IKConfig.{name} must be > 0, got {getattr(self, name)!r}")
+                raise ConfigError("IKConfig", name, f"got {getattr(self, name)!r}", "> 0")
         for name in ("damping", "error_damping"):
             if not getattr(self, name) >= 0.0:
-                raise ValueError(f"IKConfig.{name} must be >= 0, got {getattr(self, name)!r}")
+                raise ConfigError("IKConfig", name, f"got {getattr(self, name)!r}", ">= 0")
 
 
 @dataclass(frozen=True)

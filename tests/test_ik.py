@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 from scipy.interpolate import PPoly
 
-from planners.errors import IKNotConverged
+from planners.errors import ConfigError, IKNotConverged
 from planners.frames import rot_y, rot_z
 from planners.ik import IKConfig, WholeBodyIK
 from planners.ik_targets import IKTargets, targets_from_pattern
@@ -226,7 +226,7 @@ def test_non_finite_target_and_bad_shapes_raise_value_error(ik, robot):
         ik.solve(targets, robot.stand_configuration[:-1], max_iterations=3, tolerance=1e-6)
     with pytest.raises(ValueError, match="com"):
         IKTargets(**{**targets.__dict__, "com": np.zeros(2)})
-    with pytest.raises(ValueError, match="posture_weight"):
+    with pytest.raises(ConfigError, match="IKConfig: 'posture_weight': got 0"):
         IKConfig(posture_weight=0.0)
 
 
@@ -339,5 +339,5 @@ def test_null_space_track_converges_to_the_solution_of_solve(ik, null_space_ik):
 
 @pytest.mark.parametrize("name", ["pelvis_weight", "limit_avoidance_weight"])
 def test_null_space_weights_must_be_positive(name):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ConfigError, match=name):
         IKConfig(null_space=True, **{name: 0.0})
