@@ -101,13 +101,18 @@ def measured_zmp(
     p = (x, y, z0) where x = sum(p_ix f_iz - (p_iz - z0) f_ix - tau_iy) / F_z and
     y = sum(p_iy f_iz - (p_iz - z0) f_iy + tau_ix) / F_z. Returns NaN when no foot carries ``min_force``.
     """
+    feet = [(_floats(foot_position[s]), _floats(f), _floats(foot_torque[s])) for s, f in foot_force.items()]
+    return _zmp(feet, min_force)
+
+
+def _zmp(
+    feet: Sequence[tuple[Sequence[float], Sequence[float], Sequence[float]]], min_force: float
+) -> np.ndarray:
+    """:func:`measured_zmp` on (sole point, force, torque) per foot as floats (the estimator's tick)."""
     x = y = z = total = sum_fx = sum_fy = 0.0
-    for s, f in foot_force.items():
-        fx, fy, fz = _floats(f)
+    for (px, py, pz), (fx, fy, fz), (tx, ty, _) in feet:
         if fz <= min_force:
             continue
-        px, py, pz = _floats(foot_position[s])
-        tx, ty, _ = _floats(foot_torque[s])
         total += fz
         sum_fx += fx
         sum_fy += fy
@@ -162,7 +167,10 @@ class StateEstimator:
         self.robot, self.config = robot, config
         self._model = load_pinocchio_model(robot.model_path) if model is None else model
         self._data = self._model.createData()
-        self._pin_q = joints.pin_q
+        pin_q = joints.pin_q
+        # The encoder angles fill one block of q: a slice assignment is cheaper than a gather.
+        contiguous = len(pin_q) and np.array_equal(pin_q, np.arange(pin_q[0], pin_q[0] + len(pin_q)))
+        self._pin_q = slice(int(pin_q[0]), int(pin_q[0]) + len(pin_q)) if contiguous else pin_q
         self._sole = {s: self._model.getFrameId(f"{s}_sole") for s in SIDES}
         self._rolling_x = (-robot.heel_length, robot.toe_axis_x)  # heel edge, toe axis: sole-frame x [m]
         self._point = dict.fromkeys(SIDES, 0)  # index into _rolling_x of each foot's anchored point
@@ -222,7 +230,7 @@ class StateEstimator:
         # One kinematics pass (CoM and frames) with the base at the origin: everything relative to the base.
         cx, cy, cz = pin.centerOfMass(model, data, q, False).tolist()
         heel_x, toe_x = self._rolling_x
-        points, soles, rotations, force, torque, rows, fz = {}, {}, {}, {}, {}, {}, {}
+        points, soles, rotations, force, torque, wrenches, fz = {}, {}, {}, {}, {}, {}, {}
         for s in SIDES:  # scalar math on 3-tuples: cheaper than numpy on (3,) arrays
             sole = pin.updateFramePlacement(model, data, self._sole[s])
             rotation = sole.rotation
@@ -233,9 +241,10 @@ class StateEstimator:
                 (p[0] + heel_x * ax, p[1] + heel_x * ay, p[2] + heel_x * az),
                 (p[0] + toe_x * ax, p[1] + toe_x * ay, p[2] + toe_x * az),
             )
-            wrench = frame.foot_wrench[s] @ rotation.T  # rows: force, torque (world axes)
-            force[s], torque[s] = wrench
-            rows[s] = w = wrench.tolist()  # the same as floats, for the ZMP and the contact logic
+            # rows: force, torque (world axes); .dot is cheaper than @ for small arrays (same numbers)
+            wrench = frame.foot_wrench[s].dot(rotation.T)
+            force[s], torque[s] = wrench[0], wrench[1]
+            wrenches[s] = w = wrench.tolist()  # the same as floats, for the ZMP and the contact logic
             fz[s] = w[0][2]
         if self._reset_soles is not None:  # anchors from the known sole positions of the start pose
             self._point = dict.fromkeys(SIDES, 0)
@@ -248,7 +257,7 @@ class StateEstimator:
         first, second = SIDES
         (lx, ly, lz), (rx, ry, rz) = soles[first], soles[second]
         feet = {first: (bx + lx, by + ly, bz + lz), second: (bx + rx, by + ry, bz + rz)}
-        wx, wy, wz = (frame.imu_rotation @ frame.imu_gyro).tolist()
+        wx, wy, wz = frame.imu_rotation.dot(frame.imu_gyro).tolist()
         r = rot.tolist()
         yaw = math.atan2(r[1][0], r[0][0])
         c, s_ = math.cos(yaw), math.sin(yaw)
@@ -265,7 +274,7 @@ class StateEstimator:
             v_com = (keep * ux + k * (mx - qx), keep * uy + k * (my - qy), keep * uz + k * (mz - qz))
         self._previous = (frame.t, base, v_base, com, v_com)
         q_out = q.copy()
-        q_out[:3] = base
+        q_out[0], q_out[1], q_out[2] = base  # item assignments: cheaper than q_out[:3] = base
         tilt = (math.atan2(r[2][1], r[2][2]), math.asin(max(-1.0, min(1.0, -r[2][0]))))
         # One array holds every vector of the estimate (one allocation per tick); the fields are views of it.
         v = np.array(
@@ -284,6 +293,8 @@ class StateEstimator:
             )
             + feet[second]
         )
+        w_first, w_second = wrenches[first], wrenches[second]
+        zmp = _zmp(((feet[first], *w_first), (feet[second], *w_second)), cfg.zmp_min_force)
         self._state = EstimatedState(
             t=frame.t,
             q=q_out,
@@ -295,12 +306,7 @@ class StateEstimator:
             tilt_rate=v[11:13],
             com=v[13:16],
             com_velocity=v[16:19],
-            zmp=measured_zmp(
-                feet,
-                {s: w[0] for s, w in rows.items()},
-                {s: w[1] for s, w in rows.items()},
-                cfg.zmp_min_force,
-            ),
+            zmp=zmp,
             contact=dict(self._contact),
             foot_position={first: v[19:22], second: v[22:25]},
             foot_rotation=rotations,
@@ -313,9 +319,12 @@ class StateEstimator:
         """Update the contact flags and anchors from each foot's rolling points relative to the base [m]
         and the vertical forces ``fz`` [N]; return the base position [m] (eq. in the class docstring)."""
         cfg, prev, anchor, point = self.config, self._previous, self._anchor, self._point
+        first, second = SIDES
+        # Written out per component (no generator expressions): this runs every tick.
         if prev is None:  # right after reset: both anchors are known
-            left, right = (_sub(anchor[s], points[s][point[s]]) for s in SIDES)
-            base_prev = tuple(0.5 * (a + b) for a, b in zip(left, right, strict=True))
+            lx, ly, lz = _sub(anchor[first], points[first][point[first]])
+            rx, ry, rz = _sub(anchor[second], points[second][point[second]])
+            base_prev = (0.5 * (lx + rx), 0.5 * (ly + ry), 0.5 * (lz + rz))
         else:
             base_prev = prev[1]
         for s in SIDES:
@@ -336,16 +345,19 @@ class StateEstimator:
                 point[s] = 0 if points[s][0][2] <= points[s][1][2] else 1
                 anchor[s] = _add(base_prev, points[s][point[s]])
         if not anchor:  # no foot on the ground: coast with the last velocity
+            bx, by, bz = base_prev
             if prev is None:
-                return tuple(x + 0.0 for x in base_prev)
-            return tuple(x + v * cfg.dt for x, v in zip(base_prev, prev[2], strict=True))
+                return (bx + 0.0, by + 0.0, bz + 0.0)
+            vx, vy, vz = prev[2]
+            return (bx + vx * cfg.dt, by + vy * cfg.dt, bz + vz * cfg.dt)
         if len(anchor) == 1:
             ((s, a),) = anchor.items()
             return _sub(a, points[s][point[s]])
-        wl, wr = max(fz[SIDES[0]], 1.0), max(fz[SIDES[1]], 1.0)
-        left, right = (_sub(anchor[s], points[s][point[s]]) for s in SIDES)
+        wl, wr = max(fz[first], 1.0), max(fz[second], 1.0)
+        lx, ly, lz = _sub(anchor[first], points[first][point[first]])
+        rx, ry, rz = _sub(anchor[second], points[second][point[second]])
         total = wl + wr
-        return tuple((wl * a + wr * b) / total for a, b in zip(left, right, strict=True))
+        return ((wl * lx + wr * rx) / total, (wl * ly + wr * ry) / total, (wl * lz + wr * rz) / total)
 
 
 def _add(a: Vec3, b: Vec3) -> Vec3:

@@ -117,44 +117,58 @@ class SensorReader:
         Raises:
             ModelError: a sensor the reader needs is missing or has the wrong dimension.
         """
-        self._pos = joints.mj_pos_sensor
-        self._vel = joints.mj_vel_sensor
-        self._quat = _sensor_adr(mj_model, IMU_ORIENTATION, 4)
-        self._quat_xyzw = self._quat + np.array(WXYZ_TO_XYZW)  # gathers the quaternion in Pinocchio order
-        self._gyro = _sensor_adr(mj_model, IMU_GYRO, 3)
-        self._accel = _sensor_adr(mj_model, IMU_ACCEL, 3)
-        # sensordata indices of each foot's wrench, shaped (side, force/torque, xyz).
-        self._wrench = np.array(
+        # One gather per tick copies every reading the frame holds into one array (one allocation); the
+        # frame's fields are views of that copy. Its layout: encoder angles, encoder rates, the IMU
+        # quaternion in MuJoCo order (w, x, y, z) and in Pinocchio order (x, y, z, w), gyro, accelerometer,
+        # then each foot's force and torque (side, force/torque, xyz).
+        n = len(joints.mj_pos_sensor)
+        quat = _sensor_adr(mj_model, IMU_ORIENTATION, 4)
+        gyro = _sensor_adr(mj_model, IMU_GYRO, 3)
+        accel = _sensor_adr(mj_model, IMU_ACCEL, 3)
+        wrench = [
+            [_sensor_adr(mj_model, f"{s}_foot_{kind}", 3) + i for i in range(3)]
+            for s in SIDES
+            for kind in ("force", "torque")
+        ]
+        self._gather = np.concatenate(
             [
-                [
-                    [_sensor_adr(mj_model, f"{s}_foot_{kind}", 3) + i for i in range(3)]
-                    for kind in ("force", "torque")
-                ]
-                for s in SIDES
+                joints.mj_pos_sensor,
+                joints.mj_vel_sensor,
+                quat + np.arange(4),
+                quat + np.array(WXYZ_TO_XYZW),
+                gyro + np.arange(3),
+                accel + np.arange(3),
+                np.ravel(wrench),
             ]
-        )
+        ).astype(np.intp)
+        self._n = n
+        self._quat = 2 * n  # offsets into the gathered array
+        self._wrench = 2 * n + 14
         self.noise = noise
         self._rng = None if noise.is_ideal else np.random.default_rng(noise.seed)
 
     def read(self, data: mujoco.MjData) -> SensorFrame:
         """The sensor frame of the current ``data`` (after ``mj_step`` or ``mj_forward``)."""
-        s = data.sensordata
+        n, qa, wa = self._n, self._quat, self._wrench
+        r = data.sensordata[self._gather]  # the copy the frame's fields are views of
+        wrench = r[wa : wa + 12]
+        np.negative(wrench, out=wrench)  # the ground reaction: minus the reading (module docstring)
         mat = np.empty(9)
-        mujoco.mju_quat2Mat(mat, s[self._quat : self._quat + 4])
+        mujoco.mju_quat2Mat(mat, r[qa : qa + 4])
         first, second = SIDES
-        wrench = np.negative(s[self._wrench])  # the ground reaction: minus the reading (module docstring)
-        w_first, w_second = wrench
+        wrench = wrench.reshape(2, 2, 3)
+        w_first, w_second = wrench[0], wrench[1]
         frame = SensorFrame(
             t=float(data.time),
-            q=s[self._pos],
-            q_dot=s[self._vel],
+            q=r[0:n],
+            q_dot=r[n : 2 * n],
             imu_rotation=mat.reshape(3, 3),
-            imu_gyro=s[self._gyro : self._gyro + 3].copy(),
-            imu_accel=s[self._accel : self._accel + 3].copy(),
+            imu_gyro=r[qa + 8 : qa + 11],
+            imu_accel=r[qa + 11 : qa + 14],
             foot_force={first: w_first[0], second: w_second[0]},
             foot_torque={first: w_first[1], second: w_second[1]},
             foot_wrench={first: w_first, second: w_second},
-            imu_quaternion=s[self._quat_xyzw],
+            imu_quaternion=r[qa + 4 : qa + 8],
         )
         return frame if self._rng is None else self._noisy(frame)
 
