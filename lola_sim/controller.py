@@ -135,6 +135,27 @@ class ControllerOutput(NamedTuple):
     quantity logged for the tick comes from this sample."""
 
 
+class _Rows(NamedTuple):
+    """The reference samples the controller reads as floats every tick, as Python lists (one ``tolist`` per
+    planning cycle instead of a view plus a conversion per tick and quantity)."""
+
+    com: list[list[float]]
+    com_velocity: list[list[float]]
+    zmp: list[list[float]]
+    foot_position: dict[str, list[list[float]]]
+    toe_angle: dict[str, list[float]]
+
+    @classmethod
+    def of(cls, ref: ReferenceSamples) -> _Rows:
+        return cls(
+            com=ref.com.tolist(),
+            com_velocity=ref.com_velocity.tolist(),
+            zmp=ref.zmp.tolist(),
+            foot_position={s: ref.foot_position[s].tolist() for s in SIDES},
+            toe_angle={s: np.asarray(ref.toe_angle[s], dtype=float).tolist() for s in SIDES},
+        )
+
+
 class WalkingController:
     """The stabilizer of the module docstring; :meth:`set_reference` after each planning cycle."""
 
@@ -143,6 +164,7 @@ class WalkingController:
         self.ik = WholeBodyIK(robot, config.ik)
         self._joint_q = self.ik.kinematics.joint_q_index
         self._ref: ReferenceSamples | None = None
+        self._rows: _Rows | None = None
         self._q_ik: np.ndarray | None = None
         self._region = SoleRegion.of(robot, config.zmp_margin)
         self.admittance = FootAdmittance(
@@ -178,6 +200,7 @@ class WalkingController:
     def set_reference(self, reference: ReferenceSamples) -> None:
         """Use a new pre-sampled pattern from now on (after a planning cycle)."""
         self._ref = reference
+        self._rows = _Rows.of(reference)
 
     def reset(self, q_ik: np.ndarray) -> None:
         """Warm start of the IK: a Pinocchio configuration in the pattern's world frame."""
@@ -192,13 +215,11 @@ class WalkingController:
         """
         if self._ref is None or self._q_ik is None:
             raise LolaSimError("WalkingController.update called before set_reference and reset")
-        cfg, ref = self.config, self._ref
+        cfg, ref, rows = self.config, self._ref, self._rows
         k = ref.index(state.t)
-        com_ref, com_vel_ref = ref.com[k], ref.com_velocity[k]
-        zmp_ref = ref.zmp[k]
         force = self._filter_wrenches(state, ref, k)
         f_total = max(force["left"][2] + force["right"][2], 1.0)
-        planned = {s: ref.foot_position[s][k, :2].tolist() for s in SIDES}
+        planned = {s: rows.foot_position[s][k][:2] for s in SIDES}
         if cfg.track_footholds:
             self.support.update(state, planned, {s: force[s][2] for s in SIDES})
         offset = self.support.offset
@@ -211,10 +232,10 @@ class WalkingController:
         dpx_h, dpy_h = -dty / f_total, dtx / f_total
         # (c) DCM feedback into the desired ZMP and the CoM integral.
         omega = ref.omega[k]
-        (cx, cy_, cz), (vx, vy, _) = com_ref.tolist(), com_vel_ref.tolist()
+        (cx, cy_, cz), (vx, vy, _) = rows.com[k], rows.com_velocity[k]
         (mx, my, _), (mvx, mvy, _) = state.com.tolist(), state.com_velocity.tolist()
         ex, ey, evx, evy = mx - cx, my - cy_, mvx - vx, mvy - vy
-        zx, zy = zmp_ref.tolist()
+        zx, zy = rows.zmp[k]
         px = zx + cfg.dcm_gain * (ex + evx / omega) + cy * dpx_h - sy * dpy_h
         py = zy + cfg.dcm_gain * (ey + evy / omega) + sy * dpx_h + cy * dpy_h
         lim = cfg.com_correction_limit
@@ -247,7 +268,7 @@ class WalkingController:
                 ref.torso_rotation[k],
                 foot_position,
                 foot_rotation,
-                {s: float(ref.toe_angle[s][k]) for s in SIDES},
+                {s: rows.toe_angle[s][k] for s in SIDES},
                 t=state.t,
             )
         else:
@@ -263,9 +284,9 @@ class WalkingController:
         return ControllerOutput(
             joint_targets=result.q[self._joint_q],
             q_ik=result.q,
-            com_reference=com_ref,
+            com_reference=ref.com[k],
             com_target=com_target,
-            zmp_reference=zmp_ref,
+            zmp_reference=ref.zmp[k],
             zmp_desired=np.array([px, py]),
             ik_residual=result.residual,
             reference_index=k,
@@ -302,10 +323,11 @@ class WalkingController:
         d0, d1 = self.support.shift
         position, rotation = {}, {}
         for s in SIDES:
-            x, y, z = ref.foot_position[s][k].tolist()
+            x, y, z = self._rows.foot_position[s][k]
             o = offset[s]
             position[s] = np.array((x + (o[0] - d0), y + (o[1] - d1), z + admittance.height(s)))
-            rotation[s] = ref.foot_rotation[s][k] @ roll_pitch_matrix(*admittance.rotation[s])
+            # .dot: the same product as @, with less call overhead on (3, 3) arrays
+            rotation[s] = ref.foot_rotation[s][k].dot(roll_pitch_matrix(*admittance.rotation[s]))
         return position, rotation
 
     def _targets(self, k: int, com_target: np.ndarray, modified: bool = True) -> IKTargets:
@@ -322,7 +344,7 @@ class WalkingController:
             torso_rotation=ref.torso_rotation[k],
             foot_position=foot_position,
             foot_rotation=foot_rotation,
-            toe_angle={s: float(ref.toe_angle[s][k]) for s in SIDES},
+            toe_angle={s: self._rows.toe_angle[s][k] for s in SIDES},
         )
 
     def _filter_wrenches(
@@ -332,7 +354,7 @@ class WalkingController:
         a = self._alpha_wrench
         for s in SIDES:
             tx, ty, _ = state.foot_torque[s].tolist()
-            fz = float(state.foot_force[s][2])
+            fz = state.foot_force[s].item(2)
             c, sn = ref.foot_cos[s][k], ref.foot_sin[s][k]
             w = self._wrench[s]
             w[0] += a * (c * tx + sn * ty - w[0])
