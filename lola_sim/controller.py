@@ -135,9 +135,11 @@ class ControllerOutput(NamedTuple):
     quantity logged for the tick comes from this sample."""
 
 
-class _Rows(NamedTuple):
-    """The reference samples the controller reads as floats every tick, as Python lists (one ``tolist`` per
-    planning cycle instead of a view plus a conversion per tick and quantity)."""
+class _Columns(NamedTuple):
+    """The reference samples the controller reads as floats every tick, as Python lists: one ``tolist`` per
+    planning cycle instead of a view plus a conversion per tick and quantity. Kept as columns (one list
+    per coordinate, ``com[1][k]`` is the y of sample k): a list per sample would be thousands of objects
+    per cycle for the garbage collector."""
 
     com: list[list[float]]
     com_velocity: list[list[float]]
@@ -146,12 +148,12 @@ class _Rows(NamedTuple):
     toe_angle: dict[str, list[float]]
 
     @classmethod
-    def of(cls, ref: ReferenceSamples) -> _Rows:
+    def of(cls, ref: ReferenceSamples) -> _Columns:
         return cls(
-            com=ref.com.tolist(),
-            com_velocity=ref.com_velocity.tolist(),
-            zmp=ref.zmp.tolist(),
-            foot_position={s: ref.foot_position[s].tolist() for s in SIDES},
+            com=ref.com.T.tolist(),
+            com_velocity=ref.com_velocity.T.tolist(),
+            zmp=ref.zmp.T.tolist(),
+            foot_position={s: ref.foot_position[s].T.tolist() for s in SIDES},
             toe_angle={s: np.asarray(ref.toe_angle[s], dtype=float).tolist() for s in SIDES},
         )
 
@@ -164,7 +166,7 @@ class WalkingController:
         self.ik = WholeBodyIK(robot, config.ik)
         self._joint_q = self.ik.kinematics.joint_q_index
         self._ref: ReferenceSamples | None = None
-        self._rows: _Rows | None = None
+        self._columns: _Columns | None = None
         self._q_ik: np.ndarray | None = None
         self._region = SoleRegion.of(robot, config.zmp_margin)
         self.admittance = FootAdmittance(
@@ -200,7 +202,7 @@ class WalkingController:
     def set_reference(self, reference: ReferenceSamples) -> None:
         """Use a new pre-sampled pattern from now on (after a planning cycle)."""
         self._ref = reference
-        self._rows = _Rows.of(reference)
+        self._columns = _Columns.of(reference)
 
     def reset(self, q_ik: np.ndarray) -> None:
         """Warm start of the IK: a Pinocchio configuration in the pattern's world frame."""
@@ -215,11 +217,11 @@ class WalkingController:
         """
         if self._ref is None or self._q_ik is None:
             raise LolaSimError("WalkingController.update called before set_reference and reset")
-        cfg, ref, rows = self.config, self._ref, self._rows
+        cfg, ref, col = self.config, self._ref, self._columns
         k = ref.index(state.t)
         force = self._filter_wrenches(state, ref, k)
         f_total = max(force["left"][2] + force["right"][2], 1.0)
-        planned = {s: rows.foot_position[s][k][:2] for s in SIDES}
+        planned = {s: (col.foot_position[s][0][k], col.foot_position[s][1][k]) for s in SIDES}
         if cfg.track_footholds:
             self.support.update(state, planned, {s: force[s][2] for s in SIDES})
         offset = self.support.offset
@@ -232,10 +234,11 @@ class WalkingController:
         dpx_h, dpy_h = -dty / f_total, dtx / f_total
         # (c) DCM feedback into the desired ZMP and the CoM integral.
         omega = ref.omega[k]
-        (cx, cy_, cz), (vx, vy, _) = rows.com[k], rows.com_velocity[k]
+        (com_x, com_y, com_z), (com_vx, com_vy, _) = col.com, col.com_velocity
+        cx, cy_, cz, vx, vy = com_x[k], com_y[k], com_z[k], com_vx[k], com_vy[k]
         (mx, my, _), (mvx, mvy, _) = state.com.tolist(), state.com_velocity.tolist()
         ex, ey, evx, evy = mx - cx, my - cy_, mvx - vx, mvy - vy
-        zx, zy = rows.zmp[k]
+        zx, zy = col.zmp[0][k], col.zmp[1][k]
         px = zx + cfg.dcm_gain * (ex + evx / omega) + cy * dpx_h - sy * dpy_h
         py = zy + cfg.dcm_gain * (ey + evy / omega) + sy * dpx_h + cy * dpy_h
         lim = cfg.com_correction_limit
@@ -268,7 +271,7 @@ class WalkingController:
                 ref.torso_rotation[k],
                 foot_position,
                 foot_rotation,
-                {s: rows.toe_angle[s][k] for s in SIDES},
+                {s: col.toe_angle[s][k] for s in SIDES},
                 t=state.t,
             )
         else:
@@ -323,7 +326,8 @@ class WalkingController:
         d0, d1 = self.support.shift
         position, rotation = {}, {}
         for s in SIDES:
-            x, y, z = self._rows.foot_position[s][k]
+            xs, ys, zs = self._columns.foot_position[s]
+            x, y, z = xs[k], ys[k], zs[k]
             o = offset[s]
             position[s] = np.array((x + (o[0] - d0), y + (o[1] - d1), z + admittance.height(s)))
             # .dot: the same product as @, with less call overhead on (3, 3) arrays
@@ -344,7 +348,7 @@ class WalkingController:
             torso_rotation=ref.torso_rotation[k],
             foot_position=foot_position,
             foot_rotation=foot_rotation,
-            toe_angle={s: self._rows.toe_angle[s][k] for s in SIDES},
+            toe_angle={s: self._columns.toe_angle[s][k] for s in SIDES},
         )
 
     def _filter_wrenches(
