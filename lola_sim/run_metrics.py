@@ -45,8 +45,9 @@ class RunLog:
         self.zmp_planned: list[np.ndarray] = []
         self.tick_time: list[float] = []
         self.ik_residual: list[float] = []
-        self.sections: dict[str, list[float]] = {name: [] for name in TICK_SECTIONS}
-        self._section_lists = tuple(self.sections.values())
+        # One flat list of every tick's section times (one extend per tick instead of six appends); the
+        # per-section series are cut out of it when asked for.
+        self._section_times: list[float] = []
 
     def __len__(self) -> int:
         return len(self.q)
@@ -74,10 +75,21 @@ class RunLog:
         self.tick_time.append(tick_time)
         self.ik_residual.append(ik_residual)
 
-    def append_sections(self, times: tuple[float, ...]) -> None:
-        """Wall-clock times [s] of one tick's parts, in :data:`TICK_SECTIONS` order."""
-        for values, value in zip(self._section_lists, times, strict=True):
-            values.append(value)
+    def append_sections(self, *times: float) -> None:
+        """Wall-clock times [s] of one tick's parts, in :data:`TICK_SECTIONS` order.
+
+        Raises:
+            ValueError: not one time per section.
+        """
+        if len(times) != len(TICK_SECTIONS):
+            raise ValueError(f"append_sections: {len(times)} times for the sections {TICK_SECTIONS}")
+        self._section_times.extend(times)
+
+    @property
+    def sections(self) -> dict[str, list[float]]:
+        """The logged times [s] of each tick section, per name in :data:`TICK_SECTIONS`."""
+        flat, n = self._section_times, len(TICK_SECTIONS)
+        return {name: flat[i::n] for i, name in enumerate(TICK_SECTIONS)}
 
     def section_stats(self) -> dict[str, dict[str, float]]:
         """Median, 99th percentile and max [s] of each tick section that was logged."""

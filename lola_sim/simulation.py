@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 import time
 import traceback
@@ -127,6 +128,10 @@ class _Run:
 
     def execute(self) -> RunResult:
         outcome, message, fall_time = "interrupted", "", None
+        # The objects alive now (models, scene, planner, imported modules: ~150k) stay alive for the whole
+        # walk; a full garbage collection mid-walk would rescan all of them (~60 ms, 5 us per tick of
+        # flat_walk). gc.freeze() keeps them out of the collections until gc.unfreeze() in the finally.
+        gc.freeze()
         wall0 = time.perf_counter()
         try:
             outcome, message, fall_time = self._plan_and_walk()
@@ -137,6 +142,7 @@ class _Run:
             trace = traceback.format_exc()
         finally:
             wall = time.perf_counter() - wall0
+            gc.unfreeze()
             result = self._result(outcome, message, fall_time, wall)
             if outcome == "error":
                 result.extra["traceback"] = trace
@@ -202,7 +208,7 @@ class _Run:
             t2 = clock()
             control, physics, sensing = loop.section_times
             ik = loop.controller.ik_time
-            self.log.append_sections((control - ik, ik, physics, sensing, t1 - t0, t2 - t1))
+            self.log.append_sections(control - ik, ik, physics, sensing, t1 - t0, t2 - t1)
             if why is not None:
                 return "fell", why, loop.time
             if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
