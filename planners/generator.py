@@ -32,6 +32,7 @@ from .steps import plan_steps
 from .terrain import Terrain
 from .three_mass import GRAVITY, CollocationConfig, ThreeMassModel, solve_horizontal
 from .torso import TorsoHeightContext, make_strategy
+from .torso.base import nominal_height_quintic
 from .zmp import ZmpConfig, reference_zmp, transfer_point, zmp_support_height
 
 
@@ -148,19 +149,6 @@ def _tables(model: ThreeMassModel, torso_point: Trajectory, grid: np.ndarray) ->
     moments = model.contact_moments(torso_point, t, zmp)
     shape = (5, grid.size, 2)
     return com, _one_sided_table(grid, zmp.reshape(shape)), _one_sided_table(grid, moments.reshape(shape))
-
-
-def _height_estimate(steps: Sequence[Step], initial: PlannedState, nominal: float) -> Trajectory:
-    """z_b,est(t): C2 quintics from the current height to ``nominal`` above the mean foothold at step ends."""
-    t = [steps[0].t_start] + [s.t_end for s in steps]
-    z_end = [nominal + 0.5 * (s.start[s.stance_side].position[2] + s.target.position[2]) for s in steps]
-    zero = np.zeros(len(steps))
-    return quintic_hermite(
-        np.array(t),
-        np.r_[initial.position[2], z_end],
-        np.r_[initial.velocity[2], zero],
-        np.r_[initial.acceleration[2], zero],
-    )
 
 
 def _virtual_zmp_waypoints(
@@ -362,7 +350,7 @@ class PatternGenerator:
             feet_t = sum(np.asarray(f(t_end))[:2] for f in model.foot_points.values())
             point = (model.body_mass * xi_b + model.foot_mass * feet_t) / model.total_mass
         torso_yaw = _MeanYaw(feet.yaw)
-        z_est = _height_estimate(window, initial, self.nominal_height)
+        z_est = nominal_height_quintic(window, initial, self.nominal_height)  # z_b,est
         estimate = solve_horizontal(
             model, z_est, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
         )

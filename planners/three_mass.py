@@ -56,11 +56,11 @@ class FootMassPoint:
             raise ValueError(f"FootMassPoint: derivative order nu={nu} not available (allowed: 0, 1, 2)")
         psi = np.asarray(self.yaw(t))
         c, s = np.cos(psi), np.sin(psi)
-        ox, oy, oz = self.offset
+        ox, oy, _ = self.offset
         w = np.stack([c * ox - s * oy, s * ox + c * oy], axis=-1)  # horizontal offset turned by psi
         perp = np.stack([-w[..., 1], w[..., 0]], axis=-1)
         if nu == 0:
-            d = np.concatenate([w, np.full((*psi.shape, 1), oz)], axis=-1)
+            d = turned_offset(self.offset, psi)
         elif nu == 1:
             d_xy = np.asarray(self.yaw(t, 1))[..., None] * perp
             d = np.concatenate([d_xy, np.zeros((*psi.shape, 1))], axis=-1)
@@ -70,6 +70,15 @@ class FootMassPoint:
             )
             d = np.concatenate([d_xy, np.zeros((*psi.shape, 1))], axis=-1)
         return np.asarray(self.position(t, nu)) + d
+
+
+def turned_offset(offset: np.ndarray, yaw: np.ndarray | float) -> np.ndarray:
+    """The foot mass point offset (sole frame, [m]) in world axes for the foot heading ``yaw`` [rad]: the
+    horizontal part turned by the yaw, the height kept; shape ``yaw.shape + (3,)``."""
+    psi = np.asarray(yaw, dtype=float)
+    c, s = np.cos(psi), np.sin(psi)
+    ox, oy, oz = offset
+    return np.stack([c * ox - s * oy, s * ox + c * oy, np.full(psi.shape, float(oz))], axis=-1)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from planners.three_mass import (
     FootMassPoint,
     ThreeMassModel,
     solve_horizontal,
+    turned_offset,
 )
 
 T_END = 2.0
@@ -277,3 +278,11 @@ def test_deviation_time_constant_spreads_the_start_from_rest(robot):
         torso = _torso_of(sol, z_b)
         rate[tau] = np.max(np.abs(np.diff(model.zmp(torso, t), axis=0)) / np.diff(t)[:, None])
     assert rate[0.2] < 0.25 * rate[0.0]
+
+
+def test_turned_offset_turns_the_horizontal_part_by_the_yaw_and_keeps_the_height():
+    offset = np.array([0.03, -0.01, 0.08])
+    turned = turned_offset(offset, np.array([0.0, np.pi / 2, np.pi]))
+    assert turned.shape == (3, 3)
+    expected = [[0.03, -0.01, 0.08], [0.01, 0.03, 0.08], [-0.03, 0.01, 0.08]]
+    np.testing.assert_allclose(turned, expected, atol=1e-15)

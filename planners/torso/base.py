@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Protocol, TypeVar
 
+import numpy as np
+
 from ..errors import ConfigError, UnknownMethod
 from ..pattern import PlannedState, Step, TorsoHeightPlan, Trajectory
+from ..polynomial import quintic_hermite
 from ..robot import RobotDescription
 
 
@@ -42,6 +45,27 @@ class TorsoHeightContext:
     @property
     def t_end(self) -> float:
         return self.steps[-1].t_end
+
+
+def mean_foothold_heights(steps: Sequence[Step]) -> np.ndarray:
+    """Per step, the mean height of the two footholds the robot stands on at the step's end [m]."""
+    return np.array([0.5 * (s.start[s.stance_side].position[2] + s.target.position[2]) for s in steps])
+
+
+def nominal_height_quintic(steps: Sequence[Step], initial: PlannedState, height: float) -> Trajectory:
+    """z_b,est(t) of the paper: C2 quintics from ``initial``'s height to ``height`` [m] above the mean
+    foothold height at each step's end, at rest there.
+
+    The generator runs the three-mass model with it to get x_b for the 2-D model; ``constant`` walks it.
+    """
+    knots = np.array([steps[0].t_start] + [s.t_end for s in steps])
+    zero = np.zeros(len(steps))
+    return quintic_hermite(
+        knots,
+        np.r_[initial.position[2], height + mean_foothold_heights(steps)],
+        np.r_[initial.velocity[2], zero],
+        np.r_[initial.acceleration[2], zero],
+    )
 
 
 class TorsoHeightStrategy(Protocol):

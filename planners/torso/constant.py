@@ -15,8 +15,13 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..pattern import TorsoHeightPlan
-from ..polynomial import quintic_hermite
-from .base import TorsoHeightContext, config_from_options, register_strategy
+from .base import (
+    TorsoHeightContext,
+    config_from_options,
+    mean_foothold_heights,
+    nominal_height_quintic,
+    register_strategy,
+)
 
 
 @dataclass(frozen=True)
@@ -53,17 +58,10 @@ class ConstantHeight:
     def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
         """z_b over the horizon, C2-joined to ``context.initial`` at ``context.t_start``."""
         started = time.perf_counter()
-        steps = context.steps
-        feet_height = np.array(
-            [0.5 * (s.start[s.stance_side].position[2] + s.target.position[2]) for s in steps], dtype=float
-        )
-        targets = context.nominal_height + self.config.height_offset + feet_height
-        knots = np.array([context.t_start] + [s.t_end for s in steps])
-        initial = context.initial
-        z = np.concatenate([[initial.position[2]], targets])
-        z_dot = np.concatenate([[initial.velocity[2]], np.zeros(len(steps))])
-        z_ddot = np.concatenate([[initial.acceleration[2]], np.zeros(len(steps))])
-        z_b = quintic_hermite(knots, z, z_dot, z_ddot)
+        feet_height = mean_foothold_heights(context.steps)
+        height = context.nominal_height + self.config.height_offset
+        z_b = nominal_height_quintic(context.steps, context.initial, height)
+        targets = height + feet_height
         return TorsoHeightPlan(
             method=self.name,
             z_b=z_b,

@@ -42,7 +42,8 @@ from ..ik_targets import IKTargets
 from ..pattern import Step, TorsoHeightPlan
 from ..polynomial import quintic_hermite
 from ..robot import SIDES, RobotDescription
-from .base import TorsoHeightContext, config_from_options, register_strategy
+from ..three_mass import turned_offset
+from .base import TorsoHeightContext, config_from_options, mean_foothold_heights, register_strategy
 from .cost2d import height_floor
 from .model2d import Model2D, headings, horizon_samples
 
@@ -236,8 +237,8 @@ class OffStrategy:
         """H of a step that is not searched: its ``final_torso_height`` or the nominal height, below z_max."""
         if step.final_torso_height is not None:
             return float(step.final_torso_height)
-        feet = np.mean([np.asarray(context.foot_position[s](step.t_end))[2] for s in SIDES])
-        return min(float(feet) + context.nominal_height, z_max_end - self.config.top_margin)
+        feet = float(mean_foothold_heights((step,))[0])
+        return min(feet + context.nominal_height, z_max_end - self.config.top_margin)
 
     def _search(self, cost: FinalHeightCost, low: float, top: float) -> tuple[float, dict]:
         """Bounded Brent search of H in [low, top] under the time budget; returns H and the search record."""
@@ -276,12 +277,8 @@ def _fixed_targets(context: TorsoHeightContext, t: np.ndarray) -> dict:
     foot_yaw, torso_yaw = headings(context, t)
     feet = {s: np.asarray(context.foot_position[s](t)).reshape(t.size, 3) for s in SIDES}
     pitch = {s: np.asarray(context.foot_pitch[s](t)).reshape(t.size) for s in SIDES}
-    offset = robot.foot_mass_point
-    feet_mass = np.zeros((t.size, 3))
-    for s in SIDES:  # foot mass points as in the three-mass model: the offset turned by the foot yaw
-        c, si = np.cos(foot_yaw[s]), np.sin(foot_yaw[s])
-        turned = np.stack([c * offset[0] - si * offset[1], si * offset[0] + c * offset[1]], axis=-1)
-        feet_mass += feet[s] + np.concatenate([turned, np.full((t.size, 1), offset[2])], axis=-1)
+    # the foot mass points of the three-mass model (planners/three_mass.py)
+    feet_mass = sum(feet[s] + turned_offset(robot.foot_mass_point, foot_yaw[s]) for s in SIDES)
     return {
         "xy": np.asarray(context.horizontal_estimate(t))[:, :2],
         "feet_mass": robot.foot_mass * feet_mass,
