@@ -19,6 +19,7 @@ SECTIONS: dict[str, Path] = {
     "bench": DOCS_BENCH / "results.md",
     "figures": DOCS_BENCH / "figures" / "figures.md",
     "perf": DOCS_BENCH / "perf.md",
+    "findings": DOCS_BENCH / "findings.md",
 }
 
 _LINK = re.compile(r"\]\((?!https?://|/|#)([^)]+)\)")

@@ -13,6 +13,7 @@ import sys
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -396,9 +397,11 @@ def markdown(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m lola_sim.findings [--no-closed-loop]``: measure and print the findings (Markdown)."""
+    """``python -m lola_sim.findings [--no-closed-loop] [--out FILE.md]``: measure and print the findings
+    (Markdown); with ``--out`` also write them as a report (``make docs`` copies it into the README)."""
     parser = argparse.ArgumentParser(prog="python -m lola_sim.findings", description=__doc__.splitlines()[0])
     parser.add_argument("--no-closed-loop", action="store_true", help="planner-only findings (seconds)")
+    parser.add_argument("--out", metavar="FILE.md", type=Path, help="also write the report to this file")
     args = parser.parse_args(argv)
     closed = not args.no_closed_loop
     text = markdown(
@@ -409,8 +412,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         torso_budget(shipped_names()),
     )
     sys.stdout.write(text + "\n")
+    if args.out is not None:
+        command = "python -m lola_sim.findings" + (" --no-closed-loop" if not closed else "")
+        header = (
+            "# lola-sim findings\n\n"
+            f"- date: {datetime.now(UTC).isoformat(timespec='seconds')}\n"
+            f"- command: `{command} --out {args.out}`\n"
+            "- What each finding measures: the docstrings of lola_sim/findings.py; the discussion: "
+            'docs/DESIGN_NOTES.md, "What the paper\'s findings look like here".\n\n'
+        )
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(header + text + "\n")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(main())
