@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -31,7 +33,11 @@ def test_footholds_alternate_and_advance_by_the_step_length(robot):
     for s in steps:
         sign = 1.0 if s.swing_side == "left" else -1.0
         np.testing.assert_allclose(s.target.position[1], sign * WIDTH / 2)
-        assert s.start[s.stance_side] is not None
+    # each step stands on the foot the step before placed (the first on the initial left foot)
+    np.testing.assert_allclose(steps[0].start["left"].position, _feet()["left"].position)
+    for before, s in itertools.pairwise(steps):
+        assert s.stance_side == before.swing_side
+        np.testing.assert_allclose(s.start[s.stance_side].position, before.target.position)
 
 
 def test_timing_runs_mid_double_support_to_mid_double_support(robot):

@@ -101,11 +101,21 @@ def test_cost_gradient_matches_finite_differences_above_z_max(robot, name):
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_optimized_cost_never_exceeds_the_initial_solution(robot, name):
-    plan = OnStrategy().plan(_context(robot, name))
+    context = _context(robot, name)
+    plan = OnStrategy().plan(context)
     d = plan.diagnostics
-    assert d["cost_final"] <= d["cost_initial"]
-    assert d["evaluations"] > 1
-    assert plan.solve_time > 0.0
+    assert d["evaluations"] > 1 and plan.solve_time > 0.0
+    # Re-evaluate eq. (7) independently of the optimizer's bookkeeping: on a fresh problem, at the parameters
+    # that reproduce the returned z_b and at the initial solution of eqs. (4)-(6).
+    problem = OnStrategy().setup(context)
+    z_map = problem.z_map
+    returned = plan.z_b(problem.inputs.t)
+    params, *_ = np.linalg.lstsq(z_map.matrix, returned - z_map.offset, rcond=None)
+    assert np.abs(z_map(params) - returned).max() < 1e-9  # the returned z_b is a point of the spline space
+    cost_returned, cost_initial = problem.cost(params)[0], problem.cost(problem.p_init)[0]
+    assert cost_returned == pytest.approx(d["cost_final"], rel=1e-9)
+    assert cost_initial == pytest.approx(d["cost_initial"], rel=1e-9)
+    assert cost_returned <= cost_initial
 
 
 def test_a_spent_time_budget_still_returns_a_plan_no_worse_than_the_start(robot):
