@@ -22,7 +22,7 @@ import numpy as np
 import rerun as rr
 
 from planners.errors import LolaSimError
-from planners.frames import quat_wxyz_to_xyzw
+from planners.frames import WXYZ_TO_XYZW
 from planners.pattern import Pattern
 from planners.robot import SIDES, RobotDescription
 from planners.terrain import Terrain
@@ -51,10 +51,14 @@ class _Rows:
         self.n = 0
 
     def append(self, row: np.ndarray) -> None:
+        self.new_row()[:] = row
+
+    def new_row(self) -> np.ndarray:
+        """The next row, to be filled in place (a view; one copy less than :meth:`append`)."""
         if self.n == len(self._data):
             self._data = np.concatenate([self._data, np.empty_like(self._data)])
-        self._data[self.n] = row
         self.n += 1
+        return self._data[self.n - 1]
 
     @property
     def data(self) -> np.ndarray:
@@ -95,6 +99,10 @@ class Recorder:
         self.robot, self.terrain = robot, terrain
         self._joints = robot.joint_names
         self._bodies = [b for b in range(1, mj_model.nbody) if layout.body_shapes(mj_model, b)]
+        # (body, component) indices that gather the drawn bodies' quaternions in Pinocchio/Rerun order
+        # (x, y, z, w) from MuJoCo's xquat (w, x, y, z) in one indexing operation.
+        self._body_index = np.array(self._bodies)
+        self._quat_index = (self._body_index[:, None], np.array(WXYZ_TO_XYZW)[None, :])
         self._body_names = [layout.body_name(mj_model, b) for b in self._bodies]
         n = len(self._joints)
         # Columns of one tick row: t, q, q_planned, z_b, z_b planned, com, com planned, zmp, zmp planned,
@@ -201,30 +209,30 @@ class Recorder:
             raise LolaSimError(
                 f"Recorder.log_tick: q and q_planned need {n} joint angles, got {q.size}, {q_planned.size}"
             )
-        row = np.concatenate(
-            [
-                [t],
-                q,
-                q_planned,
-                [torso_height, torso_height_planned],
-                np.asarray(com, float)[:3],
-                np.asarray(com_planned, float)[:3],
-                np.asarray(zmp, float)[:2],
-                np.asarray(zmp_planned, float)[:2],
-                np.asarray(foot_wrench["left"], float)[:6],
-                np.asarray(foot_wrench["right"], float)[:6],
-            ]
-        )
-        if row.size != self._ticks.data.shape[1]:
+        parts = [
+            [t],
+            q,
+            q_planned,
+            [torso_height, torso_height_planned],
+            np.asarray(com, float)[:3],
+            np.asarray(com_planned, float)[:3],
+            np.asarray(zmp, float)[:2],
+            np.asarray(zmp_planned, float)[:2],
+            np.asarray(foot_wrench["left"], float)[:6],
+            np.asarray(foot_wrench["right"], float)[:6],
+        ]
+        if sum(map(len, parts)) != self._ticks.data.shape[1]:
             raise LolaSimError("Recorder.log_tick: com/com_planned need 3 values, zmp 2, each foot wrench 6")
         if t >= self._next_tick_t:
             self._next_tick_t = t + self._scalar_period - 1e-9
-            self._ticks.append(row)
+            np.concatenate(parts, out=self._ticks.new_row())  # straight into the buffer
         if t >= self._next_pose_t:
             self._next_pose_t = t + 1.0 / POSE_RATE - 1e-9
-            pos = np.asarray(xpos, float)[self._bodies]
-            quat = quat_wxyz_to_xyzw(np.asarray(xquat, float)[self._bodies])
-            self._poses.append(np.concatenate([[t], np.hstack([pos, quat]).ravel()]))
+            row = self._poses.new_row()
+            row[0] = t
+            per_body = row[1:].reshape(len(self._bodies), 7)  # a view: position, quaternion (x, y, z, w)
+            per_body[:, :3] = np.asarray(xpos, float)[self._body_index]
+            per_body[:, 3:] = np.asarray(xquat, float)[self._quat_index]
 
     # -- at the end -----------------------------------------------------------------------------------------
 
