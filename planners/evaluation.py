@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from .errors import ConfigError
 from .ik import WholeBodyIK
 from .ik_targets import targets_from_pattern_samples
 from .kinematics import RobotKinematics
@@ -40,12 +41,13 @@ class EvaluationConfig:
     def __post_init__(self) -> None:
         for name in ("joint_limit_band", "residual_scale", "ik_tolerance"):
             if not getattr(self, name) > 0.0:
-                raise ValueError(f"EvaluationConfig.{name} must be > 0, got {getattr(self, name)!r}")
+                raise ConfigError("EvaluationConfig", name, f"got {getattr(self, name)!r}", "> 0")
         for name in ("velocity_weight", "joint_limit_weight", "residual_weight"):
             if not getattr(self, name) >= 0.0:
-                raise ValueError(f"EvaluationConfig.{name} must be >= 0, got {getattr(self, name)!r}")
+                raise ConfigError("EvaluationConfig", name, f"got {getattr(self, name)!r}", ">= 0")
         if self.ik_max_iterations < 1:
-            raise ValueError(f"EvaluationConfig.ik_max_iterations must be >= 1, got {self.ik_max_iterations}")
+            value = self.ik_max_iterations
+            raise ConfigError("EvaluationConfig", "ik_max_iterations", f"got {value}", ">= 1")
 
 
 @dataclass(frozen=True)

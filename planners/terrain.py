@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import TerrainError
+
 
 @dataclass(frozen=True)
 class TerrainBox:
@@ -22,7 +24,8 @@ class TerrainBox:
 
     def __post_init__(self) -> None:
         if self.height <= 0.0 or min(self.size_xy) <= 0.0:
-            raise ValueError(f"terrain box '{self.name}': size and height must be positive")
+            size, height = self.size_xy, self.height
+            raise TerrainError(self.name, f"size {size} m and height {height} m must be positive")
 
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """True where the point (x, y) [m] lies on or above the box's footprint."""

@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 from scipy.interpolate import PPoly
 
+from planners.errors import ConfigError
 from planners.evaluation import (
     EvaluationConfig,
     evaluate_pattern,
@@ -219,3 +220,11 @@ def test_evaluation_of_an_unreachable_pattern_reports_its_residual_without_raisi
 def test_evaluation_rejects_an_empty_interval(kin, ik, robot):
     with pytest.raises(ValueError, match="t1 > t0"):
         evaluate_pattern(_sideways_shift_pattern(kin, 0.01), robot, 1.0, 1.0, ik=ik)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("joint_limit_band", 0.0), ("velocity_weight", -1.0), ("ik_max_iterations", 0)]
+)
+def test_a_bad_evaluation_config_raises_config_error_naming_the_field(field, value):
+    with pytest.raises(ConfigError, match=f"EvaluationConfig: '{field}'"):
+        EvaluationConfig(**{field: value})

@@ -175,3 +175,9 @@ def test_two_terrain_boxes_with_one_name_raise_terrain_error():
 def test_missing_scene_file_raises_model_error(tmp_path):
     with pytest.raises(ModelError, match=r"missing\.xml"):
         build_scene(PLATFORM, scene_path=tmp_path / "missing.xml")
+
+
+@pytest.mark.parametrize(("size", "height"), [((1.0, 0.0), 0.1), ((1.0, 1.0), 0.0)])
+def test_a_box_without_size_or_height_raises_terrain_error_naming_it(size, height):
+    with pytest.raises(TerrainError, match=r"terrain box 'flat': size .* must be positive"):
+        TerrainBox("flat", (0.0, 0.0), size, height)
