@@ -148,11 +148,25 @@ def _stand_configuration(model: pin.Model, path: Path) -> np.ndarray:
     return np.array(model.referenceConfigurations["stand"])
 
 
+def _free_flyer(model: pin.Model, path: Path) -> int:
+    """Id of the one free-flyer joint (the upper body's 6-DoF root; the other joints are 1-DoF hinges).
+
+    Raises:
+        ModelError: the model has not exactly one free-flyer joint.
+    """
+    free = [j for j in range(1, model.njoints) if model.joints[j].nq == 7]
+    if len(free) != 1:
+        raise ModelError(str(path), "single free-flyer joint", f"found {len(free)}")
+    return free[0]
+
+
 @cache
 def _describe_cached(path: Path) -> RobotDescription:
     model = load_pinocchio_model(path)
     data = model.createData()
-    names = tuple(model.names[i] for i in range(2, model.njoints))  # skip universe and the free flyer
+    base_joint = _free_flyer(model, path)
+    actuated = [j for j in range(1, model.njoints) if j != base_joint]  # joint 0 is the universe
+    names = tuple(model.names[j] for j in actuated)
     q0 = pin.neutral(model)
     pin.forwardKinematics(model, data, q0)
     pin.updateFramePlacements(model, data)
@@ -176,7 +190,7 @@ def _describe_cached(path: Path) -> RobotDescription:
     foot_obj = next(o for o in geom_model.geometryObjects if o.name == f"{side}_foot_collision")
     heel_length = float(foot_box[0] / 2.0 - foot_obj.placement.translation[0])
 
-    base = data.oMi[1]
+    base = data.oMi[base_joint]
     r_b = frame_pos("torso_point")
     r_b_local = base.actInv(r_b)
     hip_offset = {s: base.rotation.T @ (frame_pos(f"{s}_hip") - r_b) for s in SIDES}
@@ -193,7 +207,8 @@ def _describe_cached(path: Path) -> RobotDescription:
     foot_com = sum(model.inertias[i].mass * (data.oMi[i].act(model.inertias[i].lever)) for i in foot_bodies)
     foot_mass_point = _frame_placement(model, data, f"{side}_sole", path).actInv(foot_com / foot_mass)
 
-    hw = JointLimits(lower=model.lowerPositionLimit[7:].copy(), upper=model.upperPositionLimit[7:].copy())
+    q_index = [model.joints[j].idx_q for j in actuated]  # one coordinate each (hinges)
+    hw = JointLimits(lower=model.lowerPositionLimit[q_index], upper=model.upperPositionLimit[q_index])
     return RobotDescription(
         model_path=path,
         joint_names=names,
