@@ -170,7 +170,7 @@ class ClosedLoop:
         d = self.data
         if d.ncon:
             geoms = d.contact.geom  # (ncon, 2): the contact list holds the active contacts only
-            bad = self._bad_geom[geoms]
+            bad = self._bad_geom.take(geoms)  # take: the same as indexing, with less overhead
             if np.count_nonzero(bad):  # cheaper than bad.any() on a few elements
                 k = int(np.argmax(bad.any(axis=1)))
                 g = int(geoms[k][0] if bad[k][0] else geoms[k][1])

@@ -233,10 +233,10 @@ class StateEstimator:
         points, soles, rotations, force, torque, wrenches, fz = {}, {}, {}, {}, {}, {}, {}
         for s in SIDES:  # scalar math on 3-tuples: cheaper than numpy on (3,) arrays
             sole = pin.updateFramePlacement(model, data, self._sole[s])
-            rotation = sole.rotation
-            soles[s] = p = sole.translation.tolist()
-            rotations[s] = rotation
-            ax, ay, az = rotation[:, 0].tolist()
+            rotations[s] = rotation = sole.rotation
+            # position and the sole's x axis as floats from one conversion of the placement
+            (ax, _, _, px), (ay, _, _, py), (az, _, _, pz), _ = sole.homogeneous.tolist()
+            soles[s] = p = (px, py, pz)
             points[s] = (
                 (p[0] + heel_x * ax, p[1] + heel_x * ay, p[2] + heel_x * az),
                 (p[0] + toe_x * ax, p[1] + toe_x * ay, p[2] + toe_x * az),
