@@ -33,20 +33,19 @@ def timing_stats(values: list[float], with_cycles: bool = False) -> dict[str, ob
 
 
 class RunLog:
-    """Collects what the result needs, one row per tick, into a preallocated array that doubles when full:
-    one copy per tick, no per-tick objects (a list of each tick's arrays would keep ~1 KB a tick alive)."""
+    """Collects what the result needs, one row per tick; arrays are built once in :meth:`result_fields`.
 
-    def __init__(self, robot: RobotDescription, dt: float, capacity: int = 4096):
+    Each tick's arrays are kept as they come (list appends: the cheapest bookkeeping per tick; copying
+    them into a preallocated array costs about 3 us a tick in the loop)."""
+
+    def __init__(self, robot: RobotDescription, dt: float):
         self.robot, self.dt = robot, dt
-        n = len(robot.joint_names)
-        # Columns of a row: q, q_dot, com, com_planned, zmp (x, y, z), zmp_planned (x, y).
-        widths = {"q": n, "q_dot": n, "com": 3, "com_planned": 3, "zmp": 3, "zmp_planned": 2}
-        self._columns, start = {}, 0
-        for name, width in widths.items():
-            self._columns[name] = slice(start, start + width)
-            start += width
-        self._rows = np.empty((max(capacity, 1), start))
-        self._n = 0
+        self.q: list[np.ndarray] = []
+        self.q_dot: list[np.ndarray] = []
+        self.com: list[np.ndarray] = []
+        self.com_planned: list[np.ndarray] = []
+        self.zmp: list[np.ndarray] = []
+        self.zmp_planned: list[np.ndarray] = []
         self.tick_time: list[float] = []
         self.ik_residual: list[float] = []
         # One flat list of every tick's section times (one extend per tick instead of six appends); the
@@ -54,16 +53,7 @@ class RunLog:
         self._section_times: list[float] = []
 
     def __len__(self) -> int:
-        return self._n
-
-    def column(self, name: str) -> np.ndarray:
-        """The logged values of one quantity, (ticks, width): "q", "q_dot", "com", "com_planned", "zmp",
-        "zmp_planned" (a view).
-
-        Raises:
-            KeyError: an unknown name.
-        """
-        return self._rows[: self._n, self._columns[name]]
+        return len(self.q)
 
     def append(
         self,
@@ -77,16 +67,15 @@ class RunLog:
         tick_time: float,
         ik_residual: float,
     ) -> None:
-        """One tick: encoder angles [rad] and rates [rad/s], true and planned CoM [m], measured ZMP (x, y, z)
-        and planned ZMP (x, y) [m], controller wall time [s], IK residual [m or rad].
-
-        Raises:
-            ValueError: the vectors do not have the widths above.
-        """
-        if self._n == len(self._rows):
-            self._rows = np.concatenate([self._rows, np.empty_like(self._rows)])
-        np.concatenate((q, q_dot, com, com_planned, zmp, zmp_planned), out=self._rows[self._n])
-        self._n += 1
+        """One tick: encoder angles [rad] and rates [rad/s], true and planned CoM [m], measured and
+        planned ZMP (x, y) [m], controller wall time [s], IK residual [m or rad]. The arrays are kept, not
+        copied: the caller hands over arrays it does not change later."""
+        self.q.append(q)
+        self.q_dot.append(q_dot)
+        self.com.append(com)
+        self.com_planned.append(com_planned)
+        self.zmp.append(zmp)
+        self.zmp_planned.append(zmp_planned)
         self.tick_time.append(tick_time)
         self.ik_residual.append(ik_residual)
 
@@ -117,7 +106,7 @@ class RunLog:
         (trapezoid weights), so closed-loop and planned numbers come from one implementation.
         """
         names = self.robot.joint_names
-        if not self._n:
+        if not self.q:
             return {
                 "joint_limit_margin": {},
                 "time_at_limit": {},
@@ -126,14 +115,13 @@ class RunLog:
                 "zmp_tracking_error": {"rms": 0.0, "max": 0.0},
                 "controller_tick_time": _stats([]),
             }
-        # Contiguous copies: the same memory layout, hence the same reductions, as arrays built from lists.
-        q, q_dot = np.ascontiguousarray(self.column("q")), np.ascontiguousarray(self.column("q_dot"))
+        q, q_dot = np.array(self.q), np.array(self.q_dot)
         t = np.arange(len(q)) * self.dt
         limits = self.robot.hardware_limits
         margin = joint_limit_margins(q, limits)
         at_limit = time_at_limit(t, q, limits, AT_LIMIT_BAND)
-        com_err = np.linalg.norm(self.column("com") - self.column("com_planned"), axis=1)
-        zmp_err = np.linalg.norm(self.column("zmp")[:, :2] - self.column("zmp_planned"), axis=1)
+        com_err = np.linalg.norm(np.array(self.com) - np.array(self.com_planned), axis=1)
+        zmp_err = np.linalg.norm(np.array(self.zmp)[:, :2] - np.array(self.zmp_planned)[:, :2], axis=1)
         zmp_err = zmp_err[np.isfinite(zmp_err)]
         return {
             "joint_limit_margin": {n: float(v) for n, v in zip(names, margin, strict=True)},

@@ -117,10 +117,11 @@ class SensorReader:
         Raises:
             ModelError: a sensor the reader needs is missing or has the wrong dimension.
         """
-        # One gather per tick copies every reading the frame holds into one array (one allocation); the
-        # frame's fields are views of that copy. Its layout: encoder angles, encoder rates, the IMU
-        # quaternion in MuJoCo order (w, x, y, z) and in Pinocchio order (x, y, z, w), gyro, accelerometer,
-        # then each foot's force and torque (side, force/torque, xyz).
+        # Two gathers per tick copy every reading the frame holds (two allocations); the frame's fields are
+        # views of these copies. The encoders get their own array (angles, then rates) because the run log
+        # keeps q and q_dot for the whole run: a view into a larger array would keep all of it alive. The
+        # other array: the IMU quaternion in MuJoCo order (w, x, y, z) and in Pinocchio order (x, y, z, w),
+        # gyro, accelerometer, then each foot's force and torque (side, force/torque, xyz).
         n = len(joints.mj_pos_sensor)
         quat = _sensor_adr(mj_model, IMU_ORIENTATION, 4)
         gyro = _sensor_adr(mj_model, IMU_GYRO, 3)
@@ -130,10 +131,9 @@ class SensorReader:
             for s in SIDES
             for kind in ("force", "torque")
         ]
-        self._gather = np.concatenate(
+        self._encoders = np.concatenate([joints.mj_pos_sensor, joints.mj_vel_sensor]).astype(np.intp)
+        self._others = np.concatenate(
             [
-                joints.mj_pos_sensor,
-                joints.mj_vel_sensor,
                 quat + np.arange(4),
                 quat + np.array(WXYZ_TO_XYZW),
                 gyro + np.arange(3),
@@ -142,33 +142,32 @@ class SensorReader:
             ]
         ).astype(np.intp)
         self._n = n
-        self._quat = 2 * n  # offsets into the gathered array
-        self._wrench = 2 * n + 14
         self.noise = noise
         self._rng = None if noise.is_ideal else np.random.default_rng(noise.seed)
 
     def read(self, data: mujoco.MjData) -> SensorFrame:
         """The sensor frame of the current ``data`` (after ``mj_step`` or ``mj_forward``)."""
-        n, qa, wa = self._n, self._quat, self._wrench
-        r = data.sensordata[self._gather]  # the copy the frame's fields are views of
-        wrench = r[wa : wa + 12]
+        n, s = self._n, data.sensordata
+        encoders = s[self._encoders]
+        r = s[self._others]  # quaternion (wxyz, xyzw), gyro, accelerometer, foot wrenches
+        wrench = r[14:26]
         np.negative(wrench, out=wrench)  # the ground reaction: minus the reading (module docstring)
         mat = np.empty(9)
-        mujoco.mju_quat2Mat(mat, r[qa : qa + 4])
+        mujoco.mju_quat2Mat(mat, r[0:4])
         first, second = SIDES
         wrench = wrench.reshape(2, 2, 3)
         w_first, w_second = wrench[0], wrench[1]
         frame = SensorFrame(
             t=float(data.time),
-            q=r[0:n],
-            q_dot=r[n : 2 * n],
+            q=encoders[0:n],
+            q_dot=encoders[n : 2 * n],
             imu_rotation=mat.reshape(3, 3),
-            imu_gyro=r[qa + 8 : qa + 11],
-            imu_accel=r[qa + 11 : qa + 14],
+            imu_gyro=r[8:11],
+            imu_accel=r[11:14],
             foot_force={first: w_first[0], second: w_second[0]},
             foot_torque={first: w_first[1], second: w_second[1]},
             foot_wrench={first: w_first, second: w_second},
-            imu_quaternion=r[qa + 4 : qa + 8],
+            imu_quaternion=r[4:8],
         )
         return frame if self._rng is None else self._noisy(frame)
 

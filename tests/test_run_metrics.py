@@ -1,4 +1,4 @@
-"""RunLog: the per-tick rows it keeps (growing past its capacity) and the section times."""
+"""RunLog: the per-tick rows it keeps and the section times."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import pytest
 from lola_sim.run_metrics import TICK_SECTIONS, RunLog
 
 
-def test_rows_survive_the_buffer_growing_and_come_back_per_quantity(robot):
+def test_rows_come_back_per_quantity_and_give_the_tracking_errors(robot):
     rng = np.random.default_rng(0)
     n = len(robot.joint_names)
-    log = RunLog(robot, dt=0.001, capacity=3)
+    log = RunLog(robot, dt=0.001)
     ticks = [
         {
             "q": rng.normal(size=n),
@@ -25,23 +25,13 @@ def test_rows_survive_the_buffer_growing_and_come_back_per_quantity(robot):
     ]
     for k, tick in enumerate(ticks):
         log.append(**tick, tick_time=1e-4 * k, ik_residual=1e-6 * k)
-    assert len(log) == 10  # grown from 3 rows twice
+    assert len(log) == 10
     for name in ticks[0]:
-        np.testing.assert_array_equal(log.column(name), np.array([tick[name] for tick in ticks]))
+        np.testing.assert_array_equal(np.array(getattr(log, name)), np.array([tick[name] for tick in ticks]))
     assert log.ik_residual[-1] == pytest.approx(9e-6)
     fields = log.result_fields()
     com_err = np.linalg.norm([t["com"] - t["com_planned"] for t in ticks], axis=1)
     assert fields["com_tracking_error"]["max"] == pytest.approx(com_err.max())
-
-
-def test_a_row_of_the_wrong_width_is_an_error(robot):
-    n = len(robot.joint_names)
-    log = RunLog(robot, dt=0.001)
-    with pytest.raises(ValueError):
-        log.append(
-            q=np.zeros(n - 1), q_dot=np.zeros(n), com=np.zeros(3), com_planned=np.zeros(3),
-            zmp=np.zeros(3), zmp_planned=np.zeros(2), tick_time=0.0, ik_residual=0.0,
-        )  # fmt: skip
 
 
 def test_section_times_come_back_per_section(robot):
