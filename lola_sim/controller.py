@@ -218,12 +218,14 @@ class WalkingController:
         if self._ref is None or self._q_ik is None:
             raise LolaSimError("WalkingController.update called before set_reference and reset")
         cfg, ref, col = self.config, self._ref, self._columns
+        first, second = SIDES  # per-side dicts written out: a comprehension costs a call every tick
         k = ref.index(state.t)
         force = self._filter_wrenches(state, ref, k)
-        f_total = max(force["left"][2] + force["right"][2], 1.0)
-        planned = {s: (col.foot_position[s][0][k], col.foot_position[s][1][k]) for s in SIDES}
+        f_total = max(force[first][2] + force[second][2], 1.0)
+        (x1, y1, _), (x2, y2, _) = col.foot_position[first], col.foot_position[second]
+        planned = {first: (x1[k], y1[k]), second: (x2[k], y2[k])}
         if cfg.track_footholds:
-            self.support.update(state, planned, {s: force[s][2] for s in SIDES})
+            self.support.update(state, planned, {first: force[first][2], second: force[second][2]})
         offset = self.support.offset
 
         # (a) inclination control: desired contact moments from the tilt, as a ZMP shift (heading frame).
@@ -247,16 +249,11 @@ class WalkingController:
         dc[1] = min(lim, max(-lim, dc[1] + cfg.dt * (-cfg.com_gain * ey - cfg.com_leak * dc[1])))
 
         # (b) force distribution and admittance.
-        soles = {
-            s: SolePlacement(
-                planned[s][0] + offset[s][0],
-                planned[s][1] + offset[s][1],
-                ref.foot_cos[s][k],
-                ref.foot_sin[s][k],
-            )
-            for s in SIDES
-            if state.contact[s]
-        }
+        soles = {}
+        for s in SIDES:
+            if state.contact[s]:
+                (x, y), o = planned[s], offset[s]
+                soles[s] = SolePlacement(x + o[0], y + o[1], ref.foot_cos[s][k], ref.foot_sin[s][k])
         self.admittance.update(distribute_zmp((px, py), f_total, soles, self._region), force)
 
         # (d) whole-body IK on the modified targets.
@@ -271,7 +268,7 @@ class WalkingController:
                 ref.torso_rotation[k],
                 foot_position,
                 foot_rotation,
-                {s: col.toe_angle[s][k] for s in SIDES},
+                {first: col.toe_angle[first][k], second: col.toe_angle[second][k]},
                 t=state.t,
             )
         else:

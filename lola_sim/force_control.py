@@ -161,4 +161,5 @@ class FootAdmittance:
 def roll_pitch_matrix(roll: float, pitch: float) -> np.ndarray:
     """Rx(roll) @ Ry(pitch): the admittance rotation in the foot frame, (3, 3)."""
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    return np.array([[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])
+    # built flat and reshaped: cheaper than from nested rows (twice every tick)
+    return np.array((cp, 0.0, sp, sr * sp, cr, -sr * cp, -cr * sp, sr, cr * cp)).reshape(3, 3)
