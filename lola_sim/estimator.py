@@ -175,7 +175,8 @@ class StateEstimator:
         self._rolling_x = (-robot.heel_length, robot.toe_axis_x)  # heel edge, toe axis: sole-frame x [m]
         self._point = dict.fromkeys(SIDES, 0)  # index into _rolling_x of each foot's anchored point
         imu = self._model.frames[self._model.getFrameId("imu")]
-        if imu.parentJoint != 1:
+        base_joint = [j for j in range(1, self._model.njoints) if self._model.joints[j].nq == 7]  # free flyer
+        if [imu.parentJoint] != base_joint:
             raise LolaSimError("the IMU site must sit on the floating-base body (upper_body)")
         imu_R_base = imu.placement.rotation.T.copy()
         self._imu_R_base = None if np.allclose(imu_R_base, np.eye(3), atol=1e-12) else imu_R_base
