@@ -120,6 +120,10 @@ _TASK_ROWS = (
     ("toe", 18, 20),
 )
 _POSTURE_START = 20
+#: The same rows as slices by task name (the two sole tasks under their side).
+_ROWS = {name.removesuffix("_foot"): slice(start, stop) for name, start, stop in _TASK_ROWS}
+_COM, _TORSO, _TOE = _ROWS["com"], _ROWS["torso"], _ROWS["toe"]
+_FEET = (_ROWS[SIDES[0]], _ROWS[SIDES[1]])
 
 #: ``ndarray.max`` without its Python-level wrapper (the tick calls it twice).
 _max = np.maximum.reduce
@@ -171,34 +175,37 @@ class WholeBodyIK:
         n_rows = _POSTURE_START + len(self._posture_joints)
         c = self.config
         w = np.empty(n_rows)
-        w[0:3], w[3:6] = c.com_weight, c.torso_weight
-        for start in (6, 12):
-            w[start : start + 3], w[start + 3 : start + 6] = c.foot_position_weight, c.foot_rotation_weight
-        w[18:20], w[_POSTURE_START:] = c.toe_weight, c.posture_weight
+        w[_COM], w[_TORSO] = c.com_weight, c.torso_weight
+        for rows in _FEET:  # position rows, then rotation rows
+            w[rows.start : rows.start + 3], w[rows.start + 3 : rows.stop] = (
+                c.foot_position_weight,
+                c.foot_rotation_weight,
+            )
+        w[_TOE], w[_POSTURE_START:] = c.toe_weight, c.posture_weight
         self._sqrt_w = np.sqrt(w)
         self._inv_sqrt_w = 1.0 / self._sqrt_w
         # The weighted Jacobian W^1/2 J: the toe and posture rows are constant (weighted unit rows), set here;
         # the CoM, upper-body and sole rows are written in place every linearization.
         self._Jw = np.zeros((n_rows, nv))
         for k, vi in enumerate(kin.joint_v_index[self._toe_joints]):
-            self._Jw[_TASK_ROWS[-1][1] + k, vi] = self._sqrt_w[_TASK_ROWS[-1][1] + k]
+            self._Jw[_TOE.start + k, vi] = self._sqrt_w[_TOE.start + k]
         for k, vi in enumerate(kin.joint_v_index[self._posture_joints]):
             self._Jw[_POSTURE_START + k, vi] = self._sqrt_w[_POSTURE_START + k]
-        self._Jw_com, self._Jw_torso = self._Jw[0:3], self._Jw[3:6]
+        self._Jw_com, self._Jw_torso = self._Jw[_COM], self._Jw[_TORSO]
         # The upper body is the floating base: when its frame is the free-flyer joint frame (no rotation
         # offset), its orientation Jacobian (world axes) is its rotation R in the base angular-velocity
         # columns and zero elsewhere, exactly what getFrameJacobian returns; the step then writes R instead.
         torso = kin.model.frames[kin.upper_body_frame]
         b = kin.base_v_index
         self._Jw_torso_angular = (
-            self._Jw[3:6, b + 3 : b + 6]
+            self._Jw[_TORSO, b + 3 : b + 6]
             if torso.parentJoint == kin.base_joint_id and np.array_equal(torso.placement.rotation, np.eye(3))
             else None
         )
         self._torso_R = np.eye(3)
-        self._Jw_feet = (self._Jw[6:12], self._Jw[12:18])
-        self._sqrt_w_com, self._sqrt_w_torso = self._sqrt_w[0:3, None], self._sqrt_w[3:6, None]
-        self._sqrt_w_feet = (self._sqrt_w[6:12, None], self._sqrt_w[12:18, None])
+        self._Jw_feet = tuple(self._Jw[rows] for rows in _FEET)
+        self._sqrt_w_com, self._sqrt_w_torso = self._sqrt_w[_COM, None], self._sqrt_w[_TORSO, None]
+        self._sqrt_w_feet = tuple(self._sqrt_w[rows, None] for rows in _FEET)
         self._e = np.zeros(n_rows)
         self._ew = np.empty(n_rows)
         self._abs_e = np.empty(n_rows)
@@ -213,8 +220,8 @@ class WholeBodyIK:
         self._damping, self._error_damping = c.damping, c.error_damping
         self._frames = (kin.upper_body_frame, kin.sole_frame[SIDES[0]], kin.sole_frame[SIDES[1]])
         # Views of the task error, one per task block (written in place every linearization).
-        self._e_com, self._e_torso = self._e[0:3], self._e[3:6]
-        self._e_feet = tuple((self._e[a : a + 3], self._e[a + 3 : a + 6]) for a in (6, 12))
+        self._e_com, self._e_torso = self._e[_COM], self._e[_TORSO]
+        self._e_feet = tuple((self._e[r.start : r.start + 3], self._e[r.start + 3 : r.stop]) for r in _FEET)
         self._e_posture = self._e[_POSTURE_START:]
         # The joint velocity coordinates, contiguous and in the order of the joint coordinates in q: the step
         # actually taken on a joint is then the change of its angle (for the linearized residual of track()).
@@ -467,8 +474,9 @@ class WholeBodyIK:
         oMf = pin.updateFramePlacement(model, data, second_frame)
         np.subtract(foot_position[second], oMf.translation, out=second_position)
         second_rotation[:] = pin.log3(foot_rotation[second].dot(oMf.rotation.T))
-        e[18] = toe_angle[first] - q[self._toe_q[0]]
-        e[19] = toe_angle[second] - q[self._toe_q[1]]
+        toe = _TOE.start
+        e[toe] = toe_angle[first] - q[self._toe_q[0]]
+        e[toe + 1] = toe_angle[second] - q[self._toe_q[1]]
         np.subtract(posture, q[self._posture_q], out=self._e_posture)
 
     def _step(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
