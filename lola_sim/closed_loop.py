@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 from planners.errors import ConfigError, LolaSimError
-from planners.frames import mujoco_qpos_to_pinocchio, rot_z
+from planners.frames import mujoco_qpos_to_pinocchio, pinocchio_q_to_mujoco, rot_z
 from planners.pattern import FootPose
 from planners.robot import SIDES, RobotDescription, load_pinocchio_model
 
@@ -134,18 +134,21 @@ class ClosedLoop:
         return float(self.data.time)
 
     def reset(self, qpos: np.ndarray, feet: dict[str, FootPose], reference: ReferenceSamples) -> None:
-        """Put the robot at ``qpos`` at rest, start the odometry at ``feet`` and the IK at the IK solution
-        of the reference's first sample (solved to convergence from ``qpos``).
+        """Put the robot at rest in the IK solution of the reference's first sample (solved to convergence
+        from ``qpos``, whose soles are ``feet``), start the odometry at ``feet`` and the IK there.
 
         Raises:
             IKNotConverged: the reference's first sample is out of reach from ``qpos``.
         """
         d = self.data
         mujoco.mj_resetData(self.model, d)
-        d.qpos[:] = qpos
-        mujoco.mj_forward(self.model, d)
         self.controller.set_reference(reference)
-        self.controller.reset(self.controller.converged_ik(mujoco_qpos_to_pinocchio(qpos), reference.t0))
+        q_ik = self.controller.converged_ik(mujoco_qpos_to_pinocchio(qpos), reference.t0)
+        self.controller.reset(q_ik)
+        # Start on the plan: at rest in the IK solution of its first sample (same soles as ``qpos``, the CoM
+        # where the plan has it), so that the first ticks' targets are no step away from the robot.
+        d.qpos[:] = pinocchio_q_to_mujoco(q_ik)
+        mujoco.mj_forward(self.model, d)
         self.frame = self.sensors.read(d)
         self.state = self.estimator.reset(self.frame, {s: f.position for s, f in feet.items()})
         d.ctrl[self.actuators] = self.controller.joint_targets_now()

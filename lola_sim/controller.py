@@ -56,7 +56,7 @@ class ControllerConfig:
     """(a) Contact-moment correction per rad of upper-body tilt error [N m/rad]."""
     tilt_kd: float = 60.0
     """(a) Contact-moment correction per rad/s of tilt rate [N m s/rad]."""
-    dcm_gain: float = 1.0
+    dcm_gain: float = 1.5
     """(c) Desired-ZMP shift per metre of DCM error, K_xi [-] (0 disables)."""
     com_gain: float = 2.0
     """(c) Integral gain of the CoM error into the IK's CoM target [1/s]."""

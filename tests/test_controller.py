@@ -202,3 +202,18 @@ def test_a_foothold_error_shifts_the_ik_frame_and_fades_during_the_next_swing():
         )
     assert support.shift == pytest.approx([-0.01, 0.0])
     assert np.abs(support.offset["right"]).max() < 1e-4
+
+
+def test_reset_starts_the_robot_at_rest_on_the_plan_with_its_soles_where_they_stood(flat_scene, robot):
+    """A first sample whose CoM is 2 cm behind the keyframe's: MuJoCo starts in its IK solution, not at qpos."""
+    loop = ClosedLoop(flat_scene, robot, ControllerConfig())
+    qpos, feet = stand_at(flat_scene.model, robot, (0.0, 0.0, 0.0), 0.0)
+    pattern = stand_pattern(robot, qpos, 1.0)
+    reference = sample_pattern(pattern, 0.0)
+    reference.com[:, 0] -= 0.02
+    loop.reset(qpos, feet, reference)
+    np.testing.assert_allclose(loop.ground_truth_com(), reference.com[0], atol=1e-6)
+    for side, site in zip(SIDES, ("left_sole", "right_sole"), strict=True):
+        np.testing.assert_allclose(loop.data.site(site).xpos, feet[side].position, atol=1e-6)
+    assert not loop.data.qvel.any()
+    np.testing.assert_allclose(loop.data.ctrl[loop.actuators], loop.controller.joint_targets_now())
