@@ -205,7 +205,7 @@ def test_a_foothold_error_shifts_the_ik_frame_and_fades_during_the_next_swing():
 
 
 def test_reset_starts_the_robot_at_rest_on_the_plan_with_its_soles_where_they_stood(flat_scene, robot):
-    """A first sample whose CoM is 2 cm behind the keyframe's: MuJoCo starts in its IK solution, not at qpos."""
+    """The first sample's CoM 2 cm behind the keyframe's: MuJoCo starts in its IK solution, not at qpos."""
     loop = ClosedLoop(flat_scene, robot, ControllerConfig())
     qpos, feet = stand_at(flat_scene.model, robot, (0.0, 0.0, 0.0), 0.0)
     pattern = stand_pattern(robot, qpos, 1.0)
