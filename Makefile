@@ -35,11 +35,11 @@ format: setup
 	$(VENV)/bin/ruff format .
 
 bench: setup
-	$(VENV)/bin/lola-sim bench --out out/bench
+	$(VENV)/bin/lola-sim bench --out out/bench || [ $$? -eq 1 ]  # 1: some runs fell (constant does)
 
 ## Regenerate the README's results: the full bench, perf, the picture, then copy them into README.md.
 docs: setup
-	$(VENV)/bin/lola-sim bench --out docs/bench
+	$(VENV)/bin/lola-sim bench --out docs/bench || [ $$? -eq 1 ]  # 1: some runs fell; 2: bad input
 	$(VENV)/bin/lola-sim perf --out docs/bench --bench docs/bench
 	$(VENV)/bin/lola-sim render platform_12_5 --out docs/bench/platform_12_5.png
 	$(PY) -m lola_sim.findings --out docs/bench/findings.md
