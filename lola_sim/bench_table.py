@@ -5,7 +5,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from planners.robot import LEG_JOINTS, SIDES
+
 from .result import RunResult
+
+#: The joints of the margin column: the legs (the arms stand 7 deg from their shoulder-roll limit in every
+#: run, which would hide the legs' margins; the result JSON keeps every joint).
+LEG_JOINT_NAMES = frozenset(f"{side}_{joint}" for side in SIDES for joint in LEG_JOINTS)
 
 #: Column headers of the results table, in order (units in brackets).
 COLUMNS = (
@@ -13,7 +19,7 @@ COLUMNS = (
     "method",
     "outcome",
     "fall time [s]",
-    "min joint-limit margin [deg] (joint)",
+    "min leg joint-limit margin [deg] (joint)",
     "time at a limit [s] (joint)",
     "joint-velocity cost [rad^2/s]",
     "CoM error rms / max [mm]",
@@ -35,7 +41,7 @@ def _pair(d: dict, keys: tuple[str, str], scale: float, fmt: str) -> str:
 
 
 def _margin(result: RunResult) -> str:
-    margins = {k: v for k, v in result.joint_limit_margin.items() if _finite(v)}
+    margins = {k: v for k, v in result.joint_limit_margin.items() if k in LEG_JOINT_NAMES and _finite(v)}
     if not margins:
         return NA
     joint = min(margins, key=margins.get)
@@ -119,7 +125,8 @@ def results_markdown(
         lines += ["", f"Versions: {versions}."]
     lines += [
         "",
-        "Margins are to the hardware limits (negative: beyond); time at a limit sums all joints within 1 deg "
+        "Margins are the legs' smallest distance to their hardware limits (negative: beyond; every joint's is "
+        "in the run's JSON); time at a limit sums all joints within 1 deg "
         "of a hardware limit, the joint named is the one with the most. The joint-velocity cost integrates "
         "q_dot^T q_dot of all joints of the full 3-D model over the run.",
     ]

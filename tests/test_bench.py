@@ -11,7 +11,7 @@ import pytest
 
 from lola_sim import cli
 from lola_sim.bench import BenchConfig, BenchTask, error_result, run_task, tasks_of
-from lola_sim.bench_table import COLUMNS, NA, results_markdown
+from lola_sim.bench_table import COLUMNS, LEG_JOINT_NAMES, NA, results_markdown
 from lola_sim.result import RunResult
 
 SCENARIOS = ("flat_walk", "platform_12_5")
@@ -58,9 +58,11 @@ def test_results_table_holds_the_numbers_of_the_json_rows(bench_out):
         r = RunResult.from_json(out / "runs" / f"{cells['scenario']}__{cells['method']}.json")
         assert cells["outcome"] == r.outcome
         assert cells["fall time [s]"] == ("-" if r.fall_time is None else f"{r.fall_time:.2f}")
-        worst = min(r.joint_limit_margin, key=r.joint_limit_margin.get)
+        legs = {k: v for k, v in r.joint_limit_margin.items() if k in LEG_JOINT_NAMES}
+        assert len(legs) == 14
+        worst = min(legs, key=legs.get)
         margin, joint = re.fullmatch(
-            r"(-?[\d.]+) \((\w+)\)", cells["min joint-limit margin [deg] (joint)"]
+            r"(-?[\d.]+) \((\w+)\)", cells["min leg joint-limit margin [deg] (joint)"]
         ).groups()
         assert joint == worst and float(margin) == pytest.approx(
             math.degrees(r.joint_limit_margin[worst]), abs=0.051
