@@ -125,8 +125,8 @@ def results_markdown(
         lines += ["", f"Versions: {versions}."]
     lines += [
         "",
-        "Margins are the legs' smallest distance to their hardware limits (negative: beyond; every joint's is "
-        "in the run's JSON); time at a limit sums all joints within 1 deg "
+        "Margins are the legs' smallest distance to their hardware limits (negative: beyond; every joint's "
+        "is in the run's JSON); time at a limit sums all joints within 1 deg "
         "of a hardware limit, the joint named is the one with the most. The joint-velocity cost integrates "
         "q_dot^T q_dot of all joints of the full 3-D model over the run.",
     ]
