@@ -56,10 +56,11 @@ class ControllerConfig:
     """(a) Contact-moment correction per rad of upper-body tilt error [N m/rad]."""
     tilt_kd: float = 60.0
     """(a) Contact-moment correction per rad/s of tilt rate [N m s/rad]."""
-    dcm_gain: float = 1.5
+    dcm_gain: float = 2.0
     """(c) Desired-ZMP shift per metre of DCM error, K_xi [-] (0 disables). 1.0 let the fast walk's
-    deceleration fall in 3 of 5 dt_exp variants of ``on`` (CoM 9 cm behind the plan); 1.5 and 2.0 walk all
-    five, with the same outcomes on every other scenario and method (docs/DESIGN_NOTES.md)."""
+    deceleration fall in 3 of 5 dt_exp variants of ``on``; 1.5 walks them but falls in 2 of 3 noise seeds of
+    ``SensorNoise.moderate``; 2.0 walks all of these, with the same outcomes on every other scenario and
+    method (docs/DESIGN_NOTES.md)."""
     com_gain: float = 2.0
     """(c) Integral gain of the CoM error into the IK's CoM target [1/s]."""
     com_leak: float = 0.5

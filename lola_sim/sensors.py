@@ -62,6 +62,23 @@ class SensorNoise:
             if getattr(self, name) < 0.0:
                 raise ConfigError("SensorNoise", name, f"got {getattr(self, name)}", ">= 0")
 
+    @classmethod
+    def moderate(cls, seed: int = 0) -> SensorNoise:
+        """White noise of about a Lola-class robot's sensors [E]: 17-bit absolute encoders (1e-4 rad,
+        velocities 1e-2 rad/s), a high-grade IMU (rates 5e-3 rad/s, accelerations 0.05 m/s^2, orientation
+        2e-4 rad) and 6-axis foot sensors (2 N, 0.2 N m). White at 1 kHz, so harsher than the filtered real
+        signals; the tests walk the fast walk with it."""
+        return cls(
+            encoder_std=1e-4,
+            encoder_velocity_std=1e-2,
+            gyro_std=5e-3,
+            accel_std=0.05,
+            tilt_std=2e-4,
+            force_std=2.0,
+            torque_std=0.2,
+            seed=seed,
+        )
+
     @property
     def is_ideal(self) -> bool:
         """True when no noise and no bias is configured."""

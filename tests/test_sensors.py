@@ -117,3 +117,10 @@ def test_noise_is_reproducible_and_off_by_default(scene_model, joints, standing)
 def test_negative_noise_is_rejected():
     with pytest.raises(ConfigError, match="encoder_std"):
         SensorNoise(encoder_std=-1.0)
+
+
+def test_the_moderate_preset_is_noisy_in_every_channel_and_seeded():
+    noise = SensorNoise.moderate(seed=4)
+    assert not noise.is_ideal and noise.seed == 4
+    stds = (noise.encoder_std, noise.encoder_velocity_std, noise.gyro_std, noise.accel_std, noise.tilt_std)
+    assert min(*stds, noise.force_std, noise.torque_std) > 0.0

@@ -9,6 +9,7 @@ from lola_sim.closed_loop import ClosedLoop, stand_at
 from lola_sim.reference import sample_pattern
 from lola_sim.scenario import load_scenario
 from lola_sim.scene import build_scene
+from lola_sim.sensors import SensorNoise
 from lola_sim.simulation import RunConfig, run
 from planners.generator import PatternGenerator, PlannerConfig
 
@@ -70,3 +71,10 @@ def test_platforms_stairs_and_fast_walking_are_walked_with_the_optimized_torso_h
     # With the constant torso height these patterns ask for stretched knees (the paper's point); the
     # optimized height ("on") keeps them reachable.
     _walk(name, torso_height="on")
+
+
+@pytest.mark.slow
+def test_the_fast_walk_is_walked_to_its_end_with_moderate_sensor_noise():
+    # The deceleration after the 0.5 m steps is the controller's hardest part (docs/DESIGN_NOTES.md).
+    result = _walk("fast_walk", torso_height="on", sensor_noise=SensorNoise.moderate(seed=1))
+    assert result.config["sensor_noise"]["tilt_std"] > 0.0
