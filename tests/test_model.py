@@ -130,3 +130,11 @@ def test_joint_ranges_are_identical_in_mujoco_and_pinocchio(scene_model, pin_mod
         assert pin_model.lowerPositionLimit[joint.pin_q] == pytest.approx(lo, abs=1e-12), joint.name
         assert pin_model.upperPositionLimit[joint.pin_q] == pytest.approx(hi, abs=1e-12), joint.name
         assert lo < hi, joint.name
+
+
+def test_every_collision_geom_is_named(scene_model):
+    """A fall message names the geom that touched the ground (lola_sim.closed_loop.ClosedLoop.fallen)."""
+    robot_geoms = [g for g in range(scene_model.ngeom) if scene_model.geom_bodyid[g] != 0]
+    colliding = [g for g in robot_geoms if scene_model.geom_contype[g] or scene_model.geom_conaffinity[g]]
+    assert len(colliding) >= 15
+    assert [g for g in colliding if not scene_model.geom(g).name] == []

@@ -118,13 +118,13 @@
                 <inertial pos="0 0 -0.15" mass="4.5" diaginertia="0.0767 0.0767 0.0081"/>
                 <joint name="right_hip_pitch" class="hip_pitch" range="-92.0 44.9"/>
                 <geom class="visual" type="capsule" fromto="0 0 -0.03 0 0 -0.41" size="0.06" material="link"/>
-                <geom class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.38" size="0.055"/>
+                <geom name="right_thigh_collision" class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.38" size="0.055"/>
                 <body name="right_shank" pos="0 0 -0.44">
                   <inertial pos="0 0 -0.15" mass="2.8" diaginertia="0.047 0.047 0.0035"/>
                   <joint name="right_knee" class="knee" range="-4.5 120.0"/>
                   <geom class="visual" type="cylinder" size="0.05 0.03" euler="90 0 0" material="drive"/>
                   <geom class="visual" type="capsule" fromto="0 0 -0.03 0 0 -0.40" size="0.05" material="link"/>
-                  <geom class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.36" size="0.045"/>
+                  <geom name="right_shank_collision" class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.36" size="0.045"/>
                   <body name="right_ankle_roll_link" pos="0 0 -0.44">
                     <inertial pos="0 0 0" mass="1.2" diaginertia="0.0015 0.0015 0.0015"/>
                     <joint name="right_ankle_roll" class="ankle_roll" range="-23.5 23.9"/>
@@ -163,13 +163,13 @@
                 <inertial pos="0 0 -0.15" mass="4.5" diaginertia="0.0767 0.0767 0.0081"/>
                 <joint name="left_hip_pitch" class="hip_pitch" range="-91.3 44.0"/>
                 <geom class="visual" type="capsule" fromto="0 0 -0.03 0 0 -0.41" size="0.06" material="link"/>
-                <geom class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.38" size="0.055"/>
+                <geom name="left_thigh_collision" class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.38" size="0.055"/>
                 <body name="left_shank" pos="0 0 -0.44">
                   <inertial pos="0 0 -0.15" mass="2.8" diaginertia="0.047 0.047 0.0035"/>
                   <joint name="left_knee" class="knee" range="-4.4 119.5"/>
                   <geom class="visual" type="cylinder" size="0.05 0.03" euler="90 0 0" material="drive"/>
                   <geom class="visual" type="capsule" fromto="0 0 -0.03 0 0 -0.40" size="0.05" material="link"/>
-                  <geom class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.36" size="0.045"/>
+                  <geom name="left_shank_collision" class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.36" size="0.045"/>
                   <body name="left_ankle_roll_link" pos="0 0 -0.44">
                     <inertial pos="0 0 0" mass="1.2" diaginertia="0.0015 0.0015 0.0015"/>
                     <joint name="left_ankle_roll" class="ankle_roll" range="-23.0 24.5"/>
@@ -207,12 +207,12 @@
         <inertial pos="0 0 -0.12" mass="1.5" diaginertia="0.0118 0.0118 0.0012"/>
         <joint name="right_shoulder_roll" class="shoulder_roll" range="-120 1.5"/>
         <geom class="visual" type="capsule" fromto="0 0 -0.03 0 0 -0.27" size="0.04" material="link"/>
-        <geom class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.26" size="0.04"/>
+        <geom name="right_upper_arm_collision" class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.26" size="0.04"/>
         <body name="right_forearm" pos="0 0 -0.30">
           <inertial pos="0 0 -0.12" mass="0.9" diaginertia="0.0062 0.0062 0.0006"/>
           <joint name="right_elbow" class="elbow" range="-120 5"/>
           <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.25" size="0.035" material="link"/>
-          <geom class="collision" type="capsule" fromto="0 0 -0.04 0 0 -0.25" size="0.035"/>
+          <geom name="right_forearm_collision" class="collision" type="capsule" fromto="0 0 -0.04 0 0 -0.25" size="0.035"/>
         </body>
       </body>
       </body>
@@ -225,12 +225,12 @@
         <inertial pos="0 0 -0.12" mass="1.5" diaginertia="0.0118 0.0118 0.0012"/>
         <joint name="left_shoulder_roll" class="shoulder_roll" range="-1.5 120"/>
         <geom class="visual" type="capsule" fromto="0 0 -0.03 0 0 -0.27" size="0.04" material="link"/>
-        <geom class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.26" size="0.04"/>
+        <geom name="left_upper_arm_collision" class="collision" type="capsule" fromto="0 0 -0.06 0 0 -0.26" size="0.04"/>
         <body name="left_forearm" pos="0 0 -0.30">
           <inertial pos="0 0 -0.12" mass="0.9" diaginertia="0.0062 0.0062 0.0006"/>
           <joint name="left_elbow" class="elbow" range="-120 5"/>
           <geom class="visual" type="capsule" fromto="0 0 0 0 0 -0.25" size="0.035" material="link"/>
-          <geom class="collision" type="capsule" fromto="0 0 -0.04 0 0 -0.25" size="0.035"/>
+          <geom name="left_forearm_collision" class="collision" type="capsule" fromto="0 0 -0.04 0 0 -0.25" size="0.035"/>
         </body>
       </body>
       </body>
@@ -244,7 +244,7 @@
           <inertial pos="0.02 0 0.06" mass="1.8" diaginertia="0.0094 0.0068 0.0094"/>
           <joint name="head_tilt" class="head_tilt" range="-51 11"/>
           <geom class="visual" type="box" pos="0.02 0 0.07" size="0.075 0.10 0.075" material="shell"/>
-          <geom class="collision" type="box" pos="0.02 0 0.07" size="0.075 0.10 0.075"/>
+          <geom name="head_collision" class="collision" type="box" pos="0.02 0 0.07" size="0.075 0.10 0.075"/>
           <site name="camera" pos="0.095 0 0.08" size="0.01"/>
         </body>
       </body>
