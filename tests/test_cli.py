@@ -76,6 +76,10 @@ def test_scenarios_lists_every_shipped_scenario_with_its_description(capsys):
     assert "platform 12.5 cm" in out
 
 
+def _off_option(option: str) -> list[str]:
+    return ["run", "flat_walk", "--torso-height", "off", "--torso-option", option]
+
+
 BAD_INPUT = [
     ("missing field", lambda p: ["run", scenario_file(p, GOOD.replace("length = 0.3", "lateral = 0.1"))],
      "field 'walk.steps[0].length': missing field"),
@@ -95,6 +99,12 @@ BAD_INPUT = [
      "expected KEY=VALUE (e.g. w_floor=1e4), got 'w_floor'"),
     ("unknown torso option", lambda p: ["run", "flat_walk", "--torso-height", "off", "--torso-option", "w=1"],
      "torso method 'off': 'w': unknown option (allowed: dt,"),
+    ("torso option not a number", lambda p: _off_option("w_floor=abc"),
+     "torso method 'off': 'w_floor': got 'abc' (allowed: a number)"),
+    ("torso option not an integer", lambda p: _off_option("max_candidates=2.5"),
+     "'max_candidates': got 2.5 (allowed: an integer)"),
+    ("torso option not text", lambda p: _off_option("evaluation=x"),
+     "'evaluation': got 'x' (allowed: a EvaluationConfig"),
     ("no command", lambda p: [], "required: COMMAND"),
 ]  # fmt: skip
 
@@ -158,7 +168,6 @@ def test_demo_runs_flat_walk_into_the_folder(tmp_path, capsys, fake_simulation):
     assert "| scenario | flat_walk |" in capsys.readouterr().out
 
 
-@pytest.mark.slow
 def test_torso_options_reach_the_run_config_with_their_types(tmp_path, fake_simulation):
     calls, _ = fake_simulation
     argv = ["run", "flat_walk", "--torso-height", "off", "--json", str(tmp_path / "r.json"),
@@ -169,6 +178,7 @@ def test_torso_options_reach_the_run_config_with_their_types(tmp_path, fake_simu
     assert isinstance(config.torso_options["max_candidates"], int)
 
 
+@pytest.mark.slow
 @needs_constant
 def test_real_run_of_two_steps_writes_result_and_recording(tmp_path):
     from rerun.chunk import RrdReader

@@ -165,3 +165,13 @@ def test_without_the_floor_off_sinks_below_the_floored_height_as_the_papers_form
     )
     assert plain.size == floored.size >= 6
     assert plain.mean() < floored.mean() - 0.02, (plain, floored)  # the joint-velocity cost pulls z_b down
+
+
+def test_options_given_as_text_take_the_field_types_and_bad_ones_name_the_type_allowed():
+    config = make_strategy("off", w_floor="1e4", max_candidates="3").config
+    assert config.w_floor == 1e4 and isinstance(config.w_floor, float)
+    assert config.max_candidates == 3 and isinstance(config.max_candidates, int)
+    assert make_strategy("off", w_floor=2).config.w_floor == 2.0
+    for options, allowed in (({"w_floor": True}, "a number"), ({"max_candidates": 2.5}, "an integer")):
+        with pytest.raises(ConfigError, match=f"allowed: {allowed}"):
+            make_strategy("off", **options)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Protocol, TypeVar
+from typing import Protocol, TypeVar, get_type_hints
 
 import numpy as np
 
@@ -115,11 +115,51 @@ _Config = TypeVar("_Config")
 def config_from_options(config_type: type[_Config], options: Mapping[str, object], method: str) -> _Config:
     """Build a strategy's frozen config dataclass from ``make_strategy`` options (field name -> value).
 
+    Values are checked against the field's type: a bool, int or float field takes a value of that type (an
+    int for a float field), or a string that parses as one (the command line's ``--torso-option``); other
+    fields (nested configs) take only a value of their own type, never a string.
+
     Raises:
-        ConfigError: an option that is not a field of ``config_type`` (the message lists the fields).
+        ConfigError: an option that is not a field of ``config_type`` (the message lists the fields), or a
+            value of the wrong type (the message names the type allowed); and what the config itself
+            raises for a value out of range.
     """
+    hints = get_type_hints(config_type)
     names = [f.name for f in fields(config_type)]
-    for key in options:
+    values = {}
+    for key, value in options.items():
         if key not in names:
             raise ConfigError(f"torso method '{method}'", key, "unknown option", ", ".join(names))
-    return config_type(**options)
+        values[key] = _typed(hints[key], value, f"torso method '{method}'", key)
+    return config_type(**values)
+
+
+_KIND = {bool: "true or false", int: "an integer", float: "a number"}
+
+
+def _typed(field_type: object, value: object, config: str, key: str) -> object:
+    """``value`` as ``field_type`` (see :func:`config_from_options`)."""
+    if field_type in (bool, int, float):
+        if isinstance(value, str):
+            text = value.strip()
+            if field_type is bool and text.lower() in ("true", "false"):
+                return text.lower() == "true"
+            try:
+                value = int(text) if field_type is int else float(text)
+            except ValueError:
+                raise ConfigError(config, key, f"got {value!r}", _KIND[field_type]) from None
+            if field_type is bool:
+                raise ConfigError(config, key, f"got {value!r}", "true or false")
+            return value
+        ok = (
+            isinstance(value, bool)
+            if field_type is bool
+            else not isinstance(value, bool)
+            and (isinstance(value, int) or (field_type is float and isinstance(value, float)))
+        )
+        if not ok:
+            raise ConfigError(config, key, f"got {value!r}", _KIND[field_type])
+        return float(value) if field_type is float else value
+    if isinstance(field_type, type) and not isinstance(value, field_type):
+        raise ConfigError(config, key, f"got {value!r}", f"a {field_type.__name__} (not settable as text)")
+    return value
