@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 from planners.errors import ConfigError, LolaSimError
-from planners.robot import SIDES, RobotDescription, load_pinocchio_model
+from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
 from .model import JointTable
 from .sensors import SensorFrame
@@ -161,7 +161,7 @@ class StateEstimator:
                 sharing the IK's keeps one model in the caches); ``None``: load it.
 
         Raises:
-            ModelError: the model file is missing.
+            ModelError: the model file is missing, or it has not exactly one free-flyer joint.
             LolaSimError: the IMU site is not on the floating-base body.
         """
         self.robot, self.config = robot, config
@@ -175,8 +175,7 @@ class StateEstimator:
         self._rolling_x = (-robot.heel_length, robot.toe_axis_x)  # heel edge, toe axis: sole-frame x [m]
         self._point = dict.fromkeys(SIDES, 0)  # index into _rolling_x of each foot's anchored point
         imu = self._model.frames[self._model.getFrameId("imu")]
-        base_joint = [j for j in range(1, self._model.njoints) if self._model.joints[j].nq == 7]  # free flyer
-        if [imu.parentJoint] != base_joint:
+        if imu.parentJoint != free_flyer_joint(self._model, robot.model_path):
             raise LolaSimError("the IMU site must sit on the floating-base body (upper_body)")
         imu_R_base = imu.placement.rotation.T.copy()
         self._imu_R_base = None if np.allclose(imu_R_base, np.eye(3), atol=1e-12) else imu_R_base

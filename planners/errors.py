@@ -12,11 +12,12 @@ class LolaSimError(Exception):
 class ModelError(LolaSimError):
     """The MJCF model lacks something the code relies on (a joint, site, body or keyframe)."""
 
-    def __init__(self, path: str, what: str, name: str, available: Iterable[str] = ()):
+    def __init__(self, path: str, what: str, name: str, available: Iterable[str] = (), problem: str = ""):
+        """``problem``: what is wrong when no name is missing (the message is then ``path: problem``)."""
         self.path, self.what, self.name = path, what, name
         self.available = sorted(available)
         hint = f"; available: {', '.join(self.available)}" if self.available else ""
-        super().__init__(f"{path}: no {what} named '{name}'{hint}")
+        super().__init__(f"{path}: {problem}" if problem else f"{path}: no {what} named '{name}'{hint}")
 
 
 class ScenarioError(LolaSimError):

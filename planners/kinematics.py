@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ModelError
-from .robot import SIDES, RobotDescription, load_pinocchio_model
+from .robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
 #: Frame kinds searched by :meth:`RobotKinematics.frame_id`, in order: MJCF sites, then bodies.
 _FRAME_TYPES = (pin.FrameType.OP_FRAME, pin.FrameType.BODY)
@@ -38,12 +38,9 @@ class RobotKinematics:
         self.robot = robot
         self.model = load_pinocchio_model(robot.model_path)
         self.data = self.model.createData()
-        path = str(robot.model_path)
         model = self.model
-        free = [j for j in range(1, model.njoints) if model.joints[j].shortname() == "JointModelFreeFlyer"]
-        if len(free) != 1:
-            raise ModelError(path, "free-flyer joint", "floating_base", list(model.names))
-        self.base_joint_id = free[0]
+        path = str(robot.model_path)
+        self.base_joint_id = free_flyer_joint(model, path)
         self.base_q_index = int(model.idx_qs[self.base_joint_id])
         """First of the 7 base coordinates in ``q``."""
         self.base_v_index = int(model.idx_vs[self.base_joint_id])

@@ -148,15 +148,25 @@ def _stand_configuration(model: pin.Model, path: Path) -> np.ndarray:
     return np.array(model.referenceConfigurations["stand"])
 
 
-def _free_flyer(model: pin.Model, path: Path) -> int:
-    """Id of the one free-flyer joint (the upper body's 6-DoF root; the other joints are 1-DoF hinges).
+def free_flyer_joint(model: pin.Model, path: Path | str) -> int:
+    """Id of the one free-flyer joint of ``model`` (the upper body's 6-DoF root), after checking that every
+    other joint is a one-coordinate hinge (what the joint tables and limit arrays assume).
 
     Raises:
-        ModelError: the model has not exactly one free-flyer joint.
+        ModelError: not exactly one free-flyer joint, or a joint with other than one coordinate.
     """
-    free = [j for j in range(1, model.njoints) if model.joints[j].nq == 7]
+    joints = range(1, model.njoints)  # joint 0 is the universe
+    free = [j for j in joints if model.joints[j].shortname() == "JointModelFreeFlyer"]
     if len(free) != 1:
-        raise ModelError(str(path), "single free-flyer joint", f"found {len(free)}")
+        found = ", ".join(model.names[j] for j in free) or "none"
+        raise ModelError(
+            str(path), "free-flyer joint", "", problem=f"needs exactly one free-flyer joint, found: {found}"
+        )
+    for j in joints:
+        if j != free[0] and model.joints[j].nq != 1:
+            nq = model.joints[j].nq
+            problem = f"joint '{model.names[j]}' has {nq} coordinates; all but the base are hinges"
+            raise ModelError(str(path), "joint", model.names[j], problem=problem)
     return free[0]
 
 
@@ -164,7 +174,7 @@ def _free_flyer(model: pin.Model, path: Path) -> int:
 def _describe_cached(path: Path) -> RobotDescription:
     model = load_pinocchio_model(path)
     data = model.createData()
-    base_joint = _free_flyer(model, path)
+    base_joint = free_flyer_joint(model, path)
     actuated = [j for j in range(1, model.njoints) if j != base_joint]  # joint 0 is the universe
     names = tuple(model.names[j] for j in actuated)
     q0 = pin.neutral(model)

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 import pytest
 
+from planners.errors import ModelError
 from planners.frames import pinocchio_q_to_mujoco
-from planners.robot import FOOT_MASS_BODIES, SIDES
+from planners.robot import FOOT_MASS_BODIES, SIDES, free_flyer_joint
 
 TOL = 1e-9  # [m], [kg]
 
@@ -151,3 +153,22 @@ def test_stand_configuration_is_the_stand_keyframe(robot, scene_model):
     np.testing.assert_allclose(
         pinocchio_q_to_mujoco(robot.stand_configuration), scene_model.key("stand").qpos
     )
+
+
+def _model(*joints: tuple[str, object]) -> pin.Model:
+    """A chain of the given (name, Pinocchio joint model) from the universe."""
+    model = pin.Model()
+    parent = 0
+    for name, joint in joints:
+        parent = model.addJoint(parent, joint, pin.SE3.Identity(), name)
+    return model
+
+
+def test_free_flyer_joint_needs_exactly_one_and_only_hinges_besides():
+    root, hinge = ("root", pin.JointModelFreeFlyer()), ("h", pin.JointModelRY())
+    ball = ("s", pin.JointModelSpherical())
+    assert free_flyer_joint(_model(root, hinge), "m.xml") == 1
+    with pytest.raises(ModelError, match="needs exactly one free-flyer joint, found: none"):
+        free_flyer_joint(_model(hinge), "m.xml")
+    with pytest.raises(ModelError, match="joint 's' has 4 coordinates"):
+        free_flyer_joint(_model(root, ball), "m.xml")
