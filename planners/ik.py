@@ -22,11 +22,13 @@ from .robot import SIDES, RobotDescription
 class IKConfig:
     """Weights and numerics of :class:`WholeBodyIK`.
 
-    Every weight multiplies the squared task error in the least-squares cost. The tasks (CoM 3, upper-body
-    orientation 3, two soles 6 each, two toes, the 10 posture joints) make a square 30 x 30 system, so at a
-    reachable target every weight only shapes the path, not the solution; near singular or unreachable
-    targets (stretched knees) the weights choose what gives way first: the posture, then CoM and upper-body
-    orientation, last the feet.
+    Every weight multiplies the squared task error in the least-squares cost. By default the tasks (CoM 3,
+    upper-body orientation 3, two soles 6 each, two toes, the 10 posture joints) make a square 30 x 30
+    system, so at a reachable target every weight only shapes the path, not the solution; near singular or
+    unreachable targets (stretched knees) the weights choose what gives way first: the posture, then CoM and
+    upper-body orientation, last the feet. With ``null_space`` the posture is no task but part of a
+    secondary cost, and ``posture_weight``, ``pelvis_weight`` and ``limit_avoidance_weight`` decide the
+    solution (the task weights still only shape the path).
 
     Raises (on construction):
         ConfigError: a weight or ``max_step`` is not > 0, or a damping is negative.
@@ -107,8 +109,9 @@ class IKStep(NamedTuple):
     """Pinocchio configuration after the step (a new array); joints within the hardware limits."""
     residual: float
     """Largest task error after the step [m or rad], linearized at the warm start: ``max |e - J dv|`` with
-    ``dv`` the step actually taken (joint clamping included). It omits the step's second-order terms
-    (about ``|dv|^2``, ~1e-6 for a 1 ms tick) but keeps what the damping and the limits leave."""
+    ``dv`` the step actually taken (joint clamping included); with ``null_space`` over the task rows only.
+    It omits the step's second-order terms (about ``|dv|^2``, ~1e-6 for a 1 ms tick) but keeps what the
+    damping and the limits leave."""
 
 
 #: Rows of the stacked task vector: (name, start, stop). The sole tasks are 6-D (position, then rotation).
@@ -141,11 +144,17 @@ class WholeBodyIK:
 
     Joint limits: after every step the 24 joint angles are **clamped** to the hardware limits. A target that
     needs a joint past its limit therefore leaves a residual and ``converged = False`` instead of an
-    illegal configuration. The base coordinates are never clamped.
+    illegal configuration. The base coordinates are never clamped. There is no active set: a joint clamped
+    while the other joints compensate its planned motion (say, a posture target past an arm's limit moving
+    the CoM) leaves a task residual too, in both modes.
 
     Two entry points: :meth:`solve` iterates to a tolerance and re-evaluates the error at the result (pattern
     IK); :meth:`track` takes exactly one step and linearizes the residual instead (the 1 kHz tick, about
     half the cost of ``solve(max_iterations=1)``).
+
+    With ``IKConfig.null_space`` each step solves a KKT system instead (:meth:`_null_space_step`): the 20
+    task rows are met, the secondary cost is minimized in their null space, and residuals count the task rows
+    only.
     """
 
     def __init__(self, robot: RobotDescription, config: IKConfig | None = None):
@@ -228,8 +237,6 @@ class WholeBodyIK:
         self._joint_v_slice = _contiguous_slice(kin.joint_v_index)
         if not np.array_equal(np.argsort(kin.joint_v_index), order):
             raise ValueError("the joint coordinates of q and v are not in the same order")
-        self._last_step = math.inf
-        """Max-norm of the last step taken [rad or m] (``null_space`` convergence)."""
         self._null_space = c.null_space
         if self._null_space:
             self._setup_null_space()
@@ -266,7 +273,8 @@ class WholeBodyIK:
             targets: the task targets (world).
             q_init: warm start, a Pinocchio configuration (nq,); not modified.
             max_iterations: most Gauss-Newton steps (1-2 for the 1 kHz controller, ~50 for pattern IK).
-            tolerance: convergence bound on the max-norm task error [m or rad].
+            tolerance: convergence bound on the max-norm task error [m or rad]; with ``null_space`` also on
+                the last step actually taken (joint clamp included), so that the secondary cost has settled.
             t: time [s] of the sample, only for messages.
 
         Returns:
@@ -290,16 +298,19 @@ class WholeBodyIK:
             posture = np.asarray(targets.posture, dtype=float)[self._posture_joints]
         else:
             raise ValueError(f"targets.posture must have {len(self.robot.joint_names)} joint angles")
-        it = 0
+        it, moved = 0, math.inf
         while True:
             residual = self._errors(q, targets, posture, jacobians=it < max_iterations)
             if not math.isfinite(residual):
                 raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
             # null_space: the secondary cost has converged when a step no longer moves q
-            settled = not self._null_space or (it > 0 and self._last_step <= tolerance)
+            settled = not self._null_space or moved <= tolerance
             if (residual <= tolerance and settled) or it >= max_iterations:
                 break
-            q = self._step(q, t)
+            q_new = self._step(q, t)
+            if self._null_space:  # the step actually taken, the joint clamp included
+                moved = float(_max(np.abs(q_new - q)))
+            q = q_new
             it += 1
         if it == 0:
             q = q.copy()  # the result never aliases the caller's array
@@ -548,7 +559,10 @@ class WholeBodyIK:
         self._K_delta[:] = -(self._damping + self._error_damping * weighted)
         np.dot(self._J2w.T, e2, out=rhs[:nv])
         rhs[nv:] = e1w
-        self._b[:] = solve(K, rhs, assume_a="sym", check_finite=False)[:nv]
+        try:
+            self._b[:] = solve(K, rhs, assume_a="sym", check_finite=False)[:nv]
+        except np.linalg.LinAlgError:  # only without damping: a singular system, minimum-norm step
+            self._b[:] = np.linalg.lstsq(K, rhs, rcond=None)[0][:nv]
         return self._integrate(q)
 
     def _integrate(self, q: np.ndarray) -> np.ndarray:
@@ -557,7 +571,6 @@ class WholeBodyIK:
         peak = float(_max(np.abs(b, out=self._abs_dv)))
         if peak > self._max_step:
             b *= self._max_step / peak
-        self._last_step = min(peak, self._max_step)
         q = pin.integrate(self._model, q, b)
         joints = q[self._joint_slice]  # a view: the 24 joint coordinates, contiguous in q
         np.minimum(joints, self._upper, out=joints)
