@@ -13,8 +13,8 @@ kept below the 2-D z_max; a step with ``final_torso_height`` set is not searched
 
 No height floor by default: the former method as the paper describes it. The full-model joint velocities
 fall as the torso lowers, so H sinks from cycle to cycle (flat walk: about 7 cm below the standing height)
-until a joint-limit band stops it; stepping down a platform that brings the back leg's ankle to its
-dorsiflexion limit (the paper's Figure 12). ``w_floor > 0`` adds the same one-sided height floor as "on"
+until a joint-limit band stops it. Stepping down a platform, that low torso brings the back leg's ankle to
+its dorsiflexion limit (the paper's Figure 12). ``w_floor > 0`` adds the same one-sided height floor as "on"
 (planners/torso/on.py): the squared distance of z_b below min(nominal height above the footholds, the 2-D
 height at which the straighter leg keeps ``floor_knee``), for a comparison of the two methods on equal
 terms (``lola-sim run SCENARIO --torso-height off --torso-option w_floor=1e4``).
