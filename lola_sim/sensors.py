@@ -125,6 +125,15 @@ def _sensor_adr(mj_model: mujoco.MjModel, name: str, dim: int) -> int:
     return int(mj_model.sensor_adr[sid])
 
 
+def _block_slices(blocks: dict[str, np.ndarray]) -> dict[str, slice]:
+    """The slice of each named block in ``np.concatenate(list(blocks.values()))``."""
+    slices, start = {}, 0
+    for name, block in blocks.items():
+        slices[name] = slice(start, start + len(block))
+        start += len(block)
+    return slices
+
+
 class SensorReader:
     """Gathers the named sensors from ``MjData.sensordata`` with precomputed addresses (no ground truth)."""
 
@@ -139,7 +148,6 @@ class SensorReader:
         # keeps q and q_dot for the whole run: a view into a larger array would keep all of it alive. The
         # other array: the IMU quaternion in MuJoCo order (w, x, y, z) and in Pinocchio order (x, y, z, w),
         # gyro, accelerometer, then each foot's force and torque (side, force/torque, xyz).
-        n = len(joints.mj_pos_sensor)
         quat = _sensor_adr(mj_model, IMU_ORIENTATION, 4)
         gyro = _sensor_adr(mj_model, IMU_GYRO, 3)
         accel = _sensor_adr(mj_model, IMU_ACCEL, 3)
@@ -148,43 +156,45 @@ class SensorReader:
             for s in SIDES
             for kind in ("force", "torque")
         ]
-        self._encoders = np.concatenate([joints.mj_pos_sensor, joints.mj_vel_sensor]).astype(np.intp)
-        self._others = np.concatenate(
-            [
-                quat + np.arange(4),
-                quat + np.array(WXYZ_TO_XYZW),
-                gyro + np.arange(3),
-                accel + np.arange(3),
-                np.ravel(wrench),
-            ]
-        ).astype(np.intp)
-        self._n = n
+        encoder_blocks = {"q": joints.mj_pos_sensor, "q_dot": joints.mj_vel_sensor}
+        other_blocks = {
+            "quat_wxyz": quat + np.arange(4),
+            "quat_xyzw": quat + np.array(WXYZ_TO_XYZW),
+            "gyro": gyro + np.arange(3),
+            "accel": accel + np.arange(3),
+            "wrench": np.ravel(wrench),
+        }
+        self._encoders = np.concatenate(list(encoder_blocks.values())).astype(np.intp)
+        self._others = np.concatenate(list(other_blocks.values())).astype(np.intp)
+        # The one layout of both gathered arrays: a slice per block, from the block lengths above.
+        self._enc_slice = _block_slices(encoder_blocks)
+        self._other_slice = _block_slices(other_blocks)
         self.noise = noise
         self._rng = None if noise.is_ideal else np.random.default_rng(noise.seed)
 
     def read(self, data: mujoco.MjData) -> SensorFrame:
         """The sensor frame of the current ``data`` (after ``mj_step`` or ``mj_forward``)."""
-        n, s = self._n, data.sensordata
+        s, es, os_ = data.sensordata, self._enc_slice, self._other_slice
         encoders = s[self._encoders]
-        r = s[self._others]  # quaternion (wxyz, xyzw), gyro, accelerometer, foot wrenches
-        wrench = r[14:26]
+        r = s[self._others]
+        wrench = r[os_["wrench"]]
         np.negative(wrench, out=wrench)  # the ground reaction: minus the reading (module docstring)
         mat = np.empty(9)
-        mujoco.mju_quat2Mat(mat, r[0:4])
+        mujoco.mju_quat2Mat(mat, r[os_["quat_wxyz"]])
         first, second = SIDES
         wrench = wrench.reshape(2, 2, 3)
         w_first, w_second = wrench[0], wrench[1]
         frame = SensorFrame(
             t=float(data.time),
-            q=encoders[0:n],
-            q_dot=encoders[n : 2 * n],
+            q=encoders[es["q"]],
+            q_dot=encoders[es["q_dot"]],
             imu_rotation=mat.reshape(3, 3),
-            imu_gyro=r[8:11],
-            imu_accel=r[11:14],
+            imu_gyro=r[os_["gyro"]],
+            imu_accel=r[os_["accel"]],
             foot_force={first: w_first[0], second: w_second[0]},
             foot_torque={first: w_first[1], second: w_second[1]},
             foot_wrench={first: w_first, second: w_second},
-            imu_quaternion=r[4:8],
+            imu_quaternion=r[os_["quat_xyzw"]],
         )
         return frame if self._rng is None else self._noisy(frame)
 

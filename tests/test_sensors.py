@@ -124,3 +124,19 @@ def test_the_moderate_preset_is_noisy_in_every_channel_and_seeded():
     assert not noise.is_ideal and noise.seed == 4
     stds = (noise.encoder_std, noise.encoder_velocity_std, noise.gyro_std, noise.accel_std, noise.tilt_std)
     assert min(*stds, noise.force_std, noise.torque_std) > 0.0
+
+
+def test_every_frame_field_is_exactly_its_named_sensor_reading(scene_model, joints):
+    data = _moving(scene_model, np.random.default_rng(3))
+    frame = SensorReader(scene_model, joints).read(data)
+    wxyz = data.sensor("imu_orientation").data
+    np.testing.assert_array_equal(frame.imu_quaternion, wxyz[[1, 2, 3, 0]])  # Pinocchio order (x, y, z, w)
+    np.testing.assert_array_equal(frame.imu_gyro, data.sensor("imu_gyro").data)
+    np.testing.assert_array_equal(frame.imu_accel, data.sensor("imu_accel").data)
+    checked = 0
+    for side in SIDES:
+        np.testing.assert_array_equal(frame.foot_force[side], -data.sensor(f"{side}_foot_force").data)
+        np.testing.assert_array_equal(frame.foot_torque[side], -data.sensor(f"{side}_foot_torque").data)
+        checked += 1
+    assert checked == len(SIDES) == 2
+    assert np.abs(frame.imu_gyro).max() > 0.0 and np.abs(frame.foot_force[SIDES[0]]).max() > 1.0
