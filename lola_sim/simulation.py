@@ -131,7 +131,10 @@ class _Run:
         # The objects alive now (models, scene, planner, imported modules: ~150k) stay alive for the whole
         # walk; a full garbage collection mid-walk would rescan all of them (~60 ms, 5 us per tick of
         # flat_walk). gc.freeze() keeps them out of the collections until gc.unfreeze() in the finally.
-        gc.freeze()
+        # Only when nothing is frozen yet: gc.unfreeze() would also thaw what a caller froze.
+        freeze = gc.get_freeze_count() == 0
+        if freeze:
+            gc.freeze()
         wall0 = time.perf_counter()
         try:
             outcome, message, fall_time = self._plan_and_walk()
@@ -142,7 +145,8 @@ class _Run:
             trace = traceback.format_exc()
         finally:
             wall = time.perf_counter() - wall0
-            gc.unfreeze()
+            if freeze:
+                gc.unfreeze()
             result = self._result(outcome, message, fall_time, wall)
             if outcome == "error":
                 result.extra["traceback"] = trace

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 
 import mujoco
@@ -206,3 +207,18 @@ def test_every_planned_series_of_a_recorded_tick_comes_from_the_sample_the_contr
         varying += ref.torso_point[ref.index(t)][2] != ref.torso_point[k][2]
     assert checked > 100
     assert varying > 10  # the sample one tick later gives another height: the check can fail
+
+
+def test_a_run_leaves_the_objects_a_caller_froze_frozen(flat_walk):
+    sentinel = [["frozen by the caller"]]  # gc.get_objects() lists tracked objects outside the frozen set
+    gc.freeze()
+    try:
+        assert gc.get_freeze_count() > 0
+        assert not any(o is sentinel for o in gc.get_objects())
+        result = run(RunConfig(flat_walk, max_sim_time=0.01))
+        assert result.outcome == "completed", result.message
+        assert gc.get_freeze_count() > 0  # the old code's gc.unfreeze() emptied it
+        assert not any(o is sentinel for o in gc.get_objects())
+    finally:
+        gc.unfreeze()
+    assert any(o is sentinel for o in gc.get_objects())
