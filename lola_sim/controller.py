@@ -57,10 +57,7 @@ class ControllerConfig:
     tilt_kd: float = 60.0
     """(a) Contact-moment correction per rad/s of tilt rate [N m s/rad]."""
     dcm_gain: float = 2.0
-    """(c) Desired-ZMP shift per metre of DCM error, K_xi [-] (0 disables). 1.0 let the fast walk's
-    deceleration fall in 3 of 5 dt_exp variants of ``on``; 1.5 walks them but falls in 2 of 3 noise seeds of
-    ``SensorNoise.moderate``; 2.0 walks all of these, with the same outcomes on every other scenario and
-    method (docs/DESIGN_NOTES.md)."""
+    """(c) Desired-ZMP shift per metre of DCM error, K_xi [-] (0 disables); why 2.0: docs/DESIGN_NOTES.md."""
     com_gain: float = 2.0
     """(c) Integral gain of the CoM error into the IK's CoM target [1/s]."""
     com_leak: float = 0.5
@@ -133,7 +130,7 @@ class ControllerOutput(NamedTuple):
     """Largest IK task error after this tick's iterations [m or rad]. With the default single iteration it is
     linearized at the warm start (``planners.ik.IKStep``): it leaves out the step's second-order terms, which
     matter only when a target jumps (a touch-down shifting the IK frame)."""
-    reference_index: int = 0
+    reference_index: int
     """Index of the reference sample this tick tracked (``reference.index(state.t)``): every planned
     quantity logged for the tick comes from this sample."""
 

@@ -9,7 +9,7 @@ import pytest
 from stand_pattern import stand_pattern
 
 from lola_sim.closed_loop import ClosedLoop, stand_at
-from lola_sim.controller import ControllerConfig
+from lola_sim.controller import ControllerConfig, ControllerOutput
 from lola_sim.estimator import measured_zmp
 from lola_sim.force_control import AdmittanceGains, FootAdmittance, SolePlacement, SoleRegion, distribute_zmp
 from lola_sim.reference import sample_pattern
@@ -217,3 +217,10 @@ def test_reset_starts_the_robot_at_rest_on_the_plan_with_its_soles_where_they_st
         np.testing.assert_allclose(loop.data.site(site).xpos, feet[side].position, atol=1e-6)
     assert not loop.data.qvel.any()
     np.testing.assert_allclose(loop.data.ctrl[loop.actuators], loop.controller.joint_targets_now())
+
+
+def test_a_controller_output_without_its_reference_index_is_rejected():
+    fields = {name: np.zeros(3) for name in ControllerOutput._fields if name != "reference_index"}
+    with pytest.raises(TypeError, match="reference_index"):
+        ControllerOutput(**fields)
+    assert ControllerOutput(**fields, reference_index=7).reference_index == 7
