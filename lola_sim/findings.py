@@ -23,6 +23,7 @@ from planners.evaluation import AT_LIMIT_BAND, evaluate_pattern
 from planners.ik import IKConfig, WholeBodyIK
 from planners.pattern import Step
 from planners.robot import SIDES, describe_robot
+from planners.torso.on import OnConfig
 
 from .planner_only import PlannedWalk, plan_walk
 from .recording_reader import read_recording
@@ -186,7 +187,7 @@ def knee_model_gap(
 FAST_WALK_VARIANTS: dict[str, tuple[str, dict[str, object]]] = {
     "on": ("on", {}),
     "off": ("off", {}),
-    "off+floor": ("off", {"w_floor": 1e4}),
+    "off+floor": ("off", {"w_floor": OnConfig().w_floor}),
 }
 
 

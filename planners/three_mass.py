@@ -55,13 +55,12 @@ class FootMassPoint:
         if nu not in (0, 1, 2):
             raise ValueError(f"FootMassPoint: derivative order nu={nu} not available (allowed: 0, 1, 2)")
         psi = np.asarray(self.yaw(t))
-        c, s = np.cos(psi), np.sin(psi)
-        ox, oy, _ = self.offset
-        w = np.stack([c * ox - s * oy, s * ox + c * oy], axis=-1)  # horizontal offset turned by psi
-        perp = np.stack([-w[..., 1], w[..., 0]], axis=-1)
+        turned = turned_offset(self.offset, psi)
         if nu == 0:
-            d = turned_offset(self.offset, psi)
-        elif nu == 1:
+            return np.asarray(self.position(t)) + turned
+        w = turned[..., :2]  # the horizontal offset turned by psi; its derivatives turn with psi'
+        perp = np.stack([-w[..., 1], w[..., 0]], axis=-1)
+        if nu == 1:
             d_xy = np.asarray(self.yaw(t, 1))[..., None] * perp
             d = np.concatenate([d_xy, np.zeros((*psi.shape, 1))], axis=-1)
         else:

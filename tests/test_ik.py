@@ -308,7 +308,8 @@ def test_null_space_ik_meets_the_tasks_and_lowers_the_secondary_cost_below_the_s
         # the square solution meets the same tasks, so the constrained minimum cannot cost more
         assert _secondary_cost(null_space_ik, free.q) <= _secondary_cost(null_space_ik, square.q) + 1e-12
         lowered += _secondary_cost(null_space_ik, free.q) < 0.99 * _secondary_cost(null_space_ik, square.q)
-        pelvis = null_space_ik.kinematics.joint_angles(free.q)[:2]
+        angles = null_space_ik.kinematics.joint_angles(free.q)
+        pelvis = angles[[ik.robot.joint_index("pelvis_yaw"), ik.robot.joint_index("pelvis_roll")]]
         assert np.abs(pelvis).max() > 1e-4  # the pelvis takes part
     assert lowered >= 4
 

@@ -16,6 +16,7 @@ from planners.generator import stand_torso_height
 from planners.ik import WholeBodyIK
 from planners.torso import make_strategy
 from planners.torso.off import FinalHeightCost, OffConfig, OffStrategy
+from planners.torso.on import OnConfig
 
 FLAT = ([0.0, 0.0, 0.35, 0.7, 1.05, 1.4], [0.0] * 6)
 UP = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0, 0.0, 0.125, 0.125, 0.125, 0.125])
@@ -121,7 +122,7 @@ def test_options_become_the_config_and_bad_values_raise_config_error():
 
 
 def test_the_floor_term_adds_exactly_its_weighted_squared_distance_below_the_floor(context, robot):
-    cfg = OffConfig(w_floor=1e4)
+    cfg = OffConfig(w_floor=OnConfig().w_floor)
     state = _state(context)
     floor_t = np.linspace(context.t_start, context.t_end, 50)
     floor_z = np.full(floor_t.size, float(context.initial.position[2]) + 0.02)
@@ -148,21 +149,25 @@ def _steady_height_offsets(walk, robot) -> np.ndarray:
     return np.array(means)
 
 
-def test_with_the_height_floor_a_ten_step_flat_walk_with_off_stays_near_the_nominal_height(robot):
-    means = _steady_height_offsets(
-        plan_walk(load_scenario("flat_walk"), "off", torso_options={"w_floor": 1e4}), robot
-    )
+@pytest.fixture(scope="module")
+def floored_flat_offsets(robot) -> np.ndarray:
+    """:func:`_steady_height_offsets` of flat_walk planned with off and on's height floor."""
+    walk = plan_walk(load_scenario("flat_walk"), "off", torso_options={"w_floor": OnConfig().w_floor})
+    return _steady_height_offsets(walk, robot)
+
+
+def test_with_the_height_floor_a_flat_walk_with_off_stays_near_the_nominal_height(floored_flat_offsets):
+    means = floored_flat_offsets
     assert means.size >= 6 and abs(means.mean()) < 0.04, means  # a few cm
     assert abs(means[-3:].mean() - means[:3].mean()) < 0.005, means
 
 
-def test_without_the_floor_off_sinks_below_the_floored_height_as_the_papers_former_method(robot):
-    walk = plan_walk(load_scenario("flat_walk"), "off")
+def test_without_the_floor_off_sinks_below_the_floored_height_as_the_papers_former_method(
+    robot, floored_flat_offsets
+):
     assert OffConfig().w_floor == 0.0
-    plain = _steady_height_offsets(walk, robot)
-    floored = _steady_height_offsets(
-        plan_walk(load_scenario("flat_walk"), "off", torso_options={"w_floor": 1e4}), robot
-    )
+    plain = _steady_height_offsets(plan_walk(load_scenario("flat_walk"), "off"), robot)
+    floored = floored_flat_offsets
     assert plain.size == floored.size >= 6
     assert plain.mean() < floored.mean() - 0.02, (plain, floored)  # the joint-velocity cost pulls z_b down
 
