@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from planners.errors import LolaSimError, UnknownMethod
+from planners.errors import ConfigError, LolaSimError, UnknownMethod
 from planners.torso import available_strategies
 
 from .scenario import list_scenarios, load_scenario
@@ -62,9 +62,14 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         UnknownScenario: no such scenario.
         ScenarioError: the scenario file is broken.
         UnknownMethod: no such torso-height method.
+        ConfigError: a torso option given twice, or not a field of the method (with its allowed values).
         LolaSimError: any other bad configuration (from ``RunConfig``) or an unbuildable scene.
     """
     out = sys.stdout if out is None else out
+    keys = [key for key, _ in command.torso_options]
+    twice = sorted({key for key in keys if keys.count(key) > 1})
+    if twice:
+        raise ConfigError("--torso-option", ", ".join(twice), "given more than once", "each option once")
     scenario = load_scenario(command.scenario)
     methods = available_strategies()
     if command.torso_height not in methods:
