@@ -17,7 +17,7 @@ from planners.robot import SIDES, RobotDescription, load_pinocchio_model
 
 from .controller import ControllerConfig, ControllerOutput, WalkingController
 from .estimator import EstimatedState, EstimatorConfig, StateEstimator
-from .model import build_joint_table
+from .model import as_block, build_joint_table
 from .reference import ReferenceSamples
 from .scene import Scene
 from .sensors import SensorFrame, SensorNoise, SensorReader
@@ -101,12 +101,7 @@ class ClosedLoop:
             )
         self.data = mujoco.MjData(self.model)
         joints = build_joint_table(self.model, load_pinocchio_model(robot.model_path))
-        actuators = joints.mj_actuator
-        # A slice when the actuators are one block in joint order (the shipped model): cheaper to assign.
-        in_order = np.array_equal(actuators, np.arange(actuators[0], actuators[0] + len(actuators)))
-        self.actuators = (
-            slice(int(actuators[0]), int(actuators[0]) + len(actuators)) if in_order else actuators
-        )
+        self.actuators = as_block(joints.mj_actuator)
         self.sensors = SensorReader(self.model, joints, noise)
         self.controller = WalkingController(robot, controller)
         # The estimator reads the IK's Pinocchio model (each has its own data): one model in the caches.

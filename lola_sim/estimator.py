@@ -13,7 +13,7 @@ import pinocchio as pin
 from planners.errors import ConfigError, LolaSimError
 from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
-from .model import JointTable
+from .model import JointTable, as_block
 from .sensors import SensorFrame
 
 #: A standing foot's anchor moves from heel edge to toe axis (or back) once the other point is this much
@@ -167,10 +167,7 @@ class StateEstimator:
         self.robot, self.config = robot, config
         self._model = load_pinocchio_model(robot.model_path) if model is None else model
         self._data = self._model.createData()
-        pin_q = joints.pin_q
-        # The encoder angles fill one block of q: a slice assignment is cheaper than a gather.
-        contiguous = len(pin_q) and np.array_equal(pin_q, np.arange(pin_q[0], pin_q[0] + len(pin_q)))
-        self._pin_q = slice(int(pin_q[0]), int(pin_q[0]) + len(pin_q)) if contiguous else pin_q
+        self._pin_q = as_block(joints.pin_q)  # where the encoder angles go in q
         self._sole = {s: self._model.getFrameId(f"{s}_sole") for s in SIDES}
         self._rolling_x = (-robot.heel_length, robot.toe_axis_x)  # heel edge, toe axis: sole-frame x [m]
         self._point = dict.fromkeys(SIDES, 0)  # index into _rolling_x of each foot's anchored point

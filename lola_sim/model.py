@@ -91,6 +91,15 @@ class JointTable:
         return self._array("pin_v")
 
 
+def as_block(indices: np.ndarray) -> slice | np.ndarray:
+    """``indices`` as a slice when they are one increasing block (the shipped model's joints, actuators and
+    encoders are), else the index array itself: a slice assignment is cheaper than a gather in the tick."""
+    indices = np.asarray(indices)
+    if len(indices) and np.array_equal(indices, np.arange(indices[0], indices[0] + len(indices))):
+        return slice(int(indices[0]), int(indices[0]) + len(indices))
+    return indices
+
+
 def _named(model: mujoco.MjModel, objtype: mujoco.mjtObj, name: str, what: str) -> int:
     idx = mujoco.mj_name2id(model, objtype, name)
     if idx < 0:

@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from lola_sim.model import build_joint_table
+from lola_sim.model import as_block, build_joint_table
 from planners.frames import mujoco_qpos_to_pinocchio
 
 N_CONFIGURATIONS = 100
@@ -138,3 +138,9 @@ def test_every_collision_geom_is_named(scene_model):
     colliding = [g for g in robot_geoms if scene_model.geom_contype[g] or scene_model.geom_conaffinity[g]]
     assert len(colliding) >= 15
     assert [g for g in colliding if not scene_model.geom(g).name] == []
+
+
+def test_as_block_is_a_slice_for_one_increasing_block_and_the_indices_otherwise():
+    assert as_block(np.array([3, 4, 5])) == slice(3, 6)
+    for indices in ([3, 5, 6], [5, 4, 3]):
+        np.testing.assert_array_equal(as_block(np.array(indices)), indices)
