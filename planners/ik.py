@@ -9,10 +9,10 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import solve
 from scipy.linalg.lapack import dposv
 
 from .errors import ConfigError, IKNotConverged
+from .ik_null_space import NullSpaceStep
 from .ik_targets import IKTargets
 from .kinematics import LWA, RobotKinematics
 from .robot import SIDES, RobotDescription
@@ -238,30 +238,20 @@ class WholeBodyIK:
         if not np.array_equal(np.argsort(kin.joint_v_index), order):
             raise ValueError("the joint coordinates of q and v are not in the same order")
         self._null_space = c.null_space
-        if self._null_space:
-            self._setup_null_space()
-
-    def _setup_null_space(self) -> None:
-        """The constant secondary rows of ``IKConfig.null_space`` and the KKT work arrays."""
-        c, robot, kin = self.config, self.robot, self.kinematics
-        toes = set(self._toe_joints.tolist())
-        legs = np.array([i for s in SIDES for i in robot.leg_joint_indices(s) if i not in toes], dtype=int)
-        pelvis = {i for i, name in enumerate(robot.joint_names) if name.startswith("pelvis")}
-        posture_w = [c.pelvis_weight if i in pelvis else c.posture_weight for i in self._posture_joints]
-        lower, upper = robot.hardware_limits.lower[legs], robot.hardware_limits.upper[legs]
-        self._leg_q = kin.joint_q_index[legs]
-        self._leg_mid = 0.5 * (lower + upper)
-        self._sqrt_w2 = np.sqrt(np.concatenate([posture_w, c.limit_avoidance_weight / (upper - lower) ** 2]))
-        n2, n1, nv = self._sqrt_w2.size, _POSTURE_START, kin.nv
-        columns = np.concatenate([kin.joint_v_index[self._posture_joints], kin.joint_v_index[legs]])
-        self._J2w = np.zeros((n2, nv))
-        self._J2w[np.arange(n2), columns] = self._sqrt_w2
-        self._e2 = np.empty(n2)
-        self._K = np.zeros((nv + n1, nv + n1))
-        self._K[:nv, :nv] = self._J2w.T @ self._J2w + c.damping * np.eye(nv)
-        n = nv + n1
-        self._K_delta = self._K.reshape(-1)[nv * n + nv :: n + 1]  # a view of the lower-right diagonal
-        self._rhs = np.empty(nv + n1)
+        self._null_space_step_solver = (
+            NullSpaceStep(
+                kin,
+                self._posture_joints,
+                self._toe_joints,
+                _POSTURE_START,
+                posture_weight=c.posture_weight,
+                pelvis_weight=c.pelvis_weight,
+                limit_avoidance_weight=c.limit_avoidance_weight,
+                damping=c.damping,
+            )
+            if c.null_space
+            else None
+        )
 
     # ------------------------------------------------------------------ public API
     def solve(
@@ -535,34 +525,17 @@ class WholeBodyIK:
         )
 
     def _null_space_step(self, q: np.ndarray, t: float) -> np.ndarray:
-        """The step of ``IKConfig.null_space``: the 20 task rows as (LM-damped) constraints, the secondary
-        cost (posture, leg joint-limit avoidance) minimized in their null space.
-
-        It solves the KKT system ``[[H, J1^T], [J1, -delta I]] [dv; -lambda] = [J2^T e2; e1]`` (all rows
-        weighted): H = J2^T J2 + damping I is constant (the secondary rows are joint rows), ``delta`` is the
-        Levenberg-Marquardt term of the task rows (``damping + error_damping * e1^T e1``), so the tasks
-        are met exactly at convergence and damped far from it, like the square system's.
-        """
-        n1, nv = _POSTURE_START, self._model.nv
-        ew, K, rhs, e2 = self._ew, self._K, self._rhs, self._e2
+        """The step of ``IKConfig.null_space`` (planners/ik_null_space.py) after ``_fill_jacobians``."""
+        ew = self._ew
         np.multiply(self._e, self._sqrt_w, out=ew)
-        e1w, J1w = ew[:n1], self._Jw[:n1]
+        e1w = ew[:_POSTURE_START]
         weighted = float(e1w.dot(e1w))
         if not math.isfinite(weighted):
             raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
-        n_posture = self._e_posture.size
-        e2[:n_posture] = self._e_posture
-        np.subtract(self._leg_mid, q[self._leg_q], out=e2[n_posture:])
-        e2 *= self._sqrt_w2
-        K[nv:, :nv] = J1w
-        K[:nv, nv:] = J1w.T
-        self._K_delta[:] = -(self._damping + self._error_damping * weighted)
-        np.dot(self._J2w.T, e2, out=rhs[:nv])
-        rhs[nv:] = e1w
-        try:
-            self._b[:] = solve(K, rhs, assume_a="sym", check_finite=False)[:nv]
-        except np.linalg.LinAlgError:  # only without damping: a singular system, minimum-norm step
-            self._b[:] = np.linalg.lstsq(K, rhs, rcond=None)[0][:nv]
+        delta = self._damping + self._error_damping * weighted
+        self._b[:] = self._null_space_step_solver.solve(
+            self._Jw[:_POSTURE_START], e1w, self._e_posture, q, delta
+        )
         return self._integrate(q)
 
     def _integrate(self, q: np.ndarray) -> np.ndarray:
