@@ -122,7 +122,7 @@ _TASK_ROWS = (
     (f"{SIDES[1]}_foot", 12, 18),
     ("toe", 18, 20),
 )
-_POSTURE_START = 20
+_POSTURE_START = _TASK_ROWS[-1][2]  # the posture rows follow the tasks
 #: The same rows as slices by task name (the two sole tasks under their side).
 _ROWS = {name.removesuffix("_foot"): slice(start, stop) for name, start, stop in _TASK_ROWS}
 _COM, _TORSO, _TOE = _ROWS["com"], _ROWS["torso"], _ROWS["toe"]
