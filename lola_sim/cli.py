@@ -152,7 +152,12 @@ def perf(args: argparse.Namespace, command: str) -> int:
     from .perf import PerfConfig, run_perf
 
     config = PerfConfig(
-        out=args.out, scenario=args.scenario, long_run_time=args.long_run_time, bench=args.bench
+        out=args.out,
+        scenario=args.scenario,
+        long_run_time=args.long_run_time,
+        long_run_method=args.long_run_method,
+        long_run_repeats=args.long_run_repeats,
+        bench=args.bench,
     )
     result = run_perf(config, command=command)
     print(result.markdown.read_text(encoding="utf-8"))
@@ -310,6 +315,8 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--long-run-method", metavar="METHOD", default="constant",
                    help="torso-height method of the long run (default: constant)")  # fmt: skip
+    p.add_argument("--long-run-repeats", metavar="N", type=_positive_int, default=3,
+                   help="long runs in a row; the report gives the median (default: 3)")  # fmt: skip
     p.add_argument("--bench", metavar="DIR", type=Path, help="also summarize the timings of a bench folder")
     r = sub.add_parser("render", help="pictures of a walk, headless: animated GIF or PNG strip")
     r.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")

@@ -57,14 +57,18 @@ class PerfConfig:
     """Simulated time of the long closed-loop walk with recording [s]."""
     long_run_method: str = "constant"
     """Torso-height method of the long walk (what it measures depends on its length, hardly on the method)."""
+    long_run_repeats: int = 3
+    """Long walks, one after the other, each in a fresh process; the report gives the run with the median
+    real-time factor and every run's factor (wall-clock times on a shared machine vary from run to run)."""
     bench: Path | None = None
     """A ``lola-sim bench`` folder whose runs' timings to summarize too; ``None``: none."""
 
     def __post_init__(self) -> None:
         if not self.long_run_time > 0.0:
             raise ConfigError("PerfConfig", "long_run_time", f"got {self.long_run_time}", "> 0 s")
-        if self.repeats < 1:
-            raise ConfigError("PerfConfig", "repeats", f"got {self.repeats}", "an integer >= 1")
+        for name in ("repeats", "long_run_repeats"):
+            if getattr(self, name) < 1:
+                raise ConfigError("PerfConfig", name, f"got {getattr(self, name)}", "an integer >= 1")
         if not self.horizons or min(self.horizons) < 1:
             raise ConfigError("PerfConfig", "horizons", f"got {self.horizons}", "integers >= 1")
         for method in (*self.methods, self.long_run_method):
@@ -143,11 +147,22 @@ def long_run_task(duration: float, method: str, record_path: str) -> dict:
 
 
 def long_run(config: PerfConfig) -> dict:
-    """The long walk in a fresh (spawned) process: its numbers, summarized."""
+    """The long walk ``config.long_run_repeats`` times, each in a fresh (spawned) process: the numbers of
+    the run with the median real-time factor, and every run's factor (``real_time_factor_runs``)."""
     path = Path(config.out) / "long_run.rrd"
     path.parent.mkdir(parents=True, exist_ok=True)
-    with cf.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
-        raw = pool.submit(long_run_task, config.long_run_time, config.long_run_method, str(path)).result()
+    raws, paths = [], [path.with_suffix(f".{k}.rrd") for k in range(config.long_run_repeats)]
+    for run_path in paths:
+        with cf.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+            task = pool.submit(long_run_task, config.long_run_time, config.long_run_method, str(run_path))
+            raws.append(task.result())
+    factors = [r["result"]["real_time_factor"] for r in raws]
+    median = sorted(range(len(raws)), key=factors.__getitem__)[len(raws) // 2]
+    paths[median].replace(path)  # keep the median run's recording; drop the others
+    for k, run_path in enumerate(paths):
+        if k != median:
+            run_path.unlink(missing_ok=True)
+    raw = raws[median]
     result = raw["result"]
     sim_time = result["sim_time"] or 0.0
     return {
@@ -158,6 +173,7 @@ def long_run(config: PerfConfig) -> dict:
         "sim_time": sim_time,
         "wall_time": result["wall_time"],
         "real_time_factor": result["real_time_factor"],
+        "real_time_factor_runs": factors,
         "controller_tick_time": result["controller_tick_time"],
         "planning_cycle": {k: result["planning_time"].get(k) for k in ("median", "max")},
         "torso_optimization": {k: result["torso_optimization_time"].get(k) for k in ("median", "max")},

@@ -8,6 +8,12 @@ from datetime import datetime
 MIB = 1024.0 * 1024.0
 
 
+def _factors(run: dict) -> str:
+    """The real-time factors of all long runs, in run order (a single run: its own)."""
+    factors = run.get("real_time_factor_runs") or [run["real_time_factor"]]
+    return ", ".join(f"{f:.2f} x" for f in factors)
+
+
 def _ms(d: dict | None, keys: tuple[str, str] = ("median", "max"), fmt: str = ".2f") -> str:
     if not isinstance(d, dict):
         return "n/a"
@@ -81,7 +87,8 @@ def perf_markdown(data: dict) -> str:
         "| quantity | value | budget |",
         "| --- | --- | --- |",
         f"| simulated / wall-clock time | {run['sim_time']:.1f} s / {run['wall_time']:.1f} s | |",
-        f"| real-time factor | {rtf:.2f} x | >= {b['real_time_factor_min']:g} x: "
+        f"| real-time factor (median run; every run: {_factors(run)}) | {rtf:.2f} x | "
+        f">= {b['real_time_factor_min']:g} x: "
         f"{_verdict(_finite(rtf) and rtf >= b['real_time_factor_min'])} |",
         f"| controller tick (sensors, estimator, controller; no MuJoCo step) median / (p99 /) max [ms] | "
         f"{_tick(run['controller_tick_time'])} | |",

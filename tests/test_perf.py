@@ -15,7 +15,7 @@ from planners.errors import ConfigError, UnknownMethod
 def perf_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("perf")
     config = PerfConfig(out=out, scenario="flat_walk", methods=("constant",), horizons=(1, 2), repeats=1,
-                        long_run_time=1.5, long_run_method="constant")  # fmt: skip
+                        long_run_time=1.5, long_run_method="constant", long_run_repeats=2)  # fmt: skip
     result = run_perf(config, progress=None, command="lola-sim perf --test")
     return out, result
 
@@ -32,7 +32,8 @@ def test_perf_json_holds_planner_rows_and_the_long_run(perf_out):
     run = data["long_run"]
     assert run["sim_time"] == pytest.approx(1.5, abs=1e-3)
     assert run["rss_peak"] >= run["rss_after_imports"] > 0
-    assert run["recording_bytes"] == (out / "long_run.rrd").stat().st_size > 0
+    assert run["recording_bytes"] == (out / "long_run.rrd").stat().st_size > 0  # the median run's
+    assert sorted(p.name for p in out.glob("long_run*.rrd")) == ["long_run.rrd"]
     assert run["recording_bytes_per_sim_minute"] == pytest.approx(
         run["recording_bytes"] / 1.5 * 60.0, rel=1e-3
     )
@@ -44,7 +45,10 @@ def test_perf_md_prints_the_numbers_next_to_the_budgets(perf_out):
     run = result.data["long_run"]
     assert "`lola-sim perf --test`" in md
     assert "median < 10 ms, max < 40 ms" in md and "median < 50 ms" in md and ">= 10 x" in md
-    assert f"| real-time factor | {run['real_time_factor']:.2f} x |" in md
+    factors = run["real_time_factor_runs"]
+    assert len(factors) == 2 and run["real_time_factor"] in factors
+    every = ", ".join(f"{f:.2f} x" for f in factors)
+    assert f"| real-time factor (median run; every run: {every}) | {run['real_time_factor']:.2f} x |" in md
     row = result.data["planner"]["rows"][1]
     cycle = row["planning_cycle"]
     assert f"| constant | 2 | {1e3 * cycle['median']:.1f} / {1e3 * cycle['max']:.1f} |" in md
@@ -61,6 +65,7 @@ def test_long_walk_lasts_at_least_the_asked_time():
 @pytest.mark.parametrize(
     ("kwargs", "error"),
     [({"long_run_time": 0.0}, ConfigError), ({"horizons": (0,)}, ConfigError), ({"repeats": 0}, ConfigError),
+     ({"long_run_repeats": 0}, ConfigError),
      ({"methods": ("tallest",)}, UnknownMethod)],
 )  # fmt: skip
 def test_bad_perf_configuration_is_rejected(kwargs, error):
