@@ -20,6 +20,7 @@ from planners.errors import ConfigError, LolaSimError, UnknownMethod
 from planners.torso import available_strategies
 
 from .scenario import list_scenarios, load_scenario
+from .sensors import SensorNoise
 
 EXIT_COMPLETED = 0
 EXIT_FAILED = 1
@@ -50,6 +51,10 @@ class RunCommand:
     """Stop at this simulated time [s]; ``None``: when the walk is over."""
     torso_options: tuple[tuple[str, object], ...] = ()
     """Options of the torso-height method as (field, value) pairs (``--torso-option w_floor=1e4``)."""
+    sensor_noise: str = "ideal"
+    """``ideal`` or ``moderate`` (``lola_sim.sensors.SensorNoise.moderate``)."""
+    noise_seed: int = 0
+    """Seed of the sensor noise."""
 
 
 def run(command: RunCommand, out: TextIO | None = None) -> int:
@@ -85,6 +90,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         max_steps=command.max_steps,
         max_sim_time=command.max_sim_time,
         torso_options=dict(command.torso_options),
+        sensor_noise=_sensor_noise(command.sensor_noise, command.noise_seed),
     )
     result = simulation.run(config)
     json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.torso_height}.json"
@@ -225,6 +231,19 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _sensor_noise(name: str, seed: int) -> SensorNoise:
+    """The sensor noise of ``--sensor-noise``.
+
+    Raises:
+        ConfigError: an unknown name.
+    """
+    if name == "ideal":
+        return SensorNoise(seed=seed)
+    if name == "moderate":
+        return SensorNoise.moderate(seed=seed)
+    raise ConfigError("--sensor-noise", name, "unknown", "ideal, moderate")
+
+
 def _torso_option(text: str) -> tuple[str, object]:
     """``KEY=VALUE`` of ``--torso-option``: the value as an int, else a float, else true/false, else text."""
     key, sep, raw = text.partition("=")
@@ -264,6 +283,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="planning horizon in steps (default: 2)")  # fmt: skip
     p.add_argument("--max-sim-time", metavar="SECONDS", type=_positive_float,
                    help="stop at this simulated time")  # fmt: skip
+    p.add_argument("--sensor-noise", choices=("ideal", "moderate"), default="ideal",
+                   help="noise on the simulated sensors (default: ideal)")  # fmt: skip
+    p.add_argument("--noise-seed", metavar="N", type=int, default=0, help="seed of the sensor noise (0)")
     p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
                    dest="torso_options",
                    help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip
@@ -370,6 +392,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             n_steps=args.n_steps,
             max_sim_time=args.max_sim_time,
             torso_options=tuple(args.torso_options),
+            sensor_noise=args.sensor_noise,
+            noise_seed=args.noise_seed,
         )
         return run(command)
     except LolaSimError as exc:

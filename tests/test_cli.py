@@ -12,6 +12,7 @@ import pytest
 from lola_sim import cli
 from lola_sim.result import RunResult
 from lola_sim.scenario import list_scenarios
+from lola_sim.sensors import SensorNoise
 from planners.torso import available_strategies
 
 VENV_BIN = Path(sys.executable).parent
@@ -107,6 +108,7 @@ BAD_INPUT = [
      "--torso-option: 'w_floor': given more than once (allowed: each option once)"),
     ("torso option not text", lambda p: _off_option("evaluation=x"),
      "'evaluation': got 'x' (allowed: a EvaluationConfig"),
+    ("unknown noise", lambda p: ["run", "flat_walk", "--sensor-noise", "loud"], "invalid choice: 'loud'"),
     ("no command", lambda p: [], "required: COMMAND"),
 ]  # fmt: skip
 
@@ -168,6 +170,17 @@ def test_demo_runs_flat_walk_into_the_folder(tmp_path, capsys, fake_simulation):
     assert config.scenario.name == "flat_walk" and config.record_path == tmp_path / "demo" / "run.rrd"
     assert RunResult.from_json(tmp_path / "demo" / "result.json").outcome == "completed"
     assert "| scenario | flat_walk |" in capsys.readouterr().out
+
+
+def test_sensor_noise_and_its_seed_reach_the_run_config(tmp_path, fake_simulation):
+    calls, _ = fake_simulation
+    argv = ["run", "flat_walk", "--json", str(tmp_path / "r.json"), "--sensor-noise", "moderate",
+            "--noise-seed", "7"]  # fmt: skip
+    assert cli.main(argv) == 0
+    (config,) = calls
+    assert config.sensor_noise == SensorNoise.moderate(seed=7)
+    assert cli.main(["run", "flat_walk", "--json", str(tmp_path / "s.json")]) == 0
+    assert calls[1].sensor_noise.is_ideal
 
 
 def test_torso_options_reach_the_run_config_with_their_types(tmp_path, fake_simulation):
