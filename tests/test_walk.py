@@ -78,3 +78,18 @@ def test_the_fast_walk_is_walked_to_its_end_with_moderate_sensor_noise():
     # The deceleration after the 0.5 m steps is the controller's hardest part (docs/DESIGN_NOTES.md).
     result = _walk("fast_walk", torso_height="on", sensor_noise=SensorNoise.moderate(seed=1))
     assert result.config["sensor_noise"]["tilt_std"] > 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("axis", "force"), [(0, -100.0), (1, 100.0)], ids=["backward", "sideways"])
+def test_the_flat_walk_survives_a_push_of_10_newton_seconds_mid_walk(axis, force):
+    # 100 N for 0.1 s on the upper body at t = 3 s (0.17 m/s for 60 kg); 200 N falls (docs/DESIGN_NOTES.md).
+    body: list[int] = []
+
+    def push(model, data) -> bool:
+        if not body:
+            body.append(model.body("upper_body").id)
+        data.xfrc_applied[body[0], axis] = force if 3.0 <= data.time < 3.1 else 0.0
+        return True
+
+    _walk("flat_walk", torso_height="on", on_tick=push)
