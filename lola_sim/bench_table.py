@@ -5,13 +5,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from planners.robot import LEG_JOINTS, SIDES
+from planners.robot import LEG_JOINT_NAMES
 
 from .result import RunResult
-
-#: The joints of the margin column: the legs (the arms stand 7 deg from their shoulder-roll limit in every
-#: run, which would hide the legs' margins; the result JSON keeps every joint).
-LEG_JOINT_NAMES = frozenset(f"{side}_{joint}" for side in SIDES for joint in LEG_JOINTS)
 
 #: Column headers of the results table, in order (units in brackets).
 COLUMNS = (
@@ -41,6 +37,7 @@ def _pair(d: dict, keys: tuple[str, str], scale: float, fmt: str) -> str:
 
 
 def _margin(result: RunResult) -> str:
+    # the legs only: the arms stand 7 deg from their shoulder-roll limit in every run and would hide them
     margins = {k: v for k, v in result.joint_limit_margin.items() if k in LEG_JOINT_NAMES and _finite(v)}
     if not margins:
         return NA

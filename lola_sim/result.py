@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from planners.errors import LolaSimError
+from planners.robot import LEG_JOINT_NAMES
 
 #: Written into every result file; bump when a field changes meaning.
 SCHEMA = "lola-sim/result/1"
@@ -170,6 +171,8 @@ class RunResult:
 
         margins = {k: v for k, v in self.joint_limit_margin.items() if v is not None}
         worst = min(margins, key=margins.get) if margins else None
+        legs = {k: v for k, v in margins.items() if k in LEG_JOINT_NAMES}
+        worst_leg = min(legs, key=legs.get) if legs else None
         at_limit = sum(v for v in self.time_at_limit.values() if v is not None)
         rows = [
             ("scenario", self.scenario),
@@ -183,7 +186,9 @@ class RunResult:
             ("planning cycle median / max", ms(self.planning_time)),
             ("torso optimization median / max", ms(self.torso_optimization_time)),
             ("controller tick median / max", ms(self.controller_tick_time)),
-            ("smallest joint-limit margin",
+            ("smallest joint-limit margin, legs",
+             f"{math.degrees(margins[worst_leg]):.1f} deg ({worst_leg})" if worst_leg else "n/a"),
+            ("smallest joint-limit margin, all joints",
              f"{math.degrees(margins[worst]):.1f} deg ({worst})" if worst else "n/a"),
             ("time within 1 deg of a limit (all joints)", num(at_limit, "s")),
             ("joint-velocity cost", num(self.joint_velocity_cost, "rad^2/s")),

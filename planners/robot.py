@@ -18,6 +18,8 @@ SIDES = ("left", "right")
 
 #: Leg joints of one side, proximal to distal (LOLA_SPEC.md section 2).
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_roll", "ankle_pitch", "toe")
+#: The 14 leg joints by name (both sides, hip yaw .. toe).
+LEG_JOINT_NAMES = tuple(f"{side}_{joint}" for side in SIDES for joint in LEG_JOINTS)
 
 #: Bodies whose mass the three-mass model lumps into each foot mass m_f (LOLA_SPEC.md section 6).
 FOOT_MASS_BODIES = ("shank", "ankle_roll_link", "foot", "toe")

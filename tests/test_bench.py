@@ -11,8 +11,9 @@ import pytest
 
 from lola_sim import cli
 from lola_sim.bench import BenchConfig, BenchTask, error_result, run_task, tasks_of
-from lola_sim.bench_table import COLUMNS, LEG_JOINT_NAMES, NA, results_markdown
+from lola_sim.bench_table import COLUMNS, NA, results_markdown
 from lola_sim.result import RunResult
+from planners.robot import LEG_JOINT_NAMES
 
 SCENARIOS = ("flat_walk", "platform_12_5")
 METHODS = ("on", "constant")

@@ -122,7 +122,8 @@ def test_summary_is_a_markdown_table_with_the_headline_numbers():
     assert all(line.startswith("| ") and line.endswith(" |") and line.count(" | ") == 1 for line in lines[2:])
     assert "| outcome | fell at t = 3.250 s |" in lines
     assert "| planning cycle median / max | 12.00 ms / 31.00 ms |" in lines
-    assert "| smallest joint-limit margin | -0.6 deg (right_ankle_pitch) |" in lines
+    assert "| smallest joint-limit margin, legs | -0.6 deg (right_ankle_pitch) |" in lines
+    assert "| smallest joint-limit margin, all joints | -0.6 deg (right_ankle_pitch) |" in lines
     assert "| CoM tracking error rms / max | n/a |" in lines
     assert "| final position error | n/a |" in lines
     assert "| real-time factor | 6.5 x |" in lines
@@ -132,3 +133,11 @@ def test_to_jsonable_converts_numpy_and_nested_containers():
     out = to_jsonable({"a": (np.int64(3), np.array([[1.0, np.inf]])), 2: {"b": np.bool_(True)}})
     assert out == {"a": [3, [[1.0, None]]], "2": {"b": True}}
     json.dumps(out, allow_nan=False)
+
+
+def test_summary_gives_the_legs_smallest_margin_apart_from_an_arm_nearer_its_limit():
+    result = make_result()
+    result.joint_limit_margin["left_shoulder_roll"] = -0.02
+    lines = result.summary().splitlines()
+    assert "| smallest joint-limit margin, legs | -0.6 deg (right_ankle_pitch) |" in lines
+    assert "| smallest joint-limit margin, all joints | -1.1 deg (left_shoulder_roll) |" in lines
