@@ -31,6 +31,7 @@ from planners.torso import available_strategies
 from .bench_table import results_markdown
 from .result import RunResult
 from .scenario import list_scenarios, load_scenario
+from .sensors import NOISE_LEVELS, SensorNoise
 
 #: Methods of a default bench: the paper's two, the usual practice and the peer baseline.
 DEFAULT_METHODS = ("on", "off", "constant", "nishiwaki")
@@ -54,6 +55,10 @@ class BenchConfig:
     """Planning horizon [steps]."""
     figures: bool = True
     """Make the figures after the runs."""
+    sensor_noise: str = "ideal"
+    """``ideal`` or ``moderate`` (``SensorNoise.moderate``, seeded per run with ``noise_seed``)."""
+    noise_seed: int = 0
+    """Seed of the sensor noise of every run."""
     command: str = "lola-sim bench"
     """The command line, written into ``results.md``."""
 
@@ -66,6 +71,9 @@ class BenchConfig:
             raise ConfigError("BenchConfig", "n_steps", f"got {self.n_steps}", "an integer >= 1")
         if not self.methods:
             raise ConfigError("BenchConfig", "methods", "empty", ", ".join(available_strategies()))
+        if self.sensor_noise not in NOISE_LEVELS:
+            noise = self.sensor_noise
+            raise ConfigError("BenchConfig", "sensor_noise", f"got {noise!r}", ", ".join(NOISE_LEVELS))
         for method in self.methods:
             if method not in available_strategies():
                 raise UnknownMethod(method, available_strategies())
@@ -82,6 +90,8 @@ class BenchTask:
     runs_dir: str
     max_steps: int | None
     n_steps: int
+    sensor_noise: str = "ideal"
+    noise_seed: int = 0
 
     @property
     def stem(self) -> str:
@@ -156,6 +166,7 @@ def run_task(task: BenchTask) -> str:
             n_steps=task.n_steps,
             record_path=task.rrd_path,
             max_steps=task.max_steps,
+            sensor_noise=SensorNoise.named(task.sensor_noise, task.noise_seed),
         )
         result = simulation.run(config)
     except Exception:  # a bug or bad configuration in one run: keep it as the row's message
@@ -204,7 +215,16 @@ def tasks_of(config: BenchConfig) -> list[BenchTask]:
     scenarios = [load_scenario(s) for s in names] if names else list(list_scenarios())
     runs_dir = str(Path(config.out) / "runs")
     return [
-        BenchTask(s.name, str(s.path), m, runs_dir, config.max_steps, config.n_steps)
+        BenchTask(
+            s.name,
+            str(s.path),
+            m,
+            runs_dir,
+            config.max_steps,
+            config.n_steps,
+            config.sensor_noise,
+            config.noise_seed,
+        )
         for s in scenarios
         for m in dict.fromkeys(config.methods)
     ]

@@ -20,7 +20,7 @@ from planners.errors import ConfigError, LolaSimError, UnknownMethod
 from planners.torso import available_strategies
 
 from .scenario import list_scenarios, load_scenario
-from .sensors import SensorNoise
+from .sensors import NOISE_LEVELS, SensorNoise
 
 EXIT_COMPLETED = 0
 EXIT_FAILED = 1
@@ -90,7 +90,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         max_steps=command.max_steps,
         max_sim_time=command.max_sim_time,
         torso_options=dict(command.torso_options),
-        sensor_noise=_sensor_noise(command.sensor_noise, command.noise_seed),
+        sensor_noise=SensorNoise.named(command.sensor_noise, command.noise_seed),
     )
     result = simulation.run(config)
     json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.torso_height}.json"
@@ -132,6 +132,8 @@ def bench(args: argparse.Namespace, command: str) -> int:
         max_steps=args.max_steps,
         n_steps=args.n_steps,
         figures=not args.no_figures,
+        sensor_noise=args.sensor_noise,
+        noise_seed=args.noise_seed,
         command=command,
     )
     result = run_bench(config)
@@ -231,19 +233,6 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _sensor_noise(name: str, seed: int) -> SensorNoise:
-    """The sensor noise of ``--sensor-noise``.
-
-    Raises:
-        ConfigError: an unknown name.
-    """
-    if name == "ideal":
-        return SensorNoise(seed=seed)
-    if name == "moderate":
-        return SensorNoise.moderate(seed=seed)
-    raise ConfigError("--sensor-noise", name, "unknown", "ideal, moderate")
-
-
 def _torso_option(text: str) -> tuple[str, object]:
     """``KEY=VALUE`` of ``--torso-option``: the value as an int, else a float, else true/false, else text."""
     key, sep, raw = text.partition("=")
@@ -283,7 +272,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="planning horizon in steps (default: 2)")  # fmt: skip
     p.add_argument("--max-sim-time", metavar="SECONDS", type=_positive_float,
                    help="stop at this simulated time")  # fmt: skip
-    p.add_argument("--sensor-noise", choices=("ideal", "moderate"), default="ideal",
+    p.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors (default: ideal)")  # fmt: skip
     p.add_argument("--noise-seed", metavar="N", type=int, default=0, help="seed of the sensor noise (0)")
     p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
@@ -320,6 +309,9 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
         "--n-steps", metavar="N", type=_positive_int, default=2, help="planning horizon (default: 2)"
     )
     b.add_argument("--no-figures", action="store_true", help="skip the figures")
+    b.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
+                   help="noise on the simulated sensors of every run (default: ideal)")  # fmt: skip
+    b.add_argument("--noise-seed", metavar="N", type=int, default=0, help="seed of the sensor noise (0)")
     f = sub.add_parser("figures", help="redraw the paper's figures from a bench folder")
     f.add_argument("dir", metavar="DIR", type=Path, help="a lola-sim bench output folder")
     f.add_argument("--no-dt-exp", action="store_true", help="skip the planner-only dt_exp figure (fig. 15)")

@@ -33,6 +33,10 @@ IMU_GYRO = "imu_gyro"
 IMU_ACCEL = "imu_accel"
 
 
+#: The named noise levels of :meth:`SensorNoise.named` (``--sensor-noise`` of ``lola-sim run`` and ``bench``).
+NOISE_LEVELS = ("ideal", "moderate")
+
+
 @dataclass(frozen=True)
 class SensorNoise:
     """Optional Gaussian noise and constant bias on the simulated sensors (all zero: ideal sensors)."""
@@ -61,6 +65,19 @@ class SensorNoise:
         for name in (*stds, "torque_std"):
             if getattr(self, name) < 0.0:
                 raise ConfigError("SensorNoise", name, f"got {getattr(self, name)}", ">= 0")
+
+    @classmethod
+    def named(cls, level: str, seed: int = 0) -> SensorNoise:
+        """The noise of a level of :data:`NOISE_LEVELS`: ``ideal`` (none) or ``moderate``.
+
+        Raises:
+            ConfigError: an unknown level.
+        """
+        if level == "ideal":
+            return cls(seed=seed)
+        if level == "moderate":
+            return cls.moderate(seed=seed)
+        raise ConfigError("sensor noise", "level", f"got {level!r}", ", ".join(NOISE_LEVELS))
 
     @classmethod
     def moderate(cls, seed: int = 0) -> SensorNoise:

@@ -13,6 +13,7 @@ from lola_sim import cli
 from lola_sim.bench import BenchConfig, BenchTask, error_result, run_task, tasks_of
 from lola_sim.bench_table import COLUMNS, NA, results_markdown
 from lola_sim.result import RunResult
+from planners.errors import ConfigError
 from planners.robot import LEG_JOINT_NAMES
 
 SCENARIOS = ("flat_walk", "platform_12_5")
@@ -131,9 +132,23 @@ def test_default_matrix_is_every_shipped_scenario_times_four_methods(tmp_path):
     assert all(Path(t.runs_dir) == tmp_path / "runs" for t in tasks)
 
 
+def test_a_noisy_bench_run_walks_with_the_moderate_noise_of_its_seed(tmp_path):
+    (task,) = tasks_of(
+        BenchConfig(scenarios=("flat_walk",), methods=("constant",), out=tmp_path, max_steps=1,
+                    sensor_noise="moderate", noise_seed=3)
+    )  # fmt: skip
+    row = RunResult.from_json(run_task(task))
+    assert row.outcome == "completed", row.message
+    noise = row.config["sensor_noise"]
+    assert noise["seed"] == 3 and noise["tilt_std"] > 0.0 and noise["force_std"] > 0.0
+    with pytest.raises(ConfigError, match="sensor_noise"):
+        BenchConfig(sensor_noise="loud")
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
+        (["--sensor-noise", "loud"], "invalid choice: 'loud'"),
         (["--methods", "tallest"], "unknown torso-height method 'tallest'"),
         (["--scenarios", "moon_walk"], "unknown scenario 'moon_walk'"),
         (["--jobs", "0"], "expected a positive integer"),

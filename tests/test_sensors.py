@@ -140,3 +140,10 @@ def test_every_frame_field_is_exactly_its_named_sensor_reading(scene_model, join
         checked += 1
     assert checked == len(SIDES) == 2
     assert np.abs(frame.imu_gyro).max() > 0.0 and np.abs(frame.foot_force[SIDES[0]]).max() > 1.0
+
+
+def test_named_levels_give_the_ideal_and_the_moderate_noise_and_reject_others():
+    assert SensorNoise.named("ideal", seed=2) == SensorNoise(seed=2)
+    assert SensorNoise.named("moderate", seed=2) == SensorNoise.moderate(seed=2)
+    with pytest.raises(ConfigError, match="'loud'"):
+        SensorNoise.named("loud")
