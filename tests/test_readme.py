@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
+import sys
 
 import pytest
 
@@ -25,7 +27,7 @@ def test_readme_starts_with_the_demo_and_test_commands_and_ci_calls_the_test_com
 
 
 def test_readme_python_snippet_runs_and_writes_its_result_and_recording(tmp_path, monkeypatch):
-    (snippet,) = _code_blocks("python")
+    snippet, _ = _code_blocks("python")
     monkeypatch.chdir(tmp_path)
     exec(compile(snippet, "README.md", "exec"), {})
     result = json.loads((tmp_path / "out/api/result.json").read_text())
@@ -33,6 +35,15 @@ def test_readme_python_snippet_runs_and_writes_its_result_and_recording(tmp_path
     assert result["method"] == "on"
     assert result["outcome"] == "completed"
     assert (tmp_path / "out/api/run.rrd").stat().st_size > 0
+
+
+def test_readme_strategy_example_registers_a_method_that_walks(tmp_path):
+    _, example = _code_blocks("python")
+    # In a fresh interpreter: the example registers a method, which must not leak into the other tests.
+    command = [sys.executable, "-c", example]
+    done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("completed "), done.stdout
 
 
 def test_readme_scenario_example_loads_and_takes_heights_from_its_stairs(tmp_path):
