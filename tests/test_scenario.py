@@ -14,7 +14,8 @@ from lola_sim.scenario_checks import EDGE_MARGIN, initial_feet, planned_steps, s
 from planners.errors import ScenarioError, UnknownScenario
 
 SHIPPED = (
-    "fast_walk", "flat_walk", "platform_10", "platform_12_5", "podium", "side_step", "step_up_7_5", "turn",
+    "fast_walk", "flat_walk", "platform_10", "platform_12_5", "podium", "side_step", "stairs", "step_up_7_5",
+    "turn",
 )  # fmt: skip
 
 MINIMAL = """
@@ -87,6 +88,7 @@ def test_fast_walk_keeps_0_5_m_at_0_7_s_for_at_least_six_steps():
         ("platform_10", {0.0, 0.10}),
         ("platform_12_5", {0.0, 0.125}),
         ("podium", {0.0, 0.1, 0.2}),
+        ("stairs", {0.0, 0.08, 0.16, 0.24, 0.32}),
     ],
 )
 def test_terrain_scenarios_put_footholds_on_every_level_and_never_on_an_edge(name, heights, robot):

@@ -66,7 +66,9 @@ def test_turns_and_side_steps_are_walked_to_their_end(name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["platform_10", "platform_12_5", "step_up_7_5", "podium", "fast_walk"])
+@pytest.mark.parametrize(
+    "name", ["platform_10", "platform_12_5", "step_up_7_5", "podium", "stairs", "fast_walk"]
+)
 def test_platforms_stairs_and_fast_walking_are_walked_with_the_optimized_torso_height(name):
     # With the constant torso height these patterns ask for stretched knees (the paper's point); the
     # optimized height ("on") keeps them reachable.
