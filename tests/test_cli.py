@@ -103,7 +103,7 @@ BAD_INPUT = [
     ("torso option not a number", lambda p: _off_option("w_floor=abc"),
      "torso method 'off': 'w_floor': got 'abc' (allowed: a number)"),
     ("torso option not an integer", lambda p: _off_option("max_candidates=2.5"),
-     "'max_candidates': got 2.5 (allowed: an integer)"),
+     "'max_candidates': got '2.5' (allowed: an integer)"),
     ("torso option twice", lambda p: [*_off_option("w_floor=1"), "--torso-option", "w_floor=2"],
      "--torso-option: 'w_floor': given more than once (allowed: each option once)"),
     ("torso option not text", lambda p: _off_option("evaluation=x"),
