@@ -1,6 +1,6 @@
 """The planning cycle (DESIGN.md stages 1-5): once per step, a C2-joined Pattern over the next n_steps.
 
-Boundary conditions of the three-mass CoM problem (``planners.three_mass.solve_horizontal``): the start is
+Boundary conditions of the three-mass CoM problem (``planners.collocation.solve_horizontal``): the start is
 pinned to the previous pattern's r_b at its ``t_replan`` (position, velocity, acceleration: a C2 join; the
 first pattern starts at rest). The end of a horizon that later steps continue is a terminal condition on
 the divergent component: the value that lets a linear inverted pendulum follow the reference ZMP of all
@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import PPoly
 
+from .collocation import CollocationConfig, solve_horizontal
 from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
 from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand, Trajectory
@@ -30,7 +31,7 @@ from .polynomial import quintic_hermite
 from .robot import SIDES, RobotDescription, load_pinocchio_model
 from .steps import plan_steps
 from .terrain import Terrain
-from .three_mass import GRAVITY, CollocationConfig, ThreeMassModel, solve_horizontal
+from .three_mass import GRAVITY, ThreeMassModel
 from .torso import TorsoHeightContext, make_strategy
 from .torso.base import nominal_height_quintic
 from .zmp import ZmpConfig, reference_zmp, transfer_point, zmp_support_height

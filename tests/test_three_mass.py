@@ -6,16 +6,10 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline, PPoly
 
+from planners.collocation import CollocationConfig, solve_horizontal
 from planners.errors import ConfigError, PlanningError
 from planners.pattern import PlannedState
-from planners.three_mass import (
-    GRAVITY,
-    CollocationConfig,
-    FootMassPoint,
-    ThreeMassModel,
-    solve_horizontal,
-    turned_offset,
-)
+from planners.three_mass import GRAVITY, FootMassPoint, ThreeMassModel, turned_offset
 
 T_END = 2.0
 
