@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.linalg
 from scipy.interpolate import PPoly
 
 from planners.errors import ConfigError, IKNotConverged
@@ -342,3 +343,43 @@ def test_null_space_track_converges_to_the_solution_of_solve(ik, null_space_ik):
 def test_null_space_weights_must_be_positive(name):
     with pytest.raises(ConfigError, match=name):
         IKConfig(null_space=True, **{name: 0.0})
+
+
+def _task_values(ik: WholeBodyIK, q: np.ndarray) -> np.ndarray:
+    """The 20 task quantities at q from the public kinematics: CoM, upper-body and sole orientations as
+    rotation vectors (log3), sole positions, toe angles."""
+    kin, robot = ik.kinematics, ik.robot
+    parts = [kin.com(q), pin.log3(kin.upper_body_rotation(q))]
+    for s in SIDES:
+        sole = kin.sole_pose(q, s)
+        parts += [sole.translation, pin.log3(sole.rotation)]
+    angles = kin.joint_angles(q)
+    parts.append([angles[robot.joint_index(f"{s}_toe")] for s in SIDES])
+    return np.concatenate([np.ravel(p) for p in parts])
+
+
+def _projected_gradient(ik: WholeBodyIK, cost_ik: WholeBodyIK, q: np.ndarray, h: float = 1e-6):
+    """By finite differences at q: (number of null-space directions of the tasks, largest component of the
+    secondary cost's gradient along them, largest gradient component)."""
+    model = ik.kinematics.model
+    steps = [pin.integrate(model, q, h * e) for e in np.eye(model.nv)]
+    tasks, cost = _task_values(ik, q), _secondary_cost(cost_ik, q)
+    jacobian = np.column_stack([(_task_values(ik, qi) - tasks) / h for qi in steps])
+    gradient = np.array([(_secondary_cost(cost_ik, qi) - cost) / h for qi in steps])
+    null = scipy.linalg.null_space(jacobian, rcond=1e-6)
+    return null.shape[1], float(np.abs(null.T @ gradient).max()), float(np.abs(gradient).max())
+
+
+def test_null_space_solution_is_a_constrained_minimum_of_the_secondary_cost(ik, null_space_ik):
+    """First-order optimality by finite differences only: at the solution the secondary cost's gradient has
+    no component along the null space of the task Jacobian; at the square IK's solution it has."""
+    rng = np.random.default_rng(11)
+    targets = _targets_of(ik, _near_stand(ik, rng, scale=0.1), with_posture=False)
+    start = ik.robot.stand_configuration
+    free = null_space_ik.solve(targets, start, max_iterations=50, tolerance=1e-11).q
+    directions, along, largest = _projected_gradient(ik, null_space_ik, free)
+    assert directions == ik.kinematics.model.nv - 20  # the pelvis, arm and head directions
+    assert along < 1e-4 * largest
+    held = ik.solve(targets, start, max_iterations=50, tolerance=1e-11).q  # the pelvis at its posture
+    _, along_held, largest_held = _projected_gradient(ik, null_space_ik, held)
+    assert along_held > 1e-2 * largest_held
