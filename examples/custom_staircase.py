@@ -4,7 +4,7 @@
 
 The scenario is generated as TOML text (the format of scenarios/README.md), written to
 ``out/examples/<name>.toml`` and loaded like a shipped one, so every field is checked the same way. One
-foot per tread: each tread is one step long, and every sole point lands 13 cm past the riser it crossed.
+foot per tread: each tread is one step long, and every sole lands centred on its tread.
 """
 
 from __future__ import annotations
@@ -15,23 +15,39 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from lola_sim import RunConfig, load_scenario, run
-from planners.robot import LEG_JOINT_NAMES
+from lola_sim.scenario_checks import EDGE_MARGIN
+from planners.errors import LolaSimError
+from planners.robot import LEG_JOINT_NAMES, describe_robot
 
 #: Approach: a 0.15 m first step, then 0.3 m steps on the ground.
 APPROACH = (0.15, 0.3, 0.3, 0.3)
-#: Every foothold on a tread lies this far past the riser it crossed (scenarios/podium.toml) [m].
-MARGIN = 0.13
+
+
+def sole_extent() -> tuple[float, float]:
+    """How far the sole reaches behind and ahead of the sole point [m] (heel, toe tip), from the model."""
+    robot = describe_robot()
+    return robot.heel_length, robot.toe_axis_x + robot.toe_length
+
+
+def shortest_tread() -> float:
+    """The shortest tread [m] a sole fits on with the scenario loader's edge margin on both sides (and
+    5 mm to spare: at exactly the margin, rounding decides)."""
+    heel, toe = sole_extent()
+    return heel + toe + 2.0 * EDGE_MARGIN + 0.005
 
 
 def staircase_toml(risers: int, rise: float, tread: float, landing: float) -> str:
-    """The scenario file: ``risers`` steps of ``rise`` [m] up to a ``landing`` [m], mirrored down."""
-    first_riser = sum(APPROACH) + tread - MARGIN  # the first step up lands MARGIN past it
+    """The scenario file: ``risers`` steps of ``rise`` [m] up to a ``landing`` [m], mirrored down; every
+    foothold centres the sole on its tread (``tread`` >= :func:`shortest_tread`, ``landing`` >= ``tread``)."""
+    heel, toe = sole_extent()
+    margin = 0.5 * (tread + heel - toe)  # sole point behind the riser it crossed: the sole centred
+    first_riser = sum(APPROACH) + tread - margin  # the first step up lands ``margin`` past it
     lines = [
         f'description = "{risers} risers of {100 * rise:g} cm up to a {landing:g} m landing and down again"',
         "",
         "[[terrain.stairs]]",
         'name = "stairs"',
-        f"start = {first_riser:.3f}",
+        f"start = {first_riser:.4f}",
         f"n = {risers}",
         f"rise = {rise}",
         f"run = {tread}",
@@ -68,12 +84,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--methods", nargs="+", default=["on", "off"])
     parser.add_argument("--out", type=Path, default=Path("out/examples"))
     args = parser.parse_args(argv)
+    if args.tread < shortest_tread():
+        parser.error(
+            f"--tread {args.tread} m is shorter than a sole with its edge margins ({shortest_tread():.2f} m)"
+        )
     if args.landing < args.tread:
         parser.error(f"--landing {args.landing} m must be at least one tread ({args.tread} m)")
     args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / f"staircase_{args.risers}x{round(1000 * args.rise)}mm.toml"
+    mm = {k: round(1000 * getattr(args, k)) for k in ("rise", "tread", "landing")}
+    name = f"staircase_{args.risers}x{mm['rise']}mm_tread{mm['tread']}_top{mm['landing']}"
+    path = args.out / f"{name}.toml"
     path.write_text(staircase_toml(args.risers, args.rise, args.tread, args.landing))
-    scenario = load_scenario(path)  # checked like a shipped file: errors name the field
+    try:
+        scenario = load_scenario(path)  # checked like a shipped file: errors name the field
+    except LolaSimError as exc:
+        parser.error(str(exc))
     print(f"{path}: {scenario.description}, {len(scenario.steps)} steps")
     header = ("method", "outcome", "leg margin [deg]", "joint-velocity cost [rad^2/s]", "final error [mm]")
     print("| " + " | ".join(header) + " |")

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from lola_sim.closed_loop import ClosedLoop, stand_at
+from lola_sim.disturbance import push
 from lola_sim.reference import sample_pattern
 from lola_sim.scenario import load_scenario
 from lola_sim.scene import build_scene
@@ -83,15 +84,8 @@ def test_the_fast_walk_is_walked_to_its_end_with_moderate_sensor_noise():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("axis", "force"), [(0, -100.0), (1, 100.0)], ids=["backward", "sideways"])
-def test_the_flat_walk_survives_a_push_of_10_newton_seconds_mid_walk(axis, force):
-    # 100 N for 0.1 s on the upper body at t = 3 s (0.17 m/s for 60 kg); 200 N falls (docs/DESIGN_NOTES.md).
-    body: list[int] = []
-
-    def push(model, data) -> bool:
-        if not body:
-            body.append(model.body("upper_body").id)
-        data.xfrc_applied[body[0], axis] = force if 3.0 <= data.time < 3.1 else 0.0
-        return True
-
-    _walk("flat_walk", torso_height="on", on_tick=push)
+@pytest.mark.parametrize("direction", ["forward", "backward", "left"])
+def test_the_flat_walk_survives_a_push_of_10_newton_seconds_mid_walk(direction):
+    # 100 N for 0.1 s on the upper body at t = 3 s (0.17 m/s for 60 kg); 200 N falls backward and sideways
+    # (docs/DESIGN_NOTES.md, examples/push_recovery.py).
+    _walk("flat_walk", torso_height="on", on_tick=push(100.0, direction, at=3.0, duration=0.1))
