@@ -223,6 +223,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got '{text}'") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -275,7 +285,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="stop at this simulated time")  # fmt: skip
     p.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors (default: ideal)")  # fmt: skip
-    p.add_argument("--noise-seed", metavar="N", type=int, default=0, help="seed of the sensor noise (0)")
+    p.add_argument("--noise-seed", metavar="N", type=_seed, default=0, help="seed of the sensor noise (0)")
     p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
                    dest="torso_options",
                    help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip
@@ -312,7 +322,7 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--no-figures", action="store_true", help="skip the figures")
     b.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors of every run (default: ideal)")  # fmt: skip
-    b.add_argument("--noise-seed", metavar="N", type=int, default=0, help="seed of the sensor noise (0)")
+    b.add_argument("--noise-seed", metavar="N", type=_seed, default=0, help="seed of the sensor noise (0)")
     f = sub.add_parser("figures", help="redraw the paper's figures from a bench folder")
     f.add_argument("dir", metavar="DIR", type=Path, help="a lola-sim bench output folder")
     f.add_argument("--no-dt-exp", action="store_true", help="skip the planner-only dt_exp figure (fig. 15)")

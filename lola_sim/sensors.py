@@ -65,6 +65,8 @@ class SensorNoise:
         for name in (*stds, "torque_std"):
             if getattr(self, name) < 0.0:
                 raise ConfigError("SensorNoise", name, f"got {getattr(self, name)}", ">= 0")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError("SensorNoise", "seed", f"got {self.seed!r}", "an integer >= 0")
 
     @classmethod
     def named(cls, level: str, seed: int = 0) -> SensorNoise:

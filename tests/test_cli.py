@@ -101,7 +101,7 @@ BAD_INPUT = [
     ("unknown torso option", lambda p: ["run", "flat_walk", "--torso-height", "off", "--torso-option", "w=1"],
      "torso method 'off': 'w': unknown option (allowed: dt,"),
     ("torso option not a number", lambda p: _off_option("w_floor=abc"),
-     "torso method 'off': 'w_floor': got 'abc' (allowed: a number)"),
+     "torso method 'off': 'w_floor': got 'abc' (allowed: a finite number)"),
     ("torso option not an integer", lambda p: _off_option("max_candidates=2.5"),
      "'max_candidates': got '2.5' (allowed: an integer)"),
     ("torso option twice", lambda p: [*_off_option("w_floor=1"), "--torso-option", "w_floor=2"],
@@ -109,6 +109,8 @@ BAD_INPUT = [
     ("torso option not text", lambda p: _off_option("evaluation=x"),
      "'evaluation': got 'x' (allowed: a EvaluationConfig"),
     ("unknown noise", lambda p: ["run", "flat_walk", "--sensor-noise", "loud"], "invalid choice: 'loud'"),
+    ("negative noise seed", lambda p: ["run", "flat_walk", "--noise-seed", "-1"],
+     "expected an integer >= 0, got -1"),
     ("no command", lambda p: [], "required: COMMAND"),
 ]  # fmt: skip
 

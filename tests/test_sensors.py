@@ -147,3 +147,9 @@ def test_named_levels_give_the_ideal_and_the_moderate_noise_and_reject_others():
     assert SensorNoise.named("moderate", seed=2) == SensorNoise.moderate(seed=2)
     with pytest.raises(ConfigError, match="'loud'"):
         SensorNoise.named("loud")
+
+
+def test_a_negative_or_fractional_seed_is_a_config_error():
+    for seed in (-1, 1.5):
+        with pytest.raises(ConfigError, match="'seed'"):
+            SensorNoise(seed=seed)

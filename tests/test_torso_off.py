@@ -177,6 +177,11 @@ def test_options_given_as_text_take_the_field_types_and_bad_ones_name_the_type_a
     assert config.w_floor == 1e4 and isinstance(config.w_floor, float)
     assert config.max_candidates == 3 and isinstance(config.max_candidates, int)
     assert make_strategy("off", w_floor=2).config.w_floor == 2.0
-    for options, allowed in (({"w_floor": True}, "a number"), ({"max_candidates": 2.5}, "an integer")):
+    cases = (
+        ({"w_floor": True}, "a finite number"),
+        ({"max_candidates": 2.5}, "an integer"),
+        ({"w_floor": "inf"}, "a finite number"),
+    )
+    for options, allowed in cases:
         with pytest.raises(ConfigError, match=f"allowed: {allowed}"):
             make_strategy("off", **options)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Protocol, TypeVar, get_type_hints
@@ -134,7 +135,7 @@ def config_from_options(config_type: type[_Config], options: Mapping[str, object
     return config_type(**values)
 
 
-_KIND = {bool: "true or false", int: "an integer", float: "a number"}
+_KIND = {bool: "true or false", int: "an integer", float: "a finite number"}
 
 
 def _typed(field_type: object, value: object, config: str, key: str) -> object:
@@ -147,9 +148,9 @@ def _typed(field_type: object, value: object, config: str, key: str) -> object:
             try:
                 value = int(text) if field_type is int else float(text)
             except ValueError:
-                raise ConfigError(config, key, f"got {value!r}", _KIND[field_type]) from None
-            if field_type is bool:
-                raise ConfigError(config, key, f"got {value!r}", "true or false")
+                raise ConfigError(config, key, f"got {text!r}", _KIND[field_type]) from None
+            if field_type is bool or not math.isfinite(value):
+                raise ConfigError(config, key, f"got {text!r}", _KIND[field_type])
             return value
         ok = (
             isinstance(value, bool)
@@ -157,7 +158,7 @@ def _typed(field_type: object, value: object, config: str, key: str) -> object:
             else not isinstance(value, bool)
             and (isinstance(value, int) or (field_type is float and isinstance(value, float)))
         )
-        if not ok:
+        if not ok or not math.isfinite(value):
             raise ConfigError(config, key, f"got {value!r}", _KIND[field_type])
         return float(value) if field_type is float else value
     if isinstance(field_type, type) and not isinstance(value, field_type):
