@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import TextIO
 
 from planners.errors import ConfigError, LolaSimError, UnknownMethod
-from planners.torso import available_strategies, make_strategy
+from planners.torso import available_strategies
 
 from .scenario import list_scenarios, load_scenario
 from .sensors import NOISE_LEVELS, SensorNoise
@@ -89,7 +89,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         record_path=command.record,
         max_steps=command.max_steps,
         max_sim_time=command.max_sim_time,
-        torso_options=_typed_torso_options(command.torso_height, dict(command.torso_options)),
+        torso_options=dict(command.torso_options),
         sensor_noise=SensorNoise.named(command.sensor_noise, command.noise_seed),
     )
     result = simulation.run(config)
@@ -249,17 +249,6 @@ def _torso_option(text: str) -> tuple[str, str]:
     if not sep or not key.strip():
         raise argparse.ArgumentTypeError(f"expected KEY=VALUE (e.g. w_floor=1e4), got '{text}'")
     return key.strip(), value.strip()
-
-
-def _typed_torso_options(method: str, options: dict[str, object]) -> dict[str, object]:
-    """``options`` as the values the method's config holds (``"1e4"`` -> 10000.0), so that the result file
-    records numbers; a method without a ``config`` keeps them as given.
-
-    Raises:
-        ConfigError: an option the method does not have, or a value of the wrong type.
-    """
-    config = getattr(make_strategy(method, **options), "config", None)
-    return {k: getattr(config, k) for k in options} if config is not None else dict(options)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -40,7 +40,8 @@ class RunConfig:
     torso_height: str = "constant"
     """A name from ``planners.torso.available_strategies()``."""
     torso_options: Mapping[str, object] = field(default_factory=dict)
-    """Options of the torso-height strategy (its config fields)."""
+    """Options of the torso-height strategy (its config fields; text such as ``"1e4"`` is parsed per field,
+    and the run keeps the parsed values)."""
     n_steps: int = 2
     """Planning horizon [steps]."""
     record_path: Path | None = None
@@ -68,8 +69,11 @@ class RunConfig:
             raise ConfigError("RunConfig", "max_steps", f"got {self.max_steps}", "None or an integer >= 1")
         if self.max_sim_time is not None and not self.max_sim_time > 0.0:
             raise ConfigError("RunConfig", "max_sim_time", f"got {self.max_sim_time}", "None or > 0 s")
-        # UnknownMethod for a bad name, ConfigError for an option the strategy does not know.
-        make_strategy(self.torso_height, **dict(self.torso_options))
+        # UnknownMethod for a bad name, ConfigError for an option the strategy does not know or a bad value.
+        options = dict(self.torso_options)
+        config = getattr(make_strategy(self.torso_height, **options), "config", None)
+        if config is not None:  # the values as the method's config holds them ("1e4" -> 10000.0)
+            object.__setattr__(self, "torso_options", {k: getattr(config, k) for k in options})
 
     def resolved(self) -> dict[str, object]:
         """The configuration as plain data, for the result file."""

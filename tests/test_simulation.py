@@ -222,3 +222,9 @@ def test_a_run_leaves_the_objects_a_caller_froze_frozen(flat_walk):
     finally:
         gc.unfreeze()
     assert any(o is sentinel for o in gc.get_objects())
+
+
+def test_torso_options_given_as_text_are_kept_as_the_values_the_method_parsed(flat_walk):
+    config = RunConfig(flat_walk, "off", torso_options={"w_floor": "1e4", "max_candidates": "3"})
+    assert dict(config.torso_options) == {"w_floor": 1e4, "max_candidates": 3}
+    assert config.resolved()["torso_options"] == {"w_floor": 1e4, "max_candidates": 3}
