@@ -146,6 +146,17 @@ def long_run_task(duration: float, method: str, record_path: str) -> dict:
     }
 
 
+def median_index(values: list[float | None]) -> int:
+    """Index of the median of ``values`` (the lower one of an even count); a missing or non-finite value
+    (a run that could not time itself) counts as the smallest."""
+
+    def key(i: int) -> float:
+        v = values[i]
+        return v if v is not None and math.isfinite(v) else -math.inf
+
+    return sorted(range(len(values)), key=key)[(len(values) - 1) // 2]
+
+
 def long_run(config: PerfConfig) -> dict:
     """The long walk ``config.long_run_repeats`` times, each in a fresh (spawned) process: the numbers of
     the run with the median real-time factor, and every run's factor (``real_time_factor_runs``)."""
@@ -157,7 +168,7 @@ def long_run(config: PerfConfig) -> dict:
             task = pool.submit(long_run_task, config.long_run_time, config.long_run_method, str(run_path))
             raws.append(task.result())
     factors = [r["result"]["real_time_factor"] for r in raws]
-    median = sorted(range(len(raws)), key=factors.__getitem__)[len(raws) // 2]
+    median = median_index(factors)
     paths[median].replace(path)  # keep the median run's recording; drop the others
     for k, run_path in enumerate(paths):
         if k != median:
@@ -235,7 +246,8 @@ def run_perf(
         },
     }
     if progress is not None:
-        print(f"perf: long run, {config.long_run_time:g} s simulated with recording ...", file=progress)
+        what = f"{config.long_run_time:g} s simulated with recording, {config.long_run_repeats} x"
+        print(f"perf: long run, {what} ...", file=progress)
     data["long_run"] = long_run(config)
     if config.bench is not None:
         data["bench"] = {"folder": str(config.bench), "rows": bench_timings(config.bench)}

@@ -11,7 +11,7 @@ MIB = 1024.0 * 1024.0
 def _factors(run: dict) -> str:
     """The real-time factors of all long runs, in run order (a single run: its own)."""
     factors = run.get("real_time_factor_runs") or [run["real_time_factor"]]
-    return ", ".join(f"{f:.2f} x" for f in factors)
+    return ", ".join(f"{f:.2f} x" if _finite(f) else "n/a" for f in factors)
 
 
 def _ms(d: dict | None, keys: tuple[str, str] = ("median", "max"), fmt: str = ".2f") -> str:

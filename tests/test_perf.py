@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from lola_sim.perf import BUDGETS, PerfConfig, long_walk, run_perf
+from lola_sim.perf import BUDGETS, PerfConfig, long_walk, median_index, run_perf
 from lola_sim.planner_only import plan_walk
 from planners.errors import ConfigError, UnknownMethod
 
@@ -71,3 +71,10 @@ def test_long_walk_lasts_at_least_the_asked_time():
 def test_bad_perf_configuration_is_rejected(kwargs, error):
     with pytest.raises(error):
         PerfConfig(**kwargs)
+
+
+def test_the_long_run_kept_is_the_median_one_the_lower_of_an_even_count():
+    assert median_index([5.0, 3.0, 4.0]) == 2
+    assert median_index([5.0, 3.0]) == 1
+    assert median_index([4.0, None, 6.0]) == 0  # a missing factor counts as the smallest
+    assert median_index([float("nan"), 6.0, 5.0]) == 2
