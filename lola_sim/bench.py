@@ -56,7 +56,7 @@ class BenchConfig:
     figures: bool = True
     """Make the figures after the runs."""
     sensor_noise: str = "ideal"
-    """``ideal`` or ``moderate`` (``SensorNoise.moderate``, seeded per run with ``noise_seed``)."""
+    """``ideal`` or ``moderate`` (``SensorNoise.moderate``); every run uses ``noise_seed``."""
     noise_seed: int = 0
     """Seed of the sensor noise of every run."""
     command: str = "lola-sim bench"
@@ -268,6 +268,9 @@ def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> Benc
         wall_time=time.perf_counter() - t0,
         jobs=jobs,
         figures_md="figures/figures.md" if config.figures else None,
+        sensor_noise=(
+            "ideal" if config.sensor_noise == "ideal" else f"{config.sensor_noise} (seed {config.noise_seed})"
+        ),
     )
     results_md = out / "results.md"
     results_md.write_text(text, encoding="utf-8")

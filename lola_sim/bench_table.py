@@ -83,6 +83,7 @@ def results_markdown(
     wall_time: float,
     jobs: int,
     figures_md: str | None = None,
+    sensor_noise: str = "ideal",
 ) -> str:
     """The whole ``results.md``: heading, the command line and date, the table, the failures, versions.
 
@@ -93,6 +94,7 @@ def results_markdown(
         wall_time: wall-clock time of the runs [s].
         jobs: worker processes used.
         figures_md: relative link to the figures' index, if there is one.
+        sensor_noise: the sensor noise of the runs, as the report should name it.
     """
     lines = [
         "# lola-sim bench results",
@@ -100,6 +102,7 @@ def results_markdown(
         f"- date: {date}",
         f"- command: `{command}`",
         f"- runs: {len(results)} on {jobs} process(es), wall time {wall_time:.1f} s (without the figures)",
+        f"- sensor noise: {sensor_noise}",
     ]
     if figures_md:
         lines.append(f"- figures: [{figures_md}]({figures_md})")

@@ -143,6 +143,9 @@ def test_a_noisy_bench_run_walks_with_the_moderate_noise_of_its_seed(tmp_path):
     assert noise["seed"] == 3 and noise["tilt_std"] > 0.0 and noise["force_std"] > 0.0
     with pytest.raises(ConfigError, match="sensor_noise"):
         BenchConfig(sensor_noise="loud")
+    noise = "moderate (seed 3)"
+    text = results_markdown([row], command="c", date="d", wall_time=1.0, jobs=1, sensor_noise=noise)
+    assert "- sensor noise: moderate (seed 3)" in text
 
 
 @pytest.mark.parametrize(
