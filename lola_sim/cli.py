@@ -11,7 +11,7 @@ import argparse
 import os
 import shlex
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
@@ -19,16 +19,13 @@ from typing import TextIO
 from planners.errors import ConfigError, LolaSimError, UnknownMethod
 from planners.torso import available_strategies
 
+from .cli_args import DEMO_DIR, DEMO_SCENARIO, build_parser
 from .scenario import list_scenarios, load_scenario
-from .sensors import NOISE_LEVELS, SensorNoise
+from .sensors import SensorNoise
 
 EXIT_COMPLETED = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
-
-#: Where ``lola-sim demo`` writes by default (the Makefile's ``make demo``).
-DEMO_DIR = Path("out/demo")
-DEMO_SCENARIO = "flat_walk"
 
 
 @dataclass(frozen=True)
@@ -213,147 +210,11 @@ def _check_method(method: str) -> None:
         raise UnknownMethod(method, available_strategies())
 
 
-def _bounded(
-    convert: Callable[[str], float], ok: Callable[[float], bool], allowed: str
-) -> Callable[[str], float]:
-    """An argparse ``type``: ``convert`` the text, and reject what is not ``ok`` ("expected <allowed>")."""
-
-    def parse(text: str) -> float:
-        try:
-            value = convert(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {allowed}, got '{text}'") from None
-        if not ok(value):
-            raise argparse.ArgumentTypeError(f"expected {allowed}, got {value}")
-        return value
-
-    return parse
-
-
-_positive_int = _bounded(int, lambda v: v >= 1, "a positive integer")
-_seed = _bounded(int, lambda v: v >= 0, "an integer >= 0")
-_positive_float = _bounded(float, lambda v: v > 0.0, "a positive number")
-
-
-def _torso_option(text: str) -> tuple[str, str]:
-    """``KEY=VALUE`` of ``--torso-option``; the method's config parses the value (planners.torso.base)."""
-    key, sep, value = text.partition("=")
-    if not sep or not key.strip():
-        raise argparse.ArgumentTypeError(f"expected KEY=VALUE (e.g. w_floor=1e4), got '{text}'")
-    return key.strip(), value.strip()
-
-
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="lola-sim",
-        description="MuJoCo testbed for a Lola-like biped: torso-height strategies walked in closed loop.",
-        epilog="Exit status: 0 completed, 1 fell / plan failed / interrupted, 2 bad input.",
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    sub.add_parser("scenarios", help="list the shipped scenarios")
-    p = sub.add_parser("run", help="walk one scenario in closed loop and write the result JSON")
-    p.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
-    p.add_argument("--torso-height", metavar="METHOD", default="constant",
-                   help="torso-height method (default: constant; see planners.torso)")  # fmt: skip
-    p.add_argument("--record", metavar="FILE.rrd", type=Path, help="write a Rerun recording")
-    p.add_argument("--json", metavar="FILE.json", type=Path,
-                   help="result file (default: out/runs/<scenario>-<method>.json)")  # fmt: skip
-    p.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps",
-                   help="walk only the first N commanded steps")  # fmt: skip
-    p.add_argument("--n-steps", metavar="N", type=_positive_int, default=2,
-                   help="planning horizon in steps (default: 2)")  # fmt: skip
-    p.add_argument("--max-sim-time", metavar="SECONDS", type=_positive_float,
-                   help="stop at this simulated time")  # fmt: skip
-    p.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
-                   help="noise on the simulated sensors (default: ideal)")  # fmt: skip
-    p.add_argument("--noise-seed", metavar="N", type=_seed, default=0, help="seed of the sensor noise (0)")
-    p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
-                   dest="torso_options",
-                   help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip
-    d = sub.add_parser("demo", help=f"run {DEMO_SCENARIO} with recording and JSON into a folder")
-    d.add_argument("--out", metavar="DIR", type=Path, default=DEMO_DIR, help=f"default: {DEMO_DIR}")
-    _bench_parsers(sub)
-    return parser
-
-
-def _bench_parsers(sub: argparse._SubParsersAction) -> None:
-    from .bench import DEFAULT_METHODS
-
-    b = sub.add_parser("bench", help="run the scenario x method matrix headless: table, JSON rows, figures")
-    b.add_argument("--scenarios", nargs="+", metavar="SCENARIO", help="default: every shipped scenario")
-    b.add_argument(
-        "--methods",
-        nargs="+",
-        metavar="METHOD",
-        default=list(DEFAULT_METHODS),
-        help=f"default: {' '.join(DEFAULT_METHODS)}",
-    )
-    b.add_argument("--out", metavar="DIR", type=Path, default=Path("out/bench"), help="default: out/bench")
-    b.add_argument("--jobs", metavar="N", type=_positive_int, help="worker processes (default: CPU count)")
-    b.add_argument(
-        "--steps",
-        metavar="N",
-        type=_positive_int,
-        dest="max_steps",
-        help="walk only the first N commanded steps of each scenario",
-    )
-    b.add_argument(
-        "--n-steps", metavar="N", type=_positive_int, default=2, help="planning horizon (default: 2)"
-    )
-    b.add_argument("--no-figures", action="store_true", help="skip the figures")
-    b.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
-                   help="noise on the simulated sensors of every run (default: ideal)")  # fmt: skip
-    b.add_argument("--noise-seed", metavar="N", type=_seed, default=0, help="seed of the sensor noise (0)")
-    f = sub.add_parser("figures", help="redraw the paper's figures from a bench folder")
-    f.add_argument("dir", metavar="DIR", type=Path, help="a lola-sim bench output folder")
-    f.add_argument("--no-dt-exp", action="store_true", help="skip the planner-only dt_exp figure (fig. 15)")
-    p = sub.add_parser("perf", help="speed and memory numbers against the budgets (perf.md, perf.json)")
-    p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/perf"), help="default: out/perf")
-    p.add_argument(
-        "--scenario", default="platform_12_5", help="planner-only timings (default: platform_12_5)"
-    )
-    p.add_argument(
-        "--long-run-time",
-        metavar="SECONDS",
-        type=_positive_float,
-        default=60.0,
-        help="simulated time of the long recorded run (default: 60)",
-    )
-    p.add_argument("--long-run-method", metavar="METHOD", default="constant",
-                   help="torso-height method of the long run (default: constant)")  # fmt: skip
-    p.add_argument("--long-run-repeats", metavar="N", type=_positive_int, default=3,
-                   help="long runs in a row; the report gives the median (default: 3)")  # fmt: skip
-    p.add_argument("--bench", metavar="DIR", type=Path, help="also summarize the timings of a bench folder")
-    r = sub.add_parser("render", help="pictures of a walk, headless: animated GIF or PNG strip")
-    r.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
-    r.add_argument(
-        "--out", metavar="FILE", type=Path, help="FILE.gif or FILE.png (default: out/render/<scenario>.png)"
-    )
-    r.add_argument("--method", default="on", help="torso-height method (default: on)")
-    r.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps", help="first N steps only")
-    r.add_argument("--fps", type=_positive_float, default=10.0, help="GIF frames per simulated second (10)")
-    r.add_argument("--width", type=_positive_int, default=480, help="frame width [px] (480)")
-    r.add_argument("--height", type=_positive_int, default=400, help="frame height [px] (400)")
-    r.add_argument("--frames", type=_positive_int, default=4, help="frames in a PNG strip (4)")
-    r.add_argument("--fast", action="store_true", help="no shadows or reflections (about 5x faster)")
-    r.add_argument(
-        "--recording",
-        metavar="FILE.rrd",
-        type=Path,
-        help="replay this recording of the scenario instead of running it",
-    )
-    v = sub.add_parser("view", help="walk a scenario in the interactive MuJoCo viewer (needs a display)")
-    v.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
-    v.add_argument("--method", default="on", help="torso-height method (default: on)")
-    v.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps", help="first N steps only")
-    v.add_argument("--speed", type=_positive_float, default=1.0, help="times real time (default: 1)")
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the command line and run the command; returns the exit status (see the module docstring)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     command_line = shlex.join(["lola-sim", *argv])
-    parser = _parser()
+    parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help
