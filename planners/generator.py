@@ -4,7 +4,7 @@ Boundary conditions of the three-mass CoM problem (``planners.collocation.solve_
 pinned to the previous pattern's r_b at its ``t_replan`` (position, velocity, acceleration: a C2 join; the
 first pattern starts at rest). The end of a horizon that later steps continue is a terminal condition on
 the divergent component: the value that lets a linear inverted pendulum follow the reference ZMP of all
-later steps and come to rest after the last (``_divergent_component``), so a short horizon (paper: two
+later steps and come to rest after the last (``planners.capture``), so a short horizon (paper: two
 steps) neither stops the robot at its end nor leaves a mismatch for the next cycle to repair; the horizon
 that holds the walk's closing step ends at rest over the final feet and holds there (``t_replan = inf``
 for the pattern that executes it).
@@ -13,7 +13,6 @@ for the pattern that executes it).
 from __future__ import annotations
 
 import functools
-import itertools
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -21,20 +20,20 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from scipy.interpolate import PPoly
 
+from .capture import capture_point, virtual_zmp_waypoints
 from .collocation import CollocationConfig, solve_horizontal
 from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
-from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand, Trajectory
-from .polynomial import quintic_hermite
+from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand
+from .pattern_tables import MeanYaw, TorsoPoint, motion_tables, sample_grid
 from .robot import SIDES, RobotDescription, load_pinocchio_model
 from .steps import plan_steps
 from .terrain import Terrain
 from .three_mass import GRAVITY, ThreeMassModel
 from .torso import TorsoHeightContext, make_strategy
 from .torso.base import nominal_height_quintic
-from .zmp import ZmpConfig, reference_zmp, transfer_point, zmp_support_height
+from .zmp import ZmpConfig, reference_zmp, zmp_support_height
 
 
 @dataclass(frozen=True)
@@ -94,120 +93,6 @@ def stand_torso_height(robot: RobotDescription) -> float:
     return _stand_torso_height(Path(robot.model_path))
 
 
-@dataclass(frozen=True)
-class _TorsoPoint:
-    """r_b(t) = (x_b, y_b, z_b); after ``t_hold`` (the walk's end, at rest) it holds its value."""
-
-    xy: Trajectory
-    z: Trajectory
-    t_hold: float = np.inf
-
-    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
-        t = np.asarray(t, dtype=float)
-        tc = np.minimum(t, self.t_hold)
-        r = np.concatenate([np.asarray(self.xy(tc, nu)), np.asarray(self.z(tc, nu))[..., None]], axis=-1)
-        return r if nu == 0 else np.where((t > self.t_hold)[..., None], 0.0, r)
-
-
-@dataclass(frozen=True)
-class _MeanYaw:
-    """Upper-body heading [rad]: the mean of the two (unwrapped, C2) foot yaws."""
-
-    foot_yaw: Mapping[str, Trajectory]
-
-    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
-        return 0.5 * sum(np.asarray(self.foot_yaw[s](t, nu)) for s in SIDES)
-
-
-_STEP = 1e-4
-"""Time step [s] of the one-sided differences that give the tables' slopes."""
-
-
-def _one_sided_table(grid: np.ndarray, samples: np.ndarray) -> PPoly:
-    """Cubic Hermite pieces through the values at the grid times [s] and the one-sided slopes at each
-    piece's ends (second-order differences), C1 where the sampled function is; constant after the last.
-
-    ``samples`` (5, n, ...) holds the function at ``grid + k * _STEP`` for k = -2 .. 2. For the ZMP and the
-    contact moments, whose slope jumps where a foot's or the CoM's jerk does (at the grid's knots)."""
-    p = dict(zip((-2, -1, 0, 1, 2), samples, strict=True))
-    right = (-3.0 * p[0] + 4.0 * p[1] - p[2]) / (2.0 * _STEP)  # slope at each sample, from its right
-    left = (3.0 * p[0] - 4.0 * p[-1] + p[-2]) / (2.0 * _STEP)
-    dt = np.diff(grid).reshape(-1, *([1] * (p[0].ndim - 1)))
-    y0, y1, s0, s1 = p[0][:-1], p[0][1:], right[:-1], left[1:]
-    c3 = (s0 + s1 - 2.0 * (y1 - y0) / dt) / dt**2
-    c2 = (3.0 * (y1 - y0) / dt - 2.0 * s0 - s1) / dt
-    last = np.zeros((4, 1, *p[0].shape[1:]))
-    last[3, 0] = p[0][-1]  # the walk's end is at rest
-    return PPoly(np.concatenate([np.stack([c3, c2, s0, y0]), last], axis=1), np.r_[grid, grid[-1] + 1.0])
-
-
-def _tables(model: ThreeMassModel, torso_point: Trajectory, grid: np.ndarray) -> tuple[PPoly, PPoly, PPoly]:
-    """CoM (C2 quintic Hermite, exact derivatives), ZMP and contact moments (:func:`_one_sided_table`) of
-    the motion at the grid times [s]: PPolys the 1 kHz controller evaluates in a few us (model: 100 us)."""
-    com = quintic_hermite(grid, *(model.com(torso_point, grid, nu) for nu in range(3)))
-    t = (grid[None, :] + _STEP * np.arange(-2, 3)[:, None]).ravel()
-    zmp = model.zmp(torso_point, t)
-    moments = model.contact_moments(torso_point, t, zmp)
-    shape = (5, grid.size, 2)
-    return com, _one_sided_table(grid, zmp.reshape(shape)), _one_sided_table(grid, moments.reshape(shape))
-
-
-def _virtual_zmp_waypoints(
-    steps: Sequence[Step], robot: RobotDescription, config: ZmpConfig
-) -> tuple[np.ndarray, np.ndarray]:
-    """Waypoint times [s] and (x, y) [m] of the body's virtual ZMP p_b = (M p - m_f (r_f1 + r_f2)) / m_b
-    over the steps: p the reference ZMP's waypoints (planners/zmp.py: transfer point, rear, ahead per step,
-    the final transfer point), r_fi the foot mass points (the swing foot's moves from lift-off to touch-down).
-    """
-    offset = np.asarray(robot.foot_mass_point[:2], float)
-
-    def mass_point(pose: FootPose) -> np.ndarray:
-        c, s = np.cos(pose.yaw), np.sin(pose.yaw)
-        return np.asarray(pose.position[:2], float) + np.array(
-            [c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]]
-        )
-
-    def along(pose: FootPose, d: float) -> np.ndarray:
-        return np.asarray(pose.position[:2], float) + d * np.array([np.cos(pose.yaw), np.sin(pose.yaw)])
-
-    m_f, m_b = robot.foot_mass, robot.upper_body_mass
-    times, virtual = [], []
-    for st in steps:
-        stance, swing = st.start[st.stance_side], st.start[st.swing_side]
-        feet_before = mass_point(stance) + mass_point(swing)
-        feet_after = mass_point(stance) + mass_point(st.target)
-        for t, p, f in (
-            (st.t_start, transfer_point(swing, stance, robot, config), feet_before),
-            (st.t_liftoff, along(stance, -config.behind_ankle), feet_before),
-            (st.t_touchdown, along(stance, config.ahead_ankle), feet_after),
-        ):
-            times.append(t)
-            virtual.append(((m_b + 2 * m_f) * p - m_f * f) / m_b)
-    last = steps[-1]
-    final = transfer_point(last.start[last.stance_side], last.target, robot, config)
-    final_feet = mass_point(last.start[last.stance_side]) + mass_point(last.target)
-    times.append(last.t_end - last.settle_time)
-    virtual.append(((m_b + 2 * m_f) * final - m_f * final_feet) / m_b)
-    return np.array(times), np.array(virtual)
-
-
-def _divergent_component(times: np.ndarray, points: np.ndarray, t_ref: float, omega: float) -> np.ndarray:
-    """xi_b(t_ref) = integral_t_ref^inf omega e^(-omega (s - t_ref)) p_b(s) ds [m] for the piecewise-linear
-    virtual ZMP through the waypoints from ``t_ref`` on (a waypoint must lie at ``t_ref``), constant after.
-
-    Three-mass model with the body at constant height, omega^2 = g / height: the body is a linear inverted
-    pendulum about p_b, and this xi_b = x_b + x_b'/omega is the one that stays bounded (walks on over the
-    later steps and comes to rest at the end): the terminal condition of a horizon that the steps continue.
-    """
-    keep = times >= t_ref - 1e-9
-    t, p = times[keep], points[keep]
-    e = np.exp(-omega * (t - t_ref))[:, None]
-    slope = np.diff(p, axis=0) / np.diff(t)[:, None]
-    # integral over [a, b] of omega e^(-omega (s - T)) (p_a + slope (s - a)) ds, then the constant tail.
-    pieces = e[:-1] * p[:-1] - e[1:] * p[1:] + slope / omega * (e[:-1] - e[1:])
-    return pieces.sum(axis=0) + e[-1] * p[-1]
-
-
 class PatternGenerator:
     """The walking-pattern generator: plans all steps once, then one planning cycle per step.
 
@@ -261,7 +146,7 @@ class PatternGenerator:
         )
         # Beyond each horizon: the reference ZMP's waypoints of all later steps (for the terminal condition).
         self._virtual_zmp = (
-            _virtual_zmp_waypoints(self.steps[1:], robot, config.zmp) if len(self.steps) > 1 else None
+            virtual_zmp_waypoints(self.steps[1:], robot, config.zmp) if len(self.steps) > 1 else None
         )
         self._steps_time = time.perf_counter() - tic
         self.nominal_height = (
@@ -347,10 +232,8 @@ class PatternGenerator:
         terminal = "rest" if is_last else "capture"
         point = None
         if not is_last:  # the CoM's divergent component that walks on over the later steps
-            xi_b = _divergent_component(*self._virtual_zmp, window[-1].t_end, omega)
-            feet_t = sum(np.asarray(f(t_end))[:2] for f in model.foot_points.values())
-            point = (model.body_mass * xi_b + model.foot_mass * feet_t) / model.total_mass
-        torso_yaw = _MeanYaw(feet.yaw)
+            point = capture_point(self._virtual_zmp, model, t_end, omega)
+        torso_yaw = MeanYaw(feet.yaw)
         z_est = nominal_height_quintic(window, initial, self.nominal_height)  # z_b,est
         estimate = solve_horizontal(
             model, z_est, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
@@ -373,17 +256,11 @@ class PatternGenerator:
         solution = solve_horizontal(
             model, height.z_b, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
         )
-        torso_point = _TorsoPoint(solution.torso_xy, height.z_b, t_end if is_last else np.inf)
+        torso_point = TorsoPoint(solution.torso_xy, height.z_b, t_end if is_last else np.inf)
         # Samples at every knot of the inputs (slopes of the ZMP jump there), filled to sample_spacing.
         inputs = [solution.torso_xy, height.z_b, *feet.position.values(), *feet.yaw.values()]
-        knots = np.unique(np.concatenate([np.asarray(getattr(f, "x", [])) for f in inputs] + [[t0, t_end]]))
-        knots = knots[(knots >= t0) & (knots <= t_end)]
-        fill = [
-            np.linspace(a, b, int(np.ceil((b - a) / self.config.sample_spacing)) + 1)[1:]
-            for a, b in itertools.pairwise(knots)
-        ]
-        grid = np.concatenate([knots[:1], *fill])
-        com, zmp, moments = _tables(model, torso_point, grid)
+        grid = sample_grid(inputs, t0, t_end, self.config.sample_spacing)
+        com, zmp, moments = motion_tables(model, torso_point, grid)
         lap("com", tic)
         timings["total"] = time.perf_counter() - t_total + steps_time
         return Pattern(

@@ -1,0 +1,90 @@
+"""A cycle's motion as its Pattern holds it: r_b(t), the heading, and the CoM, ZMP and contact-moment tables.
+
+The planning cycle (``planners.generator``) builds these from its solution: :class:`TorsoPoint` and
+:class:`MeanYaw` evaluate the torso point and the upper-body heading; :func:`sample_grid` and
+:func:`motion_tables` sample the three-mass model of the motion into PPolys the 1 kHz controller evaluates.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import PPoly
+
+from .pattern import Trajectory
+from .polynomial import quintic_hermite
+from .robot import SIDES
+from .three_mass import ThreeMassModel
+
+
+@dataclass(frozen=True)
+class TorsoPoint:
+    """r_b(t) = (x_b, y_b, z_b); after ``t_hold`` (the walk's end, at rest) it holds its value."""
+
+    xy: Trajectory
+    z: Trajectory
+    t_hold: float = np.inf
+
+    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        tc = np.minimum(t, self.t_hold)
+        r = np.concatenate([np.asarray(self.xy(tc, nu)), np.asarray(self.z(tc, nu))[..., None]], axis=-1)
+        return r if nu == 0 else np.where((t > self.t_hold)[..., None], 0.0, r)
+
+
+@dataclass(frozen=True)
+class MeanYaw:
+    """Upper-body heading [rad]: the mean of the two (unwrapped, C2) foot yaws."""
+
+    foot_yaw: Mapping[str, Trajectory]
+
+    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        return 0.5 * sum(np.asarray(self.foot_yaw[s](t, nu)) for s in SIDES)
+
+
+_STEP = 1e-4
+"""Time step [s] of the one-sided differences that give the tables' slopes."""
+
+
+def sample_grid(inputs: Sequence[Trajectory], t0: float, t_end: float, spacing: float) -> np.ndarray:
+    """Sample times [s] of the tables over [t0, t_end]: every knot (``x`` of a PPoly) of the inputs (slopes
+    of the ZMP jump there) and the ends, filled so that no two samples are more than ``spacing`` [s] apart.
+    """
+    knots = np.unique(np.concatenate([np.asarray(getattr(f, "x", [])) for f in inputs] + [[t0, t_end]]))
+    knots = knots[(knots >= t0) & (knots <= t_end)]
+    fill = [np.linspace(a, b, int(np.ceil((b - a) / spacing)) + 1)[1:] for a, b in itertools.pairwise(knots)]
+    return np.concatenate([knots[:1], *fill])
+
+
+def _one_sided_table(grid: np.ndarray, samples: np.ndarray) -> PPoly:
+    """Cubic Hermite pieces through the values at the grid times [s] and the one-sided slopes at each
+    piece's ends (second-order differences), C1 where the sampled function is; constant after the last.
+
+    ``samples`` (5, n, ...) holds the function at ``grid + k * _STEP`` for k = -2 .. 2. For the ZMP and the
+    contact moments, whose slope jumps where a foot's or the CoM's jerk does (at the grid's knots)."""
+    p = dict(zip((-2, -1, 0, 1, 2), samples, strict=True))
+    right = (-3.0 * p[0] + 4.0 * p[1] - p[2]) / (2.0 * _STEP)  # slope at each sample, from its right
+    left = (3.0 * p[0] - 4.0 * p[-1] + p[-2]) / (2.0 * _STEP)
+    dt = np.diff(grid).reshape(-1, *([1] * (p[0].ndim - 1)))
+    y0, y1, s0, s1 = p[0][:-1], p[0][1:], right[:-1], left[1:]
+    c3 = (s0 + s1 - 2.0 * (y1 - y0) / dt) / dt**2
+    c2 = (3.0 * (y1 - y0) / dt - 2.0 * s0 - s1) / dt
+    last = np.zeros((4, 1, *p[0].shape[1:]))
+    last[3, 0] = p[0][-1]  # the walk's end is at rest
+    return PPoly(np.concatenate([np.stack([c3, c2, s0, y0]), last], axis=1), np.r_[grid, grid[-1] + 1.0])
+
+
+def motion_tables(
+    model: ThreeMassModel, torso_point: Trajectory, grid: np.ndarray
+) -> tuple[PPoly, PPoly, PPoly]:
+    """CoM (C2 quintic Hermite, exact derivatives), ZMP and contact moments (:func:`_one_sided_table`) of
+    the motion at the grid times [s]: PPolys the 1 kHz controller evaluates in a few us (model: 100 us)."""
+    com = quintic_hermite(grid, *(model.com(torso_point, grid, nu) for nu in range(3)))
+    t = (grid[None, :] + _STEP * np.arange(-2, 3)[:, None]).ravel()
+    zmp = model.zmp(torso_point, t)
+    moments = model.contact_moments(torso_point, t, zmp)
+    shape = (5, grid.size, 2)
+    return com, _one_sided_table(grid, zmp.reshape(shape)), _one_sided_table(grid, moments.reshape(shape))
