@@ -176,8 +176,9 @@ def solve_horizontal(
       omega^2 = (z_b'' + g)/(z_b - p_z), at T = ``breaks[-1]`` equals ``terminal_point`` (feet at rest at T,
       so xi = point  <=>  u + u'/omega = :meth:`ThreeMassModel.rest_position` of the point): the value for
       a robot coming to rest over that point, or, given the footholds beyond the horizon, the value that
-      lets it walk on (``planners.generator`` does that). ``"rest"``: at rest at T over the point (position
-      there, zero velocity and acceleration) and constant afterwards: the walk's end, after settling.
+      lets it walk on (``planners.capture`` computes it for the generator). ``"rest"``: at rest at T over
+      the point (position there, zero velocity and acceleration) and constant afterwards: the walk's end,
+      after settling.
       ``terminal_point`` defaults to the reference ZMP at T.
 
     Why it stays bounded: the unstable mode e^(omega t) is fixed by the terminal condition and the stable
