@@ -31,7 +31,8 @@ from typing import NamedTuple
 import numpy as np
 
 from planners.errors import ConfigError, LolaSimError
-from planners.ik import IKConfig, WholeBodyIK
+from planners.ik import WholeBodyIK
+from planners.ik_config import IKConfig
 from planners.ik_targets import IKTargets
 from planners.robot import SIDES, RobotDescription
 

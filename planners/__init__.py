@@ -18,11 +18,8 @@ from .evaluation import (
     evaluate_pattern as evaluate_pattern,
     multibody_zmp as multibody_zmp,
 )
-from .ik import (
-    IKConfig as IKConfig,
-    IKResult as IKResult,
-    WholeBodyIK as WholeBodyIK,
-)
+from .ik import WholeBodyIK as WholeBodyIK
+from .ik_config import IKConfig as IKConfig, IKResult as IKResult
 from .ik_targets import IKTargets as IKTargets, targets_from_pattern as targets_from_pattern
 from .kinematics import RobotKinematics as RobotKinematics
 from .pattern import Pattern as Pattern, Step as Step, StepCommand as StepCommand

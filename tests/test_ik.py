@@ -10,7 +10,8 @@ from scipy.interpolate import PPoly
 
 from planners.errors import ConfigError, IKNotConverged
 from planners.frames import rot_y, rot_z
-from planners.ik import IKConfig, WholeBodyIK
+from planners.ik import WholeBodyIK
+from planners.ik_config import IKConfig
 from planners.ik_targets import IKTargets, targets_from_pattern
 from planners.pattern import Pattern, TorsoHeightPlan
 from planners.robot import SIDES
