@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -13,6 +13,7 @@ import pinocchio as pin
 from planners.errors import ConfigError, LolaSimError
 from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
+from .measured_zmp import zmp_of_foot_wrenches
 from .model import JointTable, as_block
 from .sensors import SensorFrame
 
@@ -87,46 +88,6 @@ class EstimatedState(NamedTuple):
     """Ground reaction force on each foot, world-aligned [N]."""
     foot_torque: Mapping[str, np.ndarray]
     """Ground reaction torque about each sole point, world-aligned [N m]."""
-
-
-def measured_zmp(
-    foot_position: Mapping[str, np.ndarray],
-    foot_force: Mapping[str, np.ndarray],
-    foot_torque: Mapping[str, np.ndarray],
-    min_force: float,
-) -> np.ndarray:
-    """ZMP (x, y, z) [m] of the summed ground reaction wrenches, on the force-weighted sole plane height.
-
-    The ground wrench of foot i (force f_i at p_i, torque tau_i about p_i) has zero horizontal moment about
-    p = (x, y, z0) where x = sum(p_ix f_iz - (p_iz - z0) f_ix - tau_iy) / F_z and
-    y = sum(p_iy f_iz - (p_iz - z0) f_iy + tau_ix) / F_z. Returns NaN when no foot carries ``min_force``.
-    """
-    feet = [(_floats(foot_position[s]), _floats(f), _floats(foot_torque[s])) for s, f in foot_force.items()]
-    return _zmp(feet, min_force)
-
-
-def _zmp(
-    feet: Sequence[tuple[Sequence[float], Sequence[float], Sequence[float]]], min_force: float
-) -> np.ndarray:
-    """:func:`measured_zmp` on (sole point, force, torque) per foot as floats (the estimator's tick)."""
-    x = y = z = total = sum_fx = sum_fy = 0.0
-    for (px, py, pz), (fx, fy, fz), (tx, ty, _) in feet:
-        if fz <= min_force:
-            continue
-        total += fz
-        sum_fx += fx
-        sum_fy += fy
-        z += pz * fz
-        x += px * fz - pz * fx - ty
-        y += py * fz - pz * fy + tx
-    if total == 0.0:
-        return np.full(3, np.nan)
-    z0 = z / total
-    return np.array([(x + z0 * sum_fx) / total, (y + z0 * sum_fy) / total, z0])
-
-
-def _floats(v: np.ndarray | Sequence[float]) -> list[float] | Sequence[float]:
-    return v.tolist() if isinstance(v, np.ndarray) else v
 
 
 class StateEstimator:
@@ -291,7 +252,7 @@ class StateEstimator:
             + feet[second]
         )
         w_first, w_second = wrenches[first], wrenches[second]
-        zmp = _zmp(((feet[first], *w_first), (feet[second], *w_second)), cfg.zmp_min_force)
+        zmp = zmp_of_foot_wrenches(((feet[first], *w_first), (feet[second], *w_second)), cfg.zmp_min_force)
         self._state = EstimatedState(
             t=frame.t,
             q=q_out,

@@ -10,8 +10,8 @@ from stand_pattern import stand_pattern
 
 from lola_sim.closed_loop import ClosedLoop, stand_at
 from lola_sim.controller import ControllerConfig, ControllerOutput
-from lola_sim.estimator import measured_zmp
 from lola_sim.force_control import AdmittanceGains, FootAdmittance, SolePlacement, SoleRegion, distribute_zmp
+from lola_sim.measured_zmp import measured_zmp
 from lola_sim.reference import sample_pattern
 from lola_sim.scene import build_scene
 from lola_sim.support import SupportOffsets

@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim.estimator import EstimatorConfig, StateEstimator, measured_zmp
+from lola_sim.estimator import EstimatorConfig, StateEstimator
+from lola_sim.measured_zmp import measured_zmp
 from lola_sim.model import build_joint_table
 from lola_sim.sensors import SensorReader
 from planners.errors import ConfigError, LolaSimError
