@@ -12,13 +12,13 @@ from planners.evaluation import (
     EvaluationConfig,
     evaluate_pattern,
     joint_limit_penalty,
-    multibody_zmp,
     sample_weights,
     time_at_limit,
 )
 from planners.ik import WholeBodyIK
 from planners.ik_targets import targets_from_pattern
 from planners.kinematics import RobotKinematics
+from planners.multibody import multibody_zmp
 from planners.pattern import Pattern, TorsoHeightPlan
 from planners.robot import SIDES, JointLimits
 
