@@ -1,8 +1,10 @@
-"""Rerun recording of a run: buffered in numpy during the run, sent as columns once at close().
+"""The run's Rerun recorder: per-tick series and body poses buffered in numpy, sent as columns at close().
 
-The entity layout and the blueprint are in :mod:`lola_sim.recording_layout`. The file is written headless
-(a ``RecordingStream`` saving to disk, no viewer) under a temporary name and renamed at :meth:`close`, which
-the simulation calls in a ``finally``: a fall, a planning failure or Ctrl-C still leave a complete file.
+The entity layout and the blueprint are in :mod:`lola_sim.recording_layout`; the planning cycles (footsteps,
+planned paths, 2-D diagnostics) are kept and sent by :mod:`lola_sim.recording_plans`. The file is written
+headless (a ``RecordingStream`` saving to disk, no viewer) under a temporary name and renamed at
+:meth:`close`, which the simulation calls in a ``finally``: a fall, a planning failure or Ctrl-C still leave
+a complete file.
 
 Rates: a run's recording keeps the scalar series at :data:`SCALAR_RATE` (200 Hz) and the 3-D poses at
 :data:`POSE_RATE` (50 Hz); nothing is recorded at the 1 kHz tick (the result's metrics use the 1 kHz
@@ -28,6 +30,7 @@ from planners.robot import SIDES, RobotDescription
 from planners.terrain import Terrain
 
 from . import recording_layout as layout
+from .recording_plans import PlanHistory, send_scalars
 from .result import RunResult
 
 POSE_RATE = 50.0
@@ -39,8 +42,6 @@ impacts a few ms) at a fifth of the cost of the 1 kHz tick; the result's metrics
 ``RunLog``, never from the recording. A ``Recorder`` built without ``scalar_rate`` keeps every tick."""
 LIMIT_PERIOD = 0.1
 """Spacing of the (constant) joint-limit samples [s]."""
-PATH_SAMPLES = 60
-"""Samples per planned path (CoM, feet) drawn per planning cycle."""
 
 
 class _Rows:
@@ -116,8 +117,7 @@ class Recorder:
         self._ticks = _Rows(start)
         self._poses = _Rows(1 + 7 * len(self._bodies), capacity=512)
         self._next_pose_t = -math.inf
-        self._plans: list[dict] = []
-        self._footholds: dict[tuple[int, str], tuple[np.ndarray, float]] = {}
+        self._plans = PlanHistory()
         self._closed = False
         self._rec = rr.RecordingStream("lola-sim", recording_id=str(uuid.uuid4()))
         self._rec.set_log_time_enabled(False)  # one timeline only: sim_time
@@ -128,40 +128,8 @@ class Recorder:
     # -- during the run -------------------------------------------------------------------------------------
 
     def log_plan(self, pattern: Pattern) -> None:
-        """Keep one planning cycle: footholds, planned paths, z_min/z_max and 2-D joint angles when present.
-
-        Only the samples before ``pattern.t_replan`` (the part of the plan that is executed) are drawn, so
-        that the cycles join into one curve.
-        """
-        t0, t_replan, t_end = float(pattern.t_start), float(pattern.t_replan), float(pattern.t_end)
-        if not self._footholds:  # the initial stance, drawn as "start"
-            for side, pose in pattern.steps[0].start.items():
-                self._footholds[(-1, side)] = (np.asarray(pose.position, float), float(pose.yaw))
-        for step in pattern.steps:
-            target = step.target
-            self._footholds[(step.index, step.swing_side)] = (
-                np.asarray(target.position, float),
-                float(target.yaw),
-            )
-        ts = np.linspace(t0, t_end, PATH_SAMPLES)
-        plan = {
-            "t": t0,
-            "footholds": dict(self._footholds),
-            "horizon": {(s.index, s.swing_side) for s in pattern.steps[1:]},
-            "com": np.asarray(pattern.com(ts), float),
-            "feet": {side: np.asarray(pattern.foot_position[side](ts), float) for side in SIDES},
-        }
-        diag = pattern.torso_height.diagnostics
-        if "t" in diag:
-            t = np.asarray(diag["t"], float)
-            keep = (t >= t0) & ((t < t_replan) if math.isfinite(t_replan) else (t <= t_end))
-            plan["diag_t"] = t[keep]
-            for key in ("z_min", "z_max"):
-                if key in diag:
-                    plan[key] = np.asarray(diag[key], float)[keep]
-            if isinstance(diag.get("q_2d"), Mapping):
-                plan["q_2d"] = {j: np.asarray(v, float)[keep] for j, v in diag["q_2d"].items()}
-        self._plans.append(plan)
+        """Keep one planning cycle (footsteps, planned paths, 2-D diagnostics): :meth:`PlanHistory.add`."""
+        self._plans.add(pattern)
 
     def due(self, t: float) -> bool:
         """Whether :meth:`log_tick` at simulated time ``t`` [s] would keep anything (scalars or poses): the
@@ -247,7 +215,7 @@ class Recorder:
         try:
             self._send_ticks()
             self._send_poses()
-            self._send_plans()
+            self._plans.send(self._rec, self.robot, self._joints)
             if result is not None:
                 self._rec.log(
                     "result", rr.TextDocument(result.summary(), media_type="text/markdown"), static=True
@@ -265,14 +233,6 @@ class Recorder:
 
     # -- helpers --------------------------------------------------------------------------------------------
 
-    def _scalars(self, entity: str, t: np.ndarray, values: np.ndarray) -> None:
-        if len(t):
-            self._rec.send_columns(
-                entity,
-                indexes=[rr.TimeColumn(layout.TIMELINE, duration=t)],
-                columns=rr.Scalars.columns(scalars=values),
-            )
-
     def _log_static(self, mj_model: mujoco.MjModel) -> None:
         for entity, style in layout.series_styles(self._joints).items():
             self._rec.log(entity, style, static=True)
@@ -283,8 +243,8 @@ class Recorder:
         data, c = self._ticks.data, self._cols
         t = data[:, 0]
         for j, joint in enumerate(self._joints):
-            self._scalars(f"joints/{joint}/measured", t, data[:, c["q"]][:, j])
-            self._scalars(f"joints/{joint}/planned", t, data[:, c["q_planned"]][:, j])
+            send_scalars(self._rec, f"joints/{joint}/measured", t, data[:, c["q"]][:, j])
+            send_scalars(self._rec, f"joints/{joint}/planned", t, data[:, c["q_planned"]][:, j])
         t_last = float(t[-1]) if len(t) else 0.0
         t_lim = np.unique(np.r_[np.arange(0.0, t_last, LIMIT_PERIOD), t_last])
         limits = {
@@ -295,17 +255,17 @@ class Recorder:
         }
         for j, joint in enumerate(self._joints):
             for series, values in limits.items():
-                self._scalars(f"joints/{joint}/{series}", t_lim, np.full(len(t_lim), values[j]))
-        self._scalars("torso_height/measured", t, data[:, c["z"]][:, 0])
-        self._scalars("torso_height/planned", t, data[:, c["z_planned"]][:, 0])
+                send_scalars(self._rec, f"joints/{joint}/{series}", t_lim, np.full(len(t_lim), values[j]))
+        send_scalars(self._rec, "torso_height/measured", t, data[:, c["z"]][:, 0])
+        send_scalars(self._rec, "torso_height/planned", t, data[:, c["z_planned"]][:, 0])
         for series, width in (("com", 3), ("zmp", 2)):
             for k, axis in enumerate("xyz"[:width]):
-                self._scalars(f"{series}/{axis}/measured", t, data[:, c[series]][:, k])
-                self._scalars(f"{series}/{axis}/planned", t, data[:, c[f"{series}_planned"]][:, k])
+                send_scalars(self._rec, f"{series}/{axis}/measured", t, data[:, c[series]][:, k])
+                send_scalars(self._rec, f"{series}/{axis}/planned", t, data[:, c[f"{series}_planned"]][:, k])
         for side in SIDES:
             for k, comp in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
                 group = "forces" if k < 3 else "torques"
-                self._scalars(f"{group}/{side}/{comp}", t, data[:, c[side]][:, k])
+                send_scalars(self._rec, f"{group}/{side}/{comp}", t, data[:, c[side]][:, k])
         if len(t):
             self._points("world/com/measured", t, data[:, c["com"]], (31, 119, 180))
             self._points("world/com/planned", t, data[:, c["com_planned"]], (255, 127, 14))
@@ -331,29 +291,3 @@ class Recorder:
                 indexes=[rr.TimeColumn(layout.TIMELINE, duration=t)],
                 columns=rr.Transform3D.columns(translation=per_body[:, b, :3], quaternion=per_body[:, b, 3:]),
             )
-
-    def _send_plans(self) -> None:
-        rec = self._rec
-        for plan in self._plans:
-            rec.set_time(layout.TIMELINE, duration=plan["t"])
-            rec.log("world/footsteps", layout.footstep_boxes(self.robot, plan["footholds"], plan["horizon"]))
-            rec.log("world/plan/com", rr.LineStrips3D([plan["com"]], colors=(255, 127, 14), radii=0.005))
-            for side in SIDES:
-                rec.log(
-                    f"world/plan/feet/{side}",
-                    rr.LineStrips3D([plan["feet"][side]], colors=layout.SIDE_COLORS[side], radii=0.004),
-                )
-        rec.reset_time()
-        diag = [p for p in self._plans if "diag_t" in p]
-        if diag:
-            t = np.concatenate([p["diag_t"] for p in diag])
-            order = np.argsort(t, kind="stable")
-            for key in ("z_min", "z_max"):
-                if all(key in p for p in diag):
-                    self._scalars(
-                        f"torso_height/{key}", t[order], np.concatenate([p[key] for p in diag])[order]
-                    )
-            joints_2d = set.intersection(*[set(p.get("q_2d", {})) for p in diag])
-            for joint in sorted(joints_2d):
-                entity = f"joints/{joint}/planned_2d" if joint in self._joints else f"joints_2d/{joint}"
-                self._scalars(entity, t[order], np.concatenate([p["q_2d"][joint] for p in diag])[order])
