@@ -3,7 +3,7 @@
 The planner's CoM comes from the three-mass model (paper eq. 1); the robot is a 30-DoF multibody system. This
 module plans a scenario without MuJoCo, solves whole-body IK of every executed pattern part (the joint
 trajectories the controller would command), runs Pinocchio's inverse dynamics on them
-(:func:`planners.evaluation.multibody_zmp` via :func:`planners.evaluation.evaluate_pattern`) and compares
+(:func:`planners.multibody.multibody_zmp` via :func:`planners.evaluation.evaluate_pattern`) and compares
 the resulting ZMP with the pattern's planned (three-mass) ZMP. ``python -m lola_sim.zmp_check [SCENARIO]``.
 """
 
