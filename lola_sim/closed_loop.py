@@ -15,7 +15,8 @@ from planners.frames import mujoco_qpos_to_pinocchio, pinocchio_q_to_mujoco, rot
 from planners.pattern import FootPose
 from planners.robot import SIDES, RobotDescription, load_pinocchio_model
 
-from .controller import ControllerConfig, ControllerOutput, WalkingController
+from .controller import ControllerOutput, WalkingController
+from .controller_config import ControllerConfig
 from .estimator import EstimatedState, EstimatorConfig, StateEstimator
 from .model import as_block, build_joint_table
 from .reference import ReferenceSamples

@@ -21,7 +21,7 @@ from planners.robot import SIDES, RobotDescription, describe_robot
 from planners.torso.base import make_strategy
 
 from .closed_loop import ClosedLoop, FallDetection, stand_at
-from .controller import ControllerConfig
+from .controller_config import ControllerConfig
 from .estimator import EstimatorConfig
 from .recording import SCALAR_RATE, Recorder
 from .reference import sample_pattern

@@ -9,7 +9,8 @@ import pytest
 from stand_pattern import stand_pattern
 
 from lola_sim.closed_loop import ClosedLoop, stand_at
-from lola_sim.controller import ControllerConfig, ControllerOutput
+from lola_sim.controller import ControllerOutput
+from lola_sim.controller_config import ControllerConfig
 from lola_sim.force_control import AdmittanceGains, FootAdmittance, SolePlacement, SoleRegion, distribute_zmp
 from lola_sim.measured_zmp import measured_zmp
 from lola_sim.reference import sample_pattern
