@@ -87,7 +87,7 @@ def _sole_wrench(sole: SolePlacement, ox: float, oy: float, fz: float, region: S
 
 @dataclass(frozen=True)
 class AdmittanceGains:
-    """Gains of :class:`FootAdmittance` (see :class:`lola_sim.controller.ControllerConfig`)."""
+    """Gains of :class:`FootAdmittance` (see :class:`lola_sim.controller_config.ControllerConfig`)."""
 
     moment_gain: float
     """K_T [rad/(N m s)]."""
