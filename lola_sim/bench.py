@@ -54,7 +54,9 @@ class BenchConfig:
     n_steps: int = 2
     """Planning horizon [steps]."""
     figures: bool = True
-    """Make the figures after the runs."""
+    """Make the figures after the runs (they need the recordings)."""
+    record: bool = True
+    """Write each run's Rerun recording (``False``: JSON rows only, to save disk; needs ``figures=False``)."""
     sensor_noise: str = "ideal"
     """``ideal`` or ``moderate`` (``SensorNoise.moderate``); every run uses ``noise_seed``."""
     noise_seed: int = 0
@@ -71,6 +73,8 @@ class BenchConfig:
             raise ConfigError("BenchConfig", "n_steps", f"got {self.n_steps}", "an integer >= 1")
         if not self.methods:
             raise ConfigError("BenchConfig", "methods", "empty", ", ".join(available_strategies()))
+        if self.figures and not self.record:
+            raise ConfigError("BenchConfig", "record", "False with figures=True", "True, or figures=False")
         if self.sensor_noise not in NOISE_LEVELS:
             noise = self.sensor_noise
             raise ConfigError("BenchConfig", "sensor_noise", f"got {noise!r}", ", ".join(NOISE_LEVELS))
@@ -92,6 +96,7 @@ class BenchTask:
     n_steps: int
     sensor_noise: str = "ideal"
     noise_seed: int = 0
+    record: bool = True
 
     @property
     def stem(self) -> str:
@@ -151,7 +156,7 @@ def error_result(task: BenchTask, message: str) -> RunResult:
 
 
 def run_task(task: BenchTask) -> str:
-    """Worker: walk one scenario x method with recording, write its JSON row; returns the JSON path.
+    """Worker: walk one scenario x method (recorded if ``task.record``), write its JSON row; returns its path.
 
     Never raises for a failed run: an exception becomes a row with outcome ``error``.
     """
@@ -164,14 +169,15 @@ def run_task(task: BenchTask) -> str:
             scenario=load_scenario(task.scenario_path),
             torso_height=task.method,
             n_steps=task.n_steps,
-            record_path=task.rrd_path,
+            record_path=task.rrd_path if task.record else None,
             max_steps=task.max_steps,
             sensor_noise=SensorNoise.named(task.sensor_noise, task.noise_seed),
         )
         result = simulation.run(config)
     except Exception:  # a bug or bad configuration in one run: keep it as the row's message
         result = error_result(task, traceback.format_exc())
-    result.extra["bench"] = {"recording": str(task.rrd_path), "worker_pid": os.getpid()}
+    recording = str(task.rrd_path) if task.record else None
+    result.extra["bench"] = {"recording": recording, "worker_pid": os.getpid()}
     result.to_json(task.json_path)
     return str(task.json_path)
 
@@ -224,6 +230,7 @@ def tasks_of(config: BenchConfig) -> list[BenchTask]:
             config.n_steps,
             config.sensor_noise,
             config.noise_seed,
+            config.record,
         )
         for s in scenarios
         for m in dict.fromkeys(config.methods)
