@@ -1,4 +1,4 @@
-"""Copies the latest bench, figure and perf reports into README.md between markers, so no number is typed."""
+"""Copies the latest generated reports (bench, figures, findings, speed map, perf) into README.md, untyped."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ SECTIONS: dict[str, Path] = {
     "figures": DOCS_BENCH / "figures" / "figures.md",
     "perf": DOCS_BENCH / "perf.md",
     "findings": DOCS_BENCH / "findings.md",
+    "speed_map": DOCS_BENCH / "speed_map" / "speed_map.md",
 }
 
 _LINK = re.compile(r"\]\((?!https?://|/|#)([^)]+)\)")

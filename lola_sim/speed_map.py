@@ -23,8 +23,8 @@ from .result import RunResult
 from .scenario import MAX_LENGTH, MAX_REPEAT, STEP_TIME_RANGE, load_scenario
 from .scenario_checks import planned_steps
 
-DEFAULT_LENGTHS = (0.40, 0.45, 0.50, 0.55, 0.60)
-"""Steady step lengths L of the default map [m]."""
+DEFAULT_LENGTHS = (0.35, 0.40, 0.45, 0.50, 0.55)
+"""Steady step lengths L of the default map [m] (the legs reach 0.572 m: the loader refuses 0.6)."""
 DEFAULT_STEP_TIMES = (0.6, 0.7, 0.8)
 """Steady step times T of the default map [s]."""
 DEFAULT_OUT = Path("out/speed_map")
@@ -188,6 +188,7 @@ def speed_map_markdown(speed_map: SpeedMap, *, command: str, date: str, wall_tim
         head = [_num(s.cell.length), _num(s.cell.step_time), f"{s.cell.speed:.2f}"]
         lines.append("| " + " | ".join(head + [speed_map.text(s, m) for m in methods]) + " |")
     lines += ["", "Per method:", ""] + [f"- {speed_map.summary(m)}" for m in methods]
+    lines += ["", "![speed map: walked or fell, per method and cell](speed_map.png)"]
     rejected = [s for s in speed_map.scenarios if s.rejected is not None]
     if rejected:
         lines += ["", "## Rejected cells", ""] + [f"- {s.cell.name}: {s.rejected}" for s in rejected]
