@@ -5,8 +5,9 @@
 Each trial is one closed-loop run with the ``on_tick`` hook of ``lola_sim.disturbance.push``, which writes
 MuJoCo's ``xfrc_applied`` on the upper body during [at, at + duration); the controller sees only its
 sensors. The walk must complete with ``--low`` and fall with ``--high`` (both are tried first); then each
-trial halves the bracket. Prints every trial and the bracket [survived, fell] in N and N s; exit status 1
-when there is no bracket.
+trial halves the bracket (``lola_sim.push_map.bisect_push``; ``python -m lola_sim.push_map`` bisects every
+method x direction). Prints every trial and the bracket [survived, fell] in N and N s; exit status 1 when
+there is no bracket.
 """
 
 from __future__ import annotations
@@ -16,12 +17,14 @@ from collections.abc import Sequence
 
 from lola_sim import RunConfig, load_scenario, run
 from lola_sim.disturbance import DIRECTIONS, push
+from lola_sim.push_map import Trial, bisect_push
 
 
-def survives(scenario, method: str, force: float, direction: str, at: float, duration: float) -> bool:
+def trial(scenario, method: str, force: float, direction: str, at: float, duration: float) -> Trial:
+    """One whole run of ``scenario`` pushed with ``force`` [N] from ``at`` [s] for ``duration`` [s]."""
     result = run(RunConfig(scenario, method, on_tick=push(force, direction, at, duration)))
     print(f"  {force:7.1f} N ({force * duration:5.2f} N s): {result.outcome}", flush=True)
-    return result.completed
+    return Trial(force, result.outcome, result.fall_time)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -39,20 +42,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("need 0 <= --low < --high, --trials >= 1 and --duration > 0")
     scenario = load_scenario(args.scenario)
     print(f"{scenario.name} x {args.method}, {args.direction} push at t = {args.at} s for {args.duration} s:")
-    trial = (scenario, args.method)
-    if not survives(*trial, args.low, args.direction, args.at, args.duration):
+    bracket = bisect_push(
+        lambda force: trial(scenario, args.method, force, args.direction, args.at, args.duration),
+        args.high,
+        args.trials,
+        low=args.low,
+    )
+    low, high = bracket.survived, bracket.fell
+    if low is None:
         print(f"falls even at --low {args.low} N: no bracket")
         return 1
-    if survives(*trial, args.high, args.direction, args.at, args.duration):
+    if high is None:
         print(f"survives even --high {args.high} N (or the push comes after the walk's end): no bracket")
         return 1
-    low, high = args.low, args.high
-    for _ in range(args.trials):
-        middle = 0.5 * (low + high)
-        if survives(*trial, middle, args.direction, args.at, args.duration):
-            low = middle
-        else:
-            high = middle
     d = args.duration
     print(f"survived {low:.1f} N ({low * d:.2f} N s), fell at {high:.1f} N ({high * d:.2f} N s)")
     return 0
