@@ -44,6 +44,7 @@ docs: setup
 	$(VENV)/bin/lola-sim render platform_12_5 --out docs/bench/platform_12_5.png
 	$(PY) -m lola_sim.findings --out docs/bench/findings.md
 	$(PY) -m lola_sim.speed_map --out docs/bench/speed_map
+	$(PY) -m lola_sim.push_map --out docs/bench/push_map
 	$(PY) -m lola_sim.docs_sync
 
 clean:

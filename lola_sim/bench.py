@@ -182,7 +182,7 @@ def run_task(task: BenchTask) -> str:
     return str(task.json_path)
 
 
-class _Progress:
+class ProgressBar:
     """A plain-text progress bar on a stream: redrawn in place on a terminal, one line per run otherwise."""
 
     def __init__(self, total: int, stream: TextIO | None, width: int = 24):
@@ -250,7 +250,7 @@ def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> Benc
     jobs = min(config.jobs or os.cpu_count() or 1, len(tasks))
     if progress is not None:
         print(f"lola-sim bench: {len(tasks)} runs on {jobs} process(es) -> {out}", file=progress)
-    bar = _Progress(len(tasks), progress)
+    bar = ProgressBar(len(tasks), progress)
     rows: dict[str, RunResult] = {}
     pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
     try:

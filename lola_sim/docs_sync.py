@@ -1,4 +1,4 @@
-"""Copies the latest generated reports (bench, figures, findings, speed map, perf) into README.md, untyped."""
+"""Copies the latest generated reports (bench, figures, findings, speed/push maps, perf) into README.md."""
 
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ SECTIONS: dict[str, Path] = {
     "perf": DOCS_BENCH / "perf.md",
     "findings": DOCS_BENCH / "findings.md",
     "speed_map": DOCS_BENCH / "speed_map" / "speed_map.md",
+    "push_map": DOCS_BENCH / "push_map" / "push_map.md",
 }
 
 _LINK = re.compile(r"\]\((?!https?://|/|#)([^)]+)\)")

@@ -18,7 +18,7 @@ from pathlib import Path
 from planners.errors import LolaSimError
 from planners.torso import available_strategies
 
-from .bench import DEFAULT_METHODS, _Progress
+from .bench import DEFAULT_METHODS, ProgressBar
 from .cli_args import _bounded, _positive_int
 from .disturbance import DIRECTIONS, push
 from .scenario import load_scenario
@@ -222,7 +222,7 @@ def run_push_map(
     t0, done = time.perf_counter(), {}
     jobs = min(jobs or os.cpu_count() or 1, len(cells))
     print(f"push map: {len(cells)} bisections on {jobs} process(es) -> {out}", file=sys.stderr)
-    bar = _Progress(len(cells), sys.stderr)
+    bar = ProgressBar(len(cells), sys.stderr)
     pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
     try:
         futures = {pool.submit(bisect_cell, settings, *cell): cell for cell in cells}

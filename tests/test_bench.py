@@ -165,10 +165,10 @@ def test_bad_bench_input_exits_2_with_a_message(args, message, tmp_path, capsys)
 
 
 def test_progress_without_a_terminal_prints_one_line_per_run():
-    from lola_sim.bench import _Progress
+    from lola_sim.bench import ProgressBar
 
     stream = io.StringIO()
-    bar = _Progress(2, stream)
+    bar = ProgressBar(2, stream)
     bar.update("a x on: completed")
     bar.update("b x on: fell")
     bar.close()
