@@ -13,7 +13,7 @@ DEMO_DIR = Path("out/demo")
 DEMO_SCENARIO = "flat_walk"
 
 
-def _bounded(
+def bounded(
     convert: Callable[[str], float], ok: Callable[[float], bool], allowed: str
 ) -> Callable[[str], float]:
     """An argparse ``type``: ``convert`` the text, and reject what is not ``ok`` ("expected <allowed>")."""
@@ -30,9 +30,9 @@ def _bounded(
     return parse
 
 
-_positive_int = _bounded(int, lambda v: v >= 1, "a positive integer")
-_seed = _bounded(int, lambda v: v >= 0, "an integer >= 0")
-_positive_float = _bounded(float, lambda v: v > 0.0, "a positive number")
+positive_int = bounded(int, lambda v: v >= 1, "a positive integer")
+seed = bounded(int, lambda v: v >= 0, "an integer >= 0")
+positive_float = bounded(float, lambda v: v > 0.0, "a positive number")
 
 
 def _torso_option(text: str) -> tuple[str, str]:
@@ -59,15 +59,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--record", metavar="FILE.rrd", type=Path, help="write a Rerun recording")
     p.add_argument("--json", metavar="FILE.json", type=Path,
                    help="result file (default: out/runs/<scenario>-<method>.json)")  # fmt: skip
-    p.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps",
+    p.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps",
                    help="walk only the first N commanded steps")  # fmt: skip
-    p.add_argument("--n-steps", metavar="N", type=_positive_int, default=2,
+    p.add_argument("--n-steps", metavar="N", type=positive_int, default=2,
                    help="planning horizon in steps (default: 2)")  # fmt: skip
-    p.add_argument("--max-sim-time", metavar="SECONDS", type=_positive_float,
+    p.add_argument("--max-sim-time", metavar="SECONDS", type=positive_float,
                    help="stop at this simulated time")  # fmt: skip
     p.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors (default: ideal)")  # fmt: skip
-    p.add_argument("--noise-seed", metavar="N", type=_seed, default=0, help="seed of the sensor noise (0)")
+    p.add_argument("--noise-seed", metavar="N", type=seed, default=0, help="seed of the sensor noise (0)")
     p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
                    dest="torso_options",
                    help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip
@@ -90,21 +90,21 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
         help=f"default: {' '.join(DEFAULT_METHODS)}",
     )
     b.add_argument("--out", metavar="DIR", type=Path, default=Path("out/bench"), help="default: out/bench")
-    b.add_argument("--jobs", metavar="N", type=_positive_int, help="worker processes (default: CPU count)")
+    b.add_argument("--jobs", metavar="N", type=positive_int, help="worker processes (default: CPU count)")
     b.add_argument(
         "--steps",
         metavar="N",
-        type=_positive_int,
+        type=positive_int,
         dest="max_steps",
         help="walk only the first N commanded steps of each scenario",
     )
     b.add_argument(
-        "--n-steps", metavar="N", type=_positive_int, default=2, help="planning horizon (default: 2)"
+        "--n-steps", metavar="N", type=positive_int, default=2, help="planning horizon (default: 2)"
     )
     b.add_argument("--no-figures", action="store_true", help="skip the figures")
     b.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors of every run (default: ideal)")  # fmt: skip
-    b.add_argument("--noise-seed", metavar="N", type=_seed, default=0, help="seed of the sensor noise (0)")
+    b.add_argument("--noise-seed", metavar="N", type=seed, default=0, help="seed of the sensor noise (0)")
     f = sub.add_parser("figures", help="redraw the paper's figures from a bench folder")
     f.add_argument("dir", metavar="DIR", type=Path, help="a lola-sim bench output folder")
     f.add_argument("--no-dt-exp", action="store_true", help="skip the planner-only dt_exp figure (fig. 15)")
@@ -116,13 +116,13 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--long-run-time",
         metavar="SECONDS",
-        type=_positive_float,
+        type=positive_float,
         default=60.0,
         help="simulated time of the long recorded run (default: 60)",
     )
     p.add_argument("--long-run-method", metavar="METHOD", default="constant",
                    help="torso-height method of the long run (default: constant)")  # fmt: skip
-    p.add_argument("--long-run-repeats", metavar="N", type=_positive_int, default=3,
+    p.add_argument("--long-run-repeats", metavar="N", type=positive_int, default=3,
                    help="long runs in a row; the report gives the median (default: 3)")  # fmt: skip
     p.add_argument("--bench", metavar="DIR", type=Path, help="also summarize the timings of a bench folder")
     r = sub.add_parser("render", help="pictures of a walk, headless: animated GIF or PNG strip")
@@ -131,11 +131,11 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
         "--out", metavar="FILE", type=Path, help="FILE.gif or FILE.png (default: out/render/<scenario>.png)"
     )
     r.add_argument("--method", default="on", help="torso-height method (default: on)")
-    r.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps", help="first N steps only")
-    r.add_argument("--fps", type=_positive_float, default=10.0, help="GIF frames per simulated second (10)")
-    r.add_argument("--width", type=_positive_int, default=480, help="frame width [px] (480)")
-    r.add_argument("--height", type=_positive_int, default=400, help="frame height [px] (400)")
-    r.add_argument("--frames", type=_positive_int, default=4, help="frames in a PNG strip (4)")
+    r.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
+    r.add_argument("--fps", type=positive_float, default=10.0, help="GIF frames per simulated second (10)")
+    r.add_argument("--width", type=positive_int, default=480, help="frame width [px] (480)")
+    r.add_argument("--height", type=positive_int, default=400, help="frame height [px] (400)")
+    r.add_argument("--frames", type=positive_int, default=4, help="frames in a PNG strip (4)")
     r.add_argument("--fast", action="store_true", help="no shadows or reflections (about 5x faster)")
     r.add_argument(
         "--recording",
@@ -146,5 +146,5 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     v = sub.add_parser("view", help="walk a scenario in the interactive MuJoCo viewer (needs a display)")
     v.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     v.add_argument("--method", default="on", help="torso-height method (default: on)")
-    v.add_argument("--steps", metavar="N", type=_positive_int, dest="max_steps", help="first N steps only")
-    v.add_argument("--speed", type=_positive_float, default=1.0, help="times real time (default: 1)")
+    v.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
+    v.add_argument("--speed", type=positive_float, default=1.0, help="times real time (default: 1)")

@@ -19,7 +19,7 @@ from planners.errors import LolaSimError
 from planners.torso import available_strategies
 
 from .bench import DEFAULT_METHODS, ProgressBar
-from .cli_args import _bounded, _positive_int
+from .cli_args import bounded, positive_int
 from .disturbance import DIRECTIONS, push
 from .scenario import load_scenario
 from .simulation import RunConfig, run
@@ -247,11 +247,11 @@ def run_push_map(
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m lola_sim.push_map", description=__doc__)
     methods, directions = available_strategies(), sorted(DIRECTIONS)
-    method = _bounded(str, lambda m: m in methods, f"one of {', '.join(methods)}")
-    direction = _bounded(str, lambda x: x in DIRECTIONS, f"one of {', '.join(directions)}")
-    at = _bounded(float, lambda v: 0.0 <= v < math.inf, "a number >= 0 s")
-    seconds = _bounded(float, lambda v: 0.0 < v < math.inf, "a positive number of seconds")
-    newtons = _bounded(float, lambda v: 0.0 < v < math.inf, "a positive number of newtons")
+    method = bounded(str, lambda m: m in methods, f"one of {', '.join(methods)}")
+    direction = bounded(str, lambda x: x in DIRECTIONS, f"one of {', '.join(directions)}")
+    at = bounded(float, lambda v: 0.0 <= v < math.inf, "a number >= 0 s")
+    seconds = bounded(float, lambda v: 0.0 < v < math.inf, "a positive number of seconds")
+    newtons = bounded(float, lambda v: 0.0 < v < math.inf, "a positive number of newtons")
     p.add_argument("--scenario", default="flat_walk", help="a shipped scenario or a .toml file (flat_walk)")
     p.add_argument("--methods", nargs="+", metavar="METHOD", type=method, default=list(DEFAULT_METHODS),
                    help=f"torso-height methods (default: {' '.join(DEFAULT_METHODS)})")  # fmt: skip
@@ -260,10 +260,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--at", metavar="SECONDS", type=at, default=3.0, help="push start [s] (default: 3.0)")
     p.add_argument("--duration", metavar="SECONDS", type=seconds, default=0.1, help="push length [s] (0.1)")
     p.add_argument("--high", metavar="NEWTONS", type=newtons, default=400.0, help="highest force [N] (400)")
-    p.add_argument("--trials", metavar="N", type=_positive_int, default=5, help="halvings (default: 5)")
+    p.add_argument("--trials", metavar="N", type=positive_int, default=5, help="halvings (default: 5)")
     p.add_argument("--max-sim-time", metavar="SECONDS", type=seconds,
                    help="where each trial stops [s] (default: the scenario's end)")  # fmt: skip
-    p.add_argument("--jobs", metavar="N", type=_positive_int, help="worker processes (default: CPU count)")
+    p.add_argument("--jobs", metavar="N", type=positive_int, help="worker processes (default: CPU count)")
     p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
     return p
 

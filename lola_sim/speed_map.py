@@ -18,7 +18,7 @@ from planners.robot import describe_robot
 from planners.torso import available_strategies
 
 from .bench import DEFAULT_METHODS, BenchConfig, run_bench
-from .cli_args import _bounded, _positive_int
+from .cli_args import bounded, positive_int
 from .result import RunResult
 from .scenario import MAX_LENGTH, MAX_REPEAT, STEP_TIME_RANGE, load_scenario
 from .scenario_checks import planned_steps
@@ -261,11 +261,11 @@ def _parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     for flag, metavar, convert, ok, allowed, default, what in lists:
         text = f"{what}, each {allowed} (default: {' '.join(map(str, default))})"
-        p.add_argument(flag, nargs="+", metavar=metavar, type=_bounded(convert, ok, allowed),
+        p.add_argument(flag, nargs="+", metavar=metavar, type=bounded(convert, ok, allowed),
                        default=list(default), help=text)  # fmt: skip
-    steady = _bounded(int, lambda n: 1 <= n <= MAX_REPEAT, f"an integer in 1 .. {MAX_REPEAT}")
+    steady = bounded(int, lambda n: 1 <= n <= MAX_REPEAT, f"an integer in 1 .. {MAX_REPEAT}")
     p.add_argument("--steady-steps", metavar="N", type=steady, default=6, help="steps of L at T (default: 6)")
-    p.add_argument("--jobs", metavar="N", type=_positive_int, help="worker processes (default: CPU count)")
+    p.add_argument("--jobs", metavar="N", type=positive_int, help="worker processes (default: CPU count)")
     p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
     return p
 
