@@ -29,10 +29,14 @@ def _legs(legs: LegLengths) -> str:
         if np.isfinite(legs.pelvis_roll_for_paper_gap)
         else "more than any pelvis roll gives"
     )
+
+    def below(x: float, what: str) -> str:  # a signed distance as "N mm lower/higher"
+        return f"{mm * abs(x):.1f} mm {'lower' if x >= 0.0 else 'higher'} {what}"
+
     return (
         f"There, hip-ankle distance 2-D {mm * legs.h_2d:.1f} mm, 3-D {mm * legs.h_3d:.1f} mm: the 3-D hip "
-        f"{mm * (legs.hip_drop_3d - legs.hip_drop_2d):.1f} mm further below the torso point, the torso point "
-        f"{mm * legs.torso_point_below_plan:.1f} mm below z_b, {mm * legs.lateral:.1f} mm lateral offset; "
+        f"{below(legs.hip_drop_3d - legs.hip_drop_2d, 'under the torso point than in 2-D')}, the torso point "
+        f"{below(legs.torso_point_below_plan, 'than z_b')}, {mm * legs.lateral:.1f} mm lateral offset; "
         f"15 deg would need h {mm * legs.needed_for_paper_gap:.1f} mm shorter than in 2-D, {roll}"
     )
 
