@@ -13,16 +13,13 @@ import pinocchio as pin
 from planners.errors import ConfigError, LolaSimError
 from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
+from .leg_odometry import LegOdometry, Vec3
 from .measured_zmp import zmp_of_foot_wrenches
 from .model import JointTable, as_block
 from .sensors import SensorFrame
 
-#: A standing foot's anchor moves from heel edge to toe axis (or back) once the other point is this much
-#: lower in world z [m]: flat feet keep their anchor.
-_ROLL_HYSTERESIS = 0.002
-
-#: A point or vector [m] as three floats (the estimator's scalar math).
-Vec3 = tuple[float, float, float]
+#: The base velocity [m/s] the odometry coasts with on the first update after a reset.
+_AT_REST: Vec3 = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -93,16 +90,9 @@ class EstimatedState(NamedTuple):
 class StateEstimator:
     """Base orientation from the IMU, base position by leg odometry from the stance feet, CoM and ZMP.
 
-    Leg odometry: each foot in contact keeps an anchor, the world position of the point it rolls about:
-    the middle of the heel edge or the toe-joint axis (both on the sole plane), whichever is lower in
-    world axes (with a small hysteresis). That point stays put while the foot lands on its heel, stands
-    flat, and lifts its heel about the toe axis; when the foot rolls over from one to the other, the new
-    point is anchored where the old anchor puts it. The base position is the vertical-force-weighted mean
-    over the contact feet of ``anchor_i - r_i``, with ``r_i`` the anchored point relative to the base
-    (world axes) from Pinocchio's forward kinematics at the encoder angles and the IMU orientation. A foot
-    that touches down is anchored where the current
-    estimate puts it, so switching stance feet does not make the estimate jump. The feet anchored by
-    :meth:`reset` stay in contact until they have once carried ``contact_on_force`` and then unload.
+    The base position and the contact flags come from a :class:`~lola_sim.leg_odometry.LegOdometry`; its
+    rolling points relative to the base (world axes) are from Pinocchio's forward kinematics at the
+    encoder angles and the IMU orientation, with the base at the origin.
     """
 
     def __init__(
@@ -130,8 +120,9 @@ class StateEstimator:
         self._data = self._model.createData()
         self._pin_q = as_block(joints.pin_q)  # where the encoder angles go in q
         self._sole = {s: self._model.getFrameId(f"{s}_sole") for s in SIDES}
-        self._rolling_x = (-robot.heel_length, robot.toe_axis_x)  # heel edge, toe axis: sole-frame x [m]
-        self._point = dict.fromkeys(SIDES, 0)  # index into _rolling_x of each foot's anchored point
+        self._odometry = LegOdometry(
+            robot.heel_length, robot.toe_axis_x, config.contact_on_force, config.contact_off_force, config.dt
+        )
         imu = self._model.frames[self._model.getFrameId("imu")]
         if imu.parentJoint != free_flyer_joint(self._model, robot.model_path):
             raise LolaSimError("the IMU site must sit on the floating-base body (upper_body)")
@@ -140,10 +131,6 @@ class StateEstimator:
         self._alpha = 1.0 - np.exp(-2.0 * np.pi * config.velocity_cutoff * config.dt)
         self._q = robot.stand_configuration.copy()
         self._q[:3] = 0.0  # forward kinematics with the base at the origin; the estimate adds the position
-        self._anchor: dict[str, np.ndarray] = {}
-        self._reset_soles: dict[str, np.ndarray] | None = None
-        self._contact = dict.fromkeys(SIDES, False)
-        self._loaded = dict.fromkeys(SIDES, False)
         self._state: EstimatedState | None = None
         # (t, base, base velocity, CoM, CoM velocity) of the last estimate, as floats.
         self._previous: tuple[float, Vec3, Vec3, Vec3, Vec3] | None = None
@@ -162,10 +149,7 @@ class StateEstimator:
         missing = [s for s in SIDES if s not in foot_position]
         if missing:
             raise LolaSimError(f"StateEstimator.reset: foot_position lacks {missing}; give {list(SIDES)}")
-        self._anchor = {}
-        self._reset_soles = {s: np.array(foot_position[s], dtype=float) for s in SIDES}
-        self._contact = dict.fromkeys(SIDES, True)
-        self._loaded = dict.fromkeys(SIDES, False)
+        self._odometry.reset(foot_position)
         self._state = self._previous = None
         return self.update(frame)
 
@@ -175,7 +159,8 @@ class StateEstimator:
         Raises:
             LolaSimError: called before :meth:`reset`.
         """
-        if self._state is None and self._reset_soles is None:
+        odometry = self._odometry
+        if self._state is None and odometry.needs_reset:
             raise LolaSimError("StateEstimator.update called before reset")
         model, data, q, cfg = self._model, self._data, self._q, self.config
         if self._imu_R_base is None:  # the IMU frame is the base frame
@@ -187,7 +172,7 @@ class StateEstimator:
         q[self._pin_q] = frame.q
         # One kinematics pass (CoM and frames) with the base at the origin: everything relative to the base.
         cx, cy, cz = pin.centerOfMass(model, data, q, False).tolist()
-        heel_x, toe_x = self._rolling_x
+        heel_x, toe_x = odometry.rolling_x
         points, soles, rotations, force, torque, wrenches, fz = {}, {}, {}, {}, {}, {}, {}
         for s in SIDES:  # scalar math on 3-tuples: cheaper than numpy on (3,) arrays
             sole = pin.updateFramePlacement(model, data, self._sole[s])
@@ -204,13 +189,8 @@ class StateEstimator:
             force[s], torque[s] = wrench[0], wrench[1]
             wrenches[s] = w = wrench.tolist()  # the same as floats, for the ZMP and the contact logic
             fz[s] = w[0][2]
-        if self._reset_soles is not None:  # anchors from the known sole positions of the start pose
-            self._point = dict.fromkeys(SIDES, 0)
-            self._anchor = {
-                s: _sub(_add(self._reset_soles[s].tolist(), points[s][0]), soles[s]) for s in SIDES
-            }
-            self._reset_soles = None
-        bx, by, bz = base = self._odometry(points, fz)
+        prev = self._previous
+        bx, by, bz = base = odometry.update(points, soles, fz, _AT_REST if prev is None else prev[2])
         com = (bx + cx, by + cy, bz + cz)
         first, second = SIDES
         (lx, ly, lz), (rx, ry, rz) = soles[first], soles[second]
@@ -219,7 +199,6 @@ class StateEstimator:
         r = rot.tolist()
         yaw = math.atan2(r[1][0], r[0][0])
         c, s_ = math.cos(yaw), math.sin(yaw)
-        prev = self._previous
         if prev is None:
             v_base = v_com = (0.0, 0.0, 0.0)
         else:  # first-order low-pass on the differentiated positions
@@ -265,62 +244,10 @@ class StateEstimator:
             com=v[13:16],
             com_velocity=v[16:19],
             zmp=zmp,
-            contact=dict(self._contact),
+            contact=dict(odometry.contact),
             foot_position={first: v[19:22], second: v[22:25]},
             foot_rotation=rotations,
             foot_force=force,
             foot_torque=torque,
         )
         return self._state
-
-    def _odometry(self, points: Mapping[str, tuple[Vec3, Vec3]], fz: Mapping[str, float]) -> Vec3:
-        """Update the contact flags and anchors from each foot's rolling points relative to the base [m]
-        and the vertical forces ``fz`` [N]; return the base position [m] (eq. in the class docstring)."""
-        cfg, prev, anchor, point = self.config, self._previous, self._anchor, self._point
-        first, second = SIDES
-        # Written out per component (no generator expressions): this runs every tick.
-        if prev is None:  # right after reset: both anchors are known
-            lx, ly, lz = _sub(anchor[first], points[first][point[first]])
-            rx, ry, rz = _sub(anchor[second], points[second][point[second]])
-            base_prev = (0.5 * (lx + rx), 0.5 * (ly + ry), 0.5 * (lz + rz))
-        else:
-            base_prev = prev[1]
-        for s in SIDES:
-            f = fz[s]
-            if self._contact[s]:
-                # A foot anchored at reset counts as loaded once it has carried contact_on_force.
-                self._loaded[s] = self._loaded[s] or f > cfg.contact_on_force
-                if self._loaded[s] and f < cfg.contact_off_force:
-                    self._contact[s] = self._loaded[s] = False
-                    del anchor[s]
-                    continue
-                other = 1 - point[s]
-                if points[s][other][2] < points[s][point[s]][2] - _ROLL_HYSTERESIS:  # rolled over
-                    anchor[s] = _add(_sub(anchor[s], points[s][point[s]]), points[s][other])
-                    point[s] = other
-            elif f > cfg.contact_on_force:
-                self._contact[s] = self._loaded[s] = True
-                point[s] = 0 if points[s][0][2] <= points[s][1][2] else 1
-                anchor[s] = _add(base_prev, points[s][point[s]])
-        if not anchor:  # no foot on the ground: coast with the last velocity
-            bx, by, bz = base_prev
-            if prev is None:
-                return (bx + 0.0, by + 0.0, bz + 0.0)
-            vx, vy, vz = prev[2]
-            return (bx + vx * cfg.dt, by + vy * cfg.dt, bz + vz * cfg.dt)
-        if len(anchor) == 1:
-            ((s, a),) = anchor.items()
-            return _sub(a, points[s][point[s]])
-        wl, wr = max(fz[first], 1.0), max(fz[second], 1.0)
-        lx, ly, lz = _sub(anchor[first], points[first][point[first]])
-        rx, ry, rz = _sub(anchor[second], points[second][point[second]])
-        total = wl + wr
-        return ((wl * lx + wr * rx) / total, (wl * ly + wr * ry) / total, (wl * lz + wr * rz) / total)
-
-
-def _add(a: Vec3, b: Vec3) -> Vec3:
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _sub(a: Vec3, b: Vec3) -> Vec3:
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
