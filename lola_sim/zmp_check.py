@@ -39,6 +39,9 @@ class ZmpCrossCheck:
     rms_outside_heel_off: float
     """rms over the samples outside the heel-off phases (step start to lift-off) [m]."""
     max_outside_heel_off: float
+    max_step_bias: float
+    """Largest |mean of (ZMP_multibody - ZMP_three_mass)| over one executed step [m]: the part of the model
+    error that moves the CoM (the heel-off spikes average out within a step)."""
     unconverged: int
     """IK samples that did not converge (left out of the statistics)."""
 
@@ -55,7 +58,7 @@ def zmp_cross_check(
     robot = describe_robot()
     walk = plan_walk(load_scenario(scenario), method, max_steps=max_steps)
     ik = WholeBodyIK(robot)
-    times, deviation, heel_off, bad = [], [], [], 0
+    times, deviation, heel_off, bias, bad = [], [], [], [], 0
     q = None
     for pattern in walk.patterns:
         t1 = min(pattern.t_replan, walk.t_final)
@@ -63,11 +66,13 @@ def zmp_cross_check(
             continue
         evaluation = evaluate_pattern(pattern, robot, pattern.t_start, t1, dt=dt, ik=ik, q_init=q)
         q = evaluation.configurations[-1]
-        d = np.linalg.norm(evaluation.zmp - evaluation.zmp_planned, axis=1)
+        error = evaluation.zmp - evaluation.zmp_planned
+        d = np.linalg.norm(error, axis=1)
         ok = np.isfinite(d)
         bad += int((~ok).sum())
         # Interior samples only: the finite-difference accelerations at a pattern's ends are one-sided.
         ok[[0, -1]] = False
+        bias.append(float(np.linalg.norm(error[ok].mean(axis=0))))
         times.append(evaluation.times[ok])
         deviation.append(d[ok])
         step = pattern.steps[0]
@@ -87,6 +92,7 @@ def zmp_cross_check(
         unconverged=bad,
         rms_outside_heel_off=float(np.sqrt(np.mean(rest**2))),
         max_outside_heel_off=float(rest.max()),
+        max_step_bias=max(bias),
     )
 
 
@@ -99,13 +105,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     c = zmp_cross_check(args.scenario, args.method, args.dt)
     print(
         "| scenario | method | samples | rms [mm] | p95 [mm] | max [mm] (t [s]) | "
-        "rms / max outside heel-off [mm] | IK unconverged |"
+        "rms / max outside heel-off [mm] | largest per-step mean [mm] | IK unconverged |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     print(
         f"| {c.scenario} | {c.method} | {c.samples} | {1e3 * c.rms:.1f} | {1e3 * c.p95:.1f} | "
         f"{1e3 * c.max:.1f} ({c.t_max:.2f}) | {1e3 * c.rms_outside_heel_off:.1f} / "
-        f"{1e3 * c.max_outside_heel_off:.1f} | {c.unconverged} |"
+        f"{1e3 * c.max_outside_heel_off:.1f} | {1e3 * c.max_step_bias:.1f} | {c.unconverged} |"
     )
     return 0
 
