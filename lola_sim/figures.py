@@ -1,6 +1,6 @@
 """The paper's figures (9-11, 14-17) regenerated from a bench folder's recordings, with the numbers they show.
 
-Every figure reads its time series from the runs' .rrd files (:mod:`lola_sim.recording_reader`), except
+Every figure reads its time series from the runs' .rrd files (:mod:`lola_sim.bench_runs`), except
 fig. 15, which is planner-only (:mod:`lola_sim.planner_only`). A figure whose run is missing from the bench
 is listed in ``figures.md`` as not made, with the run it needs. Joint angles are always drawn against their
 hardware limits (solid) and software limits (dashed).
@@ -19,19 +19,14 @@ matplotlib.use("Agg")  # headless: files only
 import matplotlib.pyplot as plt
 import numpy as np
 
-from planners.errors import LolaSimError
-
-from .recording_reader import MissingSeries, Recording, read_recording
+from .bench_runs import BenchRuns, MissingRun, result_velocity_costs
+from .recording_reader import MissingSeries, Recording
 
 #: Method colours, the same in every figure.
 COLORS = {"on": "tab:green", "off": "tab:blue", "constant": "tab:gray", "nishiwaki": "tab:purple"}
 TORSO_FIGURES = {"platform_12_5": "fig. 10", "podium": "fig. 14", "fast_walk": "fig. 16"}
 DT_EXP = (0.012, 0.0015)
 """2-D model integration steps compared in fig. 15 [s] (paper: 8 x 1.5 ms against 1.5 ms)."""
-
-
-class MissingRun(LolaSimError):
-    """A figure needs a run (scenario x method) that the bench folder does not hold."""
 
 
 @dataclass(frozen=True)
@@ -45,35 +40,6 @@ class Figure:
     title: str
     numbers: str
     """The numbers the figure shows, one Markdown line."""
-
-
-class BenchRuns:
-    """The recordings of a bench folder (``runs/<scenario>__<method>.rrd``), read on first use."""
-
-    def __init__(self, runs_dir: Path, only: Iterable[tuple[str, str]] | None = None):
-        """``only``: the (scenario, method) runs to use (e.g. those of the latest bench); ``None``: all."""
-        self.runs_dir = Path(runs_dir)
-        self.only = None if only is None else set(only)
-        self._cache: dict[tuple[str, str], Recording] = {}
-
-    def available(self) -> list[tuple[str, str]]:
-        found = (tuple(p.stem.split("__", 1)) for p in self.runs_dir.glob("*__*.rrd"))
-        return sorted(k for k in found if self.only is None or k in self.only)
-
-    def methods(self, scenario: str) -> list[str]:
-        order = list(COLORS)
-        found = [m for s, m in self.available() if s == scenario]
-        return sorted(found, key=lambda m: (order.index(m) if m in order else len(order), m))
-
-    def get(self, scenario: str, method: str) -> Recording:
-        """Raises MissingRun when the bench has no recording of ``scenario`` x ``method``."""
-        key = (scenario, method)
-        if key not in self._cache:
-            path = self.runs_dir / f"{scenario}__{method}.rrd"
-            if not path.is_file() or (self.only is not None and key not in self.only):
-                raise MissingRun(f"needs the run {scenario} x {method} ({path.name})")
-            self._cache[key] = read_recording(path)
-        return self._cache[key]
 
 
 def _limits(ax, rec: Recording, joint: str, label: bool = True) -> None:
@@ -276,7 +242,7 @@ def make_figures(
     runs = BenchRuns(bench_dir / "runs", only)
     results = {
         m: c
-        for m, c in _velocity_costs(bench_dir / "runs", "fast_walk").items()
+        for m, c in result_velocity_costs(bench_dir / "runs", "fast_walk").items()
         if only is None or ("fast_walk", m) in only
     }
     makers: list[tuple[str, Callable[[], Figure]]] = [
@@ -304,14 +270,3 @@ def make_figures(
 def _cell(text: str) -> str:
     """``text`` safe inside a Markdown table cell."""
     return text.replace("|", "\\|").replace("\n", " ")
-
-
-def _velocity_costs(runs_dir: Path, scenario: str) -> dict[str, float]:
-    """The result files' joint-velocity cost of ``scenario`` by method (to print next to the figure's)."""
-    from .result import RunResult
-
-    out = {}
-    for path in sorted(runs_dir.glob(f"{scenario}__*.json")):
-        result = RunResult.from_json(path)
-        out[result.method] = result.joint_velocity_cost
-    return out

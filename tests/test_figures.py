@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from synthetic_runs import write_run
 
-from lola_sim.figures import BenchRuns, MissingRun, make_figures, velocity_rate
+from lola_sim.bench_runs import BenchRuns, MissingRun
+from lola_sim.figures import make_figures, velocity_rate
 from lola_sim.planner_only import plan_walk
 from lola_sim.recording_reader import MissingSeries, read_recording
 from lola_sim.scenario import load_scenario
