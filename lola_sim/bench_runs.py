@@ -7,10 +7,8 @@ from pathlib import Path
 
 from planners.errors import LolaSimError
 
+from .bench import DEFAULT_METHODS
 from .recording_reader import Recording, read_recording
-
-METHOD_ORDER = ("on", "off", "constant", "nishiwaki")
-"""The order of the methods in every figure; other methods follow, by name."""
 
 
 class MissingRun(LolaSimError):
@@ -31,7 +29,7 @@ class BenchRuns:
         return sorted(k for k in found if self.only is None or k in self.only)
 
     def methods(self, scenario: str) -> list[str]:
-        order = list(METHOD_ORDER)
+        order = list(DEFAULT_METHODS)  # the bench's order; other methods follow, by name
         found = [m for s, m in self.available() if s == scenario]
         return sorted(found, key=lambda m: (order.index(m) if m in order else len(order), m))
 
