@@ -10,7 +10,8 @@ from torso_contexts import walk_context
 from planners.errors import InfeasibleStep
 from planners.frames import roll_pitch_yaw
 from planners.robot import SIDES
-from planners.torso.model2d import SAGITTAL_JOINTS, Model2D, SagittalInputs, headings
+from planners.torso.inputs2d import SagittalInputs, headings
+from planners.torso.model2d import SAGITTAL_JOINTS, Model2D
 
 
 def _const(value):

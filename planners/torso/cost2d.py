@@ -8,7 +8,8 @@ import numpy as np
 
 from ..errors import PlanningError
 from ..pattern import Step
-from .model2d import Model2D, SagittalInputs
+from .inputs2d import SagittalInputs
+from .model2d import Model2D
 from .spline import LinearMap
 
 if TYPE_CHECKING:

@@ -20,7 +20,8 @@ from scipy.optimize import linprog
 from ..errors import ConfigError, PlanningError
 from ..pattern import TorsoHeightPlan
 from .base import TorsoHeightContext, config_from_options, register_strategy
-from .model2d import Model2DCache, horizon_samples
+from .inputs2d import horizon_samples
+from .model2d import Model2DCache
 from .spline import TorsoSpline
 
 

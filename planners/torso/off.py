@@ -45,7 +45,8 @@ from ..robot import SIDES, RobotDescription
 from ..three_mass import turned_offset
 from .base import TorsoHeightContext, config_from_options, mean_foothold_heights, register_strategy
 from .cost2d import height_floor
-from .model2d import Model2D, headings, horizon_samples
+from .inputs2d import headings, horizon_samples
+from .model2d import Model2D
 
 
 @dataclass(frozen=True)
