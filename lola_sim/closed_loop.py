@@ -20,6 +20,7 @@ from .controller_config import ControllerConfig
 from .estimator import EstimatedState, EstimatorConfig, StateEstimator
 from .model import as_block, build_joint_table
 from .reference import ReferenceSamples
+from .run_metrics import TICK_SECTIONS, RunLog
 from .scene import Scene
 from .sensors import SensorFrame, SensorNoise, SensorReader
 
@@ -125,9 +126,39 @@ class ClosedLoop:
         self.section_times = (0.0, 0.0, 0.0)
         """Wall-clock times [s] of the last tick's (control, physics, sensing and estimation)."""
 
+    #: The wall-clock sections of a tick: :meth:`section_row`'s, then the run's logging and fall check.
+    TICK_SECTIONS = TICK_SECTIONS
+
     @property
     def time(self) -> float:
         return float(self.data.time)
+
+    def set_reference(self, reference: ReferenceSamples) -> None:
+        """Track a new pre-sampled pattern from the next tick on (after a planning cycle)."""
+        self.controller.set_reference(reference)
+
+    def section_row(self) -> tuple[float, ...]:
+        """The last tick's section times [s] in :data:`TICK_SECTIONS` order, up to logging and fall check."""
+        control, physics, sensing = self.section_times
+        ik = self.controller.ik_time
+        return control - ik, ik, physics, sensing
+
+    def append_log(self, log: RunLog) -> None:
+        """Add the last tick's row (measured and planned quantities, tick time, IK residual) to ``log``."""
+        out, frame = self.output, self.frame
+        log.append(
+            q=frame.q,
+            q_dot=frame.q_dot,
+            com=self.ground_truth_com(),
+            com_planned=out.com_reference,
+            zmp=self.state.zmp,
+            zmp_planned=out.zmp_reference,
+            tick_time=self.tick_time,
+            ik_residual=out.ik_residual,
+        )
+
+    def finish_log(self, log: RunLog) -> None:
+        """Hand over what the loop logged itself (nothing here: :meth:`append_log` wrote every row)."""
 
     def reset(self, qpos: np.ndarray, feet: dict[str, FootPose], reference: ReferenceSamples) -> None:
         """Put the robot at rest in the IK solution of the reference's first sample (solved to convergence

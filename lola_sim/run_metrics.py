@@ -10,6 +10,8 @@ from planners.robot import RobotDescription
 #: The parts of a closed-loop tick timed separately: the controller without its IK, the whole-body IK, the
 #: MuJoCo step, sensor read plus state estimation, the recording of the tick, the fall check.
 TICK_SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
+#: The same for the compiled tick (lola_sim.compiled), whose stabilizer and IK are one call ("control").
+COMPILED_TICK_SECTIONS = ("control", "physics", "sensing_estimation", "logging", "fall_check")
 
 
 def _stats(values: list[float]) -> dict[str, float]:
@@ -38,8 +40,8 @@ class RunLog:
     Each tick's arrays are kept as they come (list appends: the cheapest bookkeeping per tick; copying
     them into a preallocated array costs about 3 us a tick in the loop)."""
 
-    def __init__(self, robot: RobotDescription, dt: float):
-        self.robot, self.dt = robot, dt
+    def __init__(self, robot: RobotDescription, dt: float, sections: tuple[str, ...] = TICK_SECTIONS):
+        self.robot, self.dt, self.section_names = robot, dt, sections
         self.q: list[np.ndarray] = []
         self.q_dot: list[np.ndarray] = []
         self.com: list[np.ndarray] = []
@@ -79,21 +81,46 @@ class RunLog:
         self.tick_time.append(tick_time)
         self.ik_residual.append(ik_residual)
 
+    def set_rows(
+        self,
+        *,
+        q: np.ndarray,
+        q_dot: np.ndarray,
+        com: np.ndarray,
+        com_planned: np.ndarray,
+        zmp: np.ndarray,
+        zmp_planned: np.ndarray,
+        tick_time: np.ndarray,
+        ik_residual: np.ndarray,
+    ) -> None:
+        """All ticks at once, as arrays with one row per tick (the compiled loop's preallocated log); the
+        quantities and units of :meth:`append`. Replaces what was logged before.
+
+        Raises:
+            ValueError: the arrays do not have the same number of rows.
+        """
+        rows = (q, q_dot, com, com_planned, zmp, zmp_planned, tick_time, ik_residual)
+        if len({len(r) for r in rows}) != 1:
+            raise ValueError(f"RunLog.set_rows: row counts differ: {[len(r) for r in rows]}")
+        self.q, self.q_dot, self.com, self.com_planned = list(q), list(q_dot), list(com), list(com_planned)
+        self.zmp, self.zmp_planned = list(zmp), list(zmp_planned)
+        self.tick_time, self.ik_residual = [float(v) for v in tick_time], [float(v) for v in ik_residual]
+
     def append_sections(self, *times: float) -> None:
-        """Wall-clock times [s] of one tick's parts, in :data:`TICK_SECTIONS` order.
+        """Wall-clock times [s] of one tick's parts, in :attr:`section_names` order.
 
         Raises:
             ValueError: not one time per section.
         """
-        if len(times) != len(TICK_SECTIONS):
-            raise ValueError(f"append_sections: {len(times)} times for the sections {TICK_SECTIONS}")
+        if len(times) != len(self.section_names):
+            raise ValueError(f"append_sections: {len(times)} times for the sections {self.section_names}")
         self._section_times.extend(times)
 
     @property
     def sections(self) -> dict[str, list[float]]:
-        """The logged times [s] of each tick section, per name in :data:`TICK_SECTIONS`."""
-        flat, n = self._section_times, len(TICK_SECTIONS)
-        return {name: flat[i::n] for i, name in enumerate(TICK_SECTIONS)}
+        """The logged times [s] of each tick section, per name in :attr:`section_names`."""
+        flat, names = self._section_times, self.section_names
+        return {name: flat[i :: len(names)] for i, name in enumerate(names)}
 
     def section_stats(self) -> dict[str, dict[str, float]]:
         """Median, 99th percentile and max [s] of each tick section that was logged."""

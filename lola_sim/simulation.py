@@ -119,7 +119,7 @@ class _Run:
         )
         ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
         self.qpos, self.feet = stand_at(self.scene.model, self.robot, scenario.start, ground)
-        self.log = RunLog(self.robot, config.controller.dt)
+        self.log = RunLog(self.robot, config.controller.dt, self.loop.TICK_SECTIONS)
         self.planning: list[float] = []
         self.torso_time: list[float] = []
         self.torso_cycles: list[dict[str, object]] = []
@@ -207,16 +207,14 @@ class _Run:
                     pattern = self._plan(pattern)
                 except LolaSimError as exc:
                     return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}", None
-                loop.controller.set_reference(sample_pattern(pattern, t, dt=dt))
+                loop.set_reference(sample_pattern(pattern, t, dt=dt))
             loop.step()
             t0 = clock()
             self._log_tick()
             t1 = clock()
             why = loop.fallen()
             t2 = clock()
-            control, physics, sensing = loop.section_times
-            ik = loop.controller.ik_time
-            self.log.append_sections(control - ik, ik, physics, sensing, t1 - t0, t2 - t1)
+            self.log.append_sections(*loop.section_row(), t1 - t0, t2 - t1)
             if why is not None:
                 return "fell", why, loop.time
             if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
@@ -225,20 +223,11 @@ class _Run:
 
     def _log_tick(self) -> None:
         loop = self.loop
-        out, frame, state, data = loop.output, loop.frame, loop.state, loop.data
-        com = loop.ground_truth_com()
-        self.log.append(
-            q=frame.q,
-            q_dot=frame.q_dot,
-            com=com,
-            com_planned=out.com_reference,
-            zmp=state.zmp,
-            zmp_planned=out.zmp_reference,
-            tick_time=loop.tick_time,
-            ik_residual=out.ik_residual,
-        )
+        loop.append_log(self.log)
+        data = loop.data
         if self.recorder is None or not self.recorder.due(data.time):
             return
+        out, frame, state, com = loop.output, loop.frame, loop.state, loop.ground_truth_com()
         ref = loop.controller.reference  # the sample the controller tracked, as for the other planned series
         self.recorder.log_tick(
             data.time,
@@ -256,6 +245,7 @@ class _Run:
         )
 
     def _result(self, outcome: str, message: str, fall_time: float | None, wall: float) -> RunResult:
+        self.loop.finish_log(self.log)
         fields = self.log.result_fields()
         sim_time = self.loop.time
         final = self.loop.feet_midpoint()
