@@ -100,3 +100,41 @@ def test_a_moved_joint_moves_only_its_subtree(model, tree):
 def test_unknown_frame_is_rejected_with_the_available_names(model):
     with pytest.raises(ModelError, match="left_sole"):
         ct.build_tree(model, ("left_soul",))
+
+
+def test_frame_and_com_jacobians_match_pinocchio(model, tree):
+    data = model.createData()
+    nj, nv = model.njoints, model.nv
+    R, p, J, J_com = np.empty((3, 3)), np.empty(3), np.empty((6, nv)), np.empty((3, nv))
+    sub_mass, sub_moment = np.empty(nj), np.empty((nj, 3))
+    worst_frame = worst_com = 0.0
+    for q in _random_configurations(model, 50, seed=3):
+        oR, op = _fk(tree, q)
+        pin.computeJointJacobians(model, data, q)
+        for f, name in enumerate(FRAMES):
+            ct.frame_pose(tree.frame_joint, tree.frame_R, tree.frame_p, oR, op, f, R, p)
+            J.fill(np.nan)  # every entry must be written
+            ct.frame_jacobian_lwa(tree.parent, tree.axis, tree.v_index, tree.frame_joint[f], p, oR, op, J)
+            fid = model.getFrameId(name)
+            pin.updateFramePlacement(model, data, fid)
+            expected = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            worst_frame = max(worst_frame, np.abs(J - expected).max())
+        J_com.fill(np.nan)
+        ct.com_jacobian(tree.parent, tree.axis, tree.v_index, tree.mass, tree.lever, oR, op, sub_mass,
+                        sub_moment, J_com)  # fmt: skip
+        worst_com = max(worst_com, np.abs(J_com - pin.jacobianCenterOfMass(model, data, q, False)).max())
+    assert worst_frame < 1e-12
+    assert worst_com < 1e-12
+
+
+@pytest.mark.parametrize("scale", [1e-7, 1e-3, 0.3, 2.0])
+def test_integrate_matches_pinocchio(model, scale):
+    """Small steps (the Taylor branch), tick-sized and large ones (base rotations beyond pi)."""
+    rng = np.random.default_rng(4)
+    out = np.empty(model.nq)
+    worst = 0.0
+    for q in _random_configurations(model, 50, seed=5):
+        v = scale * rng.normal(size=model.nv)
+        ct.integrate(q, v, out)
+        worst = max(worst, np.abs(out - pin.integrate(model, q, v)).max())
+    assert worst < 1e-12

@@ -98,14 +98,6 @@ def _frame_id(model: pin.Model, name: str) -> int:
 
 
 @njit(cache=True)
-def _rotate_rows(oR, j, a, ma, mb, mc, r00, r01, r02, r10, r11, r12, r20, r21, r22) -> None:
-    """Row ``a`` of ``oR[j]`` = row (ma, mb, mc) times the rotation r."""
-    oR[j, a, 0] = ma * r00 + mb * r10 + mc * r20
-    oR[j, a, 1] = ma * r01 + mb * r11 + mc * r21
-    oR[j, a, 2] = ma * r02 + mb * r12 + mc * r22
-
-
-@njit(cache=True)
 def forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, op) -> None:
     """World placements of every joint frame at configuration ``q`` (nq,): rotations ``oR`` (nj, 3, 3) and
     origins ``op`` (nj, 3) [m] (``oMi = oMi[parent] * jointPlacement * jMj(q)``); joint 0 is the identity."""
@@ -116,8 +108,7 @@ def forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, o
     for j in range(1, parent.shape[0]):
         i = parent[j]
         k = axis[j]
-        # oMi[parent] * jointPlacement
-        for a in range(3):
+        for a in range(3):  # oMi[parent] * jointPlacement
             s = op[i, a]
             for c in range(3):
                 s += oR[i, a, c] * placement_p[j, c]
@@ -127,26 +118,16 @@ def forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, o
                 for c in range(3):
                     s += oR[i, a, c] * placement_R[j, c, b]
                 oR[j, a, b] = s
-        if k == -2:  # free flyer: translation q[0:3] in the joint placement frame, quaternion q[3:7]
+        if k == -2:  # free flyer (identity placement, child of the universe): q[0:3], quaternion q[3:7]
             n = q_index[j]
-            m00, m01, m02 = oR[j, 0, 0], oR[j, 0, 1], oR[j, 0, 2]
-            m10, m11, m12 = oR[j, 1, 0], oR[j, 1, 1], oR[j, 1, 2]
-            m20, m21, m22 = oR[j, 2, 0], oR[j, 2, 1], oR[j, 2, 2]
-            x, y, z = q[n], q[n + 1], q[n + 2]
-            op[j, 0] += m00 * x + m01 * y + m02 * z
-            op[j, 1] += m10 * x + m11 * y + m12 * z
-            op[j, 2] += m20 * x + m21 * y + m22 * z
-            tx, ty, tz, tw = q[n + 3], q[n + 4], q[n + 5], q[n + 6]
-            x2, y2, z2 = 2.0 * tx, 2.0 * ty, 2.0 * tz
-            wx, wy, wz = x2 * tw, y2 * tw, z2 * tw
-            xx, xy, xz = x2 * tx, y2 * tx, z2 * tx
-            yy, yz, zz = y2 * ty, z2 * ty, z2 * tz
-            r00, r01, r02 = 1.0 - (yy + zz), xy - wz, xz + wy
-            r10, r11, r12 = xy + wz, 1.0 - (xx + zz), yz - wx
-            r20, r21, r22 = xz - wy, yz + wx, 1.0 - (xx + yy)
-            _rotate_rows(oR, j, 0, m00, m01, m02, r00, r01, r02, r10, r11, r12, r20, r21, r22)
-            _rotate_rows(oR, j, 1, m10, m11, m12, r00, r01, r02, r10, r11, r12, r20, r21, r22)
-            _rotate_rows(oR, j, 2, m20, m21, m22, r00, r01, r02, r10, r11, r12, r20, r21, r22)
+            op[j, 0], op[j, 1], op[j, 2] = q[n], q[n + 1], q[n + 2]
+            x, y, z, w = q[n + 3], q[n + 4], q[n + 5], q[n + 6]
+            tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z  # Eigen's Quaternion::toRotationMatrix
+            twx, twy, twz, txx, txy, txz = tx * w, ty * w, tz * w, tx * x, ty * x, tz * x
+            tyy, tyz, tzz = ty * y, tz * y, tz * z
+            oR[j, 0, 0], oR[j, 0, 1], oR[j, 0, 2] = 1.0 - (tyy + tzz), txy - twz, txz + twy
+            oR[j, 1, 0], oR[j, 1, 1], oR[j, 1, 2] = txy + twz, 1.0 - (txx + tzz), tyz - twx
+            oR[j, 2, 0], oR[j, 2, 1], oR[j, 2, 2] = txz - twy, tyz + twx, 1.0 - (txx + tyy)
         elif k >= 0:  # revolute about joint-frame axis k: right-multiply by the elementary rotation
             angle = q[q_index[j]]
             s, c = np.sin(angle), np.cos(angle)
@@ -188,3 +169,116 @@ def center_of_mass(mass, lever, oR, op, out) -> float:
         total += m
     out[0], out[1], out[2] = cx / total, cy / total, cz / total
     return total
+
+
+@njit(cache=True)
+def frame_jacobian_lwa(parent, axis, v_index, joint, point, oR, op, J_out) -> None:
+    """(6, nv) Jacobian into ``J_out`` of a frame fixed to ``joint`` with world origin ``point`` (3,) [m],
+    LOCAL_WORLD_ALIGNED (``pin.getFrameJacobian(.., LWA)``): rows linear velocity of the origin [m/s], then
+    angular velocity [rad/s], both in world axes; columns v (base twist in the base frame, then joints)."""
+    J_out[:, :] = 0.0
+    j = joint
+    while j > 0:
+        col = v_index[j]
+        if axis[j] == -2:  # free flyer: v[0:3] linear, v[3:6] angular velocity, both in the joint frame
+            for k in range(3):
+                _point_column(oR[j, 0, k], oR[j, 1, k], oR[j, 2, k], op, j, point, J_out, col + 3 + k)
+                for a in range(3):
+                    J_out[a, col + k] = oR[j, a, k]
+        else:
+            k = axis[j]
+            _point_column(oR[j, 0, k], oR[j, 1, k], oR[j, 2, k], op, j, point, J_out, col)
+        j = parent[j]
+
+
+@njit(cache=True)
+def _point_column(wx, wy, wz, op, j, point, J_out, col) -> None:
+    """Column ``col`` of a point Jacobian for a rotation about world axis w through ``op[j]``:
+    linear ``w x (point - op[j])``, angular ``w``."""
+    _cross_column(wx, wy, wz, point[0] - op[j, 0], point[1] - op[j, 1], point[2] - op[j, 2], J_out, col)
+    J_out[3, col], J_out[4, col], J_out[5, col] = wx, wy, wz
+
+
+@njit(cache=True)
+def _cross_column(wx, wy, wz, dx, dy, dz, J_out, col) -> None:
+    """Rows 0-2 of column ``col`` of ``J_out`` = w x d."""
+    J_out[0, col] = wy * dz - wz * dy
+    J_out[1, col] = wz * dx - wx * dz
+    J_out[2, col] = wx * dy - wy * dx
+
+
+@njit(cache=True)
+def com_jacobian(parent, axis, v_index, mass, lever, oR, op, sub_mass, sub_moment, J_out) -> None:
+    """(3, nv) Jacobian of the whole-body CoM [m per unit of v] into ``J_out``, world axes
+    (``pin.jacobianCenterOfMass(model, data, q, False)``), after :func:`forward_kinematics`.
+
+    ``sub_mass`` (nj,) and ``sub_moment`` (nj, 3) are work arrays: each joint's subtree mass [kg] and mass
+    moment ``sum m_i c_i`` in world [kg m]. Column of joint j: ``(m_sub / M) w_j x (c_sub - o_j)``.
+    """
+    nj = parent.shape[0]
+    for j in range(nj):
+        m = mass[j]
+        sub_mass[j] = m
+        for a in range(3):
+            sub_moment[j, a] = m * (
+                op[j, a] + oR[j, a, 0] * lever[j, 0] + oR[j, a, 1] * lever[j, 1] + oR[j, a, 2] * lever[j, 2]
+            )
+    for j in range(nj - 1, 0, -1):  # children after parents: accumulate the subtrees
+        i = parent[j]
+        sub_mass[i] += sub_mass[j]
+        for a in range(3):
+            sub_moment[i, a] += sub_moment[j, a]
+    inv_total = 1.0 / sub_mass[0]
+    for j in range(1, nj):
+        # (m_sub / M) w x (c_sub - o) = w x (moment_sub - m_sub o) / M
+        scale = sub_mass[j] * inv_total
+        dx = (sub_moment[j, 0] - sub_mass[j] * op[j, 0]) * inv_total
+        dy = (sub_moment[j, 1] - sub_mass[j] * op[j, 1]) * inv_total
+        dz = (sub_moment[j, 2] - sub_mass[j] * op[j, 2]) * inv_total
+        col = v_index[j]
+        if axis[j] == -2:  # free flyer: angular columns, and the base's linear velocity moves the subtree
+            for k in range(3):
+                _cross_column(oR[j, 0, k], oR[j, 1, k], oR[j, 2, k], dx, dy, dz, J_out, col + 3 + k)
+                for a in range(3):
+                    J_out[a, col + k] = scale * oR[j, a, k]
+        else:
+            k = axis[j]
+            _cross_column(oR[j, 0, k], oR[j, 1, k], oR[j, 2, k], dx, dy, dz, J_out, col)
+
+
+@njit(cache=True)
+def integrate(q, v, out) -> None:
+    """``out = pin.integrate(model, q, v)`` for a free flyer at q[0:7], v[0:6] followed by revolute joints
+    (q[7 + i] + v[6 + i]): base pose ``M exp6(v[0:6])`` with the twist in the base frame, quaternion
+    (x, y, z, w) on the side of the old one (positive dot product), first-order normalized like Pinocchio."""
+    ux, uy, uz, wx, wy, wz = v[0], v[1], v[2], v[3], v[4], v[5]
+    t2 = wx * wx + wy * wy + wz * wz
+    t = np.sqrt(t2)
+    if t < 1e-4:  # Taylor series of the coefficients below (errors ~t^4 / 720)
+        a, b, h, c = 0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0, 0.5 - t2 / 48.0, 1.0 - t2 / 8.0
+    else:
+        a, b = (1.0 - np.cos(t)) / t2, (t - np.sin(t)) / (t2 * t)
+        h, c = np.sin(0.5 * t) / t, np.cos(0.5 * t)
+    # exp6 translation V u, V = I + a [w]x + b [w]x^2
+    cx, cy, cz = wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux
+    ccx, ccy, ccz = wy * cz - wz * cy, wz * cx - wx * cz, wx * cy - wy * cx
+    px, py, pz = ux + a * cx + b * ccx, uy + a * cy + b * ccy, uz + a * cz + b * ccz
+    x, y, z, w = q[3], q[4], q[5], q[6]
+    tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z
+    twx, twy, twz, txx, txy, txz = tx * w, ty * w, tz * w, tx * x, ty * x, tz * x
+    tyy, tyz, tzz = ty * y, tz * y, tz * z
+    out[0] = q[0] + (1.0 - (tyy + tzz)) * px + (txy - twz) * py + (txz + twy) * pz
+    out[1] = q[1] + (txy + twz) * px + (1.0 - (txx + tzz)) * py + (tyz - twx) * pz
+    out[2] = q[2] + (txz - twy) * px + (tyz + twx) * py + (1.0 - (txx + tyy)) * pz
+    # quaternion product q * (h w, c)
+    ex, ey, ez = h * wx, h * wy, h * wz
+    nx = w * ex + x * c + y * ez - z * ey
+    ny = w * ey - x * ez + y * c + z * ex
+    nz = w * ez + x * ey - y * ex + z * c
+    nw = w * c - x * ex - y * ey - z * ez
+    alpha = (3.0 - (nx * nx + ny * ny + nz * nz + nw * nw)) * 0.5
+    if nx * x + ny * y + nz * z + nw * w < 0.0:  # the side of the old quaternion (rotations beyond pi)
+        alpha = -alpha
+    out[3], out[4], out[5], out[6] = alpha * nx, alpha * ny, alpha * nz, alpha * nw
+    for i in range(7, q.shape[0]):
+        out[i] = q[i] + v[i - 1]
