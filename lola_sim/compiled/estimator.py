@@ -166,27 +166,24 @@ def reset(foot_position, reset_soles, contact, loaded, previous, flags) -> None:
 
 
 @njit(cache=True)
-def _read_sensors(
-    sensordata, encoder_adr, imu_adr, wrench_adr, pin_q, frame_q, frame_q_dot, q, R, force, torque
-):
+def _read_sensors(d, encoder_adr, imu_adr, wrench_adr, pin_q, frame_q, frame_q_dot, q, R, force, torque):
     """Encoders into ``frame_q``, ``frame_q_dot`` and ``q``; the IMU quaternion into ``q[3:7]`` (x, y, z, w)
     and as world_R_imu into ``R`` (``mju_quat2Mat``); the ground reaction force and torque (minus the
     readings, sole frame) into ``force``, ``torque`` (2, 3). Returns the IMU rate in world axes [rad/s]."""
     for i in range(encoder_adr.shape[1]):
-        frame_q[i] = sensordata[encoder_adr[0, i]]
-        frame_q_dot[i] = sensordata[encoder_adr[1, i]]
+        frame_q[i] = d[encoder_adr[0, i]]
+        frame_q_dot[i] = d[encoder_adr[1, i]]
         q[pin_q[i]] = frame_q[i]
-    d, adr = sensordata, imu_adr
-    w, x, y, z = d[adr[0]], d[adr[1]], d[adr[2]], d[adr[3]]
+    w, x, y, z = d[imu_adr[0]], d[imu_adr[1]], d[imu_adr[2]], d[imu_adr[3]]
     q[3], q[4], q[5], q[6] = x, y, z, w
     R[0, 0], R[0, 1], R[0, 2] = w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)
     R[1, 0], R[1, 1], R[1, 2] = 2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)
     R[2, 0], R[2, 1], R[2, 2] = 2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z
     for s in range(2):
         for i in range(3):
-            force[s, i] = -sensordata[wrench_adr[s, 0, i]]
-            torque[s, i] = -sensordata[wrench_adr[s, 1, i]]
-    return _rotate(R, d[adr[4]], d[adr[5]], d[adr[6]])
+            force[s, i] = -d[wrench_adr[s, 0, i]]
+            torque[s, i] = -d[wrench_adr[s, 1, i]]
+    return _rotate(R, d[imu_adr[4]], d[imu_adr[5]], d[imu_adr[6]])
 
 
 @njit(cache=True)
@@ -238,11 +235,8 @@ def _odometry(points, sole, force, settings, anchor, point, contact, loaded, pre
         elif f > settings[ON_FORCE]:
             contact[s] = loaded[s] = True
             point[s] = p = 0 if points[s, 0, 2] <= points[s, 1, 2] else 1
-            anchor[s, 0], anchor[s, 1], anchor[s, 2] = (
-                bx + points[s, p, 0],
-                by + points[s, p, 1],
-                bz + points[s, p, 2],
-            )
+            for i in range(3):
+                anchor[s, i] = (bx, by, bz)[i] + points[s, p, i]
     if not contact[0] and not contact[1]:  # no foot on the ground: coast (at rest right after reset)
         dt, v = settings[DT], previous[V_BASE]
         return bx + v[0] * dt, by + v[1] * dt, bz + v[2] * dt
@@ -274,10 +268,8 @@ def estimate(
     """
     if not flags[HAS_PREVIOUS] and not flags[RESET_PENDING]:
         raise ValueError("compiled estimate called before reset")
-    R, force, torque = base_rotation, foot_force, foot_torque
-    wx, wy, wz = _read_sensors(
-        sensordata, encoder_adr, imu_adr, wrench_adr, pin_q, frame_q, frame_q_dot, q, R, force, torque
-    )
+    R, force, torque, adr = base_rotation, foot_force, foot_torque, (encoder_adr, imu_adr, wrench_adr, pin_q)
+    wx, wy, wz = _read_sensors(sensordata, *adr, frame_q, frame_q_dot, q, R, force, torque)
     # One kinematics pass with the base at the origin: CoM, soles and rolling points relative to the base.
     q[0] = q[1] = q[2] = 0.0
     forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, op)
@@ -289,9 +281,8 @@ def estimate(
         for i in range(3):
             points[s, 0, i] = foot_position[s, i] + heel_x * F[i, 0]
             points[s, 1, i] = foot_position[s, i] + toe_x * F[i, 0]
-        force[s, 0], force[s, 1], force[s, 2] = _rotate(
-            F, force[s, 0], force[s, 1], force[s, 2]
-        )  # world axes
+        # the wrench in world axes
+        force[s, 0], force[s, 1], force[s, 2] = _rotate(F, force[s, 0], force[s, 1], force[s, 2])
         torque[s, 0], torque[s, 1], torque[s, 2] = _rotate(F, torque[s, 0], torque[s, 1], torque[s, 2])
     state = anchor, point, contact, loaded, previous, flags, reset_soles
     b = _odometry(points, foot_position, force, settings, *state)
