@@ -19,28 +19,23 @@ from ..model import JointTable
 from ..sensors import IMU_GYRO, IMU_ORIENTATION, SensorNoise, _sensor_adr
 from .tree import KinematicTree, build_tree, center_of_mass, forward_kinematics, frame_pose
 
-#: Indices into ``EstimatorArrays.settings``: the rolling points' sole-frame x [m] (heel edge, toe axis),
-#: the contact thresholds [N], the ZMP's minimum vertical force [N], the velocity filter gain, the tick [s].
+#: Indices into ``EstimatorArrays.settings``, ``.flags`` and the rows of ``.previous`` (see the fields).
 HEEL_X, TOE_X, ON_FORCE, OFF_FORCE, ZMP_MIN_FORCE, ALPHA, DT = range(7)
-#: Indices into ``EstimatorArrays.flags``: an estimate exists (the filters run), the next one anchors the
-#: feet at the reset sole positions.
 HAS_PREVIOUS, RESET_PENDING = range(2)
-#: Rows of ``EstimatorArrays.previous``: the last base position, base velocity, CoM, CoM velocity (world).
 BASE, V_BASE, COM, V_COM = range(4)
 
 
 class EstimatorArrays(NamedTuple):
-    """Everything :func:`estimate` reads and keeps between ticks (Python side; pass the fields one by one).
-
-    Side first (SIDES order); world axes; positions relative to the base origin are world-aligned [m].
-    """
+    """What :func:`estimate` reads and keeps between ticks (Python side); side first, world axes [m, N]."""
 
     # Static: sensordata addresses, where the encoders go in q, the settings and the kinematic tree.
     encoder_adr: np.ndarray  # int64 (2, n): joint angles (row 0) and rates (row 1), joint-table order
     imu_adr: np.ndarray  # int64 (7,): the IMU quaternion (w, x, y, z), then the gyro (x, y, z)
     wrench_adr: np.ndarray  # int64 (2, 2, 3): per side the force, torque sensors' x, y, z (sole frame)
     pin_q: np.ndarray  # int64 (n,): index in the Pinocchio configuration of each encoder angle
-    settings: np.ndarray  # (7,) indexed by HEEL_X, TOE_X, ON_FORCE, OFF_FORCE, ZMP_MIN_FORCE, ALPHA, DT
+    # (7,): sole-frame x of the heel edge and toe axis [m], contact on and off forces [N], the ZMP's
+    # minimum vertical force [N], the velocity low-pass gain, the tick [s] (HEEL_X, ..., DT)
+    settings: np.ndarray
     tree: KinematicTree  # the Pinocchio model with the frames (left_sole, right_sole)
     # Work arrays, overwritten every tick.
     oR: np.ndarray  # (nj, 3, 3): joint rotations
@@ -53,7 +48,7 @@ class EstimatorArrays(NamedTuple):
     loaded: np.ndarray  # bool (2,): has the foot carried ON_FORCE since contact began (or the reset)
     previous_t: np.ndarray  # (1,): time of the last estimate [s]
     previous: np.ndarray  # (4, 3): rows BASE [m], V_BASE [m/s], COM [m], V_COM [m/s] of the last estimate
-    flags: np.ndarray  # bool (2,): indexed by HAS_PREVIOUS, RESET_PENDING
+    flags: np.ndarray  # bool (2,): HAS_PREVIOUS (the filters run), RESET_PENDING (anchor at reset_soles)
     reset_soles: np.ndarray  # (2, 3): world sole positions [m] given to the last reset
 
     def call_args(self) -> tuple:
@@ -198,8 +193,7 @@ def _rotate(R, x, y, z):
 
 @njit(cache=True)
 def _minus(anchor, points, s, p):
-    """``anchor[s] - points[s, p]`` as three floats [m]: the base position that the anchor of side ``s`` at
-    rolling point ``p`` gives."""
+    """The base position [m] that side ``s`` anchored at rolling point ``p`` gives, as three floats."""
     return anchor[s, 0] - points[s, p, 0], anchor[s, 1] - points[s, p, 1], anchor[s, 2] - points[s, p, 2]
 
 
@@ -274,13 +268,12 @@ def estimate(
     q[0] = q[1] = q[2] = 0.0
     forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, op)
     center_of_mass(mass, lever, oR, op, com)
-    heel_x, toe_x = settings[HEEL_X], settings[TOE_X]
     for s in range(2):
         F = foot_rotation[s]
         frame_pose(frame_joint, frame_R, frame_p, oR, op, s, F, foot_position[s])
         for i in range(3):
-            points[s, 0, i] = foot_position[s, i] + heel_x * F[i, 0]
-            points[s, 1, i] = foot_position[s, i] + toe_x * F[i, 0]
+            points[s, 0, i] = foot_position[s, i] + settings[HEEL_X] * F[i, 0]
+            points[s, 1, i] = foot_position[s, i] + settings[TOE_X] * F[i, 0]
         # the wrench in world axes
         force[s, 0], force[s, 1], force[s, 2] = _rotate(F, force[s, 0], force[s, 1], force[s, 2])
         torque[s, 0], torque[s, 1], torque[s, 2] = _rotate(F, torque[s, 0], torque[s, 1], torque[s, 2])
@@ -319,10 +312,7 @@ def _zmp(foot_position, foot_force, foot_torque, min_force, out) -> None:
         fx, fy, fz = foot_force[s, 0], foot_force[s, 1], foot_force[s, 2]
         if fz <= min_force:
             continue
-        total += fz
-        sum_fx += fx
-        sum_fy += fy
-        z += pz * fz
+        total, sum_fx, sum_fy, z = total + fz, sum_fx + fx, sum_fy + fy, z + pz * fz
         x += px * fz - pz * fx - foot_torque[s, 1]
         y += py * fz - pz * fy + foot_torque[s, 0]
     if total == 0.0:
