@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit, uint64
 
 from planners.ik_config import IKConfig
-from planners.ik_tasks import POSTURE_START, TaskStack
+from planners.ik_tasks import POSTURE_START, TASK_ROWS, TaskStack
 from planners.kinematics import UPPER_BODY_FRAME, RobotKinematics
 from planners.robot import SIDES, RobotDescription
 
@@ -18,11 +18,11 @@ from .tree import build_tree, com_jacobian, forward_kinematics, frame_jacobian_l
 _EPS, _PREC = float(np.finfo(float).eps), float(np.finfo(float).eps) ** (1.0 / 3.0)
 #: Frames of the IK's tree, in this order: the upper body, then the soles in SIDES order.
 IK_FRAMES = (UPPER_BODY_FRAME, *(f"{s}_sole" for s in SIDES))
+_TOE_ROW = TASK_ROWS[-1][1]  # the first toe row; from here on every row of Jw is a constant unit row
 
 
 class IKArrays(NamedTuple):
-    """Everything :func:`ik_track` needs besides the targets (Python side; pass the fields one by one, in
-    this order).
+    """Everything :func:`ik_track` needs besides the targets (Python side; pass the fields in this order).
 
     The :class:`~lola_sim.compiled.tree.KinematicTree` fields (frames :data:`IK_FRAMES`); ``sqrt_w`` and
     ``inv_sqrt_w`` (30,) the row weights' square roots and their inverses (TaskStack); ``toe_q`` (2,) and
@@ -75,9 +75,8 @@ def ik_arrays(robot: RobotDescription, config: IKConfig) -> IKArrays:
     """The arrays of :class:`~planners.ik.WholeBodyIK` (``robot``, ``config``) for :func:`ik_track`.
 
     Raises:
-        ValueError: ``config.null_space`` (not compiled) or ``damping`` not > 0 (the Cholesky solve needs
-            a positive definite matrix), the upper-body frame is not the free-flyer joint frame, or a joint
-            is not revolute about x, y or z.
+        ValueError: ``config.null_space`` (not compiled), ``damping`` not > 0 (the Cholesky solve needs a
+            positive definite matrix), the upper body not the free-flyer joint frame, a joint not RX/RY/RZ.
         ModelError: the MJCF lacks a frame or joint the tasks use.
     """
     if config.null_space:
@@ -135,8 +134,7 @@ def log3_error(target, R, e, row) -> None:
     b0, b1, b2 = M01 / n1, M11 / n1, M21 / n1
     c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0  # col2 = col0 x col1
     a0, a1, a2 = b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0  # col0 = col1 x col2
-    # Rn[i, j]: column j = (a, b, c)
-    tr = a0 + b1 + c2
+    tr = a0 + b1 + c2  # the renormalized Rn has the columns a, b, c
     cos_value = (tr - 1.0) / 2.0
     if cos_value >= -1.0 + _PREC:
         expansion = np.sqrt(2.0 * (1.0 - cos_value) + _EPS * _EPS)
@@ -153,10 +151,9 @@ def log3_error(target, R, e, row) -> None:
     i1, i2 = (k + 1) % 3, (k + 2) % 3
     val = v0 if k == 0 else (v1 if k == 1 else v2)
     s = np.sqrt(val + _EPS + _EPS * _EPS) * (1.0 if Rn[i2][i1] >= Rn[i1][i2] else -1.0)
-    x0 = s / 2.0
-    x1 = 1.0 / (2.0 * s) * (Rn[i1][k] + Rn[k][i1])
-    x2 = 1.0 / (2.0 * s) * (Rn[i2][k] + Rn[k][i2])
-    w = 1.0 / (2.0 * s) * (Rn[i2][i1] - Rn[i1][i2])
+    h = 1.0 / (2.0 * s)
+    x0, x1, x2 = s / 2.0, h * (Rn[i1][k] + Rn[k][i1]), h * (Rn[i2][k] + Rn[k][i2])
+    w = h * (Rn[i2][i1] - Rn[i1][i2])
     norm = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
     theta = 2.0 * np.arctan2(norm, w)
     e[row + k], e[row + i1], e[row + i2] = theta * (x0 / norm), theta * (x1 / norm), theta * (x2 / norm)
@@ -165,8 +162,8 @@ def log3_error(target, R, e, row) -> None:
 @njit(cache=True)
 def cholesky_solve(A, b) -> None:
     """Solve ``A x = b`` in place (``b`` becomes x) for a symmetric positive definite ``A`` (n, n) given by
-    its upper triangle, which is overwritten by U (``A = U^T U``). Row-oriented, four rows of U per pass;
-    the loops over uint64 ranges vectorize (no negative-index wraparound).
+    its upper triangle, overwritten by U (``A = U^T U``); row-oriented, four rows of U per pass (uint64
+    loop ranges: no negative-index wraparound, so that LLVM vectorizes them).
 
     Raises:
         ValueError: a pivot is not > 0 (``A`` not positive definite, or NaN).
@@ -234,20 +231,19 @@ def ik_track(
         frame_pose(frame_joint, frame_R, frame_p, oR, op, f, pose_R[f], pose_p[f])
     # upper body = free-flyer frame: its rotation Jacobian is R in the base angular columns (rows 3-5)
     log3_error(torso_R, pose_R[0], e, 3)
-    base = v_index[1] + 3
     for a in range(3):
         for c in range(3):
-            Jw[3 + a, base + c] = pose_R[0, a, c]
+            Jw[3 + a, v_index[1] + 3 + c] = pose_R[0, a, c]
     for s in range(2):  # soles: position rows, then rotation rows
         row, f = 6 + 6 * s, 1 + s
         for a in range(3):
             e[row + a] = foot_position[s, a] - pose_p[f, a]
         log3_error(foot_rotation[s], pose_R[f], e, row + 3)
         frame_jacobian_lwa(parent, axis, v_index, frame_joint[f], pose_p[f], oR, op, Jw[row : row + 6])
-        e[18 + s] = toe_angle[s] - q[toe_q[s]]
+        e[_TOE_ROW + s] = toe_angle[s] - q[toe_q[s]]
     for k in range(posture_q.shape[0]):
         e[POSTURE_START + k] = stand_posture[k] - q[posture_q[k]]
-    for r in range(18):  # weight the rows written here (toe and posture rows are constant)
+    for r in range(_TOE_ROW):  # weight the rows written here (toe and posture rows are constant)
         w = sqrt_w[r]
         for c in range(nv):
             Jw[r, c] *= w
@@ -257,22 +253,27 @@ def ik_track(
         weighted += ew[r] * ew[r]
     if not np.isfinite(weighted):
         raise ValueError("IK targets give a non-finite task error")
-    # normal equations: upper triangle of Jw^T Jw, and Jw^T ew, as sums of the rows' outer products
-    for i in range(nv):
-        b[i] = 0.0
-        for j in range(uint64(i), un):
-            A[i, j] = 0.0
-    for r in range(n_rows):
-        er = ew[r]
-        for i in range(nv):
-            a = Jw[r, i]
-            if a != 0.0:
-                b[i] += a * er
-                for j in range(uint64(i), un):
-                    A[i, j] += a * Jw[r, j]
+    # A = Jw^T Jw + lambda I (upper triangle), b = Jw^T ew: sums of the rows' outer products, three rows per
+    # pass up to the toe rows, then the unit rows (toes, posture) one by one
     diagonal = damping + error_damping * weighted
     for i in range(nv):
-        A[i, i] += diagonal
+        b[i], A[i, i] = 0.0, diagonal
+        for j in range(uint64(i) + uint64(1), un):
+            A[i, j] = 0.0
+    for r in range(0, _TOE_ROW, 3):
+        e0, e1, e2 = ew[r], ew[r + 1], ew[r + 2]
+        for i in range(nv):
+            x0, x1, x2 = Jw[r, i], Jw[r + 1, i], Jw[r + 2, i]
+            if x0 != 0.0 or x1 != 0.0 or x2 != 0.0:
+                b[i] += (x0 * e0 + x1 * e1) + x2 * e2
+                for j in range(uint64(i), un):
+                    A[i, j] += (x0 * Jw[r, j] + x1 * Jw[r + 1, j]) + x2 * Jw[r + 2, j]
+    for r in range(_TOE_ROW, n_rows):
+        for i in range(nv):
+            if Jw[r, i] != 0.0:
+                b[i] += Jw[r, i] * ew[r]
+                for j in range(uint64(i), un):
+                    A[i, j] += Jw[r, i] * Jw[r, j]
     cholesky_solve(A, b)
     peak = 0.0
     for i in range(nv):
@@ -295,6 +296,5 @@ def ik_track(
         for c in range(nv):
             s -= Jw[r, c] * b[c]
         x = abs(s * inv_sqrt_w[r])
-        if not x <= residual:  # NaN propagates
-            residual = x
+        residual = x if x > residual or x != x else residual  # a NaN stays (as np.maximum.reduce)
     return residual
