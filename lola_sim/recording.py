@@ -131,6 +131,11 @@ class Recorder:
         """Keep one planning cycle (footsteps, planned paths, 2-D diagnostics): :meth:`PlanHistory.add`."""
         self._plans.add(pattern)
 
+    @property
+    def next_due(self) -> float:
+        """The earliest time [s] at which :meth:`due` is true (``-inf`` before the first sample)."""
+        return min(self._next_tick_t, self._next_pose_t)
+
     def due(self, t: float) -> bool:
         """Whether :meth:`log_tick` at simulated time ``t`` [s] would keep anything (scalars or poses): the
         caller can skip gathering a tick's values otherwise."""

@@ -32,6 +32,13 @@ ROBOT_CONTACT_GEOMS = tuple(f"{side}_{part}_collision" for side in SIDES for par
 _TERRAIN_CONTYPE = 1
 _TERRAIN_CONAFFINITY = 1
 
+#: Prefix of the contact sensor (``data="found"``) that counts the contacts of a robot collision geom that
+#: is no support geom: ``fall_contact_<geom name>``. The fall detector reads them, the controller never does.
+FALL_SENSOR_PREFIX = "fall_contact_"
+
+#: The body at the root of the robot's kinematic tree (its floating base).
+ROBOT_ROOT_BODY = "upper_body"
+
 #: dm_control names unnamed elements "//unnamed_<tag>_<n>"; the built scene drops those names again.
 _UNNAMED_PREFIX = "//unnamed_"
 
@@ -51,6 +58,16 @@ class Scene:
     """Names of the terrain geoms, ``terrain_<box name>``, in the order of ``terrain.boxes``."""
     support_geom_ids: frozenset[int] = field(repr=False)
     """Ids of the robot geoms allowed to touch the ground (:data:`ROBOT_CONTACT_GEOMS`)."""
+    fall_geoms: tuple[str, ...] = ()
+    """The robot's collision geoms other than the support geoms: a contact of any of them is a fall. Each has
+    a contact sensor ``fall_contact_<name>`` (:meth:`fall_sensor_addresses`)."""
+
+    def fall_sensor_addresses(self) -> np.ndarray:
+        """Where the :attr:`fall_geoms`' contact counts are in ``MjData.sensordata`` (int64, same order)."""
+        return np.array(
+            [self.model.sensor_adr[self.model.sensor(FALL_SENSOR_PREFIX + g).id] for g in self.fall_geoms],
+            dtype=np.int64,
+        )
 
     def is_support_geom(self, geom_id: int) -> bool:
         """True if ``geom_id`` is a foot or toe collision geom of the robot."""
@@ -89,6 +106,45 @@ def is_support_geom(model: mujoco.MjModel, geom_id: int) -> bool:
         ModelError: ``model`` lacks one of :data:`ROBOT_CONTACT_GEOMS`.
     """
     return int(geom_id) in support_geom_ids(model)
+
+
+def robot_bodies(model: mujoco.MjModel) -> set[int]:
+    """Ids of the bodies of the robot: :data:`ROBOT_ROOT_BODY` and its subtree."""
+    root = model.body(ROBOT_ROOT_BODY).id
+    bodies = {root}
+    for b in range(model.nbody):
+        parent = b
+        while parent > 0 and parent not in bodies:
+            parent = int(model.body_parentid[parent])
+        if parent in bodies:
+            bodies.add(b)
+    return bodies
+
+
+def fall_geom_ids(model: mujoco.MjModel) -> list[int]:
+    """Ids of the robot geoms that collide (contype or conaffinity set) and are no support geom."""
+    support, bodies = support_geom_ids(model), robot_bodies(model)
+    return [
+        g
+        for g in range(model.ngeom)
+        if model.geom_bodyid[g] in bodies
+        and g not in support
+        and (model.geom_contype[g] != 0 or model.geom_conaffinity[g] != 0)
+    ]
+
+
+def _with_fall_sensors(xml: str, geoms: list[str]) -> str:
+    """``xml`` with a contact sensor (:data:`FALL_SENSOR_PREFIX`) counting the contacts of each of ``geoms``.
+
+    Added to the XML text: dm_control's MJCF schema predates MuJoCo's contact sensor.
+    """
+    tree = ET.fromstring(xml)
+    sensors = tree.find("sensor")
+    if sensors is None:
+        sensors = ET.SubElement(tree, "sensor")
+    for g in geoms:
+        ET.SubElement(sensors, "contact", name=FALL_SENSOR_PREFIX + g, geom1=g, data="found")
+    return ET.tostring(tree, encoding="unicode")
 
 
 def _check_box_names(terrain: Terrain) -> None:
@@ -155,12 +211,21 @@ def build_scene(terrain: Terrain | None = None, scene_path: str | Path = SCENE_P
     friction = None if floor.friction is None else np.asarray(floor.friction)  # None: MuJoCo's default
     for box in terrain.boxes:
         _add_box(root, box, friction)
-    xml = _scene_xml(root)
-    model = mujoco.MjModel.from_xml_string(xml, root.get_assets())
+    xml, assets = _scene_xml(root), root.get_assets()
+    model = mujoco.MjModel.from_xml_string(xml, assets)
+    fall_geoms = []
+    for g in fall_geom_ids(model):
+        name = model.geom(g).name
+        if not name:
+            raise ModelError(str(path), "name of the robot collision geom", f"id {g}")
+        fall_geoms.append(name)
+    xml = _with_fall_sensors(xml, fall_geoms)
+    model = mujoco.MjModel.from_xml_string(xml, assets)
     return Scene(
         model=model,
         xml=xml,
         terrain=terrain,
         terrain_geoms=tuple(terrain_geom_name(b) for b in terrain.boxes),
         support_geom_ids=support_geom_ids(model),
+        fall_geoms=tuple(fall_geoms),
     )

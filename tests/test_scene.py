@@ -71,15 +71,20 @@ def test_terrain_scene_compiles_with_its_geoms_and_keyframes(terrain):
 
 
 def test_flat_scene_is_the_same_model_as_scene_xml(scene_model):
-    built = build_scene().model
+    """The same model plus the fall detector's contact sensors, after the robot's own sensors."""
+    scene = build_scene()
+    built = scene.model
     assert (built.nq, built.nv, built.nu, built.nbody, built.ngeom, built.nsensor) == (
         scene_model.nq,
         scene_model.nv,
         scene_model.nu,
         scene_model.nbody,
         scene_model.ngeom,
-        scene_model.nsensor,
+        scene_model.nsensor + len(scene.fall_geoms),
     )
+    own = scene_model.nsensor
+    assert [built.sensor(i).name for i in range(own)] == [scene_model.sensor(i).name for i in range(own)]
+    np.testing.assert_array_equal(built.sensor_adr[:own], scene_model.sensor_adr[:own])
     for attr in (
         "body_mass",
         "body_inertia",
@@ -92,6 +97,28 @@ def test_flat_scene_is_the_same_model_as_scene_xml(scene_model):
         np.testing.assert_array_equal(getattr(built, attr), getattr(scene_model, attr), err_msg=attr)
     names = [scene_model.geom(i).name for i in range(scene_model.ngeom)]
     assert [built.geom(i).name for i in range(built.ngeom)] == names
+
+
+def test_every_robot_collision_geom_but_the_feet_and_toes_has_a_fall_contact_sensor():
+    scene = build_scene()
+    model = scene.model
+    colliding = {
+        model.geom(g).name
+        for g in range(model.ngeom)
+        if model.geom_bodyid[g] != 0 and (model.geom_contype[g] or model.geom_conaffinity[g])
+    }
+    assert set(scene.fall_geoms) == colliding - set(ROBOT_CONTACT_GEOMS)
+    assert {"upper_body_collision", "left_shank_collision", "head_collision"} <= set(scene.fall_geoms)
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.key("stand").qpos
+    mujoco.mj_forward(model, data)
+    counts = data.sensordata[scene.fall_sensor_addresses()]
+    assert not counts.any()  # standing: only the soles touch
+    data.qpos[2] = 0.2  # the robot 0.8 m down: legs and pelvis in the floor
+    mujoco.mj_forward(model, data)
+    counts = data.sensordata[scene.fall_sensor_addresses()]
+    touching = {model.geom(g).name for pair in data.contact.geom for g in pair}
+    assert set(np.asarray(scene.fall_geoms)[counts > 0]) == touching & set(scene.fall_geoms) != set()
 
 
 def test_scene_xml_string_compiles_on_its_own(platform_scene):
