@@ -102,7 +102,7 @@ class ClosedLoop:
                 f"{controller.dt} s"
             )
         self.data = mujoco.MjData(self.model)
-        joints = build_joint_table(self.model, load_pinocchio_model(robot.model_path))
+        self.joints = joints = build_joint_table(self.model, load_pinocchio_model(robot.model_path))
         self.actuators = as_block(joints.mj_actuator)
         self.sensors = SensorReader(self.model, joints, noise)
         self.controller = WalkingController(robot, controller)
@@ -157,6 +157,25 @@ class ClosedLoop:
             ik_residual=out.ik_residual,
         )
 
+    def advance(self, n: int, log: RunLog) -> tuple[int, str | None]:
+        """Walk up to ``n`` ticks, each one's row and section times into ``log``; stop after a fall.
+
+        Returns:
+            The ticks walked and, when the last one ended in a fall, why (:meth:`fallen`), else ``None``.
+        """
+        clock = time.perf_counter
+        for i in range(n):
+            self.step()
+            t0 = clock()
+            self.append_log(log)
+            t1 = clock()
+            why = self.fallen()
+            t2 = clock()
+            log.append_sections(*self.section_row(), t1 - t0, t2 - t1)
+            if why is not None:
+                return i + 1, why
+        return n, None
+
     def finish_log(self, log: RunLog) -> None:
         """Hand over what the loop logged itself (nothing here: :meth:`append_log` wrote every row)."""
 
@@ -176,8 +195,8 @@ class ClosedLoop:
         # where the plan has it), so that the first ticks' targets are no step away from the robot.
         d.qpos[:] = pinocchio_q_to_mujoco(q_ik)
         mujoco.mj_forward(self.model, d)
-        self.frame = self.sensors.read(d)
-        self.state = self.estimator.reset(self.frame, {s: f.position for s, f in feet.items()})
+        self.frame = frame = self.sensors.read(d)
+        self.state = self.estimator.reset(frame, {s: f.position for s, f in feet.items()})
         d.ctrl[self.actuators] = self.controller.joint_targets_now()
 
     def step(self) -> None:

@@ -126,6 +126,11 @@ class WalkingController:
         self._ref = reference
         self._columns = _Columns.of(reference)
 
+    @property
+    def q_ik(self) -> np.ndarray | None:
+        """The last tick's IK configuration, the next one's warm start (``None`` before :meth:`reset`)."""
+        return self._q_ik
+
     def reset(self, q_ik: np.ndarray) -> None:
         """Warm start of the IK: a Pinocchio configuration in the pattern's world frame."""
         self._q_ik = np.array(q_ik, dtype=float)

@@ -10,8 +10,9 @@ from planners.robot import RobotDescription
 #: The parts of a closed-loop tick timed separately: the controller without its IK, the whole-body IK, the
 #: MuJoCo step, sensor read plus state estimation, the recording of the tick, the fall check.
 TICK_SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
-#: The same for the compiled tick (lola_sim.compiled), whose stabilizer and IK are one call ("control").
-COMPILED_TICK_SECTIONS = ("control", "physics", "sensing_estimation", "logging", "fall_check")
+#: The same for the compiled tick (lola_sim.compiled): stabilizer and IK are one section ("control"), the
+#: log row is written with the estimate ("sensing_estimation").
+COMPILED_TICK_SECTIONS = ("control", "physics", "sensing_estimation", "fall_check")
 
 
 def _stats(values: list[float]) -> dict[str, float]:
@@ -115,6 +116,17 @@ class RunLog:
         if len(times) != len(self.section_names):
             raise ValueError(f"append_sections: {len(times)} times for the sections {self.section_names}")
         self._section_times.extend(times)
+
+    def set_sections(self, times: np.ndarray) -> None:
+        """All ticks' section times [s] at once, (n_ticks, len(section_names)); replaces what was logged.
+
+        Raises:
+            ValueError: not one column per section.
+        """
+        times = np.asarray(times, dtype=float)
+        if times.ndim != 2 or times.shape[1] != len(self.section_names):
+            raise ValueError(f"set_sections: shape {times.shape} for the sections {self.section_names}")
+        self._section_times = times.ravel().tolist()
 
     @property
     def sections(self) -> dict[str, list[float]]:

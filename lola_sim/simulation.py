@@ -21,6 +21,7 @@ from planners.robot import SIDES, RobotDescription, describe_robot
 from planners.torso.base import make_strategy
 
 from .closed_loop import ClosedLoop, FallDetection, stand_at
+from .compiled.loop import CompiledClosedLoop
 from .controller_config import ControllerConfig
 from .estimator import EstimatorConfig
 from .recording import SCALAR_RATE, Recorder
@@ -30,6 +31,9 @@ from .run_metrics import RunLog, timing_stats
 from .scenario import Scenario
 from .scene import build_scene
 from .sensors import SensorNoise
+
+#: The implementations of the 1 kHz tick (``RunConfig.tick``).
+TICKS = ("compiled", "python")
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,10 @@ class RunConfig:
     """Noise on the simulated sensors (default: ideal sensors)."""
     fall: FallDetection = field(default_factory=FallDetection)
     """When the robot counts as fallen."""
+    tick: str = "compiled"
+    """The 1 kHz tick's implementation, one of :data:`TICKS`: ``compiled`` (lola_sim.compiled, Numba) or
+    ``python`` (lola_sim.closed_loop, the reference implementation); the same control law, results equal to
+    floating-point rounding."""
     on_tick: Callable[[mujoco.MjModel, mujoco.MjData], bool] | None = field(default=None, compare=False)
     """Called after every 1 ms tick with the simulation's model and data (the viewer syncs its window
     here); returning ``False`` stops the run with the outcome ``interrupted``. Not part of the result."""
@@ -67,6 +75,8 @@ class RunConfig:
             raise ConfigError("RunConfig", "n_steps", f"got {self.n_steps}", "an integer >= 1")
         if self.max_steps is not None and self.max_steps < 1:
             raise ConfigError("RunConfig", "max_steps", f"got {self.max_steps}", "None or an integer >= 1")
+        if self.tick not in TICKS:
+            raise ConfigError("RunConfig", "tick", f"got {self.tick!r}", " or ".join(TICKS))
         if self.max_sim_time is not None and not self.max_sim_time > 0.0:
             raise ConfigError("RunConfig", "max_sim_time", f"got {self.max_sim_time}", "None or > 0 s")
         # UnknownMethod for a bad name, ConfigError for an option the strategy does not know or a bad value.
@@ -86,6 +96,7 @@ class RunConfig:
             "record_path": None if self.record_path is None else str(self.record_path),
             "max_steps": self.max_steps,
             "max_sim_time": self.max_sim_time,
+            "tick": self.tick,
         }
         for name in ("controller", "estimator", "sensor_noise", "fall"):
             out[name] = dataclasses.asdict(getattr(self, name))
@@ -114,7 +125,8 @@ class _Run:
         self.robot: RobotDescription = describe_robot()
         scenario = config.scenario
         self.scene = build_scene(scenario.terrain)
-        self.loop = ClosedLoop(
+        loop_class = CompiledClosedLoop if config.tick == "compiled" else ClosedLoop
+        self.loop = loop_class(
             self.scene, self.robot, config.controller, config.estimator, config.sensor_noise, config.fall
         )
         ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
@@ -199,8 +211,9 @@ class _Run:
             if cfg.max_sim_time is None
             else min(self.generator.t_final, cfg.max_sim_time)
         )
-        dt, clock = cfg.controller.dt, time.perf_counter
-        for _ in range(math.floor(t_end / dt + 1e-9)):
+        dt = cfg.controller.dt
+        n_ticks, done = math.floor(t_end / dt + 1e-9), 0
+        while done < n_ticks:
             t = loop.time
             if t >= pattern.t_replan - 0.5 * dt:
                 try:
@@ -208,22 +221,30 @@ class _Run:
                 except LolaSimError as exc:
                     return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}", None
                 loop.set_reference(sample_pattern(pattern, t, dt=dt))
-            loop.step()
-            t0 = clock()
-            self._log_tick()
-            t1 = clock()
-            why = loop.fallen()
-            t2 = clock()
-            self.log.append_sections(*loop.section_row(), t1 - t0, t2 - t1)
+            ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.log)
+            done += ran
+            self._record()
             if why is not None:
                 return "fell", why, loop.time
             if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
                 return "interrupted", f"stopped at t={loop.time:.3f} s (on_tick)", None
         return "completed", f"walked to t={loop.time:.3f} s without falling", None
 
-    def _log_tick(self) -> None:
+    def _chunk(self, t: float, t_replan: float, ticks_left: int) -> int:
+        """How many ticks the loop may walk from time ``t`` [s] before Python is needed again: the next
+        planning cycle (at the tick nearest ``t_replan``), the recorder's next sample, the end; one tick
+        when ``on_tick`` wants to see every tick."""
+        if self.config.on_tick is not None:
+            return 1
+        dt = self.config.controller.dt
+        n = ticks_left if math.isinf(t_replan) else min(ticks_left, round((t_replan - t) / dt))
+        if self.recorder is not None:
+            n = min(n, round(max(self.recorder.next_due - t, 0.0) / dt))
+        return max(1, n)
+
+    def _record(self) -> None:
+        """The last tick into the recording, when the recorder wants a sample now."""
         loop = self.loop
-        loop.append_log(self.log)
         data = loop.data
         if self.recorder is None or not self.recorder.due(data.time):
             return

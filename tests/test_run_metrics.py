@@ -44,3 +44,31 @@ def test_section_times_come_back_per_section(robot):
     assert log.section_stats()["fall_check"]["max"] == pytest.approx(3.5)
     with pytest.raises(ValueError):
         log.append_sections(0.0, 1.0)
+
+
+def test_rows_and_sections_set_at_once_give_the_same_fields_as_appended_ones(robot):
+    rng = np.random.default_rng(0)
+    n, joints = 50, len(robot.joint_names)
+    rows = {
+        "q": rng.normal(size=(n, joints)),
+        "q_dot": rng.normal(size=(n, joints)),
+        "com": rng.normal(size=(n, 3)),
+        "com_planned": rng.normal(size=(n, 3)),
+        "zmp": rng.normal(size=(n, 3)),
+        "zmp_planned": rng.normal(size=(n, 2)),
+        "tick_time": rng.uniform(size=n),
+        "ik_residual": rng.uniform(size=n),
+    }
+    appended, at_once = RunLog(robot, dt=0.001), RunLog(robot, dt=0.001)
+    for k in range(n):
+        appended.append(**{name: v[k] for name, v in rows.items()})
+    at_once.set_rows(**rows)
+    assert len(at_once) == n
+    a, b = appended.result_fields(), at_once.result_fields()
+    assert a == b
+    at_once.set_sections(np.arange(n * len(TICK_SECTIONS)).reshape(n, -1) * 1.0)
+    assert at_once.sections["ik"][:2] == [1.0, 1.0 + len(TICK_SECTIONS)]
+    with pytest.raises(ValueError, match="row counts"):
+        at_once.set_rows(**{**rows, "q": rows["q"][:-1]})
+    with pytest.raises(ValueError, match="set_sections"):
+        at_once.set_sections(np.zeros((n, 2)))

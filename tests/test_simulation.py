@@ -10,10 +10,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim import closed_loop
 from lola_sim.closed_loop import ClosedLoop, FallDetection, stand_at
+from lola_sim.compiled.loop import CompiledClosedLoop
 from lola_sim.result import RunResult
-from lola_sim.run_metrics import TICK_SECTIONS
+from lola_sim.run_metrics import COMPILED_TICK_SECTIONS
 from lola_sim.scenario import load_scenario
 from lola_sim.scene import build_scene
 from lola_sim.simulation import RunConfig, run
@@ -58,7 +58,8 @@ def test_result_holds_the_timings_margins_and_errors(short_walk, robot):
     assert 0.0 < result.com_tracking_error["rms"] <= result.com_tracking_error["max"] < 0.05
     assert result.extra["ticks"] == round(result.sim_time * 1000)
     sections = result.extra["tick_sections"]
-    assert set(sections) == set(TICK_SECTIONS)
+    assert result.config["tick"] == "compiled"  # the default
+    assert set(sections) == set(COMPILED_TICK_SECTIONS)
     assert all(0.0 < s["median"] <= s["p99"] <= s["max"] for s in sections.values())
     assert result.config["max_steps"] == 3
 
@@ -102,21 +103,29 @@ def test_an_unplannable_step_is_plan_failed(flat_walk):
     assert result.sim_time == 0.0
 
 
-def test_ctrl_c_is_interrupted_and_still_records(flat_walk, tmp_path, monkeypatch):
+LOOP_CLASSES = {"compiled": CompiledClosedLoop, "python": ClosedLoop}
+
+
+@pytest.mark.parametrize("tick", ["compiled", "python"])
+def test_ctrl_c_is_interrupted_and_still_records(flat_walk, tmp_path, monkeypatch, tick):
     ticks = {"n": 0}
-    original = closed_loop.ClosedLoop.step
+    loop_class = LOOP_CLASSES[tick]
+    original = loop_class.advance
 
-    def step_then_interrupt(self):
-        ticks["n"] += 1
-        if ticks["n"] == 300:
+    def advance_then_interrupt(self, n, log):
+        left = 299 - ticks["n"]
+        if left <= 0:
             raise KeyboardInterrupt
-        original(self)
+        ran, why = original(self, min(n, left), log)
+        ticks["n"] += ran
+        return ran, why
 
-    monkeypatch.setattr(closed_loop.ClosedLoop, "step", step_then_interrupt)
+    monkeypatch.setattr(loop_class, "advance", advance_then_interrupt)
     path = tmp_path / "interrupted.rrd"
-    result = run(RunConfig(flat_walk, max_steps=1, record_path=path))
+    result = run(RunConfig(flat_walk, max_steps=1, record_path=path, tick=tick))
     assert result.outcome == "interrupted"
     assert result.sim_time == pytest.approx(0.299)
+    assert result.extra["ticks"] == 299
     assert path.is_file() and path.stat().st_size > 1000
 
 
@@ -130,7 +139,7 @@ def test_max_sim_time_stops_the_run(flat_walk):
 @pytest.mark.parametrize(
     ("field", "value", "error"),
     [("n_steps", 0, ConfigError), ("max_steps", 0, ConfigError), ("max_sim_time", -1.0, ConfigError),
-     ("torso_height", "tallest", UnknownMethod)],
+     ("torso_height", "tallest", UnknownMethod), ("tick", "cython", ConfigError)],
 )  # fmt: skip
 def test_bad_configuration_raises(flat_walk, field, value, error):
     with pytest.raises(error):
@@ -146,28 +155,26 @@ def test_the_start_pose_is_the_stand_keyframe_at_the_scenario_start(robot, scene
     np.testing.assert_allclose(qpos[7:], key[7:])
 
 
+@pytest.mark.parametrize("tick", ["compiled", "python"])
 def test_an_unexpected_exception_mid_walk_is_the_outcome_error_with_result_and_recording(
-    tmp_path, monkeypatch
+    flat_walk, tmp_path, monkeypatch, tick
 ):
-    from lola_sim.closed_loop import ClosedLoop
-    from lola_sim.scenario import load_scenario
-    from lola_sim.simulation import RunConfig, run
-
-    original = ClosedLoop.step
+    loop_class = LOOP_CLASSES[tick]
+    original = loop_class.advance
     calls = []
 
-    def failing_step(self):
+    def failing_advance(self, n, log):
         calls.append(None)
         if len(calls) == 20:
             raise ValueError("non-finite task error (injected)")
-        return original(self)
+        return original(self, n, log)
 
-    monkeypatch.setattr(ClosedLoop, "step", failing_step)
+    monkeypatch.setattr(loop_class, "advance", failing_advance)
     path = tmp_path / "run.rrd"
-    result = run(RunConfig(scenario=load_scenario("flat_walk"), max_steps=1, record_path=path))
+    result = run(RunConfig(scenario=flat_walk, max_steps=1, record_path=path, tick=tick))
     assert result.outcome == "error"
     assert "ValueError" in result.message and "injected" in result.message
-    assert "failing_step" in result.extra["traceback"]
+    assert "failing_advance" in result.extra["traceback"]
     assert path.stat().st_size > 0
 
 

@@ -1,0 +1,346 @@
+"""The closed loop with the compiled tick: two Numba calls per 1 ms (control + IK, then sensing + log).
+
+:class:`CompiledClosedLoop` is a :class:`~lola_sim.closed_loop.ClosedLoop` whose :meth:`step` runs the
+stabilizer (lola_sim.compiled.stabilizer), the IK step (ik_step) and the estimator (estimator) compiled,
+on preallocated arrays. Everything else is the Python loop's: the start pose and the converged first IK
+(:meth:`reset`), MuJoCo's step, the fall detector, the ground truth for the evaluation. With noisy sensors
+the Python SensorReader and StateEstimator run instead of the compiled estimator (their noise generator
+is the one the Python loop uses) and their estimate is copied into the compiled arrays.
+
+The control law and its order are the Python loop's, so both walk the same run up to floating-point
+rounding (tests/test_compiled_loop.py). Each tick's log row is written by the compiled code into a
+:class:`~lola_sim.compiled.tick_log.TickLog`; :meth:`finish_log` hands it to the run's RunLog.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from planners.errors import ConfigError, LolaSimError
+from planners.pattern import FootPose
+from planners.robot import SIDES, RobotDescription
+
+from ..closed_loop import ClosedLoop, FallDetection
+from ..controller_config import ControllerConfig
+from ..estimator import EstimatedState, EstimatorConfig
+from ..reference import ReferenceSamples
+from ..run_metrics import COMPILED_TICK_SECTIONS, RunLog
+from ..scene import Scene
+from ..sensors import SensorFrame, SensorNoise
+from .c_calls import clock_buffer
+from .estimator import EstimateArrays, estimator_arrays, run_reset
+from .ik_step import ik_arrays
+from .reference_arrays import ReferenceArrays
+from .stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
+from .tick import control_tick, log_tick, sense_tick, walk_ticks, write_ctrl
+from .tick_log import TickLog
+
+
+class CompiledFrame(NamedTuple):
+    """The sensor values a run reads after a tick (copies of the compiled estimate's)."""
+
+    t: float
+    q: np.ndarray
+    q_dot: np.ndarray
+
+
+class CompiledState(NamedTuple):
+    """The parts of :class:`~lola_sim.estimator.EstimatedState` a run reads (copies, world axes)."""
+
+    t: float
+    base_position: np.ndarray
+    tilt: np.ndarray
+    com: np.ndarray
+    com_velocity: np.ndarray
+    zmp: np.ndarray
+    contact: dict[str, bool]
+    foot_position: dict[str, np.ndarray]
+    foot_force: dict[str, np.ndarray]
+    foot_torque: dict[str, np.ndarray]
+
+
+class CompiledOutput(NamedTuple):
+    """The parts of :class:`~lola_sim.controller.ControllerOutput` a run reads (copies)."""
+
+    joint_targets: np.ndarray
+    com_reference: np.ndarray
+    com_target: np.ndarray
+    zmp_reference: np.ndarray
+    zmp_desired: np.ndarray
+    ik_residual: float
+    reference_index: int
+
+
+class CompiledClosedLoop(ClosedLoop):
+    """The closed loop of the module docstring (same constructor and use as :class:`ClosedLoop`).
+
+    ``frame``, ``state`` and ``output`` are snapshots built when read (the recorder reads them at 200 Hz).
+    """
+
+    TICK_SECTIONS = COMPILED_TICK_SECTIONS
+
+    def __init__(
+        self,
+        scene: Scene,
+        robot: RobotDescription,
+        controller: ControllerConfig | None = None,
+        estimator: EstimatorConfig | None = None,
+        noise: SensorNoise | None = None,
+        fall: FallDetection | None = None,
+    ):
+        """Build the Python loop (start pose, noisy sensors, fall detector) and the compiled arrays.
+
+        Raises:
+            ConfigError: ``controller.ik_iterations`` is not 1 or the IK uses its null space (the compiled
+                tick takes one square IK step; ``RunConfig(tick="python")`` runs those).
+            ModelError, LolaSimError: as :class:`ClosedLoop`.
+        """
+        super().__init__(scene, robot, controller, estimator, noise, fall)
+        cfg = self.controller.config
+        if cfg.ik_iterations != 1:
+            raise ConfigError(
+                "ControllerConfig",
+                "ik_iterations",
+                f"{cfg.ik_iterations} with the compiled tick",
+                "1 (RunConfig(tick='python') for more)",
+            )
+        if cfg.ik.null_space:
+            raise ConfigError(
+                "IKConfig",
+                "null_space",
+                "True with the compiled tick",
+                "False (RunConfig(tick='python') for the null space)",
+            )
+        pin_model = self.controller.ik.kinematics.model
+        nq, n_joints = pin_model.nq, len(robot.joint_names)
+        self._noisy = not self.sensors.noise.is_ideal
+        self._estimator = (
+            None if self._noisy else estimator_arrays(self.model, self.joints, robot, estimator, pin_model)
+        )
+        self._estimator_args = None if self._estimator is None else tuple(self._estimator.call_args())
+        self._estimate = e = EstimateArrays.allocate(n_joints, nq)
+        self._estimate_tuple = tuple(e)
+        self._estimate_in = (
+            e.tilt,
+            e.tilt_rate,
+            e.com,
+            e.com_velocity,
+            e.contact,
+            e.foot_position,
+            e.foot_force,
+            e.foot_torque,
+        )
+        self._stabilizer_state = StabilizerState.zeros()
+        self._state_tuple = tuple(self._stabilizer_state)
+        self._out = StabilizerOutput.zeros()
+        self._out_tuple = tuple(self._out)
+        self._gains = stabilizer_gains(cfg, robot)
+        self._ik = tuple(ik_arrays(robot, cfg.ik))
+        self._q_ik, self._q_next, self._targets = np.zeros(nq), np.zeros(nq), np.zeros(n_joints)
+        self._ctrl = self.data.ctrl  # a view of MjData's buffer, written in place by write_ctrl
+        self._sensordata = self.data.sensordata
+        self._com_true = self.data.subtree_com[self._upper_body]  # a view (evaluation only)
+        self._actuator_index = np.asarray(self.joints.mj_actuator, dtype=np.int64)
+        self._reference: tuple | None = None
+        self._torso_rotation: np.ndarray | None = None
+        self._control: tuple = ()  # control_tick's arguments after the time (set with the reference)
+        self._t, self._dt = 0.0, float(self.model.opt.timestep)
+        self._model_address, self._data_address = self.model._address, self.data._address
+        self._clock = clock_buffer()
+        terrain = np.array(
+            [(*b.center_xy, *b.size_xy, b.height) for b in scene.terrain.boxes], dtype=float
+        ).reshape(-1, 5)
+        self._fall = (scene.fall_sensor_addresses(), self.data.xpos, self._upper_body, terrain,
+                      float(self.fall.min_upper_body_height))  # fmt: skip
+        self._k, self._residual = 0, 0.0
+        self.tick_log = TickLog(n_joints)
+
+    # -- the snapshots a run reads (the parent's attributes of the same names) --------------------------
+    @property
+    def frame(self) -> CompiledFrame:
+        e = self._estimate
+        return CompiledFrame(self._t, e.frame_q.copy(), e.frame_q_dot.copy())
+
+    @frame.setter
+    def frame(self, value: SensorFrame | None) -> None:  # ClosedLoop.__init__ and reset set it
+        self._python_frame = value
+
+    @property
+    def state(self) -> CompiledState:
+        e = self._estimate
+        per_side = {s: i for i, s in enumerate(SIDES)}
+        return CompiledState(
+            t=self._t,
+            base_position=e.base.copy(),
+            tilt=e.tilt.copy(),
+            com=e.com.copy(),
+            com_velocity=e.com_velocity.copy(),
+            zmp=e.zmp.copy(),
+            contact={s: bool(e.contact[i]) for s, i in per_side.items()},
+            foot_position={s: e.foot_position[i].copy() for s, i in per_side.items()},
+            foot_force={s: e.foot_force[i].copy() for s, i in per_side.items()},
+            foot_torque={s: e.foot_torque[i].copy() for s, i in per_side.items()},
+        )
+
+    @state.setter
+    def state(self, value: EstimatedState | None) -> None:
+        self._python_state = value
+
+    @property
+    def output(self) -> CompiledOutput:
+        o = self._out
+        return CompiledOutput(
+            joint_targets=self._targets.copy(),
+            com_reference=o.com_reference.copy(),
+            com_target=o.com_target.copy(),
+            zmp_reference=o.zmp_reference.copy(),
+            zmp_desired=o.zmp_desired.copy(),
+            ik_residual=self._residual,
+            reference_index=self._k,
+        )
+
+    @output.setter
+    def output(self, value: object) -> None:
+        self._python_output = value
+
+    # -- the loop -------------------------------------------------------------------------------------------
+    def set_reference(self, reference: ReferenceSamples) -> None:
+        """Track a new pre-sampled pattern from the next tick on (after a planning cycle)."""
+        super().set_reference(reference)
+        a = ReferenceArrays.of(reference)
+        self._reference = (
+            a.t0,
+            a.dt,
+            a.n,
+            a.com,
+            a.com_velocity,
+            a.zmp,
+            a.omega,
+            a.torso_cos,
+            a.torso_sin,
+            a.foot_position,
+            a.foot_rotation,
+            a.foot_cos,
+            a.foot_sin,
+            a.toe_angle,
+        )
+        self._torso_rotation = a.torso_rotation
+        self._control = (
+            self._estimate_in, self._reference, self._torso_rotation, self._gains, self._state_tuple,
+            self._out_tuple, self._ik, self._q_ik, self._q_next, self._targets,
+        )  # fmt: skip
+
+    def reset(self, qpos: np.ndarray, feet: Mapping[str, FootPose], reference: ReferenceSamples) -> None:
+        """:meth:`ClosedLoop.reset` (start pose, converged first IK), then the compiled state: the IK warm
+        start, zero feedback, and the estimator reset at ``feet`` (the Python reset's first estimate).
+
+        Raises:
+            IKNotConverged: as :meth:`ClosedLoop.reset`.
+        """
+        super().reset(qpos, feet, reference)
+        self.set_reference(reference)
+        self._q_ik[:] = self.controller.q_ik
+        self._targets[:] = self.controller.joint_targets_now()
+        self._stabilizer_state.reset()
+        self._t = float(self.data.time)
+        self._k, self._residual = 0, 0.0
+        self.tick_log.clear()
+        if self._noisy:
+            self._copy_estimate(self._python_frame, self._python_state)
+        else:
+            soles = np.array([feet[s].position for s in SIDES], dtype=float)
+            run_reset(self._estimator, self._estimate, self._sensordata, self._t, soles)
+
+    def step(self) -> None:
+        """One tick: compiled control from the current estimate, MuJoCo's step (from Python), the estimate
+        and the tick's log row (section times as :meth:`ClosedLoop.step`)."""
+        if self._reference is None:
+            raise LolaSimError("CompiledClosedLoop.step called before reset")
+        clock = time.perf_counter
+        t0 = clock()
+        self._k, self._residual = control_tick(self._t, *self._control)
+        write_ctrl(self._ctrl, self._actuator_index, self._targets)
+        t1 = clock()
+        mujoco.mj_step(self.model, self.data)
+        t2 = clock()
+        self._t = t = float(self.data.time)
+        log = self.tick_log
+        row = log.next_row()
+        if self._noisy:
+            frame = self.sensors.read(self.data)
+            self._copy_estimate(frame, self.estimator.update(frame))
+            log_tick(
+                log.row_arrays, row, self._estimate_tuple, self._com_true, self._out_tuple, self._residual
+            )
+        else:
+            sense_tick(self._sensordata, t, self._estimator_args, self._estimate_tuple, log.row_arrays, row,
+                       self._com_true, self._out_tuple, self._residual)  # fmt: skip
+        t3 = clock()
+        self.section_times = (t1 - t0, t2 - t1, t3 - t2)
+        self.tick_time = (t1 - t0) + (t3 - t2)
+        log.tick_time[row] = self.tick_time
+        log.sections[row, :3] = self.section_times
+
+    def advance(self, n: int, log: RunLog) -> tuple[int, str | None]:
+        """:meth:`ClosedLoop.advance` with whole ticks compiled (MuJoCo's step included): Python runs only
+        when the fall detector's quick check fires (then :meth:`fallen` decides) and after the ``n`` ticks.
+        The rows go to :attr:`tick_log` (``log`` gets them at :meth:`finish_log`). Noisy sensors: tick by
+        tick through :meth:`step` (the Python estimator adds the noise)."""
+        if self._reference is None:
+            raise LolaSimError("CompiledClosedLoop.advance called before reset")
+        if self._noisy:
+            return self._advance_by_step(n)
+        done = 0
+        tick_log = self.tick_log
+        tick_log.reserve(n)
+        while done < n:
+            ran, _, self._k, self._residual, suspect = walk_ticks(
+                n - done, self._t, self._dt, self._model_address, self._data_address, self._clock,
+                self._control, self._ctrl, self._actuator_index, self._sensordata, self._estimator_args,
+                self._estimate_tuple, tick_log.row_arrays, tick_log.rows, self._com_true, tick_log.tick_time,
+                tick_log.sections, self._fall,
+            )  # fmt: skip
+            tick_log.rows += ran
+            done += ran
+            self._t = float(self.data.time)
+            if suspect:
+                why = self.fallen()
+                if why is not None:
+                    return done, why
+        return done, None
+
+    def _advance_by_step(self, n: int) -> tuple[int, str | None]:
+        clock = time.perf_counter
+        for i in range(n):
+            self.step()
+            t0 = clock()
+            why = self.fallen()
+            self.tick_log.sections[self.tick_log.rows - 1, 3] = clock() - t0
+            if why is not None:
+                return i + 1, why
+        return n, None
+
+    def append_log(self, log: RunLog) -> None:
+        """Nothing: :meth:`step` wrote the tick's row into :attr:`tick_log` already."""
+
+    def finish_log(self, log: RunLog) -> None:
+        """Hand the tick log's rows and section times to ``log``."""
+        self.tick_log.hand_over(log)
+
+    def _copy_estimate(self, frame: SensorFrame, state: EstimatedState) -> None:
+        """The Python estimate (noisy sensors) into the compiled arrays."""
+        e = self._estimate
+        e.frame_q[:], e.frame_q_dot[:], e.q[:] = frame.q, frame.q_dot, state.q
+        e.base[:], e.base_rotation[:] = state.base_position, state.base_rotation
+        e.base_velocity[:] = state.base_velocity
+        e.angular_velocity[:], e.tilt[:], e.tilt_rate[:] = state.angular_velocity, state.tilt, state.tilt_rate
+        e.com[:], e.com_velocity[:], e.zmp[:] = state.com, state.com_velocity, state.zmp
+        for i, s in enumerate(SIDES):
+            e.contact[i] = state.contact[s]
+            e.foot_position[i], e.foot_rotation[i] = state.foot_position[s], state.foot_rotation[s]
+            e.foot_force[i], e.foot_torque[i] = state.foot_force[s], state.foot_torque[s]
