@@ -52,6 +52,8 @@ class RunCommand:
     """``ideal`` or ``moderate`` (``lola_sim.sensors.SensorNoise.moderate``)."""
     noise_seed: int = 0
     """Seed of the sensor noise."""
+    tick: str = "compiled"
+    """The 1 kHz tick's implementation (``RunConfig.tick``): ``compiled`` or ``python``."""
 
 
 def run(command: RunCommand, out: TextIO | None = None) -> int:
@@ -88,6 +90,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         max_sim_time=command.max_sim_time,
         torso_options=dict(command.torso_options),
         sensor_noise=SensorNoise.named(command.sensor_noise, command.noise_seed),
+        tick=command.tick,
     )
     result = simulation.run(config)
     json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.torso_height}.json"
@@ -239,6 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             torso_options=tuple(args.torso_options),
             sensor_noise=args.sensor_noise,
             noise_seed=args.noise_seed,
+            tick=args.tick,
         )
         return run(command)
     except LolaSimError as exc:

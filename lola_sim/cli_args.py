@@ -68,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors (default: ideal)")  # fmt: skip
     p.add_argument("--noise-seed", metavar="N", type=seed, default=0, help="seed of the sensor noise (0)")
+    p.add_argument("--tick", choices=("compiled", "python"), default="compiled",
+                   help="the 1 kHz tick: compiled (Numba; default) or python (the reference)")  # fmt: skip
     p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
                    dest="torso_options",
                    help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip

@@ -126,15 +126,20 @@ def planner_timings(config: PerfConfig, progress: TextIO | None = None) -> list[
     return rows
 
 
-def long_run_task(duration: float, method: str, record_path: str) -> dict:
-    """Worker: the long walk with recording; peak memory of this process and the recording's size."""
+def long_run_task(duration: float, method: str, record_path: str, tick: str = "compiled") -> dict:
+    """Worker: the long walk with recording (the 1 kHz tick ``tick``, ``RunConfig.tick``); peak memory of
+    this process and the recording's size."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from . import simulation
 
     scenario = long_walk(duration)
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: kB
     config = simulation.RunConfig(
-        scenario=scenario, torso_height=method, record_path=Path(record_path), max_sim_time=duration
+        scenario=scenario,
+        torso_height=method,
+        record_path=Path(record_path),
+        max_sim_time=duration,
+        tick=tick,
     )
     result = simulation.run(config)
     rss_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
@@ -159,7 +164,8 @@ def median_index(values: list[float | None]) -> int:
 
 def long_run(config: PerfConfig) -> dict:
     """The long walk ``config.long_run_repeats`` times, each in a fresh (spawned) process: the numbers of
-    the run with the median real-time factor, and every run's factor (``real_time_factor_runs``)."""
+    the run with the median real-time factor, and every run's factor (``real_time_factor_runs``); then once
+    with the Python tick, the reference implementation (``python_tick``: its factor and tick times)."""
     path = Path(config.out) / "long_run.rrd"
     path.parent.mkdir(parents=True, exist_ok=True)
     raws, paths = [], [path.with_suffix(f".{k}.rrd") for k in range(config.long_run_repeats)]
@@ -176,6 +182,11 @@ def long_run(config: PerfConfig) -> dict:
     raw = raws[median]
     result = raw["result"]
     sim_time = result["sim_time"] or 0.0
+    reference_path = path.with_suffix(".python.rrd")
+    with cf.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        args = (config.long_run_time, config.long_run_method, str(reference_path), "python")
+        reference = pool.submit(long_run_task, *args).result()["result"]
+    reference_path.unlink(missing_ok=True)
     return {
         "scenario": result["scenario"],
         "method": result["method"],
@@ -186,6 +197,13 @@ def long_run(config: PerfConfig) -> dict:
         "real_time_factor": result["real_time_factor"],
         "real_time_factor_runs": factors,
         "controller_tick_time": result["controller_tick_time"],
+        "tick_sections": result["extra"].get("tick_sections", {}),
+        "python_tick": {
+            "outcome": reference["outcome"],
+            "real_time_factor": reference["real_time_factor"],
+            "controller_tick_time": reference["controller_tick_time"],
+            "tick_sections": reference["extra"].get("tick_sections", {}),
+        },
         "planning_cycle": {k: result["planning_time"].get(k) for k in ("median", "max")},
         "torso_optimization": {k: result["torso_optimization_time"].get(k) for k in ("median", "max")},
         "rss_after_imports": raw["rss_after_imports"],

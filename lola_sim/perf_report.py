@@ -29,6 +29,15 @@ def _tick(d: dict | None) -> str:
     return _ms(d, keys, fmt=".3f")
 
 
+def _sections(sections: dict | None) -> str:
+    """The median of each tick section [us], ``name value`` in the run's order."""
+    if not sections:
+        return "n/a"
+    return ", ".join(
+        f"{name} {1e6 * s['median']:.1f}" for name, s in sections.items() if _finite(s.get("median"))
+    )
+
+
 def _verdict(ok: bool) -> str:
     return "within" if ok else "**over**"
 
@@ -92,6 +101,19 @@ def perf_markdown(data: dict) -> str:
         f"{_verdict(_finite(rtf) and rtf >= b['real_time_factor_min'])} |",
         f"| controller tick (sensors, estimator, controller; no MuJoCo step) median / (p99 /) max [ms] | "
         f"{_tick(run['controller_tick_time'])} | |",
+        f"| tick sections, median [us] | {_sections(run.get('tick_sections'))} | |",
+    ]
+    reference = run.get("python_tick")
+    if reference:
+        r_rtf = reference["real_time_factor"]
+        r_tick = _tick(reference["controller_tick_time"])
+        lines += [
+            f"| the same walk with the Python tick (the reference implementation; {reference['outcome']}): "
+            f"real-time factor | {f'{r_rtf:.2f} x' if _finite(r_rtf) else 'n/a'} | |",
+            f"| Python tick: controller tick median / (p99 /) max [ms] | {r_tick} | |",
+            f"| Python tick: sections, median [us] | {_sections(reference.get('tick_sections'))} | |",
+        ]
+    lines += [
         f"| planning cycle median / max [ms] | {_ms(run['planning_cycle'], fmt='.1f')} | {cycle_budget} |",
         f"| torso-height strategy median / max [ms] | {_ms(run['torso_optimization'])} | {torso_budget} |",
         f"| peak resident memory (ru_maxrss) | {rss:.0f} MiB ({rss0:.0f} MiB after imports, run "

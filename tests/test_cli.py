@@ -109,6 +109,7 @@ BAD_INPUT = [
     ("torso option not text", lambda p: _off_option("evaluation=x"),
      "'evaluation': got 'x' (allowed: a EvaluationConfig"),
     ("unknown noise", lambda p: ["run", "flat_walk", "--sensor-noise", "loud"], "invalid choice: 'loud'"),
+    ("unknown tick", lambda p: ["run", "flat_walk", "--tick", "cython"], "invalid choice: 'cython'"),
     ("negative noise seed", lambda p: ["run", "flat_walk", "--noise-seed", "-1"],
      "expected an integer >= 0, got -1"),
     ("no command", lambda p: [], "required: COMMAND"),
@@ -183,6 +184,13 @@ def test_sensor_noise_and_its_seed_reach_the_run_config(tmp_path, fake_simulatio
     assert config.sensor_noise == SensorNoise.moderate(seed=7)
     assert cli.main(["run", "flat_walk", "--json", str(tmp_path / "s.json")]) == 0
     assert calls[1].sensor_noise.is_ideal
+
+
+def test_the_tick_implementation_reaches_the_run_config(tmp_path, fake_simulation):
+    calls, _ = fake_simulation
+    assert cli.main(["run", "flat_walk", "--json", str(tmp_path / "r.json"), "--tick", "python"]) == 0
+    assert cli.main(["run", "flat_walk", "--json", str(tmp_path / "s.json")]) == 0
+    assert [c.tick for c in calls] == ["python", "compiled"]
 
 
 def test_torso_options_reach_the_run_config_with_their_types(tmp_path, fake_simulation):

@@ -37,6 +37,11 @@ def test_perf_json_holds_planner_rows_and_the_long_run(perf_out):
     assert run["recording_bytes_per_sim_minute"] == pytest.approx(
         run["recording_bytes"] / 1.5 * 60.0, rel=1e-3
     )
+    # the compiled tick's sections, and the same walk once with the Python tick for reference
+    assert set(run["tick_sections"]) == {"control", "physics", "sensing_estimation", "fall_check"}
+    reference = run["python_tick"]
+    assert reference["outcome"] == "completed" and reference["real_time_factor"] > 0.0
+    assert "ik" in reference["tick_sections"]
 
 
 def test_perf_md_prints_the_numbers_next_to_the_budgets(perf_out):
@@ -45,6 +50,7 @@ def test_perf_md_prints_the_numbers_next_to_the_budgets(perf_out):
     run = result.data["long_run"]
     assert "`lola-sim perf --test`" in md
     assert "median < 10 ms, max < 40 ms" in md and "median < 50 ms" in md and ">= 10 x" in md
+    assert f"{run['python_tick']['real_time_factor']:.2f} x" in md and "Python tick: sections" in md
     factors = run["real_time_factor_runs"]
     assert len(factors) == 2 and run["real_time_factor"] in factors
     every = ", ".join(f"{f:.2f} x" for f in factors)
