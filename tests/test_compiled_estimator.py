@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 from lola_sim.closed_loop import ClosedLoop, stand_at
-from lola_sim.compiled.estimator import EstimateArrays, estimator_arrays, run_estimate, run_reset
+from lola_sim.compiled.estimator_arrays import EstimateArrays, estimator_arrays, run_estimate, run_reset
 from lola_sim.model import build_joint_table
 from lola_sim.reference import sample_pattern
 from lola_sim.scenario import load_scenario

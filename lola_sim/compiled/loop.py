@@ -33,7 +33,7 @@ from ..run_metrics import COMPILED_TICK_SECTIONS, RunLog
 from ..scene import Scene
 from ..sensors import SensorFrame, SensorNoise
 from .c_calls import clock_buffer
-from .estimator import EstimateArrays, estimator_arrays, run_reset
+from .estimator_arrays import EstimateArrays, estimator_arrays, run_reset
 from .ik_step import ik_arrays
 from .reference_arrays import ReferenceArrays
 from .stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains

@@ -11,7 +11,8 @@ from __future__ import annotations
 from numba import njit
 
 from .c_calls import mj_step, monotonic
-from .estimator import EstimateArrays, estimate
+from .estimator import estimate
+from .estimator_arrays import EstimateArrays
 from .ik_step import IKArrays, ik_track
 from .stabilizer import StabilizerOutput, stabilize
 from .tick_log import write_row
