@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from typing import NamedTuple
 
 import mujoco
+import numba
 import numpy as np
 
 from planners.errors import ConfigError, LolaSimError
@@ -33,47 +33,22 @@ from ..run_metrics import COMPILED_TICK_SECTIONS, RunLog
 from ..scene import Scene
 from ..sensors import SensorFrame, SensorNoise
 from .c_calls import clock_buffer
+from .estimator import estimate, reset as reset_estimator
 from .estimator_arrays import EstimateArrays, estimator_arrays, run_reset
 from .ik_step import ik_arrays
 from .reference_arrays import ReferenceArrays
+from .snapshots import (
+    CompiledFrame,
+    CompiledOutput,
+    CompiledState,
+    copy_estimate,
+    frame_snapshot,
+    output_snapshot,
+    state_snapshot,
+)
 from .stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
 from .tick import control_tick, log_tick, sense_tick, walk_ticks, write_ctrl
 from .tick_log import TickLog
-
-
-class CompiledFrame(NamedTuple):
-    """The sensor values a run reads after a tick (copies of the compiled estimate's)."""
-
-    t: float
-    q: np.ndarray
-    q_dot: np.ndarray
-
-
-class CompiledState(NamedTuple):
-    """The parts of :class:`~lola_sim.estimator.EstimatedState` a run reads (copies, world axes)."""
-
-    t: float
-    base_position: np.ndarray
-    tilt: np.ndarray
-    com: np.ndarray
-    com_velocity: np.ndarray
-    zmp: np.ndarray
-    contact: dict[str, bool]
-    foot_position: dict[str, np.ndarray]
-    foot_force: dict[str, np.ndarray]
-    foot_torque: dict[str, np.ndarray]
-
-
-class CompiledOutput(NamedTuple):
-    """The parts of :class:`~lola_sim.controller.ControllerOutput` a run reads (copies)."""
-
-    joint_targets: np.ndarray
-    com_reference: np.ndarray
-    com_target: np.ndarray
-    zmp_reference: np.ndarray
-    zmp_desired: np.ndarray
-    ik_residual: float
-    reference_index: int
 
 
 class CompiledClosedLoop(ClosedLoop):
@@ -159,12 +134,12 @@ class CompiledClosedLoop(ClosedLoop):
                       float(self.fall.min_upper_body_height))  # fmt: skip
         self._k, self._residual = 0, 0.0
         self.tick_log = TickLog(n_joints)
+        self._load_compiled_code()
 
     # -- the snapshots a run reads (the parent's attributes of the same names) --------------------------
     @property
     def frame(self) -> CompiledFrame:
-        e = self._estimate
-        return CompiledFrame(self._t, e.frame_q.copy(), e.frame_q_dot.copy())
+        return frame_snapshot(self._t, self._estimate)
 
     @frame.setter
     def frame(self, value: SensorFrame | None) -> None:  # ClosedLoop.__init__ and reset set it
@@ -172,20 +147,7 @@ class CompiledClosedLoop(ClosedLoop):
 
     @property
     def state(self) -> CompiledState:
-        e = self._estimate
-        per_side = {s: i for i, s in enumerate(SIDES)}
-        return CompiledState(
-            t=self._t,
-            base_position=e.base.copy(),
-            tilt=e.tilt.copy(),
-            com=e.com.copy(),
-            com_velocity=e.com_velocity.copy(),
-            zmp=e.zmp.copy(),
-            contact={s: bool(e.contact[i]) for s, i in per_side.items()},
-            foot_position={s: e.foot_position[i].copy() for s, i in per_side.items()},
-            foot_force={s: e.foot_force[i].copy() for s, i in per_side.items()},
-            foot_torque={s: e.foot_torque[i].copy() for s, i in per_side.items()},
-        )
+        return state_snapshot(self._t, self._estimate)
 
     @state.setter
     def state(self, value: EstimatedState | None) -> None:
@@ -193,16 +155,7 @@ class CompiledClosedLoop(ClosedLoop):
 
     @property
     def output(self) -> CompiledOutput:
-        o = self._out
-        return CompiledOutput(
-            joint_targets=self._targets.copy(),
-            com_reference=o.com_reference.copy(),
-            com_target=o.com_target.copy(),
-            zmp_reference=o.zmp_reference.copy(),
-            zmp_desired=o.zmp_desired.copy(),
-            ik_residual=self._residual,
-            reference_index=self._k,
-        )
+        return output_snapshot(self._targets, self._out, self._residual, self._k)
 
     @output.setter
     def output(self, value: object) -> None:
@@ -212,28 +165,47 @@ class CompiledClosedLoop(ClosedLoop):
     def set_reference(self, reference: ReferenceSamples) -> None:
         """Track a new pre-sampled pattern from the next tick on (after a planning cycle)."""
         super().set_reference(reference)
-        a = ReferenceArrays.of(reference)
-        self._reference = (
-            a.t0,
-            a.dt,
-            a.n,
-            a.com,
-            a.com_velocity,
-            a.zmp,
-            a.omega,
-            a.torso_cos,
-            a.torso_sin,
-            a.foot_position,
-            a.foot_rotation,
-            a.foot_cos,
-            a.foot_sin,
-            a.toe_angle,
-        )
+        self._use_reference(ReferenceArrays.of(reference))
+
+    def _use_reference(self, a: ReferenceArrays) -> None:
+        """The compiled tick's arguments with the reference ``a``."""
+        self._reference = (a.t0, a.dt, a.n, a.com, a.com_velocity, a.zmp, a.omega, a.torso_cos, a.torso_sin,
+                           a.foot_position, a.foot_rotation, a.foot_cos, a.foot_sin, a.toe_angle)  # fmt: skip
         self._torso_rotation = a.torso_rotation
         self._control = (
             self._estimate_in, self._reference, self._torso_rotation, self._gains, self._state_tuple,
             self._out_tuple, self._ik, self._q_ik, self._q_next, self._targets,
         )  # fmt: skip
+
+    def _load_compiled_code(self) -> None:
+        """Compile every compiled function for this loop's argument types now, or load it from Numba's disk
+        cache, so that no run pays for it inside its timed walk (about 20 s once after a clean install, well
+        under a second from the cache). Runs nothing."""
+        self._use_reference(ReferenceArrays.zeros())
+        log, e = self.tick_log, self._estimate
+        calls = [
+            (control_tick, (0.0, *self._control)),
+            (write_ctrl, (self._ctrl, self._actuator_index, self._targets)),
+            (log_tick, (log.row_arrays, 0, self._estimate_tuple, self._com_true, self._out_tuple, 0.0)),
+        ]
+        if not self._noisy:
+            walk = (0, 0.0, self._dt, self._model_address, self._data_address, self._clock, self._control,
+                    self._ctrl, self._actuator_index, self._sensordata, self._estimator_args,
+                    self._estimate_tuple, log.row_arrays, 0, self._com_true, log.tick_time, log.sections,
+                    self._fall)  # fmt: skip
+            sense = (self._sensordata, 0.0, self._estimator_args, self._estimate_tuple, log.row_arrays, 0,
+                     self._com_true, self._out_tuple, 0.0)  # fmt: skip
+            a = self._estimator
+            odometry = (np.zeros((2, 3)), a.reset_soles, a.contact, a.loaded, a.previous, a.flags)
+            calls += [
+                (walk_ticks, walk),
+                (sense_tick, sense),
+                (estimate, (self._sensordata, 0.0, *self._estimator_args, *e)),
+                (reset_estimator, odometry),
+            ]
+        for function, args in calls:
+            function.compile(tuple(numba.typeof(arg) for arg in args))
+        self._reference = None
 
     def reset(self, qpos: np.ndarray, feet: Mapping[str, FootPose], reference: ReferenceSamples) -> None:
         """:meth:`ClosedLoop.reset` (start pose, converged first IK), then the compiled state: the IK warm
@@ -251,7 +223,7 @@ class CompiledClosedLoop(ClosedLoop):
         self._k, self._residual = 0, 0.0
         self.tick_log.clear()
         if self._noisy:
-            self._copy_estimate(self._python_frame, self._python_state)
+            copy_estimate(self._python_frame, self._python_state, self._estimate)
         else:
             soles = np.array([feet[s].position for s in SIDES], dtype=float)
             run_reset(self._estimator, self._estimate, self._sensordata, self._t, soles)
@@ -273,7 +245,7 @@ class CompiledClosedLoop(ClosedLoop):
         row = log.next_row()
         if self._noisy:
             frame = self.sensors.read(self.data)
-            self._copy_estimate(frame, self.estimator.update(frame))
+            copy_estimate(frame, self.estimator.update(frame), self._estimate)
             log_tick(
                 log.row_arrays, row, self._estimate_tuple, self._com_true, self._out_tuple, self._residual
             )
@@ -331,16 +303,3 @@ class CompiledClosedLoop(ClosedLoop):
     def finish_log(self, log: RunLog) -> None:
         """Hand the tick log's rows and section times to ``log``."""
         self.tick_log.hand_over(log)
-
-    def _copy_estimate(self, frame: SensorFrame, state: EstimatedState) -> None:
-        """The Python estimate (noisy sensors) into the compiled arrays."""
-        e = self._estimate
-        e.frame_q[:], e.frame_q_dot[:], e.q[:] = frame.q, frame.q_dot, state.q
-        e.base[:], e.base_rotation[:] = state.base_position, state.base_rotation
-        e.base_velocity[:] = state.base_velocity
-        e.angular_velocity[:], e.tilt[:], e.tilt_rate[:] = state.angular_velocity, state.tilt, state.tilt_rate
-        e.com[:], e.com_velocity[:], e.zmp[:] = state.com, state.com_velocity, state.zmp
-        for i, s in enumerate(SIDES):
-            e.contact[i] = state.contact[s]
-            e.foot_position[i], e.foot_rotation[i] = state.foot_position[s], state.foot_rotation[s]
-            e.foot_force[i], e.foot_torque[i] = state.foot_force[s], state.foot_torque[s]

@@ -80,6 +80,13 @@ class ReferenceArrays(NamedTuple):
             toe_angle=sides(ref.toe_angle),
         )
 
+    @classmethod
+    def zeros(cls, n: int = 1) -> ReferenceArrays:
+        """``n`` samples of zeros from t0 = 0 at 1 ms: the argument types of the compiled tick, no pattern."""
+        z = np.zeros
+        return cls(0.0, 0.001, n, z((n, 3)), z((n, 3)), z((n, 2)), z(n), z((n, 3)), z((n, 3, 3)), z(n), z(n),
+                   z((2, n, 3)), z((2, n, 3, 3)), z((2, n)), z((2, n)), z((2, n)))  # fmt: skip
+
 
 @njit(cache=True)
 def reference_index(t: float, t0: float, dt: float, n: int) -> int:
