@@ -11,6 +11,14 @@ from ..run_metrics import COMPILED_TICK_SECTIONS, RunLog
 _INITIAL_ROWS = 16_384
 
 
+def _touched(shape: int | tuple[int, ...]) -> np.ndarray:
+    """Zeros whose memory pages are all mapped now: ``np.zeros`` maps them at the first write, and the first
+    write into a fresh (huge) page took 10-12 ms inside one tick, once every 2 MB of log, on this VM."""
+    a = np.empty(shape)
+    a.fill(0.0)
+    return a
+
+
 class TickLog:
     """One row per tick of what :class:`~lola_sim.run_metrics.RunLog` keeps (same quantities and units):
     encoder angles [rad] and rates [rad/s], true and planned CoM [m], measured ZMP (x, y, z) and planned ZMP
@@ -24,11 +32,11 @@ class TickLog:
 
     def _allocate(self, capacity: int) -> None:
         n = self._n_joints
-        self.q, self.q_dot = np.zeros((capacity, n)), np.zeros((capacity, n))
-        self.com, self.com_planned = np.zeros((capacity, 3)), np.zeros((capacity, 3))
-        self.zmp, self.zmp_planned = np.zeros((capacity, 3)), np.zeros((capacity, 2))
-        self.tick_time, self.ik_residual = np.zeros(capacity), np.zeros(capacity)
-        self.sections = np.zeros((capacity, len(COMPILED_TICK_SECTIONS)))
+        self.q, self.q_dot = _touched((capacity, n)), _touched((capacity, n))
+        self.com, self.com_planned = _touched((capacity, 3)), _touched((capacity, 3))
+        self.zmp, self.zmp_planned = _touched((capacity, 3)), _touched((capacity, 2))
+        self.tick_time, self.ik_residual = _touched(capacity), _touched(capacity)
+        self.sections = _touched((capacity, len(COMPILED_TICK_SECTIONS)))
         """Wall-clock time [s] of each tick's sections, ``run_metrics.COMPILED_TICK_SECTIONS`` order."""
         self.row_arrays = self.arrays()
         """:meth:`arrays`, kept (rebuilt when the log grows)."""
