@@ -26,44 +26,19 @@ import rerun as rr
 from planners.errors import LolaSimError
 from planners.frames import WXYZ_TO_XYZW
 from planners.pattern import Pattern
-from planners.robot import SIDES, RobotDescription
+from planners.robot import RobotDescription
 from planners.terrain import Terrain
 
 from . import recording_layout as layout
-from .recording_plans import PlanHistory, send_scalars
+from .recording_columns import POSE_RATE, Rows, send_poses, send_ticks
+from .recording_plans import PlanHistory
 from .result import RunResult
 
-POSE_RATE = 50.0
-"""Rate of the 3-D body poses and points [Hz]."""
 SCALAR_RATE = 200.0
 """Rate of the scalar series (joints, torso height, CoM, ZMP, forces) in a run's recording [Hz]: ``run()``
 passes it as ``scalar_rate``. 200 Hz resolves every feature of a walk in the plots (steps last 0.6-1.2 s,
 impacts a few ms) at a fifth of the cost of the 1 kHz tick; the result's metrics come from the 1 kHz
 ``RunLog``, never from the recording. A ``Recorder`` built without ``scalar_rate`` keeps every tick."""
-LIMIT_PERIOD = 0.1
-"""Spacing of the (constant) joint-limit samples [s]."""
-
-
-class _Rows:
-    """A growing (n, width) float array: amortized O(1) appends of one row."""
-
-    def __init__(self, width: int, capacity: int = 4096):
-        self._data = np.empty((capacity, width))
-        self.n = 0
-
-    def append(self, row: np.ndarray) -> None:
-        self.new_row()[:] = row
-
-    def new_row(self) -> np.ndarray:
-        """The next row, to be filled in place (a view; one copy less than :meth:`append`)."""
-        if self.n == len(self._data):
-            self._data = np.concatenate([self._data, np.empty_like(self._data)])
-        self.n += 1
-        return self._data[self.n - 1]
-
-    @property
-    def data(self) -> np.ndarray:
-        return self._data[: self.n]
 
 
 class Recorder:
@@ -114,8 +89,8 @@ class Recorder:
         for name, width in widths.items():
             self._cols[name] = slice(start, start + width)
             start += width
-        self._ticks = _Rows(start)
-        self._poses = _Rows(1 + 7 * len(self._bodies), capacity=512)
+        self._ticks = Rows(start)
+        self._poses = Rows(1 + 7 * len(self._bodies), capacity=512)
         self._next_pose_t = -math.inf
         self._plans = PlanHistory()
         self._closed = False
@@ -207,6 +182,48 @@ class Recorder:
             per_body[:, :3] = np.asarray(xpos, float)[self._body_index]
             per_body[:, 3:] = np.asarray(xquat, float)[self._quat_index]
 
+    def log_ticks(
+        self,
+        t: np.ndarray,
+        *,
+        q: np.ndarray,
+        q_planned: np.ndarray,
+        torso_height: np.ndarray,
+        torso_height_planned: np.ndarray,
+        com: np.ndarray,
+        com_planned: np.ndarray,
+        zmp: np.ndarray,
+        zmp_planned: np.ndarray,
+        foot_wrench: np.ndarray,
+    ) -> None:
+        """Many ticks at once (the compiled loop's log): the quantities of :meth:`log_tick` as arrays with one
+        row per tick, times ``t`` (n,) [s] increasing, ``foot_wrench`` (n, 2, 6) in ``SIDES`` order. The
+        scalar rate keeps the rows :meth:`log_tick` would keep; the poses come by :meth:`log_poses`."""
+        keep, next_t, period = [], self._next_tick_t, self._scalar_period
+        for i, ti in enumerate(np.asarray(t, float).tolist()):
+            if ti >= next_t:
+                next_t = ti + period - 1e-9
+                keep.append(i)
+        self._next_tick_t = next_t
+        if keep:
+            parts = (t, q, q_planned, torso_height, torso_height_planned, com, com_planned, zmp, zmp_planned)
+            columns = [np.asarray(p, float)[keep].reshape(len(keep), -1) for p in parts]
+            columns[7], columns[8] = columns[7][:, :2], columns[8][:, :2]
+            columns.append(np.asarray(foot_wrench, float)[keep].reshape(len(keep), 12))
+            self._ticks.extend(np.concatenate(columns, axis=1))
+
+    def log_poses(self, t: np.ndarray, xpos: np.ndarray, xquat: np.ndarray) -> None:
+        """Body poses sampled by the caller at :data:`POSE_RATE`: times ``t`` (m,) [s], MuJoCo's ``xpos``
+        (m, nbody, 3) [m] and ``xquat`` (m, nbody, 4) (w, x, y, z) at those times."""
+        m = len(t)
+        if m:
+            rows = np.empty((m, 1 + 7 * len(self._bodies)))
+            rows[:, 0] = t
+            per_body = rows[:, 1:].reshape(m, len(self._bodies), 7)
+            per_body[:, :, :3] = np.asarray(xpos, float)[:, self._body_index]
+            per_body[:, :, 3:] = np.asarray(xquat, float)[:, self._body_index][:, :, list(WXYZ_TO_XYZW)]
+            self._poses.extend(rows)
+
     # -- at the end -----------------------------------------------------------------------------------------
 
     def close(self, result: RunResult | None = None) -> None:
@@ -218,8 +235,8 @@ class Recorder:
             return
         self._closed = True
         try:
-            self._send_ticks()
-            self._send_poses()
+            send_ticks(self._rec, self._ticks.data, self._cols, self.robot)
+            send_poses(self._rec, self._poses.data, self._body_names)
             self._plans.send(self._rec, self.robot, self._joints)
             if result is not None:
                 self._rec.log(
@@ -243,56 +260,3 @@ class Recorder:
             self._rec.log(entity, style, static=True)
         for entity, archetype in layout.world_statics(mj_model, self._bodies, self.terrain).items():
             self._rec.log(entity, archetype, static=True)
-
-    def _send_ticks(self) -> None:
-        data, c = self._ticks.data, self._cols
-        t = data[:, 0]
-        for j, joint in enumerate(self._joints):
-            send_scalars(self._rec, f"joints/{joint}/measured", t, data[:, c["q"]][:, j])
-            send_scalars(self._rec, f"joints/{joint}/planned", t, data[:, c["q_planned"]][:, j])
-        t_last = float(t[-1]) if len(t) else 0.0
-        t_lim = np.unique(np.r_[np.arange(0.0, t_last, LIMIT_PERIOD), t_last])
-        limits = {
-            "lower": self.robot.hardware_limits.lower,
-            "upper": self.robot.hardware_limits.upper,
-            "soft_lower": self.robot.software_limits.lower,
-            "soft_upper": self.robot.software_limits.upper,
-        }
-        for j, joint in enumerate(self._joints):
-            for series, values in limits.items():
-                send_scalars(self._rec, f"joints/{joint}/{series}", t_lim, np.full(len(t_lim), values[j]))
-        send_scalars(self._rec, "torso_height/measured", t, data[:, c["z"]][:, 0])
-        send_scalars(self._rec, "torso_height/planned", t, data[:, c["z_planned"]][:, 0])
-        for series, width in (("com", 3), ("zmp", 2)):
-            for k, axis in enumerate("xyz"[:width]):
-                send_scalars(self._rec, f"{series}/{axis}/measured", t, data[:, c[series]][:, k])
-                send_scalars(self._rec, f"{series}/{axis}/planned", t, data[:, c[f"{series}_planned"]][:, k])
-        for side in SIDES:
-            for k, comp in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
-                group = "forces" if k < 3 else "torques"
-                send_scalars(self._rec, f"{group}/{side}/{comp}", t, data[:, c[side]][:, k])
-        if len(t):
-            self._points("world/com/measured", t, data[:, c["com"]], (31, 119, 180))
-            self._points("world/com/planned", t, data[:, c["com_planned"]], (255, 127, 14))
-
-    def _points(self, entity: str, t: np.ndarray, xyz: np.ndarray, color: tuple[int, int, int]) -> None:
-        keep = np.unique(np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, 1.0 / POSE_RATE)))
-        self._rec.log(entity, rr.Points3D.from_fields(colors=color, radii=0.02), static=True)
-        self._rec.send_columns(
-            entity,
-            indexes=[rr.TimeColumn(layout.TIMELINE, duration=t[keep])],
-            columns=rr.Points3D.columns(positions=xyz[keep]),
-        )
-
-    def _send_poses(self) -> None:
-        data = self._poses.data
-        if not len(data):
-            return
-        t = data[:, 0]
-        per_body = data[:, 1:].reshape(len(t), len(self._bodies), 7)
-        for b, name in enumerate(self._body_names):
-            self._rec.send_columns(
-                f"world/robot/{name}",
-                indexes=[rr.TimeColumn(layout.TIMELINE, duration=t)],
-                columns=rr.Transform3D.columns(translation=per_body[:, b, :3], quaternion=per_body[:, b, 3:]),
-            )
