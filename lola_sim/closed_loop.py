@@ -19,6 +19,7 @@ from .controller import ControllerOutput, WalkingController
 from .controller_config import ControllerConfig
 from .estimator import EstimatedState, EstimatorConfig, StateEstimator
 from .model import as_block, build_joint_table
+from .recording import Recorder
 from .reference import ReferenceSamples
 from .run_metrics import TICK_SECTIONS, RunLog
 from .scene import Scene
@@ -175,6 +176,32 @@ class ClosedLoop:
             if why is not None:
                 return i + 1, why
         return n, None
+
+    #: Whether :meth:`record` sends every tick walked since its last call (``False``: only the last tick, so
+    #: the caller stops the walk at each of the recorder's samples, :attr:`Recorder.next_due`).
+    RECORDS_IN_BULK = False
+
+    def record(self, recorder: Recorder) -> None:
+        """The last tick into ``recorder``, when it wants a sample now (:meth:`Recorder.due`)."""
+        d = self.data
+        if not recorder.due(d.time):
+            return
+        out, frame, state, com = self.output, self.frame, self.state, self.ground_truth_com()
+        ref = self.controller.reference  # the sample the controller tracked, as for the other planned series
+        recorder.log_tick(
+            d.time,
+            q=frame.q,
+            q_planned=out.joint_targets,
+            torso_height=float(d.site_xpos[self.torso_point_site][2]),
+            torso_height_planned=float(ref.torso_point[out.reference_index][2]),
+            com=com,
+            com_planned=out.com_reference,
+            zmp=state.zmp[:2],
+            zmp_planned=out.zmp_reference,
+            foot_wrench={s: np.concatenate([state.foot_force[s], state.foot_torque[s]]) for s in SIDES},
+            xpos=d.xpos,
+            xquat=d.xquat,
+        )
 
     def finish_log(self, log: RunLog) -> None:
         """Hand over what the loop logged itself (nothing here: :meth:`append_log` wrote every row)."""

@@ -17,7 +17,7 @@ import numpy as np
 from planners.errors import ConfigError, LolaSimError
 from planners.generator import PatternGenerator, PlannerConfig
 from planners.pattern import Pattern
-from planners.robot import SIDES, RobotDescription, describe_robot
+from planners.robot import RobotDescription, describe_robot
 from planners.torso.base import make_strategy
 
 from .closed_loop import ClosedLoop, FallDetection, stand_at
@@ -168,7 +168,11 @@ class _Run:
                 result.extra["traceback"] = trace
             if self.recorder is not None:
                 t0 = time.perf_counter()
-                self.recorder.close(result)
+                try:  # what the last walk kept (an exception may have cut it short)
+                    if self.loop.RECORDS_IN_BULK:
+                        self.loop.record(self.recorder)
+                finally:
+                    self.recorder.close(result)
                 result.extra["recording_close_time"] = time.perf_counter() - t0
         return result
 
@@ -223,7 +227,8 @@ class _Run:
                 loop.set_reference(sample_pattern(pattern, t, dt=dt))
             ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.log)
             done += ran
-            self._record()
+            if self.recorder is not None:
+                loop.record(self.recorder)
             if why is not None:
                 return "fell", why, loop.time
             if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
@@ -238,32 +243,9 @@ class _Run:
             return 1
         dt = self.config.controller.dt
         n = ticks_left if math.isinf(t_replan) else min(ticks_left, round((t_replan - t) / dt))
-        if self.recorder is not None:
+        if self.recorder is not None and not self.loop.RECORDS_IN_BULK:
             n = min(n, round(max(self.recorder.next_due - t, 0.0) / dt))
         return max(1, n)
-
-    def _record(self) -> None:
-        """The last tick into the recording, when the recorder wants a sample now."""
-        loop = self.loop
-        data = loop.data
-        if self.recorder is None or not self.recorder.due(data.time):
-            return
-        out, frame, state, com = loop.output, loop.frame, loop.state, loop.ground_truth_com()
-        ref = loop.controller.reference  # the sample the controller tracked, as for the other planned series
-        self.recorder.log_tick(
-            data.time,
-            q=frame.q,
-            q_planned=out.joint_targets,
-            torso_height=float(data.site_xpos[loop.torso_point_site][2]),
-            torso_height_planned=float(ref.torso_point[out.reference_index][2]),
-            com=com,
-            com_planned=out.com_reference,
-            zmp=state.zmp[:2],
-            zmp_planned=out.zmp_reference,
-            foot_wrench={s: np.concatenate([state.foot_force[s], state.foot_torque[s]]) for s in SIDES},
-            xpos=data.xpos,
-            xquat=data.xquat,
-        )
 
     def _result(self, outcome: str, message: str, fall_time: float | None, wall: float) -> RunResult:
         self.loop.finish_log(self.log)

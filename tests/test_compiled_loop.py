@@ -12,6 +12,7 @@ from lola_sim.closed_loop import FallDetection
 from lola_sim.compiled.loop import CompiledClosedLoop
 from lola_sim.compiled.tick_log import TickLog
 from lola_sim.controller_config import ControllerConfig
+from lola_sim.recording_reader import read_recording
 from lola_sim.run_metrics import COMPILED_TICK_SECTIONS, RunLog
 from lola_sim.scenario import load_scenario
 from lola_sim.scene import build_scene
@@ -35,11 +36,12 @@ def _logged(config: RunConfig) -> tuple[object, RunLog]:
 
 @pytest.fixture(scope="module")
 def both(flat_walk, tmp_path_factory):
-    """Three steps of flat_walk walked by each tick implementation, the compiled one with a recording."""
-    path = tmp_path_factory.mktemp("compiled") / "run.rrd"
+    """Three steps of flat_walk walked by each tick implementation, each with a recording."""
+    folder = tmp_path_factory.mktemp("compiled")
+    path, path_py = folder / "compiled.rrd", folder / "python.rrd"
     compiled = _logged(RunConfig(flat_walk, max_steps=3, tick="compiled", record_path=path))
-    python = _logged(RunConfig(flat_walk, max_steps=3, tick="python"))
-    return compiled, python, path
+    python = _logged(RunConfig(flat_walk, max_steps=3, tick="python", record_path=path_py))
+    return compiled, python, (path, path_py)
 
 
 def test_the_compiled_run_is_the_python_run_to_rounding(both):
@@ -59,7 +61,7 @@ def test_the_compiled_run_is_the_python_run_to_rounding(both):
 
 
 def test_the_compiled_run_reports_its_tick_sections_and_timings(both):
-    (result, log), _, path = both
+    (result, log), _, (path, _) = both
     sections = result.extra["tick_sections"]
     assert list(sections) == list(COMPILED_TICK_SECTIONS)
     assert all(0.0 < s["median"] <= s["p99"] <= s["max"] for s in sections.values())
@@ -70,6 +72,27 @@ def test_the_compiled_run_reports_its_tick_sections_and_timings(both):
     )
     np.testing.assert_allclose(np.array(log.tick_time), per_tick, rtol=1e-12)
     assert path.stat().st_size > 10_000
+
+
+def test_the_compiled_recording_holds_the_python_recordings_samples(both):
+    """The bulk path (every tick kept by compiled code, the recorder's rates applied at the end) records the
+    same samples at the same times as the Python loop's sample-by-sample path."""
+    _, _, (path, path_py) = both
+    rec, rec_py = read_recording(path), read_recording(path_py)
+    assert set(rec.scalars) == set(rec_py.scalars)
+    for entity in ("joints/left_knee/measured", "joints/right_hip_pitch/planned", "torso_height/measured",
+                   "torso_height/planned", "com/x/measured", "com/y/planned", "zmp/x/measured",
+                   "forces/left/fz", "torques/right/ty"):  # fmt: skip
+        (t, v), (t_py, v_py) = rec.series(entity), rec_py.series(entity)
+        np.testing.assert_array_equal(t, t_py, err_msg=entity)
+        assert len(t) > 500  # 200 Hz over the walk
+        np.testing.assert_allclose(v, v_py, atol=1e-8, err_msg=entity)
+    assert set(rec.transforms) == set(rec_py.transforms)
+    for entity in rec.transforms:
+        (t, p, q), (t_py, p_py, q_py) = rec.pose(entity), rec_py.pose(entity)
+        np.testing.assert_array_equal(t, t_py, err_msg=entity)
+        np.testing.assert_allclose(p, p_py, atol=1e-8, err_msg=entity)
+        np.testing.assert_allclose(q, q_py, atol=1e-8, err_msg=entity)
 
 
 def test_whole_compiled_ticks_keep_mujocos_time(flat_walk):

@@ -167,7 +167,7 @@ def test_an_unexpected_exception_mid_walk_is_the_outcome_error_with_result_and_r
         calls.append(None)
         if len(calls) == 20:
             raise ValueError("non-finite task error (injected)")
-        return original(self, n, log)
+        return original(self, min(n, 50), log)  # at most 50 ticks a call: the 20th call comes mid-walk
 
     monkeypatch.setattr(loop_class, "advance", failing_advance)
     path = tmp_path / "run.rrd"
@@ -200,7 +200,13 @@ def test_every_planned_series_of_a_recorded_tick_comes_from_the_sample_the_contr
     monkeypatch.setattr(WalkingController, "set_reference", spy_reference)
     monkeypatch.setattr(Recorder, "log_tick", spy_tick)
     # 'off' (no torso-height optimization) lets the planned torso height vary from sample to sample.
-    run(RunConfig(flat_walk, torso_height="off", max_sim_time=1.5, record_path=tmp_path / "r.rrd"))
+    # the Python loop calls log_tick per sample; the compiled loop's bulk path is compared with it in
+    # tests/test_compiled_loop.py
+    run(
+        RunConfig(
+            flat_walk, torso_height="off", max_sim_time=1.5, record_path=tmp_path / "r.rrd", tick="python"
+        )
+    )
     ref, checked, varying = None, 0, 0
     for event in events:
         if event[0] == "reference":

@@ -28,6 +28,7 @@ from planners.robot import SIDES, RobotDescription
 from ..closed_loop import ClosedLoop, FallDetection
 from ..controller_config import ControllerConfig
 from ..estimator import EstimatedState, EstimatorConfig
+from ..recording import Recorder
 from ..reference import ReferenceSamples
 from ..run_metrics import COMPILED_TICK_SECTIONS, RunLog
 from ..scene import Scene
@@ -49,6 +50,7 @@ from .snapshots import (
 from .stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
 from .tick import control_tick, log_tick, sense_tick, walk_ticks, write_ctrl
 from .tick_log import TickLog
+from .tick_record import TickRecord, record_tick
 
 
 class CompiledClosedLoop(ClosedLoop):
@@ -58,6 +60,7 @@ class CompiledClosedLoop(ClosedLoop):
     """
 
     TICK_SECTIONS = COMPILED_TICK_SECTIONS
+    RECORDS_IN_BULK = True
 
     def __init__(
         self,
@@ -134,6 +137,8 @@ class CompiledClosedLoop(ClosedLoop):
                       float(self.fall.min_upper_body_height))  # fmt: skip
         self._k, self._residual = 0, 0.0
         self.tick_log = TickLog(n_joints)
+        self.tick_record = TickRecord(n_joints, self.model.nbody, self.tick_log.capacity)
+        self._torso_site = self.data.site_xpos[self.torso_point_site]  # a view (evaluation only)
         self._load_compiled_code()
 
     # -- the snapshots a run reads (the parent's attributes of the same names) --------------------------
@@ -171,7 +176,7 @@ class CompiledClosedLoop(ClosedLoop):
         """The compiled tick's arguments with the reference ``a``."""
         self._reference = (a.t0, a.dt, a.n, a.com, a.com_velocity, a.zmp, a.omega, a.torso_cos, a.torso_sin,
                            a.foot_position, a.foot_rotation, a.foot_cos, a.foot_sin, a.toe_angle)  # fmt: skip
-        self._torso_rotation = a.torso_rotation
+        self._torso_rotation, self._torso_points = a.torso_rotation, a.torso_point
         self._control = (
             self._estimate_in, self._reference, self._torso_rotation, self._gains, self._state_tuple,
             self._out_tuple, self._ik, self._q_ik, self._q_next, self._targets,
@@ -187,12 +192,26 @@ class CompiledClosedLoop(ClosedLoop):
             (control_tick, (0.0, *self._control)),
             (write_ctrl, (self._ctrl, self._actuator_index, self._targets)),
             (log_tick, (log.row_arrays, 0, self._estimate_tuple, self._com_true, self._out_tuple, 0.0)),
+            (
+                record_tick,
+                (
+                    self._record_args()[0],
+                    0,
+                    0.0,
+                    0,
+                    self._targets,
+                    *self._record_args()[1:3],
+                    e.foot_force,
+                    e.foot_torque,
+                    *self._record_args()[3:],
+                ),
+            ),
         ]
         if not self._noisy:
             walk = (0, 0.0, self._dt, self._model_address, self._data_address, self._clock, self._control,
                     self._ctrl, self._actuator_index, self._sensordata, self._estimator_args,
                     self._estimate_tuple, log.row_arrays, 0, self._com_true, log.tick_time, log.sections,
-                    self._fall)  # fmt: skip
+                    self._fall, self._record_args())  # fmt: skip
             sense = (self._sensordata, 0.0, self._estimator_args, self._estimate_tuple, log.row_arrays, 0,
                      self._com_true, self._out_tuple, 0.0)  # fmt: skip
             a = self._estimator
@@ -222,6 +241,7 @@ class CompiledClosedLoop(ClosedLoop):
         self._t = float(self.data.time)
         self._k, self._residual = 0, 0.0
         self.tick_log.clear()
+        self.tick_record.clear()
         if self._noisy:
             copy_estimate(self._python_frame, self._python_state, self._estimate)
         else:
@@ -252,6 +272,12 @@ class CompiledClosedLoop(ClosedLoop):
         else:
             sense_tick(self._sensordata, t, self._estimator_args, self._estimate_tuple, log.row_arrays, row,
                        self._com_true, self._out_tuple, self._residual)  # fmt: skip
+        self.tick_record.reserve(row + 1, 1)
+        record, site, points, xpos, xquat = self._record_args()
+        e = self._estimate
+        record_tick(
+            record, row, t, self._k, self._targets, site, points, e.foot_force, e.foot_torque, xpos, xquat
+        )
         t3 = clock()
         self.section_times = (t1 - t0, t2 - t1, t3 - t2)
         self.tick_time = (t1 - t0) + (t3 - t2)
@@ -270,12 +296,14 @@ class CompiledClosedLoop(ClosedLoop):
         done = 0
         tick_log = self.tick_log
         tick_log.reserve(n)
+        self.tick_record.reserve(tick_log.rows + n, n)
+        record = self._record_args()
         while done < n:
             ran, _, self._k, self._residual, suspect = walk_ticks(
                 n - done, self._t, self._dt, self._model_address, self._data_address, self._clock,
                 self._control, self._ctrl, self._actuator_index, self._sensordata, self._estimator_args,
                 self._estimate_tuple, tick_log.row_arrays, tick_log.rows, self._com_true, tick_log.tick_time,
-                tick_log.sections, self._fall,
+                tick_log.sections, self._fall, record,
             )  # fmt: skip
             tick_log.rows += ran
             done += ran
@@ -296,6 +324,22 @@ class CompiledClosedLoop(ClosedLoop):
             if why is not None:
                 return i + 1, why
         return n, None
+
+    def _record_args(self) -> tuple:
+        """:func:`record_tick`'s arrays: its record tuple, the torso site, the reference's torso points,
+        MuJoCo's body positions and orientations (rebuilt per walk: the record's arrays grow)."""
+        return (
+            self.tick_record.arrays(),
+            self._torso_site,
+            self._torso_points,
+            self.data.xpos,
+            self.data.xquat,
+        )
+
+    def record(self, recorder: Recorder) -> None:
+        """Every tick walked since the last call into ``recorder`` (its scalar rate and the pose rate pick
+        what it keeps)."""
+        self.tick_record.flush(recorder, self.tick_log)
 
     def append_log(self, log: RunLog) -> None:
         """Nothing: :meth:`step` wrote the tick's row into :attr:`tick_log` already."""

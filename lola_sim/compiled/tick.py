@@ -16,10 +16,12 @@ from .estimator_arrays import EstimateArrays
 from .ik_step import IKArrays, ik_track
 from .stabilizer import StabilizerOutput, stabilize
 from .tick_log import write_row
+from .tick_record import record_tick
 
 # Places of fields in the plain tuples the compiled functions take (compile-time constants for Numba).
 _JOINT_Q = IKArrays._fields.index("joint_q")  # the q index of each joint, robot.joint_names order
 _FRAME_Q, _FRAME_Q_DOT, _ZMP = (EstimateArrays._fields.index(f) for f in ("frame_q", "frame_q_dot", "zmp"))
+_FOOT_FORCE, _FOOT_TORQUE = (EstimateArrays._fields.index(f) for f in ("foot_force", "foot_torque"))
 _COM_REFERENCE, _ZMP_REFERENCE = (
     StabilizerOutput._fields.index(f) for f in ("com_reference", "zmp_reference")
 )
@@ -121,13 +123,15 @@ def fall_suspected(sensordata, fall_adr, xpos, upper_body, boxes, min_height) ->
 @njit(cache=True)
 def walk_ticks(
     n, t, dt, model, data, clock, control, ctrl, actuators, sensordata, estimator, estimate_out,
-    log, row, com_true, tick_time, sections, fall,
+    log, row, com_true, tick_time, sections, fall, record,
 ):  # fmt: skip
     """Up to ``n`` whole ticks from time ``t`` [s] (tick ``dt`` [s]): per tick :func:`control_tick` on the
     ``control`` tuple (its arguments after ``t``), the actuator targets into ``ctrl``, ``mj_step(model,
     data)`` (addresses), :func:`sense_tick`, log row ``row + i`` with its wall-clock ``tick_time`` [s]
     (control plus sensing) and ``sections`` (control, physics, sensing and estimation, fall check [s]), then
-    :func:`fall_suspected` on ``fall`` (its arguments after ``sensordata``).
+    :func:`fall_suspected` on ``fall`` (its arguments after ``sensordata``) and
+    :func:`~lola_sim.compiled.tick_record.record_tick` on ``record`` (its record tuple, the torso site's
+    position, the reference's torso points, MuJoCo's ``xpos`` and ``xquat``).
 
     Returns:
         (ticks walked, time after them [s], last reference index, last IK residual, fall suspected).
@@ -143,6 +147,9 @@ def walk_ticks(
         t = t + dt  # MuJoCo's own time update (mj_step: d->time += m->opt.timestep)
         out = control[_OUT]
         sense_tick(sensordata, t, estimator, estimate_out, log, row + i, com_true, out, residual)
+        force, torque = estimate_out[_FOOT_FORCE], estimate_out[_FOOT_TORQUE]
+        record_tick(record[0], row + i, t, k, control[_TARGETS], record[1], record[2], force, torque,
+                    record[3], record[4])  # fmt: skip
         c3 = monotonic(clock)
         suspect = fall_suspected(sensordata, *fall)
         c4 = monotonic(clock)

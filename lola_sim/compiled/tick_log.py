@@ -11,7 +11,7 @@ from ..run_metrics import COMPILED_TICK_SECTIONS, RunLog
 _INITIAL_ROWS = 16_384
 
 
-def _touched(shape: int | tuple[int, ...]) -> np.ndarray:
+def touched(shape: int | tuple[int, ...]) -> np.ndarray:
     """Zeros whose memory pages are all mapped now: ``np.zeros`` maps them at the first write, and the first
     write into a fresh (huge) page took 10-12 ms inside one tick, once every 2 MB of log, on this VM."""
     a = np.empty(shape)
@@ -32,11 +32,11 @@ class TickLog:
 
     def _allocate(self, capacity: int) -> None:
         n = self._n_joints
-        self.q, self.q_dot = _touched((capacity, n)), _touched((capacity, n))
-        self.com, self.com_planned = _touched((capacity, 3)), _touched((capacity, 3))
-        self.zmp, self.zmp_planned = _touched((capacity, 3)), _touched((capacity, 2))
-        self.tick_time, self.ik_residual = _touched(capacity), _touched(capacity)
-        self.sections = _touched((capacity, len(COMPILED_TICK_SECTIONS)))
+        self.q, self.q_dot = touched((capacity, n)), touched((capacity, n))
+        self.com, self.com_planned = touched((capacity, 3)), touched((capacity, 3))
+        self.zmp, self.zmp_planned = touched((capacity, 3)), touched((capacity, 2))
+        self.tick_time, self.ik_residual = touched(capacity), touched(capacity)
+        self.sections = touched((capacity, len(COMPILED_TICK_SECTIONS)))
         """Wall-clock time [s] of each tick's sections, ``run_metrics.COMPILED_TICK_SECTIONS`` order."""
         self.row_arrays = self.arrays()
         """:meth:`arrays`, kept (rebuilt when the log grows)."""
