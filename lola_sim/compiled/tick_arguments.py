@@ -1,0 +1,257 @@
+"""The compiled tick's arrays for one MuJoCo model and data, and the calls of its functions on them.
+
+Every compiled function takes plain arrays and plain tuples of arrays (a NamedTuple argument costs about four
+times as much to pass); :class:`TickArguments` builds those once and rebuilds the reference's part after each
+planning cycle. The NamedTuples (``EstimateArrays``, ``StabilizerState``, ...) stay the named view of the
+same arrays for Python code.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numba
+import numpy as np
+
+from planners.robot import RobotDescription
+
+from ..controller_config import ControllerConfig
+from ..estimator import EstimatorConfig
+from ..model import JointTable
+from ..scene import Scene
+from .c_calls import clock_buffer
+from .estimator import estimate, reset as reset_estimator
+from .estimator_arrays import EstimateArrays, EstimatorArrays, estimator_arrays
+from .ik_step import ik_arrays
+from .reference_arrays import ReferenceArrays
+from .stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
+from .tick import control_tick, log_tick, sense_tick, walk_ticks, write_ctrl
+from .tick_log import TickLog
+from .tick_record import TickRecord, record_tick
+
+
+class TickArguments:
+    """The arrays of one compiled loop (estimate, stabilizer state and output, IK, joint targets, logs) and
+    the views of MuJoCo's data the tick reads and writes (sensordata, ctrl, the ground truth it logs)."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        data: mujoco.MjData,
+        robot: RobotDescription,
+        joints: JointTable,
+        controller: ControllerConfig,
+        estimator: EstimatorConfig | None,
+        pin_model: object,
+        ideal_sensors: bool,
+        min_upper_body_height: float,
+    ):
+        """Allocate everything; with ``ideal_sensors`` also the compiled estimator's arrays (else the Python
+        estimator runs and its estimate is copied into :attr:`estimate`)."""
+        model = scene.model
+        nq, n_joints = pin_model.nq, len(robot.joint_names)
+        self.estimator: EstimatorArrays | None = (
+            estimator_arrays(model, joints, robot, estimator, pin_model) if ideal_sensors else None
+        )
+        self._estimator_args = None if self.estimator is None else tuple(self.estimator.call_args())
+        self.estimate = e = EstimateArrays.allocate(n_joints, nq)
+        self._estimate = tuple(e)
+        self._estimate_in = (
+            e.tilt,
+            e.tilt_rate,
+            e.com,
+            e.com_velocity,
+            e.contact,
+            e.foot_position,
+            e.foot_force,
+            e.foot_torque,
+        )
+        self.stabilizer_state = StabilizerState.zeros()
+        self.out = StabilizerOutput.zeros()
+        self._gains = stabilizer_gains(controller, robot)
+        self._ik = tuple(ik_arrays(robot, controller.ik))
+        self.q_ik, self._q_next, self.targets = np.zeros(nq), np.zeros(nq), np.zeros(n_joints)
+        self._ctrl = data.ctrl  # views of MjData's buffers (they never move)
+        self.sensordata = data.sensordata
+        upper_body = model.body("upper_body").id
+        self._com_true = data.subtree_com[upper_body]  # ground truth, logged for the evaluation only
+        self._torso_site = data.site_xpos[model.site("torso_point").id]
+        self._xpos, self._xquat = data.xpos, data.xquat
+        self._actuators = np.asarray(joints.mj_actuator, dtype=np.int64)
+        self._addresses = (model._address, data._address)
+        self._dt, self._clock = float(model.opt.timestep), clock_buffer()
+        boxes = [(*b.center_xy, *b.size_xy, b.height) for b in scene.terrain.boxes]
+        terrain = np.array(boxes, dtype=float).reshape(-1, 5)
+        self._fall = (
+            scene.fall_sensor_addresses(),
+            data.xpos,
+            upper_body,
+            terrain,
+            float(min_upper_body_height),
+        )
+        self.log = TickLog(n_joints)
+        self.record = TickRecord(n_joints, model.nbody, self.log.capacity)
+        self._control: tuple = ()
+        self._torso_points = np.zeros((1, 3))
+        self.has_reference = False
+
+    def use_reference(self, a: ReferenceArrays) -> None:
+        """Track the reference ``a`` from the next tick on."""
+        reference = (
+            a.t0,
+            a.dt,
+            a.n,
+            a.com,
+            a.com_velocity,
+            a.zmp,
+            a.omega,
+            a.torso_cos,
+            a.torso_sin,
+            a.foot_position,
+            a.foot_rotation,
+            a.foot_cos,
+            a.foot_sin,
+            a.toe_angle,
+        )
+        self._torso_points = a.torso_point
+        self._control = (
+            self._estimate_in,
+            reference,
+            a.torso_rotation,
+            self._gains,
+            tuple(self.stabilizer_state),
+            tuple(self.out),
+            self._ik,
+            self.q_ik,
+            self._q_next,
+            self.targets,
+        )
+        self.has_reference = True
+
+    # -- one tick from Python (around mujoco.mj_step) ----------------------------------------------------
+    def control(self, t: float) -> tuple[int, float]:
+        """Stabilizer and IK step at ``t`` [s], the targets into ``ctrl``: (reference index, IK residual)."""
+        k, residual = control_tick(t, *self._control)
+        write_ctrl(self._ctrl, self._actuators, self.targets)
+        return k, residual
+
+    def sense(self, t: float, row: int, residual: float) -> None:
+        """The compiled estimate of ``sensordata`` at ``t`` [s] and log row ``row``."""
+        sense_tick(
+            self.sensordata,
+            t,
+            self._estimator_args,
+            self._estimate,
+            self.log.row_arrays,
+            row,
+            self._com_true,
+            tuple(self.out),
+            residual,
+        )
+
+    def log_row(self, row: int, residual: float) -> None:
+        """Log row ``row`` of the estimate in :attr:`estimate` (copied from the Python estimator)."""
+        log_tick(self.log.row_arrays, row, self._estimate, self._com_true, tuple(self.out), residual)
+
+    def record_row(self, row: int, t: float, k: int) -> None:
+        """The recorded quantities of tick row ``row`` at ``t`` [s], reference index ``k``."""
+        self.record.reserve(row + 1, 1)
+        e = self.estimate
+        record_tick(
+            self.record.arrays(),
+            row,
+            t,
+            k,
+            self.targets,
+            self._torso_site,
+            self._torso_points,
+            e.foot_force,
+            e.foot_torque,
+            self._xpos,
+            self._xquat,
+        )
+
+    # -- whole ticks --------------------------------------------------------------------------------------
+    def walk(self, n: int, t: float) -> tuple[int, int, float, bool]:
+        """Up to ``n`` whole ticks from time ``t`` [s] (:func:`~lola_sim.compiled.tick.walk_ticks`), rows
+        appended to :attr:`log` and :attr:`record`: (ticks, reference index, IK residual, fall suspected)."""
+        log = self.log
+        log.reserve(n)
+        self.record.reserve(log.rows + n, n)
+        ran, _, k, residual, suspect = walk_ticks(n, t, *self._walk_arguments(log.rows))
+        log.rows += ran
+        return ran, k, residual, suspect
+
+    def _walk_arguments(self, row: int) -> tuple:
+        log = self.log
+        record = (self.record.arrays(), self._torso_site, self._torso_points, self._xpos, self._xquat)
+        return (
+            self._dt,
+            *self._addresses,
+            self._clock,
+            self._control,
+            self._ctrl,
+            self._actuators,
+            self.sensordata,
+            self._estimator_args,
+            self._estimate,
+            log.row_arrays,
+            row,
+            self._com_true,
+            log.tick_time,
+            log.sections,
+            self._fall,
+            record,
+        )
+
+    def load_compiled_code(self) -> None:
+        """Compile every compiled function for these argument types now, or load it from Numba's disk cache,
+        so that no run pays for it inside its timed walk (about 20 s once after a clean install, well under
+        a second from the cache). Runs nothing."""
+        self.use_reference(ReferenceArrays.zeros())
+        e, out = self.estimate, tuple(self.out)
+        recorded = (
+            self.record.arrays(),
+            0,
+            0.0,
+            0,
+            self.targets,
+            self._torso_site,
+            self._torso_points,
+            e.foot_force,
+            e.foot_torque,
+            self._xpos,
+            self._xquat,
+        )
+        calls = [
+            (control_tick, (0.0, *self._control)),
+            (write_ctrl, (self._ctrl, self._actuators, self.targets)),
+            (log_tick, (self.log.row_arrays, 0, self._estimate, self._com_true, out, 0.0)),
+            (record_tick, recorded),
+        ]
+        if self.estimator is not None:
+            a = self.estimator
+            calls += [
+                (walk_ticks, (0, 0.0, *self._walk_arguments(0))),
+                (
+                    sense_tick,
+                    (
+                        self.sensordata,
+                        0.0,
+                        self._estimator_args,
+                        self._estimate,
+                        self.log.row_arrays,
+                        0,
+                        self._com_true,
+                        out,
+                        0.0,
+                    ),
+                ),
+                (estimate, (self.sensordata, 0.0, *self._estimator_args, *e)),
+                (
+                    reset_estimator,
+                    (np.zeros((2, 3)), a.reset_soles, a.contact, a.loaded, a.previous, a.flags),
+                ),
+            ]
+        for function, args in calls:
+            function.compile(tuple(numba.typeof(arg) for arg in args))
+        self.has_reference = False
