@@ -113,11 +113,8 @@ class ClosedLoop:
         self._upper_body = self.model.body(UPPER_BODY).id
         self.torso_point_site = self.model.site(TORSO_POINT).id
         self._sole_sites = [self.model.site(f"{s}_sole").id for s in SIDES]
-        robot_bodies = _subtree(self.model, self._upper_body)
-        self._bad_geom = np.zeros(self.model.ngeom, dtype=bool)
-        for g in range(self.model.ngeom):
-            if self.model.geom_bodyid[g] in robot_bodies and not scene.is_support_geom(g):
-                self._bad_geom[g] = self.model.geom_contype[g] != 0 or self.model.geom_conaffinity[g] != 0
+        self._bad_geom = np.zeros(self.model.ngeom, dtype=bool)  # the robot geoms that may not touch
+        self._bad_geom[[self.model.geom(name).id for name in scene.fall_geoms]] = True
         self._terrain_top = max((b.height for b in scene.terrain.boxes), default=0.0)
         self.frame: SensorFrame | None = None
         self.state: EstimatedState | None = None
@@ -269,14 +266,3 @@ class ClosedLoop:
     def ground_truth_com(self) -> np.ndarray:
         """Whole-body CoM from MuJoCo [m] (evaluation only, never fed to the controller)."""
         return self.data.subtree_com[self._upper_body].copy()
-
-
-def _subtree(model: mujoco.MjModel, root: int) -> set[int]:
-    bodies = {root}
-    for b in range(model.nbody):
-        parent = b
-        while parent > 0 and parent not in bodies:
-            parent = int(model.body_parentid[parent])
-        if parent in bodies:
-            bodies.add(b)
-    return bodies

@@ -58,7 +58,7 @@ class Scene:
     """Names of the terrain geoms, ``terrain_<box name>``, in the order of ``terrain.boxes``."""
     support_geom_ids: frozenset[int] = field(repr=False)
     """Ids of the robot geoms allowed to touch the ground (:data:`ROBOT_CONTACT_GEOMS`)."""
-    fall_geoms: tuple[str, ...] = ()
+    fall_geoms: tuple[str, ...]
     """The robot's collision geoms other than the support geoms: a contact of any of them is a fall. Each has
     a contact sensor ``fall_contact_<name>`` (:meth:`fall_sensor_addresses`)."""
 

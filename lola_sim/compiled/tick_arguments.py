@@ -155,20 +155,12 @@ class TickArguments:
     def record_row(self, row: int, t: float, k: int) -> None:
         """The recorded quantities of tick row ``row`` at ``t`` [s], reference index ``k``."""
         self.record.reserve(row + 1, 1)
+        record_tick(*self._record_arguments(row, t, k))
+
+    def _record_arguments(self, row: int, t: float, k: int) -> tuple:
         e = self.estimate
-        record_tick(
-            self.record.arrays(),
-            row,
-            t,
-            k,
-            self.targets,
-            self._torso_site,
-            self._torso_points,
-            e.foot_force,
-            e.foot_torque,
-            self._xpos,
-            self._xquat,
-        )
+        return (self.record.arrays(), row, t, k, self.targets, self._torso_site, self._torso_points,
+                e.foot_force, e.foot_torque, self._xpos, self._xquat)  # fmt: skip
 
     # -- whole ticks --------------------------------------------------------------------------------------
     def walk(self, n: int, t: float) -> tuple[int, int, float, bool]:
@@ -209,24 +201,11 @@ class TickArguments:
         a second from the cache). Runs nothing."""
         self.use_reference(ReferenceArrays.zeros())
         e, out = self.estimate, tuple(self.out)
-        recorded = (
-            self.record.arrays(),
-            0,
-            0.0,
-            0,
-            self.targets,
-            self._torso_site,
-            self._torso_points,
-            e.foot_force,
-            e.foot_torque,
-            self._xpos,
-            self._xquat,
-        )
         calls = [
             (control_tick, (0.0, *self._control)),
             (write_ctrl, (self._ctrl, self._actuators, self.targets)),
             (log_tick, (self.log.row_arrays, 0, self._estimate, self._com_true, out, 0.0)),
-            (record_tick, recorded),
+            (record_tick, self._record_arguments(0, 0.0, 0)),
         ]
         if self.estimator is not None:
             a = self.estimator
