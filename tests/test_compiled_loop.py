@@ -169,3 +169,17 @@ def test_the_tick_log_grows_and_keeps_its_rows():
     run_log = RunLog(robot=None, dt=0.001, sections=COMPILED_TICK_SECTIONS)
     log.hand_over(run_log)
     assert len(run_log) == start + 3 and run_log.tick_time[-1] == start + 2
+
+
+def test_a_non_finite_ik_error_mid_walk_raises_and_keeps_the_ticks_before(flat_walk):
+    walk = _Run(RunConfig(flat_walk, max_sim_time=0.1))
+    walk.execute()
+    loop = walk.loop
+    reference = loop.controller.reference
+    k = reference.index(loop.time)
+    loop.tick._control[1][3][k + 10] = np.nan  # the reference CoM ten samples ahead
+    rows = loop.tick_log.rows
+    with pytest.raises(ValueError, match="non-finite task error"):
+        loop.advance(50, RunLog(walk.robot, 0.001, COMPILED_TICK_SECTIONS))
+    assert loop.tick_log.rows - rows == 10  # the ticks before the bad sample are logged
+    assert np.isfinite(loop.tick_log.q[: loop.tick_log.rows]).all()

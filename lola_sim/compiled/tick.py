@@ -134,12 +134,18 @@ def walk_ticks(
     position, the reference's torso points, MuJoCo's ``xpos`` and ``xquat``).
 
     Returns:
-        (ticks walked, time after them [s], last reference index, last IK residual, fall suspected).
+        (ticks walked, time after them [s], last reference index, last IK residual, fall suspected, the IK
+        failed: a non-finite task error in the tick after the ones walked).
     """
     k, residual = 0, 0.0
     for i in range(n):
         c0 = monotonic(clock)
-        k, residual = control_tick(t, *control)
+        try:  # the IK's non-finite task error: stop here, with the ticks so far kept
+            # (arguments written out: Numba compiles no star-argument call inside a try block)
+            c = control
+            k, residual = control_tick(t, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9])
+        except Exception:  # Numba catches by class only; the IK raises ValueError alone
+            return i, t, k, residual, False, True
         write_ctrl(ctrl, actuators, control[_TARGETS])
         c1 = monotonic(clock)
         mj_step(model, data)
@@ -157,5 +163,5 @@ def walk_ticks(
         sections[row + i, 0], sections[row + i, 1] = c1 - c0, c2 - c1
         sections[row + i, 2], sections[row + i, 3] = c3 - c2, c4 - c3
         if suspect:
-            return i + 1, t, k, residual, True
-    return n, t, k, residual, False
+            return i + 1, t, k, residual, True, False
+    return n, t, k, residual, False, False

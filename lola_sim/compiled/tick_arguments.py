@@ -165,12 +165,18 @@ class TickArguments:
     # -- whole ticks --------------------------------------------------------------------------------------
     def walk(self, n: int, t: float) -> tuple[int, int, float, bool]:
         """Up to ``n`` whole ticks from time ``t`` [s] (:func:`~lola_sim.compiled.tick.walk_ticks`), rows
-        appended to :attr:`log` and :attr:`record`: (ticks, reference index, IK residual, fall suspected)."""
+        appended to :attr:`log` and :attr:`record`: (ticks, reference index, IK residual, fall suspected).
+
+        Raises:
+            ValueError: the IK's task error became non-finite (the ticks before are kept).
+        """
         log = self.log
         log.reserve(n)
         self.record.reserve(log.rows + n, n)
-        ran, _, k, residual, suspect = walk_ticks(n, t, *self._walk_arguments(log.rows))
+        ran, t_end, k, residual, suspect, failed = walk_ticks(n, t, *self._walk_arguments(log.rows))
         log.rows += ran
+        if failed:
+            raise ValueError(f"IK targets at t={t_end:.3f} s give a non-finite task error")
         return ran, k, residual, suspect
 
     def _walk_arguments(self, row: int) -> tuple:
