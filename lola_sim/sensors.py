@@ -191,6 +191,12 @@ class SensorReader:
         self.noise = noise
         self._rng = None if noise.is_ideal else np.random.default_rng(noise.seed)
 
+    @property
+    def rng(self) -> np.random.Generator | None:
+        """The noise generator (``None`` for ideal sensors): every :meth:`read` of noisy sensors draws from
+        it (the compiled estimator draws the same numbers from it, lola_sim.compiled.sensor_noise)."""
+        return self._rng
+
     def read(self, data: mujoco.MjData) -> SensorFrame:
         """The sensor frame of the current ``data`` (after ``mj_step`` or ``mj_forward``)."""
         s, es, os_ = data.sensordata, self._enc_slice, self._other_slice

@@ -14,7 +14,7 @@ from lola_sim.reference import sample_pattern
 from lola_sim.scenario import load_scenario
 from lola_sim.scene import build_scene
 from lola_sim.sensors import SensorNoise
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import LolaSimError
 from planners.generator import PatternGenerator, PlannerConfig
 from planners.robot import SIDES
 
@@ -121,9 +121,13 @@ def joints(scene_model, pin_model):
     return build_joint_table(scene_model, pin_model)
 
 
-def test_noisy_sensors_are_rejected(scene_model, joints, robot, pin_model):
-    with pytest.raises(ConfigError, match="noise"):
-        estimator_arrays(scene_model, joints, robot, model=pin_model, noise=SensorNoise.moderate())
+def test_the_noise_settings_reach_the_arrays(scene_model, joints, robot, pin_model):
+    """The noise itself is drawn per tick (tests/test_compiled_loop.py walks it against the Python reader)."""
+    noise = SensorNoise(encoder_std=1e-4, gyro_std=5e-3, gyro_bias=(0.1, 0.2, 0.3), force_std=2.0)
+    scale = estimator_arrays(scene_model, joints, robot, model=pin_model, noise=noise).noise_scale
+    np.testing.assert_array_equal(scale, [0.0, 0.0, 2.0, 0.0, 1e-4, 0.0, 5e-3, 0.0, 0.1, 0.2, 0.3])
+    ideal = estimator_arrays(scene_model, joints, robot, model=pin_model).noise_scale
+    assert not ideal.any()
 
 
 def test_an_imu_rotated_against_the_base_is_rejected(scene_model, joints, robot, pin_model):

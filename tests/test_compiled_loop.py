@@ -104,14 +104,19 @@ def test_whole_compiled_ticks_keep_mujocos_time(flat_walk):
     assert loop._t == loop.time  # the estimate's time after the last chunk is MuJoCo's
 
 
-def test_noisy_sensors_run_through_the_python_estimator_with_the_same_noise(flat_walk):
-    noise = SensorNoise.moderate(seed=3)
-    cfg = RunConfig(flat_walk, max_sim_time=1.0, sensor_noise=noise)
+def test_noisy_sensors_give_the_python_runs_noise_and_run(flat_walk):
+    """The compiled estimator draws the reader's noise in the reader's order: the same seed, the same run
+    (tilt, wrench, encoder and gyro noise with a gyro bias)."""
+    noise = dataclasses.replace(SensorNoise.moderate(seed=3), gyro_bias=(0.002, -0.001, 0.0005))
+    cfg = RunConfig(flat_walk, max_steps=3, sensor_noise=noise)
     compiled, log = _logged(cfg)
     python, log_py = _logged(dataclasses.replace(cfg, tick="python"))
     assert compiled.outcome == python.outcome == "completed"
-    np.testing.assert_allclose(np.array(log.q), np.array(log_py.q), atol=1e-8)
-    np.testing.assert_allclose(np.array(log.com), np.array(log_py.com), atol=1e-8)
+    assert len(log) == len(log_py) > 4000
+    for name in ("q", "q_dot", "com", "ik_residual"):
+        np.testing.assert_allclose(np.array(getattr(log, name)), np.array(getattr(log_py, name)), atol=1e-8,
+                                   err_msg=name)  # fmt: skip
+    np.testing.assert_allclose(compiled.final_position, python.final_position, atol=1e-9)
 
 
 def test_a_fall_is_detected_at_the_same_tick_with_the_same_message(flat_walk):

@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit
 
 from ..leg_odometry import _ROLL_HYSTERESIS
+from .sensor_noise import add_noise
 from .tree import center_of_mass, forward_kinematics, frame_pose
 
 #: Indices into ``EstimatorArrays.settings``, ``.flags`` and the rows of ``.previous`` (see the fields in
@@ -33,7 +34,7 @@ def reset(foot_position, reset_soles, contact, loaded, previous, flags) -> None:
 def _read_sensors(d, encoder_adr, imu_adr, wrench_adr, pin_q, frame_q, frame_q_dot, q, R, force, torque):
     """Encoders into ``frame_q``, ``frame_q_dot`` and ``q``; the IMU quaternion into ``q[3:7]`` (x, y, z, w)
     and as world_R_imu into ``R`` (``mju_quat2Mat``); the ground reaction force and torque (minus the
-    readings, sole frame) into ``force``, ``torque`` (2, 3). Returns the IMU rate in world axes [rad/s]."""
+    readings, sole frame) into ``force``, ``torque`` (2, 3). Returns the IMU rate in the IMU frame [rad/s]."""
     for i in range(encoder_adr.shape[1]):
         frame_q[i] = d[encoder_adr[0, i]]
         frame_q_dot[i] = d[encoder_adr[1, i]]
@@ -47,7 +48,7 @@ def _read_sensors(d, encoder_adr, imu_adr, wrench_adr, pin_q, frame_q, frame_q_d
         for i in range(3):
             force[s, i] = -d[wrench_adr[s, 0, i]]
             torque[s, i] = -d[wrench_adr[s, 1, i]]
-    return _rotate(R, d[imu_adr[4]], d[imu_adr[5]], d[imu_adr[6]])
+    return d[imu_adr[4]], d[imu_adr[5]], d[imu_adr[6]]
 
 
 @njit(cache=True)
@@ -114,16 +115,18 @@ def _odometry(points, sole, force, settings, anchor, point, contact, loaded, pre
 
 @njit(cache=True)
 def estimate(
-    sensordata, t,  # MjData.sensordata and MjData.time [s]
+    sensordata, t, noise,  # MjData.sensordata, MjData.time [s], the tick's standard normals (sensor_noise)
     encoder_adr, imu_adr, wrench_adr, pin_q, settings,  # static EstimatorArrays fields
     parent, axis, q_index, placement_R, placement_p, mass, lever, frame_joint, frame_R, frame_p,  # tree
     oR, op, points,  # work
     anchor, point, contact, loaded, previous_t, previous, flags, reset_soles,  # persistent state
+    noise_scale, noise_work,  # the noise's standard deviations and gyro bias (sensor_noise.noise_scale), work
     frame_q, frame_q_dot, q, base, base_rotation, base_velocity, angular_velocity, tilt, tilt_rate,  # out
     com, com_velocity, zmp, contact_out, foot_position, foot_rotation, foot_force, foot_torque,  # out
 ):  # fmt: skip
-    """One tick of ``StateEstimator.update(SensorReader.read(data))`` with ideal sensors and the IMU frame =
-    the base frame: the arguments are the fields of
+    """One tick of ``StateEstimator.update(SensorReader.read(data))`` with the IMU frame = the base frame and
+    the sensor noise of one row ``noise`` of ``sensor_noise.draw`` (empty: ideal sensors); the other
+    arguments are the fields of
     :class:`~lola_sim.compiled.estimator_arrays.EstimatorArrays` (the tree without ``v_index``) and
     :class:`~lola_sim.compiled.estimator_arrays.EstimateArrays`, in order
     (:func:`~lola_sim.compiled.estimator_arrays.run_estimate` passes them).
@@ -134,7 +137,11 @@ def estimate(
     if not flags[HAS_PREVIOUS] and not flags[RESET_PENDING]:
         raise ValueError("compiled estimate called before reset")
     R, force, torque, adr = base_rotation, foot_force, foot_torque, (encoder_adr, imu_adr, wrench_adr, pin_q)
-    wx, wy, wz = _read_sensors(sensordata, *adr, frame_q, frame_q_dot, q, R, force, torque)
+    gx, gy, gz = _read_sensors(sensordata, *adr, frame_q, frame_q_dot, q, R, force, torque)
+    if noise.shape[0] > 0:  # SensorReader._noisy: no row for ideal sensors
+        readings = (frame_q, frame_q_dot, q, pin_q, R, force, torque, gx, gy, gz)
+        gx, gy, gz = add_noise(noise, noise_scale, *readings, noise_work)
+    wx, wy, wz = _rotate(R, gx, gy, gz)
     # One kinematics pass with the base at the origin: CoM, soles and rolling points relative to the base.
     q[0] = q[1] = q[2] = 0.0
     forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, op)

@@ -8,13 +8,14 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import LolaSimError
 from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
 from ..estimator import EstimatorConfig
 from ..model import JointTable
 from ..sensors import IMU_GYRO, IMU_ORIENTATION, SensorNoise, _sensor_adr
 from .estimator import ALPHA, DT, HEEL_X, OFF_FORCE, ON_FORCE, TOE_X, ZMP_MIN_FORCE, estimate, reset
+from .sensor_noise import noise_scale
 from .tree import KinematicTree, build_tree
 
 
@@ -43,9 +44,12 @@ class EstimatorArrays(NamedTuple):
     previous: np.ndarray  # (4, 3): rows BASE [m], V_BASE [m/s], COM [m], V_COM [m/s] of the last estimate
     flags: np.ndarray  # bool (2,): HAS_PREVIOUS (the filters run), RESET_PENDING (anchor at reset_soles)
     reset_soles: np.ndarray  # (2, 3): world sole positions [m] given to the last reset
+    # The sensor noise (lola_sim.compiled.sensor_noise): its standard deviations and gyro bias, work.
+    noise_scale: np.ndarray  # (11,): sensor_noise.noise_scale of the reader's SensorNoise
+    noise_work: np.ndarray  # (2, 3, 3): the tilt noise's rotation and a copy of the IMU rotation
 
     def call_args(self) -> tuple:
-        """The arguments of :func:`estimate` after ``sensordata, t`` and before the outputs."""
+        """The arguments of :func:`estimate` after ``sensordata, t, noise`` and before the outputs."""
         return (*self[:5], *self.tree[:3], *self.tree[4:], *self[6:])
 
 
@@ -87,16 +91,15 @@ def estimator_arrays(
     noise: SensorNoise | None = None,
 ) -> EstimatorArrays:
     """The arrays of ``StateEstimator(robot, joints, config, model)`` reading ``SensorReader(mj_model,
-    joints, noise)`` (defaults: default config, ideal sensors), with a fresh state (:func:`reset` next).
+    joints, noise)`` (defaults: default config, ideal sensors), with a fresh state (:func:`reset` next). The
+    noise itself comes per tick from the reader's generator (lola_sim.compiled.sensor_noise.draw).
 
     Raises:
-        ConfigError: ``noise`` is not ideal (only the Python SensorReader adds noise).
         LolaSimError: the IMU site is not on the floating-base body, or it is rotated against it.
         ModelError: a sensor is missing or has the wrong dimension, or a sole frame is missing.
     """
     config = EstimatorConfig() if config is None else config
-    if noise is not None and not noise.is_ideal:
-        raise ConfigError("compiled estimator", "noise", "noisy sensors", "ideal ones (else StateEstimator)")
+    noise = SensorNoise() if noise is None else noise
     model = load_pinocchio_model(robot.model_path) if model is None else model
     imu = model.frames[model.getFrameId("imu")]
     if imu.parentJoint != free_flyer_joint(model, robot.model_path):
@@ -123,19 +126,47 @@ def estimator_arrays(
     contact, loaded, flags = (np.zeros(2, dtype=np.bool_) for _ in range(3))
     state = (np.zeros((2, 3)), np.zeros(2, dtype=np.int64), contact, loaded, np.zeros(1), np.zeros((4, 3)))
     pin_q = np.asarray(joints.pin_q, dtype=np.int64)
-    return EstimatorArrays(*sensors, pin_q, settings, tree, *work, *state, flags, np.zeros((2, 3)))
+    return EstimatorArrays(
+        *sensors,
+        pin_q,
+        settings,
+        tree,
+        *work,
+        *state,
+        flags,
+        np.zeros((2, 3)),
+        noise_scale(noise),
+        np.zeros((2, 3, 3)),
+    )
+
+
+#: The noise row of ideal sensors.
+NO_NOISE = np.zeros(0)
 
 
 def run_reset(
-    arrays: EstimatorArrays, out: EstimateArrays, sensordata: np.ndarray, t: float, foot_position: np.ndarray
+    arrays: EstimatorArrays,
+    out: EstimateArrays,
+    sensordata: np.ndarray,
+    t: float,
+    foot_position: np.ndarray,
+    noise: np.ndarray = NO_NOISE,
 ) -> None:
     """``StateEstimator.reset``: :func:`reset` at the world sole positions ``foot_position`` (2, 3) [m],
-    then the first :func:`estimate` of ``sensordata`` at time ``t`` [s] into ``out``."""
+    then the first :func:`estimate` of ``sensordata`` at time ``t`` [s] into ``out`` (with the noise row
+    ``noise`` of ``sensor_noise.draw``; none: ideal sensors)."""
     a = arrays
     reset(np.asarray(foot_position, dtype=float), a.reset_soles, a.contact, a.loaded, a.previous, a.flags)
-    run_estimate(arrays, out, sensordata, t)
+    run_estimate(arrays, out, sensordata, t, noise)
 
 
-def run_estimate(arrays: EstimatorArrays, out: EstimateArrays, sensordata: np.ndarray, t: float) -> None:
-    """``StateEstimator.update(SensorReader.read(data))`` into ``out``: ``data.sensordata`` at ``t`` [s]."""
-    estimate(sensordata, float(t), *arrays.call_args(), *out)
+def run_estimate(
+    arrays: EstimatorArrays,
+    out: EstimateArrays,
+    sensordata: np.ndarray,
+    t: float,
+    noise: np.ndarray = NO_NOISE,
+) -> None:
+    """``StateEstimator.update(SensorReader.read(data))`` into ``out``: ``data.sensordata`` at ``t`` [s] with
+    the noise row ``noise`` (``sensor_noise.draw``; none: ideal sensors)."""
+    estimate(sensordata, float(t), noise, *arrays.call_args(), *out)

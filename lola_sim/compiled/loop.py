@@ -4,9 +4,8 @@
 (lola_sim.compiled.tick, on the arrays of lola_sim.compiled.tick_arguments): the stabilizer, the IK step,
 MuJoCo's step, the estimator, the log row and the recorded quantities. Everything else is the Python
 loop's: the start pose and the converged first IK (:meth:`reset`), the fall detector's verdict, the ground
-truth for the evaluation. With noisy sensors the Python SensorReader and StateEstimator run instead of the
-compiled estimator (their noise generator is the Python loop's) and their estimate is copied into the
-compiled arrays, tick by tick (:meth:`step`).
+truth for the evaluation. Noisy sensors: the compiled estimator draws its noise from the Python reader's
+generator in the reader's order (lola_sim.compiled.sensor_noise), so a seed gives the Python loop's run.
 
 The control law and its order are the Python loop's, so both walk the same run up to floating-point
 rounding (tests/test_compiled_loop.py). The rows go to a :class:`~lola_sim.compiled.tick_log.TickLog` and a
@@ -39,7 +38,6 @@ from .snapshots import (
     CompiledFrame,
     CompiledOutput,
     CompiledState,
-    copy_estimate,
     frame_snapshot,
     output_snapshot,
     state_snapshot,
@@ -90,18 +88,10 @@ class CompiledClosedLoop(ClosedLoop):
                 "True with the compiled tick",
                 "False (RunConfig(tick='python') for the null space)",
             )
-        self._noisy = not self.sensors.noise.is_ideal
         self.tick = TickArguments(
-            scene,
-            self.data,
-            robot,
-            self.joints,
-            cfg,
-            estimator,
-            self.controller.ik.kinematics.model,
-            ideal_sensors=not self._noisy,
-            min_upper_body_height=self.fall.min_upper_body_height,
-        )
+            scene, self.data, robot, self.joints, cfg, estimator, self.controller.ik.kinematics.model,
+            sensors=self.sensors, min_upper_body_height=self.fall.min_upper_body_height,
+        )  # fmt: skip
         self.tick.load_compiled_code()
         self._t, self._k, self._residual = 0.0, 0, 0.0
 
@@ -148,7 +138,12 @@ class CompiledClosedLoop(ClosedLoop):
         Raises:
             IKNotConverged: as :meth:`ClosedLoop.reset`.
         """
+        # The Python reset reads the sensors once; the compiled reset draws that same noise again.
+        rng = self.sensors.rng
+        state = None if rng is None else rng.bit_generator.state
         super().reset(qpos, feet, reference)
+        if rng is not None:
+            rng.bit_generator.state = state
         tick = self.tick
         self.set_reference(reference)
         tick.q_ik[:] = self.controller.q_ik
@@ -158,11 +153,8 @@ class CompiledClosedLoop(ClosedLoop):
         self._k, self._residual = 0, 0.0
         tick.log.clear()
         tick.record.clear()
-        if self._noisy:
-            copy_estimate(self._python_frame, self._python_state, tick.estimate)
-        else:
-            soles = np.array([feet[s].position for s in SIDES], dtype=float)
-            run_reset(tick.estimator, tick.estimate, tick.sensordata, self._t, soles)
+        soles = np.array([feet[s].position for s in SIDES], dtype=float)
+        run_reset(tick.estimator, tick.estimate, tick.sensordata, self._t, soles, tick.noise(1)[0])
 
     def step(self) -> None:
         """One tick: compiled control from the current estimate, MuJoCo's step (from Python), the estimate,
@@ -178,12 +170,7 @@ class CompiledClosedLoop(ClosedLoop):
         t2 = clock()
         self._t = t = float(self.data.time)
         row = tick.log.next_row()
-        if self._noisy:
-            frame = self.sensors.read(self.data)
-            copy_estimate(frame, self.estimator.update(frame), tick.estimate)
-            tick.log_row(row, self._residual)
-        else:
-            tick.sense(t, row, self._residual)
+        tick.sense(t, row, self._residual, tick.noise(1)[0])
         tick.record_row(row, t, self._k)
         t3 = clock()
         self.section_times = (t1 - t0, t2 - t1, t3 - t2)
@@ -194,15 +181,13 @@ class CompiledClosedLoop(ClosedLoop):
     def advance(self, n: int, log: RunLog) -> tuple[int, str | None]:
         """:meth:`ClosedLoop.advance` with whole ticks compiled (MuJoCo's step included): Python runs only
         when the fall detector's quick check fires (then :meth:`fallen` decides) and after the ``n`` ticks.
-        The rows go to :attr:`tick_log` (``log`` gets them at :meth:`finish_log`). Noisy sensors: tick by
-        tick through :meth:`step` (the Python estimator adds the noise)."""
+        The rows go to :attr:`tick_log` (``log`` gets them at :meth:`finish_log`)."""
         if not self.tick.has_reference:
             raise LolaSimError("CompiledClosedLoop.advance called before reset")
-        if self._noisy:
-            return self._advance_by_step(n)
+        noise = self.tick.noise(n)  # drawn up front in the reader's order (a false fall alarm keeps the rest)
         done = 0
         while done < n:
-            ran, self._k, self._residual, suspect = self.tick.walk(n - done, self._t)
+            ran, self._k, self._residual, suspect = self.tick.walk(n - done, self._t, noise[done:])
             done += ran
             self._t = float(self.data.time)
             if suspect:
@@ -210,17 +195,6 @@ class CompiledClosedLoop(ClosedLoop):
                 if why is not None:
                     return done, why
         return done, None
-
-    def _advance_by_step(self, n: int) -> tuple[int, str | None]:
-        clock, log = time.perf_counter, self.tick.log
-        for i in range(n):
-            self.step()
-            t0 = clock()
-            why = self.fallen()
-            log.sections[log.rows - 1, 3] = clock() - t0
-            if why is not None:
-                return i + 1, why
-        return n, None
 
     def record(self, recorder: Recorder) -> None:
         """Every tick walked since the last call into ``recorder`` (its scalar rate and the pose rate pick

@@ -8,8 +8,6 @@ import numpy as np
 
 from planners.robot import SIDES
 
-from ..estimator import EstimatedState
-from ..sensors import SensorFrame
 from .estimator_arrays import EstimateArrays
 from .stabilizer import StabilizerOutput
 
@@ -82,16 +80,3 @@ def output_snapshot(targets: np.ndarray, out: StabilizerOutput, residual: float,
         ik_residual=residual,
         reference_index=k,
     )
-
-
-def copy_estimate(frame: SensorFrame, state: EstimatedState, e: EstimateArrays) -> None:
-    """The Python estimator's ``state`` of ``frame`` (noisy sensors) into the compiled arrays ``e``."""
-    e.frame_q[:], e.frame_q_dot[:], e.q[:] = frame.q, frame.q_dot, state.q
-    e.base[:], e.base_rotation[:] = state.base_position, state.base_rotation
-    e.base_velocity[:] = state.base_velocity
-    e.angular_velocity[:], e.tilt[:], e.tilt_rate[:] = state.angular_velocity, state.tilt, state.tilt_rate
-    e.com[:], e.com_velocity[:], e.zmp[:] = state.com, state.com_velocity, state.zmp
-    for i, s in enumerate(SIDES):
-        e.contact[i] = state.contact[s]
-        e.foot_position[i], e.foot_rotation[i] = state.foot_position[s], state.foot_rotation[s]
-        e.foot_force[i], e.foot_torque[i] = state.foot_force[s], state.foot_torque[s]

@@ -71,10 +71,11 @@ def write_ctrl(ctrl, actuators, targets) -> None:
 
 
 @njit(cache=True)
-def sense_tick(sensordata, t, estimator, estimate_out, log, row, com_true, out, residual) -> None:
-    """The compiled estimator on ``sensordata`` at ``t`` [s], then row ``row`` of the tick log (see
+def sense_tick(sensordata, t, noise, estimator, estimate_out, log, row, com_true, out, residual) -> None:
+    """The compiled estimator on ``sensordata`` at ``t`` [s] with the noise row ``noise``
+    (lola_sim.compiled.sensor_noise; empty: ideal sensors), then row ``row`` of the tick log (see
     :func:`log_tick`)."""
-    estimate(sensordata, t, *estimator, *estimate_out)
+    estimate(sensordata, t, noise, *estimator, *estimate_out)
     log_tick(log, row, estimate_out, com_true, out, residual)
 
 
@@ -123,7 +124,7 @@ def fall_suspected(sensordata, fall_adr, xpos, upper_body, boxes, min_height) ->
 @njit(cache=True)
 def walk_ticks(
     n, t, dt, model, data, clock, control, ctrl, actuators, sensordata, estimator, estimate_out,
-    log, row, com_true, tick_time, sections, fall, record,
+    log, row, com_true, tick_time, sections, fall, record, noise,
 ):  # fmt: skip
     """Up to ``n`` whole ticks from time ``t`` [s] (tick ``dt`` [s]): per tick :func:`control_tick` on the
     ``control`` tuple (its arguments after ``t``), the actuator targets into ``ctrl``, ``mj_step(model,
@@ -131,7 +132,8 @@ def walk_ticks(
     (control plus sensing) and ``sections`` (control, physics, sensing and estimation, fall check [s]), then
     :func:`fall_suspected` on ``fall`` (its arguments after ``sensordata``) and
     :func:`~lola_sim.compiled.tick_record.record_tick` on ``record`` (its record tuple, the torso site's
-    position, the reference's torso points, MuJoCo's ``xpos`` and ``xquat``).
+    position, the reference's torso points, MuJoCo's ``xpos`` and ``xquat``); ``noise`` (n, m) holds each
+    tick's sensor-noise row (m = 0: ideal sensors).
 
     Returns:
         (ticks walked, time after them [s], last reference index, last IK residual, fall suspected, the IK
@@ -152,7 +154,7 @@ def walk_ticks(
         c2 = monotonic(clock)
         t = t + dt  # MuJoCo's own time update (mj_step: d->time += m->opt.timestep)
         out = control[_OUT]
-        sense_tick(sensordata, t, estimator, estimate_out, log, row + i, com_true, out, residual)
+        sense_tick(sensordata, t, noise[i], estimator, estimate_out, log, row + i, com_true, out, residual)
         force, torque = estimate_out[_FOOT_FORCE], estimate_out[_FOOT_TORQUE]
         record_tick(record[0], row + i, t, k, control[_TARGETS], record[1], record[2], force, torque,
                     record[3], record[4])  # fmt: skip

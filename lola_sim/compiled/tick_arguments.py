@@ -18,13 +18,15 @@ from ..controller_config import ControllerConfig
 from ..estimator import EstimatorConfig
 from ..model import JointTable
 from ..scene import Scene
+from ..sensors import SensorReader
 from .c_calls import clock_buffer
 from .estimator import estimate, reset as reset_estimator
 from .estimator_arrays import EstimateArrays, EstimatorArrays, estimator_arrays
 from .ik_step import ik_arrays
 from .reference_arrays import ReferenceArrays
+from .sensor_noise import draw, draws_per_tick
 from .stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
-from .tick import control_tick, log_tick, sense_tick, walk_ticks, write_ctrl
+from .tick import control_tick, sense_tick, walk_ticks, write_ctrl
 from .tick_log import TickLog
 from .tick_record import TickRecord, record_tick
 
@@ -42,17 +44,19 @@ class TickArguments:
         controller: ControllerConfig,
         estimator: EstimatorConfig | None,
         pin_model: object,
-        ideal_sensors: bool,
+        sensors: SensorReader,
         min_upper_body_height: float,
     ):
-        """Allocate everything; with ``ideal_sensors`` also the compiled estimator's arrays (else the Python
-        estimator runs and its estimate is copied into :attr:`estimate`)."""
+        """Allocate everything. The sensor noise is ``sensors``' (its generator draws the noise of the
+        compiled estimator in the order the reader would, so both give the same run)."""
         model = scene.model
         nq, n_joints = pin_model.nq, len(robot.joint_names)
-        self.estimator: EstimatorArrays | None = (
-            estimator_arrays(model, joints, robot, estimator, pin_model) if ideal_sensors else None
+        self.estimator: EstimatorArrays = estimator_arrays(
+            model, joints, robot, estimator, pin_model, sensors.noise
         )
-        self._estimator_args = None if self.estimator is None else tuple(self.estimator.call_args())
+        self._estimator_args = tuple(self.estimator.call_args())
+        self._rng = sensors.rng
+        self._draws = 0 if self._rng is None else draws_per_tick(sensors.noise, n_joints)
         self.estimate = e = EstimateArrays.allocate(n_joints, nq)
         self._estimate = tuple(e)
         self._estimate_in = (
@@ -134,11 +138,16 @@ class TickArguments:
         write_ctrl(self._ctrl, self._actuators, self.targets)
         return k, residual
 
-    def sense(self, t: float, row: int, residual: float) -> None:
-        """The compiled estimate of ``sensordata`` at ``t`` [s] and log row ``row``."""
+    def noise(self, ticks: int) -> np.ndarray:
+        """The sensor noise of the next ``ticks`` ticks (ticks, m), drawn now (m = 0: ideal sensors)."""
+        return np.empty((ticks, 0)) if self._rng is None else draw(self._rng, ticks, self._draws)
+
+    def sense(self, t: float, row: int, residual: float, noise: np.ndarray) -> None:
+        """The compiled estimate of ``sensordata`` at ``t`` [s] with noise row ``noise``; log row ``row``."""
         sense_tick(
             self.sensordata,
             t,
+            noise,
             self._estimator_args,
             self._estimate,
             self.log.row_arrays,
@@ -147,10 +156,6 @@ class TickArguments:
             tuple(self.out),
             residual,
         )
-
-    def log_row(self, row: int, residual: float) -> None:
-        """Log row ``row`` of the estimate in :attr:`estimate` (copied from the Python estimator)."""
-        log_tick(self.log.row_arrays, row, self._estimate, self._com_true, tuple(self.out), residual)
 
     def record_row(self, row: int, t: float, k: int) -> None:
         """The recorded quantities of tick row ``row`` at ``t`` [s], reference index ``k``."""
@@ -163,9 +168,10 @@ class TickArguments:
                 e.foot_force, e.foot_torque, self._xpos, self._xquat)  # fmt: skip
 
     # -- whole ticks --------------------------------------------------------------------------------------
-    def walk(self, n: int, t: float) -> tuple[int, int, float, bool]:
-        """Up to ``n`` whole ticks from time ``t`` [s] (:func:`~lola_sim.compiled.tick.walk_ticks`), rows
-        appended to :attr:`log` and :attr:`record`: (ticks, reference index, IK residual, fall suspected).
+    def walk(self, n: int, t: float, noise: np.ndarray) -> tuple[int, int, float, bool]:
+        """Up to ``n`` whole ticks from time ``t`` [s] (:func:`~lola_sim.compiled.tick.walk_ticks`) with the
+        sensor noise ``noise`` (:meth:`noise`, a row per tick), rows appended to :attr:`log` and
+        :attr:`record`: (ticks, reference index, IK residual, fall suspected).
 
         Raises:
             ValueError: the IK's task error became non-finite (the ticks before are kept).
@@ -173,7 +179,7 @@ class TickArguments:
         log = self.log
         log.reserve(n)
         self.record.reserve(log.rows + n, n)
-        ran, t_end, k, residual, suspect, failed = walk_ticks(n, t, *self._walk_arguments(log.rows))
+        ran, t_end, k, residual, suspect, failed = walk_ticks(n, t, *self._walk_arguments(log.rows), noise)
         log.rows += ran
         if failed:
             raise ValueError(f"IK targets at t={t_end:.3f} s give a non-finite task error")
@@ -206,37 +212,20 @@ class TickArguments:
         so that no run pays for it inside its timed walk (about 20 s once after a clean install, well under
         a second from the cache). Runs nothing."""
         self.use_reference(ReferenceArrays.zeros())
-        e, out = self.estimate, tuple(self.out)
+        e, out, a = self.estimate, tuple(self.out), self.estimator
+        block = np.zeros((1, self._draws))  # the noise's array types, not drawn (2-D per walk, 1-D per tick)
+        row = block[0]
+        sense = (self.sensordata, 0.0, row, self._estimator_args, self._estimate, self.log.row_arrays, 0,
+                 self._com_true, out, 0.0)  # fmt: skip
         calls = [
             (control_tick, (0.0, *self._control)),
             (write_ctrl, (self._ctrl, self._actuators, self.targets)),
-            (log_tick, (self.log.row_arrays, 0, self._estimate, self._com_true, out, 0.0)),
             (record_tick, self._record_arguments(0, 0.0, 0)),
+            (walk_ticks, (0, 0.0, *self._walk_arguments(0), block)),
+            (sense_tick, sense),
+            (estimate, (self.sensordata, 0.0, row, *self._estimator_args, *e)),
+            (reset_estimator, (np.zeros((2, 3)), a.reset_soles, a.contact, a.loaded, a.previous, a.flags)),
         ]
-        if self.estimator is not None:
-            a = self.estimator
-            calls += [
-                (walk_ticks, (0, 0.0, *self._walk_arguments(0))),
-                (
-                    sense_tick,
-                    (
-                        self.sensordata,
-                        0.0,
-                        self._estimator_args,
-                        self._estimate,
-                        self.log.row_arrays,
-                        0,
-                        self._com_true,
-                        out,
-                        0.0,
-                    ),
-                ),
-                (estimate, (self.sensordata, 0.0, *self._estimator_args, *e)),
-                (
-                    reset_estimator,
-                    (np.zeros((2, 3)), a.reset_soles, a.contact, a.loaded, a.previous, a.flags),
-                ),
-            ]
         for function, args in calls:
             function.compile(tuple(numba.typeof(arg) for arg in args))
         self.has_reference = False
