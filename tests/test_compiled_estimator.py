@@ -6,16 +6,12 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from python_walk import PythonWalk
 
-from lola_sim.closed_loop import ClosedLoop, stand_at
 from lola_sim.compiled.estimator_arrays import EstimateArrays, estimator_arrays, run_estimate, run_reset
 from lola_sim.model import build_joint_table
-from lola_sim.reference import sample_pattern
-from lola_sim.scenario import load_scenario
-from lola_sim.scene import build_scene
 from lola_sim.sensors import SensorNoise
 from planners.errors import LolaSimError
-from planners.generator import PatternGenerator, PlannerConfig
 from planners.robot import SIDES
 
 TICKS = 1700
@@ -49,18 +45,8 @@ def _compared(state, frame, out):
 def walk(robot):
     """Walk flat_walk in the Python closed loop with the compiled estimator in lockstep; per tick, the
     largest difference per output, the contact flags of both and the compiled odometry's rolling points."""
-    scenario = load_scenario("flat_walk", robot)
-    scene = build_scene(scenario.terrain)
-    loop = ClosedLoop(scene, robot)
-    ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
-    qpos, feet = stand_at(scene.model, robot, scenario.start, ground)
-    planner = PlannerConfig(step_width=scenario.step_width)
-    generator = PatternGenerator(
-        robot, scenario.terrain, scenario.steps, feet, scenario.first_swing, planner,
-        settle_time=scenario.settle_time,
-    )  # fmt: skip
-    pattern = generator.first_pattern()
-    loop.reset(qpos, feet, sample_pattern(pattern, 0.0, dt=0.001))
+    walk = PythonWalk(robot)
+    loop, scene, feet = walk.loop, walk.scene, walk.feet
     joints = build_joint_table(scene.model, loop.controller.ik.kinematics.model)
     arrays = estimator_arrays(scene.model, joints, robot, model=loop.controller.ik.kinematics.model)
     out = EstimateArrays.allocate(len(joints), loop.controller.ik.kinematics.model.nq)
@@ -80,10 +66,7 @@ def walk(robot):
 
     record()
     for _ in range(TICKS):
-        if loop.time >= pattern.t_replan - 0.0005:
-            pattern = generator.next_pattern(pattern)
-            loop.controller.set_reference(sample_pattern(pattern, loop.time, dt=0.001))
-        loop.step()
+        walk.tick()
         run_estimate(arrays, out, loop.data.sensordata, loop.data.time)
         record()
     return diffs, contacts, np.array(points)

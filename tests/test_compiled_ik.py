@@ -7,14 +7,10 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 import pytest
+from python_walk import PythonWalk
 
-from lola_sim.closed_loop import ClosedLoop, stand_at
 from lola_sim.compiled.ik_step import cholesky_solve, ik_arrays, ik_track, log3_error
 from lola_sim.controller_config import ControllerConfig
-from lola_sim.reference import sample_pattern
-from lola_sim.scenario import load_scenario
-from lola_sim.scene import build_scene
-from planners.generator import PatternGenerator, PlannerConfig
 from planners.ik import WholeBodyIK
 from planners.ik_config import IKConfig
 from planners.robot import SIDES
@@ -45,17 +41,8 @@ def _track_args(call: _Call) -> tuple:
 @pytest.fixture(scope="module")
 def calls(robot) -> list[_Call]:
     """The IK calls of the Python closed loop over the first :data:`TICKS` ticks of flat_walk."""
-    scenario = load_scenario("flat_walk")
-    config = ControllerConfig()
-    scene = build_scene(scenario.terrain)
-    loop = ClosedLoop(scene, robot, config)
-    ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
-    qpos, feet = stand_at(scene.model, robot, scenario.start, ground)
-    generator = PatternGenerator(
-        robot, scenario.terrain, scenario.steps, feet, scenario.first_swing,
-        PlannerConfig(n_steps=2, step_width=scenario.step_width), settle_time=scenario.settle_time,
-    )  # fmt: skip
-    loop.reset(qpos, feet, sample_pattern(generator.first_pattern(), 0.0, dt=config.dt))
+    walk = PythonWalk(robot)
+    loop = walk.loop
     track, out = loop.controller.ik.track, []
 
     def capture(q, com, torso_rotation, foot_position, foot_rotation, toe_angle, **kwargs):
@@ -73,7 +60,7 @@ def calls(robot) -> list[_Call]:
 
     loop.controller.ik.track = capture
     for _ in range(TICKS):
-        loop.step()
+        walk.tick()
         out[-1] = out[-1]._replace(contact=tuple(bool(loop.state.contact[s]) for s in SIDES))
     assert len(out) == TICKS
     return out

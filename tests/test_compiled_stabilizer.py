@@ -7,16 +7,13 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
+from python_walk import PythonWalk
 
-from lola_sim.closed_loop import ClosedLoop, stand_at
 from lola_sim.compiled.reference_arrays import ReferenceArrays, reference_index
 from lola_sim.compiled.stabilizer import StabilizerOutput, StabilizerState, stabilize_arrays, stabilizer_gains
 from lola_sim.controller_config import ControllerConfig
 from lola_sim.estimator import EstimatedState
-from lola_sim.reference import ReferenceSamples, sample_pattern
-from lola_sim.scenario import load_scenario
-from lola_sim.scene import build_scene
-from planners.generator import PatternGenerator, PlannerConfig
+from lola_sim.reference import ReferenceSamples
 from planners.robot import SIDES, describe_robot
 
 #: Ticks of flat_walk compared: the left foot lifts off at ~0.83 s and touches down at ~1.39 s, the right
@@ -57,18 +54,9 @@ class _Estimate(NamedTuple):
 def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]:
     """Run the Python closed loop for ``ticks`` ticks of flat_walk; each tick, run the compiled stabilizer on
     the same estimate and return the largest differences per quantity, and the contact history."""
-    scenario = load_scenario("flat_walk")
     robot = describe_robot()
-    scene = build_scene(scenario.terrain)
-    loop = ClosedLoop(scene, robot, config)
-    ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
-    qpos, feet = stand_at(scene.model, robot, scenario.start, ground)
-    generator = PatternGenerator(
-        robot, scenario.terrain, scenario.steps, feet, scenario.first_swing, PlannerConfig(n_steps=2,
-        step_width=scenario.step_width), settle_time=scenario.settle_time,
-    )  # fmt: skip
-    pattern = generator.first_pattern()
-    loop.reset(qpos, feet, sample_pattern(pattern, 0.0, dt=config.dt))
+    walk = PythonWalk(robot, config=config)
+    loop = walk.loop
 
     captured = {}
     track = loop.controller.ik.track
@@ -86,10 +74,7 @@ def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]
     worst: dict[str, float] = {}
     contacts = []
     for _ in range(ticks):
-        t = loop.time
-        if t >= pattern.t_replan - 0.5 * config.dt:
-            pattern = generator.next_pattern(pattern)
-            loop.set_reference(sample_pattern(pattern, t, dt=config.dt))
+        walk.replan_if_due()
         if loop.controller.reference is not ref:
             ref = loop.controller.reference
             arrays = ReferenceArrays.of(ref)
