@@ -29,12 +29,12 @@ from planners.errors import ConfigError, UnknownMethod
 from planners.torso import available_strategies
 
 from .bench_table import results_markdown
+from .defaults import DEFAULT_METHODS
 from .result import RunResult
 from .scenario import list_scenarios, load_scenario
 from .sensors import NOISE_LEVELS, SensorNoise
 
 #: Methods of a default bench: the paper's two, the usual practice and the peer baseline.
-DEFAULT_METHODS = ("on", "off", "constant", "nishiwaki")
 
 
 @dataclass(frozen=True)

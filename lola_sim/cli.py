@@ -20,6 +20,7 @@ from planners.errors import ConfigError, LolaSimError, UnknownMethod
 from planners.torso import available_strategies
 
 from .cli_args import DEMO_DIR, DEMO_SCENARIO, build_parser
+from .defaults import DEFAULT_METHOD
 from .scenario import list_scenarios, load_scenario
 from .sensors import SensorNoise
 
@@ -34,8 +35,8 @@ class RunCommand:
 
     scenario: str
     """A shipped scenario name or the path of a scenario file."""
-    torso_height: str = "constant"
-    """Torso-height method, a name from ``planners.torso.available_strategies()``."""
+    method: str = DEFAULT_METHOD
+    """Torso-height method, a name from ``planners.torso.available_strategies()`` (default: the paper's)."""
     record: Path | None = None
     """Rerun recording (.rrd) to write; ``None``: no recording."""
     json: Path | None = None
@@ -76,14 +77,14 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         raise ConfigError("--torso-option", ", ".join(twice), "given more than once", "each option once")
     scenario = load_scenario(command.scenario)
     methods = available_strategies()
-    if command.torso_height not in methods:
-        raise UnknownMethod(command.torso_height, methods)
+    if command.method not in methods:
+        raise UnknownMethod(command.method, methods)
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless: dm_control picks its backend on import
     from . import simulation
 
     config = simulation.RunConfig(
         scenario=scenario,
-        torso_height=command.torso_height,
+        torso_height=command.method,
         n_steps=command.n_steps,
         record_path=command.record,
         max_steps=command.max_steps,
@@ -93,19 +94,32 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         tick=command.tick,
     )
     result = simulation.run(config)
-    json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.torso_height}.json"
+    json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.method}.json"
     result.to_json(json_path)
     print(result.summary(), file=out)
     print(f"\nresult: {json_path}", file=out)
     if command.record is not None:
-        print(f"recording: {command.record}  (view with: rerun {command.record})", file=out)
+        print(f"recording: {command.record}  (view with: {rerun_hint(command.record)})", file=out)
     return EXIT_COMPLETED if result.completed else EXIT_FAILED
 
 
-def demo(out_dir: Path = DEMO_DIR, out: TextIO | None = None) -> int:
-    """``flat_walk`` with the ``constant`` method, recording and JSON into ``out_dir``."""
+def rerun_hint(recording: Path) -> str:
+    """The command that opens ``recording``: the ``rerun`` viewer next to this Python (``.venv/bin/rerun``,
+    installed by ``rerun-sdk``; often not on PATH), relative to the working folder when it is inside it."""
+    exe = Path(sys.executable).parent / "rerun"
+    if not exe.exists():
+        return shlex.join(["rerun", str(recording)])
+    try:
+        exe = exe.relative_to(Path.cwd())
+    except ValueError:
+        pass
+    return shlex.join([str(exe), str(recording)])
+
+
+def demo(out_dir: Path = DEMO_DIR, out: TextIO | None = None, method: str = DEFAULT_METHOD) -> int:
+    """``flat_walk`` with ``method`` (default: the paper's), recording and JSON into ``out_dir``."""
     out_dir = Path(out_dir)
-    command = RunCommand(DEMO_SCENARIO, record=out_dir / "run.rrd", json=out_dir / "result.json")
+    command = RunCommand(DEMO_SCENARIO, method, record=out_dir / "run.rrd", json=out_dir / "result.json")
     return run(command, out)
 
 
@@ -163,7 +177,8 @@ def perf(args: argparse.Namespace, command: str) -> int:
         out=args.out,
         scenario=args.scenario,
         long_run_time=args.long_run_time,
-        long_run_method=args.long_run_method,
+        long_run_method=args.method,
+        methods=tuple(args.methods),
         long_run_repeats=args.long_run_repeats,
         bench=args.bench,
     )
@@ -228,12 +243,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "scenarios":
             return print_scenarios()
         if args.command == "demo":
-            return demo(args.out)
+            return demo(args.out, method=args.method)
         if args.command in _COMMANDS:
             return _COMMANDS[args.command](args, command_line)
         command = RunCommand(
             scenario=args.scenario,
-            torso_height=args.torso_height,
+            method=args.method,
             record=args.record,
             json=args.json,
             max_steps=args.max_steps,

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from .sensors import NOISE_LEVELS
+from .defaults import DEFAULT_METHOD, DEFAULT_METHODS, NOISE_LEVELS, TICKS
 
 #: Where ``lola-sim demo`` writes by default (the Makefile's ``make demo``).
 DEMO_DIR = Path("out/demo")
@@ -43,6 +44,43 @@ def _torso_option(text: str) -> tuple[str, str]:
     return key.strip(), value.strip()
 
 
+def package_version() -> str:
+    """The installed lola-sim version (``pyproject.toml``); ``unknown`` in a tree that is not installed."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("lola-sim")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+class _DeprecatedAlias(argparse.Action):
+    """An old option spelling: stores like its replacement and says once on stderr what to write instead."""
+
+    def __init__(self, option_strings, dest, replacement: str, **kwargs):
+        self.replacement = replacement
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"lola-sim: note: {option_string} is deprecated; use {self.replacement}", file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
+def add_method(p: argparse.ArgumentParser, what: str = "torso-height method") -> None:
+    """``--method METHOD`` (default: the paper's method) and the hidden old spelling ``--torso-height``."""
+    shipped = ", ".join(DEFAULT_METHODS)
+    p.add_argument("--method", metavar="METHOD", default=DEFAULT_METHOD,
+                   help=f"{what}: {shipped} (default: {DEFAULT_METHOD}, the paper's)")  # fmt: skip
+    p.add_argument("--torso-height", dest="method", metavar="METHOD", action=_DeprecatedAlias,
+                   replacement="--method", help=argparse.SUPPRESS)  # fmt: skip
+
+
+def add_methods(p: argparse.ArgumentParser, default: tuple[str, ...] = DEFAULT_METHODS) -> None:
+    """``--methods METHOD ...``: the methods of a matrix (bench, perf)."""
+    p.add_argument("--methods", nargs="+", metavar="METHOD", default=list(default),
+                   help=f"torso-height methods (default: {' '.join(default)})")  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``lola-sim`` parser with every subcommand and its options."""
     parser = argparse.ArgumentParser(
@@ -50,12 +88,12 @@ def build_parser() -> argparse.ArgumentParser:
         description="MuJoCo testbed for a Lola-like biped: torso-height strategies walked in closed loop.",
         epilog="Exit status: 0 completed, 1 fell / plan failed / interrupted, 2 bad input.",
     )
+    parser.add_argument("--version", action="version", version=f"lola-sim {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     sub.add_parser("scenarios", help="list the shipped scenarios")
     p = sub.add_parser("run", help="walk one scenario in closed loop and write the result JSON")
     p.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
-    p.add_argument("--torso-height", metavar="METHOD", default="constant",
-                   help="torso-height method (default: constant; see planners.torso)")  # fmt: skip
+    add_method(p)
     p.add_argument("--record", metavar="FILE.rrd", type=Path, help="write a Rerun recording")
     p.add_argument("--json", metavar="FILE.json", type=Path,
                    help="result file (default: out/runs/<scenario>-<method>.json)")  # fmt: skip
@@ -68,29 +106,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors (default: ideal)")  # fmt: skip
     p.add_argument("--noise-seed", metavar="N", type=seed, default=0, help="seed of the sensor noise (0)")
-    p.add_argument("--tick", choices=("compiled", "python"), default="compiled",
+    p.add_argument("--tick", choices=TICKS, default="compiled",
                    help="the 1 kHz tick: compiled (Numba; default) or python (the reference)")  # fmt: skip
     p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
                    dest="torso_options",
                    help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip
     d = sub.add_parser("demo", help=f"run {DEMO_SCENARIO} with recording and JSON into a folder")
     d.add_argument("--out", metavar="DIR", type=Path, default=DEMO_DIR, help=f"default: {DEMO_DIR}")
+    add_method(d)
     _bench_parsers(sub)
     return parser
 
 
 def _bench_parsers(sub: argparse._SubParsersAction) -> None:
-    from .bench import DEFAULT_METHODS
-
     b = sub.add_parser("bench", help="run the scenario x method matrix headless: table, JSON rows, figures")
     b.add_argument("--scenarios", nargs="+", metavar="SCENARIO", help="default: every shipped scenario")
-    b.add_argument(
-        "--methods",
-        nargs="+",
-        metavar="METHOD",
-        default=list(DEFAULT_METHODS),
-        help=f"default: {' '.join(DEFAULT_METHODS)}",
-    )
+    add_methods(b)
     b.add_argument("--out", metavar="DIR", type=Path, default=Path("out/bench"), help="default: out/bench")
     b.add_argument("--jobs", metavar="N", type=positive_int, help="worker processes (default: CPU count)")
     b.add_argument(
@@ -122,8 +153,11 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
         default=60.0,
         help="simulated time of the long recorded run (default: 60)",
     )
-    p.add_argument("--long-run-method", metavar="METHOD", default="constant",
-                   help="torso-height method of the long run (default: constant)")  # fmt: skip
+    add_methods(p)
+    p.add_argument("--method", metavar="METHOD", default=DEFAULT_METHOD,
+                   help=f"method of the long and the timed runs (default: {DEFAULT_METHOD})")  # fmt: skip
+    p.add_argument("--long-run-method", dest="method", metavar="METHOD", action=_DeprecatedAlias,
+                   replacement="--method", help=argparse.SUPPRESS)  # fmt: skip
     p.add_argument("--long-run-repeats", metavar="N", type=positive_int, default=3,
                    help="long runs in a row; the report gives the median (default: 3)")  # fmt: skip
     p.add_argument("--bench", metavar="DIR", type=Path, help="also summarize the timings of a bench folder")
@@ -132,7 +166,7 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     r.add_argument(
         "--out", metavar="FILE", type=Path, help="FILE.gif or FILE.png (default: out/render/<scenario>.png)"
     )
-    r.add_argument("--method", default="on", help="torso-height method (default: on)")
+    add_method(r)
     r.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
     r.add_argument("--fps", type=positive_float, default=10.0, help="GIF frames per simulated second (10)")
     r.add_argument("--width", type=positive_int, default=480, help="frame width [px] (480)")
@@ -147,6 +181,6 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     )
     v = sub.add_parser("view", help="walk a scenario in the interactive MuJoCo viewer (needs a display)")
     v.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
-    v.add_argument("--method", default="on", help="torso-height method (default: on)")
+    add_method(v)
     v.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
     v.add_argument("--speed", type=positive_float, default=1.0, help="times real time (default: 1)")

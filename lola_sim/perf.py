@@ -26,7 +26,7 @@ import numpy as np
 from planners.errors import ConfigError, UnknownMethod
 from planners.torso import available_strategies
 
-from .bench import DEFAULT_METHODS
+from .defaults import DEFAULT_METHOD, DEFAULT_METHODS
 from .perf_report import perf_markdown
 from .result import RunResult, package_versions, to_jsonable
 from .scenario import Scenario, load_scenario
@@ -55,8 +55,8 @@ class PerfConfig:
     """Planner-only walks per method and horizon (all their cycles are pooled)."""
     long_run_time: float = 60.0
     """Simulated time of the long closed-loop walk with recording [s]."""
-    long_run_method: str = "constant"
-    """Torso-height method of the long walk (what it measures depends on its length, hardly on the method)."""
+    long_run_method: str = DEFAULT_METHOD
+    """Torso-height method of the long walk (default: the paper's); its planning cycles count in the run."""
     long_run_repeats: int = 3
     """Long walks, one after the other, each in a fresh process; the report gives the run with the median
     real-time factor and every run's factor (wall-clock times on a shared machine vary from run to run)."""

@@ -26,15 +26,12 @@ from planners.errors import ConfigError, ModelError
 from planners.frames import WXYZ_TO_XYZW
 from planners.robot import SIDES
 
+from .defaults import NOISE_LEVELS
 from .model import JointTable
 
 IMU_ORIENTATION = "imu_orientation"
 IMU_GYRO = "imu_gyro"
 IMU_ACCEL = "imu_accel"
-
-
-#: The named noise levels of :meth:`SensorNoise.named` (``--sensor-noise`` of ``lola-sim run`` and ``bench``).
-NOISE_LEVELS = ("ideal", "moderate")
 
 
 @dataclass(frozen=True)

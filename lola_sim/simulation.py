@@ -23,6 +23,7 @@ from planners.torso.base import make_strategy
 from .closed_loop import ClosedLoop, FallDetection, stand_at
 from .compiled.loop import CompiledClosedLoop
 from .controller_config import ControllerConfig
+from .defaults import DEFAULT_METHOD, TICKS
 from .estimator import EstimatorConfig
 from .recording import SCALAR_RATE, Recorder
 from .reference import sample_pattern
@@ -32,17 +33,14 @@ from .scenario import Scenario
 from .scene import build_scene
 from .sensors import SensorNoise
 
-#: The implementations of the 1 kHz tick (``RunConfig.tick``).
-TICKS = ("compiled", "python")
-
 
 @dataclass(frozen=True)
 class RunConfig:
     """One run: scenario x torso-height method x settings."""
 
     scenario: Scenario
-    torso_height: str = "constant"
-    """A name from ``planners.torso.available_strategies()``."""
+    torso_height: str = DEFAULT_METHOD
+    """A name from ``planners.torso.available_strategies()``; default: the paper's method, ``on``."""
     torso_options: Mapping[str, object] = field(default_factory=dict)
     """Options of the torso-height strategy (its config fields; text such as ``"1e4"`` is parsed per field,
     and the run keeps the parsed values)."""

@@ -78,7 +78,7 @@ def test_scenarios_lists_every_shipped_scenario_with_its_description(capsys):
 
 
 def _off_option(option: str) -> list[str]:
-    return ["run", "flat_walk", "--torso-height", "off", "--torso-option", option]
+    return ["run", "flat_walk", "--method", "off", "--torso-option", option]
 
 
 BAD_INPUT = [
@@ -90,7 +90,7 @@ BAD_INPUT = [
      "unknown scenario 'stairway_to_heaven'; available: fast_walk, flat_walk"),
     ("foothold out of reach", lambda p: ["run", scenario_file(p, GOOD.replace("0.3", "0.59"))],
      "step 0 (left foot): infeasible step: step longer than the legs reach"),
-    ("unknown method", lambda p: ["run", "flat_walk", "--torso-height", "magic"],
+    ("unknown method", lambda p: ["run", "flat_walk", "--method", "magic"],
      "unknown torso-height method 'magic'; available:"),
     ("bad step count", lambda p: ["run", "flat_walk", "--steps", "0"], "expected a positive integer, got 0"),
     ("bad horizon", lambda p: ["run", "flat_walk", "--n-steps", "two"],
@@ -98,7 +98,7 @@ BAD_INPUT = [
     ("unknown option", lambda p: ["run", "flat_walk", "--fast"], "unrecognized arguments: --fast"),
     ("torso option without value", lambda p: ["run", "flat_walk", "--torso-option", "w_floor"],
      "expected KEY=VALUE (e.g. w_floor=1e4), got 'w_floor'"),
-    ("unknown torso option", lambda p: ["run", "flat_walk", "--torso-height", "off", "--torso-option", "w=1"],
+    ("unknown torso option", lambda p: ["run", "flat_walk", "--method", "off", "--torso-option", "w=1"],
      "torso method 'off': 'w': unknown option (allowed: dt,"),
     ("torso option not a number", lambda p: _off_option("w_floor=abc"),
      "torso method 'off': 'w_floor': got 'abc' (allowed: a finite number)"),
@@ -126,7 +126,9 @@ def test_bad_input_exits_2_with_the_message_and_no_traceback(tmp_path, capsys, c
 
 def test_help_exits_0(capsys):
     assert cli.main(["run", "--help"]) == 0
-    assert "--torso-height METHOD" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "--method METHOD" in out and "default: on" in out
+    assert "--torso-height" not in out  # the old spelling works but is not advertised
 
 
 def test_installed_entry_point_reports_a_broken_file_with_status_2(tmp_path):
@@ -153,7 +155,7 @@ def test_run_writes_the_json_prints_the_summary_and_maps_the_outcome(tmp_path, c
     calls, outcomes = fake_simulation
     outcomes[0] = outcome
     method = available_strategies()[0]
-    argv = ["run", "flat_walk", "--torso-height", method, "--json", str(tmp_path / "r.json"),
+    argv = ["run", "flat_walk", "--method", method, "--json", str(tmp_path / "r.json"),
             "--record", str(tmp_path / "r.rrd"), "--steps", "3", "--n-steps", "3"]  # fmt: skip
     assert cli.main(argv) == status
     (config,) = calls
@@ -165,12 +167,12 @@ def test_run_writes_the_json_prints_the_summary_and_maps_the_outcome(tmp_path, c
     assert f"| outcome | {outcome}" in out and str(tmp_path / "r.json") in out
 
 
-@needs_constant
-def test_demo_runs_flat_walk_into_the_folder(tmp_path, capsys, fake_simulation):
+def test_demo_runs_flat_walk_into_the_folder_with_the_papers_method(tmp_path, capsys, fake_simulation):
     calls, _ = fake_simulation
     assert cli.main(["demo", "--out", str(tmp_path / "demo")]) == 0
     (config,) = calls
     assert config.scenario.name == "flat_walk" and config.record_path == tmp_path / "demo" / "run.rrd"
+    assert config.torso_height == "on"
     assert RunResult.from_json(tmp_path / "demo" / "result.json").outcome == "completed"
     assert "| scenario | flat_walk |" in capsys.readouterr().out
 
@@ -195,7 +197,7 @@ def test_the_tick_implementation_reaches_the_run_config(tmp_path, fake_simulatio
 
 def test_torso_options_reach_the_run_config_with_their_types(tmp_path, fake_simulation):
     calls, _ = fake_simulation
-    argv = ["run", "flat_walk", "--torso-height", "off", "--json", str(tmp_path / "r.json"),
+    argv = ["run", "flat_walk", "--method", "off", "--json", str(tmp_path / "r.json"),
             "--torso-option", "w_floor=1e4", "--torso-option", "max_candidates=4"]  # fmt: skip
     assert cli.main(argv) == 0
     (config,) = calls
@@ -224,3 +226,68 @@ def test_real_demo_walks_flat_walk_to_the_end(tmp_path):
     assert cli.main(["demo", "--out", str(tmp_path)]) == 0
     assert RunResult.from_json(tmp_path / "result.json").completed
     assert (tmp_path / "run.rrd").stat().st_size > 0
+
+
+def test_the_papers_method_is_the_default_of_every_command_and_of_the_api(tmp_path, fake_simulation):
+    from lola_sim.bench import BenchConfig
+    from lola_sim.cli_args import build_parser
+    from lola_sim.perf import PerfConfig
+    from lola_sim.simulation import RunConfig
+
+    calls, _ = fake_simulation
+    assert cli.main(["run", "flat_walk", "--json", str(tmp_path / "r.json")]) == 0
+    assert calls[-1].torso_height == "on"
+    assert RunConfig(list_scenarios()[0]).torso_height == "on"
+    assert cli.RunCommand("flat_walk").method == "on"
+    parser = build_parser()
+    for argv in (["run", "x"], ["demo"], ["render", "x"], ["view", "x"], ["perf"]):
+        assert parser.parse_args(argv).method == "on", argv
+    for argv in (["bench"], ["perf"]):
+        assert parser.parse_args(argv).methods[0] == "on", argv
+    assert BenchConfig().methods[0] == "on" and PerfConfig().long_run_method == "on"
+
+
+def test_one_option_name_for_the_method_and_its_plural_for_a_matrix(capsys):
+    from lola_sim.cli_args import build_parser
+
+    parser = build_parser()
+    single = {"run": ["x"], "demo": [], "render": ["x"], "view": ["x"], "perf": []}
+    for command, rest in single.items():
+        assert parser.parse_args([command, *rest, "--method", "off"]).method == "off", command
+    for command in ("bench", "perf"):
+        assert parser.parse_args([command, "--methods", "off", "nishiwaki"]).methods == ["off", "nishiwaki"]
+    # The old spellings still work, say what to write instead, and are not in the help.
+    assert parser.parse_args(["run", "x", "--torso-height", "off"]).method == "off"
+    assert parser.parse_args(["perf", "--long-run-method", "off"]).method == "off"
+    err = capsys.readouterr().err
+    assert "--torso-height is deprecated; use --method" in err
+    assert "--long-run-method is deprecated; use --method" in err
+
+
+def test_version_prints_the_installed_version(capsys):
+    from importlib import metadata
+
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"lola-sim {metadata.version('lola-sim')}"
+
+
+def test_the_recording_hint_names_the_rerun_executable_that_is_installed(tmp_path, capsys, fake_simulation):
+    argv = ["run", "flat_walk", "--json", str(tmp_path / "r.json"), "--record", str(tmp_path / "r.rrd")]
+    assert cli.main(argv) == 0
+    hint = capsys.readouterr().out.split("view with: ")[1].split(")")[0]
+    exe, path = hint.split()
+    assert Path(exe).name == "rerun" and Path(exe).resolve() == (VENV_BIN / "rerun").resolve()
+    assert path == str(tmp_path / "r.rrd")
+
+
+def test_the_readme_command_table_names_every_command_and_every_module_entry_point():
+    from lola_sim.cli_args import build_parser
+
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    table = readme[readme.index("| command | what it does |") :].split("\n\n")[0]
+    (sub,) = [a for a in build_parser()._actions if a.dest == "command"]
+    for command in sub.choices:
+        assert f"`lola-sim {command}" in table, command
+    assert "--version" in table
+    for module in ("speed_map", "push_map", "findings", "zmp_check", "docs_sync"):
+        assert f"`python -m lola_sim.{module}" in table, module

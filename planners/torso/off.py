@@ -17,7 +17,7 @@ until a joint-limit band stops it. Stepping down a platform, that low torso brin
 its dorsiflexion limit (the paper's Figure 12). ``w_floor > 0`` adds the same one-sided height floor as "on"
 (planners/torso/on.py): the squared distance of z_b below min(nominal height above the footholds, the 2-D
 height at which the straighter leg keeps ``floor_knee``), for a comparison of the two methods on equal
-terms (``lola-sim run SCENARIO --torso-height off --torso-option w_floor=1e4``).
+terms (``lola-sim run SCENARIO --method off --torso-option w_floor=1e4``).
 """
 
 from __future__ import annotations
