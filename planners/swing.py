@@ -152,9 +152,16 @@ def roll_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tupl
 
 
 def swing_motion(plan: SwingPlan, t: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Lift-off to touch-down, at rest at both ends."""
+    """Lift-off to touch-down, at rest at both ends.
+
+    Stepping up, the foot keeps its heel-off pitch (toe down) until it moves forward and turns to the
+    heel-strike pitch while it moves: a foot lifted behind the hip with a flat sole bends the swing ankle
+    to its dorsiflexion limit, which forces the torso up against the stretched stance leg
+    (docs/DESIGN_NOTES.md, "Stairs").
+    """
     p0, p1 = plan.liftoff_position, plan.touchdown_position
-    s_all = _blend3(t, plan.t_liftoff, plan.t_touchdown)
+    up = plan.heel_edge[2] > plan.toe_axis[2] + 1e-6
+    s_all = _blend3(t, plan.t_move, plan.t_arrive) if up else _blend3(t, plan.t_liftoff, plan.t_touchdown)
     s_xy = _blend3(t, plan.t_move, plan.t_arrive)
     rise, lower = _blend3(t, plan.t_liftoff, plan.t_apex), _blend3(t, plan.t_apex, plan.t_touchdown)
     pos = np.empty((3, t.size, 3))
@@ -267,8 +274,8 @@ def plan_swing(
     duration = step.t_touchdown - step.t_liftoff
     ls, best = config.lift_share, None
     for beta in (0.0, 0.25, 0.5, 0.75, 1.0):
-        if dz > 1e-6:
-            f_apex, f_move, f_arrive = 0.4 - 0.15 * beta, ls + 0.05 + 0.25 * beta, ls
+        if dz > 1e-6:  # apex late enough that the foot rises while it moves (see swing_motion)
+            f_apex, f_move, f_arrive = 0.55 - 0.15 * beta, ls + 0.05 + 0.25 * beta, ls
         elif dz < -1e-6:
             f_apex, f_move, f_arrive = 0.6 + 0.15 * beta, ls, ls + 0.05 + 0.25 * beta
         else:

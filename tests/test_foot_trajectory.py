@@ -162,9 +162,16 @@ def test_stepping_up_lifts_before_moving_and_down_moves_before_lowering(robot):
     feet = foot_trajectories(steps, robot, terrain)
     up = next(p for s, p in zip(steps, feet.swings, strict=True) if s.height_change > 0)
     down = next(p for s, p in zip(steps, feet.swings, strict=True) if s.height_change < 0)
-    assert up.t_apex - up.t_liftoff < up.t_touchdown - up.t_apex
+    assert up.t_liftoff < up.t_move < up.t_apex < up.t_arrive  # rises before and while it moves forward
     assert down.t_apex - down.t_liftoff > down.t_touchdown - down.t_apex
-    assert down.t_touchdown - down.t_arrive > 0.0 and up.t_move > up.t_liftoff
+    assert down.t_touchdown - down.t_arrive > 0.0
+    # Stepping up the toe stays down (heel-off pitch) until the foot moves, then turns to the heel strike.
+    pitch = feet.pitch[up.side]
+    t_lift = np.linspace(up.t_liftoff, up.t_move, 5)
+    np.testing.assert_allclose(np.asarray(pitch(t_lift)).ravel(), up.heel_off_pitch, atol=1e-9)
+    at_touchdown = float(np.asarray(pitch(up.t_touchdown)).ravel()[0])
+    assert at_touchdown == pytest.approx(-up.heel_strike_pitch, abs=1e-9)
+    assert up.heel_off_pitch > 0.0
 
 
 def test_contact_soles_shrink_to_toe_and_heel(robot):

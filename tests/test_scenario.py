@@ -14,8 +14,8 @@ from lola_sim.scenario_checks import EDGE_MARGIN, initial_feet, planned_steps, s
 from planners.errors import ScenarioError, UnknownScenario
 
 SHIPPED = (
-    "fast_walk", "flat_walk", "platform_10", "platform_12_5", "podium", "side_step", "stairs", "step_up_7_5",
-    "turn",
+    "fast_walk", "flat_walk", "platform_10", "platform_12_5", "platform_20", "podium", "side_step", "stairs",
+    "stairs_15", "stairs_18", "step_up_7_5", "turn",
 )  # fmt: skip
 
 MINIMAL = """
@@ -89,6 +89,9 @@ def test_fast_walk_keeps_0_5_m_at_0_7_s_for_at_least_six_steps():
         ("platform_12_5", {0.0, 0.125}),
         ("podium", {0.0, 0.1, 0.2}),
         ("stairs", {0.0, 0.08, 0.16, 0.24, 0.32}),
+        ("stairs_15", {0.0, 0.15, 0.3, 0.45}),
+        ("stairs_18", {0.0, 0.18, 0.36, 0.54, 0.72, 0.9}),
+        ("platform_20", {0.0, 0.2}),
     ],
 )
 def test_terrain_scenarios_put_footholds_on_every_level_and_never_on_an_edge(name, heights, robot):
@@ -101,7 +104,7 @@ def test_terrain_scenarios_put_footholds_on_every_level_and_never_on_an_edge(nam
 
 
 def test_platform_scenarios_walk_up_and_come_down_again(robot):
-    for name in ("platform_10", "platform_12_5", "podium"):
+    for name in ("platform_10", "platform_12_5", "platform_20", "podium", "stairs_15", "stairs_18"):
         z = [float(f[1][2]) for f in footholds(load_scenario(name), robot)]
         assert max(z) > 0.0 and z[0] == z[-1] == 0.0, name
 

@@ -16,6 +16,7 @@ from planners.robot import describe_robot
 from planners.torso import make_strategy
 from planners.torso.cost2d import height_floor, nominal_reference
 from planners.torso.on import OnConfig, OnStrategy
+from planners.torso.on_problem import top_knee_reserve
 
 FLAT = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0] * 6)
 LONG = ([0.0, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5], [0.0] * 7)
@@ -280,10 +281,37 @@ def test_floor_weight_holds_the_height_up_where_eq_7_alone_sinks(robot):
     assert held < 0.3 * alone
 
 
+def problem_steps(robot):
+    return _context(robot, "flat").steps
+
+
+def test_stance_leg_in_single_support_keeps_the_larger_knee_reserve(robot):
+    cfg = OnConfig()
+    steps = problem_steps(robot)
+    t = np.linspace(steps[0].t_start, steps[-1].t_end, 401)
+    knee = top_knee_reserve(steps, t, cfg)
+    for step in steps:
+        alone = (t >= step.t_liftoff) & (t <= step.t_touchdown)
+        stance, swing = ("left", "right").index(step.stance_side), ("left", "right").index(step.swing_side)
+        assert np.all(knee[stance, alone] == cfg.top_knee_single_support)
+        assert np.all(knee[swing, alone] == cfg.top_knee)
+    both = np.ones(t.shape, bool)
+    for step in steps:
+        both &= ~((t >= step.t_liftoff) & (t <= step.t_touchdown))
+    assert both.any() and np.all(knee[:, both] == cfg.top_knee)
+    # The larger reserve lowers the bound where it acts and nowhere else.
+    problem = OnStrategy(cfg).setup(_context(robot, "flat"))
+    z_single = problem.model.z_at_knee(problem.inputs, top_knee_reserve(steps, problem.inputs.t, cfg))
+    z_plain = problem.model.z_at_knee(problem.inputs, cfg.top_knee)
+    assert np.all(z_single <= z_plain + 1e-12) and np.any(z_single < z_plain - 1e-3)
+
+
 def test_z_max_penalty_starts_at_the_knee_reserve_below_the_stretched_leg(robot):
     cfg = OnConfig(w_velocity=0.0, w_joint_limit=0.0, w_floor=0.0, w_acceleration_limit=0.0)
     problem = OnStrategy(cfg).setup(_context(robot, "flat"))
-    z_top = problem.model.z_at_knee(problem.inputs, cfg.top_knee)
+    z_top = problem.model.z_at_knee(
+        problem.inputs, top_knee_reserve(problem_steps(robot), problem.inputs.t, cfg)
+    )
     weights, between = problem.cost.weights, 0
     for shift in np.linspace(-0.02, 0.06, 9):
         p = problem.p_init + shift

@@ -74,6 +74,8 @@ class OnConfig:
     top_knee: float = float(np.deg2rad(10.0))
     """H_zm acts above the height at which the straighter leg keeps this knee flexion [rad] (module
     docstring); 0: above the paper's z_max (eq. 3)."""
+    top_knee_single_support: float = float(np.deg2rad(20.0))
+    """``top_knee`` of the stance leg while the other foot is in the air [rad] (module docstring)."""
     w_floor: float = 1e4
     """Not in the paper (0 = eq. 7 as published): weight of the squared distance of z_b below the height
     floor (module docstring) [cost per m^2 per s]."""
@@ -117,6 +119,7 @@ class OnConfig:
             "w_floor",
             "floor_knee",
             "top_knee",
+            "top_knee_single_support",
             "w_acceleration",
         )
         for name in (*weights, "level_tolerance"):

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import PlanningError
 from ..pattern import Step
+from ..robot import SIDES
 from .base import TorsoHeightContext
 from .cost2d import TorsoCost, height_floor
 from .inputs2d import SagittalInputs, horizon_samples
@@ -102,6 +103,19 @@ def initial_solution(
     return spline.solve_conditions(np.array(rows), np.array(rhs))
 
 
+def top_knee_reserve(steps: tuple[Step, ...], t: np.ndarray, cfg: OnConfig) -> np.ndarray:
+    """Knee flexion [rad] below which H_zm acts, per leg and sample, shape (2, n) (legs in ``SIDES`` order).
+
+    ``cfg.top_knee`` everywhere, ``cfg.top_knee_single_support`` for the stance leg while the other foot
+    is in the air (from its lift-off to its touch-down): see :class:`~planners.torso.on.OnConfig`.
+    """
+    knee = np.full((len(SIDES), t.size), cfg.top_knee, dtype=float)
+    for step in steps:
+        alone = (t >= step.t_liftoff) & (t <= step.t_touchdown)
+        knee[SIDES.index(step.stance_side), alone] = cfg.top_knee_single_support
+    return knee
+
+
 def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCache) -> OnProblem:
     """Sample the 2-D model, place the control points, build the spline, the cost and z_b,init.
 
@@ -135,6 +149,6 @@ def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCac
     use_acceleration = cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0
     acceleration = spline.linear_map(t, 2) if use_acceleration else None
     z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
-    z_top = model.z_at_knee(inputs, cfg.top_knee)  # z_max for top_knee = 0
+    z_top = model.z_at_knee(inputs, top_knee_reserve(steps, t, cfg))  # z_max for zero reserves
     cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration)
     return OnProblem(model, inputs, z_min, z_max, z_floor, t1, spline, z_map, cost, p_init)
