@@ -86,7 +86,9 @@ def send_ticks(
 def _points(
     rec: rr.RecordingStream, entity: str, t: np.ndarray, xyz: np.ndarray, color: tuple[int, int, int]
 ) -> None:
-    keep = np.unique(np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, 1.0 / POSE_RATE)))
+    # The grid's last point may lie up to 1e-9 s past t[-1]; it takes the last sample, never one past it.
+    grid = np.arange(t[0], t[-1] + 1e-9, 1.0 / POSE_RATE)
+    keep = np.unique(np.minimum(np.searchsorted(t, grid), len(t) - 1))
     rec.log(entity, rr.Points3D.from_fields(colors=color, radii=0.02), static=True)
     rec.send_columns(
         entity,

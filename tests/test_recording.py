@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 import pyarrow as pa
 import pytest
+import rerun as rr
 from rerun.chunk import RrdReader
 
 from lola_sim.recording import POSE_RATE, Recorder
@@ -354,3 +355,14 @@ def test_recording_numbers_for_10_s_at_1_khz(tmp_path, scene_model, robot, recor
     record_property("rrd_10s_1khz_seconds", wall)
     print(f"10 s at 1 kHz: {size / 1e6:.1f} MB, logged and written in {wall:.2f} s")
     assert size > 0 and math.isfinite(wall)
+
+
+def test_com_points_of_a_log_ending_just_below_a_pose_sample_time(tmp_path):
+    # A run that ends (a fall) 1e-10 s before a 50 Hz sample time put that sample one past the log's end.
+    from lola_sim.recording_columns import _points
+
+    t = np.r_[np.arange(0.0, 0.04, 0.001), 0.04 - 1e-10]
+    rec = rr.RecordingStream("test")
+    rec.save(tmp_path / "points.rrd")
+    _points(rec, "world/com/measured", t, np.zeros((t.size, 3)), (1, 2, 3))
+    rec.flush()
