@@ -54,6 +54,8 @@ class RunCommand:
     """Seed of the sensor noise."""
     tick: str = "compiled"
     """The 1 kHz tick's implementation (``RunConfig.tick``): ``compiled`` or ``python``."""
+    real_time: bool = False
+    """Real-time mode (``RunConfig.real_time``): the torso-height search also stops at its wall-clock cap."""
 
 
 def run(command: RunCommand, out: TextIO | None = None) -> int:
@@ -91,6 +93,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         torso_options=dict(command.torso_options),
         sensor_noise=SensorNoise.named(command.sensor_noise, command.noise_seed),
         tick=command.tick,
+        real_time=command.real_time,
     )
     result = simulation.run(config)
     json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.torso_height}.json"
@@ -243,6 +246,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             sensor_noise=args.sensor_noise,
             noise_seed=args.noise_seed,
             tick=args.tick,
+            real_time=args.real_time,
         )
         return run(command)
     except LolaSimError as exc:

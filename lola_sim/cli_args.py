@@ -70,6 +70,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--noise-seed", metavar="N", type=seed, default=0, help="seed of the sensor noise (0)")
     p.add_argument("--tick", choices=("compiled", "python"), default="compiled",
                    help="the 1 kHz tick: compiled (Numba; default) or python (the reference)")  # fmt: skip
+    p.add_argument("--real-time", action="store_true",
+                   help="real-time mode: the torso-height search also stops at its wall-clock cap "
+                        "(on: 400 ms, the paper's); results then depend on machine load")  # fmt: skip
     p.add_argument("--torso-option", metavar="KEY=VALUE", type=_torso_option, action="append", default=[],
                    dest="torso_options",
                    help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip

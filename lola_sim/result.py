@@ -1,4 +1,13 @@
-"""The result of one run (DESIGN.md "Scenarios, runs and benchmarks"): JSON file and terminal summary."""
+"""The result of one run (DESIGN.md "Scenarios, runs and benchmarks"): JSON file and terminal summary.
+
+Timings: the fields in :data:`TIMING_FIELDS` (and, inside ``extra``, those in :data:`TIMING_EXTRA` and the
+``optimize_time`` of each torso-height cycle) are wall-clock measurements and differ from run to run. Every
+other value is decided by counted budgets only (iterations, evaluations: no wall-clock cap outside the
+real-time mode, ``RunConfig.real_time``), so it is bit-identical across repeats and across machine load
+(tests/test_determinism.py); :func:`without_timings` removes the timings for such a comparison. In the
+real-time mode the torso-height search also stops at a wall-clock cap: the result says so
+(``wall_clock_bounded``, ``capped_cycles``) and its values may then depend on the machine's load.
+"""
 
 from __future__ import annotations
 
@@ -27,6 +36,21 @@ OUTCOMES = ("completed", "fell", "plan_failed", "interrupted", "error")
 #: Distributions whose versions go into every result file.
 _PACKAGES = ("lola-sim", "mujoco", "pin", "numpy", "scipy", "nlopt", "rerun-sdk", "dm-control")
 
+#: Result fields that are wall-clock timings (they differ between repeats of the same run).
+TIMING_FIELDS = (
+    "wall_time",
+    "real_time_factor",
+    "planning_time",
+    "torso_optimization_time",
+    "controller_tick_time",
+)
+
+#: Keys of ``RunResult.extra`` that are timings or facts of the process (not of the run's physics).
+TIMING_EXTRA = ("tick_sections", "recording_close_time", "bench")
+
+#: Keys of a torso-height cycle's diagnostics (``extra["torso_height_cycles"]``) that are timings.
+TIMING_CYCLE_KEYS = ("optimize_time",)
+
 #: Float fields that JSON stores as null when not finite, and that read back as NaN.
 _FLOAT_FIELDS = ("sim_time", "wall_time", "real_time_factor", "joint_velocity_cost", "final_position_error")
 
@@ -39,6 +63,19 @@ def package_versions() -> dict[str, str | None]:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             out[name] = None
+    return out
+
+
+def without_timings(result: dict[str, Any]) -> dict[str, Any]:
+    """A result's plain data (:meth:`RunResult.to_dict`) without its timings and package versions: what
+    must be equal between two runs of one configuration outside the real-time mode."""
+    out = {k: v for k, v in result.items() if k not in (*TIMING_FIELDS, "versions")}
+    extra = {k: v for k, v in out.get("extra", {}).items() if k not in TIMING_EXTRA}
+    if "torso_height_cycles" in extra:
+        extra["torso_height_cycles"] = [
+            {k: v for k, v in c.items() if k not in TIMING_CYCLE_KEYS} for c in extra["torso_height_cycles"]
+        ]
+    out["extra"] = extra
     return out
 
 
@@ -79,15 +116,15 @@ class RunResult:
     sim_time: float
     """Simulated time at the end of the run [s]."""
     wall_time: float
-    """Wall-clock time of the run [s]."""
+    """Timing: wall-clock time of the run [s]."""
     real_time_factor: float
-    """sim_time / wall_time [-]."""
+    """Timing: sim_time / wall_time [-]."""
     planning_time: dict
-    """Planning cycles: ``{"median": s, "max": s, "cycles": [s, ...]}``."""
+    """Timing: planning cycles, wall clock: ``{"median": s, "max": s, "cycles": [s, ...]}``."""
     torso_optimization_time: dict
-    """Torso-height strategy alone, same shape as :attr:`planning_time`."""
+    """Timing: the torso-height strategy alone, wall clock, same shape as :attr:`planning_time`."""
     controller_tick_time: dict
-    """1 kHz controller: ``{"median": s, "max": s}``."""
+    """Timing: the 1 kHz controller, wall clock: ``{"median": s, "max": s}``."""
     joint_limit_margin: dict
     """Per joint: smallest distance to the hardware limit over the run [rad] (negative: beyond it)."""
     time_at_limit: dict
@@ -106,8 +143,14 @@ class RunResult:
     """|final_position - planned_final_position| [m]."""
     config: dict
     """The resolved configuration of the run (scenario file, method, options, horizon, paths)."""
+    wall_clock_bounded: bool = False
+    """The run was in real-time mode (``RunConfig.real_time``): the torso-height search also stopped at a
+    wall-clock cap, so the values may depend on the machine's load. ``False``: counted budgets only."""
+    capped_cycles: int = 0
+    """Planning cycles whose torso-height search the wall-clock cap stopped (0 outside the real-time mode)."""
     extra: dict = field(default_factory=dict)
-    """Anything else worth keeping (torso-height diagnostics per cycle, ...)."""
+    """Anything else worth keeping (torso-height diagnostics per cycle, ...). Timings in it:
+    :data:`TIMING_EXTRA` and each cycle's :data:`TIMING_CYCLE_KEYS`."""
     versions: dict = field(default_factory=package_versions)
     """Python and package versions of the run."""
 
@@ -183,6 +226,8 @@ class RunResult:
             ("simulated time", num(self.sim_time, "s")),
             ("wall-clock time", num(self.wall_time, "s")),
             ("real-time factor", num(self.real_time_factor, "x", ".1f")),
+            ("torso-height budget", f"wall clock (real-time mode), {self.capped_cycles} cycle(s) capped"
+             if self.wall_clock_bounded else "counted (deterministic)"),
             ("planning cycle median / max", ms(self.planning_time)),
             ("torso optimization median / max", ms(self.torso_optimization_time)),
             ("controller tick median / max", ms(self.controller_tick_time)),

@@ -32,6 +32,9 @@ from .scenario import Scenario
 from .scene import build_scene
 from .sensors import SensorNoise
 
+#: Torso-height search statuses that mean "stopped by the wall-clock cap" (real-time mode): ``on``, ``off``.
+WALL_CLOCK_STATUSES = ("maxtime_reached", "max_time")
+
 #: The implementations of the 1 kHz tick (``RunConfig.tick``).
 TICKS = ("compiled", "python")
 
@@ -62,6 +65,11 @@ class RunConfig:
     """Noise on the simulated sensors (default: ideal sensors)."""
     fall: FallDetection = field(default_factory=FallDetection)
     """When the robot counts as fallen."""
+    real_time: bool = False
+    """Real-time mode: the torso-height search also stops at its wall-clock cap (``on``: the paper's
+    T_opt = 400 ms, ``OnConfig.max_time``; ``off``: ``OffConfig.max_time``), as onboard; the result says
+    so (``wall_clock_bounded``, ``capped_cycles``) and may then depend on the machine's load. ``False``
+    (default): counted budgets only, the result is the same on every repeat."""
     tick: str = "compiled"
     """The 1 kHz tick's implementation, one of :data:`TICKS`: ``compiled`` (lola_sim.compiled, Numba) or
     ``python`` (lola_sim.closed_loop, the reference implementation); the same control law, results equal to
@@ -97,6 +105,7 @@ class RunConfig:
             "max_steps": self.max_steps,
             "max_sim_time": self.max_sim_time,
             "tick": self.tick,
+            "real_time": self.real_time,
         }
         for name in ("controller", "estimator", "sensor_noise", "fall"):
             out[name] = dataclasses.asdict(getattr(self, name))
@@ -197,6 +206,7 @@ class _Run:
             torso_height=cfg.torso_height,
             torso_options=dict(cfg.torso_options),
             step_width=scenario.step_width,
+            real_time=cfg.real_time,
         )
         try:
             t0 = time.perf_counter()
@@ -276,6 +286,8 @@ class _Run:
             planned_final_position=[] if planned is None else [float(v) for v in planned],
             final_position_error=float("nan") if planned is None else float(np.linalg.norm(final - planned)),
             config=self.config.resolved(),
+            wall_clock_bounded=self.config.real_time,
+            capped_cycles=sum(c.get("status") in WALL_CLOCK_STATUSES for c in self.torso_cycles),
             extra={
                 "torso_height_cycles": self.torso_cycles,
                 "ik_residual_max": float(max(self.log.ik_residual, default=0.0)),

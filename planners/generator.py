@@ -61,6 +61,10 @@ class PlannerConfig:
     sample_spacing: float = 0.005
     """Longest spacing [s] of the Hermite tables of the pattern's CoM, ZMP and contact moments (also sampled
     at every spline knot); between samples they interpolate the three-mass model."""
+    real_time: bool = False
+    """Real-time mode: the torso-height strategy's wall-clock cap applies too
+    (:attr:`planners.torso.base.TorsoHeightContext.real_time`); ``False``: plans depend on counted budgets
+    only (deterministic)."""
 
     def __post_init__(self) -> None:
         if self.n_steps < 1:
@@ -250,6 +254,7 @@ class PatternGenerator:
             nominal_height=self.nominal_height,
             foot_yaw=feet.yaw,
             torso_yaw=torso_yaw,
+            real_time=self.config.real_time,
         )
         height = self._strategy.plan(context)
         tic = lap("torso_height", tic)

@@ -96,12 +96,19 @@ def test_a_given_final_torso_height_is_used_without_search(strategy, context):
     assert plan.z_b(first.t_end) == pytest.approx(NOMINAL_HEIGHT - 0.02, abs=1e-9)
 
 
-def test_a_spent_time_budget_keeps_the_best_candidate_so_far(robot):
-    context = walk_context(robot, *FLAT, first=1)
+def test_in_real_time_mode_a_spent_time_budget_keeps_the_best_candidate_so_far(robot):
+    context = dataclasses.replace(walk_context(robot, *FLAT, first=1), real_time=True)
     plan = OffStrategy(OffConfig(max_time=1e-6)).plan(context)
     d = plan.diagnostics
     assert d["status"] == "max_time" and d["evaluations"] == 1
     assert d["final_heights"][0] == pytest.approx(d["candidates"][0, 0])
+
+
+def test_outside_real_time_mode_only_the_candidate_budget_stops_the_search(robot):
+    context = walk_context(robot, *FLAT, first=1)
+    d = OffStrategy(OffConfig(max_time=1e-6, max_candidates=3)).plan(context).diagnostics
+    assert d["status"] == "max_candidates" and d["evaluations"] == 3
+    assert d["cost_final"] == min(d["candidates"][:, 1])
 
 
 def test_diagnostics_carry_the_2d_bounds_and_angles_for_the_recording(strategy, context):

@@ -118,13 +118,29 @@ def test_optimized_cost_never_exceeds_the_initial_solution(robot, name):
     assert cost_returned <= cost_initial
 
 
-def test_a_spent_time_budget_still_returns_a_plan_no_worse_than_the_start(robot):
-    context = _context(robot, "up")
+def test_in_real_time_mode_a_spent_time_budget_still_returns_a_plan_no_worse_than_the_start(robot):
+    context = dataclasses.replace(_context(robot, "up"), real_time=True)
     plan = OnStrategy(OnConfig(max_time=1e-6)).plan(context)
     d = plan.diagnostics
     assert d["status"] == "maxtime_reached"
     assert d["cost_final"] <= d["cost_initial"]
     assert np.all(np.isfinite(plan.z_b(d["t"])))
+
+
+def test_outside_real_time_mode_the_time_cap_does_not_stop_the_optimization(robot):
+    context = _context(robot, "up")
+    capped = OnStrategy(OnConfig(max_time=1e-6)).plan(context).diagnostics
+    free = OnStrategy().plan(context).diagnostics
+    assert capped["status"] == free["status"] != "maxtime_reached"
+    assert capped["evaluations"] == free["evaluations"] > 1
+    assert capped["cost_final"] == free["cost_final"]  # bit for bit: the cap is not consulted
+
+
+def test_a_spent_evaluation_budget_returns_the_best_point_no_worse_than_the_start(robot):
+    plan = OnStrategy(OnConfig(max_evaluations=3)).plan(_context(robot, "up"))
+    d = plan.diagnostics
+    assert d["status"] == "maxeval_reached" and d["evaluations"] == 1 + 3  # the initial solution, then 3
+    assert d["cost_final"] <= d["cost_initial"]
 
 
 def test_optimization_lowers_the_cost_of_stepping_up(robot):

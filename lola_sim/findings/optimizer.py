@@ -12,6 +12,10 @@ from planners.errors import PlanningError
 from ..planner_only import plan_walk
 from ..scenario import load_scenario
 
+#: Torso-height search statuses of a search its budget stopped (evaluations, candidates; in the real-time
+#: mode the wall-clock cap) rather than its tolerances.
+_BUDGET_STATUSES = ("maxeval_reached", "max_candidates", "maxtime_reached", "max_time")
+
 
 @dataclass(frozen=True)
 class DtExpDifference:
@@ -69,6 +73,6 @@ def torso_budget(scenarios: Sequence[str], method: str = "on") -> dict[str, dict
             "optimizer_median": float(np.median(opt)),
             "optimizer_max": float(np.max(opt)),
             "cycles": float(stage.size),
-            "capped": float(sum(x.get("status") in ("maxtime_reached", "max_time") for x in d)),
+            "capped": float(sum(x.get("status") in _BUDGET_STATUSES for x in d)),
         }
     return out

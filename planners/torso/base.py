@@ -38,6 +38,11 @@ class TorsoHeightContext:
     """Foot heading [rad] per side (stage 2); ``None``: the 2-D model takes it from the steps' footholds."""
     torso_yaw: Trajectory | None = None
     """Upper-body heading [rad]; ``None``: the 2-D model uses the mean heading of the two feet."""
+    real_time: bool = False
+    """Real-time mode (``PlannerConfig.real_time``): a strategy with a wall-clock cap (its config's
+    ``max_time``) stops its search there as well as at its evaluation budget, and says so in its
+    ``status`` diagnostic. ``False`` (default): only counted budgets (iterations, evaluations) stop a search,
+    so the plan does not depend on the machine's speed or load."""
 
     @property
     def t_start(self) -> float:

@@ -69,9 +69,11 @@ class OffConfig:
     floor_knee: float = float(np.deg2rad(40.0))
     """Knee flexion the floor leaves the straighter leg [rad] (as ``OnConfig.floor_knee``)."""
     max_candidates: int = 10
-    """Most candidate heights evaluated on the 3-D model per cycle."""
+    """Budget of the search: most candidate heights evaluated on the 3-D model per cycle (status
+    ``max_candidates`` when spent; the shipped scenarios converge within 5-9)."""
     max_time: float = 0.05
-    """Wall-clock budget of the search [s]; when spent, the best candidate so far is kept."""
+    """Wall-clock budget of the search in real-time mode only (``TorsoHeightContext.real_time``) [s]; when
+    spent, the best candidate so far is kept (status ``max_time``)."""
     ik_tolerance: float = 1e-5
     """IK convergence bound per sample [m or rad]."""
     ik_max_iterations: int = 8
@@ -87,12 +89,13 @@ class OffConfig:
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("OffConfig", name, f"must be >= 0, got {getattr(self, name)}")
         for name in ("max_candidates", "ik_max_iterations"):
-            if getattr(self, name) < 1:
-                raise ConfigError("OffConfig", name, f"must be >= 1, got {getattr(self, name)}")
+            if not 1 <= getattr(self, name) <= 1000:
+                raise ConfigError("OffConfig", name, f"got {getattr(self, name)}", "1 to 1000")
 
 
 class _BudgetSpent(Exception):
-    """Raised inside the search's cost function when the wall-clock budget is used up (control flow only)."""
+    """Raised inside the search's cost function when the real-time mode's wall-clock budget is used up
+    (control flow only)."""
 
 
 class FinalHeightCost:
@@ -203,7 +206,8 @@ class OffStrategy:
         if steps[0].final_torso_height is None:
             top, low = self.search_range(float(z_min[ends[0]]), float(z_max[ends[0]]))
             floor = (t2d, z_floor) if cfg.w_floor > 0.0 else None
-            finals[0], search = self._search(FinalHeightCost(context, ik, state, cfg, floor), low, top)
+            cost = FinalHeightCost(context, ik, state, cfg, floor)
+            finals[0], search = self._search(cost, low, top, context.real_time)
         knots = np.array([context.t_start] + [s.t_end for s in steps])
         zeros = np.zeros(len(steps))
         z_b = quintic_hermite(
@@ -241,13 +245,14 @@ class OffStrategy:
         feet = float(mean_foothold_heights((step,))[0])
         return min(feet + context.nominal_height, z_max_end - self.config.top_margin)
 
-    def _search(self, cost: FinalHeightCost, low: float, top: float) -> tuple[float, dict]:
-        """Bounded Brent search of H in [low, top] under the time budget; returns H and the search record."""
+    def _search(self, cost: FinalHeightCost, low: float, top: float, real_time: bool) -> tuple[float, dict]:
+        """Bounded Brent search of H in [low, top] within ``max_candidates`` (and, in real-time mode,
+        ``max_time``); returns H and the search record."""
         cfg = self.config
         deadline = time.perf_counter() + cfg.max_time
 
         def capped(height: float) -> float:
-            if cost.record and time.perf_counter() > deadline:
+            if real_time and cost.record and time.perf_counter() > deadline:
                 raise _BudgetSpent
             return cost(height)
 

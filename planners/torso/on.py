@@ -87,8 +87,13 @@ class OnConfig:
     w_acceleration: float = 0.0
     """Not in the paper (0 = eq. 7 as published): weight of z_b_ddot^2 [cost per (m/s^2)^2 per s]. Eq. (7)
     alone trades large vertical accelerations (up to ~0.5 g) for lower joint velocities."""
+    max_evaluations: int = 2000
+    """Budget of the optimization: most cost evaluations (SLSQP iterations and line-search steps) per
+    cycle; the best point found is kept (status ``maxeval_reached``). About the paper's T_opt = 400 ms at
+    0.2 ms per evaluation on the development machine, unloaded; the shipped scenarios need at most ~120."""
     max_time: float = 0.4
-    """Wall-clock cap of the optimization [s] (paper: T_opt = 400 ms); the best point found is kept."""
+    """Wall-clock cap of the optimization in real-time mode only (``TorsoHeightContext.real_time``) [s]
+    (paper: T_opt = 400 ms); the best point found is kept (status ``maxtime_reached``)."""
     ftol_rel: float = 1e-6
     """Relative cost change at which SLSQP stops [-]."""
     xtol_abs: float = 1e-5
@@ -109,6 +114,8 @@ class OnConfig:
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ConfigError("OnConfig", name, f"must be > 0, got {getattr(self, name)}")
+        if not 1 <= self.max_evaluations <= 1_000_000:
+            raise ConfigError("OnConfig", "max_evaluations", f"got {self.max_evaluations}", "1 to 1000000")
         weights = (
             "w_velocity",
             "w_joint_limit",
@@ -157,7 +164,7 @@ class OnStrategy:
         lower = min(float(problem.z_min.min()), float(p_init.min())) - cfg.bound_margin
         upper = max(float(problem.z_max.max()), float(p_init.max())) + cfg.bound_margin
         optimize_start = time.perf_counter()
-        p_best, f_best, status = self._optimize(problem.cost, p_init, f_init, lower, upper)
+        p_best, f_best, status = self._optimize(problem.cost, p_init, f_init, lower, upper, context.real_time)
         solve_time = time.perf_counter() - start
         model, inputs = problem.model, problem.inputs
         return TorsoHeightPlan(
@@ -182,8 +189,11 @@ class OnStrategy:
             },
         )
 
-    def _optimize(self, cost: TorsoCost, p_init: np.ndarray, f_init: float, lower: float, upper: float):
-        """SLSQP under the wall-clock cap; returns the best point seen (never worse than the start)."""
+    def _optimize(
+        self, cost: TorsoCost, p_init: np.ndarray, f_init: float, lower: float, upper: float, real_time: bool
+    ):
+        """SLSQP within the evaluation budget (and the wall-clock cap in real-time mode); returns the best
+        point seen (never worse than the start)."""
         best = {"p": p_init.copy(), "f": f_init}
         # NLopt's SLSQP with box bounds stops after one evaluation when the gradient is huge (~1e6, a bad
         # initial solution): it sees a scaled cost, of order one at the start.
@@ -201,7 +211,9 @@ class OnStrategy:
         opt.set_min_objective(objective)
         opt.set_lower_bounds(np.full(p_init.size, lower))
         opt.set_upper_bounds(np.full(p_init.size, upper))
-        opt.set_maxtime(self.config.max_time)
+        opt.set_maxeval(self.config.max_evaluations)
+        if real_time:
+            opt.set_maxtime(self.config.max_time)
         opt.set_ftol_rel(self.config.ftol_rel)
         opt.set_xtol_abs(self.config.xtol_abs)
         try:
