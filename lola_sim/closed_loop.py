@@ -10,10 +10,11 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import LolaSimError
 from planners.frames import mujoco_qpos_to_pinocchio, pinocchio_q_to_mujoco, rot_z
 from planners.pattern import FootPose
 from planners.robot import SIDES, RobotDescription, load_pinocchio_model
+from planners.validate import check_fields
 
 from .controller import ControllerOutput, WalkingController
 from .controller_config import ControllerConfig
@@ -38,9 +39,7 @@ class FallDetection:
     """The upper-body origin must stay this high above the terrain under it [m] (``stand``: 1.03 m)."""
 
     def __post_init__(self) -> None:
-        if not self.min_upper_body_height > 0.0:
-            value = self.min_upper_body_height
-            raise ConfigError("FallDetection", "min_upper_body_height", f"{value} m", "> 0")
+        check_fields(self, {"min_upper_body_height": (0.05, 2.0)})
 
 
 def stand_at(

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
-from planners.errors import ConfigError
 from planners.ik_config import IKConfig
+from planners.validate import check_fields
 
 from .force_control import AdmittanceGains
 
@@ -63,13 +62,10 @@ class ControllerConfig:
     """Controller tick [s]."""
 
     def __post_init__(self) -> None:
-        for name, value in self.__dict__.items():
-            if isinstance(value, int | float) and not isinstance(value, bool) and not 0.0 <= value < math.inf:
-                raise ConfigError("ControllerConfig", name, f"got {value}", "a finite number >= 0")
-        if self.dt <= 0.0:
-            raise ConfigError("ControllerConfig", "dt", f"got {self.dt} s", "> 0")
-        if self.ik_iterations < 1:
-            raise ConfigError("ControllerConfig", "ik_iterations", f"got {self.ik_iterations}", ">= 1")
+        # Every gain, leak, limit and cut-off a finite number >= 0 (a None or text gain never reaches a tick);
+        # the tick and the IK iterations bounded, as they set the time a run takes.
+        ranges = {f.name: (0.0, None) for f in fields(self)}
+        check_fields(self, {**ranges, "dt": (1e-4, 0.01), "ik_iterations": (1, 50)})
 
     def admittance_gains(self) -> AdmittanceGains:
         """(b) The gains of :class:`lola_sim.force_control.FootAdmittance` this configuration sets."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -12,6 +13,7 @@ import pinocchio as pin
 
 from planners.errors import ConfigError, LolaSimError
 from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
+from planners.validate import check_fields
 
 from .leg_odometry import LegOdometry, Vec3
 from .measured_zmp import zmp_of_foot_wrenches
@@ -38,6 +40,7 @@ class EstimatorConfig:
     """Tick of the estimator [s]."""
 
     def __post_init__(self) -> None:
+        check_fields(self, {f.name: (0.0, None) for f in dataclasses.fields(self)} | {"dt": (1e-4, 0.01)})
         if not 0.0 < self.contact_off_force < self.contact_on_force:
             raise ConfigError(
                 "EstimatorConfig",

@@ -25,6 +25,7 @@ import numpy as np
 from planners.errors import ConfigError, ModelError
 from planners.frames import WXYZ_TO_XYZW
 from planners.robot import SIDES
+from planners.validate import check_fields
 
 from .model import JointTable
 
@@ -62,11 +63,8 @@ class SensorNoise:
 
     def __post_init__(self) -> None:
         stds = ("encoder_std", "encoder_velocity_std", "gyro_std", "accel_std", "tilt_std", "force_std")
-        for name in (*stds, "torque_std"):
-            if getattr(self, name) < 0.0:
-                raise ConfigError("SensorNoise", name, f"got {getattr(self, name)}", ">= 0")
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError("SensorNoise", "seed", f"got {self.seed!r}", "an integer >= 0")
+        ranges = {name: (0.0, None) for name in (*stds, "torque_std")}
+        check_fields(self, {**ranges, "seed": (0, 2**63 - 1)})
 
     @classmethod
     def named(cls, level: str, seed: int = 0) -> SensorNoise:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import gc
 import math
+import os
 import time
 import traceback
 from collections.abc import Callable, Mapping
@@ -19,6 +20,7 @@ from planners.generator import PatternGenerator, PlannerConfig
 from planners.pattern import Pattern
 from planners.robot import RobotDescription, describe_robot
 from planners.torso.base import make_strategy
+from planners.validate import check_fields
 
 from .closed_loop import ClosedLoop, FallDetection, stand_at
 from .compiled.loop import CompiledClosedLoop
@@ -79,14 +81,29 @@ class RunConfig:
     here); returning ``False`` stops the run with the outcome ``interrupted``. Not part of the result."""
 
     def __post_init__(self) -> None:
-        if self.n_steps < 1:
-            raise ConfigError("RunConfig", "n_steps", f"got {self.n_steps}", "an integer >= 1")
-        if self.max_steps is not None and self.max_steps < 1:
-            raise ConfigError("RunConfig", "max_steps", f"got {self.max_steps}", "None or an integer >= 1")
+        if not isinstance(self.scenario, Scenario):
+            raise ConfigError(
+                "RunConfig",
+                "scenario",
+                f"got {self.scenario!r}",
+                "a Scenario, e.g. load_scenario('flat_walk')",
+            )
+        if not isinstance(self.torso_options, Mapping) or not all(
+            isinstance(k, str) for k in self.torso_options
+        ):
+            raise ConfigError(
+                "RunConfig", "torso_options", f"got {self.torso_options!r}", "a dict of option names"
+            )
+        if isinstance(self.record_path, str | os.PathLike) and not isinstance(self.record_path, Path):
+            if not str(self.record_path):
+                raise ConfigError("RunConfig", "record_path", "an empty path", "None or a file path (.rrd)")
+            object.__setattr__(self, "record_path", Path(self.record_path))
+        if self.on_tick is not None and not callable(self.on_tick):
+            raise ConfigError("RunConfig", "on_tick", f"got {self.on_tick!r}", "None or a callable")
+        # Types and ranges of the rest; the horizon bounds a planning cycle's time.
+        check_fields(self, {"n_steps": (1, 10), "max_steps": (1, 100_000), "max_sim_time": (1e-3, 86_400.0)})
         if self.tick not in TICKS:
             raise ConfigError("RunConfig", "tick", f"got {self.tick!r}", " or ".join(TICKS))
-        if self.max_sim_time is not None and not self.max_sim_time > 0.0:
-            raise ConfigError("RunConfig", "max_sim_time", f"got {self.max_sim_time}", "None or > 0 s")
         # UnknownMethod for a bad name, ConfigError for an option the strategy does not know or a bad value.
         options = dict(self.torso_options)
         config = getattr(make_strategy(self.torso_height, **options), "config", None)

@@ -11,10 +11,9 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..errors import ConfigError
 from ..pattern import TorsoHeightPlan
+from ..validate import check_fields
 from .base import (
     TorsoHeightContext,
     config_from_options,
@@ -32,8 +31,7 @@ class ConstantConfig:
     """Added to ``context.nominal_height`` [m] (e.g. to walk lower than the generator's nominal height)."""
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.height_offset):
-            raise ConfigError("ConstantConfig", "height_offset", f"must be finite, got {self.height_offset}")
+        check_fields(self, {"height_offset": (-0.5, 0.5)}, "torso method 'constant' (ConstantConfig)")
 
 
 class ConstantHeight:

@@ -19,6 +19,7 @@ from scipy.optimize import linprog
 
 from ..errors import ConfigError, PlanningError
 from ..pattern import TorsoHeightPlan
+from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .inputs2d import horizon_samples
 from .model2d import Model2DCache
@@ -43,6 +44,9 @@ class NishiwakiConfig:
     """Cost of violating a bound relative to the height objective [-]."""
 
     def __post_init__(self) -> None:
+        # Types and finiteness of every field; the sample step and the knot spacing bound the LP's size.
+        bounds = {"dt": (1e-3, 0.1), "knot_spacing": (0.02, 1.0)}
+        check_fields(self, bounds, "torso method 'nishiwaki' (NishiwakiConfig)")
         for name in ("dt", "max_velocity", "max_acceleration", "knot_spacing", "slack_weight"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError("NishiwakiConfig", name, f"must be > 0, got {getattr(self, name)}")

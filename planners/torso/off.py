@@ -43,6 +43,7 @@ from ..pattern import Step, TorsoHeightPlan
 from ..polynomial import quintic_hermite
 from ..robot import SIDES, RobotDescription
 from ..three_mass import turned_offset
+from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, mean_foothold_heights, register_strategy
 from .cost2d import height_floor
 from .inputs2d import headings, horizon_samples
@@ -82,15 +83,17 @@ class OffConfig:
     """Weights of eq. (7) on the full model (the same as the run evaluation's)."""
 
     def __post_init__(self) -> None:
+        # Types and finiteness of every field; sample steps, counts and the budget bound a cycle's memory and
+        # time (each candidate solves the IK at every sample).
+        bounds = {"dt": (5e-3, 0.2), "dt_2d": (1e-3, 0.1), "max_time": (1e-6, 60.0)}
+        counts = {"max_candidates": (1, 100), "ik_max_iterations": (1, 100)}
+        check_fields(self, bounds | counts, "torso method 'off' (OffConfig)")
         for name in ("dt", "dt_2d", "search_span", "h_tolerance", "max_time", "ik_tolerance"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError("OffConfig", name, f"must be > 0, got {getattr(self, name)}")
         for name in ("top_margin", "w_floor", "floor_knee"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("OffConfig", name, f"must be >= 0, got {getattr(self, name)}")
-        for name in ("max_candidates", "ik_max_iterations"):
-            if not 1 <= getattr(self, name) <= 1000:
-                raise ConfigError("OffConfig", name, f"got {getattr(self, name)}", "1 to 1000")
 
 
 class _BudgetSpent(Exception):

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..pattern import TorsoHeightPlan
+from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .cost2d import TorsoCost
 from .model2d import Model2DCache
@@ -110,12 +111,16 @@ class OnConfig:
     """Box bounds of the parameters: this far below min z_min and above max z_max [m]."""
 
     def __post_init__(self) -> None:
+        # Types and finiteness of every field; the sample step and the budgets bound a cycle's memory, time.
+        check_fields(
+            self,
+            {"dt": (1e-3, 0.1), "max_evaluations": (1, 100_000), "max_time": (1e-6, 60.0)},
+            "torso method 'on' (OnConfig)",
+        )
         positive = ("dt", "max_time", "ftol_rel", "xtol_abs", "min_knot_spacing", "bound_margin")
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ConfigError("OnConfig", name, f"must be > 0, got {getattr(self, name)}")
-        if not 1 <= self.max_evaluations <= 1_000_000:
-            raise ConfigError("OnConfig", "max_evaluations", f"got {self.max_evaluations}", "1 to 1000000")
         weights = (
             "w_velocity",
             "w_joint_limit",
