@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -39,8 +41,21 @@ def _id(model: mujoco.MjModel, objtype: mujoco.mjtObj, name: str) -> int:
     return mujoco.mj_name2id(model, objtype, name)
 
 
-def test_design_lists_24_joints():
-    assert len(DESIGN_JOINTS) == len(set(DESIGN_JOINTS)) == 24
+def _design_md_joint_names(text: str) -> list[str]:
+    """The joint names of DESIGN.md's "Joint names" convention, ``left_`` names mirrored to ``right_``."""
+    start = text.index("Joint names")
+    sentence = text[start : text.index("Actuators share", start)]
+    names = [name for name in re.findall(r"`([a-z_]+)`", sentence) if name != "right_"]
+    return names + [name.replace("left_", "right_", 1) for name in names if name.startswith("left_")]
+
+
+def test_joint_names_are_the_ones_design_md_lists():
+    design = Path(__file__).resolve().parents[2] / "shared" / "DESIGN.md"
+    if not design.is_file():
+        pytest.skip(f"{design} is not beside the checkout")
+    listed = _design_md_joint_names(design.read_text(encoding="utf-8"))
+    assert len(listed) == len(set(listed)) == 24
+    assert sorted(listed) == sorted(DESIGN_JOINTS)
 
 
 def test_model_has_24_actuated_hinge_joints_and_30_dof(scene_model):

@@ -81,18 +81,21 @@ def test_measured_zmp_matches_the_contact_centre_of_pressure(scene_model, joints
 
 def test_contact_flags_follow_the_vertical_force_with_hysteresis(scene_model, joints, robot):
     cfg = EstimatorConfig()
-    lifted, checked = 0, 0
+    loaded, unloaded, lifted = 0, 0, 0
     for _, est in _sway(scene_model, joints, robot, 3.0):
         for s in SIDES:
             fz = est.foot_force[s][2]
             if fz > cfg.contact_on_force:
-                assert est.contact[s]
+                assert est.contact[s], f"{s} foot carries {fz:.1f} N but is not in contact"
+                loaded += 1
             elif fz < cfg.contact_off_force:
-                assert not est.contact[s]
-            checked += 1
+                assert not est.contact[s], f"{s} foot carries {fz:.1f} N but is in contact"
+                unloaded += 1
             lifted += not est.contact[s]
-    assert checked == 2 * 3000
-    assert lifted > 100
+    # Both branches must have been exercised: the sway loads both feet and lifts one for a while.
+    assert loaded > 1000
+    assert unloaded > 100
+    assert lifted >= unloaded
 
 
 def test_zmp_of_one_foot_is_its_centre_of_pressure():

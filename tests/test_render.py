@@ -46,8 +46,8 @@ def test_gif_has_one_frame_per_1_over_fps_seconds(tmp_path, swaying):
 def test_render_of_a_closed_loop_walk_from_the_command_line(tmp_path, capsys):
     out = tmp_path / "walk.png"
     args = ["render", "flat_walk", "--steps", "1", "--out", str(out), "--width", "200", "--height", "100"]
-    status = cli.main([*args, "--frames", "2", "--fast", "--method", "constant"])
-    assert status in (0, 1)  # 1: the short walk fell (still rendered)
+    status = cli.main([*args, "--frames", "2", "--fast", "--method", "on"])
+    assert status == 0  # the one-step walk completes; a fall (exit 1) would still render, and fail here
     assert Image.open(out).size == (400, 100)
     assert f"{out}: 400 x 100 px" in capsys.readouterr().out
 
