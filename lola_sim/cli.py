@@ -17,12 +17,13 @@ from pathlib import Path
 from typing import TextIO
 
 from planners.errors import ConfigError, LolaSimError, UnknownMethod
-from planners.torso import available_strategies
 
 from .cli_args import DEMO_DIR, DEMO_SCENARIO, build_parser
 from .defaults import DEFAULT_METHOD
-from .scenario import list_scenarios, load_scenario
-from .sensors import SensorNoise
+
+# Only what --help and argument errors need is imported here: each command imports its own modules
+# (scenarios: the scenario loader and Pinocchio; run: MuJoCo, the planner, the Numba tick; Rerun only to
+# record), so that the command line answers at once (README "Command line", DESIGN_NOTES "Fast start").
 
 EXIT_COMPLETED = 0
 EXIT_FAILED = 1
@@ -75,6 +76,11 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
     twice = sorted({key for key in keys if keys.count(key) > 1})
     if twice:
         raise ConfigError("--torso-option", ", ".join(twice), "given more than once", "each option once")
+    from planners.torso import available_strategies
+
+    from .scenario import load_scenario
+    from .sensors import SensorNoise
+
     scenario = load_scenario(command.scenario)
     methods = available_strategies()
     if command.method not in methods:
@@ -125,6 +131,8 @@ def demo(out_dir: Path = DEMO_DIR, out: TextIO | None = None, method: str = DEFA
 
 def print_scenarios(out: TextIO | None = None) -> int:
     """List the shipped scenarios with their descriptions (a Markdown table)."""
+    from .scenario import list_scenarios
+
     out = sys.stdout if out is None else out
     print("| scenario | steps | terrain | description |", file=out)
     print("| --- | --- | --- | --- |", file=out)
@@ -191,6 +199,7 @@ def perf(args: argparse.Namespace, command: str) -> int:
 def render(args: argparse.Namespace) -> int:
     """``lola-sim render SCENARIO``: a GIF or PNG strip of the walk; 1 when the run did not complete."""
     from .render import RenderConfig, render_run
+    from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     _check_method(args.method)
@@ -215,6 +224,7 @@ def render(args: argparse.Namespace) -> int:
 
 def view(args: argparse.Namespace) -> int:
     """``lola-sim view SCENARIO``: the interactive viewer (exit 2 without a display)."""
+    from .scenario import load_scenario
     from .viewer import view as open_viewer
 
     scenario = load_scenario(args.scenario)
@@ -224,6 +234,8 @@ def view(args: argparse.Namespace) -> int:
 
 
 def _check_method(method: str) -> None:
+    from planners.torso import available_strategies
+
     if method not in available_strategies():
         raise UnknownMethod(method, available_strategies())
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -19,11 +20,13 @@ from .controller import ControllerOutput, WalkingController
 from .controller_config import ControllerConfig
 from .estimator import EstimatedState, EstimatorConfig, StateEstimator
 from .model import as_block, build_joint_table
-from .recording import Recorder
 from .reference import ReferenceSamples
 from .run_metrics import TICK_SECTIONS, RunLog
 from .scene import Scene
 from .sensors import SensorFrame, SensorNoise, SensorReader
+
+if TYPE_CHECKING:  # Rerun is imported only by runs that record
+    from .recording import Recorder
 
 STAND_KEYFRAME = "stand"
 UPPER_BODY = "upper_body"

@@ -32,13 +32,8 @@ from planners.terrain import Terrain
 from . import recording_layout as layout
 from .recording_columns import POSE_RATE, Rows, send_poses, send_ticks
 from .recording_plans import PlanHistory
+from .recording_rates import SCALAR_RATE as SCALAR_RATE
 from .result import RunResult
-
-SCALAR_RATE = 200.0
-"""Rate of the scalar series (joints, torso height, CoM, ZMP, forces) in a run's recording [Hz]: ``run()``
-passes it as ``scalar_rate``. 200 Hz resolves every feature of a walk in the plots (steps last 0.6-1.2 s,
-impacts a few ms) at a fifth of the cost of the 1 kHz tick; the result's metrics come from the 1 kHz
-``RunLog``, never from the recording. A ``Recorder`` built without ``scalar_rate`` keeps every tick."""
 
 
 class Recorder:

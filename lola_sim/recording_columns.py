@@ -9,9 +9,8 @@ from planners.robot import SIDES, RobotDescription
 
 from . import recording_layout as layout
 from .recording_plans import send_scalars
+from .recording_rates import POSE_RATE as POSE_RATE
 
-#: Rate of the 3-D body poses and points [Hz].
-POSE_RATE = 50.0
 #: Spacing of the (constant) joint-limit samples [s].
 LIMIT_PERIOD = 0.1
 

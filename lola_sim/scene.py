@@ -1,14 +1,16 @@
-"""Scene building: the flat scene of ``scene.xml`` plus terrain boxes, compiled with dm_control.mjcf."""
+"""Scene building: the flat scene of ``scene.xml`` plus terrain boxes, compiled with MuJoCo's ``MjSpec``.
+
+``MjSpec`` (MuJoCo's own model editor) replaced dm_control.mjcf here: the same compiled physics (a test
+compares every array), without importing dm_control (half a second and about 70 MiB at start-up).
+"""
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
 import numpy as np
-from dm_control import mjcf
 
 from planners.errors import ModelError, TerrainError
 from planners.robot import SIDES
@@ -39,9 +41,6 @@ FALL_SENSOR_PREFIX = "fall_contact_"
 #: The body at the root of the robot's kinematic tree (its floating base).
 ROBOT_ROOT_BODY = "upper_body"
 
-#: dm_control names unnamed elements "//unnamed_<tag>_<n>"; the built scene drops those names again.
-_UNNAMED_PREFIX = "//unnamed_"
-
 
 @dataclass(frozen=True, eq=False)
 class Scene:
@@ -50,8 +49,9 @@ class Scene:
     model: mujoco.MjModel
     """The compiled MuJoCo model (keyframes ``stand`` and ``zero`` included)."""
     xml: str
-    """The MJCF of the whole scene as one string; ``scene.xml`` has no file assets, so
-    ``mujoco.MjModel.from_xml_string(xml)`` compiles it on its own."""
+    """The MJCF of the whole scene as one string (``MjSpec.to_xml``); ``scene.xml`` has no file assets, so
+    ``mujoco.MjModel.from_xml_string(xml)`` compiles it on its own (to the model up to the rounding of the
+    numbers written out: :attr:`model` is compiled from the spec itself)."""
     terrain: Terrain
     """The terrain the boxes were built from."""
     terrain_geoms: tuple[str, ...]
@@ -133,18 +133,17 @@ def fall_geom_ids(model: mujoco.MjModel) -> list[int]:
     ]
 
 
-def _with_fall_sensors(xml: str, geoms: list[str]) -> str:
-    """``xml`` with a contact sensor (:data:`FALL_SENSOR_PREFIX`) counting the contacts of each of ``geoms``.
-
-    Added to the XML text: dm_control's MJCF schema predates MuJoCo's contact sensor.
-    """
-    tree = ET.fromstring(xml)
-    sensors = tree.find("sensor")
-    if sensors is None:
-        sensors = ET.SubElement(tree, "sensor")
+def _add_fall_sensors(spec: mujoco.MjSpec, geoms: list[str]) -> None:
+    """A contact sensor (:data:`FALL_SENSOR_PREFIX`) counting the contacts of each of ``geoms``: MJCF's
+    ``<contact geom1=... data="found"/>`` (intprm: data ``found`` = bit 0, reduce none, num 1)."""
     for g in geoms:
-        ET.SubElement(sensors, "contact", name=FALL_SENSOR_PREFIX + g, geom1=g, data="found")
-    return ET.tostring(tree, encoding="unicode")
+        spec.add_sensor(
+            name=FALL_SENSOR_PREFIX + g,
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_GEOM,
+            objname=g,
+            intprm=[1, 0, 1],
+        )
 
 
 def _check_box_names(terrain: Terrain) -> None:
@@ -157,13 +156,12 @@ def _check_box_names(terrain: Terrain) -> None:
         seen.add(box.name)
 
 
-def _add_box(root: mjcf.RootElement, box: TerrainBox, friction: np.ndarray | None) -> None:
+def _add_box(spec: mujoco.MjSpec, box: TerrainBox, friction: np.ndarray) -> None:
     """Add ``box`` as a static geom: footprint centred on ``center_xy``, from z = 0 to z = height [m]."""
     sx, sy = box.size_xy
-    root.worldbody.add(
-        "geom",
+    spec.worldbody.add_geom(
         name=terrain_geom_name(box),
-        type="box",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
         pos=[box.center_xy[0], box.center_xy[1], box.height / 2.0],
         size=[sx / 2.0, sy / 2.0, box.height / 2.0],
         contype=_TERRAIN_CONTYPE,
@@ -171,15 +169,6 @@ def _add_box(root: mjcf.RootElement, box: TerrainBox, friction: np.ndarray | Non
         friction=friction,
         material=TERRAIN_MATERIAL,
     )
-
-
-def _scene_xml(root: mjcf.RootElement) -> str:
-    """The MJCF of ``root`` with dm_control's placeholder names of unnamed elements removed."""
-    tree = ET.fromstring(root.to_xml_string())
-    for element in tree.iter():
-        if element.get("name", "").startswith(_UNNAMED_PREFIX):
-            del element.attrib["name"]
-    return ET.tostring(tree, encoding="unicode")
 
 
 def build_scene(terrain: Terrain | None = None, scene_path: str | Path = SCENE_PATH) -> Scene:
@@ -202,28 +191,29 @@ def build_scene(terrain: Terrain | None = None, scene_path: str | Path = SCENE_P
     if not path.is_file():
         raise ModelError(str(path), "file", path.name)
     _check_box_names(terrain)
-    root = mjcf.from_path(str(path))
-    floor = root.find("geom", FLOOR_GEOM)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:  # MuJoCo's parse error: file, line and what is wrong
+        raise ModelError(str(path), "", "", problem=str(exc).strip()) from None
+    floor = spec.geom(FLOOR_GEOM)
     if floor is None:
         raise ModelError(str(path), "geom", FLOOR_GEOM)
-    if root.find("material", TERRAIN_MATERIAL) is None:
+    if spec.material(TERRAIN_MATERIAL) is None:
         raise ModelError(str(path), "material", TERRAIN_MATERIAL)
-    friction = None if floor.friction is None else np.asarray(floor.friction)  # None: MuJoCo's default
     for box in terrain.boxes:
-        _add_box(root, box, friction)
-    xml, assets = _scene_xml(root), root.get_assets()
-    model = mujoco.MjModel.from_xml_string(xml, assets)
+        _add_box(spec, box, np.array(floor.friction))
+    model = spec.compile()
     fall_geoms = []
     for g in fall_geom_ids(model):
         name = model.geom(g).name
         if not name:
             raise ModelError(str(path), "name of the robot collision geom", f"id {g}")
         fall_geoms.append(name)
-    xml = _with_fall_sensors(xml, fall_geoms)
-    model = mujoco.MjModel.from_xml_string(xml, assets)
+    _add_fall_sensors(spec, fall_geoms)
+    model = spec.compile()
     return Scene(
         model=model,
-        xml=xml,
+        xml=spec.to_xml(),
         terrain=terrain,
         terrain_geoms=tuple(terrain_geom_name(b) for b in terrain.boxes),
         support_geom_ids=support_geom_ids(model),

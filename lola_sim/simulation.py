@@ -10,6 +10,7 @@ import traceback
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -25,13 +26,16 @@ from .compiled.loop import CompiledClosedLoop
 from .controller_config import ControllerConfig
 from .defaults import DEFAULT_METHOD, TICKS
 from .estimator import EstimatorConfig
-from .recording import SCALAR_RATE, Recorder
+from .recording_rates import SCALAR_RATE
 from .reference import sample_pattern
 from .result import RunResult
 from .run_metrics import RunLog, timing_stats
 from .scenario import Scenario
 from .scene import build_scene
 from .sensors import SensorNoise
+
+if TYPE_CHECKING:  # Rerun is imported only by runs that record (_Run.__init__)
+    from .recording import Recorder
 
 
 @dataclass(frozen=True)
@@ -136,6 +140,8 @@ class _Run:
         self.generator: PatternGenerator | None = None
         self.recorder: Recorder | None = None
         if config.record_path is not None:
+            from .recording import Recorder
+
             self.recorder = Recorder(
                 config.record_path, self.scene.model, self.robot, self.scene.terrain, scalar_rate=SCALAR_RATE
             )

@@ -291,3 +291,33 @@ def test_the_readme_command_table_names_every_command_and_every_module_entry_poi
     assert "--version" in table
     for module in ("speed_map", "push_map", "findings", "zmp_check", "docs_sync"):
         assert f"`python -m lola_sim.{module}" in table, module
+
+
+def _modules_after(code: str) -> set[str]:
+    """The top-level packages a fresh interpreter has imported after running ``code``."""
+    probe = f"{code}\nimport sys\nprint(' '.join(sorted({{m.split('.')[0] for m in sys.modules}})))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return set(done.stdout.split())
+
+
+HEAVY = {"mujoco", "numba", "llvmlite", "rerun", "pyarrow", "dm_control", "matplotlib", "scipy", "pinocchio"}
+
+
+def test_help_and_argument_errors_import_none_of_the_heavy_packages():
+    """``--help``, ``--version`` and a bad argument answer without MuJoCo, Numba, Rerun, SciPy, Pinocchio."""
+    for argv in (["--help"], ["run", "--help"], ["--version"], ["run", "flat_walk", "--steps", "0"]):
+        code = f"from lola_sim import cli\ntry:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass"
+        loaded = _modules_after(code) & HEAVY
+        assert not loaded, (argv, loaded)
+
+
+def test_listing_scenarios_needs_only_numpy_and_pinocchio():
+    loaded = _modules_after("from lola_sim import cli\ncli.main(['scenarios'])") & HEAVY
+    assert loaded <= {"pinocchio"}, loaded
+
+
+def test_a_walk_without_recording_imports_neither_rerun_nor_dm_control_nor_matplotlib():
+    loaded = _modules_after("import lola_sim.simulation, lola_sim.compiled.loop, planners.torso._load_all")
+    assert {"mujoco", "numba"} <= loaded  # the probe does load the simulator
+    assert not loaded & {"rerun", "pyarrow", "dm_control", "matplotlib"}, loaded

@@ -208,3 +208,52 @@ def test_missing_scene_file_raises_model_error(tmp_path):
 def test_a_box_without_size_or_height_raises_terrain_error_naming_it(size, height):
     with pytest.raises(TerrainError, match=r"terrain box 'flat': size .* must be positive"):
         TerrainBox("flat", (0.0, 0.0), size, height)
+
+
+def _dm_control_model(terrain: Terrain) -> mujoco.MjModel:
+    """The scene as dm_control.mjcf built it before ``MjSpec``: parse, add the boxes, write XML, compile."""
+    import xml.etree.ElementTree as ET
+
+    mjcf = pytest.importorskip("dm_control.mjcf")
+    root = mjcf.from_path(str(SCENE_PATH))
+    friction = root.find("geom", "floor").friction
+    for box in terrain.boxes:
+        sx, sy = box.size_xy
+        root.worldbody.add(
+            "geom", name=f"terrain_{box.name}", type="box", contype=1, conaffinity=1, friction=friction,
+            pos=[*box.center_xy, box.height / 2.0], size=[sx / 2.0, sy / 2.0, box.height / 2.0],
+            material=TERRAIN_MATERIAL,
+        )  # fmt: skip
+    tree = ET.fromstring(root.to_xml_string())
+    for element in tree.iter():
+        if element.get("name", "").startswith("//unnamed_"):
+            del element.attrib["name"]
+    sensors = tree.find("sensor")
+    for g in build_scene(terrain).fall_geoms:
+        ET.SubElement(sensors, "contact", name=f"fall_contact_{g}", geom1=g, data="found")
+    return mujoco.MjModel.from_xml_string(ET.tostring(tree, encoding="unicode"), root.get_assets())
+
+
+@pytest.mark.parametrize("terrain", [Terrain(), PLATFORM, STAIR], ids=["flat", "platform", "stair"])
+def test_the_scene_is_the_model_dm_control_compiled_array_for_array(terrain):
+    """Every array of the compiled model equals the dm_control-built one's; only the materials' order
+    differs (compared by name), which no physics reads."""
+    ours, theirs = build_scene(terrain).model, _dm_control_model(terrain)
+    material_arrays = {"geom_matid", "name_matadr", "names_map", "names"}
+    compared = 0
+    for name in dir(ours):
+        value = getattr(ours, name)
+        if name.startswith("_") or not isinstance(value, np.ndarray) or name in material_arrays:
+            continue
+        if name.startswith("mat_"):
+            continue
+        np.testing.assert_array_equal(value, getattr(theirs, name), err_msg=name)
+        compared += 1
+    assert compared > 200
+    for g in range(ours.ngeom):
+        assert ours.geom(g).name == theirs.geom(g).name
+        mat_ours, mat_theirs = ours.geom_matid[g], theirs.geom_matid[g]
+        assert (mat_ours < 0) == (mat_theirs < 0)
+        if mat_ours >= 0:
+            assert ours.material(mat_ours).name == theirs.material(mat_theirs).name
+            np.testing.assert_array_equal(ours.mat_rgba[mat_ours], theirs.mat_rgba[mat_theirs])

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -27,7 +28,6 @@ from planners.robot import SIDES, RobotDescription
 from ..closed_loop import ClosedLoop, FallDetection
 from ..controller_config import ControllerConfig
 from ..estimator import EstimatedState, EstimatorConfig
-from ..recording import Recorder
 from ..reference import ReferenceSamples
 from ..run_metrics import COMPILED_TICK_SECTIONS, RunLog
 from ..scene import Scene
@@ -44,6 +44,9 @@ from .snapshots import (
 )
 from .tick_arguments import TickArguments
 from .tick_log import TickLog
+
+if TYPE_CHECKING:  # Rerun is imported only by runs that record
+    from ..recording import Recorder
 
 
 class CompiledClosedLoop(ClosedLoop):

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba import njit
 
-from ..recording import POSE_RATE, Recorder
+from ..recording_rates import POSE_RATE
 from .tick_log import TickLog, touched
+
+if TYPE_CHECKING:  # Rerun is imported only by runs that record
+    from ..recording import Recorder
 
 #: Poses allocated at first; the buffer doubles when full (50 Hz: a minute needs 3000).
 _INITIAL_POSES = 1024
