@@ -8,6 +8,7 @@ file: the planner takes it from the terrain under the foot.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ from planners.robot import RobotDescription, describe_robot
 from planners.terrain import Terrain, TerrainBox
 
 from ._toml_table import REQUIRED, Table
-from .scenario_checks import check_footholds
+from .scenario_checks import EDGE_MARGIN, check_footholds
 
 #: The shipped scenario files.
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
@@ -44,6 +45,9 @@ SETTLE_TIME_RANGE = (0.0, 10.0)
 MAX_REPEAT = 100
 MAX_BOX_HEIGHT = 1.0
 """Terrain box height [m]."""
+MAX_OVERHANG = 0.06
+"""Largest ``overhang`` of stair treads [m]: Lola's heel length, so that the sole point (going up) and the toe
+axis (going down, 0.13 m ahead of it on a 0.20 m toe) stay above the tread."""
 MAX_TERRAIN_EXTENT = 100.0
 """|x|, |y| and sizes of terrain and start pose [m]."""
 STEP_KEYS = ("length", "lateral", "turn", "step_time", "double_support", "clearance", "repeat")
@@ -159,10 +163,35 @@ def _platform(t: Table) -> list[TerrainBox]:
     return [TerrainBox(name, (start + length / 2.0, y), (length, width), height)]
 
 
-def _stairs(t: Table) -> list[TerrainBox]:
+def _check_tread(t: Table, key: str, length: float, overhang: float, robot: RobotDescription) -> None:
+    """A tread must hold the sole with :data:`EDGE_MARGIN` at its riser, the rest reaching over the nosing."""
+    sole = robot.heel_length + robot.toe_axis_x + robot.toe_length
+    shortest = sole + EDGE_MARGIN + max(EDGE_MARGIN - overhang, 0.0)
+    if length >= shortest - 1e-9:
+        return
+    with_overhang = sole + EDGE_MARGIN - MAX_OVERHANG
+    fix = (
+        f"; or let the sole reach over the nosing with 'overhang' up to {MAX_OVERHANG} m (then treads "
+        f"from {max(with_overhang, EDGE_MARGIN):.2f} m)"
+        if overhang < MAX_OVERHANG
+        else ""
+    )
+    raise t.error(
+        key,
+        f"a tread of {length} m is shorter than the robot can stand on: the {sole:.2f} m sole plus "
+        f"{EDGE_MARGIN} m at the riser and {max(EDGE_MARGIN - overhang, 0.0):.2f} m at the nosing "
+        f"(overhang {overhang} m) need {shortest:.3f} m",
+        f"{key} >= {shortest:.3f} m with overhang = {overhang} m{fix}",
+    )
+
+
+def _stairs(t: Table, robot: RobotDescription) -> list[TerrainBox]:
     """``n`` treads rising ``rise`` each ``run`` along +x from x = ``start``; the top is ``top`` long.
 
-    With ``down = true`` the stairs descend again after the top, mirrored (a podium).
+    With ``down = true`` the stairs descend again after the top, mirrored (a podium). A sole standing on a
+    tread may reach ``overhang`` past its nosing (the edge above the lower neighbour, behind the heel going
+    up, ahead of the toe going down); a tread shorter than the sole plus the margins is refused here, naming
+    ``run`` (or ``top``) and the shortest tread the robot can use.
     """
     name = t.string("name")
     start = t.number("start", lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m")
@@ -173,6 +202,9 @@ def _stairs(t: Table) -> list[TerrainBox]:
     width = t.number("width", 1.0, lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
     y = t.number("y", 0.0, lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m")
     down = t.boolean("down", False)
+    overhang = t.number("overhang", 0.0, lo=0.0, hi=MAX_OVERHANG, unit="m")
+    _check_tread(t, "run", run, overhang, robot)
+    _check_tread(t, "top", top, overhang, robot)
     t.close()
     lengths = [run] * (n - 1) + [top] + ([run] * (n - 1) if down else [])
     heights = [rise * (i + 1) for i in range(n)] + (
@@ -183,14 +215,15 @@ def _stairs(t: Table) -> list[TerrainBox]:
     )
     boxes, x = [], start
     for box_name, length, height in zip(names, lengths, heights, strict=True):
-        boxes.append(TerrainBox(box_name, (x + length / 2.0, y), (length, width), height))
+        boxes.append(TerrainBox(box_name, (x + length / 2.0, y), (length, width), height, overhang))
         x += length
     return boxes
 
 
-def _terrain(t: Table) -> Terrain:
+def _terrain(t: Table, robot: RobotDescription) -> Terrain:
     boxes: list[tuple[TerrainBox, Table]] = []
-    for kind, build in (("box", lambda b: [_box(b)]), ("platform", _platform), ("stairs", _stairs)):
+    stairs = functools.partial(_stairs, robot=robot)
+    for kind, build in (("box", lambda b: [_box(b)]), ("platform", _platform), ("stairs", stairs)):
         for entry in t.tables(kind):
             boxes += [(box, entry) for box in build(entry)]
     t.close()
@@ -205,7 +238,7 @@ def _terrain(t: Table) -> Terrain:
 def _parse(path: Path, data: dict, robot: RobotDescription) -> Scenario:
     top = Table(str(path), "", data)
     description = top.string("description")
-    terrain = _terrain(top.table("terrain"))
+    terrain = _terrain(top.table("terrain"), robot)
     walk = top.table("walk", required=True)
     hip_spacing = float(robot.hip_offset["left"][1] - robot.hip_offset["right"][1])
     start = walk.table("start")

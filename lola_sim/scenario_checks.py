@@ -56,15 +56,33 @@ def sole_outline(robot: RobotDescription, foot: FootPose, grow: float = 0.0) -> 
 
 
 def _edge_problem(robot: RobotDescription, terrain: Terrain, side: str, foot: FootPose) -> str | None:
+    """What is wrong with a foothold near an edge, or ``None``.
+
+    The sole grown by :data:`EDGE_MARGIN` must lie on one level; on a box with an ``overhang`` (a stair
+    tread) it may instead reach over lower terrain by up to that overhang plus the margin, never towards
+    higher terrain (a riser)."""
     points = sole_outline(robot, foot, EDGE_MARGIN)
     z = terrain.height_at(points[:, 0], points[:, 1])
     if float(z.max() - z.min()) <= 1e-9:
         return None
-    edges = [box.name for box in terrain.boxes if len(set(box.contains(points[:, 0], points[:, 1]))) > 1]
+    footing = terrain.footing(sole_outline(robot, foot))
+    box = footing.box
+    if box is not None and box.overhang > 0.0 and float(z.max()) <= footing.height + 1e-9:
+        low = z < footing.height - 1e-9
+        reach = float(box.distance_outside(points[low, 0], points[low, 1]).max())
+        if reach <= box.overhang + EDGE_MARGIN + 1e-9:
+            return None
+    edges = [b.name for b in terrain.boxes if len(set(b.contains(points[:, 0], points[:, 1]))) > 1]
     x, y = foot.position[:2]
+    reach_over = (
+        f"; it may reach over the nosing of {box.name!r} by at most {box.overhang} m (its overhang)"
+        if box is not None and box.overhang > 0.0
+        else ""
+    )
     return (
         f"the {side} sole at x={x:.3f}, y={y:.3f} m lies within {EDGE_MARGIN} m of the edge of terrain box "
         f"{', '.join(repr(e) for e in edges)} (heights {z.min():.3f} .. {z.max():.3f} m around it)"
+        + reach_over
     )
 
 

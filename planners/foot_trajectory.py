@@ -9,7 +9,7 @@ every ``FootTrajectoryConfig.knot_spacing``).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -42,6 +42,8 @@ class FootTrajectories:
     """1.0 while the foot touches the ground (heel-off and heel strike included), else 0.0."""
     swings: tuple[SwingPlan, ...]
     """One per step, in step order."""
+    terrain: Terrain = field(default_factory=Terrain)
+    """What the feet stand on: a sole reaching over a tread's nosing has its contact cut to the tread."""
 
 
 def _unique_knots(
@@ -111,13 +113,15 @@ def foot_trajectories(
         position[side] = quintic_hermite(t, *pos)
         yaw[side], pitch[side], toe[side] = (quintic_hermite(t, *v) for v in (yw, ph, tq))
         contact[side] = step_function(np.array(switches), np.arange(len(switches) + 1) % 2 == 0)
-    return FootTrajectories(position, yaw, pitch, toe, contact, swings)
+    return FootTrajectories(position, yaw, pitch, toe, contact, swings, terrain)
 
 
 def contact_soles(feet: FootTrajectories, robot: RobotDescription, t: float) -> dict[str, np.ndarray]:
     """The part of each sole on the ground at ``t`` [s]: world (x, y) corners (k, 2) [m], per side in contact.
 
-    Flat foot: the whole sole, heel to toe tip; heel-off: the toe segment; heel strike: the heel edge.
+    Flat foot: the whole sole, heel to toe tip; heel-off: the toe segment; heel strike: the heel edge. A sole
+    reaching over a tread's nosing keeps only its part on the tread (``Terrain.cut``); corners in
+    counter-clockwise order.
     """
     out = {}
     w = 0.5 * robot.foot_width
@@ -126,12 +130,14 @@ def contact_soles(feet: FootTrajectories, robot: RobotDescription, t: float) -> 
         if plan is not None and plan.t_liftoff <= t < plan.t_touchdown:
             continue
         if plan is not None and t < plan.t_liftoff and plan.heel_off_pitch > 0.0:
-            x, origin, yaw = np.array([0.0, robot.toe_length]), plan.toe_axis[:2], plan.yaw_start
+            x, origin, yaw = np.array([0.0, robot.toe_length]), plan.toe_axis, plan.yaw_start
         elif plan is not None and t >= plan.t_touchdown and plan.heel_strike_pitch > 0.0:
-            x, origin, yaw = np.array([0.0]), plan.heel_edge[:2], plan.yaw_target
+            x, origin, yaw = np.array([0.0]), plan.heel_edge, plan.yaw_target
         else:
             x = np.array([-robot.heel_length, robot.toe_axis_x + robot.toe_length])
-            origin, yaw = np.asarray(feet.position[side](t))[:2], float(feet.yaw[side](t))
+            origin, yaw = np.asarray(feet.position[side](t)), float(feet.yaw[side](t))
         u, left = np.array([np.cos(yaw), np.sin(yaw)]), np.array([-np.sin(yaw), np.cos(yaw)])
-        out[side] = np.array([origin + xi * u + yi * left for xi in x for yi in (-w, w)])
+        ring = [(x[0], -w), (x[-1], -w), (x[-1], w), (x[0], w)] if len(x) > 1 else [(x[0], -w), (x[0], w)]
+        corners = np.array([origin[:2] + xi * u + yi * left for xi, yi in ring])
+        out[side] = feet.terrain.cut(corners, float(origin[2]))
     return out

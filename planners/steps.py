@@ -4,7 +4,9 @@ Choices (DESIGN.md "The planning cycle", stage 1):
 
 * Footholds. The swing foot lands ``length`` ahead of the stance foot and ``step_width`` (+ ``lateral``,
   +left) to its side, both in the stance foot's heading frame; its yaw is the stance yaw plus ``turn``; its
-  height is the terrain height under it (never typed twice). A turn that would bring the swing sole closer
+  height is the highest terrain under its sole (never typed twice). The sole lies on one level, or reaches
+  past the edge of the box it stands on over lower terrain by at most that box's ``overhang`` (a stair
+  tread's nosing, ``planners.terrain.Footing``). A turn that would bring the swing sole closer
   than ``StepLimits.min_foot_gap`` to the stance sole (the outer foot turning in, toes converging) widens
   the step outward just enough; turning with the foot on the side of the turn (the inner foot opens) needs
   no widening, so for a turn the inner foot should step first.
@@ -147,14 +149,19 @@ def _foothold(
     forward, left = _heading(stance.yaw)
     xy = np.asarray(stance.position[:2]) + cmd.length * forward + lateral * left
     yaw = float(stance.yaw + cmd.turn)
-    z_min, z_max = terrain.height_range_under(_to_world(sole_points(robot), xy, yaw))
-    if z_max - z_min > LEVEL_TOLERANCE:
+    sole = _to_world(sole_points(robot), xy, yaw)
+    z_min, z_max = terrain.height_range_under(sole)
+    footing = terrain.footing(sole)
+    if z_max - z_min > LEVEL_TOLERANCE and not footing.allowed:
+        allowed = footing.box.overhang if footing.box is not None else 0.0
+        reach = {"overhang": footing.overhang, "max_overhang": allowed} if allowed > 0.0 else {}
         raise InfeasibleStep(
             index,
             t_touchdown,
             f"the {swing} sole at x={xy[0]:.3f}, y={xy[1]:.3f} straddles a terrain edge",
             z_min=z_min,
             z_max=z_max,
+            **reach,
         )
     height_change = z_max - float(stance.position[2])
     if abs(height_change) > limits.max_height_change:

@@ -221,6 +221,13 @@ def _clearance(plan: SwingPlan, robot: RobotDescription, terrain: Terrain, confi
     return moving_clearance, float(t[i]), float(worst[i])
 
 
+def _edge_supported(center: np.ndarray, yaw: float, robot: RobotDescription, terrain: Terrain) -> bool:
+    """True if the terrain under the sole edge across the foot through ``center`` [m] is at its height."""
+    left = np.array([-np.sin(yaw), np.cos(yaw)])
+    ends = center[:2] + np.outer([-0.5, 0.5], left) * robot.foot_width
+    return bool(np.all(terrain.height_at(ends[:, 0], ends[:, 1]) >= center[2] - 1e-9))
+
+
 def plan_swing(
     step: Step, robot: RobotDescription, terrain: Terrain, config: FootTrajectoryConfig
 ) -> SwingPlan:
@@ -247,6 +254,11 @@ def plan_swing(
     u0, u1, ez = _heading(swing.yaw), _heading(step.target.yaw), np.array([0.0, 0.0, 1.0])
     toe_axis = np.asarray(swing.position, float) + a * u0
     heel_edge = np.asarray(step.target.position, float) - h * u1
+    # A toe axis or heel edge over a tread's nosing has nothing to turn about: no heel-off / heel strike.
+    if not _edge_supported(toe_axis, swing.yaw, robot, terrain):
+        phi_lo = 0.0
+    if not _edge_supported(heel_edge, step.target.yaw, robot, terrain):
+        phi_hs = 0.0
     p_lo = toe_axis - a * np.cos(phi_lo) * u0 + a * np.sin(phi_lo) * ez
     p_td = heel_edge + h * np.cos(phi_hs) * u1 + h * np.sin(phi_hs) * ez
 

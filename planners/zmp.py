@@ -31,6 +31,7 @@ from .foot_trajectory import FootTrajectories, contact_soles
 from .pattern import FootPose, Step, Trajectory
 from .polynomial import rest_to_rest
 from .robot import RobotDescription
+from .terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -43,10 +44,14 @@ class ZmpConfig:
     """Single-support end: distance in front of the sole point along the foot axis [m]."""
     shrink: float = 0.6
     """Scale of the double-support intersection polygon about its centroid when choosing W [-] (0, 1]."""
+    cut_margin: float = 0.03
+    """Distance the single-support waypoints keep from a tread's nosing that cuts the sole [m]."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.shrink <= 1.0:
             raise ConfigError("ZmpConfig", "shrink", f"{self.shrink} out of range", "(0, 1]")
+        if not self.cut_margin >= 0.0:
+            raise ConfigError("ZmpConfig", "cut_margin", f"{self.cut_margin} m out of range", ">= 0")
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -123,12 +128,37 @@ def _rectangle(pose: FootPose, x0: float, x1: float, half_width: float) -> np.nd
     return np.array([o + x * u + y * half_width * left for x, y in ((x0, -1), (x1, -1), (x1, 1), (x0, 1))])
 
 
-def transfer_point(trail: FootPose, lead: FootPose, robot: RobotDescription, config: ZmpConfig) -> np.ndarray:
-    """W: the mid-double-support ZMP (x, y) [m] from the trailing to the leading foot (module docstring)."""
+def _cut(rectangle: np.ndarray, pose: FootPose, terrain: Terrain | None) -> np.ndarray:
+    """The part of a flat foot's sole strip on its footing (a tread it overhangs cuts it)."""
+    return rectangle if terrain is None else terrain.cut(rectangle, float(pose.position[2]))
+
+
+def transfer_point(
+    trail: FootPose,
+    lead: FootPose,
+    robot: RobotDescription,
+    config: ZmpConfig,
+    terrain: Terrain | None = None,
+) -> np.ndarray:
+    """W: the mid-double-support ZMP (x, y) [m] from the trailing to the leading foot (module docstring).
+
+    With ``terrain``, each sole keeps only its part on the tread it overhangs, and a leading heel over a
+    nosing (no heel strike there, planners/swing.py) counts with its whole part on the tread."""
     w, h, a = 0.5 * robot.foot_width, robot.heel_length, robot.toe_axis_x
     tip = a + robot.toe_length
-    first_half = convex_hull(np.vstack([_rectangle(trail, -h, tip, w), _rectangle(lead, -h, -h, w)]))
-    second_half = convex_hull(np.vstack([_rectangle(trail, a, tip, w), _rectangle(lead, -h, tip, w)]))
+    heel = _cut(_rectangle(lead, -h, -h + 1e-4, w), lead, terrain)
+    lead_first = _rectangle(lead, -h, -h, w) if len(heel) >= 3 else _rectangle(lead, -h, tip, w)
+    first_half = convex_hull(
+        np.vstack([_cut(_rectangle(trail, -h, tip, w), trail, terrain), _cut(lead_first, lead, terrain)])
+    )
+    second_half = convex_hull(
+        np.vstack(
+            [
+                _cut(_rectangle(trail, a, tip, w), trail, terrain),
+                _cut(_rectangle(lead, -h, tip, w), lead, terrain),
+            ]
+        )
+    )
     both = convex_hull(_clip(first_half, second_half))  # drops the repeated and collinear vertices
     if len(both) < 3:  # degenerate: the segment toe axis (trail) - heel edge (lead) lies in both
         return 0.5 * (_rectangle(trail, a, a, w).mean(axis=0) + _rectangle(lead, -h, -h, w).mean(axis=0))
@@ -138,10 +168,21 @@ def transfer_point(trail: FootPose, lead: FootPose, robot: RobotDescription, con
     return _nearest_in(shrunk, midpoint)
 
 
-def _on_foot(pose: FootPose, along: float) -> np.ndarray:
-    """(x, y, z) [m] ``along`` the foot axis from the sole point."""
+def _on_foot(
+    pose: FootPose, along: float, robot: RobotDescription, terrain: Terrain, margin: float
+) -> np.ndarray:
+    """(x, y, z) [m] ``along`` the foot axis from the sole point, kept ``margin`` [m] from a nosing that cuts
+    the sole (the sole's part on the tread, ``Terrain.cut``)."""
     p = np.asarray(pose.position, dtype=float)
-    return p + along * np.array([np.cos(pose.yaw), np.sin(pose.yaw), 0.0])
+    u = np.array([np.cos(pose.yaw), np.sin(pose.yaw), 0.0])
+    back, front = -robot.heel_length, robot.toe_axis_x + robot.toe_length
+    on_tread = _cut(_rectangle(pose, back, front, 0.5 * robot.foot_width), pose, terrain)
+    if len(on_tread) >= 3:
+        x = (on_tread - p[:2]) @ u[:2]
+        lo = x.min() + margin if x.min() > back + 1e-9 else -np.inf
+        hi = x.max() - margin if x.max() < front - 1e-9 else np.inf
+        along = float(np.clip(along, lo, max(lo, hi)))
+    return p + along * u
 
 
 def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescription, config: ZmpConfig):
@@ -156,19 +197,19 @@ def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescri
     for step, plan in zip(steps, feet.swings, strict=True):
         stance = step.start[step.stance_side]
         swing = step.start[step.swing_side]
-        rear = _on_foot(stance, -config.behind_ankle)
+        rear = _on_foot(stance, -config.behind_ankle, robot, feet.terrain, config.cut_margin)
         if step.index == 0 and not times:
             add(step.t_start, 0.5 * (np.asarray(stance.position) + np.asarray(swing.position)))
             if plan.t_heel_off > step.t_start + 1e-6:
                 add(plan.t_heel_off, rear)
         else:
-            w = transfer_point(swing, stance, robot, config)
+            w = transfer_point(swing, stance, robot, config, feet.terrain)
             add(step.t_start, np.r_[w, 0.5 * (stance.position[2] + swing.position[2])])
         add(step.t_liftoff, rear)
-        add(step.t_touchdown, _on_foot(stance, config.ahead_ankle))
+        add(step.t_touchdown, _on_foot(stance, config.ahead_ankle, robot, feet.terrain, config.cut_margin))
     last = steps[-1]
     lead, trail = last.target, last.start[last.stance_side]
-    w = transfer_point(trail, lead, robot, config)
+    w = transfer_point(trail, lead, robot, config, feet.terrain)
     add(last.t_end - last.settle_time, np.r_[w, 0.5 * (lead.position[2] + trail.position[2])])
     return np.array(times), np.array(points)
 

@@ -317,3 +317,58 @@ def test_unknown_name_lists_the_shipped_scenarios():
 def test_missing_file_path_is_an_unknown_scenario(tmp_path):
     with pytest.raises(UnknownScenario):
         load_scenario(tmp_path / "absent.toml")
+
+
+STAIRS_28 = """
+description = "three 15 cm stairs, 0.28 m treads"
+[[terrain.stairs]]
+name = "s"
+start = 1.0
+n = 3
+rise = 0.15
+run = 0.28
+top = 0.6
+down = true
+{overhang}
+[walk]
+step_time = 1.0
+[[walk.steps]]
+length = 0.2
+[[walk.steps]]
+length = 0.3
+[[walk.steps]]
+length = 0.26
+[[walk.steps]]
+repeat = 3
+length = {up}
+[[walk.steps]]
+repeat = 2
+length = 0.33
+[[walk.steps]]
+repeat = 3
+length = 0.28
+"""
+
+
+def test_tread_shorter_than_the_sole_and_margins_names_the_run_and_the_shortest_tread(tmp_path):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, STAIRS_28.format(overhang="", up=0.28)))
+    err = info.value
+    assert err.field == "terrain.stairs[0].run"
+    assert "tread of 0.28 m" in err.problem and "0.300 m" in err.problem and "foothold" not in str(err)
+    assert "run >= 0.300 m" in err.allowed and "'overhang' up to 0.06 m" in err.allowed
+
+
+def test_overhang_lets_soles_reach_over_the_nosing_of_0_28_m_treads(tmp_path, robot):
+    scenario = load_scenario(write(tmp_path, STAIRS_28.format(overhang="overhang = 0.04", up=0.28)))
+    assert all(box.overhang == 0.04 for box in scenario.terrain.boxes)
+    on_treads = [(x, z) for _, (x, _, z), _ in footholds(scenario, robot) if z > 0.0]
+    np.testing.assert_allclose(on_treads, [(1.04, 0.15), (1.32, 0.3), (1.6, 0.45), (1.93, 0.45), (2.26, 0.3),
+                                           (2.54, 0.15)], atol=1e-9)  # fmt: skip
+    # 1 cm shorter steps up: the third heel 5 cm over its nosing, more than the overhang allows ...
+    with pytest.raises(ScenarioError, match=r"straddles .*overhang=0.05, max_overhang=0.04"):
+        load_scenario(write(tmp_path, STAIRS_28.format(overhang="overhang = 0.04", up=0.27)))
+    # ... and a toe 1.5 cm from the next riser, which no overhang excuses.
+    near_riser = STAIRS_28.format(overhang="overhang = 0.04", up=0.28).split("[[walk.steps]]\nrepeat = 3")[0]
+    with pytest.raises(ScenarioError, match=r"step 3 .*within 0.02 m of the edge.*may reach over the nosing"):
+        load_scenario(write(tmp_path, near_riser + "[[walk.steps]]\nlength = 0.305\n"))

@@ -10,7 +10,7 @@ from planners.errors import ConfigError
 from planners.foot_trajectory import foot_trajectories
 from planners.pattern import FootPose, StepCommand
 from planners.steps import plan_steps
-from planners.terrain import Terrain
+from planners.terrain import Terrain, TerrainBox
 from planners.zmp import (
     ZmpConfig,
     contact_moments,
@@ -135,3 +135,50 @@ def test_in_place_walk_zmp_inside_polygon(robot):
     zmp = reference_zmp(steps, feet, robot)
     t = np.arange(0.0, steps[-1].t_end, 5 * DT)
     assert min(polygon_margin(zmp(ti), support_polygon(feet, robot, ti)) for ti in t) > 0.0
+
+
+def _tread_walk(robot):
+    """Three 15 cm stairs with 0.28 m treads, soles 2 cm over each nosing going up (heel) and down (toe)."""
+    treads = [
+        (1.0, 0.28, 0.15),
+        (1.28, 0.28, 0.30),
+        (1.56, 0.6, 0.45),
+        (2.16, 0.28, 0.30),
+        (2.44, 0.28, 0.15),
+    ]
+    terrain = Terrain(
+        tuple(TerrainBox(f"t{i}", (x + n / 2, 0.0), (n, 1.0), h, 0.04) for i, (x, n, h) in enumerate(treads))
+    )
+    lengths = [0.2, 0.3, 0.26, 0.28, 0.28, 0.28, 0.33, 0.33, 0.28, 0.28, 0.28]
+    commands = [StepCommand(length, duration=1.0) for length in lengths]
+    steps = plan_steps(commands, terrain, robot, standing_feet(), "left", WIDTH)
+    return steps, foot_trajectories(steps, robot, terrain)
+
+
+def test_support_polygon_is_the_part_of_an_overhanging_sole_on_its_tread(robot):
+    steps, feet = _tread_walk(robot)
+    up, down = steps[3], steps[7]  # right foot onto the first tread (heel over its nosing at x = 1.0) ...
+    np.testing.assert_allclose(up.target.position, [1.04, -0.09, 0.15], atol=1e-12)
+    np.testing.assert_allclose(down.target.position, [2.26, -0.09, 0.30], atol=1e-12)  # ... toe over 2.44
+    half = 0.5 * robot.foot_width
+    for step, x0, x1 in ((up, 1.0, 1.04 + 0.2), (down, 2.26 - 0.06, 2.44)):
+        t = 0.5 * (steps[step.index + 1].t_liftoff + steps[step.index + 1].t_touchdown)  # right foot alone
+        polygon = support_polygon(feet, robot, t)
+        expected = convex_hull(
+            np.array([[x0, -0.09 - half], [x1, -0.09 - half], [x1, -0.09 + half], [x0, -0.09 + half]])
+        )
+        assert len(polygon) == 4
+        np.testing.assert_allclose(np.sort(polygon, axis=0), np.sort(expected, axis=0), atol=1e-9)
+    # The whole sole over the tread where it does not overhang (second step on the floor).
+    t = 0.5 * (steps[2].t_liftoff + steps[2].t_touchdown)
+    assert np.ptp(support_polygon(feet, robot, t)[:, 0]) == pytest.approx(robot.heel_length + 0.2)
+
+
+def test_zmp_stays_on_the_treads_of_overhanging_soles(robot):
+    steps, feet = _tread_walk(robot)
+    zmp = reference_zmp(steps, feet, robot)
+    t = np.arange(steps[0].t_start, steps[-1].t_end, 5 * DT)
+    margins = [polygon_margin(zmp(ti), support_polygon(feet, robot, ti)) for ti in t]
+    assert min(margins) > 0.0
+    # No heel strike onto a heel over a nosing: the foot stepping up lands flat.
+    assert feet.swings[3].heel_strike_pitch == 0.0 and feet.swings[1].heel_strike_pitch > 0.0
