@@ -1,9 +1,11 @@
-"""Feasibility of a scenario's footholds at load time: the planner's own checks plus a margin at edges.
+"""Feasibility of a scenario's footholds and swings at load time: the planner's own checks plus a margin.
 
 The footholds are those of :func:`planners.steps.plan_steps` (stage 1 of the planning cycle, the same code
 the run uses), so a file is judged by the convention the robot walks by. On top of the planner's checks
 (reach, height change, width, feet crossing, hip-yaw range, soles straddling an edge) every sole, grown by
 :data:`EDGE_MARGIN` on each side, must lie on one terrain level, which leaves room for tracking errors.
+Every swing is then planned as the run plans it (:func:`planners.swing.plan_swing`), so a swing foot that
+cannot clear a box is refused when the file loads, never found first mid-walk.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from planners.errors import InfeasibleStep, ScenarioError
 from planners.pattern import FootPose, Step
 from planners.robot import SIDES, RobotDescription
 from planners.steps import plan_steps, sole_points
+from planners.swing import FootTrajectoryConfig, plan_swing
 from planners.terrain import Terrain
 
 if TYPE_CHECKING:
@@ -149,4 +152,31 @@ def check_footholds(scenario: Scenario, robot: RobotDescription) -> tuple[Step, 
         if problem:
             entry, where = _source(scenario, step.index)
             raise ScenarioError(file, entry, f"{where}: {problem}", allowed)
+    check_swings(scenario, robot, steps)
     return steps
+
+
+def check_swings(scenario: Scenario, robot: RobotDescription, steps: tuple[Step, ...]) -> None:
+    """Plan every step's swing as the run will (planners/swing.py, default shape) before walking.
+
+    Raises:
+        ScenarioError: a swing foot cannot clear a terrain box between or beside its footholds; names the
+            step's field, the box, the height the swing would need and the highest it may reach.
+    """
+    config = FootTrajectoryConfig()
+    for step in steps:
+        try:
+            plan_swing(step, robot, scenario.terrain, config)
+        except InfeasibleStep as exc:
+            entry, where = _source(scenario, step.index)
+            v = exc.values
+            problem = (
+                f"{where}: {exc.reason} at t={exc.t:.2f} s; the swing would need its sole at "
+                f"z={v['apex_needed']:.3f} m over the {v['box_height']:.3f} m box"
+            )
+            allowed = (
+                f"swing apex at most z={v['max_apex']:.3f} m ({config.max_swing_height} m above the stance "
+                f"foot): lower the box, move it out of the {robot.foot_width:.2f} m corridor the sole sweeps "
+                "(plus 0.01 m), or place the footholds so that the swing passes beside it"
+            )
+            raise ScenarioError(str(scenario.path), entry, problem, allowed) from exc

@@ -98,7 +98,9 @@ def foot_trajectories(
                         heel_off_motion(plan, tk, robot),
                     )
                 )
-            tk = np.unique([plan.t_liftoff, plan.t_move, plan.t_apex, plan.t_arrive, plan.t_touchdown])
+            tk = np.unique(
+                [plan.t_liftoff, plan.t_move, plan.t_apex, plan.t_lower, plan.t_arrive, plan.t_touchdown]
+            )
             parts.append((tk, swing_motion(plan, tk)))
             tk = _samples(plan.t_touchdown, plan.t_flat, config.knot_spacing)
             parts.append((tk, roll_motion(plan, tk, robot)))

@@ -229,6 +229,7 @@ class PatternGenerator:
         phases = [(s.t_liftoff, s.t_touchdown, s.t_end - s.settle_time, s.t_end) for s in window]
         breaks = np.unique(np.round(np.r_[t0, np.ravel(phases)], 12))
         kinks = [t for w in feet.swings for t in (w.t_heel_off, w.t_move, w.t_apex, w.t_arrive, w.t_flat)]
+        kinks += [w.t_lower for w in feet.swings if w.t_lower > w.t_apex + 1e-9]  # end of an apex hold
         terminal = "rest" if is_last else "capture"
         point = None
         if not is_last:  # the CoM's divergent component that walks on over the later steps

@@ -6,11 +6,15 @@ Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + =
 2. heel-off, ending at lift-off: the foot rotates about its toe axis while the toe segment stays flat and
    fixed (``toe_angle = -pitch``), so the sole point moves on a circle of radius ``toe_axis_x`` about the
    axis; the pitch at lift-off grows with how far the foot trails the stance foot (0 when it does not);
-3. swing, lift-off to touch-down, at rest at both ends: height rises to the apex and falls to the target
-   (two rest-to-rest quintics), the horizontal motion and the yaw run inside a window that opens late when
-   stepping up (lift before moving forward) and closes early when stepping down (move forward before
-   lowering); pitch and toe blend to the heel-strike pose (toe up, toe joint 0, toe segment never below the
-   foot's plane); the window is chosen so that the whole sole (toe included) stays above the terrain;
+3. swing, lift-off to touch-down, at rest at both ends: height rises to the apex, may hold there, and falls
+   to the target (rest-to-rest quintics), the horizontal motion and the yaw run inside a window that opens
+   late when stepping up (lift before moving forward) and closes early when stepping down (move forward
+   before lowering); pitch and toe blend to the heel-strike pose (toe up, toe joint 0, toe segment never
+   below the foot's plane). The apex is the step's clearance above the highest terrain in the corridor the
+   foot's footprint (grown by the margin) sweeps, boxes between and beside the footholds included; the
+   window and a hold at the apex are chosen so that, while moving, the whole sole (toe included) keeps the
+   margin above every box outside its two footholds, raising the apex if no window does
+   (:func:`plan_swing`);
 4. heel strike: touch-down on the heel edge, then the foot rolls flat about it (toe up -> flat).
 
 Every piece starts and ends at rest, so joining them (planners/foot_trajectory.py) is C2. The motions
@@ -55,7 +59,12 @@ class FootTrajectoryConfig:
     lift_share: float = 0.15
     """Share of the swing time spent lifting before the horizontal motion (and lowering after it) [-]."""
     edge_margin: float = 0.01
-    """While moving horizontally the sole keeps above all terrain within this horizontal distance [m]."""
+    """While moving horizontally every sole point keeps this far [m] above all terrain within this
+    horizontal distance of it, except over the lift-off and touch-down footholds (there: never below)."""
+    max_swing_height: float = 0.3
+    """Highest apex of the sole point above the stance foot's sole [m]; a swing that needs more is refused."""
+    apex_raise: float = 0.02
+    """Increment by which the apex is raised when no window clears the terrain [m]."""
     knot_spacing: float = 0.01
     """Knot spacing of the sampled heel-off and roll pieces [s]."""
     check_spacing: float = 0.004
@@ -100,6 +109,9 @@ class SwingPlan:
     apex_height: float
     """Sole-point height at the swing apex [m]."""
     t_apex: float
+    """Arrival at the apex height [s]."""
+    t_lower: float
+    """Start of the lowering [s] (>= ``t_apex``: the sole point holds the apex height in between)."""
     t_move: float
     """Start of the horizontal motion [s]."""
     t_arrive: float
@@ -156,7 +168,7 @@ def swing_motion(plan: SwingPlan, t: np.ndarray) -> tuple[np.ndarray, ...]:
     p0, p1 = plan.liftoff_position, plan.touchdown_position
     s_all = _blend3(t, plan.t_liftoff, plan.t_touchdown)
     s_xy = _blend3(t, plan.t_move, plan.t_arrive)
-    rise, lower = _blend3(t, plan.t_liftoff, plan.t_apex), _blend3(t, plan.t_apex, plan.t_touchdown)
+    rise, lower = _blend3(t, plan.t_liftoff, plan.t_apex), _blend3(t, plan.t_lower, plan.t_touchdown)
     pos = np.empty((3, t.size, 3))
     pos[..., :2] = s_xy[..., None] * (p1[:2] - p0[:2])
     pos[..., 2] = (plan.apex_height - p0[2]) * rise + (p1[2] - plan.apex_height) * lower
@@ -197,10 +209,44 @@ def sole_points_world(
     return out
 
 
-def _clearance(plan: SwingPlan, robot: RobotDescription, terrain: Terrain, config: FootTrajectoryConfig):
-    """(smallest clearance while moving [m]; worst of penetration and edge-margin violation [m], when [s]).
+@dataclass(frozen=True)
+class _Check:
+    """Outcome of the clearance check of one swing shape."""
 
-    Penetration is checked over the whole swing, the edge margin only while the foot moves horizontally."""
+    clearance: float
+    """Smallest height of the sole grid above the terrain under it while moving [m]."""
+    worst: float
+    """Worst margin [m]: penetration over the whole swing, or height above the terrain around a sole point
+    minus ``edge_margin`` while moving outside the footholds; >= 0: the shape clears."""
+    t: float
+    """When the worst margin occurs [s]."""
+    point: np.ndarray
+    """The sole point (x, y, z) [m] with the worst margin."""
+
+
+def _footprint(position: np.ndarray, yaw: float, robot: RobotDescription) -> tuple[np.ndarray, np.ndarray]:
+    """(centre (2,), forward and left unit vectors (2, 2)) of a flat sole at a sole point [m]."""
+    u = np.array([np.cos(yaw), np.sin(yaw)])
+    front, back = robot.toe_axis_x + robot.toe_length, robot.heel_length
+    return np.asarray(position[:2]) + 0.5 * (front - back) * u, np.stack([u, [-u[1], u[0]]])
+
+
+def _over_foothold(xy: np.ndarray, foot_position: np.ndarray, yaw: float, robot: RobotDescription):
+    """True where points (..., 2) [m] lie over the flat sole at a foothold."""
+    centre, axes = _footprint(foot_position, yaw, robot)
+    local = (xy - centre) @ axes.T
+    half = (0.5 * (robot.heel_length + robot.toe_axis_x + robot.toe_length), 0.5 * robot.foot_width)
+    return (np.abs(local[..., 0]) <= half[0] + 1e-9) & (np.abs(local[..., 1]) <= half[1] + 1e-9)
+
+
+def _clearance(
+    plan: SwingPlan, step: Step, robot: RobotDescription, terrain: Terrain, config: FootTrajectoryConfig
+) -> _Check:
+    """The clearance check of one swing shape (see :class:`_Check`).
+
+    Penetration is checked over the whole swing; while the foot moves horizontally, every sole point that is
+    not over one of the two footholds also keeps ``edge_margin`` above the terrain within ``edge_margin``
+    of it (the boxes between and beside the footholds)."""
     n = int(np.ceil((plan.t_touchdown - plan.t_liftoff) / config.check_spacing)) + 1
     t = np.linspace(plan.t_liftoff, plan.t_touchdown, n)
     pos, yaw, pitch, toe = swing_motion(plan, t)
@@ -215,10 +261,20 @@ def _clearance(plan: SwingPlan, robot: RobotDescription, terrain: Terrain, confi
     ]
     d_margin = np.full_like(d, np.inf)
     d_margin[moving] = pts[moving, :, 2] - np.max(around, axis=0)
-    worst = np.minimum(d, d_margin).min(axis=1)
-    i = int(np.argmin(worst))
+    xy = pts[moving, :, :2]
+    own = _over_foothold(xy, step.start[step.swing_side].position, step.start[step.swing_side].yaw, robot)
+    own |= _over_foothold(xy, step.target.position, step.target.yaw, robot)
+    d_margin[moving] = np.where(own, d_margin[moving], d_margin[moving] - m)
+    margins = np.minimum(d, d_margin)
+    i, k = np.unravel_index(int(np.argmin(margins)), margins.shape)
     moving_clearance = float(d[moving].min()) if np.any(moving) else float(d.min())
-    return moving_clearance, float(t[i]), float(worst[i])
+    return _Check(moving_clearance, float(margins[i, k]), float(t[i]), pts[i, k].copy())
+
+
+def _box_at(terrain: Terrain, point: np.ndarray, margin: float):
+    """The highest terrain box within ``margin`` [m] of a point (x, y, ...) [m], or ``None`` (the floor)."""
+    near = [b for b in terrain.boxes if float(b.distance_outside(point[0], point[1])) <= margin + 1e-9]
+    return max(near, key=lambda b: b.height, default=None)
 
 
 def _edge_supported(center: np.ndarray, yaw: float, robot: RobotDescription, terrain: Terrain) -> bool:
@@ -228,17 +284,46 @@ def _edge_supported(center: np.ndarray, yaw: float, robot: RobotDescription, ter
     return bool(np.all(terrain.height_at(ends[:, 0], ends[:, 1]) >= center[2] - 1e-9))
 
 
+#: Swing shapes that hold the apex (apex reached, lowering starts, horizontal motion starts, ends), shares
+#: of the swing time, the lowering and the end counted from touch-down; written for stepping up (the quicker
+#: rise first) and mirrored for stepping down. Tried after the nominal windows, up to rising fully before
+#: moving forward and lowering only after arriving.
+_HOLD_SHAPES = ((0.25, 0.35, 0.2, 0.2), (0.3, 0.3, 0.25, 0.25), (0.3, 0.3, 0.3, 0.3))
+
+
+def _shapes(dz: float, lift_share: float) -> list[tuple[float, float, float, float]]:
+    """(f_apex, f_lower, f_move, f_arrive) of the swing shapes to try, nominal first (module docstring)."""
+    ls, out = lift_share, []
+    for beta in (0.0, 0.25, 0.5, 0.75, 1.0):
+        if dz > 1e-6:
+            f_apex, f_move, f_arrive = 0.4 - 0.15 * beta, ls + 0.05 + 0.25 * beta, ls
+        elif dz < -1e-6:
+            f_apex, f_move, f_arrive = 0.6 + 0.15 * beta, ls, ls + 0.05 + 0.25 * beta
+        else:
+            f_apex, f_move, f_arrive = 0.5, ls + 0.2 * beta, ls + 0.2 * beta
+        out.append((f_apex, 1.0 - f_apex, f_move, f_arrive))
+    hold = [(b, a, d, c) for a, b, c, d in _HOLD_SHAPES] if dz < -1e-6 else list(_HOLD_SHAPES)
+    return out + hold
+
+
 def plan_swing(
     step: Step, robot: RobotDescription, terrain: Terrain, config: FootTrajectoryConfig
 ) -> SwingPlan:
     """The swing of one step: heel-off and heel-strike pitches, timing and a shape that clears the terrain.
 
-    The horizontal window is tried from the nominal shape towards later starts (stepping up), earlier ends
-    (stepping down) or both (level) until the sole grid neither enters the terrain nor, while moving,
-    comes within ``config.edge_margin`` of terrain above it.
+    The apex is ``step.clearance`` above the highest terrain under the corridor the flat sole, grown by
+    ``config.edge_margin``, sweeps from lift-off to touch-down (every box inside it counts, between or
+    beside the footholds). The shapes of :func:`_shapes` are tried in order (the nominal window, then later
+    starts stepping up, earlier ends stepping down, then holding the apex) until the sole grid neither
+    enters the terrain nor, while moving, comes within ``config.edge_margin`` of a box outside its two
+    footholds; if none does, the apex is raised by ``config.apex_raise`` up to ``config.max_swing_height``
+    above the stance foot and the shapes tried again.
 
     Raises:
-        InfeasibleStep: no tried shape clears the terrain (with the step, the worst time and clearance).
+        InfeasibleStep: the apex would have to exceed ``config.max_swing_height`` above the stance foot, or
+            no shape clears the terrain even there; the reason names the box in the way, the values give
+            the apex it needs (``apex_needed``), the highest allowed (``max_apex``, both world z [m]) and the
+            box's height (``box_height``).
     """
     swing, stance = step.start[step.swing_side], step.start[step.stance_side]
     u_stance = _heading(stance.yaw)[:2]
@@ -262,55 +347,81 @@ def plan_swing(
     p_lo = toe_axis - a * np.cos(phi_lo) * u0 + a * np.sin(phi_lo) * ez
     p_td = heel_edge + h * np.cos(phi_hs) * u1 + h * np.sin(phi_hs) * ez
 
-    # Highest terrain under the straight horizontal path of the (flat) sole, within the edge margin.
+    # Highest terrain under the corridor the (flat) sole sweeps along its straight path, within the margin.
     s = np.linspace(0.0, 1.0, 41)
     path_xy = p_lo[:2] + s[:, None] * (p_td[:2] - p_lo[:2])
     path_yaw = swing.yaw + s * (step.target.yaw - swing.yaw)
     grid = sole_points(robot, inflate=config.edge_margin)
     flat = sole_points_world(np.c_[path_xy, np.zeros_like(s)], path_yaw, 0 * s, 0 * s, robot, grid)
-    z_high = max(
-        float(swing.position[2]),
-        float(step.target.position[2]),
-        float(terrain.height_at(flat[..., 0], flat[..., 1]).max()),
-    )
+    under = terrain.height_at(flat[..., 0], flat[..., 1])
+    z_high = max(float(swing.position[2]), float(step.target.position[2]), float(under.max()))
     apex = max(z_high + step.clearance, p_lo[2], p_td[2])
+    max_apex = float(stance.position[2]) + config.max_swing_height
+
+    def refuse(box, needed: float, t: float, why: str) -> InfeasibleStep:
+        name, height = (box.name, box.height) if box is not None else ("(floor)", 0.0)
+        return InfeasibleStep(
+            step.index,
+            t,
+            f"the {step.swing_side} swing foot cannot clear terrain box '{name}' {why}",
+            apex_needed=needed,
+            max_apex=max_apex,
+            box_height=height,
+        )
+
+    if apex > max_apex + 1e-9:
+        k = np.unravel_index(int(np.argmax(under)), under.shape)
+        box = _box_at(terrain, flat[k], 0.0)
+        raise refuse(
+            box,
+            apex,
+            step.t_liftoff,
+            f"in its path: clearing it by the step's clearance {step.clearance:.3g} m needs the sole at "
+            f"z={apex:.3f} m, more than {config.max_swing_height} m above the stance foot",
+        )
 
     dz = float(step.target.position[2] - swing.position[2])
     duration = step.t_touchdown - step.t_liftoff
-    ls, best = config.lift_share, None
-    for beta in (0.0, 0.25, 0.5, 0.75, 1.0):
-        if dz > 1e-6:
-            f_apex, f_move, f_arrive = 0.4 - 0.15 * beta, ls + 0.05 + 0.25 * beta, ls
-        elif dz < -1e-6:
-            f_apex, f_move, f_arrive = 0.6 + 0.15 * beta, ls, ls + 0.05 + 0.25 * beta
-        else:
-            f_apex, f_move, f_arrive = 0.5, ls + 0.2 * beta, ls + 0.2 * beta
-        plan = SwingPlan(
-            step=step.index,
-            side=step.swing_side,
-            t_heel_off=t_ho,
-            t_liftoff=step.t_liftoff,
-            t_touchdown=step.t_touchdown,
-            t_flat=t_flat,
-            heel_off_pitch=phi_lo,
-            heel_strike_pitch=phi_hs,
-            toe_axis=toe_axis,
-            heel_edge=heel_edge,
-            liftoff_position=p_lo,
-            touchdown_position=p_td,
-            yaw_start=float(swing.yaw),
-            yaw_target=float(step.target.yaw),
-            apex_height=float(apex),
-            t_apex=step.t_liftoff + f_apex * duration,
-            t_move=step.t_liftoff + f_move * duration,
-            t_arrive=step.t_touchdown - f_arrive * duration,
-            min_clearance=0.0,
-        )
-        d_min, t_worst, worst = _clearance(plan, robot, terrain, config)
-        if worst >= -_TOLERANCE:
-            return replace(plan, min_clearance=d_min)
-        if best is None or worst > best[1]:
-            best = (t_worst, worst)
-    raise InfeasibleStep(
-        step.index, best[0], f"the {step.swing_side} swing foot cannot clear the terrain", clearance=best[1]
+    best: tuple[SwingPlan, _Check] | None = None
+    while True:
+        for f_apex, f_lower, f_move, f_arrive in _shapes(dz, config.lift_share):
+            plan = SwingPlan(
+                step=step.index,
+                side=step.swing_side,
+                t_heel_off=t_ho,
+                t_liftoff=step.t_liftoff,
+                t_touchdown=step.t_touchdown,
+                t_flat=t_flat,
+                heel_off_pitch=phi_lo,
+                heel_strike_pitch=phi_hs,
+                toe_axis=toe_axis,
+                heel_edge=heel_edge,
+                liftoff_position=p_lo,
+                touchdown_position=p_td,
+                yaw_start=float(swing.yaw),
+                yaw_target=float(step.target.yaw),
+                apex_height=float(apex),
+                t_apex=step.t_liftoff + f_apex * duration,
+                t_lower=step.t_touchdown - f_lower * duration,
+                t_move=step.t_liftoff + f_move * duration,
+                t_arrive=step.t_touchdown - f_arrive * duration,
+                min_clearance=0.0,
+            )
+            check = _clearance(plan, step, robot, terrain, config)
+            if check.worst >= -_TOLERANCE:
+                return replace(plan, min_clearance=check.clearance)
+            if best is None or check.worst > best[1].worst:
+                best = (plan, check)
+        if apex >= max_apex - 1e-9:
+            break
+        apex = min(apex + config.apex_raise, max_apex)
+    plan, check = best
+    box = _box_at(terrain, check.point, config.edge_margin)
+    raise refuse(
+        box,
+        plan.apex_height - check.worst,
+        check.t,
+        f"by the {config.edge_margin} m margin with any swing shape up to {config.max_swing_height} m above "
+        f"the stance foot (short by {-check.worst:.3f} m at x={check.point[0]:.3f}, "
+        f"y={check.point[1]:.3f} m)",
     )

@@ -162,8 +162,8 @@ def test_stepping_up_lifts_before_moving_and_down_moves_before_lowering(robot):
     feet = foot_trajectories(steps, robot, terrain)
     up = next(p for s, p in zip(steps, feet.swings, strict=True) if s.height_change > 0)
     down = next(p for s, p in zip(steps, feet.swings, strict=True) if s.height_change < 0)
-    assert up.t_apex - up.t_liftoff < up.t_touchdown - up.t_apex
-    assert down.t_apex - down.t_liftoff > down.t_touchdown - down.t_apex
+    assert up.t_apex - up.t_liftoff < up.t_touchdown - up.t_lower
+    assert down.t_apex - down.t_liftoff > down.t_touchdown - down.t_lower
     assert down.t_touchdown - down.t_arrive > 0.0 and up.t_move > up.t_liftoff
 
 
@@ -186,9 +186,10 @@ def test_obstacle_right_before_the_toe_is_infeasible(robot):
     post = TerrainBox("post", (0.3 + 0.2 + 0.003 + 0.025, -0.09), (0.05, 0.05), 0.5)
     terrain = Terrain((post,))
     steps = plan_steps([StepCommand(0.3)], terrain, robot, standing_feet(), "right", WIDTH)
-    with pytest.raises(InfeasibleStep, match="clear the terrain") as info:
+    with pytest.raises(InfeasibleStep, match="cannot clear terrain box 'post'") as info:
         foot_trajectories(steps, robot, terrain)
     assert info.value.step == 0 and steps[0].t_liftoff <= info.value.t <= steps[0].t_touchdown
+    assert info.value.values["apex_needed"] == pytest.approx(0.56) and info.value.values["box_height"] == 0.5
 
 
 @pytest.mark.parametrize("field", ["heel_off_duration", "roll_duration", "lift_share", "heel_off_pitch"])
