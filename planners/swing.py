@@ -13,7 +13,8 @@ Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + =
    below the foot's plane). The apex is the step's clearance above the highest terrain in the corridor the
    foot's footprint (grown by the margin) sweeps, boxes between and beside the footholds included; the
    window and a hold at the apex are chosen so that, while moving, the whole sole (toe included) keeps the
-   margin above every box outside its two footholds, raising the apex if no window does
+   margin from all terrain and above every box rising over both footholds, raising the apex if no window
+   does
    (:func:`plan_swing`);
 4. heel strike: touch-down on the heel edge, then the foot rolls flat about it (toe up -> flat).
 
@@ -59,8 +60,8 @@ class FootTrajectoryConfig:
     lift_share: float = 0.15
     """Share of the swing time spent lifting before the horizontal motion (and lowering after it) [-]."""
     edge_margin: float = 0.01
-    """While moving horizontally every sole point keeps this far [m] above all terrain within this
-    horizontal distance of it, except over the lift-off and touch-down footholds (there: never below)."""
+    """While moving horizontally every sole point keeps above all terrain within this horizontal distance
+    [m] of it, and this far above terrain that rises above the higher foothold (outside the footholds)."""
     max_swing_height: float = 0.3
     """Highest apex of the sole point above the stance foot's sole [m]; a swing that needs more is refused."""
     apex_raise: float = 0.02
@@ -244,9 +245,10 @@ def _clearance(
 ) -> _Check:
     """The clearance check of one swing shape (see :class:`_Check`).
 
-    Penetration is checked over the whole swing; while the foot moves horizontally, every sole point that is
-    not over one of the two footholds also keeps ``edge_margin`` above the terrain within ``edge_margin``
-    of it (the boxes between and beside the footholds)."""
+    Penetration is checked over the whole swing; while the foot moves horizontally, every sole point keeps
+    above all terrain within ``edge_margin`` of it, and ``edge_margin`` above it where that terrain rises
+    above the higher foothold and the point is not over one of the two footholds (a box between or beside
+    them that the foot must step over)."""
     n = int(np.ceil((plan.t_touchdown - plan.t_liftoff) / config.check_spacing)) + 1
     t = np.linspace(plan.t_liftoff, plan.t_touchdown, n)
     pos, yaw, pitch, toe = swing_motion(plan, t)
@@ -264,7 +266,9 @@ def _clearance(
     xy = pts[moving, :, :2]
     own = _over_foothold(xy, step.start[step.swing_side].position, step.start[step.swing_side].yaw, robot)
     own |= _over_foothold(xy, step.target.position, step.target.yaw, robot)
-    d_margin[moving] = np.where(own, d_margin[moving], d_margin[moving] - m)
+    higher = max(float(step.start[step.swing_side].position[2]), float(step.target.position[2]))
+    tall = np.max(around, axis=0) > higher + 1e-6
+    d_margin[moving] = np.where(tall & ~own, d_margin[moving] - m, d_margin[moving])
     margins = np.minimum(d, d_margin)
     i, k = np.unravel_index(int(np.argmin(margins)), margins.shape)
     moving_clearance = float(d[moving].min()) if np.any(moving) else float(d.min())
@@ -314,10 +318,10 @@ def plan_swing(
     The apex is ``step.clearance`` above the highest terrain under the corridor the flat sole, grown by
     ``config.edge_margin``, sweeps from lift-off to touch-down (every box inside it counts, between or
     beside the footholds). The shapes of :func:`_shapes` are tried in order (the nominal window, then later
-    starts stepping up, earlier ends stepping down, then holding the apex) until the sole grid neither
-    enters the terrain nor, while moving, comes within ``config.edge_margin`` of a box outside its two
-    footholds; if none does, the apex is raised by ``config.apex_raise`` up to ``config.max_swing_height``
-    above the stance foot and the shapes tried again.
+    starts stepping up, earlier ends stepping down, then holding the apex) until the sole grid passes the
+    check of :func:`_clearance` (no penetration; while moving, ``config.edge_margin`` from the terrain and
+    above every box that rises over both footholds); if none does, the apex is raised by
+    ``config.apex_raise`` up to ``config.max_swing_height`` above the stance foot and the shapes tried again.
 
     Raises:
         InfeasibleStep: the apex would have to exceed ``config.max_swing_height`` above the stance foot, or

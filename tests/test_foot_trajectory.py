@@ -11,7 +11,8 @@ from planners.foot_trajectory import FootTrajectoryConfig, contact_soles, foot_t
 from planners.frames import rot_y, rot_z
 from planners.pattern import StepCommand
 from planners.robot import SIDES
-from planners.steps import plan_steps
+from planners.steps import plan_steps, sole_points
+from planners.swing import sole_points_world, swing_motion
 from planners.terrain import Terrain, TerrainBox
 
 DT = 1e-3
@@ -211,3 +212,45 @@ def test_a_horizon_window_reproduces_the_full_walk(robot):
                 np.testing.assert_allclose(
                     getattr(part, name)[side](t, nu), getattr(full, name)[side](t, nu), atol=1e-9
                 )
+
+
+def _stone_walk(robot, extra=()):
+    """One 0.32 m stone per 0.35 m step at 5, 15, 10, 10, 15, 5 cm (the mix that failed mid-walk)."""
+    heights = (0.05, 0.15, 0.10, 0.10, 0.15, 0.05)
+    stones = tuple(
+        TerrainBox(f"s{i}", (0.57 + 0.35 * i, 0.0), (0.32, 0.44), h) for i, h in enumerate(heights)
+    )
+    terrain = Terrain(stones + tuple(extra))
+    commands = [StepCommand(0.15, duration=0.8)] + [StepCommand(0.35, duration=0.8)] * 7
+    return terrain, plan_steps(commands, terrain, robot, standing_feet(), "right", WIDTH)
+
+
+def test_swing_clears_a_box_between_the_footholds_by_the_margin(robot):
+    terrain, steps = _stone_walk(robot)
+    config = FootTrajectoryConfig()
+    feet = foot_trajectories(steps, robot, terrain, config)
+    grid, checked = sole_points(robot), []
+    for step, plan in zip(steps, feet.swings, strict=True):
+        higher = max(step.start[step.swing_side].position[2], step.target.position[2])
+        t = np.linspace(plan.t_move, plan.t_arrive, 200)[1:-1]
+        pts = sole_points_world(*(np.asarray(v)[0] for v in swing_motion(plan, t)), robot, grid)
+        for box in terrain.boxes:
+            if box.height <= higher:
+                continue
+            near = box.distance_outside(pts[..., 0], pts[..., 1]) <= config.edge_margin
+            assert np.all(pts[..., 2][near] >= box.height + config.edge_margin - 1e-7), (step.index, box.name)
+            checked += [(step.index, box.name)] if np.any(near) else []
+    assert (3, "s1") in checked and (6, "s4") in checked  # 5 -> 10 cm over 15 cm, and 15 -> 5 cm over it
+
+
+def test_a_taller_stone_inside_the_swept_corridor_raises_the_swing_and_one_beside_it_does_not(robot):
+    # The left foot (y = 0.09, sole 0.02 .. 0.16) swings from a 10 cm to a 15 cm stone past the right foot's.
+    inside = TerrainBox("post", (1.55, 0.215), (0.1, 0.1), 0.25)  # inner side at y = 0.165
+    outside = TerrainBox("post", (1.55, 0.245), (0.1, 0.1), 0.25)  # inner side at y = 0.195
+    plans = {}
+    for name, post in (("inside", inside), ("outside", outside)):
+        terrain, steps = _stone_walk(robot, (post,))
+        plans[name] = foot_trajectories(steps, robot, terrain).swings[5]
+    assert plans["inside"].side == "left"
+    assert plans["inside"].apex_height == pytest.approx(0.25 + 0.06)
+    assert plans["outside"].apex_height == pytest.approx(0.15 + 0.06)

@@ -14,8 +14,8 @@ from lola_sim.scenario_checks import EDGE_MARGIN, initial_feet, planned_steps, s
 from planners.errors import ScenarioError, UnknownScenario
 
 SHIPPED = (
-    "fast_walk", "flat_walk", "platform_10", "platform_12_5", "podium", "side_step", "stairs", "step_up_7_5",
-    "turn",
+    "fast_walk", "flat_walk", "platform_10", "platform_12_5", "podium", "side_step", "stairs",
+    "step_up_7_5", "stepping_stones", "turn",
 )  # fmt: skip
 
 MINIMAL = """
@@ -372,3 +372,13 @@ def test_overhang_lets_soles_reach_over_the_nosing_of_0_28_m_treads(tmp_path, ro
     near_riser = STAIRS_28.format(overhang="overhang = 0.04", up=0.28).split("[[walk.steps]]\nrepeat = 3")[0]
     with pytest.raises(ScenarioError, match=r"step 3 .*within 0.02 m of the edge.*may reach over the nosing"):
         load_scenario(write(tmp_path, near_riser + "[[walk.steps]]\nlength = 0.305\n"))
+
+
+def test_a_swing_that_cannot_clear_a_box_is_refused_at_load_time_naming_the_box(tmp_path):
+    text = (SCENARIO_DIR / "stepping_stones.toml").read_text().replace("height = 0.25", "height = 0.5")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, text))
+    err = info.value
+    assert err.field == "walk.steps[1]" and "step 4 (left foot), repeat 4 of 8" in err.problem
+    assert "cannot clear terrain box 'post'" in err.problem and "z=0.560 m" in err.problem
+    assert "at most z=0.400 m (0.3 m above the stance foot)" in err.allowed

@@ -77,6 +77,12 @@ def test_platforms_stairs_and_fast_walking_are_walked_with_the_optimized_torso_h
 
 
 @pytest.mark.slow
+def test_stepping_stones_at_mixed_heights_are_walked_with_the_optimized_torso_height():
+    # 5, 15 and 10 cm stones and a 25 cm post beside the path: swings over boxes higher than both footholds.
+    _walk("stepping_stones", torso_height="on")
+
+
+@pytest.mark.slow
 def test_the_fast_walk_is_walked_to_its_end_with_moderate_sensor_noise():
     # The deceleration after the 0.5 m steps is the controller's hardest part (docs/DESIGN_NOTES.md).
     result = _walk("fast_walk", torso_height="on", sensor_noise=SensorNoise.moderate(seed=1))
