@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import gc
 import math
+import os
 import time
 import traceback
 from collections.abc import Callable, Mapping
@@ -19,10 +20,12 @@ from planners.generator import PatternGenerator, PlannerConfig
 from planners.pattern import Pattern
 from planners.robot import RobotDescription, describe_robot
 from planners.torso.base import make_strategy
+from planners.validate import check_fields
 
 from .closed_loop import ClosedLoop, FallDetection, stand_at
 from .compiled.loop import CompiledClosedLoop
 from .controller_config import ControllerConfig
+from .defaults import DEFAULT_METHOD, TICKS
 from .estimator import EstimatorConfig
 from .recording import SCALAR_RATE, Recorder
 from .reference import sample_pattern
@@ -32,8 +35,8 @@ from .scenario import Scenario
 from .scene import build_scene
 from .sensors import SensorNoise
 
-#: The implementations of the 1 kHz tick (``RunConfig.tick``).
-TICKS = ("compiled", "python")
+#: Torso-height search statuses that mean "stopped by the wall-clock cap" (real-time mode): ``on``, ``off``.
+WALL_CLOCK_STATUSES = ("maxtime_reached", "max_time")
 
 
 @dataclass(frozen=True)
@@ -41,8 +44,8 @@ class RunConfig:
     """One run: scenario x torso-height method x settings."""
 
     scenario: Scenario
-    torso_height: str = "constant"
-    """A name from ``planners.torso.available_strategies()``."""
+    torso_height: str = DEFAULT_METHOD
+    """A name from ``planners.torso.available_strategies()``; default: the paper's method, ``on``."""
     torso_options: Mapping[str, object] = field(default_factory=dict)
     """Options of the torso-height strategy (its config fields; text such as ``"1e4"`` is parsed per field,
     and the run keeps the parsed values)."""
@@ -62,6 +65,11 @@ class RunConfig:
     """Noise on the simulated sensors (default: ideal sensors)."""
     fall: FallDetection = field(default_factory=FallDetection)
     """When the robot counts as fallen."""
+    real_time: bool = False
+    """Real-time mode: the torso-height search also stops at its wall-clock cap (``on``: the paper's
+    T_opt = 400 ms, ``OnConfig.max_time``; ``off``: ``OffConfig.max_time``), as onboard; the result says
+    so (``wall_clock_bounded``, ``capped_cycles``) and may then depend on the machine's load. ``False``
+    (default): counted budgets only, the result is the same on every repeat."""
     tick: str = "compiled"
     """The 1 kHz tick's implementation, one of :data:`TICKS`: ``compiled`` (lola_sim.compiled, Numba) or
     ``python`` (lola_sim.closed_loop, the reference implementation); the same control law, results equal to
@@ -71,14 +79,29 @@ class RunConfig:
     here); returning ``False`` stops the run with the outcome ``interrupted``. Not part of the result."""
 
     def __post_init__(self) -> None:
-        if self.n_steps < 1:
-            raise ConfigError("RunConfig", "n_steps", f"got {self.n_steps}", "an integer >= 1")
-        if self.max_steps is not None and self.max_steps < 1:
-            raise ConfigError("RunConfig", "max_steps", f"got {self.max_steps}", "None or an integer >= 1")
+        if not isinstance(self.scenario, Scenario):
+            raise ConfigError(
+                "RunConfig",
+                "scenario",
+                f"got {self.scenario!r}",
+                "a Scenario, e.g. load_scenario('flat_walk')",
+            )
+        if not isinstance(self.torso_options, Mapping) or not all(
+            isinstance(k, str) for k in self.torso_options
+        ):
+            raise ConfigError(
+                "RunConfig", "torso_options", f"got {self.torso_options!r}", "a dict of option names"
+            )
+        if isinstance(self.record_path, str | os.PathLike) and not isinstance(self.record_path, Path):
+            if not str(self.record_path):
+                raise ConfigError("RunConfig", "record_path", "an empty path", "None or a file path (.rrd)")
+            object.__setattr__(self, "record_path", Path(self.record_path))
+        if self.on_tick is not None and not callable(self.on_tick):
+            raise ConfigError("RunConfig", "on_tick", f"got {self.on_tick!r}", "None or a callable")
+        # Types and ranges of the rest; the horizon bounds a planning cycle's time.
+        check_fields(self, {"n_steps": (1, 10), "max_steps": (1, 100_000), "max_sim_time": (1e-3, 86_400.0)})
         if self.tick not in TICKS:
             raise ConfigError("RunConfig", "tick", f"got {self.tick!r}", " or ".join(TICKS))
-        if self.max_sim_time is not None and not self.max_sim_time > 0.0:
-            raise ConfigError("RunConfig", "max_sim_time", f"got {self.max_sim_time}", "None or > 0 s")
         # UnknownMethod for a bad name, ConfigError for an option the strategy does not know or a bad value.
         options = dict(self.torso_options)
         config = getattr(make_strategy(self.torso_height, **options), "config", None)
@@ -97,6 +120,7 @@ class RunConfig:
             "max_steps": self.max_steps,
             "max_sim_time": self.max_sim_time,
             "tick": self.tick,
+            "real_time": self.real_time,
         }
         for name in ("controller", "estimator", "sensor_noise", "fall"):
             out[name] = dataclasses.asdict(getattr(self, name))
@@ -197,6 +221,7 @@ class _Run:
             torso_height=cfg.torso_height,
             torso_options=dict(cfg.torso_options),
             step_width=scenario.step_width,
+            real_time=cfg.real_time,
         )
         try:
             t0 = time.perf_counter()
@@ -276,6 +301,8 @@ class _Run:
             planned_final_position=[] if planned is None else [float(v) for v in planned],
             final_position_error=float("nan") if planned is None else float(np.linalg.norm(final - planned)),
             config=self.config.resolved(),
+            wall_clock_bounded=self.config.real_time,
+            capped_cycles=sum(c.get("status") in WALL_CLOCK_STATUSES for c in self.torso_cycles),
             extra={
                 "torso_height_cycles": self.torso_cycles,
                 "ik_residual_max": float(max(self.log.ik_residual, default=0.0)),
