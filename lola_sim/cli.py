@@ -139,7 +139,7 @@ def print_scenarios(out: TextIO | None = None) -> int:
     out = sys.stdout if out is None else out
     print("| scenario | steps | terrain | description |", file=out)
     print("| --- | --- | --- | --- |", file=out)
-    for s in list_scenarios():
+    for s in list_scenarios(check_swings=False):  # the shipped swings are tested; planning them needs SciPy
         terrain = ", ".join(f"{b.name} {100 * b.height:g} cm" for b in s.terrain.boxes) or "flat"
         print(f"| {s.name} | {len(s.steps)} | {terrain} | {s.description} |", file=out)
     return EXIT_COMPLETED

@@ -235,7 +235,7 @@ def _terrain(t: Table, robot: RobotDescription) -> Terrain:
     return Terrain(tuple(box for box, _ in boxes))
 
 
-def _parse(path: Path, data: dict, robot: RobotDescription) -> Scenario:
+def _parse(path: Path, data: dict, robot: RobotDescription, check_swings: bool = True) -> Scenario:
     top = Table(str(path), "", data)
     description = top.string("description")
     terrain = _terrain(top.table("terrain"), robot)
@@ -269,7 +269,7 @@ def _parse(path: Path, data: dict, robot: RobotDescription) -> Scenario:
         settle_time=settle,
         step_sources=tuple(src for _, src in steps),
     )
-    check_footholds(scenario, robot)
+    check_footholds(scenario, robot, swings=check_swings)
     return scenario
 
 
@@ -278,13 +278,17 @@ def shipped_names() -> tuple[str, ...]:
     return tuple(sorted(p.stem for p in SCENARIO_DIR.glob("*.toml")))
 
 
-def load_scenario(name_or_path: str | Path, robot: RobotDescription | None = None) -> Scenario:
+def load_scenario(
+    name_or_path: str | Path, robot: RobotDescription | None = None, *, check_swings: bool = True
+) -> Scenario:
     """Load and validate a shipped scenario by name (``flat_walk``) or any scenario file by path.
 
     Args:
         name_or_path: a shipped name, or a path (a ``Path``, or a string ending in ``.toml`` or holding a
             ``/``).
         robot: the robot whose reach the footholds are checked against (default: ``describe_robot()``).
+        check_swings: also plan every swing and refuse one that cannot clear the terrain (default); off
+            only for listings of files that are known to be good.
 
     Raises:
         UnknownScenario: no such shipped scenario or file; the message lists the shipped ones.
@@ -301,13 +305,14 @@ def load_scenario(name_or_path: str | Path, robot: RobotDescription | None = Non
         raise ScenarioError(str(path), "(syntax)", str(exc), "TOML 1.0") from None
     except UnicodeDecodeError as exc:
         raise ScenarioError(str(path), "(encoding)", str(exc), "UTF-8 text") from None
-    return _parse(path, data, robot if robot is not None else describe_robot())
+    return _parse(path, data, robot if robot is not None else describe_robot(), check_swings)
 
 
-def list_scenarios() -> tuple[Scenario, ...]:
-    """All shipped scenarios, loaded and validated, sorted by name.
+def list_scenarios(check_swings: bool = True) -> tuple[Scenario, ...]:
+    """All shipped scenarios, loaded and validated, sorted by name (``check_swings``: as in
+    :func:`load_scenario`).
 
     Raises:
         ScenarioError: a shipped file is broken (never skipped silently).
     """
-    return tuple(load_scenario(name) for name in shipped_names())
+    return tuple(load_scenario(name, check_swings=check_swings) for name in shipped_names())

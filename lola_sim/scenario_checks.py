@@ -18,7 +18,6 @@ from planners.errors import InfeasibleStep, ScenarioError
 from planners.pattern import FootPose, Step
 from planners.robot import SIDES, RobotDescription
 from planners.steps import plan_steps, sole_points
-from planners.swing import FootTrajectoryConfig, plan_swing
 from planners.terrain import Terrain
 
 if TYPE_CHECKING:
@@ -129,8 +128,11 @@ def planned_steps(scenario: Scenario, robot: RobotDescription) -> tuple[Step, ..
         raise ScenarioError(str(scenario.path), field, problem, allowed) from exc
 
 
-def check_footholds(scenario: Scenario, robot: RobotDescription) -> tuple[Step, ...]:
+def check_footholds(scenario: Scenario, robot: RobotDescription, swings: bool = True) -> tuple[Step, ...]:
     """Check every foothold of ``scenario`` against the robot's reach and the terrain; return the steps.
+
+    With ``swings`` (the default) every swing is planned too (:func:`check_swings`); a listing of the
+    shipped files leaves that out, since it needs the swing planner's SciPy and the files are tested.
 
     Raises:
         ScenarioError: the planner rejects a step (out of reach, too high, too wide, feet crossing, on an
@@ -152,7 +154,8 @@ def check_footholds(scenario: Scenario, robot: RobotDescription) -> tuple[Step, 
         if problem:
             entry, where = _source(scenario, step.index)
             raise ScenarioError(file, entry, f"{where}: {problem}", allowed)
-    check_swings(scenario, robot, steps)
+    if swings:
+        check_swings(scenario, robot, steps)
     return steps
 
 
@@ -163,6 +166,8 @@ def check_swings(scenario: Scenario, robot: RobotDescription, steps: tuple[Step,
         ScenarioError: a swing foot cannot clear a terrain box between or beside its footholds; names the
             step's field, the box, the height the swing would need and the highest it may reach.
     """
+    from planners.swing import FootTrajectoryConfig, plan_swing  # SciPy: only where swings are planned
+
     config = FootTrajectoryConfig()
     for step in steps:
         try:

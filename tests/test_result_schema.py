@@ -35,7 +35,9 @@ def test_the_schema_lists_exactly_the_result_fields():
     schema = json.loads(SCHEMA_FILE.read_text())
     fields = {"schema"} | {f.name for f in dataclasses.fields(RunResult)}
     assert set(schema["properties"]) == fields
-    assert set(schema["required"]) == fields and schema["additionalProperties"] is False
+    # Fields added to lola-sim/result/1 later are optional, so that older results still validate.
+    added_later = {"wall_clock_bounded", "capped_cycles"}
+    assert set(schema["required"]) == fields - added_later and schema["additionalProperties"] is False
 
 
 def _numbers(node: dict, path: str = ""):
