@@ -5,25 +5,29 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import LolaSimError
 from planners.frames import mujoco_qpos_to_pinocchio, pinocchio_q_to_mujoco, rot_z
 from planners.pattern import FootPose
 from planners.robot import SIDES, RobotDescription, load_pinocchio_model
+from planners.validate import check_fields
 
 from .controller import ControllerOutput, WalkingController
 from .controller_config import ControllerConfig
 from .estimator import EstimatedState, EstimatorConfig, StateEstimator
 from .model import as_block, build_joint_table
-from .recording import Recorder
 from .reference import ReferenceSamples
 from .run_metrics import TICK_SECTIONS, RunLog
 from .scene import Scene
 from .sensors import SensorFrame, SensorNoise, SensorReader
+
+if TYPE_CHECKING:  # Rerun is imported only by runs that record
+    from .recording import Recorder
 
 STAND_KEYFRAME = "stand"
 UPPER_BODY = "upper_body"
@@ -38,9 +42,7 @@ class FallDetection:
     """The upper-body origin must stay this high above the terrain under it [m] (``stand``: 1.03 m)."""
 
     def __post_init__(self) -> None:
-        if not self.min_upper_body_height > 0.0:
-            value = self.min_upper_body_height
-            raise ConfigError("FallDetection", "min_upper_body_height", f"{value} m", "> 0")
+        check_fields(self, {"min_upper_body_height": (0.05, 2.0)})
 
 
 def stand_at(

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..pattern import TorsoHeightPlan
+from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .cost2d import TorsoCost
 from .model2d import Model2DCache
@@ -89,8 +90,13 @@ class OnConfig:
     w_acceleration: float = 0.0
     """Not in the paper (0 = eq. 7 as published): weight of z_b_ddot^2 [cost per (m/s^2)^2 per s]. Eq. (7)
     alone trades large vertical accelerations (up to ~0.5 g) for lower joint velocities."""
+    max_evaluations: int = 2000
+    """Budget of the optimization: most cost evaluations (SLSQP iterations and line-search steps) per
+    cycle; the best point found is kept (status ``maxeval_reached``). About the paper's T_opt = 400 ms at
+    0.2 ms per evaluation on the development machine, unloaded; the shipped scenarios need at most ~120."""
     max_time: float = 0.4
-    """Wall-clock cap of the optimization [s] (paper: T_opt = 400 ms); the best point found is kept."""
+    """Wall-clock cap of the optimization in real-time mode only (``TorsoHeightContext.real_time``) [s]
+    (paper: T_opt = 400 ms); the best point found is kept (status ``maxtime_reached``)."""
     ftol_rel: float = 1e-6
     """Relative cost change at which SLSQP stops [-]."""
     xtol_abs: float = 1e-5
@@ -107,6 +113,12 @@ class OnConfig:
     """Box bounds of the parameters: this far below min z_min and above max z_max [m]."""
 
     def __post_init__(self) -> None:
+        # Types and finiteness of every field; the sample step and the budgets bound a cycle's memory, time.
+        check_fields(
+            self,
+            {"dt": (1e-3, 0.1), "max_evaluations": (1, 100_000), "max_time": (1e-6, 60.0)},
+            "torso method 'on' (OnConfig)",
+        )
         positive = ("dt", "max_time", "ftol_rel", "xtol_abs", "min_knot_spacing", "bound_margin")
         for name in positive:
             if not getattr(self, name) > 0.0:
@@ -160,7 +172,7 @@ class OnStrategy:
         lower = min(float(problem.z_min.min()), float(p_init.min())) - cfg.bound_margin
         upper = max(float(problem.z_max.max()), float(p_init.max())) + cfg.bound_margin
         optimize_start = time.perf_counter()
-        p_best, f_best, status = self._optimize(problem.cost, p_init, f_init, lower, upper)
+        p_best, f_best, status = self._optimize(problem.cost, p_init, f_init, lower, upper, context.real_time)
         solve_time = time.perf_counter() - start
         model, inputs = problem.model, problem.inputs
         return TorsoHeightPlan(
@@ -185,8 +197,11 @@ class OnStrategy:
             },
         )
 
-    def _optimize(self, cost: TorsoCost, p_init: np.ndarray, f_init: float, lower: float, upper: float):
-        """SLSQP under the wall-clock cap; returns the best point seen (never worse than the start)."""
+    def _optimize(
+        self, cost: TorsoCost, p_init: np.ndarray, f_init: float, lower: float, upper: float, real_time: bool
+    ):
+        """SLSQP within the evaluation budget (and the wall-clock cap in real-time mode); returns the best
+        point seen (never worse than the start)."""
         best = {"p": p_init.copy(), "f": f_init}
         # NLopt's SLSQP with box bounds stops after one evaluation when the gradient is huge (~1e6, a bad
         # initial solution): it sees a scaled cost, of order one at the start.
@@ -204,7 +219,9 @@ class OnStrategy:
         opt.set_min_objective(objective)
         opt.set_lower_bounds(np.full(p_init.size, lower))
         opt.set_upper_bounds(np.full(p_init.size, upper))
-        opt.set_maxtime(self.config.max_time)
+        opt.set_maxeval(self.config.max_evaluations)
+        if real_time:
+            opt.set_maxtime(self.config.max_time)
         opt.set_ftol_rel(self.config.ftol_rel)
         opt.set_xtol_abs(self.config.xtol_abs)
         try:
