@@ -19,6 +19,11 @@ Documented deviations from eq. (7), each on by default:
 * Knee reserve under z_max (``top_knee``): H_zm acts 10 deg of knee flexion below the stretched leg. At
   z_max the clamped 2-D leg has no joint velocity, so the optimizer parked the front leg there at the
   touch-down of a podium step down; in closed loop the knee hit its limit and the robot fell.
+* Larger knee reserve for the stance leg in single support (``top_knee_single_support``, 20 deg): 10 deg of
+  knee flexion is only 3.3 mm of leg length, less than the 4-6 mm by which the 3-D IK's torso point sits
+  above z_b while the swing leg is bent far (it tracks the three-mass CoM); going up 15 cm stairs the
+  stance knee reached its stretched hardware limit where the 2-D knee still had 7 deg (docs/DESIGN_NOTES.md,
+  "Stairs (issue 11)"). The landing leg of a step down keeps 10 deg, so that it can come near stretched.
 * Soft |z_b_ddot| bound (``max_acceleration``): the feet stay loaded only while z_b_ddot > -g.
 * Weights: the paper gives none. With w_jl = 1e5 the back ankle went 0.5-1 deg past its software limit
   stepping down (a quadratic penalty that cheap loses to the front knee's velocities near z_max); 1e6
