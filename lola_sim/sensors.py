@@ -27,15 +27,12 @@ from planners.frames import WXYZ_TO_XYZW
 from planners.robot import SIDES
 from planners.validate import check_fields
 
+from .defaults import NOISE_LEVELS
 from .model import JointTable
 
 IMU_ORIENTATION = "imu_orientation"
 IMU_GYRO = "imu_gyro"
 IMU_ACCEL = "imu_accel"
-
-
-#: The named noise levels of :meth:`SensorNoise.named` (``--sensor-noise`` of ``lola-sim run`` and ``bench``).
-NOISE_LEVELS = ("ideal", "moderate")
 
 
 @dataclass(frozen=True)
