@@ -1,8 +1,12 @@
 """The ``lola-sim`` command line: scenarios, run, demo, bench, figures, perf, render, view.
 
-Exit status: 0 the run (every bench run) completed; 1 the robot fell, the plan failed or the run was
-interrupted (the result file and the recording are still written); 2 bad input (arguments, scenario file,
-method name) or no display for ``view``, with the message on stderr and no traceback.
+Exit status: 0 the run (every bench run) completed; 1 the robot fell, the plan failed, the simulation
+failed (outcome ``error``) or the run was interrupted (the result file and the recording are still
+written); 2 bad input (arguments, scenario file, method name, an output path that cannot be written, checked
+before the walk) or no display for ``view``; 3 a file could not be written after the walk (a full disk: the
+result JSON is still written where it can be); 130 interrupted before the walk started (nothing written).
+Every failure is one line on stderr, never a traceback. SIGINT and SIGTERM are handled alike
+(:mod:`lola_sim.interrupts`).
 """
 
 from __future__ import annotations
@@ -16,17 +20,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from planners.errors import ConfigError, LolaSimError, UnknownMethod
+from planners.errors import ConfigError, LolaSimError, OutputPathError, UnknownMethod, WriteError
 from planners.torso import available_strategies
 
 from .cli_args import DEMO_DIR, DEMO_SCENARIO, build_parser
 from .defaults import DEFAULT_METHOD
+from .output_paths import check_distinct, check_output_dir, check_output_file
 from .scenario import list_scenarios, load_scenario
 from .sensors import SensorNoise
 
 EXIT_COMPLETED = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_WRITE_FAILED = 3
+EXIT_INTERRUPTED_AT_START = 130
 
 
 @dataclass(frozen=True)
@@ -62,10 +69,16 @@ class RunCommand:
 def run(command: RunCommand, out: TextIO | None = None) -> int:
     """Load the scenario, walk it in closed loop, write the result JSON and print the summary.
 
+    The output paths are checked before the walk (``--json`` and ``--record`` writable and distinct); the
+    result JSON is written even when the recording cannot be (a full disk), and a signal while the files
+    are written waits until they are whole.
+
     Returns:
-        :data:`EXIT_COMPLETED` or :data:`EXIT_FAILED` (fell, plan failed, interrupted).
+        :data:`EXIT_COMPLETED`, :data:`EXIT_FAILED` (fell, plan failed, error, interrupted) or
+        :data:`EXIT_WRITE_FAILED` (a file could not be written; the reason on stderr).
 
     Raises:
+        OutputPathError: ``--json`` or ``--record`` cannot be written, or they name one file.
         UnknownScenario: no such scenario.
         ScenarioError: the scenario file is broken.
         UnknownMethod: no such torso-height method.
@@ -81,8 +94,12 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
     methods = available_strategies()
     if command.method not in methods:
         raise UnknownMethod(command.method, methods)
+    json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.method}.json"
+    check_output_file("--json", json_path)
+    check_output_file("--record", command.record)
+    check_distinct({"--json": json_path, "--record": command.record})
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless: dm_control picks its backend on import
-    from . import simulation
+    from . import interrupts, simulation
 
     config = simulation.RunConfig(
         scenario=scenario,
@@ -96,13 +113,27 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         tick=command.tick,
         real_time=command.real_time,
     )
-    result = simulation.run(config)
-    json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.method}.json"
-    result.to_json(json_path)
-    print(result.summary(), file=out)
-    print(f"\nresult: {json_path}", file=out)
-    if command.record is not None:
-        print(f"recording: {command.record}  (view with: {rerun_hint(command.record)})", file=out)
+    failures: list[WriteError] = []
+    try:
+        result = simulation.run(config)
+    except WriteError as exc:  # the recording could not be written: the result still can
+        if exc.result is None:
+            raise
+        result, failures = exc.result, [exc]
+    with interrupts.shielded():  # the walk is over: whatever comes now, the files and the summary get out
+        try:
+            result.to_json(json_path)
+        except WriteError as exc:
+            failures.append(exc)
+        print(result.summary(), file=out)
+        if all(f.path != str(json_path) for f in failures):
+            print(f"\nresult: {json_path}", file=out)
+        if command.record is not None and all(f.path != str(command.record) for f in failures):
+            print(f"recording: {command.record}  (view with: {rerun_hint(command.record)})", file=out)
+        for failure in failures:
+            print(f"lola-sim: error: {failure}", file=sys.stderr)
+    if failures:
+        return EXIT_WRITE_FAILED
     return EXIT_COMPLETED if result.completed else EXIT_FAILED
 
 
@@ -121,7 +152,7 @@ def rerun_hint(recording: Path) -> str:
 
 def demo(out_dir: Path = DEMO_DIR, out: TextIO | None = None, method: str = DEFAULT_METHOD) -> int:
     """``flat_walk`` with ``method`` (default: the paper's), recording and JSON into ``out_dir``."""
-    out_dir = Path(out_dir)
+    out_dir = check_output_dir("--out", out_dir)
     command = RunCommand(DEMO_SCENARIO, method, record=out_dir / "run.rrd", json=out_dir / "result.json")
     return run(command, out)
 
@@ -141,6 +172,7 @@ def bench(args: argparse.Namespace, command: str) -> int:
     """``lola-sim bench``: the matrix, then the table's path; 1 when any run did not complete."""
     from .bench import BenchConfig, run_bench
 
+    check_output_dir("--out", args.out)  # before the first run, not after the matrix
     config = BenchConfig(
         scenarios=tuple(args.scenarios or ()),
         methods=tuple(args.methods),
@@ -176,6 +208,9 @@ def perf(args: argparse.Namespace, command: str) -> int:
     """``lola-sim perf``: speed and memory into ``DIR/perf.md`` and ``perf.json``."""
     from .perf import PerfConfig, run_perf
 
+    check_output_dir("--out", args.out)
+    if args.bench is not None and not (Path(args.bench) / "runs").is_dir():
+        raise OutputPathError("--bench", str(args.bench), "not a bench folder (no runs/ inside)")
     config = PerfConfig(
         out=args.out,
         scenario=args.scenario,
@@ -197,7 +232,7 @@ def render(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     _check_method(args.method)
-    out = args.out or Path("out/render") / f"{scenario.name}.png"
+    out = check_output_file("--out", args.out or Path("out/render") / f"{scenario.name}.png")
     config = RenderConfig(
         out=out,
         method=args.method,
@@ -233,6 +268,24 @@ def _check_method(method: str) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the command line and run the command; returns the exit status (see the module docstring)."""
+    from . import interrupts
+
+    interrupts.install()  # SIGTERM as Ctrl-C; a second one while files are written waits
+    # Rerun's Rust side logs its file writer's errors itself (several lines on a full disk); lola-sim reports
+    # them once, as a WriteError naming the file. Read when rerun is first imported, so set it first.
+    os.environ.setdefault("RUST_LOG", "off")
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as exc:  # before the walk started (a run catches its own): nothing written
+        interrupts.hold()
+        why = exc.args[0] if exc.args else "SIGINT"
+        print(f"lola-sim: interrupted ({why}) before the walk started; nothing written", file=sys.stderr)
+        return EXIT_INTERRUPTED_AT_START
+    finally:
+        interrupts.hold()  # the exit status is decided: later signals are counted, not raised
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     command_line = shlex.join(["lola-sim", *argv])
     parser = build_parser()
@@ -264,11 +317,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             real_time=args.real_time,
         )
         return run(command)
+    except WriteError as exc:
+        print(f"lola-sim: error: {exc}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
     except LolaSimError as exc:
         print(f"lola-sim: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:  # bench, perf, render: what finished is written
-        print("lola-sim: interrupted", file=sys.stderr)
+    except OSError as exc:  # a file or folder the command reads or writes (a full disk, a permission)
+        print(f"lola-sim: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    except KeyboardInterrupt:
+        if args.command in ("run", "demo"):  # the walk had not started: a run keeps its own interruption
+            raise
+        print("lola-sim: interrupted; what finished is written", file=sys.stderr)  # bench, perf, render
         return EXIT_FAILED
 
 

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from planners.errors import LolaSimError
+from planners.errors import LolaSimError, SimulationError
 from planners.frames import mujoco_qpos_to_pinocchio, pinocchio_q_to_mujoco, rot_z
 from planners.pattern import FootPose
 from planners.robot import SIDES, RobotDescription, load_pinocchio_model
@@ -29,6 +29,17 @@ from .sensors import SensorFrame, SensorNoise, SensorReader
 STAND_KEYFRAME = "stand"
 UPPER_BODY = "upper_body"
 TORSO_POINT = "torso_point"
+
+
+#: MuJoCo's warnings of an unstable simulation (it resets the data after each).
+_UNSTABLE = tuple(
+    int(w)
+    for w in (
+        mujoco.mjtWarning.mjWARN_BADQPOS,
+        mujoco.mjtWarning.mjWARN_BADQVEL,
+        mujoco.mjtWarning.mjWARN_BADQACC,
+    )
+)
 
 
 @dataclass(frozen=True)
@@ -160,9 +171,10 @@ class ClosedLoop:
         Returns:
             The ticks walked and, when the last one ended in a fall, why (:meth:`fallen`), else ``None``.
         """
-        clock = time.perf_counter
+        clock, t_start, dt = time.perf_counter, self.data.time, self.model.opt.timestep
         for i in range(n):
             self.step()
+            self.check_stable(t_start + (i + 1) * dt)
             t0 = clock()
             self.append_log(log)
             t1 = clock()
@@ -229,13 +241,26 @@ class ClosedLoop:
         self.output = self.controller.update(self.state)
         self.data.ctrl[self.actuators] = self.output.joint_targets
         t1 = clock()
-        mujoco.mj_step(self.model, self.data)
+        try:
+            mujoco.mj_step(self.model, self.data)
+        except mujoco.FatalError as exc:  # mju_error: the Python bindings raise it (the compiled tick cannot)
+            raise SimulationError(self.data.time, f"MuJoCo error: {exc}") from None
         t2 = clock()
         self.frame = self.sensors.read(self.data)
         self.state = self.estimator.update(self.frame)
         t3 = clock()
         self.section_times = (t1 - t0, t2 - t1, t3 - t2)
         self.tick_time = (t1 - t0) + (t3 - t2)
+
+    def check_stable(self, t: float) -> None:
+        """Raise :class:`SimulationError` when MuJoCo found the simulation unstable since :meth:`reset` (a
+        NaN, infinite or huge position, velocity or acceleration: MuJoCo then warns and resets the data);
+        ``t`` [s]: the walk's time to report (``MjData.time`` restarts at the reset)."""
+        warnings = self.data.warning
+        for w in _UNSTABLE:
+            if warnings[w].number:
+                text = mujoco.mju_warningText(w, warnings[w].lastinfo)
+                raise SimulationError(t, f"MuJoCo: {text} (MuJoCo reset the simulation)")
 
     def fallen(self) -> str | None:
         """Why the robot counts as fallen now, or ``None``."""

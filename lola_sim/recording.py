@@ -23,13 +23,14 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from planners.errors import LolaSimError
+from planners.errors import LolaSimError, WriteError
 from planners.frames import WXYZ_TO_XYZW
 from planners.pattern import Pattern
 from planners.robot import RobotDescription
 from planners.terrain import Terrain
 
 from . import recording_layout as layout
+from .output_paths import temporary_name, write_failure
 from .recording_columns import POSE_RATE, Rows, send_poses, send_ticks
 from .recording_plans import PlanHistory
 from .result import RunResult
@@ -64,6 +65,7 @@ class Recorder:
 
         Raises:
             LolaSimError: ``scalar_rate`` is not positive.
+            WriteError: the file cannot be started (its folder cannot be created or written).
         """
         if scalar_rate is not None and not scalar_rate > 0.0:
             raise LolaSimError(f"Recorder: scalar_rate must be > 0 Hz or None, got {scalar_rate}")
@@ -71,7 +73,7 @@ class Recorder:
         self._next_tick_t = -math.inf
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._partial = self.path.with_name(self.path.name + ".partial")
+        self._partial = temporary_name(self.path)  # this writer's own: concurrent runs never share one
         self.robot, self.terrain = robot, terrain
         self._joints = robot.joint_names
         self._bodies = [b for b in range(1, mj_model.nbody) if layout.body_shapes(mj_model, b)]
@@ -230,10 +232,15 @@ class Recorder:
         """Send everything buffered (and the result table), finish the file and move it to :attr:`path`.
 
         Idempotent; the file is finished and renamed even when sending fails (the error still propagates).
+
+        Raises:
+            WriteError: the file could not be written (full disk, I/O error); the unfinished temporary file
+                is removed, ``result`` travels with the error.
         """
         if self._closed:
             return
         self._closed = True
+        failure: BaseException | None = None
         try:
             send_ticks(self._rec, self._ticks.data, self._cols, self.robot)
             send_poses(self._rec, self._poses.data, self._body_names)
@@ -243,9 +250,27 @@ class Recorder:
                     "result", rr.TextDocument(result.summary(), media_type="text/markdown"), static=True
                 )
         finally:
-            self._rec.flush()
+            try:
+                self._rec.flush()
+            except (OSError, RuntimeError) as exc:  # Rerun's file writer stopped: a full disk, an I/O error
+                failure = exc
             self._rec.disconnect()
-            os.replace(self._partial, self.path)
+            if failure is None:
+                try:
+                    os.replace(self._partial, self.path)
+                except OSError as exc:
+                    failure = exc
+            if failure is not None:
+                reason = write_failure(self._partial, failure)  # before the unlink frees the space
+                self._partial.unlink(missing_ok=True)  # an unfinished file, useless to a reader
+                raise WriteError(str(self.path), reason, result=result) from None
+
+    def abandon(self) -> None:
+        """Stop without writing the file (the run never started): the temporary file is removed."""
+        if not self._closed:
+            self._closed = True
+            self._rec.disconnect()
+            self._partial.unlink(missing_ok=True)
 
     def __enter__(self) -> Recorder:
         return self

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from planners.errors import LolaSimError
+from planners.errors import LolaSimError, WriteError
 from planners.robot import LEG_JOINT_NAMES
 
 #: Written into every result file; bump when a field changes meaning.
@@ -167,12 +167,25 @@ class RunResult:
         return {"schema": SCHEMA, **to_jsonable(self)}
 
     def to_json(self, path: str | Path) -> None:
-        """Write the result as JSON (via a temporary file, so a reader never sees half a file)."""
+        """Write the result as JSON: into a temporary file of this writer's own, then renamed (atomic), so
+        a reader never sees half a file and concurrent writers to one path leave one whole file.
+
+        Raises:
+            WriteError: the file cannot be written (full disk, no permission); no partial file is left.
+        """
+        from .output_paths import temporary_name, write_failure
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n", encoding="utf-8")
-        os.replace(tmp, path)
+        tmp = temporary_name(path, ".tmp")
+        text = json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp.write_text(text, encoding="utf-8")
+            os.replace(tmp, path)
+        except OSError as exc:
+            reason = write_failure(path, exc)
+            tmp.unlink(missing_ok=True)
+            raise WriteError(str(path), reason, result=self) from None
 
     @classmethod
     def from_json(cls, path: str | Path) -> RunResult:

@@ -36,6 +36,10 @@ _TERRAIN_CONAFFINITY = 1
 #: is no support geom: ``fall_contact_<geom name>``. The fall detector reads them, the controller never does.
 FALL_SENSOR_PREFIX = "fall_contact_"
 
+#: A clock sensor (``MjData.time`` at the step's sensor stage): the compiled tick compares it with its own
+#: time, so that an unstable simulation, which MuJoCo resets (time back to 0), stops the walk at once.
+CLOCK_SENSOR = "sim_clock"
+
 #: The body at the root of the robot's kinematic tree (its floating base).
 ROBOT_ROOT_BODY = "upper_body"
 
@@ -68,6 +72,10 @@ class Scene:
             [self.model.sensor_adr[self.model.sensor(FALL_SENSOR_PREFIX + g).id] for g in self.fall_geoms],
             dtype=np.int64,
         )
+
+    def clock_sensor_address(self) -> int:
+        """Where the :data:`CLOCK_SENSOR`'s time [s] is in ``MjData.sensordata``."""
+        return int(self.model.sensor_adr[self.model.sensor(CLOCK_SENSOR).id])
 
     def is_support_geom(self, geom_id: int) -> bool:
         """True if ``geom_id`` is a foot or toe collision geom of the robot."""
@@ -134,7 +142,8 @@ def fall_geom_ids(model: mujoco.MjModel) -> list[int]:
 
 
 def _with_fall_sensors(xml: str, geoms: list[str]) -> str:
-    """``xml`` with a contact sensor (:data:`FALL_SENSOR_PREFIX`) counting the contacts of each of ``geoms``.
+    """``xml`` with a contact sensor (:data:`FALL_SENSOR_PREFIX`) counting the contacts of each of ``geoms``
+    and the :data:`CLOCK_SENSOR`.
 
     Added to the XML text: dm_control's MJCF schema predates MuJoCo's contact sensor.
     """
@@ -144,6 +153,7 @@ def _with_fall_sensors(xml: str, geoms: list[str]) -> str:
         sensors = ET.SubElement(tree, "sensor")
     for g in geoms:
         ET.SubElement(sensors, "contact", name=FALL_SENSOR_PREFIX + g, geom1=g, data="found")
+    ET.SubElement(sensors, "clock", name=CLOCK_SENSOR)
     return ET.tostring(tree, encoding="unicode")
 
 

@@ -15,18 +15,20 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import ConfigError, LolaSimError, SimulationError, WriteError
 from planners.generator import PatternGenerator, PlannerConfig
 from planners.pattern import Pattern
 from planners.robot import RobotDescription, describe_robot
 from planners.torso.base import make_strategy
 from planners.validate import check_fields
 
+from . import interrupts
 from .closed_loop import ClosedLoop, FallDetection, stand_at
 from .compiled.loop import CompiledClosedLoop
 from .controller_config import ControllerConfig
 from .defaults import DEFAULT_METHOD, TICKS
 from .estimator import EstimatorConfig
+from .output_paths import check_output_file
 from .recording import SCALAR_RATE, Recorder
 from .reference import sample_pattern
 from .result import RunResult
@@ -130,15 +132,28 @@ class RunConfig:
 def run(config: RunConfig) -> RunResult:
     """Plan and walk ``config.scenario`` in closed loop; the outcome is data, not an exception.
 
-    A fall, a planning failure (any ``LolaSimError`` from the planner) and Ctrl-C end the run with the
-    outcomes "fell", "plan_failed" and "interrupted"; any other exception during the walk (a bug, a
-    non-finite IK error) ends it with the outcome "error", its message, and the traceback in
-    ``result.extra["traceback"]``. The recording is written in every case.
+    A fall, a planning failure (any ``LolaSimError`` from the planner) and Ctrl-C or SIGTERM (with
+    :func:`lola_sim.interrupts.install`) end the run with the outcomes "fell", "plan_failed" and
+    "interrupted"; an unstable simulation or a MuJoCo error (:class:`~lola_sim.closed_loop.SimulationError`),
+    and any other exception during the walk (a bug, a non-finite IK error), end it with the outcome "error",
+    its time and message, and the traceback in ``result.extra["traceback"]``. The recording is written in
+    every case; signals while it is closed are counted, not raised (:func:`lola_sim.interrupts.shielded`),
+    and make the outcome "interrupted".
 
     Raises:
+        OutputPathError: ``config.record_path`` cannot be written (checked before anything starts).
+        WriteError: the recording could not be written (full disk); ``exc.result`` holds the run's result.
+        KeyboardInterrupt: a signal before the walk started (nothing was written).
         LolaSimError: the scene or the model cannot be built (bad configuration raises in RunConfig).
     """
-    return _Run(config).execute()
+    check_output_file("record_path", config.record_path)
+    state = _Run(config)
+    try:
+        return state.execute()
+    except BaseException:
+        if state.recorder is not None:
+            state.recorder.abandon()  # no-op once closed
+        raise
 
 
 class _Run:
@@ -161,13 +176,21 @@ class _Run:
         self.torso_cycles: list[dict[str, object]] = []
         self.generator: PatternGenerator | None = None
         self.recorder: Recorder | None = None
-        if config.record_path is not None:
+
+    def _open_recorder(self) -> None:
+        if self.config.record_path is not None:
             self.recorder = Recorder(
-                config.record_path, self.scene.model, self.robot, self.scene.terrain, scalar_rate=SCALAR_RATE
+                self.config.record_path,
+                self.scene.model,
+                self.robot,
+                self.scene.terrain,
+                scalar_rate=SCALAR_RATE,
             )
 
     def execute(self) -> RunResult:
-        outcome, message, fall_time = "interrupted", "", None
+        outcome, message, fall_time, trace = "interrupted", "", None, ""
+        self._open_recorder()  # a signal before this line leaves nothing behind (run() abandons the file)
+        signals = len(interrupts.received())
         # The objects alive now (models, scene, planner, imported modules: ~150k) stay alive for the whole
         # walk; a full garbage collection mid-walk would rescan all of them (~60 ms, 5 us per tick of
         # flat_walk). gc.freeze() keeps them out of the collections until gc.unfreeze() in the finally.
@@ -178,27 +201,48 @@ class _Run:
         wall0 = time.perf_counter()
         try:
             outcome, message, fall_time = self._plan_and_walk()
-        except KeyboardInterrupt:
-            message = f"interrupted at t={self.loop.time:.3f} s"
+        except KeyboardInterrupt as exc:
+            why = f" by {exc.args[0]}" if exc.args else ""
+            message = f"interrupted{why} at t={self.loop.time:.3f} s"
+        except SimulationError as exc:  # unstable or a MuJoCo error: the time and MuJoCo's message
+            outcome, message = "error", f"simulation error at t={exc.t:.3f} s: {exc}"
+            trace = traceback.format_exc()
         except Exception as exc:  # a bug or a numerical failure mid-run: keep the result and the recording
             outcome, message = "error", f"{type(exc).__name__} at t={self.loop.time:.3f} s: {exc}"
             trace = traceback.format_exc()
         finally:
-            wall = time.perf_counter() - wall0
-            if freeze:
-                gc.unfreeze()
-            result = self._result(outcome, message, fall_time, wall)
-            if outcome == "error":
-                result.extra["traceback"] = trace
-            if self.recorder is not None:
-                t0 = time.perf_counter()
-                try:  # what the last walk kept (an exception may have cut it short)
-                    if self.loop.RECORDS_IN_BULK:
-                        self.loop.record(self.recorder)
-                finally:
-                    self.recorder.close(result)
-                result.extra["recording_close_time"] = time.perf_counter() - t0
+            with interrupts.shielded():  # a second signal waits: the result and the recording get written
+                wall = time.perf_counter() - wall0
+                if freeze:
+                    gc.unfreeze()
+                result = self._result(outcome, message, fall_time, wall)
+                if outcome == "error":
+                    result.extra["traceback"] = trace
+                failure = self._close_recording(result)
+                if interrupts.interrupted_since(signals) and result.outcome != "interrupted":
+                    late = ", ".join(interrupts.received()[signals:])
+                    result.outcome = "interrupted"
+                    result.message = f"interrupted by {late} while the run was closing ({result.message})"
+        if failure is not None:
+            raise failure
         return result
+
+    def _close_recording(self, result: RunResult) -> WriteError | None:
+        """Write what the last walk kept into the recording and close it; the write error, if any."""
+        if self.recorder is None:
+            return None
+        t0 = time.perf_counter()
+        try:
+            try:  # what the last walk kept (an exception may have cut it short)
+                if self.loop.RECORDS_IN_BULK:
+                    self.loop.record(self.recorder)
+            finally:
+                self.recorder.close(result)
+        except WriteError as exc:
+            exc.result = result
+            return exc
+        result.extra["recording_close_time"] = time.perf_counter() - t0
+        return None
 
     def _plan(self, previous: Pattern | None) -> Pattern:
         t0 = time.perf_counter()

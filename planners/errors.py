@@ -90,3 +90,30 @@ class ConfigError(LolaSimError, ValueError):
         if allowed:
             msg += f" (allowed: {allowed})"
         super().__init__(msg)
+
+
+class OutputPathError(LolaSimError):
+    """An output path that cannot be written, found before a run starts (a folder, a path below a file, a
+    folder without write permission, the same file for two outputs): names the option, the path and why."""
+
+    def __init__(self, option: str, path: str, problem: str):
+        self.option, self.path, self.problem = option, path, problem
+        super().__init__(f"{option} {path!r}: {problem}")
+
+
+class WriteError(LolaSimError):
+    """A file could not be written while or after a run (disk full, I/O error): names the file and the
+    reason; :attr:`result` keeps the run's result when there is one, so that it can still be saved."""
+
+    def __init__(self, path: str, reason: str, result: object = None):
+        self.path, self.reason, self.result = path, reason, result
+        super().__init__(f"could not write {path}: {reason}")
+
+
+class SimulationError(LolaSimError):
+    """MuJoCo could not step the simulation (a MuJoCo error, or an unstable simulation that MuJoCo reset):
+    keeps the simulated time [s] of the tick and MuJoCo's message."""
+
+    def __init__(self, t: float, message: str):
+        self.t, self.mujoco_message = t, message
+        super().__init__(message)

@@ -8,6 +8,7 @@ import pytest
 
 from lola_sim.model import SCENE_PATH, build_joint_table
 from lola_sim.scene import (
+    CLOCK_SENSOR,
     ROBOT_CONTACT_GEOMS,
     TERRAIN_MATERIAL,
     build_scene,
@@ -71,7 +72,7 @@ def test_terrain_scene_compiles_with_its_geoms_and_keyframes(terrain):
 
 
 def test_flat_scene_is_the_same_model_as_scene_xml(scene_model):
-    """The same model plus the fall detector's contact sensors, after the robot's own sensors."""
+    """The same model plus the fall detector's contact sensors and the clock, after the robot's sensors."""
     scene = build_scene()
     built = scene.model
     assert (built.nq, built.nv, built.nu, built.nbody, built.ngeom, built.nsensor) == (
@@ -80,8 +81,9 @@ def test_flat_scene_is_the_same_model_as_scene_xml(scene_model):
         scene_model.nu,
         scene_model.nbody,
         scene_model.ngeom,
-        scene_model.nsensor + len(scene.fall_geoms),
+        scene_model.nsensor + len(scene.fall_geoms) + 1,
     )
+    assert built.sensor(built.nsensor - 1).name == CLOCK_SENSOR
     own = scene_model.nsensor
     assert [built.sensor(i).name for i in range(own)] == [scene_model.sensor(i).name for i in range(own)]
     np.testing.assert_array_equal(built.sensor_adr[:own], scene_model.sensor_adr[:own])

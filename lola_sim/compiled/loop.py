@@ -189,8 +189,10 @@ class CompiledClosedLoop(ClosedLoop):
         while done < n:
             ran, self._k, self._residual, suspect = self.tick.walk(n - done, self._t, noise[done:])
             done += ran
+            t_walked = self._t + ran * float(self.model.opt.timestep)  # MjData.time restarts after a reset
             self._t = float(self.data.time)
             if suspect:
+                self.check_stable(t_walked)
                 why = self.fallen()
                 if why is not None:
                     return done, why

@@ -110,10 +110,14 @@ def terrain_height(boxes, x, y) -> float:
 
 
 @njit(cache=True)
-def fall_suspected(sensordata, fall_adr, xpos, upper_body, boxes, min_height) -> bool:
+def fall_suspected(sensordata, t_step, fall_adr, xpos, upper_body, boxes, min_height, clock_adr, dt) -> bool:
     """The fall detector of ``ClosedLoop.fallen`` as a quick check: a contact sensor of a robot geom that may
     not touch (lola_sim.scene ``fall_contact_*``) counts a contact, or the upper-body origin is less than
-    ``min_height`` [m] above the terrain. The caller asks ``ClosedLoop.fallen`` for the verdict."""
+    ``min_height`` [m] above the terrain; also true when MuJoCo's clock sensor (``clock_adr``) is not at
+    ``t_step``, the time [s] at the start of the step (tick ``dt`` [s]): MuJoCo reset the unstable
+    simulation. The caller asks ``ClosedLoop.check_stable`` and ``ClosedLoop.fallen`` for the verdict."""
+    if abs(sensordata[clock_adr] - t_step) > 0.5 * dt:
+        return True
     for i in range(fall_adr.shape[0]):
         if sensordata[fall_adr[i]] > 0.0:
             return True
@@ -159,7 +163,7 @@ def walk_ticks(
         record_tick(record[0], row + i, t, k, control[_TARGETS], record[1], record[2], force, torque,
                     record[3], record[4])  # fmt: skip
         c3 = monotonic(clock)
-        suspect = fall_suspected(sensordata, *fall)
+        suspect = fall_suspected(sensordata, t - dt, *fall)
         c4 = monotonic(clock)
         tick_time[row + i] = (c1 - c0) + (c3 - c2)
         sections[row + i, 0], sections[row + i, 1] = c1 - c0, c2 - c1

@@ -91,6 +91,8 @@ class TickArguments:
             upper_body,
             terrain,
             float(min_upper_body_height),
+            scene.clock_sensor_address(),
+            self._dt,
         )
         self.log = TickLog(n_joints)
         self.record = TickRecord(n_joints, model.nbody, self.log.capacity)

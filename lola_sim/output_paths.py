@@ -1,0 +1,112 @@
+"""Output files and folders checked before a run, and written so that no reader sees half a file.
+
+:func:`check_output_file` and :func:`check_output_dir` run before the walk starts (the command line's
+``--json``, ``--record`` and ``--out``, ``RunConfig.record_path``), so that a path that cannot be written
+fails at once instead of after the walk; they create the missing folders and probe them with a temporary
+file. :func:`temporary_name` gives each writer its own temporary file next to the target, which
+:func:`os.replace` then moves into place atomically: concurrent runs to one path leave one whole file, never
+a mix. :func:`write_failure` words an ``OSError`` (a full disk first) as a one-line reason.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import shutil
+import uuid
+from pathlib import Path
+
+from planners.errors import OutputPathError
+
+#: Less free space than this in an output's file system is reported as a full disk [bytes].
+FULL_DISK_BYTES = 1 << 20
+
+
+def temporary_name(path: Path, suffix: str = ".partial") -> Path:
+    """A hidden temporary file next to ``path``, unique to this writer (process id and a random part)."""
+    return path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}{suffix}")
+
+
+def write_failure(path: Path, exc: BaseException) -> str:
+    """A one-line reason why writing ``path`` failed: a full disk when its file system has (almost) no room
+    left or the error says so, else the error's own message."""
+    if isinstance(exc, OSError) and exc.errno == errno.ENOSPC:
+        return "no space left on the device"
+    try:
+        if shutil.disk_usage(path.parent).free < FULL_DISK_BYTES:
+            return f"no space left on the device ({exc})"
+    except OSError:
+        pass
+    return str(exc) if not isinstance(exc, OSError) else f"{exc.strerror or exc}"
+
+
+def _make_folder(option: str, folder: Path, given: str) -> None:
+    for parent in (folder, *folder.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputPathError(option, given, f"{parent} is a file, not a folder")
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        reason = f"cannot create the folder {folder}: {exc.strerror or exc}"
+        raise OutputPathError(option, given, reason) from None
+    probe = temporary_name(folder / "probe", ".tmp")
+    try:
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        reason = f"cannot write in the folder {folder}: {exc.strerror or exc}"
+        raise OutputPathError(option, given, reason) from None
+
+
+def check_output_file(option: str, path: str | os.PathLike | None) -> Path | None:
+    """Check that ``path`` can be written as a file (its folder is created); ``None`` passes.
+
+    Raises:
+        OutputPathError: an empty path, an existing folder, a path below a regular file, or a folder that
+            cannot be created or written; the message names ``option`` (e.g. ``--json``) and the reason.
+    """
+    if path is None:
+        return None
+    if not str(path).strip() or str(path) in (".", ".."):
+        raise OutputPathError(option, str(path), "an empty path; give a file name")
+    path = Path(path)
+    if path.is_dir():
+        raise OutputPathError(option, str(path), "is a folder; give a file name")
+    _make_folder(option, path.parent, str(path))
+    if path.exists() and not os.access(path, os.W_OK):
+        raise OutputPathError(option, str(path), "the file exists and is not writable")
+    return path
+
+
+def check_output_dir(option: str, path: str | os.PathLike) -> Path:
+    """Check that ``path`` is, or can be created as, a writable folder (it is created).
+
+    Raises:
+        OutputPathError: an empty path, an existing file, a path below a file, or no permission.
+    """
+    if not str(path).strip():
+        raise OutputPathError(option, str(path), "an empty path; give a folder")
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputPathError(option, str(path), "is a file; give a folder")
+    _make_folder(option, path, str(path))
+    return path
+
+
+def check_distinct(paths: dict[str, Path | None]) -> None:
+    """Two outputs (option -> path) may not name the same file.
+
+    Raises:
+        OutputPathError: two options resolve to one file.
+    """
+    seen: dict[Path, str] = {}
+    for option, path in paths.items():
+        if path is None:
+            continue
+        key = path.resolve()
+        if key in seen:
+            reason = f"the same file as {seen[key]}; give two different files"
+            raise OutputPathError(option, str(path), reason)
+        seen[key] = option
