@@ -11,6 +11,7 @@ import traceback
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -29,7 +30,7 @@ from .controller_config import ControllerConfig
 from .defaults import DEFAULT_METHOD, TICKS
 from .estimator import EstimatorConfig
 from .output_paths import check_output_file
-from .recording import SCALAR_RATE, Recorder
+from .recording_rates import SCALAR_RATE
 from .reference import sample_pattern
 from .result import RunResult
 from .run_metrics import RunLog, timing_stats
@@ -39,6 +40,9 @@ from .sensors import SensorNoise
 
 #: Torso-height search statuses that mean "stopped by the wall-clock cap" (real-time mode): ``on``, ``off``.
 WALL_CLOCK_STATUSES = ("maxtime_reached", "max_time")
+
+if TYPE_CHECKING:  # Rerun is imported only by runs that record (_Run._open_recorder)
+    from .recording import Recorder
 
 
 @dataclass(frozen=True)
@@ -179,6 +183,8 @@ class _Run:
 
     def _open_recorder(self) -> None:
         if self.config.record_path is not None:
+            from .recording import Recorder
+
             self.recorder = Recorder(
                 self.config.record_path,
                 self.scene.model,
