@@ -1,0 +1,177 @@
+"""Nothing lost: signals at start-up, mid-walk and while closing, a full disk, concurrent writers, and an
+unstable simulation in either tick. The command line runs as a real process (``lola-sim run``); the
+recordings are checked with ``rerun rrd verify``, the result files by reading them back."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from lola_sim.result import RunResult
+from lola_sim.scenario import load_scenario
+from lola_sim.simulation import RunConfig, run
+
+RERUN = Path(sys.executable).parent / "rerun"
+LOLA_SIM = [sys.executable, "-m", "lola_sim.cli"]
+
+
+def _start(tmp_path: Path, *args: str) -> subprocess.Popen:
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(Path(__file__).parents[1])}
+    return subprocess.Popen(
+        [*LOLA_SIM, "run", *args], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+
+
+def _handlers_installed(pid: int) -> bool:
+    """Whether the process catches SIGTERM (its handler from lola_sim.interrupts is in place)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return bool(int(line.split()[1], 16) & (1 << (signal.SIGTERM - 1)))
+    return False
+
+
+def _wait_for(condition, timeout: float = 120.0) -> None:
+    end = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.01)
+
+
+def _verify(recording: Path) -> None:
+    check = subprocess.run([str(RERUN), "rrd", "verify", str(recording)], capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout + check.stderr
+
+
+def _one_line(stderr: str) -> str:
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    return lines[0]
+
+
+def _walking(tmp_path: Path, proc: subprocess.Popen) -> None:
+    """Wait until the walk has started: the recorder's temporary file exists."""
+    _wait_for(lambda: any(tmp_path.glob(".run.rrd.*.partial")) or proc.poll() is not None)
+    assert proc.poll() is None, proc.communicate()
+    time.sleep(0.3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signals", [["SIGTERM"], ["SIGINT"], ["SIGINT"] * 8, ["SIGTERM", "SIGINT"] * 4])
+def test_signals_mid_walk_leave_an_interrupted_result_and_a_valid_recording(tmp_path, signals):
+    proc = _start(tmp_path, "stairs", "--method", "off", "--tick", "python", "--record", "run.rrd",
+                  "--json", "run.json")  # fmt: skip
+    _walking(tmp_path, proc)
+    for name in signals:  # repeated ones arrive while the result and the recording are being written
+        proc.send_signal(getattr(signal, name))
+        time.sleep(0.02)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    result = RunResult.from_json(tmp_path / "run.json")
+    assert result.outcome == "interrupted" and signals[0] in result.message
+    _verify(tmp_path / "run.rrd")
+    assert not list(tmp_path.glob(".*.partial")) and not list(tmp_path.glob(".*.tmp"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["SIGINT", "SIGTERM"])
+def test_a_signal_at_start_up_gives_one_line_and_no_files(tmp_path, name):
+    proc = _start(tmp_path, "flat_walk", "--record", "run.rrd", "--json", "run.json")
+    _wait_for(lambda: proc.poll() is not None or _handlers_installed(proc.pid))
+    proc.send_signal(getattr(signal, name))
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert f"interrupted ({name}) before the walk started" in _one_line(err)
+    assert not list(tmp_path.iterdir())
+
+
+def _mount_full_disk(path: Path) -> None:
+    path.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(path)], capture_output=True)
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {done.stderr.decode().strip()}")
+
+
+@pytest.mark.slow
+def test_a_full_disk_while_recording_keeps_the_json_with_one_line_and_exit_3(tmp_path):
+    full = tmp_path / "full"
+    _mount_full_disk(full)
+    try:
+        args = ("flat_walk", "--method", "constant", "--steps", "3", "--record", "full/run.rrd")
+        proc = _start(tmp_path, *args, "--json", "run.json")
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 3, err
+        assert "could not write full/run.rrd: no space left on the device" in _one_line(err)
+        assert RunResult.from_json(tmp_path / "run.json").outcome == "completed"  # the walk is kept
+        assert not list(full.iterdir())  # no unfinished recording left behind
+    finally:
+        subprocess.run(["umount", str(full)], check=False)
+
+
+@pytest.mark.slow
+def test_a_full_disk_for_the_json_gives_one_line_and_exit_3(tmp_path):
+    full = tmp_path / "full"
+    _mount_full_disk(full)
+    try:
+        fill = os.open(full / "fill", os.O_WRONLY | os.O_CREAT)  # fill the file system to the last block
+        try:
+            while os.write(fill, b"\0" * 4096):
+                pass
+        except OSError:
+            pass
+        finally:
+            os.close(fill)
+        args = ("flat_walk", "--method", "constant", "--steps", "2", "--json", "full/run.json")
+        proc = _start(tmp_path, *args)
+        out, err = proc.communicate(timeout=300)
+        assert proc.returncode == 3, err
+        assert "could not write full/run.json: no space left on the device" in _one_line(err)
+        assert "| outcome | completed |" in out  # the summary still reaches the user
+        assert sorted(p.name for p in full.iterdir()) == ["fill"]
+    finally:
+        subprocess.run(["umount", str(full)], check=False)
+
+
+@pytest.mark.slow
+def test_two_runs_writing_the_same_files_at_once_leave_whole_files(tmp_path):
+    args = ("flat_walk", "--method", "constant", "--steps", "2", "--record", "run.rrd", "--json", "run.json")
+    procs = [_start(tmp_path, *args) for _ in range(2)]
+    for proc in procs:
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err
+    assert RunResult.from_json(tmp_path / "run.json").outcome == "completed"
+    _verify(tmp_path / "run.rrd")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.json", "run.rrd"]  # no temporary file left
+
+
+def _unstable_after(t: float):
+    """An on_tick hook that makes MuJoCo's state non-finite after ``t`` [s] (MuJoCo then resets the data)."""
+
+    def hook(model, data) -> bool:
+        if data.time > t:
+            data.qvel[6] = 1e30
+        return True
+
+    return hook
+
+
+@pytest.mark.parametrize("tick", ["compiled", "python"])
+def test_an_unstable_simulation_is_outcome_error_with_its_time_and_mujocos_message(tmp_path, tick):
+    config = RunConfig(load_scenario("flat_walk"), "constant", max_steps=2, tick=tick,
+                       on_tick=_unstable_after(0.5), record_path=tmp_path / "run.rrd")  # fmt: skip
+    result = run(config)
+    assert result.outcome == "error"
+    assert "simulation error at t=0.501 s" in result.message
+    assert "Nan, Inf or huge value in QVEL" in result.message  # MuJoCo's own words
+    # the ticks up to the reset are kept, none after it (the compiled tick logs the reset tick's row too)
+    assert result.extra["ticks"] == (501 if tick == "compiled" else 500)
+    _verify(tmp_path / "run.rrd")
+    result.to_json(tmp_path / "run.json")
+    assert json.loads((tmp_path / "run.json").read_text())["outcome"] == "error"
