@@ -279,22 +279,28 @@ def _check_method(method: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Parse the command line and run the command; returns the exit status (see the module docstring)."""
+    """Parse the command line and run the command; returns the exit status (see the module docstring).
+
+    ``argv`` ``None`` (the ``lola-sim`` program): the process's signals are handled too (SIGTERM as Ctrl-C,
+    :func:`lola_sim.interrupts.install`; ignored once the exit status is decided); a list (tests, callers
+    in Python) leaves the caller's signal handlers alone."""
     from . import interrupts
 
-    interrupts.install()  # SIGTERM as Ctrl-C; a second one while files are written waits
+    program = argv is None  # the process's own command line: its signals are ours to handle
+    if program:
+        interrupts.install()  # SIGTERM as Ctrl-C; a second one while files are written waits
     # Rerun's Rust side logs its file writer's errors itself (several lines on a full disk); lola-sim reports
     # them once, as a WriteError naming the file. Read when rerun is first imported, so set it first.
     os.environ.setdefault("RUST_LOG", "off")
     try:
         return _main(argv)
     except KeyboardInterrupt as exc:  # before the walk started (a run catches its own): nothing written
-        interrupts.hold()
         why = exc.args[0] if exc.args else "SIGINT"
         print(f"lola-sim: interrupted ({why}) before the walk started; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED_AT_START
     finally:
-        interrupts.hold()  # the exit status is decided: later signals are counted, not raised
+        if program:
+            interrupts.hold()  # the exit status is decided: later signals are ignored
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -288,15 +288,20 @@ def load_scenario(name_or_path: str | Path, robot: RobotDescription | None = Non
 
     Raises:
         UnknownScenario: no such shipped scenario or file; the message lists the shipped ones.
-        ScenarioError: the file is not valid TOML or breaks the format (names the file and the field).
+        ScenarioError: the file is not valid TOML or breaks the format (names the file and the field), a
+            folder, or not readable.
     """
     text = str(name_or_path)
     is_path = isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text
     path = Path(name_or_path) if is_path else SCENARIO_DIR / f"{text}.toml"
+    if path.is_dir():
+        raise ScenarioError(str(path), "(file)", "is a folder", "a scenario .toml file or a shipped name")
     if not path.is_file():
         raise UnknownScenario(text, shipped_names())
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    try:  # utf-8-sig: a byte-order mark some editors write is not part of the TOML
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except OSError as exc:
+        raise ScenarioError(str(path), "(file)", f"cannot be read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(str(path), "(syntax)", str(exc), "TOML 1.0") from None
     except UnicodeDecodeError as exc:

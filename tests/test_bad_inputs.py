@@ -3,8 +3,11 @@ is allowed, when the configuration is made (never an AttributeError or TypeError
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
+from lola_sim import cli
 from lola_sim.closed_loop import FallDetection
 from lola_sim.controller_config import ControllerConfig
 from lola_sim.estimator import EstimatorConfig
@@ -87,3 +90,97 @@ def test_python_api_bad_input_raises_a_lola_sim_error_naming_the_field(case, cal
         call()
     assert isinstance(info.value, LolaSimError)
     assert names in str(info.value), f"{case}: {info.value}"
+
+
+# The command line and scenario files: (case, argv from the test's folder, exit code, what stderr names).
+def _file(tmp: Path, name: str, data: bytes) -> str:
+    (tmp / name).write_bytes(data)
+    return str(tmp / name)
+
+
+def _flat(*args: str):
+    """The argv of ``lola-sim run flat_walk ARGS`` (the test's folder not needed)."""
+    return lambda t: ["run", "flat_walk", *args]
+
+
+FLAT_TOML = (Path(__file__).parents[1] / "scenarios" / "flat_walk.toml").read_bytes()
+
+CLI_CASES = [
+    ("unknown scenario", lambda t: ["run", "nosuch"], 2, "unknown scenario 'nosuch'; available: fast_walk"),
+    ("scenario a folder", lambda t: ["run", str(t)], 2, "field '(file)': is a folder"),
+    ("scenario with a byte-order mark", lambda t: ["run", _file(t, "bom.toml", b"\xef\xbb\xbfx = 1\n")], 2,
+     "field 'description': missing field"),  # past the BOM: the TOML is read, what is missing named
+    ("scenario not TOML", lambda t: ["run", _file(t, "bad.toml", b"[walk\n")], 2, "field '(syntax)'"),
+    ("scenario not UTF-8", lambda t: ["run", _file(t, "latin.toml", b"description = \"\xe9\"\n")], 2,
+     "field '(encoding)'"),
+    ("scenario field unknown", lambda t: ["run", _file(t, "x.toml", FLAT_TOML + b"\nspeed = 3\n")], 2,
+     "speed"),
+    ("steps 0", _flat("--steps", "0"), 2, "argument --steps: expected a positive integer"),
+    ("steps a float", _flat("--steps", "1.5"), 2, "argument --steps"),
+    ("horizon 0", _flat("--n-steps", "0"), 2, "argument --n-steps"),
+    ("horizon 99", _flat("--n-steps", "99"), 2, "'n_steps': got 99 (allowed: an integer in"),
+    ("sim time NaN", _flat("--max-sim-time", "nan"), 2, "argument --max-sim-time"),
+    ("sim time negative", _flat("--max-sim-time", "-1"), 2, "argument --max-sim-time"),
+    ("method unknown", _flat("--method", "upright"), 2, "unknown torso-height method"),
+    ("torso option without =", _flat("--torso-option", "dt"), 2, "expected KEY=VALUE"),
+    ("torso option dt tiny", _flat("--torso-option", "dt=1e-7"), 2,
+     "'dt': got 1e-07 (allowed: a finite number in [0.001, 0.1])"),
+    ("torso option not a number", _flat("--torso-option", "dt=abc"), 2, "'dt': got 'abc'"),
+    ("torso option unknown", _flat("--torso-option", "nope=1"), 2, "'nope': unknown option"),
+    ("torso option twice", _flat("--torso-option", "dt=0.01", "--torso-option",
+     "dt=0.02"), 2, "given more than once"),
+    ("noise seed negative", _flat("--noise-seed", "-1"), 2, "argument --noise-seed"),
+    ("noise level unknown", _flat("--sensor-noise", "loud"), 2, "argument --sensor-noise"),
+    ("tick unknown", _flat("--tick", "numba"), 2, "argument --tick"),
+    ("unknown option", _flat("--bogus"), 2, "unrecognized arguments: --bogus"),
+    ("--json a folder", lambda t: ["run", "flat_walk", "--json", str(t)], 2, "--json"),
+    ("--json empty", _flat("--json", ""), 2, "an empty path"),
+    ("--json below a file", lambda t: ["run", "flat_walk", "--json", _file(t, "f", b"") + "/r.json"], 2,
+     "is a file, not a folder"),
+    ("--record below a file", lambda t: ["run", "flat_walk", "--record", _file(t, "f", b"") + "/a/r.rrd"], 2,
+     "--record"),
+    ("--record a folder", lambda t: ["run", "flat_walk", "--record", str(t)], 2,
+     "is a folder; give a file name"),
+    ("--json in a system folder", _flat("--json", "/proc/r.json"), 2,
+     "cannot write in the folder /proc"),
+    ("--json and --record one file", lambda t: ["run", "flat_walk", "--json", str(t / "x"), "--record",
+     str(t / "x")], 2, "--record"),
+    ("bench --out a file", lambda t: ["bench", "--out", _file(t, "f", b"")], 2, "--out"),
+    ("bench --jobs 0", lambda t: ["bench", "--jobs", "0"], 2, "argument --jobs"),
+    ("bench unknown method", lambda t: ["bench", "--methods", "upright", "--out", str(t / "b")], 2,
+     "unknown torso-height method"),
+    ("perf --out a file", lambda t: ["perf", "--out", _file(t, "f", b"")], 2, "is a file; give a folder"),
+    ("perf --bench missing", lambda t: ["perf", "--bench", str(t / "nosuch"), "--out", str(t / "p")], 2,
+     "--bench"),
+    ("demo --out a file", lambda t: ["demo", "--out", _file(t, "f", b"")], 2, "--out"),
+    ("figures of no bench", lambda t: ["figures", str(t / "nosuch")], 2, "not a bench folder"),
+    ("render --out a folder", lambda t: ["render", "flat_walk", "--out", str(t)], 2, "--out"),
+    ("render a missing recording",
+     lambda t: ["render", "flat_walk", "--recording", str(t / "no.rrd"), "--out", str(t / "r.png")], 2,
+     "no such recording"),
+    ("render not a recording", lambda t: ["render", "flat_walk", "--recording", _file(t, "x.rrd", b"junk"),
+     "--out", str(t / "r.png")], 2, "not a readable Rerun recording"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("case", "argv", "code", "names"), CLI_CASES, ids=[c[0] for c in CLI_CASES])
+def test_command_line_bad_input_exits_with_a_message_naming_the_problem(
+    case, argv, code, names, tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(argv(tmp_path)) == code, capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert names in err, f"{case}: {err}"
+    errors = [line for line in err.splitlines() if "error:" in line]
+    assert len(errors) == 1, err  # one message (argparse puts its usage lines before it)
+
+
+def test_a_scenario_file_with_a_byte_order_mark_loads_as_without(tmp_path):
+    bom = load_scenario(_file(tmp_path, "flat_bom.toml", b"\xef\xbb\xbf" + FLAT_TOML))
+    assert bom.description == FLAT.description and bom.steps == FLAT.steps
+
+
+def test_the_catalogue_holds_at_least_60_cases():
+    """With tests/test_faults.py (signals, full disks, concurrent writers, unstable simulations) on top."""
+    assert len(API_CASES) + len(CLI_CASES) >= 60
