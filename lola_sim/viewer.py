@@ -46,8 +46,26 @@ CAMERA_ELEVATION = -20.0
 class NoDisplay(LolaSimError):
     """The interactive viewer was asked for where there is no display."""
 
-    def __init__(self) -> None:
-        super().__init__(NO_DISPLAY_MESSAGE)
+    def __init__(self, message: str = NO_DISPLAY_MESSAGE) -> None:
+        super().__init__(message)
+
+
+def _check_display_opens() -> None:
+    """Raise :class:`NoDisplay` when the configured display cannot be opened (GLFW fails to start): checked
+    here, because inside MuJoCo's viewer thread the failure ends the process with exit status 1."""
+    import warnings
+
+    import glfw
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # GLFW's own warning; the message below says it once
+        opened = glfw.init()
+    if not opened:
+        where = os.environ.get("WAYLAND_DISPLAY") or os.environ.get("DISPLAY")
+        raise NoDisplay(
+            f"lola-sim view: the display {where!r} cannot be opened. " + NO_DISPLAY_MESSAGE.split(". ", 1)[1]
+        )
+    glfw.terminate()
 
 
 def has_display() -> bool:
@@ -207,11 +225,13 @@ def view(
     scenario, the method and, once the walk is over, the outcome. It stays open until it is closed.
 
     Raises:
-        NoDisplay: no DISPLAY / WAYLAND_DISPLAY (checked before any GL library is touched).
+        NoDisplay: no DISPLAY / WAYLAND_DISPLAY (checked before any GL library is touched), or the display
+            cannot be opened.
         UnknownMethod, LolaSimError: as :func:`walk_live`.
     """
     if not has_display():
         raise NoDisplay()
+    _check_display_opens()
     window = _Window(scenario, method, speed)
     outcome, message = walk_live(scenario, window.on_tick, method, max_steps)
     print(f"{window_title(scenario.name, method, outcome)} ({message}); close the window to quit")

@@ -184,3 +184,18 @@ def test_a_scenario_file_with_a_byte_order_mark_loads_as_without(tmp_path):
 def test_the_catalogue_holds_at_least_60_cases():
     """With tests/test_faults.py (signals, full disks, concurrent writers, unstable simulations) on top."""
     assert len(API_CASES) + len(CLI_CASES) >= 60
+
+
+def test_view_with_a_display_that_cannot_be_opened_says_so_in_one_line(monkeypatch, capsys):
+    monkeypatch.setenv("DISPLAY", ":987")  # no X server answers there
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert cli.main(["view", "flat_walk"]) == 2
+    err = capsys.readouterr().err
+    assert "the display ':987' cannot be opened" in _one_error(err)
+
+
+def _one_error(err: str) -> str:
+    assert "Traceback" not in err
+    errors = [line for line in err.splitlines() if "error:" in line]
+    assert len(errors) == 1, err
+    return errors[0]
