@@ -15,6 +15,7 @@ that falls, fails to plan or raises is still a row: the worker turns an exceptio
 from __future__ import annotations
 
 import concurrent.futures as cf
+import math
 import multiprocessing
 import os
 import sys
@@ -29,10 +30,11 @@ from planners.errors import ConfigError, UnknownMethod
 from planners.torso import available_strategies
 
 from .bench_table import results_markdown
-from .defaults import DEFAULT_METHODS
+from .defaults import DEFAULT_METHODS, NOISE_LEVELS
 from .result import RunResult
-from .scenario import list_scenarios, load_scenario
-from .sensors import NOISE_LEVELS, SensorNoise
+
+#: While runs are in flight and none has finished, a progress line at least this often [s].
+HEARTBEAT = 5.0
 
 #: Methods of a default bench: the paper's two, the usual practice and the peer baseline.
 
@@ -164,6 +166,8 @@ def run_task(task: BenchTask) -> str:
     task.rrd_path.unlink(missing_ok=True)  # a run that fails before recording leaves no stale file
     try:
         from . import simulation
+        from .scenario import load_scenario
+        from .sensors import SensorNoise
 
         config = simulation.RunConfig(
             scenario=load_scenario(task.scenario_path),
@@ -191,15 +195,20 @@ class ProgressBar:
         self.tty = stream is not None and hasattr(stream, "isatty") and stream.isatty()
 
     def update(self, label: str) -> None:
+        """One more item done: redraw with ``label``."""
         self.done += 1
+        self.status(label)
+
+    def status(self, label: str) -> None:
+        """Redraw with ``label`` (what is going on) without counting an item."""
         if self.stream is None:
             return
         filled = round(self.width * self.done / self.total)
         elapsed = time.perf_counter() - self.t0
-        eta = elapsed / self.done * (self.total - self.done)
+        eta = f"{elapsed / self.done * (self.total - self.done):3.0f} s" if self.done else "  ?"
         line = (
             f"[{'#' * filled}{'.' * (self.width - filled)}] {self.done}/{self.total} "
-            f"{elapsed:5.0f} s (eta {eta:3.0f} s) {label}"
+            f"{elapsed:5.0f} s (eta {eta}) {label}"
         )
         self.stream.write(f"\r{line:<100}" if self.tty else line + "\n")
         self.stream.flush()
@@ -210,6 +219,22 @@ class ProgressBar:
             self.stream.flush()
 
 
+def default_jobs(n_runs: int, cpus: int | None = None) -> int:
+    """Worker processes when ``--jobs`` is not given: one on a machine with one or two CPUs, else one per
+    four runs up to all CPUs but one.
+
+    Each spawned worker pays its own start-up (the imports and loading the compiled tick: about 3 s of CPU,
+    as much as two or three recorded runs), and the parent and the operating system need a CPU too. On the
+    2-core machine two workers were slower than one, under load and without (docs/DESIGN_NOTES.md "Bench
+    jobs"); a larger machine has CPUs to spare for workers that each walk several runs.
+    """
+    if cpus is None:
+        cpus = os.cpu_count() or 1
+    if cpus <= 2:
+        return 1
+    return max(1, min(cpus - 1, math.ceil(n_runs / 4)))
+
+
 def tasks_of(config: BenchConfig) -> list[BenchTask]:
     """The matrix in table order (scenarios, then methods; repeats dropped), each scenario loaded to check it.
 
@@ -217,6 +242,8 @@ def tasks_of(config: BenchConfig) -> list[BenchTask]:
         UnknownScenario: a name that is no shipped scenario or file.
         ScenarioError: a broken scenario file.
     """
+    from .scenario import list_scenarios, load_scenario
+
     names = dict.fromkeys(config.scenarios)
     scenarios = [load_scenario(s) for s in names] if names else list(list_scenarios())
     runs_dir = str(Path(config.out) / "runs")
@@ -244,26 +271,40 @@ def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> Benc
         UnknownScenario, ScenarioError: a scenario cannot be loaded (checked before any run starts).
     """
     t0 = time.perf_counter()
-    tasks = tasks_of(config)
     out = Path(config.out)
+    if progress is not None:  # at once: loading the scenarios and starting the workers take seconds
+        what = " ".join(config.scenarios) if config.scenarios else "every shipped scenario"
+        print(f"lola-sim bench: {what} x {' '.join(config.methods)} -> {out}", file=progress, flush=True)
+    tasks = tasks_of(config)
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    jobs = min(config.jobs or os.cpu_count() or 1, len(tasks))
+    jobs = min(config.jobs or default_jobs(len(tasks)), len(tasks))
     if progress is not None:
-        print(f"lola-sim bench: {len(tasks)} runs on {jobs} process(es) -> {out}", file=progress)
+        print(
+            f"lola-sim bench: {len(tasks)} runs on {jobs} process(es); starting the worker(s) "
+            "(imports and the compiled tick, a few seconds each)",
+            file=progress,
+            flush=True,
+        )
     bar = ProgressBar(len(tasks), progress)
     rows: dict[str, RunResult] = {}
     pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
     try:
         futures = {pool.submit(run_task, task): task for task in tasks}
-        for future in cf.as_completed(futures):
-            task = futures[future]
-            try:
-                rows[task.stem] = RunResult.from_json(future.result())
-            except Exception as exc:  # the worker died (BrokenProcessPool) or its row is unreadable
-                result = error_result(task, f"worker failed: {type(exc).__name__}: {exc}")
-                result.to_json(task.json_path)
-                rows[task.stem] = result
-            bar.update(f"{task.scenario} x {task.method}: {rows[task.stem].outcome}")
+        pending = set(futures)
+        while pending:
+            finished, pending = cf.wait(pending, timeout=HEARTBEAT, return_when=cf.FIRST_COMPLETED)
+            if not finished:  # still walking: say which runs are in flight
+                running = [f"{futures[f].scenario} x {futures[f].method}" for f in pending if f.running()]
+                bar.status(f"walking: {', '.join(running[:jobs]) or 'starting the worker(s)'}")
+            for future in sorted(finished, key=lambda f: tasks.index(futures[f])):
+                task = futures[future]
+                try:
+                    rows[task.stem] = RunResult.from_json(future.result())
+                except Exception as exc:  # the worker died (BrokenProcessPool) or its row is unreadable
+                    result = error_result(task, f"worker failed: {type(exc).__name__}: {exc}")
+                    result.to_json(task.json_path)
+                    rows[task.stem] = result
+                bar.update(f"{task.scenario} x {task.method}: {rows[task.stem].outcome}")
     finally:  # on Ctrl-C: runs not started are cancelled, running ones end "interrupted" and keep their rows
         pool.shutdown(wait=True, cancel_futures=True)
         bar.close()
@@ -285,6 +326,9 @@ def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> Benc
     if config.figures:
         from .figures import make_figures
 
-        figure_paths = tuple(make_figures(out, only=[(t.scenario, t.method) for t in tasks]))
+        if progress is not None:
+            print(f"lola-sim bench: table {results_md}; drawing the figures ...", file=progress, flush=True)
+        only = [(t.scenario, t.method) for t in tasks]
+        figure_paths = tuple(make_figures(out, only=only, progress=progress))
     wall = time.perf_counter() - t0
     return BenchResult(rows=ordered, results_md=results_md, figures=figure_paths, wall_time=wall)

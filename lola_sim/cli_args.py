@@ -123,7 +123,8 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--scenarios", nargs="+", metavar="SCENARIO", help="default: every shipped scenario")
     add_methods(b)
     b.add_argument("--out", metavar="DIR", type=Path, default=Path("out/bench"), help="default: out/bench")
-    b.add_argument("--jobs", metavar="N", type=positive_int, help="worker processes (default: CPU count)")
+    b.add_argument("--jobs", metavar="N", type=positive_int,
+                   help="worker processes (default: 1 on <= 2 CPUs, else 1 per 4 runs)")  # fmt: skip
     b.add_argument(
         "--steps",
         metavar="N",

@@ -9,9 +9,11 @@ hardware limits (solid) and software limits (dashed).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
 import matplotlib
 
@@ -223,7 +225,10 @@ def dt_exp_figure(out: Path, scenario: str = "podium", max_steps: int | None = N
 
 
 def make_figures(
-    bench_dir: str | Path, dt_exp: bool | None = None, only: Iterable[tuple[str, str]] | None = None
+    bench_dir: str | Path,
+    dt_exp: bool | None = None,
+    only: Iterable[tuple[str, str]] | None = None,
+    progress: TextIO | None = None,
 ) -> list[Path]:
     """Draw every figure the bench folder has the runs for into ``bench_dir/figures`` with ``figures.md``.
 
@@ -231,6 +236,7 @@ def make_figures(
         bench_dir: a ``lola-sim bench`` output folder (``runs/`` inside).
         dt_exp: make the planner-only fig. 15; ``None``: when the bench ran ``podium``.
         only: use only these (scenario, method) runs; ``None``: every run in ``runs/``.
+        progress: a line per figure as it is made (``None``: quiet).
 
     Returns:
         The files written (PNGs, then ``figures.md``).
@@ -254,11 +260,17 @@ def make_figures(
     if dt_exp if dt_exp is not None else any(s == "podium" for s, _ in runs.available()):
         makers.append(("dt_exp", lambda: dt_exp_figure(out)))
     figures, skipped = [], []
-    for name, make in makers:
+    for k, (name, make) in enumerate(makers, start=1):
+        t0 = time.perf_counter()
         try:
             figures.append(make())
+            done = f"{figures[-1].file}"
         except (MissingRun, MissingSeries) as exc:  # listed in figures.md as not made, with the reason
             skipped.append(f"{name}: {exc}")
+            done = "not made (runs missing)"
+        if progress is not None:
+            elapsed = time.perf_counter() - t0
+            print(f"figures: {k}/{len(makers)} {name}: {done} ({elapsed:.1f} s)", file=progress, flush=True)
     lines = ["# Figures", "", "| file | paper | shows | numbers |", "| --- | --- | --- | --- |"]
     lines += [f"| [{f.file}]({f.file}) | {f.paper} | {f.title} | {_cell(f.numbers)} |" for f in figures]
     if skipped:

@@ -174,3 +174,32 @@ def test_progress_without_a_terminal_prints_one_line_per_run():
     bar.close()
     lines = stream.getvalue().splitlines()
     assert len(lines) == 2 and lines[1].startswith("[" + "#" * 24 + "] 2/2") and lines[1].endswith("fell")
+
+
+def test_progress_says_what_it_does_from_the_start_to_the_figures(tmp_path, monkeypatch):
+    """A line before the scenarios load, one when the workers start, 'walking: ...' lines while a run is
+    in flight, one per run, one per figure."""
+    from lola_sim import bench
+
+    monkeypatch.setattr(bench, "HEARTBEAT", 0.5)
+    stream = io.StringIO()
+    config = bench.BenchConfig(scenarios=("platform_12_5",), methods=("on",), out=tmp_path, max_steps=2)
+    bench.run_bench(config, progress=stream)
+    lines = stream.getvalue().splitlines()
+    assert lines[0] == f"lola-sim bench: platform_12_5 x on -> {tmp_path}"
+    assert lines[1].startswith("lola-sim bench: 1 runs on 1 process(es); starting the worker(s)")
+    walking = [line for line in lines if "walking: platform_12_5 x on" in line]
+    done = next(line for line in lines if line.endswith("platform_12_5 x on: completed"))
+    assert walking and lines.index(walking[0]) < lines.index(done)
+    figures = [line for line in lines if line.startswith("figures: ")]
+    assert figures and figures[0].startswith("figures: 1/") and "torso_height_platform_12_5.png" in figures[0]
+
+
+@pytest.mark.parametrize(
+    ("runs", "cpus", "jobs"),
+    [(36, 1, 1), (36, 2, 1), (4, 2, 1), (4, 8, 1), (9, 8, 3), (36, 8, 7), (36, 4, 3)],
+)
+def test_the_default_job_count_is_one_on_two_cpus_and_one_per_four_runs_beyond(runs, cpus, jobs):
+    from lola_sim.bench import default_jobs
+
+    assert default_jobs(runs, cpus) == jobs
