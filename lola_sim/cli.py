@@ -171,7 +171,7 @@ def figures(args: argparse.Namespace) -> int:
 
     if not (args.dir / "runs").is_dir():
         raise LolaSimError(f"{args.dir}: not a bench folder (no runs/ inside); make one with lola-sim bench")
-    paths = make_figures(args.dir, dt_exp=False if args.no_dt_exp else None)
+    paths = make_figures(args.dir, dt_exp=False if args.no_dt_exp else None, progress=sys.stderr)
     print(paths[-1].read_text(encoding="utf-8"))
     print(f"figures: {paths[-1].parent}")
     return EXIT_COMPLETED
@@ -189,6 +189,7 @@ def perf(args: argparse.Namespace, command: str) -> int:
         methods=tuple(args.methods),
         long_run_repeats=args.long_run_repeats,
         bench=args.bench,
+        process_repeats=args.process_repeats,
     )
     result = run_perf(config, command=command)
     print(result.markdown.read_text(encoding="utf-8"))

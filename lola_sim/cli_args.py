@@ -162,6 +162,8 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--long-run-repeats", metavar="N", type=positive_int, default=3,
                    help="long runs in a row; the report gives the median (default: 3)")  # fmt: skip
     p.add_argument("--bench", metavar="DIR", type=Path, help="also summarize the timings of a bench folder")
+    p.add_argument("--process-repeats", metavar="N", type=seed, default=3,
+                   help="runs of each timed whole process (--help, run, ...); 0: none (3)")  # fmt: skip
     r = sub.add_parser("render", help="pictures of a walk, headless: animated GIF or PNG strip")
     r.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     r.add_argument(

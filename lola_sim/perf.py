@@ -1,10 +1,12 @@
 """``lola-sim perf``: speed and memory, reported next to DESIGN.md's budgets (never asserted).
 
-Three measurements: (1) planner-only cycles (:mod:`lola_sim.planner_only`) of one scenario per method and
-horizon n_steps, timing the whole planning cycle and the torso-height strategy alone; (2) one long closed-loop
-walk with recording (flat ground, ``long_walk``), run in a fresh worker process so that its peak resident
-memory (``ru_maxrss``) is the run's: controller time per tick, real-time factor, peak memory, recording size
-per simulated minute; (3) optionally the timings of a bench folder's runs.
+Four measurements: (0) whole processes timed from outside (:mod:`lola_sim.perf_processes`: ``--help``, an
+argument error, ``scenarios``, ``run`` of :attr:`PerfConfig.scenario` without and with recording); (1)
+planner-only cycles (:mod:`lola_sim.planner_only`) of one scenario per method and horizon n_steps, timing
+the whole planning cycle and the torso-height strategy alone; (2) one long closed-loop walk with recording
+(flat ground, ``long_walk``), run in a fresh worker process so that its peak resident memory (``ru_maxrss``)
+is the run's: controller time per tick, real-time factor, peak memory, recording size per simulated minute;
+(3) optionally the timings of a bench folder's runs.
 """
 
 from __future__ import annotations
@@ -37,6 +39,11 @@ BUDGETS = {
     "torso_optimization_max": 0.040,
     "planning_cycle_median": 0.050,
     "real_time_factor_min": 10.0,
+    # whole processes (DESIGN.md "start-up", issue 14): --help and argument errors, one run of a 12 s walk
+    "start_up_wall_max": 0.5,
+    "run_wall_max": 1.5,
+    "run_real_time_factor_min": 8.0,
+    "run_peak_memory_max": 300 * 1024 * 1024,
 }
 
 
@@ -62,10 +69,15 @@ class PerfConfig:
     real-time factor and every run's factor (wall-clock times on a shared machine vary from run to run)."""
     bench: Path | None = None
     """A ``lola-sim bench`` folder whose runs' timings to summarize too; ``None``: none."""
+    process_repeats: int = 3
+    """Runs of each whole-process command (:mod:`lola_sim.perf_processes`); 0: none."""
 
     def __post_init__(self) -> None:
         if not self.long_run_time > 0.0:
             raise ConfigError("PerfConfig", "long_run_time", f"got {self.long_run_time}", "> 0 s")
+        if self.process_repeats < 0:
+            got = f"got {self.process_repeats}"
+            raise ConfigError("PerfConfig", "process_repeats", got, "an integer >= 0")
         for name in ("repeats", "long_run_repeats"):
             if getattr(self, name) < 1:
                 raise ConfigError("PerfConfig", name, f"got {getattr(self, name)}", "an integer >= 1")
@@ -124,6 +136,24 @@ def planner_timings(config: PerfConfig, progress: TextIO | None = None) -> list[
                     file=progress,
                 )
     return rows
+
+
+def process_timings(config: PerfConfig, progress: TextIO | None = None) -> dict:
+    """Whole-process wall time, CPU time and peak memory of the commands of
+    :func:`lola_sim.perf_processes.cases` (``config.process_repeats`` runs each, one after the other)."""
+    from .perf_processes import cases, measure
+
+    rows = []
+    for case in cases(config.scenario, config.long_run_method) if config.process_repeats else ():
+        rows.append(measure(case, config.process_repeats))
+        if progress is not None:
+            row = rows[-1]
+            print(
+                f"perf: process `{row['command']}`: wall median {row['wall']['median']:.2f} s, "
+                f"cpu {row['cpu']['median']:.2f} s, peak {row['peak_rss']['median'] / 2**20:.0f} MiB",
+                file=progress,
+            )
+    return {"scenario": config.scenario, "method": config.long_run_method, "rows": rows}
 
 
 def long_run_task(duration: float, method: str, record_path: str, tick: str = "compiled") -> dict:
@@ -256,7 +286,9 @@ def run_perf(
         "command": command,
         "budgets": BUDGETS,
         "cpu_count": os.cpu_count(),
+        "load_average": os.getloadavg(),
         "versions": package_versions(),
+        "processes": process_timings(config, progress),
         "planner": {
             "scenario": config.scenario,
             "repeats": config.repeats,

@@ -46,6 +46,47 @@ def _finite(v: object) -> bool:
     return isinstance(v, int | float) and math.isfinite(v)
 
 
+def _process_lines(data: dict) -> list[str]:
+    """The whole-process table (``lola-sim perf``'s first measurement), or nothing when it was not run."""
+    processes = data.get("processes") or {}
+    rows = processes.get("rows") or []
+    if not rows:
+        return []
+    b = data["budgets"]
+    load = data.get("load_average")
+    lines = [
+        f"## Whole processes, timed from outside ({rows[0]['repeats']} run(s) each, median (min-max))",
+        "",
+        "Everything a user waits for: the interpreter, the imports, the compiled tick loaded from its cache, "
+        "the scene, the walk, the files. The loop-only real-time factor is the result JSON's (the walk "
+        "alone)."
+        + (f" Load average at the start: {load[0]:.1f} on {data['cpu_count']} CPU(s)." if load else ""),
+        "",
+        "| command | wall [s] | CPU [s] | peak memory [MiB] | real-time factor, whole process / loop only "
+        "| budget |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in rows:
+        wall, cpu, rss = row["wall"], row["cpu"], row["peak_rss"]
+        factor, budget = "", ""
+        if "sim_time" in row:
+            factor = (
+                f"{row['real_time_factor']:.1f} x / {row['loop_real_time_factor']:.1f} x "
+                f"({row['sim_time']:.1f} s simulated, {row['outcome']})"
+            )
+            if "--record" not in row["command"]:
+                mib = b["run_peak_memory_max"] / MIB
+                ok = wall["median"] < b["run_wall_max"] and rss["median"] < b["run_peak_memory_max"]
+                budget = f"< {b['run_wall_max']:g} s, < {mib:.0f} MiB: {_verdict(ok)}"
+        elif row["name"] in ("--help",) or row["name"].startswith("argument error"):
+            budget = f"< {b['start_up_wall_max']:g} s: {_verdict(wall['median'] < b['start_up_wall_max'])}"
+        lines.append(
+            f"| `{row['command']}` | {wall['median']:.2f} ({wall['min']:.2f}-{wall['max']:.2f}) "
+            f"| {cpu['median']:.2f} | {rss['median'] / MIB:.0f} | {factor} | {budget} |"
+        )
+    return [*lines, ""]
+
+
 def perf_markdown(data: dict) -> str:
     """The report of :func:`lola_sim.perf.run_perf`'s data (see ``perf.json`` for every number)."""
     b = data["budgets"]
@@ -61,6 +102,7 @@ def perf_markdown(data: dict) -> str:
         f"mujoco {data['versions'].get('mujoco')}, pin {data['versions'].get('pin')}",
         "- Numbers are wall-clock times on this machine, reported, never asserted.",
         "",
+        *_process_lines(data),
         f"## Planning cycle, planner only ({data['planner']['scenario']}, "
         f"{data['planner']['repeats']} walk(s) per row)",
         "",

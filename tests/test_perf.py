@@ -15,7 +15,8 @@ from planners.errors import ConfigError, UnknownMethod
 def perf_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("perf")
     config = PerfConfig(out=out, scenario="flat_walk", methods=("constant",), horizons=(1, 2), repeats=1,
-                        long_run_time=1.5, long_run_method="constant", long_run_repeats=2)  # fmt: skip
+                        long_run_time=1.5, long_run_method="constant", long_run_repeats=2,
+                        process_repeats=1)  # fmt: skip
     result = run_perf(config, progress=None, command="lola-sim perf --test")
     return out, result
 
@@ -61,6 +62,28 @@ def test_perf_md_prints_the_numbers_next_to_the_budgets(perf_out):
     assert f"{run['rss_peak'] / 2**20:.0f} MiB" in md
 
 
+def test_perf_times_whole_processes_from_outside(perf_out):
+    out, _ = perf_out
+    rows = {r["name"]: r for r in json.loads((out / "perf.json").read_text())["processes"]["rows"]}
+    walk_name = "run flat_walk --method constant"
+    assert list(rows) == ["--help", "argument error (run --steps 0)", "scenarios", walk_name,
+                          f"{walk_name} --record"]  # fmt: skip
+    assert [rows[n]["exit"] for n in rows] == [[0], [2], [0], [0], [0]]
+    for row in rows.values():
+        assert 0.0 < row["cpu"]["median"] and 0.0 < row["wall"]["min"] <= row["wall"]["median"]
+        assert row["peak_rss"]["median"] > 10 * 2**20
+    walk, recorded = rows[walk_name], rows[f"{walk_name} --record"]
+    assert walk["outcome"] == "completed" and walk["sim_time"] > 5.0
+    assert walk["real_time_factor"] == pytest.approx(walk["sim_time"] / walk["wall"]["median"])
+    assert walk["real_time_factor"] < walk["loop_real_time_factor"]  # start-up and files count end to end
+    assert rows["--help"]["peak_rss"]["median"] < walk["peak_rss"]["median"] <= recorded["peak_rss"]["max"]
+    md = (out / "perf.md").read_text()
+    assert "## Whole processes, timed from outside (1 run(s) each" in md
+    w = walk["wall"]
+    assert f"| `lola-sim {walk_name} --json {{tmp}}/result.json` | {w['median']:.2f} " in md
+    assert "< 0.5 s: " in md and "< 1.5 s, < 300 MiB: " in md
+
+
 def test_long_walk_lasts_at_least_the_asked_time():
     scenario = long_walk(20.0)
     walk = plan_walk(scenario, "constant", max_steps=None)
@@ -71,7 +94,7 @@ def test_long_walk_lasts_at_least_the_asked_time():
 @pytest.mark.parametrize(
     ("kwargs", "error"),
     [({"long_run_time": 0.0}, ConfigError), ({"horizons": (0,)}, ConfigError), ({"repeats": 0}, ConfigError),
-     ({"long_run_repeats": 0}, ConfigError),
+     ({"long_run_repeats": 0}, ConfigError), ({"process_repeats": -1}, ConfigError),
      ({"methods": ("tallest",)}, UnknownMethod)],
 )  # fmt: skip
 def test_bad_perf_configuration_is_rejected(kwargs, error):
