@@ -61,6 +61,10 @@ class PlannerConfig:
     sample_spacing: float = 0.005
     """Longest spacing [s] of the Hermite tables of the pattern's CoM, ZMP and contact moments (also sampled
     at every spline knot); between samples they interpolate the three-mass model."""
+    real_time: bool = False
+    """Real-time mode: the torso-height strategy's wall-clock cap applies too
+    (:attr:`planners.torso.base.TorsoHeightContext.real_time`); ``False``: plans depend on counted budgets
+    only (deterministic)."""
 
     def __post_init__(self) -> None:
         if self.n_steps < 1:
@@ -229,6 +233,7 @@ class PatternGenerator:
         phases = [(s.t_liftoff, s.t_touchdown, s.t_end - s.settle_time, s.t_end) for s in window]
         breaks = np.unique(np.round(np.r_[t0, np.ravel(phases)], 12))
         kinks = [t for w in feet.swings for t in (w.t_heel_off, w.t_move, w.t_apex, w.t_arrive, w.t_flat)]
+        kinks += [w.t_lower for w in feet.swings if w.t_lower > w.t_apex + 1e-9]  # end of an apex hold
         terminal = "rest" if is_last else "capture"
         point = None
         if not is_last:  # the CoM's divergent component that walks on over the later steps
@@ -250,6 +255,7 @@ class PatternGenerator:
             nominal_height=self.nominal_height,
             foot_yaw=feet.yaw,
             torso_yaw=torso_yaw,
+            real_time=self.config.real_time,
         )
         height = self._strategy.plan(context)
         tic = lap("torso_height", tic)

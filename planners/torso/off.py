@@ -43,6 +43,7 @@ from ..pattern import Step, TorsoHeightPlan
 from ..polynomial import quintic_hermite
 from ..robot import SIDES, RobotDescription
 from ..three_mass import turned_offset
+from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, mean_foothold_heights, register_strategy
 from .cost2d import height_floor
 from .inputs2d import headings, horizon_samples
@@ -69,9 +70,11 @@ class OffConfig:
     floor_knee: float = float(np.deg2rad(40.0))
     """Knee flexion the floor leaves the straighter leg [rad] (as ``OnConfig.floor_knee``)."""
     max_candidates: int = 10
-    """Most candidate heights evaluated on the 3-D model per cycle."""
+    """Budget of the search: most candidate heights evaluated on the 3-D model per cycle (status
+    ``max_candidates`` when spent; the shipped scenarios converge within 5-9)."""
     max_time: float = 0.05
-    """Wall-clock budget of the search [s]; when spent, the best candidate so far is kept."""
+    """Wall-clock budget of the search in real-time mode only (``TorsoHeightContext.real_time``) [s]; when
+    spent, the best candidate so far is kept (status ``max_time``)."""
     ik_tolerance: float = 1e-5
     """IK convergence bound per sample [m or rad]."""
     ik_max_iterations: int = 8
@@ -80,19 +83,22 @@ class OffConfig:
     """Weights of eq. (7) on the full model (the same as the run evaluation's)."""
 
     def __post_init__(self) -> None:
+        # Types and finiteness of every field; sample steps, counts and the budget bound a cycle's memory and
+        # time (each candidate solves the IK at every sample).
+        bounds = {"dt": (5e-3, 0.2), "dt_2d": (1e-3, 0.1), "max_time": (1e-6, 60.0)}
+        counts = {"max_candidates": (1, 100), "ik_max_iterations": (1, 100)}
+        check_fields(self, bounds | counts, "torso method 'off' (OffConfig)")
         for name in ("dt", "dt_2d", "search_span", "h_tolerance", "max_time", "ik_tolerance"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError("OffConfig", name, f"must be > 0, got {getattr(self, name)}")
         for name in ("top_margin", "w_floor", "floor_knee"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("OffConfig", name, f"must be >= 0, got {getattr(self, name)}")
-        for name in ("max_candidates", "ik_max_iterations"):
-            if getattr(self, name) < 1:
-                raise ConfigError("OffConfig", name, f"must be >= 1, got {getattr(self, name)}")
 
 
 class _BudgetSpent(Exception):
-    """Raised inside the search's cost function when the wall-clock budget is used up (control flow only)."""
+    """Raised inside the search's cost function when the real-time mode's wall-clock budget is used up
+    (control flow only)."""
 
 
 class FinalHeightCost:
@@ -203,7 +209,8 @@ class OffStrategy:
         if steps[0].final_torso_height is None:
             top, low = self.search_range(float(z_min[ends[0]]), float(z_max[ends[0]]))
             floor = (t2d, z_floor) if cfg.w_floor > 0.0 else None
-            finals[0], search = self._search(FinalHeightCost(context, ik, state, cfg, floor), low, top)
+            cost = FinalHeightCost(context, ik, state, cfg, floor)
+            finals[0], search = self._search(cost, low, top, context.real_time)
         knots = np.array([context.t_start] + [s.t_end for s in steps])
         zeros = np.zeros(len(steps))
         z_b = quintic_hermite(
@@ -241,13 +248,14 @@ class OffStrategy:
         feet = float(mean_foothold_heights((step,))[0])
         return min(feet + context.nominal_height, z_max_end - self.config.top_margin)
 
-    def _search(self, cost: FinalHeightCost, low: float, top: float) -> tuple[float, dict]:
-        """Bounded Brent search of H in [low, top] under the time budget; returns H and the search record."""
+    def _search(self, cost: FinalHeightCost, low: float, top: float, real_time: bool) -> tuple[float, dict]:
+        """Bounded Brent search of H in [low, top] within ``max_candidates`` (and, in real-time mode,
+        ``max_time``); returns H and the search record."""
         cfg = self.config
         deadline = time.perf_counter() + cfg.max_time
 
         def capped(height: float) -> float:
-            if cost.record and time.perf_counter() > deadline:
+            if real_time and cost.record and time.perf_counter() > deadline:
                 raise _BudgetSpent
             return cost(height)
 
