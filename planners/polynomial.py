@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.interpolate import PPoly
+
+if TYPE_CHECKING:  # SciPy loads when a PPoly is built; smoothstep and blend (swing paths) need NumPy only
+    from scipy.interpolate import PPoly
 
 
 def smoothstep(tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
@@ -104,6 +108,8 @@ def quintic_hermite(
         pieces.append(_quintic_coefficients(np.diff(t), p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:]))
     pieces.append(_taylor_piece(p[-1], v[-1], a[-1], 0.0))
     breaks = np.concatenate([[t[0] - pad], t, [t[-1] + pad]])
+    from scipy.interpolate import PPoly
+
     return PPoly(np.concatenate(pieces, axis=1), breaks, extrapolate=True)
 
 
@@ -132,4 +138,6 @@ def step_function(t_switch: np.ndarray, values: np.ndarray) -> PPoly:
         raise ValueError(f"step_function: {t_switch.size} switching times need {t_switch.size + 1} values")
     start = (t_switch[0] if t_switch.size else 0.0) - 1.0
     breaks = np.concatenate([[start], t_switch, [(t_switch[-1] if t_switch.size else 0.0) + 1.0]])
+    from scipy.interpolate import PPoly
+
     return PPoly(values[None, ...], breaks, extrapolate=True)

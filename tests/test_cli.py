@@ -73,7 +73,8 @@ def test_scenarios_lists_every_shipped_scenario_with_its_description(capsys):
     for s in list_scenarios():
         assert f"| {s.name} |" in out and s.description in out
         listed += 1
-    assert listed == len(list_scenarios()) == 9
+    shipped = sorted(p.stem for p in (Path(__file__).parents[1] / "scenarios").glob("*.toml"))
+    assert listed == len(shipped) >= 9 and sorted(s.name for s in list_scenarios()) == shipped
     assert "platform 12.5 cm" in out
 
 

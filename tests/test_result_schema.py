@@ -12,7 +12,7 @@ import jsonschema
 import pytest
 
 from lola_sim.bench import BenchTask, error_result
-from lola_sim.result import SCHEMA, RunResult
+from lola_sim.result import SCHEMA, TIMING_EXTRA, TIMING_FIELDS, RunResult
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA_FILE = ROOT / "schemas" / "result.schema.json"
@@ -32,10 +32,13 @@ def test_the_schema_is_the_one_the_results_name(validator):
 
 
 def test_the_schema_lists_exactly_the_result_fields():
+    """Every field; those without a default (and extra, versions) required: a field added later with a
+    default (wall_clock_bounded) is optional, so older result files still validate."""
     schema = json.loads(SCHEMA_FILE.read_text())
     fields = {"schema"} | {f.name for f in dataclasses.fields(RunResult)}
-    assert set(schema["properties"]) == fields
-    assert set(schema["required"]) == fields and schema["additionalProperties"] is False
+    no_default = {f.name for f in dataclasses.fields(RunResult) if f.default is dataclasses.MISSING}
+    assert set(schema["properties"]) == fields and schema["additionalProperties"] is False
+    assert {"schema"} | no_default <= set(schema["required"]) <= fields
 
 
 def _numbers(node: dict, path: str = ""):
@@ -63,6 +66,10 @@ def test_every_number_has_a_unit_and_the_timings_are_marked():
         assert path in timings, path
     for path in (".sim_time", ".joint_velocity_cost", ".final_position_error", ".fall_time"):
         assert path not in timings, path
+    top = {name for name, sub in schema["properties"].items() if sub.get("x-timing")}
+    assert top == set(TIMING_FIELDS)  # the fields without_timings drops (lola_sim.result)
+    extra = schema["properties"]["extra"]["properties"]
+    assert {k for k in TIMING_EXTRA if k != "bench"} == {k for k, v in extra.items() if v.get("x-timing")}
     assert numbers[".joint_limit_margin[additionalProperties]"]["x-unit"] == "rad"
     assert numbers[".com_tracking_error.rms"]["x-unit"] == "m"
 
