@@ -33,7 +33,7 @@ from .terrain import Terrain
 from .three_mass import GRAVITY, ThreeMassModel
 from .torso import TorsoHeightContext, make_strategy
 from .torso.base import nominal_height_quintic
-from .zmp import ZmpConfig, reference_zmp, zmp_support_height
+from .zmp import ZmpConfig, reference_zmp_and_support_height
 
 
 @dataclass(frozen=True)
@@ -210,10 +210,9 @@ class PatternGenerator:
         timings["steps"] += steps_time
         feet = foot_trajectories(window, self.robot, self.terrain, self.config.feet)
         tic = lap("feet", tic)
-        zmp_ref = reference_zmp(window, feet, self.robot, self.config.zmp)
+        zmp_ref, support = reference_zmp_and_support_height(window, feet, self.robot, self.config.zmp)
         tic = lap("zmp", tic)
 
-        support = zmp_support_height(window, feet, self.robot, self.config.zmp)
         model = ThreeMassModel.from_feet(self.robot, feet.position, feet.yaw, support)
         t0, t_end = window[0].t_start, window[-1].t_end
         omega = np.sqrt(GRAVITY / self.nominal_height)

@@ -20,6 +20,7 @@ The support height p_z (ZMP height) follows the same profile between the heights
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -124,9 +125,31 @@ def _rectangle(pose: FootPose, x0: float, x1: float, half_width: float) -> np.nd
 
 
 def transfer_point(trail: FootPose, lead: FootPose, robot: RobotDescription, config: ZmpConfig) -> np.ndarray:
-    """W: the mid-double-support ZMP (x, y) [m] from the trailing to the leading foot (module docstring)."""
-    w, h, a = 0.5 * robot.foot_width, robot.heel_length, robot.toe_axis_x
-    tip = a + robot.toe_length
+    """W: the mid-double-support ZMP (x, y) [m] from the trailing to the leading foot (module docstring).
+
+    A function of the two feet's (x, y, yaw), the foot geometry and ``config`` alone, so it is cached: a
+    walk's planning cycles ask for each W up to four times (two windows, the ZMP and its support height,
+    the capture terminal), and each costs about 1 ms of Python polygon clipping.
+    """
+    geometry = (robot.foot_width, robot.heel_length, robot.toe_axis_x, robot.toe_length)
+    trail_pose = (*(float(v) for v in trail.position[:2]), float(trail.yaw))
+    lead_pose = (*(float(v) for v in lead.position[:2]), float(lead.yaw))
+    return _transfer_point(trail_pose, lead_pose, tuple(map(float, geometry)), config).copy()
+
+
+@functools.lru_cache(maxsize=4096)
+def _transfer_point(
+    trail_pose: tuple[float, float, float],
+    lead_pose: tuple[float, float, float],
+    geometry: tuple[float, float, float, float],
+    config: ZmpConfig,
+) -> np.ndarray:
+    """:func:`transfer_point` of the feet (x, y, yaw) [m, rad] and the foot geometry (width, heel length,
+    toe axis, toe length) [m]."""
+    trail = FootPose(np.array(trail_pose[:2]), trail_pose[2])
+    lead = FootPose(np.array(lead_pose[:2]), lead_pose[2])
+    width, h, a, toe_length = geometry
+    w, tip = 0.5 * width, a + toe_length
     first_half = convex_hull(np.vstack([_rectangle(trail, -h, tip, w), _rectangle(lead, -h, -h, w)]))
     second_half = convex_hull(np.vstack([_rectangle(trail, a, tip, w), _rectangle(lead, -h, tip, w)]))
     both = convex_hull(_clip(first_half, second_half))  # drops the repeated and collinear vertices
@@ -210,6 +233,19 @@ def zmp_support_height(
     """
     full = _reference(steps, feet, robot, config)
     return PPoly(full.c[..., 2], full.x, extrapolate=True)
+
+
+def reference_zmp_and_support_height(
+    steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescription, config: ZmpConfig = ZmpConfig()
+) -> tuple[Trajectory, Trajectory]:
+    """:func:`reference_zmp` and :func:`zmp_support_height` from one pass over the waypoints (the planning
+    cycle needs both).
+
+    Raises:
+        ValueError: as :func:`reference_zmp`.
+    """
+    full = _reference(steps, feet, robot, config)
+    return PPoly(full.c[..., :2], full.x, extrapolate=True), PPoly(full.c[..., 2], full.x, extrapolate=True)
 
 
 def support_polygon(feet: FootTrajectories, robot: RobotDescription, t: float) -> np.ndarray:
