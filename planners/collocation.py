@@ -202,79 +202,131 @@ def solve_horizontal(
         ValueError: ``terminal`` unknown, or ``breaks`` not increasing / not starting at ``initial.t``.
         PlanningError: z_b is not above the support, F_z <= 0, or the solution is not finite.
     """
-    t0_wall = time.perf_counter()
-    breaks = np.asarray(breaks, dtype=float)
-    if terminal not in ("capture", "rest"):
-        raise ValueError(f"solve_horizontal: terminal '{terminal}' unknown (allowed: capture, rest)")
-    if breaks.size < 2 or np.any(np.diff(breaks) <= 0.0) or abs(breaks[0] - initial.t) > 1e-9:
-        raise ValueError(f"solve_horizontal: breaks {breaks} must increase from initial.t={initial.t}")
-    k = config.degree
-    x, reduced = _knots(breaks, np.sort(np.asarray(kinks, dtype=float)), config)
-    repeat = np.where(reduced, k - config.break_continuity, 1)
-    repeat[0] = repeat[-1] = k + 1
-    knots = np.repeat(x, repeat)
-    n = len(knots) - k - 1
-    basis = BSpline(knots, np.eye(n), k, extrapolate=False)
-    tc, quad_w = _collocation_points(x, repeat, config.points_per_interval)
+    return HorizontalProblem(
+        model, zmp_reference, initial, breaks, terminal, config, terminal_point, kinks
+    ).solve(z_b)
 
-    # Rows: ZMP(u)(tc) - p_ref(tc) = A c - b, ZMP(u) = [m_b (z''+g) u - m_b (z-p_z) u'' + S] / F_z.
-    ts = np.r_[breaks[0], tc]  # the start too: the deviation there is fixed by the initial state
-    fz_f, s, p_z = model._feet_terms(ts)
-    zb, zb_dd = np.asarray(z_b(ts)), np.asarray(z_b(ts, 2))
-    m_b = model.body_mass
-    lift = m_b * (zb_dd + GRAVITY)
-    arm = zb - p_z
-    if np.any(arm <= 0.0) or np.any(fz_f + lift <= 0.0):
-        i = int(np.argmin(np.minimum(arm, fz_f + lift)))
-        raise PlanningError(
-            f"three-mass model at t={ts[i]:.3f} s: z_b - p_z = {arm[i]:.3f} m and "
-            f"F_z = {fz_f[i] + lift[i]:.1f} N must be > 0"
+
+class HorizontalProblem:
+    """:func:`solve_horizontal`'s problem without z_b: the knots, the basis at the collocation points, the
+    feet terms and the boundary rows, built once per planning cycle and solved for each z_b the cycle
+    tries (the estimate with z_b,est, then the strategy's z_b).
+
+    Raises:
+        ValueError: ``terminal`` unknown, or ``breaks`` not increasing / not starting at ``initial.t``.
+    """
+
+    def __init__(
+        self,
+        model: ThreeMassModel,
+        zmp_reference: Trajectory,
+        initial: PlannedState,
+        breaks: np.ndarray,
+        terminal: str = "capture",
+        config: CollocationConfig = CollocationConfig(),
+        terminal_point: np.ndarray | None = None,
+        kinks: Sequence[float] = (),
+    ):
+        breaks = np.asarray(breaks, dtype=float)
+        if terminal not in ("capture", "rest"):
+            raise ValueError(f"solve_horizontal: terminal '{terminal}' unknown (allowed: capture, rest)")
+        if breaks.size < 2 or np.any(np.diff(breaks) <= 0.0) or abs(breaks[0] - initial.t) > 1e-9:
+            raise ValueError(f"solve_horizontal: breaks {breaks} must increase from initial.t={initial.t}")
+        self.model, self.terminal, self.config, self.breaks = model, terminal, config, breaks
+        k = config.degree
+        x, reduced = _knots(breaks, np.sort(np.asarray(kinks, dtype=float)), config)
+        repeat = np.where(reduced, k - config.break_continuity, 1)
+        repeat[0] = repeat[-1] = k + 1
+        knots = np.repeat(x, repeat)
+        n = len(knots) - k - 1
+        basis = BSpline(knots, np.eye(n), k, extrapolate=False)
+        tc, self.quad_w = _collocation_points(x, repeat, config.points_per_interval)
+        self.x, self.n, self.tc = x, n, tc
+        # Rows: ZMP(u)(tc) - p_ref(tc) = A c - b, ZMP(u) = [m_b (z''+g) u - m_b (z-p_z) u'' + S] / F_z.
+        self.ts = ts = np.r_[
+            breaks[0], tc
+        ]  # the start too: the deviation there is fixed by the initial state
+        self.fz_f, self.s, self.p_z = model._feet_terms(ts)
+        self.basis_ts, self.basis_ts_dd = basis(ts), basis(ts, 2)
+        self.zmp_ref_ts = np.asarray(zmp_reference(ts))
+        # Boundary conditions C c = d with the pinned coefficients P (first three, last one or three).
+        t_a, t_e = breaks[0], breaks[-1]
+        self.start = np.vstack([basis(t_a, nu) for nu in range(3)])
+        self.d_start = np.vstack([initial.position[:2], initial.velocity[:2], initial.acceleration[:2]])
+        point = np.asarray(zmp_reference(t_e) if terminal_point is None else terminal_point, dtype=float)
+        self.end_rest = model.rest_position(point, t_e)
+        self.b_end = [basis(t_e, nu) for nu in range(3)]
+        self.support_end = float(model.support_height(t_e))
+        # Piecewise-polynomial form: local Taylor coefficients at each knot.
+        self.basis_knots = [basis(x[:-1], nu) for nu in range(k, -1, -1)]
+        self.fact = np.array([float(np.prod(np.arange(1, m + 1))) for m in range(k, -1, -1)])
+        self.dt = np.diff(ts)[:, None]
+
+    def solve(self, z_b: Trajectory) -> HorizontalSolution:
+        """x_b(t), y_b(t) for the torso height ``z_b`` [m] (see :func:`solve_horizontal`).
+
+        Raises:
+            PlanningError: z_b is not above the support, F_z <= 0, or the solution is not finite.
+        """
+        t0_wall = time.perf_counter()
+        config, model, terminal, ts, n = self.config, self.model, self.terminal, self.ts, self.n
+        k = config.degree
+        fz_f, s, p_z = self.fz_f, self.s, self.p_z
+        zb, zb_dd = np.asarray(z_b(ts)), np.asarray(z_b(ts, 2))
+        m_b = model.body_mass
+        lift = m_b * (zb_dd + GRAVITY)
+        arm = zb - p_z
+        if np.any(arm <= 0.0) or np.any(fz_f + lift <= 0.0):
+            i = int(np.argmin(np.minimum(arm, fz_f + lift)))
+            raise PlanningError(
+                f"three-mass model at t={ts[i]:.3f} s: z_b - p_z = {arm[i]:.3f} m and "
+                f"F_z = {fz_f[i] + lift[i]:.1f} N must be > 0"
+            )
+        f_z = fz_f + lift
+        a = (
+            np.nan_to_num(lift[:, None] * self.basis_ts - (m_b * arm)[:, None] * self.basis_ts_dd)
+            / f_z[:, None]
         )
-    f_z = fz_f + lift
-    a = np.nan_to_num(lift[:, None] * basis(ts) - (m_b * arm)[:, None] * basis(ts, 2)) / f_z[:, None]
-    b = np.asarray(zmp_reference(ts)) - s / f_z[:, None]
+        b = self.zmp_ref_ts - s / f_z[:, None]
 
-    # Boundary conditions C c = d with the pinned coefficients P (first three, last one or three).
-    t_a, t_e = breaks[0], breaks[-1]
-    start = np.vstack([basis(t_a, nu) for nu in range(3)])
-    d_start = np.vstack([initial.position[:2], initial.velocity[:2], initial.acceleration[:2]])
-    point = np.asarray(zmp_reference(t_e) if terminal_point is None else terminal_point, dtype=float)
-    end_rest = model.rest_position(point, t_e)
-    b_end = [basis(t_e, nu) for nu in range(3)]
-    if terminal == "capture":
-        omega = np.sqrt((float(z_b(t_e, 2)) + GRAVITY) / (float(z_b(t_e)) - float(model.support_height(t_e))))
-        end, d_end, pinned_end = (b_end[0] + b_end[1] / omega)[None, :], end_rest[None, :], [n - 1]
-    else:
-        end, d_end, pinned_end = (
-            np.vstack(b_end),
-            np.vstack([end_rest, np.zeros(2), np.zeros(2)]),
-            [n - 3, n - 2, n - 1],
+        t_a, t_e = self.breaks[0], self.breaks[-1]
+        start, d_start, end_rest, b_end = self.start, self.d_start, self.end_rest, self.b_end
+        if terminal == "capture":
+            omega = np.sqrt((float(z_b(t_e, 2)) + GRAVITY) / (float(z_b(t_e)) - self.support_end))
+            end, d_end, pinned_end = (b_end[0] + b_end[1] / omega)[None, :], end_rest[None, :], [n - 1]
+        else:
+            end, d_end, pinned_end = (
+                np.vstack(b_end),
+                np.vstack([end_rest, np.zeros(2), np.zeros(2)]),
+                [n - 3, n - 2, n - 1],
+            )
+        c_mat, d = np.vstack([start, end]), np.vstack([d_start, d_end])
+        pinned = np.array([0, 1, 2, *pinned_end])
+        free = np.setdiff1d(np.arange(n), pinned)
+        c_p_inv = np.linalg.inv(c_mat[:, pinned])
+        e, hmat = c_p_inv @ d, c_p_inv @ c_mat[:, free]
+        a_red = a[:, free] - a[:, pinned] @ hmat
+        b_red = b - a[:, pinned] @ e
+        # Cost: integral of r^2 + tau^2 r'^2 dt over the horizon (r = ZMP deviation; r' by differences).
+        dt, quad_w = self.dt, self.quad_w
+        tau = config.deviation_time_constant
+        lhs = np.vstack([quad_w[:, None] * a_red[1:], tau * np.diff(a_red, axis=0) / np.sqrt(dt)])
+        rhs = np.vstack([quad_w[:, None] * b_red[1:], tau * np.diff(b_red, axis=0) / np.sqrt(dt)])
+        c_free = _banded_least_squares(lhs, rhs)
+        coef = np.empty((n, 2))
+        coef[free], coef[pinned] = c_free, e - hmat @ c_free
+        if not np.all(np.isfinite(coef)):
+            raise PlanningError(
+                f"three-mass collocation on [{t_a:.3f}, {t_e:.3f}] s gave a non-finite solution"
+            )
+
+        ders = np.stack([basis @ coef for basis in self.basis_knots])  # (k+1, n_int, 2)
+        coefficients, x_pp = ders / self.fact[:, None, None], self.x
+        if terminal == "rest":  # hold the rest position after T
+            hold = np.zeros((k + 1, 1, 2))
+            hold[-1, 0] = end_rest
+            coefficients, x_pp = np.concatenate([coefficients, hold], axis=1), np.r_[self.x, self.x[-1] + 1.0]
+        torso_xy = PPoly(coefficients, x_pp)
+        return HorizontalSolution(
+            torso_xy, self.tc, (a @ coef - b)[1:], terminal, time.perf_counter() - t0_wall
         )
-    c_mat, d = np.vstack([start, end]), np.vstack([d_start, d_end])
-    pinned = np.array([0, 1, 2, *pinned_end])
-    free = np.setdiff1d(np.arange(n), pinned)
-    c_p_inv = np.linalg.inv(c_mat[:, pinned])
-    e, hmat = c_p_inv @ d, c_p_inv @ c_mat[:, free]
-    a_red = a[:, free] - a[:, pinned] @ hmat
-    b_red = b - a[:, pinned] @ e
-    # Cost: integral of r^2 + tau^2 r'^2 dt over the horizon (r = ZMP deviation; r' by differences).
-    dt = np.diff(ts)[:, None]
-    tau = config.deviation_time_constant
-    lhs = np.vstack([quad_w[:, None] * a_red[1:], tau * np.diff(a_red, axis=0) / np.sqrt(dt)])
-    rhs = np.vstack([quad_w[:, None] * b_red[1:], tau * np.diff(b_red, axis=0) / np.sqrt(dt)])
-    c_free = _banded_least_squares(lhs, rhs)
-    coef = np.empty((n, 2))
-    coef[free], coef[pinned] = c_free, e - hmat @ c_free
-    if not np.all(np.isfinite(coef)):
-        raise PlanningError(f"three-mass collocation on [{t_a:.3f}, {t_e:.3f}] s gave a non-finite solution")
-
-    # Piecewise-polynomial form: local Taylor coefficients at each knot.
-    ders = np.stack([basis(x[:-1], nu) @ coef for nu in range(k, -1, -1)])  # (k+1, n_int, 2)
-    fact = np.array([float(np.prod(np.arange(1, m + 1))) for m in range(k, -1, -1)])
-    coefficients, x_pp = ders / fact[:, None, None], x
-    if terminal == "rest":  # hold the rest position after T
-        hold = np.zeros((k + 1, 1, 2))
-        hold[-1, 0] = end_rest
-        coefficients, x_pp = np.concatenate([coefficients, hold], axis=1), np.r_[x, x[-1] + 1.0]
-    torso_xy = PPoly(coefficients, x_pp)
-    return HorizontalSolution(torso_xy, tc, (a @ coef - b)[1:], terminal, time.perf_counter() - t0_wall)

@@ -63,6 +63,7 @@ def foot_trajectories(
     robot: RobotDescription,
     terrain: Terrain,
     config: FootTrajectoryConfig | None = None,
+    swings: Sequence[SwingPlan] | None = None,
 ) -> FootTrajectories:
     """Sole-point position, yaw, pitch, toe angle and contact of both feet over the steps.
 
@@ -71,6 +72,9 @@ def foot_trajectories(
         robot: foot geometry (heel length, toe axis, toe length, width).
         terrain: what the swing foot must clear.
         config: shape parameters; default ``FootTrajectoryConfig()``.
+        swings: the steps' :func:`plan_swing` results (same robot, terrain and config), one per step, if
+            already planned (the generator plans each step's swing once, not in every window); ``None``:
+            planned here.
 
     Raises:
         InfeasibleStep: no swing shape keeps the sole above the terrain (with the step and the time).
@@ -79,7 +83,11 @@ def foot_trajectories(
     if not steps:
         raise ValueError("foot_trajectories: need at least one step")
     config = FootTrajectoryConfig() if config is None else config
-    swings = tuple(plan_swing(step, robot, terrain, config) for step in steps)
+    if swings is None:
+        swings = tuple(plan_swing(step, robot, terrain, config) for step in steps)
+    elif len(swings) != len(steps):
+        raise ValueError(f"foot_trajectories: {len(swings)} swing plans for {len(steps)} steps")
+    swings = tuple(swings)
     position, yaw, pitch, toe, contact = {}, {}, {}, {}, {}
     for side in SIDES:
         first = steps[0].start[side]

@@ -20,15 +20,17 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from scipy.interpolate import PPoly
 
 from .capture import capture_point, virtual_zmp_waypoints
-from .collocation import CollocationConfig, solve_horizontal
+from .collocation import CollocationConfig, HorizontalProblem
 from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
 from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand
 from .pattern_tables import MeanYaw, TorsoPoint, motion_tables, sample_grid
 from .robot import SIDES, RobotDescription, load_pinocchio_model
 from .steps import plan_steps
+from .swing import SwingPlan, plan_swing
 from .terrain import Terrain
 from .three_mass import GRAVITY, ThreeMassModel
 from .torso import TorsoHeightContext, make_strategy
@@ -73,6 +75,19 @@ class PlannerConfig:
             raise ConfigError("PlannerConfig", "sample_spacing", f"{self.sample_spacing} s", "> 0")
         if not self.start_shift_time > 0.0:
             raise ConfigError("PlannerConfig", "start_shift_time", f"{self.start_shift_time} s", "> 0")
+
+
+def _same_ppoly(a: object, b: object) -> bool:
+    """Whether two trajectories are the same piecewise polynomial (breaks, coefficients, extrapolation)."""
+    if a is b:
+        return True
+    return (
+        isinstance(a, PPoly)
+        and isinstance(b, PPoly)
+        and a.extrapolate == b.extrapolate
+        and np.array_equal(a.x, b.x)
+        and np.array_equal(a.c, b.c)
+    )
 
 
 @functools.cache
@@ -152,6 +167,7 @@ class PatternGenerator:
         self.nominal_height = (
             stand_torso_height(robot) if config.nominal_height is None else config.nominal_height
         )
+        self._swings: dict[int, SwingPlan] = {}  # each step's swing, planned by the first window holding it
 
     @property
     def t_final(self) -> float:
@@ -208,7 +224,11 @@ class PatternGenerator:
         is_last = window[-1].index == self.steps[-1].index
         tic = lap("steps", tic)
         timings["steps"] += steps_time
-        feet = foot_trajectories(window, self.robot, self.terrain, self.config.feet)
+        for step in window:
+            if step.index not in self._swings:
+                self._swings[step.index] = plan_swing(step, self.robot, self.terrain, self.config.feet)
+        swings = [self._swings[step.index] for step in window]
+        feet = foot_trajectories(window, self.robot, self.terrain, self.config.feet, swings)
         tic = lap("feet", tic)
         zmp_ref, support = reference_zmp_and_support_height(window, feet, self.robot, self.config.zmp)
         tic = lap("zmp", tic)
@@ -234,9 +254,11 @@ class PatternGenerator:
             point = capture_point(self._virtual_zmp, model, t_end, omega)
         torso_yaw = MeanYaw(feet.yaw)
         z_est = nominal_height_quintic(window, initial, self.nominal_height)  # z_b,est
-        estimate = solve_horizontal(
-            model, z_est, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
+        # One collocation problem, solved for z_b,est and then for the strategy's z_b.
+        problem = HorizontalProblem(
+            model, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
         )
+        estimate = problem.solve(z_est)
         tic = lap("estimate", tic)
         context = TorsoHeightContext(
             robot=self.robot,
@@ -252,9 +274,8 @@ class PatternGenerator:
         )
         height = self._strategy.plan(context)
         tic = lap("torso_height", tic)
-        solution = solve_horizontal(
-            model, height.z_b, zmp_ref, initial, breaks, terminal, self.config.collocation, point, kinks
-        )
+        # A strategy that keeps z_b,est (``constant`` without offset) has its solution already.
+        solution = estimate if _same_ppoly(height.z_b, z_est) else problem.solve(height.z_b)
         torso_point = TorsoPoint(solution.torso_xy, height.z_b, t_end if is_last else np.inf)
         # Samples at every knot of the inputs (slopes of the ZMP jump there), filled to sample_spacing.
         inputs = [solution.torso_xy, height.z_b, *feet.position.values(), *feet.yaw.values()]
