@@ -82,9 +82,18 @@ def motion_tables(
 ) -> tuple[PPoly, PPoly, PPoly]:
     """CoM (C2 quintic Hermite, exact derivatives), ZMP and contact moments (:func:`_one_sided_table`) of
     the motion at the grid times [s]: PPolys the 1 kHz controller evaluates in a few us (model: 100 us)."""
-    com = quintic_hermite(grid, *(model.com(torso_point, grid, nu) for nu in range(3)))
     t = (grid[None, :] + _STEP * np.arange(-2, 3)[:, None]).ravel()
-    zmp = model.zmp(torso_point, t)
-    moments = model.contact_moments(torso_point, t, zmp)
+    samples = model.sample(torso_point, t)  # row 2 of the five is the grid itself
+    on_grid = slice(2 * grid.size, 3 * grid.size)
+    position = (samples.torso[on_grid], [r[on_grid] for r, _ in samples.feet])
+    acceleration = (samples.torso_acceleration[on_grid], [a[on_grid] for _, a in samples.feet])
+    com = quintic_hermite(
+        grid,
+        model.com(torso_point, grid, 0, position),
+        model.com(torso_point, grid, 1),
+        model.com(torso_point, grid, 2, acceleration),
+    )
+    zmp = model.zmp(torso_point, t, samples)
+    moments = model.contact_moments(torso_point, t, zmp, samples)
     shape = (5, grid.size, 2)
     return com, _one_sided_table(grid, zmp.reshape(shape)), _one_sided_table(grid, moments.reshape(shape))

@@ -17,7 +17,7 @@ same operator  m_b (z_b - p_z) u'' - m_b (z_b'' + g) u, which planners/collocati
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,6 +75,21 @@ def turned_offset(offset: np.ndarray, yaw: np.ndarray | float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class MotionSamples:
+    """The model's trajectories at a set of times (:meth:`ThreeMassModel.sample`), for its ZMP, contact force
+    and moments to share one evaluation."""
+
+    p_z: np.ndarray
+    """Support height p_z [m]."""
+    feet: tuple[tuple[np.ndarray, np.ndarray], ...]
+    """Per foot mass point (``foot_points`` order): r_fi [m] and r_fi'' [m/s^2]."""
+    torso: np.ndarray
+    """r_b [m]."""
+    torso_acceleration: np.ndarray
+    """r_b'' [m/s^2]."""
+
+
+@dataclass(frozen=True)
 class ThreeMassModel:
     """Masses and the given motions of the three-mass model over one horizon."""
 
@@ -106,56 +121,100 @@ class ThreeMassModel:
         """M = m_b + 2 m_f [kg]."""
         return self.body_mass + self.foot_mass * len(self.foot_points)
 
-    def _feet_terms(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, torso_point: Trajectory, t: np.ndarray | float) -> MotionSamples:
+        """Every trajectory the ZMP and the contact wrench need, evaluated once at ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        feet = tuple((np.asarray(p(t)), np.asarray(p(t, 2))) for p in self.foot_points.values())
+        return MotionSamples(
+            np.asarray(self.support_height(t)),
+            feet,
+            np.asarray(torso_point(t)),
+            np.asarray(torso_point(t, 2)),
+        )
+
+    def _feet_terms(
+        self, t: np.ndarray, feet: tuple[tuple[np.ndarray, np.ndarray], ...] | None = None, p_z=None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Feet sums at ``t`` (n,): F_z,f = sum m_f (z''+g) [N]; S = sum m_f [r (z''+g) - (z-p_z) r''] (n, 2).
 
-        Also returns p_z(t) [m]."""
-        p_z = np.asarray(self.support_height(t))
+        Also returns p_z(t) [m]. ``feet``, ``p_z``: :attr:`MotionSamples.feet` and ``.p_z`` at ``t``, if
+        already evaluated."""
+        p_z = np.asarray(self.support_height(t)) if p_z is None else p_z
+        if feet is None:
+            feet = tuple((np.asarray(p(t)), np.asarray(p(t, 2))) for p in self.foot_points.values())
         fz = np.zeros(t.shape)
         s = np.zeros((*t.shape, 2))
-        for point in self.foot_points.values():
-            r, a = np.asarray(point(t)), np.asarray(point(t, 2))
+        for r, a in feet:
             lift = a[..., 2] + GRAVITY
             fz += self.foot_mass * lift
             s += self.foot_mass * (r[..., :2] * lift[..., None] - (r[..., 2] - p_z)[..., None] * a[..., :2])
         return fz, s, p_z
 
-    def zmp(self, torso_point: Trajectory, t: np.ndarray | float) -> np.ndarray:
-        """ZMP (x, y) [m] of r_b = ``torso_point`` and these feet at ``t`` (eq. 1 solved for p)."""
+    def zmp(
+        self, torso_point: Trajectory, t: np.ndarray | float, samples: MotionSamples | None = None
+    ) -> np.ndarray:
+        """ZMP (x, y) [m] of r_b = ``torso_point`` and these feet at ``t`` (eq. 1 solved for p).
+
+        ``samples``: :meth:`sample` at ``t`` if already evaluated."""
         t = np.asarray(t, dtype=float)
-        fz_f, s, p_z = self._feet_terms(t)
-        r, a = np.asarray(torso_point(t)), np.asarray(torso_point(t, 2))
+        m = self.sample(torso_point, t) if samples is None else samples
+        fz_f, s, p_z = self._feet_terms(t, m.feet, m.p_z)
+        r, a = m.torso, m.torso_acceleration
         lift = self.body_mass * (a[..., 2] + GRAVITY)
         num = s + lift[..., None] * r[..., :2] - self.body_mass * (r[..., 2] - p_z)[..., None] * a[..., :2]
         return num / (fz_f + lift)[..., None]
 
-    def contact_forces(self, torso_point: Trajectory, t: np.ndarray | float) -> np.ndarray:
-        """F = sum_j m_j (r''_j + g e_z) [N] (``t.shape + (3,)``): the total contact force of the motion."""
-        f = self.body_mass * np.array(torso_point(t, 2), dtype=float)
-        for point in self.foot_points.values():
-            f = f + self.foot_mass * np.asarray(point(t, 2))
+    def contact_forces(
+        self, torso_point: Trajectory, t: np.ndarray | float, samples: MotionSamples | None = None
+    ) -> np.ndarray:
+        """F = sum_j m_j (r''_j + g e_z) [N] (``t.shape + (3,)``): the total contact force of the motion.
+
+        ``samples``: :meth:`sample` at ``t`` if already evaluated."""
+        if samples is None:
+            f = self.body_mass * np.array(torso_point(t, 2), dtype=float)
+            feet = (np.asarray(point(t, 2)) for point in self.foot_points.values())
+        else:
+            f = self.body_mass * np.array(samples.torso_acceleration, dtype=float)
+            feet = (a for _, a in samples.feet)
+        for a in feet:
+            f = f + self.foot_mass * a
         f[..., 2] += self.total_mass * GRAVITY
         return f
 
     def contact_moments(
-        self, torso_point: Trajectory, t: np.ndarray | float, zmp: np.ndarray | None = None
+        self,
+        torso_point: Trajectory,
+        t: np.ndarray | float,
+        zmp: np.ndarray | None = None,
+        samples: MotionSamples | None = None,
     ) -> np.ndarray:
         """(T_x, T_y) [N m] about the world origin: T = p x F with p the ZMP at height p_z (eq. 1).
 
-        ``zmp``: :meth:`zmp` at ``t`` if already computed."""
+        ``zmp``: :meth:`zmp` at ``t`` if already computed; ``samples``: :meth:`sample` at ``t`` likewise."""
         t = np.asarray(t, dtype=float)
-        p = self.zmp(torso_point, t) if zmp is None else zmp
-        p_z = np.asarray(self.support_height(t))
-        f = self.contact_forces(torso_point, t)
+        p = self.zmp(torso_point, t, samples) if zmp is None else zmp
+        p_z = np.asarray(self.support_height(t)) if samples is None else samples.p_z
+        f = self.contact_forces(torso_point, t, samples)
         t_x = p[..., 1] * f[..., 2] - p_z * f[..., 1]
         t_y = p_z * f[..., 0] - p[..., 0] * f[..., 2]
         return np.stack([t_x, t_y], axis=-1)
 
-    def com(self, torso_point: Trajectory, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
-        """Superposed CoM (m_b r_b + m_f r_f1 + m_f r_f2) / M [m] (its ``nu``-th derivative, nu <= 2)."""
-        c = self.body_mass * np.asarray(torso_point(t, nu))
-        for point in self.foot_points.values():
-            c = c + self.foot_mass * np.asarray(point(t, nu))
+    def com(
+        self,
+        torso_point: Trajectory,
+        t: np.ndarray | float,
+        nu: int = 0,
+        values: tuple[np.ndarray, Sequence[np.ndarray]] | None = None,
+    ) -> np.ndarray:
+        """Superposed CoM (m_b r_b + m_f r_f1 + m_f r_f2) / M [m] (its ``nu``-th derivative, nu <= 2).
+
+        ``values``: that derivative of r_b and of each foot mass point (``foot_points`` order) at ``t``, if
+        already evaluated."""
+        if values is None:
+            values = (torso_point(t, nu), [point(t, nu) for point in self.foot_points.values()])
+        c = self.body_mass * np.asarray(values[0])
+        for foot in values[1]:
+            c = c + self.foot_mass * np.asarray(foot)
         return c / self.total_mass
 
     def rest_position(self, zmp_xy: np.ndarray, t: float) -> np.ndarray:

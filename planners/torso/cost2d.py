@@ -82,35 +82,45 @@ class TorsoCost:
         factor = np.ones((3, 1, 1))
         factor[1] = cfg.knee_limit_factor
         self.limit_weight = cfg.w_joint_limit * factor * self.weights
+        # Constant factors of the gradient, multiplied out once (the same products, in the same order).
+        self._rate_gain = 2.0 * cfg.w_velocity
+        self._limit_gain = 2.0 * self.limit_weight
+        self._z_max_gain = 2.0 * cfg.w_z_max * self.weights
+        self._floor_gain = 2.0 * cfg.w_floor * self.weights
+        self._upper, self._lower = model.software_upper, model.software_lower
+        self._matrix_t = z_map.matrix.T
+        self._acceleration_t = None if acceleration_map is None else acceleration_map.matrix.T
         self.evaluations = 0
 
     def __call__(self, params: np.ndarray) -> tuple[float, np.ndarray]:
         """Cost and its gradient with respect to the spline parameters."""
         self.evaluations += 1
-        cfg, model = self.cfg, self.model
+        cfg, weights = self.cfg, self.weights
         z = self.z_map(params)
-        q, dq_dz = model.joint_angles_and_slopes(self.inputs, z)
+        q, dq_dz = self.model.joint_angles_and_slopes(self.inputs, z)
         rate = np.diff(q, axis=-1) * self.inv_dt  # joint velocities between samples
         cost = cfg.w_velocity * np.sum(rate * rate / self.inv_dt)
-        g_q = np.zeros_like(q)
-        g_q[..., :-1] -= 2.0 * cfg.w_velocity * rate
-        g_q[..., 1:] += 2.0 * cfg.w_velocity * rate
-        over = np.maximum(q - model.software_upper, 0.0) - np.maximum(model.software_lower - q, 0.0)
+        g_rate = self._rate_gain * rate
+        g_q = np.empty_like(q)  # d cost / d q: the velocity term's two neighbours, then the limit term
+        g_q[..., -1] = 0.0
+        np.negative(g_rate, out=g_q[..., :-1])
+        g_q[..., 1:] += g_rate
+        over = np.maximum(q - self._upper, 0.0) - np.maximum(self._lower - q, 0.0)
         cost += np.sum(self.limit_weight * over * over)
-        g_q += 2.0 * self.limit_weight * over
+        g_q += self._limit_gain * over
         above = np.maximum(z - self.z_max, 0.0)
-        cost += cfg.w_z_max * np.sum(self.weights * above * above)
-        g_z = np.sum(g_q * dq_dz, axis=(0, 1)) + 2.0 * cfg.w_z_max * self.weights * above
+        cost += cfg.w_z_max * np.sum(weights * above * above)
+        g_z = np.sum(g_q * dq_dz, axis=(0, 1)) + self._z_max_gain * above
         if cfg.w_floor > 0.0:
             below = np.maximum(self.z_floor - z, 0.0)
-            cost += cfg.w_floor * np.sum(self.weights * below * below)
-            g_z -= 2.0 * cfg.w_floor * self.weights * below
-        gradient = self.z_map.matrix.T @ g_z
+            cost += cfg.w_floor * np.sum(weights * below * below)
+            g_z -= self._floor_gain * below
+        gradient = self._matrix_t @ g_z
         if self.acceleration_map is not None:
             acc = self.acceleration_map(params)
             excess = np.maximum(acc - cfg.max_acceleration, 0.0) + np.minimum(acc + cfg.max_acceleration, 0.0)
-            cost += cfg.w_acceleration * np.sum(self.weights * acc * acc)
-            cost += cfg.w_acceleration_limit * np.sum(self.weights * excess * excess)
-            g_acc = 2.0 * self.weights * (cfg.w_acceleration * acc + cfg.w_acceleration_limit * excess)
-            gradient += self.acceleration_map.matrix.T @ g_acc
+            cost += cfg.w_acceleration * np.sum(weights * acc * acc)
+            cost += cfg.w_acceleration_limit * np.sum(weights * excess * excess)
+            g_acc = 2.0 * weights * (cfg.w_acceleration * acc + cfg.w_acceleration_limit * excess)
+            gradient += self._acceleration_t @ g_acc
         return float(cost), gradient
