@@ -7,7 +7,6 @@ The planning cycle (``planners.generator``) builds these from its solution: :cla
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -55,8 +54,17 @@ def sample_grid(inputs: Sequence[Trajectory], t0: float, t_end: float, spacing: 
     """
     knots = np.unique(np.concatenate([np.asarray(getattr(f, "x", [])) for f in inputs] + [[t0, t_end]]))
     knots = knots[(knots >= t0) & (knots <= t_end)]
-    fill = [np.linspace(a, b, int(np.ceil((b - a) / spacing)) + 1)[1:] for a, b in itertools.pairwise(knots)]
-    return np.concatenate([knots[:1], *fill])
+    # Each interval [a, b] split into m = ceil((b - a) / spacing) equal parts, the samples after a: what
+    # np.linspace(a, b, m + 1)[1:] gives (a + j (b - a) / m, the last exactly b), for all intervals at once.
+    a, b = knots[:-1], knots[1:]
+    delta = b - a
+    parts = np.ceil(delta / spacing).astype(int)
+    interval = np.repeat(np.arange(parts.size), parts)
+    last = np.cumsum(parts) - 1
+    j = (np.arange(interval.size) - (last - parts + 1)[interval] + 1).astype(float)
+    fill = j * (delta / parts)[interval] + a[interval]
+    fill[last] = b
+    return np.concatenate([knots[:1], fill])
 
 
 def _one_sided_table(grid: np.ndarray, samples: np.ndarray) -> PPoly:

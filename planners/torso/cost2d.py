@@ -49,6 +49,11 @@ def height_floor(
     return np.minimum(nominal, model.z_at_knee(inputs, knee))
 
 
+def _sum(a: np.ndarray, axis: int | tuple[int, ...] | None = None) -> np.ndarray:
+    """np.sum without its Python dispatch (the same pairwise reduction; about 6 calls per evaluation)."""
+    return np.add.reduce(a, axis=axis)
+
+
 class TorsoCost:
     """Eq. (7) on the 2-D model, f(params) and its analytic gradient through the spline's linear map.
 
@@ -98,29 +103,32 @@ class TorsoCost:
         cfg, weights = self.cfg, self.weights
         z = self.z_map(params)
         q, dq_dz = self.model.joint_angles_and_slopes(self.inputs, z)
-        rate = np.diff(q, axis=-1) * self.inv_dt  # joint velocities between samples
-        cost = cfg.w_velocity * np.sum(rate * rate / self.inv_dt)
+        rate = (q[..., 1:] - q[..., :-1]) * self.inv_dt  # joint velocities between samples
+        cost = cfg.w_velocity * _sum(rate * rate / self.inv_dt)
         g_rate = self._rate_gain * rate
         g_q = np.empty_like(q)  # d cost / d q: the velocity term's two neighbours, then the limit term
         g_q[..., -1] = 0.0
         np.negative(g_rate, out=g_q[..., :-1])
         g_q[..., 1:] += g_rate
         over = np.maximum(q - self._upper, 0.0) - np.maximum(self._lower - q, 0.0)
-        cost += np.sum(self.limit_weight * over * over)
+        cost += _sum(self.limit_weight * over * over)
         g_q += self._limit_gain * over
         above = np.maximum(z - self.z_max, 0.0)
-        cost += cfg.w_z_max * np.sum(weights * above * above)
-        g_z = np.sum(g_q * dq_dz, axis=(0, 1)) + self._z_max_gain * above
+        cost += cfg.w_z_max * _sum(weights * above * above)
+        g_z = _sum(g_q * dq_dz, axis=(0, 1)) + self._z_max_gain * above
         if cfg.w_floor > 0.0:
             below = np.maximum(self.z_floor - z, 0.0)
-            cost += cfg.w_floor * np.sum(weights * below * below)
+            cost += cfg.w_floor * _sum(weights * below * below)
             g_z -= self._floor_gain * below
         gradient = self._matrix_t @ g_z
         if self.acceleration_map is not None:
             acc = self.acceleration_map(params)
             excess = np.maximum(acc - cfg.max_acceleration, 0.0) + np.minimum(acc + cfg.max_acceleration, 0.0)
-            cost += cfg.w_acceleration * np.sum(weights * acc * acc)
-            cost += cfg.w_acceleration_limit * np.sum(weights * excess * excess)
-            g_acc = 2.0 * weights * (cfg.w_acceleration * acc + cfg.w_acceleration_limit * excess)
+            if cfg.w_acceleration > 0.0:
+                cost += cfg.w_acceleration * _sum(weights * acc * acc)
+                g_acc = 2.0 * weights * (cfg.w_acceleration * acc + cfg.w_acceleration_limit * excess)
+            else:  # the default: the same numbers without the zero-weight term
+                g_acc = 2.0 * weights * (cfg.w_acceleration_limit * excess)
+            cost += cfg.w_acceleration_limit * _sum(weights * excess * excess)
             gradient += self._acceleration_t @ g_acc
         return float(cost), gradient

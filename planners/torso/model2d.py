@@ -140,8 +140,8 @@ class Model2D:
         h = np.sqrt(h2)
         c_alpha = (l1 * l1 + l2 * l2 - h2) / (2.0 * l1 * l2)  # eq. (1A)
         c_gamma2 = (l1 * l1 + h2 - l2 * l2) / (2.0 * l1 * h)  # eq. (1C)
-        alpha = np.arccos(np.clip(c_alpha, -1.0, 1.0))
-        gamma2 = np.arccos(np.clip(c_gamma2, -1.0, 1.0))
+        alpha = np.arccos(np.minimum(np.maximum(c_alpha, -1.0), 1.0))  # np.clip, without its dispatch
+        gamma2 = np.arccos(np.minimum(np.maximum(c_gamma2, -1.0), 1.0))
         psi = np.arctan2(h_x, h_z)
         q = np.empty((3, *h.shape))
         q[0] = -gamma2 - psi  # eq. (1D), both signs of h_x
