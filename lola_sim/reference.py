@@ -74,10 +74,14 @@ def _rot_z_many(yaw: np.ndarray) -> np.ndarray:
     return r
 
 
-def _rot_y_many(pitch: np.ndarray) -> np.ndarray:
-    c, s = np.cos(pitch), np.sin(pitch)
-    r = np.zeros((len(pitch), 3, 3))
-    r[:, 0, 0], r[:, 0, 2], r[:, 1, 1], r[:, 2, 0], r[:, 2, 2] = c, s, 1.0, -s, c
+def _rot_zy_many(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    """Rz(yaw) @ Ry(pitch), (N, 3, 3), multiplied out (the matrix product's entries; a batched 3 x 3 matmul
+    took a third of the sampling)."""
+    cy, sy, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
+    r = np.zeros((len(yaw), 3, 3))
+    r[:, 0, 0], r[:, 0, 1], r[:, 0, 2] = cy * cp, -sy, cy * sp
+    r[:, 1, 0], r[:, 1, 1], r[:, 1, 2] = sy * cp, cy, sy * sp
+    r[:, 2, 0], r[:, 2, 2] = -sp, cp
     return r
 
 
@@ -127,7 +131,7 @@ def sample_pattern(
         torso_cos=np.cos(torso_yaw).tolist(),
         torso_sin=np.sin(torso_yaw).tolist(),
         foot_position=feet,
-        foot_rotation={s: _rot_z_many(yaw[s]) @ _rot_y_many(pitch[s]) for s in SIDES},
+        foot_rotation={s: _rot_zy_many(yaw[s], pitch[s]) for s in SIDES},
         foot_cos={s: np.cos(yaw[s]).tolist() for s in SIDES},
         foot_sin={s: np.sin(yaw[s]).tolist() for s in SIDES},
         toe_angle=toe,

@@ -260,7 +260,10 @@ class HorizontalProblem:
         # Piecewise-polynomial form: local Taylor coefficients at each knot.
         self.basis_knots = [basis(x[:-1], nu) for nu in range(k, -1, -1)]
         self.fact = np.array([float(np.prod(np.arange(1, m + 1))) for m in range(k, -1, -1)])
-        self.dt = np.diff(ts)[:, None]
+        self.sqrt_dt = np.sqrt(np.diff(ts)[:, None])
+        pinned_end = [n - 1] if terminal == "capture" else [n - 3, n - 2, n - 1]
+        self.pinned = np.array([0, 1, 2, *pinned_end])
+        self.free = np.setdiff1d(np.arange(n), self.pinned)
 
     def solve(self, z_b: Trajectory) -> HorizontalSolution:
         """x_b(t), y_b(t) for the torso height ``z_b`` [m] (see :func:`solve_horizontal`).
@@ -293,25 +296,20 @@ class HorizontalProblem:
         start, d_start, end_rest, b_end = self.start, self.d_start, self.end_rest, self.b_end
         if terminal == "capture":
             omega = np.sqrt((float(z_b(t_e, 2)) + GRAVITY) / (float(z_b(t_e)) - self.support_end))
-            end, d_end, pinned_end = (b_end[0] + b_end[1] / omega)[None, :], end_rest[None, :], [n - 1]
+            end, d_end = (b_end[0] + b_end[1] / omega)[None, :], end_rest[None, :]
         else:
-            end, d_end, pinned_end = (
-                np.vstack(b_end),
-                np.vstack([end_rest, np.zeros(2), np.zeros(2)]),
-                [n - 3, n - 2, n - 1],
-            )
+            end, d_end = np.vstack(b_end), np.vstack([end_rest, np.zeros(2), np.zeros(2)])
         c_mat, d = np.vstack([start, end]), np.vstack([d_start, d_end])
-        pinned = np.array([0, 1, 2, *pinned_end])
-        free = np.setdiff1d(np.arange(n), pinned)
+        pinned, free = self.pinned, self.free
         c_p_inv = np.linalg.inv(c_mat[:, pinned])
         e, hmat = c_p_inv @ d, c_p_inv @ c_mat[:, free]
         a_red = a[:, free] - a[:, pinned] @ hmat
         b_red = b - a[:, pinned] @ e
         # Cost: integral of r^2 + tau^2 r'^2 dt over the horizon (r = ZMP deviation; r' by differences).
-        dt, quad_w = self.dt, self.quad_w
+        sqrt_dt, quad_w = self.sqrt_dt, self.quad_w
         tau = config.deviation_time_constant
-        lhs = np.vstack([quad_w[:, None] * a_red[1:], tau * np.diff(a_red, axis=0) / np.sqrt(dt)])
-        rhs = np.vstack([quad_w[:, None] * b_red[1:], tau * np.diff(b_red, axis=0) / np.sqrt(dt)])
+        lhs = np.vstack([quad_w[:, None] * a_red[1:], tau * np.diff(a_red, axis=0) / sqrt_dt])
+        rhs = np.vstack([quad_w[:, None] * b_red[1:], tau * np.diff(b_red, axis=0) / sqrt_dt])
         c_free = _banded_least_squares(lhs, rhs)
         coef = np.empty((n, 2))
         coef[free], coef[pinned] = c_free, e - hmat @ c_free
