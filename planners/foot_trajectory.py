@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import PPoly
 
 from .pattern import Step, Trajectory
 from .polynomial import quintic_hermite, step_function
@@ -116,8 +117,14 @@ def foot_trajectories(
                 v[1:] = 0.0
             parts.append((np.array([steps[-1].t_end]), end))
         t, (pos, yw, ph, tq) = _unique_knots(parts)
-        position[side] = quintic_hermite(t, *pos)
-        yaw[side], pitch[side], toe[side] = (quintic_hermite(t, *v) for v in (yw, ph, tq))
+        # One quintic Hermite for the six columns (elementwise, so each column is what its own would be).
+        columns = quintic_hermite(
+            t, *(np.concatenate([pos[k], np.stack([yw[k], ph[k], tq[k]], 1)], 1) for k in range(3))
+        )
+        position[side] = PPoly(columns.c[..., :3], columns.x, extrapolate=True)
+        yaw[side], pitch[side], toe[side] = (
+            PPoly(columns.c[..., j], columns.x, extrapolate=True) for j in (3, 4, 5)
+        )
         contact[side] = step_function(np.array(switches), np.arange(len(switches) + 1) % 2 == 0)
     return FootTrajectories(position, yaw, pitch, toe, contact, swings)
 

@@ -52,6 +52,16 @@ class FootMassPoint:
         turned = turned_offset(self.offset, psi)
         if nu == 0:
             return np.asarray(self.position(t)) + turned
+        return self._derivative(t, nu, psi, turned)
+
+    def position_and_acceleration(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """``self(t)`` and ``self(t, 2)`` with one evaluation of the heading."""
+        psi = np.asarray(self.yaw(t))
+        turned = turned_offset(self.offset, psi)
+        return np.asarray(self.position(t)) + turned, self._derivative(t, 2, psi, turned)
+
+    def _derivative(self, t: np.ndarray | float, nu: int, psi: np.ndarray, turned: np.ndarray) -> np.ndarray:
+        """The ``nu``-th derivative (1 or 2) from the heading ``psi`` and its :func:`turned_offset` at t."""
         w = turned[..., :2]  # the horizontal offset turned by psi; its derivatives turn with psi'
         perp = np.stack([-w[..., 1], w[..., 0]], axis=-1)
         if nu == 1:
@@ -63,6 +73,13 @@ class FootMassPoint:
             )
             d = np.concatenate([d_xy, np.zeros((*psi.shape, 1))], axis=-1)
         return np.asarray(self.position(t, nu)) + d
+
+
+def _position_and_acceleration(point: Trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A foot mass point and its second derivative at ``t`` (one heading evaluation for a FootMassPoint)."""
+    if isinstance(point, FootMassPoint):
+        return point.position_and_acceleration(t)
+    return np.asarray(point(t)), np.asarray(point(t, 2))
 
 
 def turned_offset(offset: np.ndarray, yaw: np.ndarray | float) -> np.ndarray:
@@ -124,7 +141,7 @@ class ThreeMassModel:
     def sample(self, torso_point: Trajectory, t: np.ndarray | float) -> MotionSamples:
         """Every trajectory the ZMP and the contact wrench need, evaluated once at ``t`` [s]."""
         t = np.asarray(t, dtype=float)
-        feet = tuple((np.asarray(p(t)), np.asarray(p(t, 2))) for p in self.foot_points.values())
+        feet = tuple(_position_and_acceleration(p, t) for p in self.foot_points.values())
         return MotionSamples(
             np.asarray(self.support_height(t)),
             feet,
@@ -141,7 +158,7 @@ class ThreeMassModel:
         already evaluated."""
         p_z = np.asarray(self.support_height(t)) if p_z is None else p_z
         if feet is None:
-            feet = tuple((np.asarray(p(t)), np.asarray(p(t, 2))) for p in self.foot_points.values())
+            feet = tuple(_position_and_acceleration(p, t) for p in self.foot_points.values())
         fz = np.zeros(t.shape)
         s = np.zeros((*t.shape, 2))
         for r, a in feet:
