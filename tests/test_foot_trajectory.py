@@ -12,6 +12,7 @@ from planners.frames import rot_y, rot_z
 from planners.pattern import StepCommand
 from planners.robot import SIDES
 from planners.steps import plan_steps
+from planners.swing import plan_swing
 from planners.terrain import Terrain, TerrainBox
 
 DT = 1e-3
@@ -210,3 +211,20 @@ def test_a_horizon_window_reproduces_the_full_walk(robot):
                 np.testing.assert_allclose(
                     getattr(part, name)[side](t, nu), getattr(full, name)[side](t, nu), atol=1e-9
                 )
+
+
+def test_given_swing_plans_give_the_trajectories_planned_here(walk, robot):
+    """The generator plans each step's swing once and hands it to every window that holds the step."""
+    _, terrain, steps, _ = walk
+    window = steps[1:3]
+    config = FootTrajectoryConfig()
+    given = foot_trajectories(
+        window, robot, terrain, swings=[plan_swing(s, robot, terrain, config) for s in window]
+    )
+    planned = foot_trajectories(window, robot, terrain)
+    t = np.linspace(window[0].t_start, window[-1].t_end, 301)
+    for side in SIDES:
+        for name in ("position", "yaw", "pitch", "toe_angle", "contact"):
+            np.testing.assert_array_equal(getattr(given, name)[side](t), getattr(planned, name)[side](t))
+    with pytest.raises(ValueError, match="swing plans"):
+        foot_trajectories(window, robot, terrain, swings=given.swings[:1])

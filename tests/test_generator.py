@@ -6,11 +6,13 @@ import itertools
 
 import numpy as np
 import pytest
+from scipy.interpolate import PPoly
 
 from planners.errors import ConfigError, PlanningError
 from planners.foot_trajectory import foot_trajectories
 from planners.generator import PatternGenerator, PlannerConfig, stand_torso_height
 from planners.pattern import FootPose, Pattern, StepCommand
+from planners.pattern_tables import sample_grid
 from planners.terrain import Terrain, TerrainBox
 from planners.three_mass import ThreeMassModel
 from planners.zmp import contact_moments, polygon_margin, reference_zmp, support_polygon, zmp_support_height
@@ -202,3 +204,13 @@ def test_bad_config_raises_config_error():
 def test_missing_foot_raises_planning_error(robot):
     with pytest.raises(PlanningError, match="right"):
         PatternGenerator(robot, Terrain(), FLAT_WALK, {"left": FEET["left"]}, "left", PlannerConfig())
+
+
+def test_table_grid_fills_every_interval_as_linspace_does():
+    """sample_grid's all-at-once fill is np.linspace(a, b, m + 1)[1:] per interval, bit for bit."""
+    knots = np.array([0.3, 0.30001, 0.41, 0.9, 0.905, 1.7])
+    inputs = [PPoly(np.zeros((1, knots.size - 1)), knots)]
+    grid = sample_grid(inputs, 0.2, 1.8, 0.005)
+    edges = np.r_[0.2, knots, 1.8]
+    pieces = [np.linspace(a, b, int(np.ceil((b - a) / 0.005)) + 1)[1:] for a, b in itertools.pairwise(edges)]
+    np.testing.assert_array_equal(grid, np.concatenate([edges[:1], *pieces]))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline, PPoly
 
-from planners.collocation import CollocationConfig, solve_horizontal
+from planners.collocation import CollocationConfig, HorizontalProblem, solve_horizontal
 from planners.errors import ConfigError, PlanningError
 from planners.pattern import PlannedState
 from planners.three_mass import GRAVITY, FootMassPoint, ThreeMassModel, turned_offset
@@ -280,3 +280,33 @@ def test_turned_offset_turns_the_horizontal_part_by_the_yaw_and_keeps_the_height
     assert turned.shape == (3, 3)
     expected = [[0.03, -0.01, 0.08], [0.01, 0.03, 0.08], [-0.03, 0.01, 0.08]]
     np.testing.assert_allclose(turned, expected, atol=1e-15)
+
+
+@pytest.mark.parametrize("terminal", ["capture", "rest"])
+def test_one_collocation_problem_solved_for_two_heights_gives_what_two_solves_give(robot, terminal):
+    """The planning cycle builds the problem once and solves it for z_b,est and the strategy's z_b."""
+    model, torso = _model(robot), _torso()
+    reference = lambda t, nu=0: model.zmp(torso, t)  # noqa: E731
+    initial, breaks = _state(torso, 0.0), np.array([0.0, 1.0, T_END])
+    problem = HorizontalProblem(model, reference, initial, breaks, terminal)
+    t = np.linspace(0.0, T_END, 201)
+    for height in (0.0, -0.05):
+        _, z_b = _split(_torso(height))
+        alone = solve_horizontal(model, z_b, reference, initial, breaks, terminal)
+        shared = problem.solve(z_b)
+        np.testing.assert_array_equal(shared.torso_xy(t), alone.torso_xy(t))
+        np.testing.assert_array_equal(shared.zmp_residual, alone.zmp_residual)
+
+
+def test_shared_motion_samples_give_the_same_zmp_force_and_moments(robot):
+    model, torso = _model(robot), _torso()
+    t = np.linspace(0.0, T_END, 57)
+    samples = model.sample(torso, t)
+    np.testing.assert_array_equal(model.zmp(torso, t, samples), model.zmp(torso, t))
+    np.testing.assert_array_equal(model.contact_forces(torso, t, samples), model.contact_forces(torso, t))
+    np.testing.assert_array_equal(
+        model.contact_moments(torso, t, samples=samples), model.contact_moments(torso, t)
+    )
+    for point, (r, a) in zip(model.foot_points.values(), samples.feet, strict=True):
+        np.testing.assert_array_equal(r, point(t))
+        np.testing.assert_array_equal(a, point(t, 2))

@@ -340,3 +340,19 @@ def test_nominal_reference_follows_the_footholds_up_a_platform(robot):
     up = CASES["up_trailing"][0][1][2]
     expected = NOMINAL_HEIGHT + np.array([0.5 * up, 0.5 * up + 0.5 * first.height_change, up])
     np.testing.assert_allclose(nominal_reference(context.steps, t, NOMINAL_HEIGHT), expected, atol=1e-12)
+
+
+def test_a_call_at_the_previous_point_returns_the_previous_result(robot):
+    """SLSQP asks for the same point twice in a row; the cost answers from its last result, unchanged."""
+    problem = OnStrategy().setup(_context(robot, "up"))
+    p = problem.p_init
+    first = problem.cost(p)
+    again = problem.cost(p.copy())
+    other = problem.cost(p + 0.01)
+    back = problem.cost(p)
+    assert problem.cost.evaluations == 4 and other[0] != first[0]
+    for f, g in (again, back):
+        assert f == first[0]
+        np.testing.assert_array_equal(g, first[1])
+    again[1][:] = 0.0  # a caller that writes into its gradient does not change the remembered one
+    np.testing.assert_array_equal(problem.cost(p)[1], first[1])

@@ -135,3 +135,14 @@ def test_in_place_walk_zmp_inside_polygon(robot):
     zmp = reference_zmp(steps, feet, robot)
     t = np.arange(0.0, steps[-1].t_end, 5 * DT)
     assert min(polygon_margin(zmp(ti), support_polygon(feet, robot, ti)) for ti in t) > 0.0
+
+
+def test_transfer_point_is_a_function_of_the_feet_poses(robot):
+    """Cached by (x, y, yaw) of both feet: equal poses give equal W, a changed pose a new one."""
+    trail, lead = FootPose(np.array([0.0, 0.09, 0.0]), 0.0), FootPose(np.array([0.3, -0.09, 0.1]), 0.05)
+    w = transfer_point(trail, lead, robot, ZmpConfig())
+    w[:] = 99.0  # the caller's copy
+    again = transfer_point(FootPose(trail.position.copy(), 0.0), lead, robot, ZmpConfig())
+    assert np.all(np.abs(again) < 1.0)
+    moved = transfer_point(trail, FootPose(np.array([0.35, -0.09, 0.1]), 0.05), robot, ZmpConfig())
+    assert moved[0] > again[0]

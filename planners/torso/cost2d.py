@@ -96,10 +96,24 @@ class TorsoCost:
         self._matrix_t = z_map.matrix.T
         self._acceleration_t = None if acceleration_map is None else acceleration_map.matrix.T
         self.evaluations = 0
+        """Calls so far (a call at the previous call's parameters included)."""
+        self._last: tuple[bytes, float, np.ndarray] | None = None
 
     def __call__(self, params: np.ndarray) -> tuple[float, np.ndarray]:
-        """Cost and its gradient with respect to the spline parameters."""
+        """Cost and its gradient with respect to the spline parameters.
+
+        A call at exactly the previous call's parameters returns that result again: NLopt's SLSQP asks for
+        the same point twice in a row in about a quarter of its calls (and the first is the initial
+        solution, whose cost ``OnStrategy`` has just taken)."""
         self.evaluations += 1
+        key = np.asarray(params, dtype=float).tobytes()
+        if self._last is not None and self._last[0] == key:
+            return self._last[1], self._last[2].copy()
+        cost, gradient = self._evaluate(params)
+        self._last = (key, cost, gradient.copy())
+        return cost, gradient
+
+    def _evaluate(self, params: np.ndarray) -> tuple[float, np.ndarray]:
         cfg, weights = self.cfg, self.weights
         z = self.z_map(params)
         q, dq_dz = self.model.joint_angles_and_slopes(self.inputs, z)
