@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.interpolate import PPoly
 
 from .pattern import Step, Trajectory
 from .polynomial import quintic_hermite, step_function
@@ -65,6 +66,7 @@ def foot_trajectories(
     robot: RobotDescription,
     terrain: Terrain,
     config: FootTrajectoryConfig | None = None,
+    swings: Sequence[SwingPlan] | None = None,
 ) -> FootTrajectories:
     """Sole-point position, yaw, pitch, toe angle and contact of both feet over the steps.
 
@@ -73,6 +75,9 @@ def foot_trajectories(
         robot: foot geometry (heel length, toe axis, toe length, width).
         terrain: what the swing foot must clear.
         config: shape parameters; default ``FootTrajectoryConfig()``.
+        swings: the steps' :func:`plan_swing` results (same robot, terrain and config), one per step, if
+            already planned (the generator plans each step's swing once, not in every window); ``None``:
+            planned here.
 
     Raises:
         InfeasibleStep: no swing shape keeps the sole above the terrain (with the step and the time).
@@ -81,7 +86,11 @@ def foot_trajectories(
     if not steps:
         raise ValueError("foot_trajectories: need at least one step")
     config = FootTrajectoryConfig() if config is None else config
-    swings = tuple(plan_swing(step, robot, terrain, config) for step in steps)
+    if swings is None:
+        swings = tuple(plan_swing(step, robot, terrain, config) for step in steps)
+    elif len(swings) != len(steps):
+        raise ValueError(f"foot_trajectories: {len(swings)} swing plans for {len(steps)} steps")
+    swings = tuple(swings)
     position, yaw, pitch, toe, contact = {}, {}, {}, {}, {}
     for side in SIDES:
         first = steps[0].start[side]
@@ -112,8 +121,14 @@ def foot_trajectories(
                 v[1:] = 0.0
             parts.append((np.array([steps[-1].t_end]), end))
         t, (pos, yw, ph, tq) = _unique_knots(parts)
-        position[side] = quintic_hermite(t, *pos)
-        yaw[side], pitch[side], toe[side] = (quintic_hermite(t, *v) for v in (yw, ph, tq))
+        # One quintic Hermite for the six columns (elementwise, so each column is what its own would be).
+        columns = quintic_hermite(
+            t, *(np.concatenate([pos[k], np.stack([yw[k], ph[k], tq[k]], 1)], 1) for k in range(3))
+        )
+        position[side] = PPoly(columns.c[..., :3], columns.x, extrapolate=True)
+        yaw[side], pitch[side], toe[side] = (
+            PPoly(columns.c[..., j], columns.x, extrapolate=True) for j in (3, 4, 5)
+        )
         contact[side] = step_function(np.array(switches), np.arange(len(switches) + 1) % 2 == 0)
     return FootTrajectories(position, yaw, pitch, toe, contact, swings, terrain)
 
