@@ -256,18 +256,14 @@ def _clearance(
     d = pts[..., 2] - terrain.height_at(pts[..., 0], pts[..., 1])
     moving = (t > plan.t_move) & (t < plan.t_arrive)
     m = config.edge_margin
-    around = [
-        terrain.height_at(pts[moving, :, 0] + dx, pts[moving, :, 1] + dy)
-        for dx in (-m, 0, m)
-        for dy in (-m, 0, m)
-    ]
+    around = terrain.height_near(pts[moving, :, 0], pts[moving, :, 1], m)
     d_margin = np.full_like(d, np.inf)
-    d_margin[moving] = pts[moving, :, 2] - np.max(around, axis=0)
+    d_margin[moving] = pts[moving, :, 2] - around
     xy = pts[moving, :, :2]
     own = _over_foothold(xy, step.start[step.swing_side].position, step.start[step.swing_side].yaw, robot)
     own |= _over_foothold(xy, step.target.position, step.target.yaw, robot)
     higher = max(float(step.start[step.swing_side].position[2]), float(step.target.position[2]))
-    tall = np.max(around, axis=0) > higher + 1e-6
+    tall = around > higher + 1e-6
     d_margin[moving] = np.where(tall & ~own, d_margin[moving] - m, d_margin[moving])
     margins = np.minimum(d, d_margin)
     i, k = np.unravel_index(int(np.argmin(margins)), margins.shape)

@@ -109,6 +109,19 @@ class Terrain:
             z = np.where(box.contains(x, y), np.maximum(z, box.height), z)
         return z
 
+    def height_near(self, x: np.ndarray, y: np.ndarray, margin: float) -> np.ndarray:
+        """Highest terrain z [m] within the square of half side ``margin`` [m] about each point (x, y) [m].
+
+        For boxes at least ``margin`` wide this equals the highest of ``height_at`` at the square's corners,
+        edge midpoints and centre."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        z = np.zeros(np.broadcast(x, y).shape)
+        for box in self.boxes:
+            (cx, cy), (sx, sy) = box.center_xy, box.size_xy
+            near = (np.abs(x - cx) <= sx / 2.0 + margin) & (np.abs(y - cy) <= sy / 2.0 + margin)
+            z = np.where(near, np.maximum(z, box.height), z)
+        return z
+
     def height_range_under(self, corners_xy: np.ndarray) -> tuple[float, float]:
         """(min, max) terrain height [m] under a set of points (n, 2), e.g. a sole's corners."""
         z = self.height_at(corners_xy[:, 0], corners_xy[:, 1])

@@ -375,7 +375,7 @@ def test_overhang_lets_soles_reach_over_the_nosing_of_0_28_m_treads(tmp_path, ro
 
 
 def test_a_swing_that_cannot_clear_a_box_is_refused_at_load_time_naming_the_box(tmp_path):
-    text = (SCENARIO_DIR / "stepping_stones.toml").read_text().replace("height = 0.25", "height = 0.5")
+    text = (SCENARIO_DIR / "stepping_stones.toml").read_text().replace("height = 0.20", "height = 0.5")
     with pytest.raises(ScenarioError) as info:
         load_scenario(write(tmp_path, text))
     err = info.value

@@ -78,8 +78,14 @@ def test_platforms_stairs_and_fast_walking_are_walked_with_the_optimized_torso_h
 
 @pytest.mark.slow
 def test_stepping_stones_at_mixed_heights_are_walked_with_the_optimized_torso_height():
-    # 5, 15 and 10 cm stones and a 25 cm post beside the path: swings over boxes higher than both footholds.
+    # 5, 15 and 10 cm stones and a 20 cm post beside the path: swings over boxes higher than both footholds.
     _walk("stepping_stones", torso_height="on")
+
+
+@pytest.mark.slow
+def test_stepping_stones_are_walked_with_moderate_sensor_noise():
+    result = _walk("stepping_stones", torso_height="on", sensor_noise=SensorNoise.moderate(seed=0))
+    assert result.config["sensor_noise"]["tilt_std"] > 0.0
 
 
 @pytest.mark.slow
