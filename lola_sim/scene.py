@@ -38,6 +38,10 @@ _TERRAIN_CONAFFINITY = 1
 #: is no support geom: ``fall_contact_<geom name>``. The fall detector reads them, the controller never does.
 FALL_SENSOR_PREFIX = "fall_contact_"
 
+#: A clock sensor (``MjData.time`` at the step's sensor stage): the compiled tick compares it with its own
+#: time, so that an unstable simulation, which MuJoCo resets (time back to 0), stops the walk at once.
+CLOCK_SENSOR = "sim_clock"
+
 #: The body at the root of the robot's kinematic tree (its floating base).
 ROBOT_ROOT_BODY = "upper_body"
 
@@ -68,6 +72,10 @@ class Scene:
             [self.model.sensor_adr[self.model.sensor(FALL_SENSOR_PREFIX + g).id] for g in self.fall_geoms],
             dtype=np.int64,
         )
+
+    def clock_sensor_address(self) -> int:
+        """Where the :data:`CLOCK_SENSOR`'s time [s] is in ``MjData.sensordata``."""
+        return int(self.model.sensor_adr[self.model.sensor(CLOCK_SENSOR).id])
 
     def is_support_geom(self, geom_id: int) -> bool:
         """True if ``geom_id`` is a foot or toe collision geom of the robot."""
@@ -135,7 +143,8 @@ def fall_geom_ids(model: mujoco.MjModel) -> list[int]:
 
 def _add_fall_sensors(spec: mujoco.MjSpec, geoms: list[str]) -> None:
     """A contact sensor (:data:`FALL_SENSOR_PREFIX`) counting the contacts of each of ``geoms``: MJCF's
-    ``<contact geom1=... data="found"/>`` (intprm: data ``found`` = bit 0, reduce none, num 1)."""
+    ``<contact geom1=... data="found"/>`` (intprm: data ``found`` = bit 0, reduce none, num 1); then the
+    :data:`CLOCK_SENSOR` (MJCF's ``<clock/>``)."""
     for g in geoms:
         spec.add_sensor(
             name=FALL_SENSOR_PREFIX + g,
@@ -144,6 +153,7 @@ def _add_fall_sensors(spec: mujoco.MjSpec, geoms: list[str]) -> None:
             objname=g,
             intprm=[1, 0, 1],
         )
+    spec.add_sensor(name=CLOCK_SENSOR, type=mujoco.mjtSensor.mjSENS_CLOCK)
 
 
 def _check_box_names(terrain: Terrain) -> None:

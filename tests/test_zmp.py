@@ -137,6 +137,17 @@ def test_in_place_walk_zmp_inside_polygon(robot):
     assert min(polygon_margin(zmp(ti), support_polygon(feet, robot, ti)) for ti in t) > 0.0
 
 
+def test_transfer_point_is_a_function_of_the_feet_poses(robot):
+    """Cached by (x, y, yaw) of both feet: equal poses give equal W, a changed pose a new one."""
+    trail, lead = FootPose(np.array([0.0, 0.09, 0.0]), 0.0), FootPose(np.array([0.3, -0.09, 0.1]), 0.05)
+    w = transfer_point(trail, lead, robot, ZmpConfig())
+    w[:] = 99.0  # the caller's copy
+    again = transfer_point(FootPose(trail.position.copy(), 0.0), lead, robot, ZmpConfig())
+    assert np.all(np.abs(again) < 1.0)
+    moved = transfer_point(trail, FootPose(np.array([0.35, -0.09, 0.1]), 0.05), robot, ZmpConfig())
+    assert moved[0] > again[0]
+
+
 def _tread_walk(robot):
     """Three 15 cm stairs with 0.28 m treads, soles 2 cm over each nosing going up (heel) and down (toe)."""
     treads = [
