@@ -67,7 +67,8 @@ def test_the_knee_gap_is_a_gap_in_hip_ankle_distance_with_the_straighter_2d_leg_
     assert legs.hip_drop_3d > legs.hip_drop_2d > 0.0  # pelvis roll lowers the 3-D hip: part of the gap
     assert legs.lateral < 0.1 and abs(legs.torso_point_below_plan) <= knee.torso_height_error_max + 1e-12
     assert legs.needed_for_paper_gap > legs.h_2d - legs.h_3d > 0.0  # the paper's 15 deg needs more
-    assert abs(legs.pelvis_roll_for_paper_gap) > abs(legs.pelvis_roll_limit)  # ...than the pelvis can roll
+    roll = legs.pelvis_roll_for_paper_gap  # NaN: no pelvis roll at all lowers the hip that far
+    assert not np.isfinite(roll) or abs(roll) > abs(legs.pelvis_roll_limit)  # ...than the pelvis can roll
 
 
 def test_the_3d_knee_follows_the_hip_ankle_distance_by_the_2d_law_of_cosines():
