@@ -15,7 +15,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,20 +53,35 @@ def executable() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "lola_sim.cli"]
 
 
+#: Runs the command in a grandchild and reports its rusage: a child forked straight from a large parent (a
+#: test session, the perf command itself) would report the parent's resident set as its own ``ru_maxrss``,
+#: which Linux carries across ``exec``; this small, freshly exec'd interpreter forks the command instead.
+_LAUNCHER = """
+import json, os, sys, time
+t0 = time.perf_counter()
+pid = os.fork()
+if pid == 0:
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.dup2(null, 2)
+    try:
+        os.execvpe(sys.argv[1], sys.argv[1:], os.environ)
+    finally:
+        os._exit(127)
+_, status, usage = os.wait4(pid, 0)
+wall = time.perf_counter() - t0
+print(json.dumps({"wall": wall, "cpu": usage.ru_utime + usage.ru_stime, "peak_rss": usage.ru_maxrss * 1024,
+                  "exit": os.waitstatus_to_exitcode(status)}))
+"""
+
+
 def time_process(argv: list[str], env: dict[str, str]) -> dict:
     """Run ``argv`` once (output discarded): wall time [s], CPU time (user + system) [s], peak resident
-    memory [bytes], exit status."""
-    t0 = time.perf_counter()
-    child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    _, status, usage = os.wait4(child.pid, 0)
-    wall = time.perf_counter() - t0
-    child.returncode = os.waitstatus_to_exitcode(status)  # reaped here; Popen must not wait again
-    return {
-        "wall": wall,
-        "cpu": usage.ru_utime + usage.ru_stime,
-        "peak_rss": usage.ru_maxrss * 1024,  # Linux: kB
-        "exit": child.returncode,
-    }
+    memory [bytes] (Linux ``ru_maxrss``, kB, converted), exit status; timed by a small launcher process
+    (:data:`_LAUNCHER`) so that the memory is the command's own."""
+    launcher = [sys.executable, "-I", "-S", "-c", _LAUNCHER, *argv]
+    done = subprocess.run(launcher, capture_output=True, text=True, env=env, check=True)
+    return json.loads(done.stdout)
 
 
 def _spread(values: list[float]) -> dict[str, float]:
