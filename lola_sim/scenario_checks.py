@@ -171,8 +171,8 @@ def check_swings(scenario: Scenario, robot: RobotDescription, steps: tuple[Step,
             entry, where = _source(scenario, step.index)
             v = exc.values
             problem = (
-                f"{where}: {exc.reason} at t={exc.t:.2f} s; the swing would need its sole at "
-                f"z={v['apex_needed']:.3f} m over the {v['box_height']:.3f} m box"
+                f"{where}: {exc.reason} at t={exc.t:.2f} s: the swing would need its sole at "
+                f"z={v['apex_needed']:.3f} m over the {v['box_height']:.3f} m high box"
             )
             allowed = (
                 f"swing apex at most z={v['max_apex']:.3f} m ({config.max_swing_height} m above the stance "

@@ -37,6 +37,9 @@ from .terrain import Terrain
 
 _TOLERANCE = 1e-7
 """Penetration the clearance check tolerates [m] (rounding)."""
+_LEVEL_SLACK = 5e-3
+"""Height [m] by which the terrain under a toe axis or heel edge may lie below it and still support it (the
+initial feet may stand this far above the terrain, planners/steps.py)."""
 
 
 @dataclass(frozen=True)
@@ -278,10 +281,12 @@ def _box_at(terrain: Terrain, point: np.ndarray, margin: float):
 
 
 def _edge_supported(center: np.ndarray, yaw: float, robot: RobotDescription, terrain: Terrain) -> bool:
-    """True if the terrain under the sole edge across the foot through ``center`` [m] is at its height."""
+    """True if the terrain under the sole edge across the foot through ``center`` [m] is at its height.
+
+    Within :data:`_LEVEL_SLACK`: a foot standing in ``stand`` has its sole a little above the floor."""
     left = np.array([-np.sin(yaw), np.cos(yaw)])
     ends = center[:2] + np.outer([-0.5, 0.5], left) * robot.foot_width
-    return bool(np.all(terrain.height_at(ends[:, 0], ends[:, 1]) >= center[2] - 1e-9))
+    return bool(np.all(terrain.height_at(ends[:, 0], ends[:, 1]) >= center[2] - _LEVEL_SLACK))
 
 
 #: Swing shapes that hold the apex (apex reached, lowering starts, horizontal motion starts, ends), shares
@@ -376,8 +381,8 @@ def plan_swing(
             box,
             apex,
             step.t_liftoff,
-            f"in its path: clearing it by the step's clearance {step.clearance:.3g} m needs the sole at "
-            f"z={apex:.3f} m, more than {config.max_swing_height} m above the stance foot",
+            f"in its path by the step's clearance {step.clearance:.3g} m within {config.max_swing_height} m "
+            "above the stance foot",
         )
 
     dz = float(step.target.position[2] - swing.position[2])

@@ -73,7 +73,7 @@ def test_scenarios_lists_every_shipped_scenario_with_its_description(capsys):
     for s in list_scenarios():
         assert f"| {s.name} |" in out and s.description in out
         listed += 1
-    assert listed == len(list_scenarios()) == 9
+    assert listed == len(list_scenarios()) == 10
     assert "platform 12.5 cm" in out
 
 

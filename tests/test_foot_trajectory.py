@@ -9,7 +9,7 @@ from footstep_walks import SCENARIOS, WIDTH, piece_jumps, standing_feet
 from planners.errors import ConfigError, InfeasibleStep
 from planners.foot_trajectory import FootTrajectoryConfig, contact_soles, foot_trajectories
 from planners.frames import rot_y, rot_z
-from planners.pattern import StepCommand
+from planners.pattern import FootPose, StepCommand
 from planners.robot import SIDES
 from planners.steps import plan_steps, sole_points
 from planners.swing import sole_points_world, swing_motion
@@ -254,3 +254,19 @@ def test_a_taller_stone_inside_the_swept_corridor_raises_the_swing_and_one_besid
     assert plans["inside"].side == "left"
     assert plans["inside"].apex_height == pytest.approx(0.25 + 0.06)
     assert plans["outside"].apex_height == pytest.approx(0.15 + 0.06)
+
+
+def test_feet_standing_a_little_above_the_floor_keep_their_heel_off_and_heel_strike(robot):
+    # stand_at puts the soles of the `stand` keyframe a few tenths of a mm above the floor: still supported.
+    terrain = Terrain()
+    commands = [StepCommand(0.3)] * 3
+    raised = {s: FootPose(p.position + np.array([0.0, 0.0, 1e-3]), p.yaw) for s, p in standing_feet().items()}
+    flat = foot_trajectories(
+        plan_steps(commands, terrain, robot, standing_feet(), "right", WIDTH), robot, terrain
+    )
+    high = foot_trajectories(plan_steps(commands, terrain, robot, raised, "right", WIDTH), robot, terrain)
+    for a, b in zip(flat.swings, high.swings, strict=True):
+        assert (
+            b.heel_off_pitch == pytest.approx(a.heel_off_pitch) and b.heel_strike_pitch == a.heel_strike_pitch
+        )
+    assert high.swings[1].heel_off_pitch > 0.0
