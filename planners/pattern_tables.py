@@ -7,7 +7,6 @@ The planning cycle (``planners.generator``) builds these from its solution: :cla
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -49,14 +48,34 @@ _STEP = 1e-4
 """Time step [s] of the one-sided differences that give the tables' slopes."""
 
 
+_SAME_KNOT = 1e-9
+"""Knots of the inputs closer than this [s] are one sample time of the tables (:func:`sample_grid`)."""
+
+
 def sample_grid(inputs: Sequence[Trajectory], t0: float, t_end: float, spacing: float) -> np.ndarray:
     """Sample times [s] of the tables over [t0, t_end]: every knot (``x`` of a PPoly) of the inputs (slopes
     of the ZMP jump there) and the ends, filled so that no two samples are more than ``spacing`` [s] apart.
     """
     knots = np.unique(np.concatenate([np.asarray(getattr(f, "x", [])) for f in inputs] + [[t0, t_end]]))
     knots = knots[(knots >= t0) & (knots <= t_end)]
-    fill = [np.linspace(a, b, int(np.ceil((b - a) / spacing)) + 1)[1:] for a, b in itertools.pairwise(knots)]
-    return np.concatenate([knots[:1], *fill])
+    # One sample per event: the inputs' knots of one event (a phase change) differ by rounding, and a table
+    # piece that short (4e-16 s) has coefficients of the order of rounding / length^5.
+    keep = np.r_[True, np.diff(knots) > _SAME_KNOT]
+    if not keep[-1]:  # the end stays exactly t_end, in place of the knot just before it
+        keep[np.flatnonzero(keep)[-1]] = False
+        keep[-1] = True
+    knots = knots[keep]
+    # Each interval [a, b] split into m = ceil((b - a) / spacing) equal parts, the samples after a: what
+    # np.linspace(a, b, m + 1)[1:] gives (a + j (b - a) / m, the last exactly b), for all intervals at once.
+    a, b = knots[:-1], knots[1:]
+    delta = b - a
+    parts = np.ceil(delta / spacing).astype(int)
+    interval = np.repeat(np.arange(parts.size), parts)
+    last = np.cumsum(parts) - 1
+    j = (np.arange(interval.size) - (last - parts + 1)[interval] + 1).astype(float)
+    fill = j * (delta / parts)[interval] + a[interval]
+    fill[last] = b
+    return np.concatenate([knots[:1], fill])
 
 
 def _one_sided_table(grid: np.ndarray, samples: np.ndarray) -> PPoly:
@@ -82,9 +101,18 @@ def motion_tables(
 ) -> tuple[PPoly, PPoly, PPoly]:
     """CoM (C2 quintic Hermite, exact derivatives), ZMP and contact moments (:func:`_one_sided_table`) of
     the motion at the grid times [s]: PPolys the 1 kHz controller evaluates in a few us (model: 100 us)."""
-    com = quintic_hermite(grid, *(model.com(torso_point, grid, nu) for nu in range(3)))
     t = (grid[None, :] + _STEP * np.arange(-2, 3)[:, None]).ravel()
-    zmp = model.zmp(torso_point, t)
-    moments = model.contact_moments(torso_point, t, zmp)
+    samples = model.sample(torso_point, t)  # row 2 of the five is the grid itself
+    on_grid = slice(2 * grid.size, 3 * grid.size)
+    position = (samples.torso[on_grid], [r[on_grid] for r, _ in samples.feet])
+    acceleration = (samples.torso_acceleration[on_grid], [a[on_grid] for _, a in samples.feet])
+    com = quintic_hermite(
+        grid,
+        model.com(torso_point, grid, 0, position),
+        model.com(torso_point, grid, 1),
+        model.com(torso_point, grid, 2, acceleration),
+    )
+    zmp = model.zmp(torso_point, t, samples)
+    moments = model.contact_moments(torso_point, t, zmp, samples)
     shape = (5, grid.size, 2)
     return com, _one_sided_table(grid, zmp.reshape(shape)), _one_sided_table(grid, moments.reshape(shape))

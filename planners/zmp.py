@@ -143,7 +143,41 @@ def transfer_point(
     """W: the mid-double-support ZMP (x, y) [m] from the trailing to the leading foot (module docstring).
 
     With ``terrain``, each sole keeps only its part on the tread it overhangs, and a leading heel over a
-    nosing (no heel strike there, planners/swing.py) counts with its whole part on the tread."""
+    nosing (no heel strike there, planners/swing.py) counts with its whole part on the tread.
+
+    A function of the two feet's poses, the foot geometry, ``config`` and ``terrain`` alone, so it is
+    cached: a walk's planning cycles ask for each W up to four times (two windows, the ZMP and its support
+    height, the capture terminal), and each costs about 1 ms of Python polygon clipping.
+    """
+    key = (
+        _pose_key(trail),
+        _pose_key(lead),
+        tuple(float(v) for v in (robot.foot_width, robot.heel_length, robot.toe_axis_x, robot.toe_length)),
+        config,
+        terrain,
+    )
+    w = _TRANSFER_POINTS.get(key)
+    if w is None:
+        if len(_TRANSFER_POINTS) >= _TRANSFER_POINTS_MAX:
+            _TRANSFER_POINTS.clear()
+        w = _TRANSFER_POINTS[key] = _transfer_point(trail, lead, robot, config, terrain)
+    return w.copy()
+
+
+_TRANSFER_POINTS: dict[tuple, np.ndarray] = {}
+"""Cache of :func:`transfer_point`, by value (a few thousand walks' worth before it starts over)."""
+_TRANSFER_POINTS_MAX = 4096
+
+
+def _pose_key(pose: FootPose) -> tuple[float, ...]:
+    """A foot pose by value: sole point (x, y, z) [m] and yaw [rad]."""
+    return (*(float(v) for v in pose.position), float(pose.yaw))
+
+
+def _transfer_point(
+    trail: FootPose, lead: FootPose, robot: RobotDescription, config: ZmpConfig, terrain: Terrain | None
+) -> np.ndarray:
+    """:func:`transfer_point`, computed."""
     w, h, a = 0.5 * robot.foot_width, robot.heel_length, robot.toe_axis_x
     tip = a + robot.toe_length
     heel = _cut(_rectangle(lead, -h, -h + 1e-4, w), lead, terrain)
@@ -251,6 +285,19 @@ def zmp_support_height(
     """
     full = _reference(steps, feet, robot, config)
     return PPoly(full.c[..., 2], full.x, extrapolate=True)
+
+
+def reference_zmp_and_support_height(
+    steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescription, config: ZmpConfig = ZmpConfig()
+) -> tuple[Trajectory, Trajectory]:
+    """:func:`reference_zmp` and :func:`zmp_support_height` from one pass over the waypoints (the planning
+    cycle needs both).
+
+    Raises:
+        ValueError: as :func:`reference_zmp`.
+    """
+    full = _reference(steps, feet, robot, config)
+    return PPoly(full.c[..., :2], full.x, extrapolate=True), PPoly(full.c[..., 2], full.x, extrapolate=True)
 
 
 def support_polygon(feet: FootTrajectories, robot: RobotDescription, t: float) -> np.ndarray:
