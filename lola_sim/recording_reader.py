@@ -19,6 +19,7 @@ from planners.errors import LolaSimError
 from .recording_layout import TIMELINE
 
 _SCALARS = "Scalars:scalars"
+_RESULT, _TEXT = "result", "TextDocument:text"
 _TRANSLATION = "Transform3D:translation"
 _QUATERNION = "Transform3D:quaternion"
 
@@ -44,6 +45,9 @@ class Recording:
     """Entity path (no leading slash) -> (sim_time [s], values), sorted by time."""
     transforms: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]
     """Entity path -> (sim_time [s], translation (n, 3) [m], quaternion (n, 4) in (x, y, z, w))."""
+    scenario: str | None = None
+    """The scenario the run walked, from the result table the recorder writes at its close (static
+    ``result`` text); ``None``: a recording without it."""
 
     def has(self, entity: str) -> bool:
         """Whether the recording holds the scalar series ``entity``."""
@@ -90,8 +94,11 @@ def read_recording(path: str | Path) -> Recording:
         raise LolaSimError(f"{path}: not a readable Rerun recording: {exc}") from exc
     scalars: dict[str, list[tuple[np.ndarray, np.ndarray]]] = defaultdict(list)
     poses: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = defaultdict(list)
+    scenario = None
     for chunk in chunks:
         if chunk.is_static:
+            if chunk.entity_path.lstrip("/") == _RESULT:
+                scenario = _scenario_of(chunk.to_record_batch()) or scenario
             continue
         batch = chunk.to_record_batch()
         names = batch.schema.names
@@ -107,7 +114,20 @@ def read_recording(path: str | Path) -> Recording:
         path=path,
         scalars={e: _sorted(parts) for e, parts in scalars.items()},
         transforms={e: _sorted(parts) for e, parts in poses.items()},
+        scenario=scenario,
     )
+
+
+def _scenario_of(batch: pa.RecordBatch) -> str | None:
+    """The scenario's name in the recorder's result table (``| scenario | NAME |``), if there."""
+    if _TEXT not in batch.schema.names:
+        return None
+    for texts in batch.column(_TEXT).to_pylist():
+        for line in (texts or [""])[0].splitlines():
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if len(cells) == 2 and cells[0] == "scenario":
+                return cells[1]
+    return None
 
 
 def _sorted(parts: list[tuple[np.ndarray, ...]]) -> tuple[np.ndarray, ...]:

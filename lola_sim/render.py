@@ -183,6 +183,12 @@ def render_run(scenario: Scenario, config: RenderConfig, recording_path: Path | 
                 max_steps=config.max_steps,
             )
             outcome = simulation.run(run_config).outcome
-        frames = replay_frames(scenario, read_recording(recording_path), config)
+        recording = read_recording(recording_path)
+        if recording.scenario not in (None, scenario.name):
+            raise LolaSimError(
+                f"{recording_path}: a recording of scenario '{recording.scenario}', not '{scenario.name}'; "
+                f"render it with `lola-sim render {recording.scenario} --recording {recording_path}`"
+            )
+        frames = replay_frames(scenario, recording, config)
     path, size, count = save_image(frames, config)
     return Rendered(path=path, size=size, frames=count, outcome=outcome)

@@ -199,3 +199,15 @@ def _one_error(err: str) -> str:
     errors = [line for line in err.splitlines() if "error:" in line]
     assert len(errors) == 1, err
     return errors[0]
+
+
+def test_render_of_another_scenarios_recording_names_both(tmp_path, capsys):
+    from lola_sim.simulation import run
+
+    recording = tmp_path / "stairs.rrd"
+    run(RunConfig(load_scenario("stairs"), "constant", max_steps=1, record_path=recording))
+    out = tmp_path / "r.png"
+    assert cli.main(["render", "flat_walk", "--recording", str(recording), "--out", str(out)]) == 2
+    message = _one_error(capsys.readouterr().err)
+    assert "a recording of scenario 'stairs', not 'flat_walk'" in message
+    assert not out.exists()
