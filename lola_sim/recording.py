@@ -94,8 +94,14 @@ class Recorder:
         self._rec = rr.RecordingStream("lola-sim", recording_id=str(uuid.uuid4()))
         self._rec.set_log_time_enabled(False)  # one timeline only: sim_time
         self._rec.set_log_tick_enabled(False)
-        self._rec.save(self._partial, default_blueprint=layout.blueprint(self._joints))
-        self._log_static(mj_model)
+        try:
+            self._rec.save(self._partial, default_blueprint=layout.blueprint(self._joints))
+            self._log_static(mj_model)
+        except BaseException:  # Ctrl-C or an error while opening: no half-started file stays behind
+            self._closed = True
+            self._rec.disconnect()
+            self._partial.unlink(missing_ok=True)
+            raise
 
     # -- during the run -------------------------------------------------------------------------------------
 
