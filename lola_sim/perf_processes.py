@@ -15,7 +15,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,20 +53,28 @@ def executable() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "lola_sim.cli"]
 
 
+#: Runs the command given as its arguments (output discarded), waits for it with ``os.wait4`` and prints its
+#: wall time [s], CPU time [s], peak resident memory [kB] and exit status as JSON. A small process of its own
+#: (``python -S``): Linux counts the memory of the process that forked a child up to its ``exec`` in the
+#: child's ``ru_maxrss``, so the command is started from this launcher, not from the large perf process.
+_LAUNCHER = """
+import json, os, subprocess, sys, time
+t0 = time.perf_counter()
+child = subprocess.Popen(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+_, status, usage = os.wait4(child.pid, 0)
+wall = time.perf_counter() - t0
+print(json.dumps([wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, os.waitstatus_to_exitcode(status)]))
+"""
+
+
 def time_process(argv: list[str], env: dict[str, str]) -> dict:
-    """Run ``argv`` once (output discarded): wall time [s], CPU time (user + system) [s], peak resident
-    memory [bytes], exit status."""
-    t0 = time.perf_counter()
-    child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    _, status, usage = os.wait4(child.pid, 0)
-    wall = time.perf_counter() - t0
-    child.returncode = os.waitstatus_to_exitcode(status)  # reaped here; Popen must not wait again
-    return {
-        "wall": wall,
-        "cpu": usage.ru_utime + usage.ru_stime,
-        "peak_rss": usage.ru_maxrss * 1024,  # Linux: kB
-        "exit": child.returncode,
-    }
+    """Run ``argv`` once (output discarded) from a small launcher process: wall time [s], CPU time (user +
+    system) [s], peak resident memory [bytes], exit status."""
+    done = subprocess.run(
+        [sys.executable, "-S", "-c", _LAUNCHER, *argv], env=env, capture_output=True, text=True, check=True
+    )
+    wall, cpu, max_rss_kb, status = json.loads(done.stdout)
+    return {"wall": wall, "cpu": cpu, "peak_rss": max_rss_kb * 1024, "exit": status}  # Linux: kB
 
 
 def _spread(values: list[float]) -> dict[str, float]:
