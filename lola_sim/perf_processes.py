@@ -53,28 +53,35 @@ def executable() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "lola_sim.cli"]
 
 
-#: Runs the command given as its arguments (output discarded), waits for it with ``os.wait4`` and prints its
-#: wall time [s], CPU time [s], peak resident memory [kB] and exit status as JSON. A small process of its own
-#: (``python -S``): Linux counts the memory of the process that forked a child up to its ``exec`` in the
-#: child's ``ru_maxrss``, so the command is started from this launcher, not from the large perf process.
+#: Runs the command in a grandchild and reports its rusage: a child forked straight from a large parent (a
+#: test session, the perf command itself) would report the parent's resident set as its own ``ru_maxrss``,
+#: which Linux carries across ``exec``; this small, freshly exec'd interpreter forks the command instead.
 _LAUNCHER = """
-import json, os, subprocess, sys, time
+import json, os, sys, time
 t0 = time.perf_counter()
-child = subprocess.Popen(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-_, status, usage = os.wait4(child.pid, 0)
+pid = os.fork()
+if pid == 0:
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.dup2(null, 2)
+    try:
+        os.execvpe(sys.argv[1], sys.argv[1:], os.environ)
+    finally:
+        os._exit(127)
+_, status, usage = os.wait4(pid, 0)
 wall = time.perf_counter() - t0
-print(json.dumps([wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, os.waitstatus_to_exitcode(status)]))
+print(json.dumps({"wall": wall, "cpu": usage.ru_utime + usage.ru_stime, "peak_rss": usage.ru_maxrss * 1024,
+                  "exit": os.waitstatus_to_exitcode(status)}))
 """
 
 
 def time_process(argv: list[str], env: dict[str, str]) -> dict:
-    """Run ``argv`` once (output discarded) from a small launcher process: wall time [s], CPU time (user +
-    system) [s], peak resident memory [bytes], exit status."""
-    done = subprocess.run(
-        [sys.executable, "-S", "-c", _LAUNCHER, *argv], env=env, capture_output=True, text=True, check=True
-    )
-    wall, cpu, max_rss_kb, status = json.loads(done.stdout)
-    return {"wall": wall, "cpu": cpu, "peak_rss": max_rss_kb * 1024, "exit": status}  # Linux: kB
+    """Run ``argv`` once (output discarded): wall time [s], CPU time (user + system) [s], peak resident
+    memory [bytes] (Linux ``ru_maxrss``, kB, converted), exit status; timed by a small launcher process
+    (:data:`_LAUNCHER`) so that the memory is the command's own."""
+    launcher = [sys.executable, "-I", "-S", "-c", _LAUNCHER, *argv]
+    done = subprocess.run(launcher, capture_output=True, text=True, env=env, check=True)
+    return json.loads(done.stdout)
 
 
 def _spread(values: list[float]) -> dict[str, float]:
