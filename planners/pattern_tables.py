@@ -48,12 +48,23 @@ _STEP = 1e-4
 """Time step [s] of the one-sided differences that give the tables' slopes."""
 
 
+_SAME_KNOT = 1e-9
+"""Knots of the inputs closer than this [s] are one sample time of the tables (:func:`sample_grid`)."""
+
+
 def sample_grid(inputs: Sequence[Trajectory], t0: float, t_end: float, spacing: float) -> np.ndarray:
     """Sample times [s] of the tables over [t0, t_end]: every knot (``x`` of a PPoly) of the inputs (slopes
     of the ZMP jump there) and the ends, filled so that no two samples are more than ``spacing`` [s] apart.
     """
     knots = np.unique(np.concatenate([np.asarray(getattr(f, "x", [])) for f in inputs] + [[t0, t_end]]))
     knots = knots[(knots >= t0) & (knots <= t_end)]
+    # One sample per event: the inputs' knots of one event (a phase change) differ by rounding, and a table
+    # piece that short (4e-16 s) has coefficients of the order of rounding / length^5.
+    keep = np.r_[True, np.diff(knots) > _SAME_KNOT]
+    if not keep[-1]:  # the end stays exactly t_end, in place of the knot just before it
+        keep[np.flatnonzero(keep)[-1]] = False
+        keep[-1] = True
+    knots = knots[keep]
     # Each interval [a, b] split into m = ceil((b - a) / spacing) equal parts, the samples after a: what
     # np.linspace(a, b, m + 1)[1:] gives (a + j (b - a) / m, the last exactly b), for all intervals at once.
     a, b = knots[:-1], knots[1:]

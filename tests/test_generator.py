@@ -214,3 +214,23 @@ def test_table_grid_fills_every_interval_as_linspace_does():
     edges = np.r_[0.2, knots, 1.8]
     pieces = [np.linspace(a, b, int(np.ceil((b - a) / 0.005)) + 1)[1:] for a, b in itertools.pairwise(edges)]
     np.testing.assert_array_equal(grid, np.concatenate([edges[:1], *pieces]))
+
+
+def test_table_grid_takes_knots_one_rounding_apart_as_one_sample():
+    """Knots of one event from different inputs differ by an ulp; a table piece that short made the CoM
+    velocity table read about 1 m/s off at a 1 ms sample (flat_walk, pattern 2, t = 3.84 s)."""
+    a = PPoly(np.zeros((1, 3)), [0.0, 2.4, 3.2, 4.0])
+    b = PPoly(np.zeros((1, 3)), [0.0, np.nextafter(2.4, 3.0), 3.2, np.nextafter(4.0, 3.0)])
+    grid = sample_grid([a, b], 0.0, 4.0, 0.1)
+    assert np.diff(grid).min() > 0.05 and grid[-1] == 4.0 and 2.4 in grid
+    assert not np.any((grid > 2.4) & (grid < 2.4 + 1e-9))
+
+
+def test_com_velocity_table_has_no_spike_at_the_controller_samples(flat):
+    _, patterns = flat
+    for pattern in patterns:
+        t = pattern.t_start + 0.001 * np.arange(int((pattern.t_end - pattern.t_start) / 0.001))
+        jumps = np.abs(np.diff(pattern.com(t, 1), axis=0)).max()
+        assert jumps < 0.02, (
+            f"pattern from t={pattern.t_start:.3f} s: CoM velocity jumps {jumps:.3f} m/s in 1 ms"
+        )
