@@ -45,6 +45,8 @@ class FootTrajectories:
     """One per step, in step order."""
     terrain: Terrain = field(default_factory=Terrain)
     """What the feet stand on: a sole reaching over a tread's nosing has its contact cut to the tread."""
+    landing: SwingPlan | None = None
+    """The step before the first one, if its toe-first landing roll runs on past the first step's start."""
 
 
 def _unique_knots(
@@ -67,6 +69,7 @@ def foot_trajectories(
     terrain: Terrain,
     config: FootTrajectoryConfig | None = None,
     swings: Sequence[SwingPlan] | None = None,
+    previous: SwingPlan | None = None,
 ) -> FootTrajectories:
     """Sole-point position, yaw, pitch, toe angle and contact of both feet over the steps.
 
@@ -78,6 +81,9 @@ def foot_trajectories(
         swings: the steps' :func:`plan_swing` results (same robot, terrain and config), one per step, if
             already planned (the generator plans each step's swing once, not in every window); ``None``:
             planned here.
+        previous: the swing plan of the step before ``steps[0]``: a toe-first landing's roll that ends after
+            ``steps[0].t_start`` continues at the start (the only case where a foot is not flat at rest at
+            the first step's start; planners/swing.py).
 
     Raises:
         InfeasibleStep: no swing shape keeps the sole above the terrain (with the step and the time).
@@ -91,6 +97,9 @@ def foot_trajectories(
     elif len(swings) != len(steps):
         raise ValueError(f"foot_trajectories: {len(swings)} swing plans for {len(steps)} steps")
     swings = tuple(swings)
+    t_first = steps[0].t_start
+    if previous is not None and not previous.t_flat > t_first + 1e-9:
+        previous = None
     position, yaw, pitch, toe, contact = {}, {}, {}, {}, {}
     for side in SIDES:
         first = steps[0].start[side]
@@ -98,6 +107,10 @@ def foot_trajectories(
         start = tuple(v.copy() for v in hold)
         start[0][0, 0], start[1][0, 0] = first.position, first.yaw
         parts = [(np.array([steps[0].t_start]), start)]
+        if previous is not None and previous.side == side:
+            # The roll's own knots (from its touch-down), so the window's curves equal the whole walk's.
+            tk = _samples(previous.t_touchdown, previous.t_flat, config.knot_spacing)
+            parts = [(tk, roll_motion(previous, tk, robot))]
         switches = []
         for plan in (p for p in swings if p.side == side):
             if plan.t_heel_off < plan.t_liftoff:
@@ -130,24 +143,28 @@ def foot_trajectories(
             PPoly(columns.c[..., j], columns.x, extrapolate=True) for j in (3, 4, 5)
         )
         contact[side] = step_function(np.array(switches), np.arange(len(switches) + 1) % 2 == 0)
-    return FootTrajectories(position, yaw, pitch, toe, contact, swings, terrain)
+    return FootTrajectories(position, yaw, pitch, toe, contact, swings, terrain, previous)
 
 
 def contact_soles(feet: FootTrajectories, robot: RobotDescription, t: float) -> dict[str, np.ndarray]:
     """The part of each sole on the ground at ``t`` [s]: world (x, y) corners (k, 2) [m], per side in contact.
 
-    Flat foot: the whole sole, heel to toe tip; heel-off: the toe segment; heel strike: the heel edge. A sole
+    Flat foot: the whole sole, heel to toe tip; heel-off and a toe-first landing: the toe segment; heel
+    strike: the heel edge. A sole
     reaching over a tread's nosing keeps only its part on the tread (``Terrain.cut``); corners in
     counter-clockwise order.
     """
     out = {}
     w = 0.5 * robot.foot_width
     for side in SIDES:
-        plan = next((p for p in feet.swings if p.side == side and p.t_heel_off < t < p.t_flat), None)
+        plans = feet.swings if feet.landing is None else (feet.landing, *feet.swings)
+        plan = next((p for p in plans if p.side == side and p.t_heel_off < t < p.t_flat), None)
         if plan is not None and plan.t_liftoff <= t < plan.t_touchdown:
             continue
         if plan is not None and t < plan.t_liftoff and plan.heel_off_pitch > 0.0:
             x, origin, yaw = np.array([0.0, robot.toe_length]), plan.toe_axis, plan.yaw_start
+        elif plan is not None and t >= plan.t_touchdown and plan.toe_strike_pitch > 0.0:
+            x, origin, yaw = np.array([0.0, robot.toe_length]), plan.toe_strike_axis, plan.yaw_target
         elif plan is not None and t >= plan.t_touchdown and plan.heel_strike_pitch > 0.0:
             x, origin, yaw = np.array([0.0]), plan.heel_edge, plan.yaw_target
         else:

@@ -232,7 +232,10 @@ class PatternGenerator:
             if step.index not in self._swings:
                 self._swings[step.index] = plan_swing(step, self.robot, self.terrain, self.config.feet)
         swings = [self._swings[step.index] for step in window]
-        feet = foot_trajectories(window, self.robot, self.terrain, self.config.feet, swings)
+        before = self._swings.get(window[0].index - 1)
+        if before is None and k > 0:
+            before = plan_swing(self.steps[k - 1], self.robot, self.terrain, self.config.feet)
+        feet = foot_trajectories(window, self.robot, self.terrain, self.config.feet, swings, before)
         tic = lap("feet", tic)
         zmp_ref, support = reference_zmp_and_support_height(window, feet, self.robot, self.config.zmp)
         tic = lap("zmp", tic)

@@ -16,7 +16,13 @@ Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + =
    margin from all terrain and above every box rising over both footholds, raising the apex if no window
    does
    (:func:`plan_swing`);
-4. heel strike: touch-down on the heel edge, then the foot rolls flat about it (toe up -> flat).
+4. heel strike: touch-down on the heel edge, then the foot rolls flat about it (toe up -> flat); stepping
+   down (``toe_strike_drop``), a toe-first landing instead: touch-down on the toe segment, flat on the lower
+   tread with the heel up, then the foot rolls about its toe axis to flat. That roll ends after the step
+   (``toe_roll_overlap``), so at the next step's start the landing foot's heel is still up while the
+   trailing foot's heel-off begins: the one exception to "both feet flat at every step start"
+   (planners/foot_trajectory.py continues it in the next window; planners/zmp.py keeps the ZMP on the
+   toe segment meanwhile).
 
 Every piece starts and ends at rest, so joining them (planners/foot_trajectory.py) is C2. The motions
 return (value, first, second time derivative) stacked on the first axis.
@@ -58,6 +64,17 @@ class FootTrajectoryConfig:
     """Toe-up pitch at touch-down for a step of ``heel_strike_length`` or longer [rad] (magnitude)."""
     heel_strike_length: float = 0.3
     """Forward distance of the target ahead of the stance foot for the full heel-strike pitch [m]."""
+    toe_strike_pitch: float = np.deg2rad(12.0)
+    """Heel-up pitch at touch-down of a step down by ``toe_strike_drop`` or more [rad]: the foot lands on its
+    toe segment (flat on the tread) and rolls about the toe axis to flat, instead of striking with the heel.
+    Its ankle then lands higher (by about ``toe_axis_x`` sin(pitch)) and further from the nosing it steps
+    down from, which opens the 2-D model's height window at touch-down (docs/DESIGN_NOTES.md, "Stairs")."""
+    toe_roll_overlap: float = 0.5
+    """A toe-first landing's roll to flat ends this many half double supports after the step's end [-]
+    (the next step's start): the landing foot's heel comes down while the trailing foot's heel rises."""
+    toe_strike_drop: float = 0.1
+    """Step-down height [m] from which a step lands toe first with the full ``toe_strike_pitch`` (the pitch
+    grows linearly from 0 at a drop of ``toe_strike_drop / 2``; heel strike below that)."""
     roll_duration: float = 0.1
     """Longest roll from heel strike to flat [s] (ends by the step's ``t_end``)."""
     lift_share: float = 0.15
@@ -76,7 +93,10 @@ class FootTrajectoryConfig:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value, may_be_zero = getattr(self, f.name), f.name in ("heel_off_pitch", "heel_strike_pitch")
+            value, may_be_zero = (
+                getattr(self, f.name),
+                f.name in ("heel_off_pitch", "heel_strike_pitch", "toe_strike_pitch"),
+            )
             if not (value >= 0.0 if may_be_zero else value > 0.0):
                 raise ConfigError(
                     "FootTrajectoryConfig", f.name, f"{value} out of range", ">= 0" if may_be_zero else "> 0"
@@ -122,6 +142,11 @@ class SwingPlan:
     """End of the horizontal motion [s]."""
     min_clearance: float
     """Smallest height of the sole grid above the terrain under it while the foot moves horizontally [m]."""
+    toe_strike_pitch: float = 0.0
+    """Heel-up pitch at touch-down [rad] (>= 0): > 0 lands on the toe segment and rolls about the target's
+    toe axis to flat (``heel_strike_pitch`` is then 0)."""
+    toe_strike_axis: np.ndarray | None = None
+    """Centre of the target's toe axis during a toe-first landing roll (fixed on the ground) [m]."""
 
 
 def _angle_terms(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -154,7 +179,20 @@ def heel_off_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> 
 
 
 def roll_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tuple[np.ndarray, ...]:
-    """Heel strike: rotation about the fixed heel edge from toe up to flat."""
+    """Heel strike: rotation about the fixed heel edge from toe up to flat; a toe-first landing
+    (``plan.toe_strike_pitch > 0``): rotation about the fixed toe axis from heel up to flat, the toe segment
+    flat on the tread (``toe_angle = -pitch``)."""
+    if plan.toe_strike_pitch > 0.0:
+        pitch = plan.toe_strike_pitch * (
+            np.array([1.0, 0.0, 0.0])[:, None] - _blend3(t, plan.t_touchdown, plan.t_flat)
+        )
+        c, s = _angle_terms(pitch)
+        a, u, ez = robot.toe_axis_x, _heading(plan.yaw_target), np.array([0.0, 0.0, 1.0])
+        pos = -a * c[..., None] * u + a * s[..., None] * ez
+        pos[0] += plan.toe_strike_axis
+        yaw = np.zeros_like(pitch)
+        yaw[0] = plan.yaw_target
+        return pos, yaw, pitch, -pitch
     pitch = -plan.heel_strike_pitch * (
         np.array([1.0, 0.0, 0.0])[:, None] - _blend3(t, plan.t_touchdown, plan.t_flat)
     )
@@ -186,9 +224,10 @@ def swing_motion(plan: SwingPlan, t: np.ndarray) -> tuple[np.ndarray, ...]:
     pos[0] += p0
     yaw = (plan.yaw_target - plan.yaw_start) * s_xy
     yaw[0] += plan.yaw_start
-    pitch = -(plan.heel_strike_pitch + plan.heel_off_pitch) * s_all
+    pitch_td = plan.toe_strike_pitch - plan.heel_strike_pitch
+    pitch = (pitch_td - plan.heel_off_pitch) * s_all
     pitch[0] += plan.heel_off_pitch
-    toe = plan.heel_off_pitch * s_all
+    toe = (plan.heel_off_pitch - plan.toe_strike_pitch) * s_all
     toe[0] -= plan.heel_off_pitch
     return pos, yaw, pitch, toe
 
@@ -356,8 +395,23 @@ def plan_swing(
         phi_lo = 0.0
     if not _edge_supported(heel_edge, step.target.yaw, robot, terrain):
         phi_hs = 0.0
+    # Stepping down, land toe first: the toe segment flat on the tread, heel up (needs the target's toe axis
+    # supported).
+    dz = float(step.target.position[2] - swing.position[2])
+    strike_axis = np.asarray(step.target.position, float) + a * u1
+    phi_ts = config.toe_strike_pitch * float(np.clip(2.0 * (-dz) / config.toe_strike_drop - 1.0, 0.0, 1.0))
+    # The toe-first roll runs on past the step's end, halfway to the next lift-off (the next step's heel-off
+    # starts at t_end: both heels up at the step boundary, no instant with both feet flat).
+    t_flat_toe = step.t_end + config.toe_roll_overlap * (step.t_end - step.t_touchdown)
+    phi_ts = float(min(phi_ts, config.max_pitch_rate * (t_flat_toe - step.t_touchdown) / 1.875))
+    if phi_ts > 0.0 and _edge_supported(strike_axis, step.target.yaw, robot, terrain):
+        phi_hs, t_flat = 0.0, t_flat_toe
+    else:
+        phi_ts = 0.0
     p_lo = toe_axis - a * np.cos(phi_lo) * u0 + a * np.sin(phi_lo) * ez
     p_td = heel_edge + h * np.cos(phi_hs) * u1 + h * np.sin(phi_hs) * ez
+    if phi_ts > 0.0:
+        p_td = strike_axis - a * np.cos(phi_ts) * u1 + a * np.sin(phi_ts) * ez
 
     # Highest terrain under the corridor the (flat) sole sweeps along its straight path, within the margin.
     s = np.linspace(0.0, 1.0, 41)
@@ -392,7 +446,6 @@ def plan_swing(
             "above the stance foot",
         )
 
-    dz = float(step.target.position[2] - swing.position[2])
     duration = step.t_touchdown - step.t_liftoff
     best: tuple[SwingPlan, _Check] | None = None
     while True:
@@ -418,6 +471,8 @@ def plan_swing(
                 t_move=step.t_liftoff + f_move * duration,
                 t_arrive=step.t_touchdown - f_arrive * duration,
                 min_clearance=0.0,
+                toe_strike_pitch=phi_ts,
+                toe_strike_axis=strike_axis if phi_ts > 0.0 else None,
             )
             check = _clearance(plan, step, robot, terrain, config)
             if check.worst >= -_TOLERANCE:

@@ -139,8 +139,12 @@ def transfer_point(
     robot: RobotDescription,
     config: ZmpConfig,
     terrain: Terrain | None = None,
+    lead_on_toe: bool = False,
 ) -> np.ndarray:
     """W: the mid-double-support ZMP (x, y) [m] from the trailing to the leading foot (module docstring).
+
+    ``lead_on_toe``: the leading foot landed toe first (planners/swing.py) and stands on its toe segment
+    only until its roll to flat ends, after the step boundary: it counts with its toe segment in both halves.
 
     With ``terrain``, each sole keeps only its part on the tread it overhangs, and a leading heel over a
     nosing (no heel strike there, planners/swing.py) counts with its whole part on the tread.
@@ -155,12 +159,13 @@ def transfer_point(
         tuple(float(v) for v in (robot.foot_width, robot.heel_length, robot.toe_axis_x, robot.toe_length)),
         config,
         terrain,
+        lead_on_toe,
     )
     w = _TRANSFER_POINTS.get(key)
     if w is None:
         if len(_TRANSFER_POINTS) >= _TRANSFER_POINTS_MAX:
             _TRANSFER_POINTS.clear()
-        w = _TRANSFER_POINTS[key] = _transfer_point(trail, lead, robot, config, terrain)
+        w = _TRANSFER_POINTS[key] = _transfer_point(trail, lead, robot, config, terrain, lead_on_toe)
     return w.copy()
 
 
@@ -175,13 +180,21 @@ def _pose_key(pose: FootPose) -> tuple[float, ...]:
 
 
 def _transfer_point(
-    trail: FootPose, lead: FootPose, robot: RobotDescription, config: ZmpConfig, terrain: Terrain | None
+    trail: FootPose,
+    lead: FootPose,
+    robot: RobotDescription,
+    config: ZmpConfig,
+    terrain: Terrain | None,
+    lead_on_toe: bool = False,
 ) -> np.ndarray:
     """:func:`transfer_point`, computed."""
     w, h, a = 0.5 * robot.foot_width, robot.heel_length, robot.toe_axis_x
     tip = a + robot.toe_length
     heel = _cut(_rectangle(lead, -h, -h + 1e-4, w), lead, terrain)
     lead_first = _rectangle(lead, -h, -h, w) if len(heel) >= 3 else _rectangle(lead, -h, tip, w)
+    lead_second = _rectangle(lead, -h, tip, w)
+    if lead_on_toe:
+        lead_first = lead_second = _rectangle(lead, a, tip, w)
     first_half = convex_hull(
         np.vstack([_cut(_rectangle(trail, -h, tip, w), trail, terrain), _cut(lead_first, lead, terrain)])
     )
@@ -189,7 +202,7 @@ def _transfer_point(
         np.vstack(
             [
                 _cut(_rectangle(trail, a, tip, w), trail, terrain),
-                _cut(_rectangle(lead, -h, tip, w), lead, terrain),
+                _cut(lead_second, lead, terrain),
             ]
         )
     )
@@ -228,7 +241,10 @@ def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescri
         times.append(t)
         points.append(np.asarray(p, dtype=float))
 
+    before = feet.landing
     for step, plan in zip(steps, feet.swings, strict=True):
+        on_toe = before is not None and before.toe_strike_pitch > 0.0 and before.t_flat > step.t_start + 1e-9
+        before = plan
         stance = step.start[step.stance_side]
         swing = step.start[step.swing_side]
         rear = _on_foot(stance, -config.behind_ankle, robot, feet.terrain, config.cut_margin)
@@ -237,13 +253,13 @@ def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescri
             if plan.t_heel_off > step.t_start + 1e-6:
                 add(plan.t_heel_off, rear)
         else:
-            w = transfer_point(swing, stance, robot, config, feet.terrain)
+            w = transfer_point(swing, stance, robot, config, feet.terrain, on_toe)
             add(step.t_start, np.r_[w, 0.5 * (stance.position[2] + swing.position[2])])
         add(step.t_liftoff, rear)
         add(step.t_touchdown, _on_foot(stance, config.ahead_ankle, robot, feet.terrain, config.cut_margin))
     last = steps[-1]
     lead, trail = last.target, last.start[last.stance_side]
-    w = transfer_point(trail, lead, robot, config, feet.terrain)
+    w = transfer_point(trail, lead, robot, config, feet.terrain, before.toe_strike_pitch > 0.0)
     add(last.t_end - last.settle_time, np.r_[w, 0.5 * (lead.position[2] + trail.position[2])])
     return np.array(times), np.array(points)
 

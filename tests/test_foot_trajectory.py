@@ -49,10 +49,18 @@ def test_feet_rest_at_liftoff_and_touchdown(walk):
     assert feet.swings
 
 
+def _landing_end(feet, step) -> float:
+    """When the stance foot of ``step`` is flat: a toe-first landing of the step before rolls on past its
+    end (planners/swing.py)."""
+    before = [p for p in feet.swings if p.step == step.index - 1 and p.side == step.stance_side]
+    return max([step.t_start, *(p.t_flat for p in before)])
+
+
 def test_stance_feet_do_not_move(walk):
     _, _, steps, feet = walk
     for step in steps:
-        t = np.arange(step.t_start, step.t_end, DT)
+        t = np.arange(_landing_end(feet, step), step.t_end, DT)
+        assert t.size > 0.5 * (step.t_end - step.t_start) / DT
         side = step.stance_side
         np.testing.assert_allclose(
             feet.position[side](t), np.broadcast_to(step.start[side].position, (t.size, 3)), atol=1e-12
@@ -63,12 +71,15 @@ def test_stance_feet_do_not_move(walk):
 
 def test_swing_foot_reaches_its_target_flat_at_step_end(walk):
     _, _, steps, feet = walk
-    for step in steps:
-        side = step.swing_side
-        np.testing.assert_allclose(feet.position[side](step.t_end), step.target.position, atol=1e-12)
-        assert feet.yaw[side](step.t_end) == pytest.approx(step.target.yaw, abs=1e-12)
-        assert feet.pitch[side](step.t_end) == pytest.approx(0.0, abs=1e-12)
-        assert feet.toe_angle[side](step.t_end) == pytest.approx(0.0, abs=1e-12)
+    for step, plan in zip(steps, feet.swings, strict=True):
+        side, t_flat = step.swing_side, max(step.t_end, plan.t_flat)
+        np.testing.assert_allclose(feet.position[side](t_flat), step.target.position, atol=1e-12)
+        assert feet.yaw[side](t_flat) == pytest.approx(step.target.yaw, abs=1e-12)
+        assert feet.pitch[side](t_flat) == pytest.approx(0.0, abs=1e-12)
+        assert feet.toe_angle[side](t_flat) == pytest.approx(0.0, abs=1e-12)
+        if plan.t_flat > step.t_end:  # a toe-first landing: flat before the next step's lift-off
+            assert plan.toe_strike_pitch > 0.0
+            assert plan.t_flat < step.t_end + (step.t_end - step.t_touchdown) + 1e-9
         t = np.arange(step.t_liftoff + DT, step.t_touchdown - DT / 2, DT)
         assert np.all(feet.contact[side](t) == 0.0)
 
@@ -107,6 +118,23 @@ def test_heel_edge_stays_fixed_during_the_roll(walk, robot):
             0.0, abs=1e-12
         )
     assert rolled
+
+
+def test_steps_down_land_toe_first_and_roll_about_the_fixed_toe_axis(walk, robot):
+    """Stepping down (planners/swing.py): touch-down on the toe segment, flat on the lower level, heel up;
+    the foot rolls about its toe axis to flat, the heel reaching the ground after the step boundary."""
+    name, _, steps, feet = walk
+    down = [(s, p) for s, p in zip(steps, feet.swings, strict=True) if s.height_change < -0.05]
+    for step, plan in down:
+        assert plan.toe_strike_pitch > np.deg2rad(5.0) and plan.heel_strike_pitch == 0.0
+        t = np.arange(plan.t_touchdown, plan.t_flat + DT / 2, DT)
+        axis = _toe_axis_world(feet, plan.side, t, robot)
+        np.testing.assert_allclose(axis, np.broadcast_to(plan.toe_strike_axis, axis.shape), atol=1e-8)
+        assert plan.toe_strike_axis[2] == pytest.approx(step.target.position[2])
+        np.testing.assert_allclose(feet.toe_angle[plan.side](t), -feet.pitch[plan.side](t), atol=1e-12)
+        assert feet.pitch[plan.side](plan.t_touchdown) == pytest.approx(plan.toe_strike_pitch)
+        assert np.all(feet.contact[plan.side](t) == 1.0) and plan.t_flat > step.t_end
+    assert down or name != "platform"
 
 
 def test_heel_off_scales_with_step_length(robot):
@@ -210,9 +238,14 @@ def test_a_horizon_window_reproduces_the_full_walk(robot):
     terrain, commands = SCENARIOS["platform"]
     steps = plan_steps(commands, terrain, robot, standing_feet(), "right", WIDTH)
     full = foot_trajectories(steps, robot, terrain)
-    window = steps[2:4]
-    part = foot_trajectories(window, robot, terrain)
-    t = np.arange(window[0].t_start, window[-1].t_end, DT)
+    for k in range(1, len(steps) - 1):  # every window, those right after a toe-first landing included
+        window = steps[k : k + 2]
+        part = foot_trajectories(window, robot, terrain, previous=full.swings[k - 1])
+        _assert_same_feet(part, full, np.arange(window[0].t_start, window[-1].t_end, DT))
+    assert any(p.toe_strike_pitch > 0.0 for p in full.swings)
+
+
+def _assert_same_feet(part, full, t):
     for name in ("position", "yaw", "pitch", "toe_angle", "contact"):
         for side in SIDES:
             for nu in (0, 1, 2):
