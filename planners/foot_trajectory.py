@@ -107,7 +107,10 @@ def foot_trajectories(
         start = tuple(v.copy() for v in hold)
         start[0][0, 0], start[1][0, 0] = first.position, first.yaw
         parts = [(np.array([steps[0].t_start]), start)]
-        if previous is not None and previous.side == side:
+        first_swing = swings[0]
+        if first_swing.side == side and first_swing.t_heel_off < t_first - 1e-9:
+            parts = []  # its heel-off began in the step before (stepping down, planners/swing.py)
+        elif previous is not None and previous.side == side:
             # The roll's own knots (from its touch-down), so the window's curves equal the whole walk's.
             tk = _samples(previous.t_touchdown, previous.t_flat, config.knot_spacing)
             parts = [(tk, roll_motion(previous, tk, robot))]

@@ -2,7 +2,9 @@
 
 Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + = heel up) goes through
 
-1. flat, from ``t_start`` (mid double support: both feet flat and at rest) to the heel-off start;
+1. flat, from ``t_start`` (mid double support: both feet flat and at rest) to the heel-off start; the
+   trailing foot of a step down starts its heel-off ``early_heel_off`` before ``t_start`` instead, in the
+   previous step's single support, so its ankle is not at its dorsiflexion limit when the other foot lands;
 2. heel-off, ending at lift-off: the foot rotates about its toe axis while the toe segment stays flat and
    fixed (``toe_angle = -pitch``), so the sole point moves on a circle of radius ``toe_axis_x`` about the
    axis; the pitch at lift-off grows with how far the foot trails the stance foot (0 when it does not);
@@ -72,6 +74,9 @@ class FootTrajectoryConfig:
     toe_roll_overlap: float = 0.5
     """A toe-first landing's roll to flat ends this many half double supports after the step's end [-]
     (the next step's start): the landing foot's heel comes down while the trailing foot's heel rises."""
+    early_heel_off: float = 0.15
+    """Stepping down, the trailing foot's heel-off starts this long before its step's start [s] (in the
+    previous step's late single support, before the leading foot lands); 0: at the step's start."""
     toe_strike_drop: float = 0.1
     """Step-down height [m] from which a step lands toe first with the full ``toe_strike_pitch`` (the pitch
     grows linearly from 0 at a drop of ``toe_strike_drop / 2``; heel strike below that)."""
@@ -381,6 +386,10 @@ def plan_swing(
     trailing = float((stance.position[:2] - swing.position[:2]) @ u_stance)
     ahead = float((step.target.position[:2] - stance.position[:2]) @ u_stance)
     t_ho = max(step.t_start, step.t_liftoff - config.heel_off_duration)
+    stance_below = float(swing.position[2] - stance.position[2]) > 0.5 * config.toe_strike_drop
+    if stance_below and config.early_heel_off > 0.0:
+        # The trailing foot of a step down: its heel rises in the step before, ahead of the landing.
+        t_ho = step.t_start - config.early_heel_off
     t_flat = min(step.t_end, step.t_touchdown + config.roll_duration)
     phi_lo = config.heel_off_pitch * np.clip(trailing / config.heel_off_length, 0.0, 1.0)
     phi_lo = float(min(phi_lo, config.max_pitch_rate * (step.t_liftoff - t_ho) / 1.875))

@@ -42,6 +42,9 @@ class ZmpConfig:
     """Single-support start: distance behind the sole point along the foot axis [m]."""
     ahead_ankle: float = 0.04
     """Single-support end: distance in front of the sole point along the foot axis [m]."""
+    toe_zmp: float = 0.025
+    """Ahead of the toe axis [m]: the ZMP while the stance foot stands on its toe segment alone (its heel up
+    before the other foot lands, stepping down)."""
     shrink: float = 0.6
     """Scale of the double-support intersection polygon about its centroid when choosing W [-] (0, 1]."""
     cut_margin: float = 0.03
@@ -256,7 +259,14 @@ def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescri
             w = transfer_point(swing, stance, robot, config, feet.terrain, on_toe)
             add(step.t_start, np.r_[w, 0.5 * (stance.position[2] + swing.position[2])])
         add(step.t_liftoff, rear)
-        add(step.t_touchdown, _on_foot(stance, config.ahead_ankle, robot, feet.terrain, config.cut_margin))
+        later = [p for p in feet.swings if p.step == step.index + 1]
+        margin = config.cut_margin
+        if later and later[0].t_heel_off < step.t_touchdown - 1e-9:  # the stance heel rises before touch-down
+            on_toe = _on_foot(stance, robot.toe_axis_x + config.toe_zmp, robot, feet.terrain, margin)
+            add(later[0].t_heel_off, on_toe)
+            add(step.t_touchdown, on_toe)
+        else:
+            add(step.t_touchdown, _on_foot(stance, config.ahead_ankle, robot, feet.terrain, margin))
     last = steps[-1]
     lead, trail = last.target, last.start[last.stance_side]
     w = transfer_point(trail, lead, robot, config, feet.terrain, before.toe_strike_pitch > 0.0)

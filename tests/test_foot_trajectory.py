@@ -56,10 +56,16 @@ def _landing_end(feet, step) -> float:
     return max([step.t_start, *(p.t_flat for p in before)])
 
 
+def _heel_off_start(feet, step) -> float:
+    """When the stance foot of ``step`` starts its own heel-off: stepping down, before ``step`` ends."""
+    after = [p for p in feet.swings if p.step == step.index + 1 and p.side == step.stance_side]
+    return min([step.t_end, *(p.t_heel_off for p in after)])
+
+
 def test_stance_feet_do_not_move(walk):
     _, _, steps, feet = walk
     for step in steps:
-        t = np.arange(_landing_end(feet, step), step.t_end, DT)
+        t = np.arange(_landing_end(feet, step), _heel_off_start(feet, step), DT)
         assert t.size > 0.5 * (step.t_end - step.t_start) / DT
         side = step.stance_side
         np.testing.assert_allclose(
@@ -241,7 +247,9 @@ def test_a_horizon_window_reproduces_the_full_walk(robot):
     for k in range(1, len(steps) - 1):  # every window, those right after a toe-first landing included
         window = steps[k : k + 2]
         part = foot_trajectories(window, robot, terrain, previous=full.swings[k - 1])
-        _assert_same_feet(part, full, np.arange(window[0].t_start, window[-1].t_end, DT))
+        # Up to the step after the window, whose early heel-off (stepping down) the window cannot know.
+        t_known = min([window[-1].t_end, *(p.t_heel_off for p in full.swings if p.step == k + 2)])
+        _assert_same_feet(part, full, np.arange(window[0].t_start, t_known, DT))
     assert any(p.toe_strike_pitch > 0.0 for p in full.swings)
 
 

@@ -62,14 +62,17 @@ def test_zmp_starts_and_ends_at_the_feet_midpoint(walk):
     np.testing.assert_allclose(zmp(t_rest, 1), 0.0, atol=1e-12)
 
 
-def test_single_support_zmp_moves_from_behind_to_ahead_of_the_ankle(walk):
-    steps, _, zmp = walk
+def test_single_support_zmp_moves_from_behind_to_ahead_of_the_ankle(walk, robot):
+    """... or onto the stance toe segment when the stance heel rises before touch-down (stepping down)."""
+    steps, feet, zmp = walk
     config = ZmpConfig()
     for step in steps:
         stance = step.start[step.stance_side]
         u = np.array([np.cos(stance.yaw), np.sin(stance.yaw)])
         along = (zmp(np.array([step.t_liftoff, step.t_touchdown])) - stance.position[:2]) @ u
-        np.testing.assert_allclose(along, [-config.behind_ankle, config.ahead_ankle], atol=1e-12)
+        early = [p for p in feet.swings if p.step == step.index + 1 and p.t_heel_off < step.t_touchdown]
+        ahead = robot.toe_axis_x + config.toe_zmp if early else config.ahead_ankle
+        np.testing.assert_allclose(along, [-config.behind_ankle, ahead], atol=1e-12)
     assert len(steps) > 3
 
 
