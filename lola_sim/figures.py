@@ -26,7 +26,16 @@ from .recording_reader import MissingSeries, Recording
 
 #: Method colours, the same in every figure.
 COLORS = {"on": "tab:green", "off": "tab:blue", "constant": "tab:gray", "nishiwaki": "tab:purple"}
-TORSO_FIGURES = {"platform_12_5": "fig. 10", "podium": "fig. 14", "fast_walk": "fig. 16"}
+TORSO_FIGURES = {
+    "platform_12_5": "fig. 10",
+    "podium": "fig. 14",
+    "fast_walk": "fig. 16",
+    "stairs_18": "beyond",
+}
+"""Scenarios whose torso height is drawn -> the paper's figure it redraws ("beyond": not in the paper)."""
+STAIRS_SCENARIO = "stairs_18"
+"""The building stairs whose leg joints are drawn against their limits (issue 11)."""
+STAIRS_JOINTS = ("hip_pitch", "knee", "ankle_pitch", "toe")
 DT_EXP = (0.012, 0.0015)
 """2-D model integration steps compared in fig. 15 [s] (paper: 8 x 1.5 ms against 1.5 ms)."""
 
@@ -139,6 +148,41 @@ def ankle_figure(runs: BenchRuns, out: Path, scenario: str = "platform_12_5") ->
     file = f"ankle_on_off_{scenario}.png"
     _save(fig, out / file)
     return Figure(file, "fig. 11", f"ankle pitch, on vs off, {scenario}", "; ".join(numbers))
+
+
+def stairs_joints_figure(runs: BenchRuns, out: Path, scenario: str = STAIRS_SCENARIO) -> Figure:
+    """The sagittal leg joints of every method on ``scenario`` (measured) against their hardware and
+    software limits: where on the stairs each method runs out of range (beyond the paper's figures)."""
+    methods = runs.methods(scenario)
+    if not methods:
+        raise MissingRun(f"needs runs of {scenario}")
+    recs = {m: runs.get(scenario, m) for m in methods}
+    fig, axes = plt.subplots(len(STAIRS_JOINTS), 2, figsize=(11, 2.2 * len(STAIRS_JOINTS)), sharex=True)
+    worst: dict[str, tuple[float, str, float]] = {}
+    for row, name in enumerate(STAIRS_JOINTS):
+        for col, side in enumerate(("left", "right")):
+            ax, joint = axes[row, col], f"{side}_{name}"
+            for m, rec in recs.items():
+                t, q = rec.series(f"joints/{joint}/measured")
+                ax.plot(t, np.degrees(q), color=COLORS.get(m), lw=1.0, label=m)
+                low, up = (rec.series(f"joints/{joint}/{s}")[1][0] for s in ("lower", "upper"))
+                margin = np.minimum(q - low, up - q)
+                k = int(np.argmin(margin))
+                if m not in worst or margin[k] < worst[m][0]:
+                    worst[m] = (float(margin[k]), joint, float(t[k]))
+            _limits(ax, recs[methods[0]], joint, label=row == 0 and col == 0)
+            ax.set_ylabel(f"{joint} [deg]", fontsize=8)
+    axes[0, 0].legend(fontsize=7, loc="lower left", ncol=3)
+    axes[-1, 0].set(xlabel="t [s]")
+    axes[-1, 1].set(xlabel="t [s]")
+    fig.suptitle(f"{scenario}: sagittal leg joints against their limits (measured)")
+    file = f"leg_joints_{scenario}.png"
+    _save(fig, out / file)
+    numbers = "; ".join(
+        f"{m}: min margin {np.degrees(v):.1f} deg ({joint}, t = {t:.2f} s)"
+        for m, (v, joint, t) in worst.items()
+    )
+    return Figure(file, "beyond", f"leg joints against limits, {scenario}", numbers)
 
 
 def velocity_rate(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
@@ -255,6 +299,7 @@ def make_figures(
         *[(f"torso height, {s}", lambda s=s: torso_height_figure(runs, s, out)) for s in TORSO_FIGURES],
         ("knee, 2-D vs 3-D", lambda: knee_model_figure(runs, out)),
         ("ankle, on vs off", lambda: ankle_figure(runs, out)),
+        ("leg joints on the stairs", lambda: stairs_joints_figure(runs, out)),
         ("joint-velocity cost", lambda: velocity_cost_figure(runs, out, results=results)),
     ]
     if dt_exp if dt_exp is not None else any(s == "podium" for s, _ in runs.available()):

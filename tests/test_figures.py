@@ -21,7 +21,7 @@ AMPLITUDE = 0.1
 
 @pytest.fixture(scope="module")
 def bench_dir(tmp_path_factory, scene_model, robot):
-    """platform_12_5 x {on, off} and fast_walk x {on, off}, one simulated second each."""
+    """platform_12_5, fast_walk and stairs_18 x {on, off}, one simulated second each."""
     out = tmp_path_factory.mktemp("bench")
     runs = out / "runs"
     runs.mkdir()
@@ -30,6 +30,8 @@ def bench_dir(tmp_path_factory, scene_model, robot):
         ("platform_12_5", "off"): dict(z_max_excess=0.02, ankle_offset=-np.radians(3.0)),
         ("fast_walk", "on"): dict(velocity_amplitude=AMPLITUDE),
         ("fast_walk", "off"): dict(velocity_amplitude=2 * AMPLITUDE),
+        ("stairs_18", "on"): dict(),
+        ("stairs_18", "off"): dict(ankle_offset=-np.radians(60.0)),  # past the dorsiflexion limit
     }
     for (scenario, method), spec in specs.items():
         write_run(runs / f"{scenario}__{method}.rrd", scene_model, robot, **spec)
@@ -51,7 +53,7 @@ def row(md: str, file: str) -> str:
 def test_every_listed_figure_is_a_nonempty_png(figures_md):
     paths, md = figures_md
     pngs = [p for p in paths if p.suffix == ".png"]
-    assert len(pngs) == 5  # torso height x 2 scenarios, knee, ankle, velocity cost
+    assert len(pngs) == 7  # torso height x 3 scenarios, knee, ankle, velocity cost, stairs leg joints
     for p in pngs:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
         assert f"[{p.name}]" in md
@@ -77,6 +79,28 @@ def test_ankle_figure_reports_the_smaller_margin_of_the_shifted_run(figures_md, 
     }
     assert set(margins) == {"on", "off"}
     assert margins["on"] - margins["off"] == pytest.approx(3.0, abs=0.11)
+
+
+def test_stairs_figure_reports_each_methods_smallest_sagittal_leg_margin(figures_md, scene_model, robot):
+    line = row(figures_md[1], "leg_joints_stairs_18.png")
+    pattern = r"(on|off): min margin (-?[\d.]+) deg \((\w+),"
+    found = {m: (float(v), j) for m, v, j in re.findall(pattern, line)}
+    assert set(found) == {"on", "off"}, line
+    key = scene_model.key("stand").qpos
+    names = [f"{side}_{j}" for side in ("left", "right") for j in ("hip_pitch", "knee", "ankle_pitch", "toe")]
+    margins = {}
+    for offset, method in ((0.0, "on"), (-np.radians(60.0), "off")):
+        worst = {}
+        for name in names:
+            i = robot.joint_names.index(name)
+            q = key[scene_model.joint(name).qposadr[0]] + (offset if name.endswith("ankle_pitch") else 0.0)
+            worst[name] = min(q - robot.hardware_limits.lower[i], robot.hardware_limits.upper[i] - q)
+        joint = min(worst, key=worst.get)
+        margins[method] = (np.degrees(worst[joint]), joint)
+    for method, (value, joint) in margins.items():
+        assert found[method][0] == pytest.approx(value, abs=0.051)
+        assert found[method][1] == joint
+    assert found["off"][0] < 0.0 < found["on"][0]  # the shifted ankle is past its limit
 
 
 def test_velocity_cost_figure_integrates_qdot_squared_of_all_joints(figures_md, robot):
