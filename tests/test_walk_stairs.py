@@ -1,8 +1,9 @@
 """Closed loop in MuJoCo on the stairs scenarios of issue 11: what the paper's method `on` walks of them.
 
 CI-sized: the climbs stop when both feet are on the top (``max_sim_time``), the part that `on` walks with
-ideal and with moderate sensor noise; the steps down are not walked reliably yet (docs/DESIGN_NOTES.md,
-"Stairs (issue 11)", measures why).
+ideal and with moderate sensor noise. Of the whole walks, up and down, `on` completes stairs_15 (toe-first
+landings and the trailing heel rising before touch-down, planners/swing.py); it still falls stepping down
+18 cm stairs and on the 20 cm platform (docs/DESIGN_NOTES.md, "Stairs (issue 11)", measures why).
 """
 
 from __future__ import annotations
@@ -44,3 +45,18 @@ def test_on_walks_the_stairs_and_the_20cm_platform_up_within_the_hardware_limits
     assert box.height == pytest.approx(top)
     assert result.final_position[0] > box.center_xy[0] - 0.5 * box.size_xy[0]
     assert np.isfinite(result.torso_optimization_time["max"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("noise", [None, "moderate"])
+def test_on_walks_stairs_15_up_and_down_within_the_hardware_limits(noise):
+    sensor_noise = SensorNoise.moderate(seed=1) if noise else SensorNoise()
+    config = RunConfig(load_scenario("stairs_15"), "on", sensor_noise=sensor_noise)
+    result = run(config)
+    assert result.outcome == "completed", result.message
+    legs = {k: v for k, v in result.joint_limit_margin.items() if k.split("_", 1)[1] in LEG_JOINTS}
+    assert len(legs) == 14 and min(legs.values()) > 0.0, legs
+    # Down on the ground past the staircase, where the plan ends.
+    last_box = max(config.scenario.terrain.boxes, key=lambda b: b.center_xy[0] + 0.5 * b.size_xy[0])
+    assert result.final_position[0] > last_box.center_xy[0] + 0.5 * last_box.size_xy[0]
+    assert result.final_position_error < 0.05, result.final_position_error
