@@ -7,8 +7,9 @@ import os as _os
 if "MUJOCO_GL" not in _os.environ and not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
     _os.environ["MUJOCO_GL"] = "egl"
 
-import importlib as _importlib
 from typing import TYPE_CHECKING as _TYPE_CHECKING
+
+from planners.lazy import lazy_exports as _lazy_exports
 
 # The public names load on first use (PEP 562), so that ``lola-sim --help`` or ``import lola_sim.cli`` does
 # not import MuJoCo, Numba and Rerun; ``from lola_sim import run`` imports the simulator as before.
@@ -23,17 +24,7 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> object:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'lola_sim' has no attribute {name!r}")
-    value = getattr(_importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+__getattr__, __dir__ = _lazy_exports(__name__, _EXPORTS, globals())
 
 
 if _TYPE_CHECKING:

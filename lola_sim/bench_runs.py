@@ -7,7 +7,7 @@ from pathlib import Path
 
 from planners.errors import LolaSimError
 
-from .bench import DEFAULT_METHODS
+from .defaults import DEFAULT_METHODS
 from .recording_reader import Recording, read_recording
 
 

@@ -171,16 +171,25 @@ def _heading(yaw: float) -> np.ndarray:
     return np.array([np.cos(yaw), np.sin(yaw), 0.0])
 
 
+def _about_toe_axis(
+    axis: np.ndarray, yaw: float, pitch: np.ndarray, robot: RobotDescription
+) -> tuple[np.ndarray, ...]:
+    """(position (3, n, 3), yaw, pitch, toe (3, n)) of a sole point turning by ``pitch`` (value and its
+    first two derivatives, (3, n)) about the fixed toe axis at ``axis`` [m], heading ``yaw`` [rad]; the toe
+    segment stays flat (``toe_angle = -pitch``)."""
+    c, s = _angle_terms(pitch)
+    a, u, ez = robot.toe_axis_x, _heading(yaw), np.array([0.0, 0.0, 1.0])
+    pos = -a * c[..., None] * u + a * s[..., None] * ez
+    pos[0] += axis
+    yaws = np.zeros_like(pitch)
+    yaws[0] = yaw
+    return pos, yaws, pitch, -pitch
+
+
 def heel_off_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tuple[np.ndarray, ...]:
     """(position (3, n, 3), yaw, pitch, toe (3, n)) during heel-off: rotation about the fixed toe axis."""
     pitch = plan.heel_off_pitch * _blend3(t, plan.t_heel_off, plan.t_liftoff)
-    c, s = _angle_terms(pitch)
-    a, u, ez = robot.toe_axis_x, _heading(plan.yaw_start), np.array([0.0, 0.0, 1.0])
-    pos = -a * c[..., None] * u + a * s[..., None] * ez
-    pos[0] += plan.toe_axis
-    yaw = np.zeros_like(pitch)
-    yaw[0] = plan.yaw_start
-    return pos, yaw, pitch, -pitch
+    return _about_toe_axis(plan.toe_axis, plan.yaw_start, pitch, robot)
 
 
 def roll_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tuple[np.ndarray, ...]:
@@ -191,13 +200,7 @@ def roll_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tupl
         pitch = plan.toe_strike_pitch * (
             np.array([1.0, 0.0, 0.0])[:, None] - _blend3(t, plan.t_touchdown, plan.t_flat)
         )
-        c, s = _angle_terms(pitch)
-        a, u, ez = robot.toe_axis_x, _heading(plan.yaw_target), np.array([0.0, 0.0, 1.0])
-        pos = -a * c[..., None] * u + a * s[..., None] * ez
-        pos[0] += plan.toe_strike_axis
-        yaw = np.zeros_like(pitch)
-        yaw[0] = plan.yaw_target
-        return pos, yaw, pitch, -pitch
+        return _about_toe_axis(plan.toe_strike_axis, plan.yaw_target, pitch, robot)
     pitch = -plan.heel_strike_pitch * (
         np.array([1.0, 0.0, 0.0])[:, None] - _blend3(t, plan.t_touchdown, plan.t_flat)
     )
