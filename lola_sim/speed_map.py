@@ -20,8 +20,7 @@ from planners.torso import available_strategies
 from .bench import DEFAULT_METHODS, BenchConfig, run_bench
 from .cli_args import bounded, positive_int
 from .result import RunResult
-from .scenario import MAX_LENGTH, MAX_REPEAT, STEP_TIME_RANGE, load_scenario
-from .scenario_checks import planned_steps
+from .scenario import MAX_LENGTH, MAX_REPEAT, STEP_TIME_RANGE, load_scenario, planned_steps
 
 DEFAULT_LENGTHS = (0.35, 0.40, 0.45, 0.50, 0.55)
 """Steady step lengths L of the default map [m] (the legs reach 0.572 m: the loader refuses 0.6)."""

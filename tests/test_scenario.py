@@ -9,8 +9,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lola_sim.scenario import SCENARIO_DIR, Scenario, list_scenarios, load_scenario, shipped_names
-from lola_sim.scenario_checks import EDGE_MARGIN, initial_feet, planned_steps, sole_outline
+from lola_sim.scenario import (
+    EDGE_MARGIN,
+    SCENARIO_DIR,
+    Scenario,
+    initial_feet,
+    list_scenarios,
+    load_scenario,
+    planned_steps,
+    shipped_names,
+    sole_outline,
+)
 from planners.errors import ScenarioError, UnknownScenario
 
 SHIPPED = (

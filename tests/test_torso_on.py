@@ -14,9 +14,7 @@ from planners.errors import ConfigError, PlanningError
 from planners.generator import stand_torso_height
 from planners.robot import describe_robot
 from planners.torso import make_strategy
-from planners.torso.cost2d import height_floor, nominal_reference
-from planners.torso.on import OnConfig, OnStrategy
-from planners.torso.on_problem import top_knee_reserve
+from planners.torso.on import OnConfig, OnStrategy, height_floor, nominal_reference, top_knee_reserve
 
 FLAT = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0] * 6)
 LONG = ([0.0, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5], [0.0] * 7)

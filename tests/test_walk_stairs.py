@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lola_sim.scenario import load_scenario
-from lola_sim.scenario_checks import planned_steps
+from lola_sim.scenario import load_scenario, planned_steps
 from lola_sim.sensors import SensorNoise
 from lola_sim.simulation import RunConfig, run
 from planners.robot import describe_robot

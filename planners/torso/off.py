@@ -45,9 +45,9 @@ from ..robot import SIDES, RobotDescription
 from ..three_mass import turned_offset
 from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, mean_foothold_heights, register_strategy
-from .cost2d import height_floor
 from .inputs2d import headings, horizon_samples
 from .model2d import Model2D
+from .on import height_floor
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,8 @@
 """The paper's torso-height method "on": a C2 cubic spline optimized on the 2-D model (eqs. 4-7, SLSQP).
 
-Its settings and the solve; planners/torso/on_problem.py builds one cycle's problem (control points,
-initial solution eqs. 4-6, cost eq. 7).
+One module, in the order a reader follows a cycle: the settings (``OnConfig``), the cost of eq. (7) on the
+2-D model with its analytic gradient (``TorsoCost``), one cycle's problem (control points, the initial
+solution of eqs. 4-6: ``build_problem``), and the SLSQP solve (``OnStrategy``).
 
 Documented deviations from eq. (7), each on by default:
 
@@ -38,13 +39,14 @@ from dataclasses import dataclass
 import nlopt
 import numpy as np
 
-from ..errors import ConfigError
-from ..pattern import TorsoHeightPlan
+from ..errors import ConfigError, PlanningError
+from ..pattern import Step, TorsoHeightPlan
+from ..robot import SIDES
 from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, register_strategy
-from .cost2d import TorsoCost
-from .model2d import Model2DCache
-from .on_problem import OnProblem, build_problem
+from .inputs2d import SagittalInputs, horizon_samples
+from .model2d import Model2D, Model2DCache
+from .spline import LinearMap, TorsoSpline
 
 _STATUS = {
     nlopt.SUCCESS: "success",
@@ -142,6 +144,278 @@ class OnConfig:
         for name in (*weights, "level_tolerance"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("OnConfig", name, f"must be >= 0, got {getattr(self, name)}")
+
+
+# ---- The cost of eq. (7) on the 2-D model, with its analytic gradient through the spline's linear map.
+
+
+def nominal_reference(steps: tuple[Step, ...], t: np.ndarray, nominal_height: float) -> np.ndarray:
+    """The nominal height above the mean foothold height at ``t`` [m] (the floor of ``w_floor``).
+
+    The swing foot counts with its start foothold until lift-off and its target from touch-down on,
+    blended (smoothstep) in between; its lift above the ground does not raise the reference.
+    """
+    t = np.asarray(t, dtype=float)
+    feet = 0.5 * (steps[0].start["left"].position[2] + steps[0].start["right"].position[2]) * np.ones(t.shape)
+    for step in steps:
+        stance = step.start[step.stance_side].position[2]
+        swing = step.start[step.swing_side].position[2]
+        s = np.clip((t - step.t_liftoff) / max(step.t_touchdown - step.t_liftoff, 1e-9), 0.0, 1.0)
+        blend = swing + s * s * (3.0 - 2.0 * s) * (step.target.position[2] - swing)
+        feet = np.where(t >= step.t_start, 0.5 * (stance + blend), feet)
+    return feet + nominal_height
+
+
+def height_floor(
+    model: Model2D,
+    inputs: SagittalInputs,
+    steps: tuple[Step, ...],
+    nominal_height: float,
+    knee: float,
+) -> np.ndarray:
+    """z_floor(t) [m] at ``inputs.t``: the nominal height above the footholds, but never higher than the
+    height at which the straighter leg keeps ``knee`` [rad] of flexion (:meth:`Model2D.z_at_knee`).
+
+    The one-sided term ``w_floor`` of :class:`TorsoCost` penalizes z_b below it (see planners/torso/on.py).
+    """
+    nominal = nominal_reference(steps, inputs.t, nominal_height)
+    return np.minimum(nominal, model.z_at_knee(inputs, knee))
+
+
+def _sum(a: np.ndarray, axis: int | tuple[int, ...] | None = None) -> np.ndarray:
+    """np.sum without its Python dispatch (the same pairwise reduction; about 6 calls per evaluation)."""
+    return np.add.reduce(a, axis=axis)
+
+
+class TorsoCost:
+    """Eq. (7) on the 2-D model, f(params) and its analytic gradient through the spline's linear map.
+
+    f = sum of w |dq|^2 / dt over sample intervals (the integral of w q_dot^T q_dot, both legs' hip, knee,
+    ankle) + the trapezoidal integral of w_jl H_jl (squared excess over the software limits, the knees
+    weighted by ``knee_limit_factor``) + w_zm H_zm (squared excess of z_b over z_max). Beyond the paper
+    (see planners/torso/on.py): the one-sided height floor ``w_floor`` (squared distance of z_b below
+    ``z_floor``), the soft bound on |z_b_ddot| and, when its weight is set, ``w_acceleration``.
+    """
+
+    def __init__(
+        self,
+        model: Model2D,
+        inputs: SagittalInputs,
+        z_map: LinearMap,
+        z_max: np.ndarray,
+        cfg: OnConfig,
+        z_floor: np.ndarray | None = None,
+        acceleration_map: LinearMap | None = None,
+    ):
+        self.model, self.inputs, self.z_map, self.z_max, self.cfg = model, inputs, z_map, z_max, cfg
+        self.z_floor = np.full_like(z_max, -np.inf) if z_floor is None else np.asarray(z_floor, dtype=float)
+        self.acceleration_map = acceleration_map
+        if (cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0) and acceleration_map is None:
+            raise PlanningError("on: the acceleration terms need the spline's acceleration map")
+        dt = np.diff(inputs.t)
+        self.inv_dt = 1.0 / dt
+        self.weights = np.zeros(inputs.t.size)  # trapezoidal rule
+        self.weights[:-1] += 0.5 * dt
+        self.weights[1:] += 0.5 * dt
+        factor = np.ones((3, 1, 1))
+        factor[1] = cfg.knee_limit_factor
+        self.limit_weight = cfg.w_joint_limit * factor * self.weights
+        # Constant factors of the gradient, multiplied out once (the same products, in the same order).
+        self._rate_gain = 2.0 * cfg.w_velocity
+        self._limit_gain = 2.0 * self.limit_weight
+        self._z_max_gain = 2.0 * cfg.w_z_max * self.weights
+        self._floor_gain = 2.0 * cfg.w_floor * self.weights
+        self._upper, self._lower = model.software_upper, model.software_lower
+        self._matrix_t = z_map.matrix.T
+        self._acceleration_t = None if acceleration_map is None else acceleration_map.matrix.T
+        self.evaluations = 0
+        """Calls so far (a call at the previous call's parameters included)."""
+        self._last: tuple[bytes, float, np.ndarray] | None = None
+
+    def __call__(self, params: np.ndarray) -> tuple[float, np.ndarray]:
+        """Cost and its gradient with respect to the spline parameters.
+
+        A call at exactly the previous call's parameters returns that result again: NLopt's SLSQP asks for
+        the same point twice in a row in about a quarter of its calls (and the first is the initial
+        solution, whose cost ``OnStrategy`` has just taken)."""
+        self.evaluations += 1
+        key = np.asarray(params, dtype=float).tobytes()
+        if self._last is not None and self._last[0] == key:
+            return self._last[1], self._last[2].copy()
+        cost, gradient = self._evaluate(params)
+        self._last = (key, cost, gradient.copy())
+        return cost, gradient
+
+    def _evaluate(self, params: np.ndarray) -> tuple[float, np.ndarray]:
+        cfg, weights = self.cfg, self.weights
+        z = self.z_map(params)
+        q, dq_dz = self.model.joint_angles_and_slopes(self.inputs, z)
+        rate = (q[..., 1:] - q[..., :-1]) * self.inv_dt  # joint velocities between samples
+        cost = cfg.w_velocity * _sum(rate * rate / self.inv_dt)
+        g_rate = self._rate_gain * rate
+        g_q = np.empty_like(q)  # d cost / d q: the velocity term's two neighbours, then the limit term
+        g_q[..., -1] = 0.0
+        np.negative(g_rate, out=g_q[..., :-1])
+        g_q[..., 1:] += g_rate
+        over = np.maximum(q - self._upper, 0.0) - np.maximum(self._lower - q, 0.0)
+        cost += _sum(self.limit_weight * over * over)
+        g_q += self._limit_gain * over
+        above = np.maximum(z - self.z_max, 0.0)
+        cost += cfg.w_z_max * _sum(weights * above * above)
+        g_z = _sum(g_q * dq_dz, axis=(0, 1)) + self._z_max_gain * above
+        if cfg.w_floor > 0.0:
+            below = np.maximum(self.z_floor - z, 0.0)
+            cost += cfg.w_floor * _sum(weights * below * below)
+            g_z -= self._floor_gain * below
+        gradient = self._matrix_t @ g_z
+        if self.acceleration_map is not None:
+            acc = self.acceleration_map(params)
+            excess = np.maximum(acc - cfg.max_acceleration, 0.0) + np.minimum(acc + cfg.max_acceleration, 0.0)
+            if cfg.w_acceleration > 0.0:
+                cost += cfg.w_acceleration * _sum(weights * acc * acc)
+                g_acc = 2.0 * weights * (cfg.w_acceleration * acc + cfg.w_acceleration_limit * excess)
+            else:  # the default: the same numbers without the zero-weight term
+                g_acc = 2.0 * weights * (cfg.w_acceleration_limit * excess)
+            cost += cfg.w_acceleration_limit * _sum(weights * excess * excess)
+            gradient += self._acceleration_t @ g_acc
+        return float(cost), gradient
+
+
+# ---- One cycle's problem: control points, initial solution (eqs. 4-6), cost.
+
+
+@dataclass(frozen=True)
+class OnProblem:
+    """One cycle's optimization problem: the sampled 2-D model, the spline and the cost, before solving."""
+
+    model: Model2D
+    inputs: SagittalInputs
+    """The 2-D model's inputs at the integration samples ``inputs.t``."""
+    z_min: np.ndarray
+    """Lowest torso height the 2-D model allows at the samples [m]."""
+    z_max: np.ndarray
+    """Highest torso height (eq. 3) at the samples [m]."""
+    z_floor: np.ndarray
+    """The height floor of ``w_floor`` at the samples [m]."""
+    t1: tuple[float, ...]
+    """The control point t1 of each step [s]."""
+    spline: TorsoSpline
+    z_map: LinearMap
+    """z_b at the samples as ``B @ params + b0``."""
+    cost: TorsoCost
+    p_init: np.ndarray
+    """Parameters of the initial solution z_b,init (eqs. 4-6)."""
+
+
+def control_times(step: Step, t: np.ndarray, z_max: np.ndarray, cfg: OnConfig) -> tuple[float, float]:
+    """t1 and t2 of one step [s]: t1 where z_max has its minimum near lift-off (up, level) or
+    touch-down (down), t2 in the middle of single support (paper, "Timing of set points")."""
+    gap = cfg.min_knot_spacing
+    t2 = float(np.clip(step.mid_single_support, step.t_start + 2 * gap, step.t_end - 2 * gap))
+    if step.height_change < -cfg.level_tolerance:
+        lo, hi, nominal = t2 + gap, step.t_end - gap, step.t_touchdown
+    else:
+        lo, hi, nominal = step.t_start + gap, t2 - gap, step.t_liftoff
+    window = (t >= lo) & (t <= hi)
+    t1 = float(np.clip(nominal, lo, hi))
+    if window.any() and np.ptp(z_max[window]) > 1e-3:
+        t1 = float(t[window][np.argmin(z_max[window])])
+    return t1, t2
+
+
+def _same_as_previous(step: Step, tolerance: float) -> bool:
+    """Eq. (6)'s test: step length and height equal the previous step's (read off the start footholds)."""
+    stance = step.start[step.stance_side]
+    heading = np.array([np.cos(stance.yaw), np.sin(stance.yaw)])
+    swing_start, target, p = step.start[step.swing_side].position, step.target.position, stance.position
+    length, previous_length = heading @ (target - p)[:2], heading @ (p - swing_start)[:2]
+    height, previous_height = target[2] - p[2], p[2] - swing_start[2]
+    return abs(length - previous_length) < tolerance and abs(height - previous_height) < tolerance
+
+
+def initial_solution(
+    spline: TorsoSpline,
+    steps: tuple[Step, ...],
+    t1: tuple[float, ...],
+    t: np.ndarray,
+    z_max: np.ndarray,
+    cfg: OnConfig,
+) -> np.ndarray:
+    """Parameters of z_b,init: eqs. (4)-(6) per step, with the initial state fixed."""
+    rows, rhs = [], []
+
+    def condition(time_a: float, nu: int, time_b: float | None = None, value: float = 0.0) -> None:
+        a = spline.linear_map(np.array([time_a]), nu)
+        row, offset = a.matrix[0], a.offset[0]
+        if time_b is not None:
+            b = spline.linear_map(np.array([time_b]), nu)
+            row, offset = row - b.matrix[0], offset - b.offset[0]
+        rows.append(row)
+        rhs.append(value - offset)
+
+    for step, time1 in zip(steps, t1, strict=True):
+        i0, i3 = np.searchsorted(t, [step.t_start, step.t_end])
+        dz_max = float(z_max[i3] - z_max[i0])
+        down = step.height_change < -cfg.level_tolerance
+        p_tune = cfg.p_tune_down if down else cfg.p_tune_up
+        condition(time1, 1, value=dz_max / step.duration * p_tune)  # eq. (4)
+        condition(step.t_end, 0, step.t_start, value=dz_max)  # eq. (5)
+        if _same_as_previous(step, cfg.same_step_tolerance):  # eq. (6)
+            condition(step.t_end, 1, step.t_start)
+        else:
+            condition(step.t_end, 1)
+    return spline.solve_conditions(np.array(rows), np.array(rhs))
+
+
+def top_knee_reserve(steps: tuple[Step, ...], t: np.ndarray, cfg: OnConfig) -> np.ndarray:
+    """Knee flexion [rad] below which H_zm acts, per leg and sample, shape (2, n) (legs in ``SIDES`` order).
+
+    ``cfg.top_knee`` everywhere, ``cfg.top_knee_single_support`` for the stance leg while the other foot
+    is in the air (from its lift-off to its touch-down): see :class:`~planners.torso.on.OnConfig`.
+    """
+    knee = np.full((len(SIDES), t.size), cfg.top_knee, dtype=float)
+    for step in steps:
+        alone = (t >= step.t_liftoff) & (t <= step.t_touchdown)
+        knee[SIDES.index(step.stance_side), alone] = cfg.top_knee_single_support
+    return knee
+
+
+def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCache) -> OnProblem:
+    """Sample the 2-D model, place the control points, build the spline, the cost and z_b,init.
+
+    Args:
+        context: the cycle's horizon.
+        cfg: the method's settings.
+        models: the strategy's 2-D model per robot.
+
+    Raises:
+        InfeasibleStep: a foot beyond the stretched leg's reach.
+        PlanningError: the initial state is not at the first step's start, or the control points
+            do not determine an initial solution.
+    """
+    steps = context.steps
+    if abs(context.initial.t - context.t_start) > 1e-6:
+        raise PlanningError(f"on: initial state at t={context.initial.t} s, horizon starts {context.t_start}")
+    model = models(context.robot)
+    t = horizon_samples(steps, cfg.dt)
+    inputs = model.sample_context(context, t)
+    model.check_reach(inputs, steps)
+    z_min, z_max = model.z_bounds(inputs)
+    times = [control_times(s, t, z_max, cfg) for s in steps]
+    knots = [steps[0].t_start]
+    for step, (t1, t2) in zip(steps, times, strict=True):
+        knots += [*sorted([t1, t2]), step.t_end]
+    initial = [float(context.initial.position[2]), float(context.initial.velocity[2])]
+    spline = TorsoSpline(knots, [*initial, float(context.initial.acceleration[2])])
+    z_map = spline.linear_map(t)
+    t1 = tuple(t1 for t1, _ in times)
+    p_init = initial_solution(spline, steps, t1, t, z_max, cfg)
+    use_acceleration = cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0
+    acceleration = spline.linear_map(t, 2) if use_acceleration else None
+    z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
+    z_top = model.z_at_knee(inputs, top_knee_reserve(steps, t, cfg))  # z_max for zero reserves
+    cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration)
+    return OnProblem(model, inputs, z_min, z_max, z_floor, t1, spline, z_map, cost, p_init)
 
 
 class OnStrategy:
