@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from lola_sim import RunConfig, load_scenario, run
-from lola_sim.scenario import EDGE_MARGIN
+from lola_sim.world.scenario import EDGE_MARGIN
 from planners.errors import LolaSimError
 from planners.robot import LEG_JOINT_NAMES, describe_robot
 

@@ -2,12 +2,12 @@
 
     .venv/bin/python examples/push_recovery.py flat_walk --method on --direction backward --at 3.0
 
-Each trial is one closed-loop run with the ``on_tick`` hook of ``lola_sim.disturbance.push``, which writes
-MuJoCo's ``xfrc_applied`` on the upper body during [at, at + duration); the controller sees only its
+Each trial is one closed-loop run with the ``on_tick`` hook of ``lola_sim.world.disturbance.push``, which
+writes MuJoCo's ``xfrc_applied`` on the upper body during [at, at + duration); the controller sees only its
 sensors. The walk must complete with ``--low`` and fall with ``--high`` (both are tried first); then each
-trial halves the bracket (``lola_sim.push_map.bisect_push``; ``python -m lola_sim.push_map`` bisects every
-method x direction). Prints every trial and the bracket [survived, fell] in N and N s; exit status 1 when
-there is no bracket.
+trial halves the bracket (``lola_sim.studies.push_map.bisect_push``; ``python -m lola_sim.studies.push_map``
+bisects every method x direction). Prints every trial and the bracket [survived, fell] in N and N s; exit
+status 1 when there is no bracket.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import argparse
 from collections.abc import Sequence
 
 from lola_sim import RunConfig, load_scenario, run
-from lola_sim.disturbance import DIRECTIONS, push
-from lola_sim.push_map import Trial, bisect_push
+from lola_sim.studies.push_map import Trial, bisect_push
+from lola_sim.world.disturbance import DIRECTIONS, push
 
 
 def trial(scenario, method: str, force: float, direction: str, at: float, duration: float) -> Trial:

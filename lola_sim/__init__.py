@@ -11,15 +11,16 @@ from typing import TYPE_CHECKING as _TYPE_CHECKING
 
 from planners.lazy import lazy_exports as _lazy_exports
 
-# The public names load on first use (PEP 562), so that ``lola-sim --help`` or ``import lola_sim.cli`` does
-# not import MuJoCo, Numba and Rerun; ``from lola_sim import run`` imports the simulator as before.
+# The public names load on first use (PEP 562), so that ``lola-sim --help`` or ``import
+# lola_sim.cli.commands`` does not import MuJoCo, Numba and Rerun; ``from lola_sim import run`` imports the
+# simulator as before.
 _EXPORTS = {
     "RunResult": "result",
-    "Scenario": "scenario",
-    "list_scenarios": "scenario",
-    "load_scenario": "scenario",
-    "RunConfig": "simulation",
-    "run": "simulation",
+    "Scenario": "world.scenario",
+    "list_scenarios": "world.scenario",
+    "load_scenario": "world.scenario",
+    "RunConfig": "simulation.runner",
+    "run": "simulation.runner",
 }
 __all__ = sorted(_EXPORTS)
 
@@ -28,10 +29,10 @@ __getattr__, __dir__ = _lazy_exports(__name__, _EXPORTS, globals())
 
 
 if _TYPE_CHECKING:
-    from .result import RunResult as RunResult
-    from .scenario import (
+    from lola_sim.result import RunResult as RunResult
+    from lola_sim.simulation.runner import RunConfig as RunConfig, run as run
+    from lola_sim.world.scenario import (
         Scenario as Scenario,
         list_scenarios as list_scenarios,
         load_scenario as load_scenario,
     )
-    from .simulation import RunConfig as RunConfig, run as run

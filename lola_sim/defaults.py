@@ -9,8 +9,21 @@ DEFAULT_METHOD = "on"
 #: The bench's methods in column order: the paper's method first, then the former one and the baselines.
 DEFAULT_METHODS = ("on", "off", "constant", "nishiwaki")
 
-#: Named sensor-noise levels (``lola_sim.sensors.SensorNoise.named``).
+#: Named sensor-noise levels (``lola_sim.control.sensors.SensorNoise.named``).
 NOISE_LEVELS = ("ideal", "moderate")
 
 #: The implementations of the 1 kHz tick (``RunConfig.tick``).
 TICKS = ("compiled", "python")
+
+#: The sample rates of a run's recording, here so that the compiled tick (which samples the poses) and a run
+#: without recording never import Rerun.
+
+#: Rate of the 3-D body poses and points [Hz].
+POSE_RATE = 50.0
+
+SCALAR_RATE = 200.0
+"""Rate of the scalar series (joints, torso height, CoM, ZMP, forces) in a run's recording [Hz]: ``run()``
+passes it as ``scalar_rate``. 200 Hz resolves every feature of a walk in the plots (steps last 0.6-1.2 s,
+impacts a few ms) at a fifth of the cost of the 1 kHz tick; the result's metrics come from the 1 kHz
+``RunLog``, never from the recording. A ``lola_sim.recording.recorder.Recorder`` built without ``scalar_rate``
+keeps every tick."""

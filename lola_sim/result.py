@@ -173,7 +173,7 @@ class RunResult:
         Raises:
             WriteError: the file cannot be written (full disk, no permission); no partial file is left.
         """
-        from .output_paths import temporary_name, write_failure
+        from lola_sim.output_paths import temporary_name, write_failure
 
         path = Path(path)
         tmp = temporary_name(path, ".tmp")

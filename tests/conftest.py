@@ -12,7 +12,7 @@ import mujoco
 import pinocchio as pin
 import pytest
 
-from lola_sim.model import load_mujoco_model
+from lola_sim.world.model import load_mujoco_model
 from planners.robot import RobotDescription, describe_robot, load_pinocchio_model
 
 

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from lola_sim.closed_loop import ClosedLoop, stand_at
-from lola_sim.controller_config import ControllerConfig
-from lola_sim.reference import sample_pattern
-from lola_sim.scenario import load_scenario
-from lola_sim.scene import build_scene
+from lola_sim.control.controller import ControllerConfig
+from lola_sim.control.python_tick import ClosedLoop, stand_at
+from lola_sim.control.reference import sample_pattern
+from lola_sim.world.scenario import load_scenario
+from lola_sim.world.scene import build_scene
 from planners.generator import PatternGenerator, PlannerConfig
 from planners.robot import RobotDescription
 
@@ -34,7 +34,7 @@ class PythonWalk:
         self.loop.reset(self.qpos, self.feet, sample_pattern(self.pattern, 0.0, dt=self.config.dt))
 
     def replan_if_due(self) -> None:
-        """A planning cycle when one is due now (as ``lola_sim.simulation.run`` does before a tick)."""
+        """A planning cycle when one is due now (as ``lola_sim.simulation.runner.run`` does before a tick)."""
         loop, dt = self.loop, self.config.dt
         t = loop.time
         if t >= self.pattern.t_replan - 0.5 * dt:

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from lola_sim.recording_layout import TIMELINE
+from lola_sim.recording.layout import TIMELINE
 from planners.frames import quat_wxyz_to_xyzw
 
 DT = 0.001

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from lola_sim import cli
-from lola_sim.closed_loop import FallDetection
-from lola_sim.controller_config import ControllerConfig
-from lola_sim.estimator import EstimatorConfig
-from lola_sim.scenario import load_scenario
-from lola_sim.sensors import SensorNoise
-from lola_sim.simulation import RunConfig
+from lola_sim.cli import commands as cli
+from lola_sim.control.controller import ControllerConfig
+from lola_sim.control.estimator import EstimatorConfig
+from lola_sim.control.python_tick import FallDetection
+from lola_sim.control.sensors import SensorNoise
+from lola_sim.simulation.runner import RunConfig
+from lola_sim.world.scenario import load_scenario
 from planners.errors import ConfigError, LolaSimError, UnknownMethod
 
 FLAT = load_scenario("flat_walk")
@@ -202,7 +202,7 @@ def _one_error(err: str) -> str:
 
 
 def test_render_of_another_scenarios_recording_names_both(tmp_path, capsys):
-    from lola_sim.simulation import run
+    from lola_sim.simulation.runner import run
 
     recording = tmp_path / "stairs.rrd"
     run(RunConfig(load_scenario("stairs"), "constant", max_steps=1, record_path=recording))

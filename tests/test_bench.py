@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from lola_sim import cli
-from lola_sim.bench import BenchConfig, BenchTask, error_result, run_task, tasks_of
-from lola_sim.bench_table import COLUMNS, NA, results_markdown
+from lola_sim.cli import commands as cli
 from lola_sim.result import RunResult
+from lola_sim.studies.bench import BenchConfig, BenchTask, error_result, run_task, tasks_of
+from lola_sim.studies.bench_table import COLUMNS, NA, results_markdown
 from planners.errors import ConfigError
 from planners.robot import LEG_JOINT_NAMES
 
@@ -124,7 +124,7 @@ def test_failed_runs_are_listed_under_the_table():
 
 
 def test_default_matrix_is_every_shipped_scenario_times_four_methods(tmp_path):
-    from lola_sim.scenario import list_scenarios
+    from lola_sim.world.scenario import list_scenarios
 
     tasks = tasks_of(BenchConfig(out=tmp_path))
     assert len(tasks) == 4 * len(list_scenarios()) > 0
@@ -165,7 +165,7 @@ def test_bad_bench_input_exits_2_with_a_message(args, message, tmp_path, capsys)
 
 
 def test_progress_without_a_terminal_prints_one_line_per_run():
-    from lola_sim.bench import ProgressBar
+    from lola_sim.studies.bench import ProgressBar
 
     stream = io.StringIO()
     bar = ProgressBar(2, stream)
@@ -179,7 +179,7 @@ def test_progress_without_a_terminal_prints_one_line_per_run():
 def test_progress_says_what_it_does_from_the_start_to_the_figures(tmp_path, monkeypatch):
     """A line before the scenarios load, one when the workers start, 'walking: ...' lines while a run is
     in flight, one per run, one per figure."""
-    from lola_sim import bench
+    from lola_sim.studies import bench
 
     monkeypatch.setattr(bench, "HEARTBEAT", 0.5)
     stream = io.StringIO()
@@ -200,6 +200,6 @@ def test_progress_says_what_it_does_from_the_start_to_the_figures(tmp_path, monk
     [(36, 1, 1), (36, 2, 1), (4, 2, 1), (4, 8, 1), (9, 8, 3), (36, 8, 7), (36, 4, 3)],
 )
 def test_the_default_job_count_is_one_on_two_cpus_and_one_per_four_runs_beyond(runs, cpus, jobs):
-    from lola_sim.bench import default_jobs
+    from lola_sim.studies.bench import default_jobs
 
     assert default_jobs(runs, cpus) == jobs

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from lola_sim import cli
+from lola_sim.cli import commands as cli
+from lola_sim.control.sensors import SensorNoise
 from lola_sim.result import RunResult
-from lola_sim.scenario import list_scenarios
-from lola_sim.sensors import SensorNoise
+from lola_sim.world.scenario import list_scenarios
 from planners.torso import available_strategies
 
 VENV_BIN = Path(sys.executable).parent
@@ -54,7 +54,7 @@ def fake_result(config, outcome: str) -> RunResult:
 @pytest.fixture
 def fake_simulation(monkeypatch):
     """Replace the closed-loop run by a stub that records its configuration and returns a result."""
-    simulation = pytest.importorskip("lola_sim.simulation")
+    simulation = pytest.importorskip("lola_sim.simulation.runner")
     calls = []
 
     def fake_run(config):
@@ -230,10 +230,10 @@ def test_real_demo_walks_flat_walk_to_the_end(tmp_path):
 
 
 def test_the_papers_method_is_the_default_of_every_command_and_of_the_api(tmp_path, fake_simulation):
-    from lola_sim.bench import BenchConfig
-    from lola_sim.cli_args import build_parser
-    from lola_sim.perf import PerfConfig
-    from lola_sim.simulation import RunConfig
+    from lola_sim.cli.args import build_parser
+    from lola_sim.simulation.runner import RunConfig
+    from lola_sim.studies.bench import BenchConfig
+    from lola_sim.studies.perf import PerfConfig
 
     calls, _ = fake_simulation
     assert cli.main(["run", "flat_walk", "--json", str(tmp_path / "r.json")]) == 0
@@ -249,7 +249,7 @@ def test_the_papers_method_is_the_default_of_every_command_and_of_the_api(tmp_pa
 
 
 def test_one_option_name_for_the_method_and_its_plural_for_a_matrix(capsys):
-    from lola_sim.cli_args import build_parser
+    from lola_sim.cli.args import build_parser
 
     parser = build_parser()
     single = {"run": ["x"], "demo": [], "render": ["x"], "view": ["x"], "perf": []}
@@ -282,7 +282,7 @@ def test_the_recording_hint_names_the_rerun_executable_that_is_installed(tmp_pat
 
 
 def test_the_readme_command_table_names_every_command_and_every_module_entry_point():
-    from lola_sim.cli_args import build_parser
+    from lola_sim.cli.args import build_parser
 
     readme = (Path(__file__).parents[1] / "README.md").read_text()
     table = readme[readme.index("| command | what it does |") :].split("\n\n")[0]
@@ -291,7 +291,7 @@ def test_the_readme_command_table_names_every_command_and_every_module_entry_poi
         assert f"`lola-sim {command}" in table, command
     assert "--version" in table
     for module in ("speed_map", "push_map", "findings", "zmp_check", "docs_sync"):
-        assert f"`python -m lola_sim.{module}" in table, module
+        assert f"`python -m lola_sim.studies.{module}" in table, module
 
 
 def _modules_after(code: str) -> set[str]:
@@ -308,17 +308,19 @@ HEAVY = {"mujoco", "numba", "llvmlite", "rerun", "pyarrow", "dm_control", "matpl
 def test_help_and_argument_errors_import_none_of_the_heavy_packages():
     """``--help``, ``--version`` and a bad argument answer without MuJoCo, Numba, Rerun, SciPy, Pinocchio."""
     for argv in (["--help"], ["run", "--help"], ["--version"], ["run", "flat_walk", "--steps", "0"]):
-        code = f"from lola_sim import cli\ntry:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass"
+        code = f"from lola_sim.cli import commands as cli\ntry:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass"
         loaded = _modules_after(code) & HEAVY
         assert not loaded, (argv, loaded)
 
 
 def test_listing_scenarios_needs_only_numpy_and_pinocchio():
-    loaded = _modules_after("from lola_sim import cli\ncli.main(['scenarios'])") & HEAVY
+    loaded = _modules_after("from lola_sim.cli import commands as cli\ncli.main(['scenarios'])") & HEAVY
     assert loaded <= {"pinocchio"}, loaded
 
 
 def test_a_walk_without_recording_imports_neither_rerun_nor_dm_control_nor_matplotlib():
-    loaded = _modules_after("import lola_sim.simulation, lola_sim.compiled.loop, planners.torso._load_all")
+    loaded = _modules_after(
+        "import lola_sim.simulation.runner, lola_sim.control.compiled.loop, planners.torso._load_all"
+    )
     assert {"mujoco", "numba"} <= loaded  # the probe does load the simulator
     assert not loaded & {"rerun", "pyarrow", "dm_control", "matplotlib"}, loaded

@@ -8,9 +8,9 @@ import pinocchio as pin
 import pytest
 from python_walk import PythonWalk
 
-from lola_sim.compiled.estimator_arrays import EstimateArrays, estimator_arrays, run_estimate, run_reset
-from lola_sim.model import build_joint_table
-from lola_sim.sensors import SensorNoise
+from lola_sim.control.compiled.estimator import EstimateArrays, estimator_arrays, run_estimate, run_reset
+from lola_sim.control.sensors import SensorNoise
+from lola_sim.world.model import build_joint_table
 from planners.errors import LolaSimError
 from planners.robot import SIDES
 

@@ -1,4 +1,5 @@
-"""lola_sim.compiled.ik_step against WholeBodyIK.track on closed-loop ticks and on perturbed states."""
+"""lola_sim.control.compiled.ik_step against WholeBodyIK.track on closed-loop ticks and on perturbed
+states."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ import pinocchio as pin
 import pytest
 from python_walk import PythonWalk
 
-from lola_sim.compiled.ik_step import cholesky_solve, ik_arrays, ik_track, log3_error
-from lola_sim.controller_config import ControllerConfig
+from lola_sim.control.compiled.ik_step import cholesky_solve, ik_arrays, ik_track, log3_error
+from lola_sim.control.controller import ControllerConfig
 from planners.ik import WholeBodyIK
 from planners.ik_config import IKConfig
 from planners.robot import SIDES

@@ -1,4 +1,5 @@
-"""The compiled closed loop (lola_sim.compiled.loop) walks the Python loop's run: same ticks, same numbers."""
+"""The compiled closed loop (lola_sim.control.compiled.loop) walks the Python loop's run: same ticks, same
+numbers."""
 
 from __future__ import annotations
 
@@ -8,16 +9,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim.closed_loop import FallDetection
-from lola_sim.compiled.loop import CompiledClosedLoop
-from lola_sim.compiled.tick_log import TickLog
-from lola_sim.controller_config import ControllerConfig
-from lola_sim.recording_reader import read_recording
-from lola_sim.run_metrics import COMPILED_TICK_SECTIONS, RunLog
-from lola_sim.scenario import load_scenario
-from lola_sim.scene import build_scene
-from lola_sim.sensors import SensorNoise
-from lola_sim.simulation import RunConfig, _Run, run
+from lola_sim.control.compiled.loop import CompiledClosedLoop
+from lola_sim.control.compiled.tick_log import TickLog
+from lola_sim.control.controller import ControllerConfig
+from lola_sim.control.python_tick import FallDetection
+from lola_sim.control.run_metrics import COMPILED_TICK_SECTIONS, RunLog
+from lola_sim.control.sensors import SensorNoise
+from lola_sim.recording.reader import read_recording
+from lola_sim.simulation.runner import RunConfig, _Run, run
+from lola_sim.world.scenario import load_scenario
+from lola_sim.world.scene import build_scene
 from planners.errors import ConfigError
 from planners.ik_config import IKConfig
 

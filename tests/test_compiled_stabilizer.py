@@ -1,4 +1,5 @@
-"""The compiled stabilizer (lola_sim.compiled.stabilizer) against WalkingController on closed-loop ticks."""
+"""The compiled stabilizer (lola_sim.control.compiled.stabilizer) against WalkingController on closed-loop
+ticks."""
 
 from __future__ import annotations
 
@@ -9,11 +10,16 @@ import numpy as np
 import pytest
 from python_walk import PythonWalk
 
-from lola_sim.compiled.reference_arrays import ReferenceArrays, reference_index
-from lola_sim.compiled.stabilizer import StabilizerOutput, StabilizerState, stabilize_arrays, stabilizer_gains
-from lola_sim.controller_config import ControllerConfig
-from lola_sim.estimator import EstimatedState
-from lola_sim.reference import ReferenceSamples
+from lola_sim.control.compiled.reference_arrays import ReferenceArrays, reference_index
+from lola_sim.control.compiled.stabilizer import (
+    StabilizerOutput,
+    StabilizerState,
+    stabilize_arrays,
+    stabilizer_gains,
+)
+from lola_sim.control.controller import ControllerConfig
+from lola_sim.control.estimator import EstimatedState
+from lola_sim.control.reference import ReferenceSamples
 from planners.robot import SIDES, describe_robot
 
 #: Ticks of flat_walk compared: the left foot lifts off at ~0.83 s and touches down at ~1.39 s, the right

@@ -1,4 +1,4 @@
-"""lola_sim.compiled.tree against Pinocchio: joint and frame placements, CoM, Jacobians, integrate."""
+"""lola_sim.control.compiled.tree against Pinocchio: joint and frame placements, CoM, Jacobians, integrate."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from lola_sim.compiled import tree as ct
+from lola_sim.control.compiled import tree as ct
 from planners.errors import ModelError
 from planners.robot import load_pinocchio_model
 

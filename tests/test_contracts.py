@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim.scene import ROBOT_CONTACT_GEOMS
+from lola_sim.world.scene import ROBOT_CONTACT_GEOMS
 from planners.robot import DEFAULT_MODEL_PATH, LEG_JOINTS, SIDES
 
 #: DESIGN.md's joint names.

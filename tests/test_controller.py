@@ -8,14 +8,19 @@ import numpy as np
 import pytest
 from stand_pattern import stand_pattern
 
-from lola_sim.closed_loop import ClosedLoop, stand_at
-from lola_sim.controller import ControllerOutput
-from lola_sim.controller_config import ControllerConfig
-from lola_sim.force_control import AdmittanceGains, FootAdmittance, SolePlacement, SoleRegion, distribute_zmp
-from lola_sim.measured_zmp import measured_zmp
-from lola_sim.reference import sample_pattern
-from lola_sim.scene import build_scene
-from lola_sim.support import SupportOffsets
+from lola_sim.control.controller import ControllerConfig, ControllerOutput
+from lola_sim.control.force_control import (
+    AdmittanceGains,
+    FootAdmittance,
+    SolePlacement,
+    SoleRegion,
+    distribute_zmp,
+)
+from lola_sim.control.measured_zmp import measured_zmp
+from lola_sim.control.python_tick import ClosedLoop, stand_at
+from lola_sim.control.reference import sample_pattern
+from lola_sim.control.support import SupportOffsets
+from lola_sim.world.scene import build_scene
 from planners.errors import ConfigError
 from planners.robot import SIDES
 

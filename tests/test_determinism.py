@@ -16,8 +16,8 @@ import time
 import pytest
 
 from lola_sim.result import TIMING_FIELDS, without_timings
-from lola_sim.scenario import load_scenario
-from lola_sim.simulation import RunConfig, run
+from lola_sim.simulation.runner import RunConfig, run
+from lola_sim.world.scenario import load_scenario
 
 SCENARIO, STEPS = "platform_12_5", 5
 BURN_LIMIT = 120.0  # [s] each burner stops by itself after this long, whatever happens to the test

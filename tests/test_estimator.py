@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim.estimator import EstimatorConfig, StateEstimator
-from lola_sim.measured_zmp import measured_zmp
-from lola_sim.model import build_joint_table
-from lola_sim.sensors import SensorReader
+from lola_sim.control.estimator import EstimatorConfig, StateEstimator
+from lola_sim.control.measured_zmp import measured_zmp
+from lola_sim.control.sensors import SensorReader
+from lola_sim.world.model import build_joint_table
 from planners.errors import ConfigError, LolaSimError
 from planners.robot import SIDES
 

@@ -61,7 +61,7 @@ STAIRCASES = [(1, 0.305, 0.305), (2, 0.32, 0.9), (3, 0.45, 0.45), (4, 0.5, 1.3),
 def test_generated_staircases_load_with_every_foothold_on_one_level(
     staircase, tmp_path, robot, risers, tread, landing
 ):
-    from lola_sim.scenario import load_scenario, planned_steps
+    from lola_sim.world.scenario import load_scenario, planned_steps
 
     assert staircase.shortest_tread() == pytest.approx(0.305, abs=0.005)
     path = tmp_path / "s.toml"

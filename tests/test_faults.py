@@ -15,11 +15,11 @@ from pathlib import Path
 import pytest
 
 from lola_sim.result import RunResult
-from lola_sim.scenario import load_scenario
-from lola_sim.simulation import RunConfig, run
+from lola_sim.simulation.runner import RunConfig, run
+from lola_sim.world.scenario import load_scenario
 
 RERUN = Path(sys.executable).parent / "rerun"
-LOLA_SIM = [sys.executable, "-m", "lola_sim.cli"]
+LOLA_SIM = [sys.executable, "-m", "lola_sim.cli.commands"]
 
 
 def _start(tmp_path: Path, *args: str) -> subprocess.Popen:
@@ -31,7 +31,7 @@ def _start(tmp_path: Path, *args: str) -> subprocess.Popen:
 
 
 def _handlers_installed(pid: int) -> bool:
-    """Whether the process catches SIGTERM (its handler from lola_sim.interrupts is in place)."""
+    """Whether the process catches SIGTERM (its handler from lola_sim.simulation.interrupts is in place)."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("SigCgt:"):
             return bool(int(line.split()[1], 16) & (1 << (signal.SIGTERM - 1)))

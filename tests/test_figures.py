@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 from synthetic_runs import write_run
 
-from lola_sim.bench_runs import BenchRuns, MissingRun
-from lola_sim.figures import make_figures, velocity_rate
-from lola_sim.planner_only import plan_walk
-from lola_sim.recording_reader import MissingSeries, read_recording
-from lola_sim.scenario import load_scenario
+from lola_sim.recording.reader import MissingSeries, read_recording
+from lola_sim.simulation.planner_only import plan_walk
+from lola_sim.studies.figures import BenchRuns, MissingRun, make_figures, velocity_rate
+from lola_sim.world.scenario import load_scenario
 
 AMPLITUDE = 0.1
 """Joint oscillation of the synthetic 'on' runs [rad]."""
@@ -166,7 +165,7 @@ def test_planner_only_walk_joins_its_cycles_and_covers_the_walk():
 
 
 def test_dt_exp_figure_reports_the_height_difference(tmp_path):
-    from lola_sim.figures import dt_exp_figure
+    from lola_sim.studies.figures import dt_exp_figure
 
     figure = dt_exp_figure(tmp_path, "podium", max_steps=2)
     assert (tmp_path / figure.file).stat().st_size > 10_000

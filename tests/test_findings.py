@@ -1,11 +1,11 @@
-"""lola_sim.findings: structure and signs of the measured paper findings (closed-loop part: slow)."""
+"""lola_sim.studies.findings: structure and signs of the measured paper findings (closed-loop part: slow)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from lola_sim.findings import ankle, fast_walk, knee as knee_gap, optimizer, report
+from lola_sim.studies.findings import ankle, fast_walk, knee as knee_gap, optimizer, report
 from planners.errors import LolaSimError
 from planners.kinematics import RobotKinematics
 from planners.robot import describe_robot

@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from lola_sim.model import build_joint_table
+from lola_sim.world.model import build_joint_table
 from planners.errors import ModelError
 from planners.frames import pinocchio_q_to_mujoco, rot_x, rot_z
 from planners.kinematics import RobotKinematics

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from lola_sim.leg_odometry import LegOdometry
+from lola_sim.control.leg_odometry import LegOdometry
 from planners.errors import LolaSimError
 
 HEEL_LENGTH, TOE_AXIS_X = 0.08, 0.15

@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from lola_sim.model import as_block, build_joint_table
+from lola_sim.world.model import as_block, build_joint_table
 from planners.frames import mujoco_qpos_to_pinocchio
 
 N_CONFIGURATIONS = 100
@@ -133,7 +133,8 @@ def test_joint_ranges_are_identical_in_mujoco_and_pinocchio(scene_model, pin_mod
 
 
 def test_every_collision_geom_is_named(scene_model):
-    """A fall message names the geom that touched the ground (lola_sim.closed_loop.ClosedLoop.fallen)."""
+    """A fall message names the geom that touched the ground
+    (lola_sim.control.python_tick.ClosedLoop.fallen)."""
     robot_geoms = [g for g in range(scene_model.ngeom) if scene_model.geom_bodyid[g] != 0]
     colliding = [g for g in robot_geoms if scene_model.geom_contype[g] or scene_model.geom_conaffinity[g]]
     assert len(colliding) >= 15

@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from lola_sim.perf import BUDGETS, PerfConfig, long_walk, median_index, run_perf
-from lola_sim.planner_only import plan_walk
+from lola_sim.simulation.planner_only import plan_walk
+from lola_sim.studies.perf import BUDGETS, PerfConfig, long_walk, median_index, run_perf
 from planners.errors import ConfigError, UnknownMethod
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgb
 
-from lola_sim.push_map import (
+from lola_sim.studies.push_map import (
     Bracket,
     PushCell,
     PushSettings,
@@ -105,9 +105,13 @@ def hand_made_cells() -> list[PushCell]:
 
 def test_markdown_has_a_row_per_method_a_column_per_direction_and_every_trial(hand_made_cells):
     text = push_map_markdown(
-        hand_made_cells, SETTINGS, command="python -m lola_sim.push_map", date="2026-01-01", wall_time=3
+        hand_made_cells,
+        SETTINGS,
+        command="python -m lola_sim.studies.push_map",
+        date="2026-01-01",
+        wall_time=3,
     )
-    assert "- date: 2026-01-01" in text and "- command: `python -m lola_sim.push_map`" in text
+    assert "- date: 2026-01-01" in text and "- command: `python -m lola_sim.studies.push_map`" in text
     assert "to the scenario's end" in text and "F2 - F = 12.5 N" in text and "5 halvings" in text
     assert table(text) == [
         ["method", "forward", "left"],

@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from lola_sim import load_scenario
-from lola_sim.docs_sync import ROOT, SECTIONS, synced
+from lola_sim.studies.docs_sync import ROOT, SECTIONS, synced
 
 README = (ROOT / "README.md").read_text()
 

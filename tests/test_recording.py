@@ -12,8 +12,8 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
-from lola_sim.recording import POSE_RATE, Recorder
-from lola_sim.recording_layout import VISUAL_GROUP, body_shapes
+from lola_sim.recording.layout import VISUAL_GROUP, body_shapes
+from lola_sim.recording.recorder import POSE_RATE, Recorder
 from lola_sim.result import RunResult
 from planners.errors import LolaSimError
 from planners.pattern import FootPose, Pattern, Step, TorsoHeightPlan
@@ -359,7 +359,7 @@ def test_recording_numbers_for_10_s_at_1_khz(tmp_path, scene_model, robot, recor
 
 def test_com_points_of_a_log_ending_just_below_a_pose_sample_time(tmp_path):
     # A run that ends (a fall) 1e-10 s before a 50 Hz sample time put that sample one past the log's end.
-    from lola_sim.recording_columns import _points
+    from lola_sim.recording.columns import _points
 
     t = np.r_[np.arange(0.0, 0.04, 0.001), 0.04 - 1e-10]
     rec = rr.RecordingStream("test")

@@ -9,9 +9,9 @@ import pytest
 from PIL import Image
 from synthetic_runs import write_run
 
-from lola_sim import cli
-from lola_sim.render import RenderConfig, frame_times, render_run
-from lola_sim.scenario import load_scenario
+from lola_sim.cli import commands as cli
+from lola_sim.display.render import RenderConfig, frame_times, render_run
+from lola_sim.world.scenario import load_scenario
 from planners.errors import ConfigError
 
 SMALL = dict(width=160, height=120, shadows=False)

@@ -11,8 +11,8 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from lola_sim.bench import BenchTask, error_result
 from lola_sim.result import SCHEMA, TIMING_EXTRA, TIMING_FIELDS, RunResult
+from lola_sim.studies.bench import BenchTask, error_result
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA_FILE = ROOT / "schemas" / "result.schema.json"
@@ -111,7 +111,7 @@ def test_a_broken_result_does_not_validate(validator, change, complaint):
 
 @pytest.mark.slow
 def test_a_fresh_recorded_run_validates(validator, tmp_path):
-    from lola_sim import cli
+    from lola_sim.cli import commands as cli
 
     json_path = tmp_path / "r.json"
     status = cli.main(["run", "platform_12_5", "--steps", "3", "--json", str(json_path), "--record",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lola_sim.run_metrics import TICK_SECTIONS, RunLog
+from lola_sim.control.run_metrics import TICK_SECTIONS, RunLog
 
 
 def test_rows_come_back_per_quantity_and_give_the_tracking_errors(robot):

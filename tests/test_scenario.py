@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lola_sim.scenario import (
+from lola_sim.world.scenario import (
     EDGE_MARGIN,
     SCENARIO_DIR,
     Scenario,

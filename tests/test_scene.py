@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim.model import SCENE_PATH, build_joint_table
-from lola_sim.scene import (
+from lola_sim.world.model import SCENE_PATH, build_joint_table
+from lola_sim.world.scene import (
     CLOCK_SENSOR,
     ROBOT_CONTACT_GEOMS,
     TERRAIN_MATERIAL,

@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim.model import build_joint_table
-from lola_sim.sensors import SensorNoise, SensorReader
+from lola_sim.control.sensors import SensorNoise, SensorReader
+from lola_sim.world.model import build_joint_table
 from planners.errors import ConfigError
 from planners.robot import SIDES
 

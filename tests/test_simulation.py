@@ -10,13 +10,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim.closed_loop import ClosedLoop, FallDetection, stand_at
-from lola_sim.compiled.loop import CompiledClosedLoop
+from lola_sim.control.compiled.loop import CompiledClosedLoop
+from lola_sim.control.python_tick import ClosedLoop, FallDetection, stand_at
+from lola_sim.control.run_metrics import COMPILED_TICK_SECTIONS
 from lola_sim.result import RunResult
-from lola_sim.run_metrics import COMPILED_TICK_SECTIONS
-from lola_sim.scenario import load_scenario
-from lola_sim.scene import build_scene
-from lola_sim.simulation import RunConfig, run
+from lola_sim.simulation.runner import RunConfig, run
+from lola_sim.world.scenario import load_scenario
+from lola_sim.world.scene import build_scene
 from planners.errors import ConfigError, UnknownMethod
 from planners.pattern import StepCommand
 
@@ -183,8 +183,8 @@ def test_every_planned_series_of_a_recorded_tick_comes_from_the_sample_the_contr
 ):
     """The controller of the tick logged at ``data.time`` = t tracked the sample of its state time t - dt
     (sensors lag one tick, module sensors); the planned torso height is read from that sample too."""
-    from lola_sim.controller import WalkingController
-    from lola_sim.recording import Recorder
+    from lola_sim.control.controller import WalkingController
+    from lola_sim.recording.recorder import Recorder
 
     events = []
     set_reference, log_tick = WalkingController.set_reference, Recorder.log_tick

@@ -11,9 +11,9 @@ import pytest
 from matplotlib.colors import to_rgb
 
 from lola_sim import load_scenario
-from lola_sim.bench import BenchConfig, BenchTask, error_result, tasks_of
 from lola_sim.result import RunResult
-from lola_sim.speed_map import (
+from lola_sim.studies.bench import BenchConfig, BenchTask, error_result, tasks_of
+from lola_sim.studies.speed_map import (
     COLORS,
     DEFAULT_LENGTHS,
     DEFAULT_STEP_TIMES,
@@ -106,9 +106,9 @@ def hand_made_map(tmp_path_factory):
 def test_markdown_has_a_row_per_cell_a_column_per_method_and_the_fastest_speeds(hand_made_map):
     speed_map, steady_end = hand_made_map
     text = speed_map_markdown(
-        speed_map, command="python -m lola_sim.speed_map", date="2026-01-01", wall_time=3
+        speed_map, command="python -m lola_sim.studies.speed_map", date="2026-01-01", wall_time=3
     )
-    assert "- command: `python -m lola_sim.speed_map`" in text and "- date: 2026-01-01" in text
+    assert "- command: `python -m lola_sim.studies.speed_map`" in text and "- date: 2026-01-01" in text
     assert table(text) == [
         ["L [m]", "T [s]", "speed L/T [m/s]", "on", "constant"],
         ["0.40", "0.80", "0.50", "walked", "error"],
@@ -169,7 +169,10 @@ def test_one_real_cell_walks_and_the_map_says_so(tmp_path):
     assert result.sim_time == pytest.approx(written.phases[-1][1], abs=2e-3)  # the same timeline as the run
     assert (out / "scenarios" / f"{name}.toml").read_text() == written.path.read_text()
     text = (out / "speed_map.md").read_text()
-    assert table(text)[1] == ["0.30", "0.80", "0.37", "walked"] and "python -m lola_sim.speed_map" in text
+    assert (
+        table(text)[1] == ["0.30", "0.80", "0.37", "walked"]
+        and "python -m lola_sim.studies.speed_map" in text
+    )
     assert (out / "speed_map.png").stat().st_size > 10_000 and (out / "results.md").is_file()
 
 

@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from lola_sim.model import build_joint_table
-from lola_sim.scene import build_scene
+from lola_sim.world.model import build_joint_table
+from lola_sim.world.scene import build_scene
 from planners.robot import SIDES
 
 STAND_TIME = 5.0  # [s]

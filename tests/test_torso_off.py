@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from torso_contexts import NOMINAL_HEIGHT, walk_context
 
-from lola_sim.planner_only import plan_walk
-from lola_sim.scenario import load_scenario
+from lola_sim.simulation.planner_only import plan_walk
+from lola_sim.world.scenario import load_scenario
 from planners.errors import ConfigError
 from planners.evaluation import sample_weights
 from planners.generator import stand_torso_height

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from lola_sim import cli
-from lola_sim.scenario import load_scenario
-from lola_sim.viewer import NO_DISPLAY_MESSAGE, NoDisplay, has_display, view, walk_live
+from lola_sim.cli import commands as cli
+from lola_sim.display.viewer import NO_DISPLAY_MESSAGE, NoDisplay, has_display, view, walk_live
+from lola_sim.world.scenario import load_scenario
 from planners.errors import UnknownMethod
 
 
@@ -57,7 +57,7 @@ def _in_frame(model, data, width: int = 640, height: int = 400) -> tuple[dict[in
     import mujoco
     import numpy as np
 
-    from lola_sim.viewer import follow_camera
+    from lola_sim.display.viewer import follow_camera
 
     with mujoco.Renderer(model, height=height, width=width) as renderer:
         renderer.enable_segmentation_rendering()
@@ -71,7 +71,7 @@ def _in_frame(model, data, width: int = 640, height: int = 400) -> tuple[dict[in
 
 
 def _robot_geoms(model) -> set[int]:
-    from lola_sim.scene import robot_bodies
+    from lola_sim.world.scene import robot_bodies
 
     bodies = robot_bodies(model)
     return {g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies and model.geom_group[g] <= 2}
@@ -86,7 +86,7 @@ TERRAIN_SCENARIOS = ["platform_12_5", "step_up_7_5", "stairs", "podium"]
 
 @pytest.mark.parametrize("name", TERRAIN_SCENARIOS)
 def test_the_first_frame_shows_the_robot_in_the_middle_and_the_terrain(name):
-    from lola_sim.viewer import start_frame
+    from lola_sim.display.viewer import start_frame
 
     model, data = start_frame(load_scenario(name))
     seen, robot_column = _in_frame(model, data)
@@ -104,7 +104,7 @@ def test_the_camera_follows_the_robot_onto_the_platform():
     as the viewer does: the robot still in the middle of the frame, the platform under it."""
     import mujoco
 
-    from lola_sim.viewer import start_frame
+    from lola_sim.display.viewer import start_frame
 
     scenario = load_scenario("platform_12_5")
     poses = []
@@ -127,7 +127,7 @@ def test_the_camera_follows_the_robot_onto_the_platform():
 
 
 def test_the_window_title_names_scenario_method_and_outcome():
-    from lola_sim.viewer import window_title
+    from lola_sim.display.viewer import window_title
 
     assert window_title("stairs", "off") == "lola-sim view stairs --method off: walking"
     assert window_title("stairs", "off", "fell") == "lola-sim view stairs --method off: fell"

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lola_sim.closed_loop import ClosedLoop, stand_at
-from lola_sim.disturbance import push
-from lola_sim.reference import sample_pattern
-from lola_sim.scenario import load_scenario
-from lola_sim.scene import build_scene
-from lola_sim.sensors import SensorNoise
-from lola_sim.simulation import RunConfig, run
+from lola_sim.control.python_tick import ClosedLoop, stand_at
+from lola_sim.control.reference import sample_pattern
+from lola_sim.control.sensors import SensorNoise
+from lola_sim.simulation.runner import RunConfig, run
+from lola_sim.world.disturbance import push
+from lola_sim.world.scenario import load_scenario
+from lola_sim.world.scene import build_scene
 from planners.generator import PatternGenerator, PlannerConfig
 
 FINAL_POSITION_TOLERANCE = 0.05

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lola_sim.scenario import load_scenario, planned_steps
-from lola_sim.sensors import SensorNoise
-from lola_sim.simulation import RunConfig, run
+from lola_sim.control.sensors import SensorNoise
+from lola_sim.simulation.runner import RunConfig, run
+from lola_sim.world.scenario import load_scenario, planned_steps
 from planners.robot import describe_robot
 
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_roll", "ankle_pitch", "toe")

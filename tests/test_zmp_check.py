@@ -1,6 +1,6 @@
 """The three-mass ZMP against the ZMP of full multibody inverse dynamics on a planned walk."""
 
-from lola_sim.zmp_check import zmp_cross_check
+from lola_sim.studies.zmp_check import zmp_cross_check
 
 
 def test_three_mass_zmp_follows_the_multibody_zmp_outside_heel_off_on_a_short_flat_walk():

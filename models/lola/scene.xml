@@ -1,6 +1,6 @@
 <mujoco model="lola scene">
   <!-- Flat-ground scene for the Lola-like biped: floor, light, and the robot of lola.xml.
-       Terrain (platforms, stairs) is added by lola_sim.scene with MuJoCo's MjSpec. -->
+       Terrain (platforms, stairs) is added by lola_sim.world.scene with MuJoCo's MjSpec. -->
   <include file="lola.xml"/>
 
   <statistic center="0 0 0.9" extent="2.0"/>

@@ -1,0 +1,215 @@
+"""The closed loop with the compiled tick: whole ticks in one compiled call, from planning cycle to cycle.
+
+:class:`CompiledClosedLoop` is a :class:`~lola_sim.control.python_tick.ClosedLoop` whose ticks run compiled
+(lola_sim.control.compiled.tick, on the arrays of lola_sim.control.compiled.tick_arguments): the stabilizer,
+the IK step, MuJoCo's step, the estimator, the log row and the recorded quantities. Everything else is the
+Python loop's: the start pose and the converged first IK (:meth:`reset`), the fall detector's verdict, the
+ground truth for the evaluation. Noisy sensors: the compiled estimator draws its noise from the Python
+reader's generator in the reader's order (lola_sim.control.compiled.sensor_noise), so a seed gives the Python
+loop's run.
+
+The control law and its order are the Python loop's, so both walk the same run up to floating-point
+rounding (tests/test_compiled_loop.py). The rows go to a :class:`~lola_sim.control.compiled.tick_log.TickLog`
+and a :class:`~lola_sim.control.compiled.tick_record.TickRecord`; :meth:`finish_log` and :meth:`record` hand them
+on.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from lola_sim.control.compiled.estimator import run_reset
+from lola_sim.control.compiled.reference_arrays import ReferenceArrays
+from lola_sim.control.compiled.snapshots import (
+    CompiledFrame,
+    CompiledOutput,
+    CompiledState,
+    frame_snapshot,
+    output_snapshot,
+    state_snapshot,
+)
+from lola_sim.control.compiled.tick_arguments import TickArguments
+from lola_sim.control.compiled.tick_log import TickLog
+from lola_sim.control.controller import ControllerConfig
+from lola_sim.control.estimator import EstimatedState, EstimatorConfig
+from lola_sim.control.python_tick import ClosedLoop, FallDetection
+from lola_sim.control.reference import ReferenceSamples
+from lola_sim.control.run_metrics import COMPILED_TICK_SECTIONS, RunLog
+from lola_sim.control.sensors import SensorFrame, SensorNoise
+from lola_sim.world.scene import Scene
+from planners.errors import ConfigError, LolaSimError
+from planners.pattern import FootPose
+from planners.robot import SIDES, RobotDescription
+
+if TYPE_CHECKING:
+    from lola_sim.control.tick import RecordingSink
+
+
+class CompiledClosedLoop(ClosedLoop):
+    """The closed loop of the module docstring (same constructor and use as :class:`ClosedLoop`).
+
+    ``frame``, ``state`` and ``output`` are snapshots built when read.
+    """
+
+    TICK_SECTIONS = COMPILED_TICK_SECTIONS
+    RECORDS_IN_BULK = True
+
+    def __init__(
+        self,
+        scene: Scene,
+        robot: RobotDescription,
+        controller: ControllerConfig | None = None,
+        estimator: EstimatorConfig | None = None,
+        noise: SensorNoise | None = None,
+        fall: FallDetection | None = None,
+    ):
+        """Build the Python loop (start pose, noisy sensors, fall detector) and the compiled arrays, and
+        compile (or load) the compiled code.
+
+        Raises:
+            ConfigError: ``controller.ik_iterations`` is not 1 or the IK uses its null space (the compiled
+                tick takes one square IK step; ``RunConfig(tick="python")`` runs those).
+            ModelError, LolaSimError: as :class:`ClosedLoop`.
+        """
+        super().__init__(scene, robot, controller, estimator, noise, fall)
+        cfg = self.controller.config
+        if cfg.ik_iterations != 1:
+            raise ConfigError(
+                "ControllerConfig",
+                "ik_iterations",
+                f"{cfg.ik_iterations} with the compiled tick",
+                "1 (RunConfig(tick='python') for more)",
+            )
+        if cfg.ik.null_space:
+            raise ConfigError(
+                "IKConfig",
+                "null_space",
+                "True with the compiled tick",
+                "False (RunConfig(tick='python') for the null space)",
+            )
+        self.tick = TickArguments(
+            scene, self.data, robot, self.joints, cfg, estimator, self.controller.ik.kinematics.model,
+            sensors=self.sensors, min_upper_body_height=self.fall.min_upper_body_height,
+        )  # fmt: skip
+        self.tick.load_compiled_code()
+        self._t, self._k, self._residual = 0.0, 0, 0.0
+
+    @property
+    def tick_log(self) -> TickLog:
+        """The rows of the ticks walked (what the run log gets at :meth:`finish_log`)."""
+        return self.tick.log
+
+    # -- the snapshots a run reads (the parent's attributes of the same names) --------------------------
+    @property
+    def frame(self) -> CompiledFrame:
+        return frame_snapshot(self._t, self.tick.estimate)
+
+    @frame.setter
+    def frame(self, value: SensorFrame | None) -> None:  # ClosedLoop.__init__ and reset set it
+        self._python_frame = value
+
+    @property
+    def state(self) -> CompiledState:
+        return state_snapshot(self._t, self.tick.estimate)
+
+    @state.setter
+    def state(self, value: EstimatedState | None) -> None:
+        self._python_state = value
+
+    @property
+    def output(self) -> CompiledOutput:
+        return output_snapshot(self.tick.targets, self.tick.out, self._residual, self._k)
+
+    @output.setter
+    def output(self, value: object) -> None:
+        self._python_output = value
+
+    # -- the loop -------------------------------------------------------------------------------------------
+    def set_reference(self, reference: ReferenceSamples) -> None:
+        """Track a new pre-sampled pattern from the next tick on (after a planning cycle)."""
+        super().set_reference(reference)
+        self.tick.use_reference(ReferenceArrays.of(reference))
+
+    def reset(self, qpos: np.ndarray, feet: Mapping[str, FootPose], reference: ReferenceSamples) -> None:
+        """:meth:`ClosedLoop.reset` (start pose, converged first IK), then the compiled state: the IK warm
+        start, zero feedback, and the estimator reset at ``feet`` (the Python reset's first estimate).
+
+        Raises:
+            IKNotConverged: as :meth:`ClosedLoop.reset`.
+        """
+        # The Python reset reads the sensors once; the compiled reset draws that same noise again.
+        rng = self.sensors.rng
+        state = None if rng is None else rng.bit_generator.state
+        super().reset(qpos, feet, reference)
+        if rng is not None:
+            rng.bit_generator.state = state
+        tick = self.tick
+        self.set_reference(reference)
+        tick.q_ik[:] = self.controller.q_ik
+        tick.targets[:] = self.controller.joint_targets_now()
+        tick.stabilizer_state.reset()
+        self._t = float(self.data.time)
+        self._k, self._residual = 0, 0.0
+        tick.log.clear()
+        tick.record.clear()
+        soles = np.array([feet[s].position for s in SIDES], dtype=float)
+        run_reset(tick.estimator, tick.estimate, tick.sensordata, self._t, soles, tick.noise(1)[0])
+
+    def step(self) -> None:
+        """One tick: compiled control from the current estimate, MuJoCo's step (from Python), the estimate,
+        the tick's log row and recorded quantities (section times as :meth:`ClosedLoop.step`)."""
+        tick = self.tick
+        if not tick.has_reference:
+            raise LolaSimError("CompiledClosedLoop.step called before reset")
+        clock = time.perf_counter
+        t0 = clock()
+        self._k, self._residual = tick.control(self._t)
+        t1 = clock()
+        mujoco.mj_step(self.model, self.data)
+        t2 = clock()
+        self._t = t = float(self.data.time)
+        row = tick.log.next_row()
+        tick.sense(t, row, self._residual, tick.noise(1)[0])
+        tick.record_row(row, t, self._k)
+        t3 = clock()
+        self.section_times = (t1 - t0, t2 - t1, t3 - t2)
+        self.tick_time = (t1 - t0) + (t3 - t2)
+        tick.log.tick_time[row] = self.tick_time
+        tick.log.sections[row, :3] = self.section_times
+
+    def advance(self, n: int, log: RunLog) -> tuple[int, str | None]:
+        """:meth:`ClosedLoop.advance` with whole ticks compiled (MuJoCo's step included): Python runs only
+        when the fall detector's quick check fires (then :meth:`fallen` decides) and after the ``n`` ticks.
+        The rows go to :attr:`tick_log` (``log`` gets them at :meth:`finish_log`)."""
+        if not self.tick.has_reference:
+            raise LolaSimError("CompiledClosedLoop.advance called before reset")
+        noise = self.tick.noise(n)  # drawn up front in the reader's order (a false fall alarm keeps the rest)
+        done = 0
+        while done < n:
+            ran, self._k, self._residual, suspect = self.tick.walk(n - done, self._t, noise[done:])
+            done += ran
+            t_walked = self._t + ran * float(self.model.opt.timestep)  # MjData.time restarts after a reset
+            self._t = float(self.data.time)
+            if suspect:
+                self.check_stable(t_walked)
+                why = self.fallen()
+                if why is not None:
+                    return done, why
+        return done, None
+
+    def record(self, recorder: RecordingSink) -> None:
+        """Every tick walked since the last call into ``recorder`` (its scalar rate and the pose rate pick
+        what it keeps)."""
+        self.tick.record.flush(recorder, self.tick.log)
+
+    def append_log(self, log: RunLog) -> None:
+        """Nothing: :meth:`step` wrote the tick's row into :attr:`tick_log` already."""
+
+    def finish_log(self, log: RunLog) -> None:
+        """Hand the tick log's rows and section times to ``log``."""
+        self.tick.log.hand_over(log)

@@ -1,0 +1,237 @@
+"""The compiled tick's arrays for one MuJoCo model and data, and the calls of its functions on them.
+
+Every compiled function takes plain arrays and plain tuples of arrays (a NamedTuple argument costs about four
+times as much to pass); :class:`TickArguments` builds those once and rebuilds the reference's part after each
+planning cycle. The NamedTuples (``EstimateArrays``, ``StabilizerState``, ...) stay the named view of the
+same arrays for Python code.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numba
+import numpy as np
+
+from lola_sim.control.compiled.c_calls import clock_buffer
+from lola_sim.control.compiled.estimator import (
+    EstimateArrays,
+    EstimatorArrays,
+    estimate,
+    estimator_arrays,
+    reset as reset_estimator,
+)
+from lola_sim.control.compiled.ik_step import ik_arrays
+from lola_sim.control.compiled.reference_arrays import ReferenceArrays
+from lola_sim.control.compiled.sensor_noise import draw, draws_per_tick
+from lola_sim.control.compiled.stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
+from lola_sim.control.compiled.tick import control_tick, sense_tick, walk_ticks, write_ctrl
+from lola_sim.control.compiled.tick_log import TickLog
+from lola_sim.control.compiled.tick_record import TickRecord, record_tick
+from lola_sim.control.controller import ControllerConfig
+from lola_sim.control.estimator import EstimatorConfig
+from lola_sim.control.sensors import SensorReader
+from lola_sim.world.model import JointTable
+from lola_sim.world.scene import Scene
+from planners.robot import RobotDescription
+
+
+class TickArguments:
+    """The arrays of one compiled loop (estimate, stabilizer state and output, IK, joint targets, logs) and
+    the views of MuJoCo's data the tick reads and writes (sensordata, ctrl, the ground truth it logs)."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        data: mujoco.MjData,
+        robot: RobotDescription,
+        joints: JointTable,
+        controller: ControllerConfig,
+        estimator: EstimatorConfig | None,
+        pin_model: object,
+        sensors: SensorReader,
+        min_upper_body_height: float,
+    ):
+        """Allocate everything. The sensor noise is ``sensors``' (its generator draws the noise of the
+        compiled estimator in the order the reader would, so both give the same run)."""
+        model = scene.model
+        nq, n_joints = pin_model.nq, len(robot.joint_names)
+        self.estimator: EstimatorArrays = estimator_arrays(
+            model, joints, robot, estimator, pin_model, sensors.noise
+        )
+        self._estimator_args = tuple(self.estimator.call_args())
+        self._rng = sensors.rng
+        self._draws = 0 if self._rng is None else draws_per_tick(sensors.noise, n_joints)
+        self.estimate = e = EstimateArrays.allocate(n_joints, nq)
+        self._estimate = tuple(e)
+        self._estimate_in = (
+            e.tilt,
+            e.tilt_rate,
+            e.com,
+            e.com_velocity,
+            e.contact,
+            e.foot_position,
+            e.foot_force,
+            e.foot_torque,
+        )
+        self.stabilizer_state = StabilizerState.zeros()
+        self.out = StabilizerOutput.zeros()
+        self._gains = stabilizer_gains(controller, robot)
+        self._ik = tuple(ik_arrays(robot, controller.ik))
+        self.q_ik, self._q_next, self.targets = np.zeros(nq), np.zeros(nq), np.zeros(n_joints)
+        self._ctrl = data.ctrl  # views of MjData's buffers (they never move)
+        self.sensordata = data.sensordata
+        upper_body = model.body("upper_body").id
+        self._com_true = data.subtree_com[upper_body]  # ground truth, logged for the evaluation only
+        self._torso_site = data.site_xpos[model.site("torso_point").id]
+        self._xpos, self._xquat = data.xpos, data.xquat
+        self._actuators = np.asarray(joints.mj_actuator, dtype=np.int64)
+        self._addresses = (model._address, data._address)
+        self._dt, self._clock = float(model.opt.timestep), clock_buffer()
+        boxes = [(*b.center_xy, *b.size_xy, b.height) for b in scene.terrain.boxes]
+        terrain = np.array(boxes, dtype=float).reshape(-1, 5)
+        self._fall = (
+            scene.fall_sensor_addresses(),
+            data.xpos,
+            upper_body,
+            terrain,
+            float(min_upper_body_height),
+            scene.clock_sensor_address(),
+            self._dt,
+        )
+        self.log = TickLog(n_joints)
+        self.record = TickRecord(n_joints, model.nbody, self.log.capacity)
+        self._control: tuple = ()
+        self._torso_points = np.zeros((1, 3))
+        self.has_reference = False
+
+    def use_reference(self, a: ReferenceArrays) -> None:
+        """Track the reference ``a`` from the next tick on."""
+        reference = (
+            a.t0,
+            a.dt,
+            a.n,
+            a.com,
+            a.com_velocity,
+            a.zmp,
+            a.omega,
+            a.torso_cos,
+            a.torso_sin,
+            a.foot_position,
+            a.foot_rotation,
+            a.foot_cos,
+            a.foot_sin,
+            a.toe_angle,
+        )
+        self._torso_points = a.torso_point
+        self._control = (
+            self._estimate_in,
+            reference,
+            a.torso_rotation,
+            self._gains,
+            tuple(self.stabilizer_state),
+            tuple(self.out),
+            self._ik,
+            self.q_ik,
+            self._q_next,
+            self.targets,
+        )
+        self.has_reference = True
+
+    # -- one tick from Python (around mujoco.mj_step) ----------------------------------------------------
+    def control(self, t: float) -> tuple[int, float]:
+        """Stabilizer and IK step at ``t`` [s], the targets into ``ctrl``: (reference index, IK residual)."""
+        k, residual = control_tick(t, *self._control)
+        write_ctrl(self._ctrl, self._actuators, self.targets)
+        return k, residual
+
+    def noise(self, ticks: int) -> np.ndarray:
+        """The sensor noise of the next ``ticks`` ticks (ticks, m), drawn now (m = 0: ideal sensors)."""
+        return np.empty((ticks, 0)) if self._rng is None else draw(self._rng, ticks, self._draws)
+
+    def sense(self, t: float, row: int, residual: float, noise: np.ndarray) -> None:
+        """The compiled estimate of ``sensordata`` at ``t`` [s] with noise row ``noise``; log row ``row``."""
+        sense_tick(
+            self.sensordata,
+            t,
+            noise,
+            self._estimator_args,
+            self._estimate,
+            self.log.row_arrays,
+            row,
+            self._com_true,
+            tuple(self.out),
+            residual,
+        )
+
+    def record_row(self, row: int, t: float, k: int) -> None:
+        """The recorded quantities of tick row ``row`` at ``t`` [s], reference index ``k``."""
+        self.record.reserve(row + 1, 1)
+        record_tick(*self._record_arguments(row, t, k))
+
+    def _record_arguments(self, row: int, t: float, k: int) -> tuple:
+        e = self.estimate
+        return (self.record.arrays(), row, t, k, self.targets, self._torso_site, self._torso_points,
+                e.foot_force, e.foot_torque, self._xpos, self._xquat)  # fmt: skip
+
+    # -- whole ticks --------------------------------------------------------------------------------------
+    def walk(self, n: int, t: float, noise: np.ndarray) -> tuple[int, int, float, bool]:
+        """Up to ``n`` whole ticks from time ``t`` [s] (:func:`~lola_sim.control.compiled.tick.walk_ticks`)
+        with the sensor noise ``noise`` (:meth:`noise`, a row per tick), rows appended to :attr:`log` and
+        :attr:`record`: (ticks, reference index, IK residual, fall suspected).
+
+        Raises:
+            ValueError: the IK's task error became non-finite (the ticks before are kept).
+        """
+        log = self.log
+        log.reserve(n)
+        self.record.reserve(log.rows + n, n)
+        ran, t_end, k, residual, suspect, failed = walk_ticks(n, t, *self._walk_arguments(log.rows), noise)
+        log.rows += ran
+        if failed:
+            raise ValueError(f"IK targets at t={t_end:.3f} s give a non-finite task error")
+        return ran, k, residual, suspect
+
+    def _walk_arguments(self, row: int) -> tuple:
+        log = self.log
+        record = (self.record.arrays(), self._torso_site, self._torso_points, self._xpos, self._xquat)
+        return (
+            self._dt,
+            *self._addresses,
+            self._clock,
+            self._control,
+            self._ctrl,
+            self._actuators,
+            self.sensordata,
+            self._estimator_args,
+            self._estimate,
+            log.row_arrays,
+            row,
+            self._com_true,
+            log.tick_time,
+            log.sections,
+            self._fall,
+            record,
+        )
+
+    def load_compiled_code(self) -> None:
+        """Compile every compiled function for these argument types now, or load it from Numba's disk cache,
+        so that no run pays for it inside its timed walk (about 20 s once after a clean install, well under
+        a second from the cache). Runs nothing."""
+        self.use_reference(ReferenceArrays.zeros())
+        e, out, a = self.estimate, tuple(self.out), self.estimator
+        block = np.zeros((1, self._draws))  # the noise's array types, not drawn (2-D per walk, 1-D per tick)
+        row = block[0]
+        sense = (self.sensordata, 0.0, row, self._estimator_args, self._estimate, self.log.row_arrays, 0,
+                 self._com_true, out, 0.0)  # fmt: skip
+        calls = [
+            (control_tick, (0.0, *self._control)),
+            (write_ctrl, (self._ctrl, self._actuators, self.targets)),
+            (record_tick, self._record_arguments(0, 0.0, 0)),
+            (walk_ticks, (0, 0.0, *self._walk_arguments(0), block)),
+            (sense_tick, sense),
+            (estimate, (self.sensordata, 0.0, row, *self._estimator_args, *e)),
+            (reset_estimator, (np.zeros((2, 3)), a.reset_soles, a.contact, a.loaded, a.previous, a.flags)),
+        ]
+        for function, args in calls:
+            function.compile(tuple(numba.typeof(arg) for arg in args))
+        self.has_reference = False

@@ -1,0 +1,165 @@
+"""Foot force/moment control: the desired ZMP split into foot wrenches, and the admittance that tracks them.
+
+Conventions: each foot's wrench is the ground reaction about its sole point in the foot's heading frame
+(x along the foot, y to its left, z up). A CoP offset (p_x, p_y) from the sole point under a vertical
+force F_z gives T_x = p_y F_z and T_y = -p_x F_z. Positive foot pitch turns the toe down (pattern.py), so
+a CoP that must move forward (T_y,des < T_y) asks for more pitch: d(pitch)/dt = K_T (T_y - T_y,des); the
+same holds for roll (positive roll lifts the foot's left edge): d(roll)/dt = K_T (T_x - T_x,des).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from planners.robot import SIDES, RobotDescription
+
+#: A foot's wrench as the controller tracks it: (T_x [N m], T_y [N m], F_z [N]) in its heading frame.
+Wrench = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class SoleRegion:
+    """Where a desired CoP may lie, relative to the sole point in the foot's heading frame [m]."""
+
+    x_min: float
+    x_max: float
+    half_width: float
+
+    @classmethod
+    def of(cls, robot: RobotDescription, margin: float) -> SoleRegion:
+        """The flat sole behind the toe joint, shrunk by ``margin`` [m] on every side."""
+        return cls(-robot.heel_length + margin, robot.toe_axis_x - margin, robot.foot_width / 2.0 - margin)
+
+    def clamp(self, x: float, y: float) -> tuple[float, float]:
+        return min(self.x_max, max(self.x_min, x)), min(self.half_width, max(-self.half_width, y))
+
+
+class SolePlacement(NamedTuple):
+    """A contact sole: sole point (x, y) in world [m] and the cos/sin of its heading (built every tick)."""
+
+    x: float
+    y: float
+    cos_yaw: float
+    sin_yaw: float
+
+
+def distribute_zmp(
+    zmp: tuple[float, float], total_force: float, soles: Mapping[str, SolePlacement], region: SoleRegion
+) -> dict[str, Wrench]:
+    """Desired wrench of each contact foot such that their ZMP is ``zmp`` (x, y, world) [m].
+
+    Two feet: the force share alpha of the left foot is the projection of the ZMP on the line from the
+    right to the left sole point (clamped to [0, 1]); the part of the ZMP off that line becomes the same
+    CoP offset under both feet. One foot carries everything. Each CoP is clamped to ``region``, so a ZMP
+    outside the support polygon asks for the nearest achievable wrench.
+    """
+    if not soles:
+        return {}
+    px, py = zmp
+    if len(soles) == 2:
+        first, second = SIDES
+        left, right = soles[first], soles[second]
+        ax, ay = left.x - right.x, left.y - right.y
+        alpha = ((px - right.x) * ax + (py - right.y) * ay) / max(ax * ax + ay * ay, 1e-12)
+        alpha = min(1.0, max(0.0, alpha))
+        ox, oy = px - (right.x + alpha * ax), py - (right.y + alpha * ay)
+        return {
+            first: _sole_wrench(left, ox, oy, alpha * total_force, region),
+            second: _sole_wrench(right, ox, oy, (1.0 - alpha) * total_force, region),
+        }
+    ((side, sole),) = soles.items()
+    return {side: _sole_wrench(sole, px - sole.x, py - sole.y, total_force, region)}
+
+
+def _sole_wrench(sole: SolePlacement, ox: float, oy: float, fz: float, region: SoleRegion) -> Wrench:
+    """The wrench of a CoP offset (ox, oy) (world axes) from the sole point under ``fz``, clamped to
+    ``region`` in the foot's heading frame."""
+    c, s = sole.cos_yaw, sole.sin_yaw
+    hx = min(region.x_max, max(region.x_min, c * ox + s * oy))
+    hy = min(region.half_width, max(-region.half_width, -s * ox + c * oy))
+    return (hy * fz, -hx * fz, fz)
+
+
+@dataclass(frozen=True)
+class AdmittanceGains:
+    """Gains of :class:`FootAdmittance` (see :class:`lola_sim.control.controller.ControllerConfig`)."""
+
+    moment_gain: float
+    """K_T [rad/(N m s)]."""
+    rotation_leak: float
+    """[1/s]."""
+    rotation_limit: float
+    """[rad]."""
+    force_gain: float
+    """[m/(N s)]."""
+    height_leak: float
+    """[1/s]."""
+    height_limit: float
+    """[m]."""
+    swing_leak: float
+    """Leak of a foot without contact [1/s]."""
+    dt: float
+    """[s]."""
+
+
+class FootAdmittance:
+    """Leaky, limited integrators of each foot's (roll, pitch) and of the left-minus-right height.
+
+    A foot tipping over an edge measures its CoP beyond the desired region's limit: the law then turns
+    the foot back toward flat contact (toe up when tipping over the toe), which brings the heel down and
+    rights the robot.
+    """
+
+    def __init__(self, gains: AdmittanceGains):
+        self.gains = gains
+        self.reset()
+
+    def reset(self) -> None:
+        self.rotation = {s: [0.0, 0.0] for s in SIDES}
+        """(roll, pitch) added to each foot's planned orientation, in the foot frame [rad]."""
+        self.height_difference = 0.0
+        """Left foot raised by half of it, right foot lowered by half [m]."""
+
+    def height(self, side: str) -> float:
+        """Height modification of one foot [m]."""
+        return 0.5 * self.height_difference if side == SIDES[0] else -0.5 * self.height_difference
+
+    def update(self, desired: Mapping[str, Wrench], measured: Mapping[str, Wrench]) -> None:
+        """One tick. ``desired`` holds the contact feet only; the others relax to the plan.
+
+        In double support the height difference follows the vertical force difference: a foot that
+        carries more than its share is raised, d(dz)/dt = K_F ((F_l - F_r) - (F_l,des - F_r,des)) - dz / T.
+        """
+        g, dt = self.gains, self.gains.dt
+        lim = g.rotation_limit
+        for s in SIDES:
+            rot = self.rotation[s]
+            if s in desired:
+                tx_d, ty_d, _ = desired[s]
+                tx, ty, _ = measured[s]
+                droll = g.moment_gain * (tx - tx_d) - g.rotation_leak * rot[0]
+                dpitch = g.moment_gain * (ty - ty_d) - g.rotation_leak * rot[1]
+            else:
+                droll, dpitch = -g.swing_leak * rot[0], -g.swing_leak * rot[1]
+            rot[0] = min(lim, max(-lim, rot[0] + dt * droll))
+            rot[1] = min(lim, max(-lim, rot[1] + dt * dpitch))
+        dz = self.height_difference
+        if len(desired) == 2:
+            left, right = SIDES
+            err = (measured[left][2] - measured[right][2]) - (desired[left][2] - desired[right][2])
+            ddz = g.force_gain * err - g.height_leak * dz
+        else:
+            ddz = -g.swing_leak * dz
+        self.height_difference = min(g.height_limit, max(-g.height_limit, dz + dt * ddz))
+
+
+def roll_pitch_matrix(roll: float, pitch: float) -> np.ndarray:
+    """Rx(roll) @ Ry(pitch): the admittance rotation in the foot frame, (3, 3)."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    # built flat and reshaped: cheaper than from nested rows (twice every tick)
+    return np.array((cp, 0.0, sp, sr * sp, cr, -sr * cp, -cr * sp, sr, cr * cp)).reshape(3, 3)

@@ -1,0 +1,178 @@
+"""Per-tick quantities of a closed-loop run and the result numbers computed from them at the end."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners.evaluation import AT_LIMIT_BAND, joint_limit_margins, joint_velocity_cost, time_at_limit
+from planners.robot import RobotDescription
+
+#: The parts of a closed-loop tick timed separately: the controller without its IK, the whole-body IK, the
+#: MuJoCo step, sensor read plus state estimation, the recording of the tick, the fall check.
+TICK_SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
+#: The same for the compiled tick (lola_sim.control.compiled): stabilizer and IK are one section ("control"),
+#: the log row is written with the estimate ("sensing_estimation").
+COMPILED_TICK_SECTIONS = ("control", "physics", "sensing_estimation", "fall_check")
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    """{"median", "p99", "max"} [s] of a list of timings (zeros when empty); the 99th percentile tells a
+    slow tick from the odd one the operating system or the garbage collector stretched."""
+    if not values:
+        return {"median": 0.0, "p99": 0.0, "max": 0.0}
+    return {
+        "median": float(np.median(values)),
+        "p99": float(np.percentile(values, 99.0)),
+        "max": float(np.max(values)),
+    }
+
+
+def timing_stats(values: list[float], with_cycles: bool = False) -> dict[str, object]:
+    """Median and max of wall-clock times [s]; with ``with_cycles`` also the list itself."""
+    out: dict[str, object] = dict(_stats(values))
+    if with_cycles:
+        out["cycles"] = [float(v) for v in values]
+    return out
+
+
+class RunLog:
+    """Collects what the result needs, one row per tick; arrays are built once in :meth:`result_fields`.
+
+    Each tick's arrays are kept as they come (list appends: the cheapest bookkeeping per tick; copying
+    them into a preallocated array costs about 3 us a tick in the loop)."""
+
+    def __init__(self, robot: RobotDescription, dt: float, sections: tuple[str, ...] = TICK_SECTIONS):
+        self.robot, self.dt, self.section_names = robot, dt, sections
+        self.q: list[np.ndarray] = []
+        self.q_dot: list[np.ndarray] = []
+        self.com: list[np.ndarray] = []
+        self.com_planned: list[np.ndarray] = []
+        self.zmp: list[np.ndarray] = []
+        self.zmp_planned: list[np.ndarray] = []
+        self.tick_time: list[float] = []
+        self.ik_residual: list[float] = []
+        # One flat list of every tick's section times (one extend per tick instead of six appends); the
+        # per-section series are cut out of it when asked for.
+        self._section_times: list[float] = []
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    def append(
+        self,
+        *,
+        q: np.ndarray,
+        q_dot: np.ndarray,
+        com: np.ndarray,
+        com_planned: np.ndarray,
+        zmp: np.ndarray,
+        zmp_planned: np.ndarray,
+        tick_time: float,
+        ik_residual: float,
+    ) -> None:
+        """One tick: encoder angles [rad] and rates [rad/s], true and planned CoM [m], measured and
+        planned ZMP (x, y) [m], controller wall time [s], IK residual [m or rad]. The arrays are kept, not
+        copied: the caller hands over arrays it does not change later."""
+        self.q.append(q)
+        self.q_dot.append(q_dot)
+        self.com.append(com)
+        self.com_planned.append(com_planned)
+        self.zmp.append(zmp)
+        self.zmp_planned.append(zmp_planned)
+        self.tick_time.append(tick_time)
+        self.ik_residual.append(ik_residual)
+
+    def set_rows(
+        self,
+        *,
+        q: np.ndarray,
+        q_dot: np.ndarray,
+        com: np.ndarray,
+        com_planned: np.ndarray,
+        zmp: np.ndarray,
+        zmp_planned: np.ndarray,
+        tick_time: np.ndarray,
+        ik_residual: np.ndarray,
+    ) -> None:
+        """All ticks at once, as arrays with one row per tick (the compiled loop's preallocated log); the
+        quantities and units of :meth:`append`. Replaces what was logged before.
+
+        Raises:
+            ValueError: the arrays do not have the same number of rows.
+        """
+        rows = (q, q_dot, com, com_planned, zmp, zmp_planned, tick_time, ik_residual)
+        if len({len(r) for r in rows}) != 1:
+            raise ValueError(f"RunLog.set_rows: row counts differ: {[len(r) for r in rows]}")
+        self.q, self.q_dot, self.com, self.com_planned = list(q), list(q_dot), list(com), list(com_planned)
+        self.zmp, self.zmp_planned = list(zmp), list(zmp_planned)
+        self.tick_time, self.ik_residual = [float(v) for v in tick_time], [float(v) for v in ik_residual]
+
+    def append_sections(self, *times: float) -> None:
+        """Wall-clock times [s] of one tick's parts, in :attr:`section_names` order.
+
+        Raises:
+            ValueError: not one time per section.
+        """
+        if len(times) != len(self.section_names):
+            raise ValueError(f"append_sections: {len(times)} times for the sections {self.section_names}")
+        self._section_times.extend(times)
+
+    def set_sections(self, times: np.ndarray) -> None:
+        """All ticks' section times [s] at once, (n_ticks, len(section_names)); replaces what was logged.
+
+        Raises:
+            ValueError: not one column per section.
+        """
+        times = np.asarray(times, dtype=float)
+        if times.ndim != 2 or times.shape[1] != len(self.section_names):
+            raise ValueError(f"set_sections: shape {times.shape} for the sections {self.section_names}")
+        self._section_times = times.ravel().tolist()
+
+    @property
+    def sections(self) -> dict[str, list[float]]:
+        """The logged times [s] of each tick section, per name in :attr:`section_names`."""
+        flat, names = self._section_times, self.section_names
+        return {name: flat[i :: len(names)] for i, name in enumerate(names)}
+
+    def section_stats(self) -> dict[str, dict[str, float]]:
+        """Median, 99th percentile and max [s] of each tick section that was logged."""
+        return {name: _stats(values) for name, values in self.sections.items() if values}
+
+    def result_fields(self) -> dict[str, object]:
+        """Joint-limit margins and time at limit, joint-velocity cost, CoM/ZMP errors, tick timing.
+
+        The joint measures are those of :mod:`planners.evaluation` on the tick times ``arange(n) * dt``
+        (trapezoid weights), so closed-loop and planned numbers come from one implementation.
+        """
+        names = self.robot.joint_names
+        if not self.q:
+            return {
+                "joint_limit_margin": {},
+                "time_at_limit": {},
+                "joint_velocity_cost": 0.0,
+                "com_tracking_error": {"rms": 0.0, "max": 0.0},
+                "zmp_tracking_error": {"rms": 0.0, "max": 0.0},
+                "controller_tick_time": _stats([]),
+            }
+        q, q_dot = np.array(self.q), np.array(self.q_dot)
+        t = np.arange(len(q)) * self.dt
+        limits = self.robot.hardware_limits
+        margin = joint_limit_margins(q, limits)
+        at_limit = time_at_limit(t, q, limits, AT_LIMIT_BAND)
+        com_err = np.linalg.norm(np.array(self.com) - np.array(self.com_planned), axis=1)
+        zmp_err = np.linalg.norm(np.array(self.zmp)[:, :2] - np.array(self.zmp_planned)[:, :2], axis=1)
+        zmp_err = zmp_err[np.isfinite(zmp_err)]
+        return {
+            "joint_limit_margin": {n: float(v) for n, v in zip(names, margin, strict=True)},
+            "time_at_limit": {n: float(v) for n, v in zip(names, at_limit, strict=True)},
+            "joint_velocity_cost": joint_velocity_cost(t, q_dot),
+            "com_tracking_error": _error_stats(com_err),
+            "zmp_tracking_error": _error_stats(zmp_err),
+            "controller_tick_time": _stats(self.tick_time),
+        }
+
+
+def _error_stats(err: np.ndarray) -> dict[str, float]:
+    if err.size == 0:
+        return {"rms": float("nan"), "max": float("nan")}
+    return {"rms": float(np.sqrt(np.mean(err**2))), "max": float(np.max(err))}

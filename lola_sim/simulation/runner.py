@@ -1,0 +1,364 @@
+"""One closed-loop run: a scenario planned cycle by cycle and walked in MuJoCo with the 1 kHz controller."""
+
+from __future__ import annotations
+
+import dataclasses
+import gc
+import math
+import os
+import time
+import traceback
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+import lola_sim.simulation.interrupts as interrupts
+from lola_sim.control.compiled.loop import CompiledClosedLoop
+from lola_sim.control.controller import ControllerConfig
+from lola_sim.control.estimator import EstimatorConfig
+from lola_sim.control.python_tick import ClosedLoop, FallDetection, stand_at
+from lola_sim.control.reference import sample_pattern
+from lola_sim.control.run_metrics import RunLog, timing_stats
+from lola_sim.control.sensors import SensorNoise
+from lola_sim.defaults import DEFAULT_METHOD, SCALAR_RATE, TICKS
+from lola_sim.output_paths import check_output_file
+from lola_sim.result import RunResult
+from lola_sim.world.scenario import Scenario
+from lola_sim.world.scene import build_scene
+from planners.errors import ConfigError, LolaSimError, SimulationError, WriteError
+from planners.generator import PatternGenerator, PlannerConfig
+from planners.pattern import Pattern
+from planners.robot import RobotDescription, describe_robot
+from planners.torso.base import make_strategy
+from planners.validate import check_fields
+
+#: Torso-height search statuses that mean "stopped by the wall-clock cap" (real-time mode): ``on``, ``off``.
+WALL_CLOCK_STATUSES = ("maxtime_reached", "max_time")
+
+if TYPE_CHECKING:  # Rerun is imported only by runs that record (_Run._open_recorder)
+    from lola_sim.recording.recorder import Recorder
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One run: scenario x torso-height method x settings."""
+
+    scenario: Scenario
+    torso_height: str = DEFAULT_METHOD
+    """A name from ``planners.torso.available_strategies()``; default: the paper's method, ``on``."""
+    torso_options: Mapping[str, object] = field(default_factory=dict)
+    """Options of the torso-height strategy (its config fields; text such as ``"1e4"`` is parsed per field,
+    and the run keeps the parsed values)."""
+    n_steps: int = 2
+    """Planning horizon [steps]."""
+    record_path: Path | None = None
+    """Where to write the Rerun recording (.rrd); ``None``: no recording."""
+    max_steps: int | None = None
+    """Walk only the first N commanded steps (short CI versions); ``None``: all."""
+    max_sim_time: float | None = None
+    """Stop the run at this simulation time [s]; ``None``: when the pattern ends (``t_final``)."""
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    """Gains of the stabilizer."""
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    """Contact detection and filters of the state estimator."""
+    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+    """Noise on the simulated sensors (default: ideal sensors)."""
+    fall: FallDetection = field(default_factory=FallDetection)
+    """When the robot counts as fallen."""
+    real_time: bool = False
+    """Real-time mode: the torso-height search also stops at its wall-clock cap (``on``: the paper's
+    T_opt = 400 ms, ``OnConfig.max_time``; ``off``: ``OffConfig.max_time``), as onboard; the result says
+    so (``wall_clock_bounded``, ``capped_cycles``) and may then depend on the machine's load. ``False``
+    (default): counted budgets only, the result is the same on every repeat."""
+    tick: str = "compiled"
+    """The 1 kHz tick's implementation, one of :data:`TICKS`: ``compiled`` (lola_sim.control.compiled, Numba)
+    or ``python`` (lola_sim.control.python_tick, the reference implementation); the same control law, results
+    equal to floating-point rounding."""
+    on_tick: Callable[[mujoco.MjModel, mujoco.MjData], bool] | None = field(default=None, compare=False)
+    """Called after every 1 ms tick with the simulation's model and data (the viewer syncs its window
+    here); returning ``False`` stops the run with the outcome ``interrupted``. Not part of the result."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.scenario, Scenario):
+            raise ConfigError(
+                "RunConfig",
+                "scenario",
+                f"got {self.scenario!r}",
+                "a Scenario, e.g. load_scenario('flat_walk')",
+            )
+        if not isinstance(self.torso_options, Mapping) or not all(
+            isinstance(k, str) for k in self.torso_options
+        ):
+            raise ConfigError(
+                "RunConfig", "torso_options", f"got {self.torso_options!r}", "a dict of option names"
+            )
+        if isinstance(self.record_path, str | os.PathLike) and not isinstance(self.record_path, Path):
+            if not str(self.record_path):
+                raise ConfigError("RunConfig", "record_path", "an empty path", "None or a file path (.rrd)")
+            object.__setattr__(self, "record_path", Path(self.record_path))
+        if self.on_tick is not None and not callable(self.on_tick):
+            raise ConfigError("RunConfig", "on_tick", f"got {self.on_tick!r}", "None or a callable")
+        # Types and ranges of the rest; the horizon bounds a planning cycle's time.
+        check_fields(self, {"n_steps": (1, 10), "max_steps": (1, 100_000), "max_sim_time": (1e-3, 86_400.0)})
+        if self.tick not in TICKS:
+            raise ConfigError("RunConfig", "tick", f"got {self.tick!r}", " or ".join(TICKS))
+        # UnknownMethod for a bad name, ConfigError for an option the strategy does not know or a bad value.
+        options = dict(self.torso_options)
+        config = getattr(make_strategy(self.torso_height, **options), "config", None)
+        if config is not None:  # the values as the method's config holds them ("1e4" -> 10000.0)
+            object.__setattr__(self, "torso_options", {k: getattr(config, k) for k in options})
+
+    def resolved(self) -> dict[str, object]:
+        """The configuration as plain data, for the result file."""
+        out: dict[str, object] = {
+            "scenario": self.scenario.name,
+            "scenario_path": str(self.scenario.path),
+            "torso_height": self.torso_height,
+            "torso_options": dict(self.torso_options),
+            "n_steps": self.n_steps,
+            "record_path": None if self.record_path is None else str(self.record_path),
+            "max_steps": self.max_steps,
+            "max_sim_time": self.max_sim_time,
+            "tick": self.tick,
+            "real_time": self.real_time,
+        }
+        for name in ("controller", "estimator", "sensor_noise", "fall"):
+            out[name] = dataclasses.asdict(getattr(self, name))
+        return out
+
+
+def run(config: RunConfig) -> RunResult:
+    """Plan and walk ``config.scenario`` in closed loop; the outcome is data, not an exception.
+
+    A fall, a planning failure (any ``LolaSimError`` from the planner) and Ctrl-C or SIGTERM (with
+    :func:`lola_sim.simulation.interrupts.install`) end the run with the outcomes "fell", "plan_failed" and
+    "interrupted"; an unstable simulation or a MuJoCo error
+    (:class:`~lola_sim.control.python_tick.SimulationError`), and any other exception during the walk (a bug,
+    a non-finite IK error), end it with the outcome "error", its time and message, and the traceback in
+    ``result.extra["traceback"]``. The recording is written in every case; signals while it is closed are
+    counted, not raised (:func:`lola_sim.simulation.interrupts.shielded`), and make the outcome "interrupted".
+
+    Raises:
+        OutputPathError: ``config.record_path`` cannot be written (checked before anything starts).
+        WriteError: the recording could not be written (full disk); ``exc.result`` holds the run's result.
+        KeyboardInterrupt: a signal before the walk started (nothing was written).
+        LolaSimError: the scene or the model cannot be built (bad configuration raises in RunConfig).
+    """
+    check_output_file("record_path", config.record_path)
+    state = _Run(config)
+    try:
+        return state.execute()
+    except BaseException:
+        if state.recorder is not None:
+            state.recorder.abandon()  # no-op once closed
+        raise
+
+
+class _Run:
+    """The state of one run: the closed loop, the planner, the recorder and what the result needs."""
+
+    def __init__(self, config: RunConfig):
+        self.config = config
+        self.robot: RobotDescription = describe_robot()
+        scenario = config.scenario
+        self.scene = build_scene(scenario.terrain)
+        loop_class = CompiledClosedLoop if config.tick == "compiled" else ClosedLoop
+        self.loop = loop_class(
+            self.scene, self.robot, config.controller, config.estimator, config.sensor_noise, config.fall
+        )
+        ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
+        self.qpos, self.feet = stand_at(self.scene.model, self.robot, scenario.start, ground)
+        self.log = RunLog(self.robot, config.controller.dt, self.loop.TICK_SECTIONS)
+        self.planning: list[float] = []
+        self.torso_time: list[float] = []
+        self.torso_cycles: list[dict[str, object]] = []
+        self.generator: PatternGenerator | None = None
+        self.recorder: Recorder | None = None
+
+    def _open_recorder(self) -> None:
+        if self.config.record_path is not None:
+            from lola_sim.recording.recorder import Recorder
+
+            self.recorder = Recorder(
+                self.config.record_path,
+                self.scene.model,
+                self.robot,
+                self.scene.terrain,
+                scalar_rate=SCALAR_RATE,
+            )
+
+    def execute(self) -> RunResult:
+        outcome, message, fall_time, trace = "interrupted", "", None, ""
+        self._open_recorder()  # a signal before this line leaves nothing behind (run() abandons the file)
+        signals = len(interrupts.received())
+        # The objects alive now (models, scene, planner, imported modules: ~150k) stay alive for the whole
+        # walk; a full garbage collection mid-walk would rescan all of them (~60 ms, 5 us per tick of
+        # flat_walk). gc.freeze() keeps them out of the collections until gc.unfreeze() in the finally.
+        # Only when nothing is frozen yet: gc.unfreeze() would also thaw what a caller froze.
+        freeze = gc.get_freeze_count() == 0
+        if freeze:
+            gc.freeze()
+        wall0 = time.perf_counter()
+        try:
+            outcome, message, fall_time = self._plan_and_walk()
+        except KeyboardInterrupt as exc:
+            why = f" by {exc.args[0]}" if exc.args else ""
+            message = f"interrupted{why} at t={self.loop.time:.3f} s"
+        except SimulationError as exc:  # unstable or a MuJoCo error: the time and MuJoCo's message
+            outcome, message = "error", f"simulation error at t={exc.t:.3f} s: {exc}"
+            trace = traceback.format_exc()
+        except Exception as exc:  # a bug or a numerical failure mid-run: keep the result and the recording
+            outcome, message = "error", f"{type(exc).__name__} at t={self.loop.time:.3f} s: {exc}"
+            trace = traceback.format_exc()
+        finally:
+            with interrupts.shielded():  # a second signal waits: the result and the recording get written
+                wall = time.perf_counter() - wall0
+                if freeze:
+                    gc.unfreeze()
+                result = self._result(outcome, message, fall_time, wall)
+                if outcome == "error":
+                    result.extra["traceback"] = trace
+                failure = self._close_recording(result)
+                if interrupts.interrupted_since(signals) and result.outcome != "interrupted":
+                    late = ", ".join(interrupts.received()[signals:])
+                    result.outcome = "interrupted"
+                    result.message = f"interrupted by {late} while the run was closing ({result.message})"
+        if failure is not None:
+            raise failure
+        return result
+
+    def _close_recording(self, result: RunResult) -> WriteError | None:
+        """Write what the last walk kept into the recording and close it; the write error, if any."""
+        if self.recorder is None:
+            return None
+        t0 = time.perf_counter()
+        try:
+            try:  # what the last walk kept (an exception may have cut it short)
+                if self.loop.RECORDS_IN_BULK:
+                    self.loop.record(self.recorder)
+            finally:
+                self.recorder.close(result)
+        except WriteError as exc:
+            exc.result = result
+            return exc
+        result.extra["recording_close_time"] = time.perf_counter() - t0
+        return None
+
+    def _plan(self, previous: Pattern | None) -> Pattern:
+        t0 = time.perf_counter()
+        pattern = (
+            self.generator.first_pattern() if previous is None else self.generator.next_pattern(previous)
+        )
+        self.planning.append(time.perf_counter() - t0)
+        self.torso_time.append(float(pattern.torso_height.solve_time))
+        scalars = {k: _plain(v) for k, v in pattern.torso_height.diagnostics.items() if np.isscalar(v)}
+        self.torso_cycles.append({"t": float(pattern.t_start), **scalars})
+        if self.recorder is not None:
+            self.recorder.log_plan(pattern)
+        return pattern
+
+    def _plan_and_walk(self) -> tuple[str, str, float | None]:
+        cfg, scenario, loop = self.config, self.config.scenario, self.loop
+        commands = scenario.steps if cfg.max_steps is None else scenario.steps[: cfg.max_steps]
+        planner = PlannerConfig(
+            n_steps=cfg.n_steps,
+            torso_height=cfg.torso_height,
+            torso_options=dict(cfg.torso_options),
+            step_width=scenario.step_width,
+            real_time=cfg.real_time,
+        )
+        try:
+            t0 = time.perf_counter()
+            self.generator = PatternGenerator(
+                self.robot, scenario.terrain, commands, self.feet, scenario.first_swing, planner,
+                settle_time=scenario.settle_time,
+            )  # fmt: skip
+            setup = time.perf_counter() - t0
+            pattern = self._plan(None)
+            self.planning[0] += setup
+            loop.reset(self.qpos, self.feet, sample_pattern(pattern, 0.0, dt=cfg.controller.dt))
+        except LolaSimError as exc:
+            return "plan_failed", f"first planning cycle: {exc}", None
+        t_end = (
+            self.generator.t_final
+            if cfg.max_sim_time is None
+            else min(self.generator.t_final, cfg.max_sim_time)
+        )
+        dt = cfg.controller.dt
+        n_ticks, done = math.floor(t_end / dt + 1e-9), 0
+        while done < n_ticks:
+            t = loop.time
+            if t >= pattern.t_replan - 0.5 * dt:
+                try:
+                    pattern = self._plan(pattern)
+                except LolaSimError as exc:
+                    return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}", None
+                loop.set_reference(sample_pattern(pattern, t, dt=dt))
+            ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.log)
+            done += ran
+            if self.recorder is not None:
+                loop.record(self.recorder)
+            if why is not None:
+                return "fell", why, loop.time
+            if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
+                return "interrupted", f"stopped at t={loop.time:.3f} s (on_tick)", None
+        return "completed", f"walked to t={loop.time:.3f} s without falling", None
+
+    def _chunk(self, t: float, t_replan: float, ticks_left: int) -> int:
+        """How many ticks the loop may walk from time ``t`` [s] before Python is needed again: the next
+        planning cycle (at the tick nearest ``t_replan``), the recorder's next sample, the end; one tick
+        when ``on_tick`` wants to see every tick."""
+        if self.config.on_tick is not None:
+            return 1
+        dt = self.config.controller.dt
+        n = ticks_left if math.isinf(t_replan) else min(ticks_left, round((t_replan - t) / dt))
+        if self.recorder is not None and not self.loop.RECORDS_IN_BULK:
+            n = min(n, round(max(self.recorder.next_due - t, 0.0) / dt))
+        return max(1, n)
+
+    def _result(self, outcome: str, message: str, fall_time: float | None, wall: float) -> RunResult:
+        self.loop.finish_log(self.log)
+        fields = self.log.result_fields()
+        sim_time = self.loop.time
+        final = self.loop.feet_midpoint()
+        planned = (
+            None if self.generator is None else np.asarray(self.generator.final_feet_midpoint(), float)[:2]
+        )
+        return RunResult(
+            scenario=self.config.scenario.name,
+            method=self.config.torso_height,
+            outcome=outcome,
+            message=message,
+            fall_time=fall_time,
+            sim_time=sim_time,
+            wall_time=wall,
+            real_time_factor=sim_time / wall if wall > 0.0 else 0.0,
+            planning_time=timing_stats(self.planning, with_cycles=True),
+            torso_optimization_time=timing_stats(self.torso_time, with_cycles=True),
+            controller_tick_time=fields["controller_tick_time"],
+            joint_limit_margin=fields["joint_limit_margin"],
+            time_at_limit=fields["time_at_limit"],
+            joint_velocity_cost=fields["joint_velocity_cost"],
+            com_tracking_error=fields["com_tracking_error"],
+            zmp_tracking_error=fields["zmp_tracking_error"],
+            final_position=[float(v) for v in final],
+            planned_final_position=[] if planned is None else [float(v) for v in planned],
+            final_position_error=float("nan") if planned is None else float(np.linalg.norm(final - planned)),
+            config=self.config.resolved(),
+            wall_clock_bounded=self.config.real_time,
+            capped_cycles=sum(c.get("status") in WALL_CLOCK_STATUSES for c in self.torso_cycles),
+            extra={
+                "torso_height_cycles": self.torso_cycles,
+                "ik_residual_max": float(max(self.log.ik_residual, default=0.0)),
+                "tick_sections": self.log.section_stats(),
+                "ticks": len(self.log),
+            },
+        )
+
+
+def _plain(value: object) -> object:
+    return value.item() if isinstance(value, np.generic) else value

@@ -1,0 +1,4 @@
+"""Studies over many runs: the bench and its figures, performance, the speed map, the push map, the paper's
+findings, the ZMP check, and the README's generated sections.
+
+Layer 5 (docs/DESIGN_NOTES.md, "Packages and layers")."""
