@@ -308,7 +308,7 @@ HEAVY = {"mujoco", "numba", "llvmlite", "rerun", "pyarrow", "dm_control", "matpl
 def test_help_and_argument_errors_import_none_of_the_heavy_packages():
     """``--help``, ``--version`` and a bad argument answer without MuJoCo, Numba, Rerun, SciPy, Pinocchio."""
     for argv in (["--help"], ["run", "--help"], ["--version"], ["run", "flat_walk", "--steps", "0"]):
-        code = f"from lola_sim.cli import commands as cli\ntry:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass"
+        code = f"from lola_sim import cli\ntry:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass"
         loaded = _modules_after(code) & HEAVY
         assert not loaded, (argv, loaded)
 

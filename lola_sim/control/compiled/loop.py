@@ -10,8 +10,8 @@ loop's run.
 
 The control law and its order are the Python loop's, so both walk the same run up to floating-point
 rounding (tests/test_compiled_loop.py). The rows go to a :class:`~lola_sim.control.compiled.tick_log.TickLog`
-and a :class:`~lola_sim.control.compiled.tick_record.TickRecord`; :meth:`finish_log` and :meth:`record` hand them
-on.
+and a :class:`~lola_sim.control.compiled.tick_record.TickRecord`; :meth:`finish_log` and :meth:`record`
+hand them on.
 """
 
 from __future__ import annotations
