@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from lola_sim.control.compiled.loop import CompiledClosedLoop
-from lola_sim.control.compiled.tick_log import TickLog
 from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.python_tick import FallDetection
-from lola_sim.control.run_metrics import COMPILED_TICK_SECTIONS, RunLog
 from lola_sim.control.sensors import SensorNoise
+from lola_sim.control.tick import INITIAL_ROWS, Tick, TickLog
 from lola_sim.recording.reader import read_recording
+from lola_sim.simulation.run_metrics import RunLog
 from lola_sim.simulation.runner import RunConfig, _Run, run
 from lola_sim.world.scenario import load_scenario
 from lola_sim.world.scene import build_scene
@@ -64,11 +64,11 @@ def test_the_compiled_run_is_the_python_run_to_rounding(both):
 def test_the_compiled_run_reports_its_tick_sections_and_timings(both):
     (result, log), _, (path, _) = both
     sections = result.extra["tick_sections"]
-    assert list(sections) == list(COMPILED_TICK_SECTIONS)
+    assert list(sections) == list(CompiledClosedLoop.SECTIONS)
     assert all(0.0 < s["median"] <= s["p99"] <= s["max"] for s in sections.values())
     assert 0.0 < result.controller_tick_time["median"] <= result.controller_tick_time["max"]
     # the tick time is control plus sensing, as in the Python loop
-    per_tick = np.array(log.sections[COMPILED_TICK_SECTIONS[0]]) + np.array(
+    per_tick = np.array(log.sections[CompiledClosedLoop.SECTIONS[0]]) + np.array(
         log.sections["sensing_estimation"]
     )
     np.testing.assert_allclose(np.array(log.tick_time), per_tick, rtol=1e-12)
@@ -137,7 +137,7 @@ def test_a_robot_geom_touching_the_ground_stops_the_compiled_ticks(flat_walk):
     assert isinstance(loop, CompiledClosedLoop)
     loop.data.qpos[2] -= 0.8  # the robot into the floor
     mujoco.mj_forward(loop.model, loop.data)
-    ran, why = loop.advance(50, RunLog(walk.robot, 0.001, COMPILED_TICK_SECTIONS))
+    ran, why = loop.advance(50)
     assert ran == 1
     assert why is not None and "touched the ground" in why
 
@@ -164,17 +164,38 @@ def test_on_tick_sees_every_tick_of_a_compiled_run(flat_walk):
 
 
 def test_the_tick_log_grows_and_keeps_its_rows():
-    log = TickLog(n_joints=2)
+    log = TickLog(n_joints=2, sections=CompiledClosedLoop.SECTIONS)
+    assert log.capacity == 0  # nothing allocated before the first row
+    log.next_row()
     start = log.capacity
+    assert start == INITIAL_ROWS
+    log.clear()
     for i in range(start + 3):
         row = log.next_row()
         log.q[row] = (i, -i)
         log.tick_time[row] = i
+        log.sections[row] = i
     assert log.capacity == 2 * start and log.rows == start + 3
     np.testing.assert_array_equal(log.q[: log.rows, 0], np.arange(start + 3))
-    run_log = RunLog(robot=None, dt=0.001, sections=COMPILED_TICK_SECTIONS)
-    log.hand_over(run_log)
+    run_log = RunLog(robot=None, dt=0.001, sections=CompiledClosedLoop.SECTIONS)
+    run_log.take(log)
     assert len(run_log) == start + 3 and run_log.tick_time[-1] == start + 2
+    assert run_log.sections["fall_check"][-1] == start + 2
+
+
+def test_both_ticks_are_ticks_and_neither_is_the_other(flat_walk):
+    """The two implementations of the Tick protocol share no class: the compiled one is built around a
+    Python tick (reset, fall verdict), not derived from it."""
+    from lola_sim.control.python_tick import ClosedLoop
+
+    assert not issubclass(CompiledClosedLoop, ClosedLoop)
+    names = {n for n in dir(Tick) if not n.startswith("_")} | set(Tick.__annotations__)
+    for cls in (ClosedLoop, CompiledClosedLoop):
+        missing = [
+            n for n in sorted(names) if not hasattr(cls, n) and n not in ("scene", "robot", "model", "data")
+        ]
+        assert not missing, (cls.__name__, missing)
+    assert ClosedLoop.SECTIONS != CompiledClosedLoop.SECTIONS
 
 
 def test_a_non_finite_ik_error_mid_walk_raises_and_keeps_the_ticks_before(flat_walk):
@@ -184,8 +205,8 @@ def test_a_non_finite_ik_error_mid_walk_raises_and_keeps_the_ticks_before(flat_w
     reference = loop.controller.reference
     k = reference.index(loop.time)
     loop.tick._control[1][3][k + 10] = np.nan  # the reference CoM ten samples ahead
-    rows = loop.tick_log.rows
+    rows = loop.log.rows
     with pytest.raises(ValueError, match="non-finite task error"):
-        loop.advance(50, RunLog(walk.robot, 0.001, COMPILED_TICK_SECTIONS))
-    assert loop.tick_log.rows - rows == 10  # the ticks before the bad sample are logged
-    assert np.isfinite(loop.tick_log.q[: loop.tick_log.rows]).all()
+        loop.advance(50)
+    assert loop.log.rows - rows == 10  # the ticks before the bad sample are logged
+    assert np.isfinite(loop.log.q[: loop.log.rows]).all()

@@ -19,7 +19,7 @@ from lola_sim.simulation.runner import RunConfig, run
 from lola_sim.world.scenario import load_scenario
 
 RERUN = Path(sys.executable).parent / "rerun"
-LOLA_SIM = [sys.executable, "-m", "lola_sim.cli.commands"]
+LOLA_SIM = [sys.executable, "-m", "lola_sim.cli"]
 
 
 def _start(tmp_path: Path, *args: str) -> subprocess.Popen:

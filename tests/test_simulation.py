@@ -12,7 +12,6 @@ import pytest
 
 from lola_sim.control.compiled.loop import CompiledClosedLoop
 from lola_sim.control.python_tick import ClosedLoop, FallDetection, stand_at
-from lola_sim.control.run_metrics import COMPILED_TICK_SECTIONS
 from lola_sim.result import RunResult
 from lola_sim.simulation.runner import RunConfig, run
 from lola_sim.world.scenario import load_scenario
@@ -59,7 +58,7 @@ def test_result_holds_the_timings_margins_and_errors(short_walk, robot):
     assert result.extra["ticks"] == round(result.sim_time * 1000)
     sections = result.extra["tick_sections"]
     assert result.config["tick"] == "compiled"  # the default
-    assert set(sections) == set(COMPILED_TICK_SECTIONS)
+    assert set(sections) == set(CompiledClosedLoop.SECTIONS)
     assert all(0.0 < s["median"] <= s["p99"] <= s["max"] for s in sections.values())
     assert result.config["max_steps"] == 3
 

@@ -358,7 +358,3 @@ _COMMANDS = {
     "render": lambda args, _: render(args),
     "view": lambda args, _: view(args),
 }
-
-
-if __name__ == "__main__":
-    sys.exit(main())

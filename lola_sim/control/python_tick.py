@@ -1,4 +1,5 @@
-"""One closed-loop tick in MuJoCo (sense, estimate, control, step), the start pose and the fall detector."""
+"""The 1 kHz tick in Python, the reference implementation of :class:`~lola_sim.control.tick.Tick` (sense,
+estimate, control, step), with the start pose and the fall detector both ticks use."""
 
 from __future__ import annotations
 
@@ -14,8 +15,8 @@ import pinocchio as pin
 from lola_sim.control.controller import ControllerConfig, ControllerOutput, WalkingController
 from lola_sim.control.estimator import EstimatedState, EstimatorConfig, StateEstimator
 from lola_sim.control.reference import ReferenceSamples
-from lola_sim.control.run_metrics import TICK_SECTIONS, RunLog
 from lola_sim.control.sensors import SensorFrame, SensorNoise, SensorReader
+from lola_sim.control.tick import TickLog
 from lola_sim.world.model import as_block, build_joint_table
 from lola_sim.world.scene import Scene
 from planners.errors import LolaSimError, SimulationError
@@ -83,7 +84,8 @@ def stand_at(
 
 
 class ClosedLoop:
-    """MuJoCo data plus the sensor reader, estimator and controller that run on it at 1 ms.
+    """MuJoCo data plus the sensor reader, estimator and controller that run on it at 1 ms: the Python
+    :class:`~lola_sim.control.tick.Tick`.
 
     The controller side sees only :class:`SensorFrame`s. The loop itself reads ground truth for two things
     that are not control: the fall detector and the evaluation quantities of :meth:`ground_truth_com`.
@@ -134,9 +136,16 @@ class ClosedLoop:
         """Wall-clock time [s] of the last tick's sensing, estimation and control (not the physics)."""
         self.section_times = (0.0, 0.0, 0.0)
         """Wall-clock times [s] of the last tick's (control, physics, sensing and estimation)."""
+        self._log = TickLog(len(robot.joint_names), self.SECTIONS)  # allocated at the first row
 
-    #: The wall-clock sections of a tick: :meth:`section_row`'s, then the run's logging and fall check.
-    TICK_SECTIONS = TICK_SECTIONS
+    #: The wall-clock sections of a tick: the controller without its IK, the whole-body IK, the MuJoCo step,
+    #: sensor read plus state estimation, the log row (and the recording's, when one is due), the fall check.
+    SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
+
+    @property
+    def log(self) -> TickLog:
+        """A row per tick walked since :meth:`reset`."""
+        return self._log
 
     @property
     def time(self) -> float:
@@ -147,27 +156,28 @@ class ClosedLoop:
         self.controller.set_reference(reference)
 
     def section_row(self) -> tuple[float, ...]:
-        """The last tick's section times [s] in :data:`TICK_SECTIONS` order, up to logging and fall check."""
+        """The last tick's section times [s] in :attr:`SECTIONS` order, up to logging and fall check."""
         control, physics, sensing = self.section_times
         ik = self.controller.ik_time
         return control - ik, ik, physics, sensing
 
-    def append_log(self, log: RunLog) -> None:
-        """Add the last tick's row (measured and planned quantities, tick time, IK residual) to ``log``."""
-        out, frame = self.output, self.frame
-        log.append(
-            q=frame.q,
-            q_dot=frame.q_dot,
-            com=self.ground_truth_com(),
-            com_planned=out.com_reference,
-            zmp=self.state.zmp,
-            zmp_planned=out.zmp_reference,
-            tick_time=self.tick_time,
-            ik_residual=out.ik_residual,
-        )
+    def _log_row(self) -> int:
+        """The last tick's row of :attr:`log` (measured and planned quantities, tick time, IK residual)."""
+        out, frame, log = self.output, self.frame, self._log
+        row = log.next_row()
+        log.q[row] = frame.q
+        log.q_dot[row] = frame.q_dot
+        log.com[row] = self.ground_truth_com()
+        log.com_planned[row] = out.com_reference
+        log.zmp[row] = self.state.zmp
+        log.zmp_planned[row] = out.zmp_reference
+        log.tick_time[row] = self.tick_time
+        log.ik_residual[row] = out.ik_residual
+        return row
 
-    def advance(self, n: int, log: RunLog) -> tuple[int, str | None]:
-        """Walk up to ``n`` ticks, each one's row and section times into ``log``; stop after a fall.
+    def advance(self, n: int, sink: RecordingSink | None = None) -> tuple[int, str | None]:
+        """Walk up to ``n`` ticks, each one's row and section times into :attr:`log`, each tick ``sink``
+        wants (:meth:`RecordingSink.due`) into ``sink``; stop after a fall.
 
         Returns:
             The ticks walked and, when the last one ended in a fall, why (:meth:`fallen`), else ``None``.
@@ -177,27 +187,25 @@ class ClosedLoop:
             self.step()
             self.check_stable(t_start + (i + 1) * dt)
             t0 = clock()
-            self.append_log(log)
+            row = self._log_row()
+            if sink is not None and sink.due(self.data.time):
+                self._record(sink)
             t1 = clock()
             why = self.fallen()
             t2 = clock()
-            log.append_sections(*self.section_row(), t1 - t0, t2 - t1)
+            sections = self._log.sections  # read after the row: the log may have grown
+            sections[row, :4] = self.section_row()
+            sections[row, 4], sections[row, 5] = t1 - t0, t2 - t1
             if why is not None:
                 return i + 1, why
         return n, None
 
-    #: Whether :meth:`record` sends every tick walked since its last call (``False``: only the last tick, so
-    #: the caller stops the walk at each of the recorder's samples, :attr:`Recorder.next_due`).
-    RECORDS_IN_BULK = False
-
-    def record(self, recorder: RecordingSink) -> None:
-        """The last tick into ``recorder``, when it wants a sample now (:meth:`Recorder.due`)."""
+    def _record(self, sink: RecordingSink) -> None:
+        """The last tick into ``sink``: measured and planned series, wrenches, body poses."""
         d = self.data
-        if not recorder.due(d.time):
-            return
         out, frame, state, com = self.output, self.frame, self.state, self.ground_truth_com()
         ref = self.controller.reference  # the sample the controller tracked, as for the other planned series
-        recorder.log_tick(
+        sink.log_tick(
             d.time,
             q=frame.q,
             q_planned=out.joint_targets,
@@ -212,9 +220,6 @@ class ClosedLoop:
             xquat=d.xquat,
         )
 
-    def finish_log(self, log: RunLog) -> None:
-        """Hand over what the loop logged itself (nothing here: :meth:`append_log` wrote every row)."""
-
     def reset(self, qpos: np.ndarray, feet: dict[str, FootPose], reference: ReferenceSamples) -> None:
         """Put the robot at rest in the IK solution of the reference's first sample (solved to convergence
         from ``qpos``, whose soles are ``feet``), start the odometry at ``feet`` and the IK there.
@@ -224,6 +229,7 @@ class ClosedLoop:
         """
         d = self.data
         mujoco.mj_resetData(self.model, d)
+        self._log.clear()
         self.controller.set_reference(reference)
         q_ik = self.controller.converged_ik(mujoco_qpos_to_pinocchio(qpos), reference.t0)
         self.controller.reset(q_ik)

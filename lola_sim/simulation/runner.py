@@ -22,11 +22,12 @@ from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.estimator import EstimatorConfig
 from lola_sim.control.python_tick import ClosedLoop, FallDetection, stand_at
 from lola_sim.control.reference import sample_pattern
-from lola_sim.control.run_metrics import RunLog, timing_stats
 from lola_sim.control.sensors import SensorNoise
+from lola_sim.control.tick import Tick
 from lola_sim.defaults import DEFAULT_METHOD, SCALAR_RATE, TICKS
 from lola_sim.output_paths import check_output_file
 from lola_sim.result import RunResult
+from lola_sim.simulation.run_metrics import RunLog, timing_stats
 from lola_sim.world.scenario import Scenario
 from lola_sim.world.scene import build_scene
 from planners.errors import ConfigError, LolaSimError, SimulationError, WriteError
@@ -167,12 +168,12 @@ class _Run:
         scenario = config.scenario
         self.scene = build_scene(scenario.terrain)
         loop_class = CompiledClosedLoop if config.tick == "compiled" else ClosedLoop
-        self.loop = loop_class(
+        self.loop: Tick = loop_class(
             self.scene, self.robot, config.controller, config.estimator, config.sensor_noise, config.fall
         )
         ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
         self.qpos, self.feet = stand_at(self.scene.model, self.robot, scenario.start, ground)
-        self.log = RunLog(self.robot, config.controller.dt, self.loop.TICK_SECTIONS)
+        self.log = RunLog(self.robot, config.controller.dt, self.loop.SECTIONS)
         self.planning: list[float] = []
         self.torso_time: list[float] = []
         self.torso_cycles: list[dict[str, object]] = []
@@ -237,11 +238,7 @@ class _Run:
             return None
         t0 = time.perf_counter()
         try:
-            try:  # what the last walk kept (an exception may have cut it short)
-                if self.loop.RECORDS_IN_BULK:
-                    self.loop.record(self.recorder)
-            finally:
-                self.recorder.close(result)
+            self.recorder.close(result)
         except WriteError as exc:
             exc.result = result
             return exc
@@ -298,10 +295,8 @@ class _Run:
                 except LolaSimError as exc:
                     return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}", None
                 loop.set_reference(sample_pattern(pattern, t, dt=dt))
-            ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.log)
+            ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.recorder)
             done += ran
-            if self.recorder is not None:
-                loop.record(self.recorder)
             if why is not None:
                 return "fell", why, loop.time
             if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
@@ -310,18 +305,16 @@ class _Run:
 
     def _chunk(self, t: float, t_replan: float, ticks_left: int) -> int:
         """How many ticks the loop may walk from time ``t`` [s] before Python is needed again: the next
-        planning cycle (at the tick nearest ``t_replan``), the recorder's next sample, the end; one tick
-        when ``on_tick`` wants to see every tick."""
+        planning cycle (at the tick nearest ``t_replan``), the end; one tick when ``on_tick`` wants to see
+        every tick."""
         if self.config.on_tick is not None:
             return 1
         dt = self.config.controller.dt
         n = ticks_left if math.isinf(t_replan) else min(ticks_left, round((t_replan - t) / dt))
-        if self.recorder is not None and not self.loop.RECORDS_IN_BULK:
-            n = min(n, round(max(self.recorder.next_due - t, 0.0) / dt))
         return max(1, n)
 
     def _result(self, outcome: str, message: str, fall_time: float | None, wall: float) -> RunResult:
-        self.loop.finish_log(self.log)
+        self.log.take(self.loop.log)
         fields = self.log.result_fields()
         sim_time = self.loop.time
         final = self.loop.feet_midpoint()

@@ -49,9 +49,9 @@ def cases(scenario: str = "platform_12_5", method: str = DEFAULT_METHOD) -> tupl
 
 def executable() -> list[str]:
     """How to start ``lola-sim``: the console script beside this Python, else ``python -m
-    lola_sim.cli.commands``."""
+    lola_sim.cli``."""
     script = Path(sys.executable).parent / "lola-sim"
-    return [str(script)] if script.is_file() else [sys.executable, "-m", "lola_sim.cli.commands"]
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "lola_sim.cli"]
 
 
 #: Runs the command in a grandchild and reports its rusage: a child forked straight from a large parent (a

@@ -1,17 +1,18 @@
-"""The closed loop with the compiled tick: whole ticks in one compiled call, from planning cycle to cycle.
+"""The compiled tick: whole ticks in one compiled call, from planning cycle to cycle.
 
-:class:`CompiledClosedLoop` is a :class:`~lola_sim.control.python_tick.ClosedLoop` whose ticks run compiled
-(lola_sim.control.compiled.tick, on the arrays of lola_sim.control.compiled.tick_arguments): the stabilizer,
-the IK step, MuJoCo's step, the estimator, the log row and the recorded quantities. Everything else is the
-Python loop's: the start pose and the converged first IK (:meth:`reset`), the fall detector's verdict, the
-ground truth for the evaluation. Noisy sensors: the compiled estimator draws its noise from the Python
-reader's generator in the reader's order (lola_sim.control.compiled.sensor_noise), so a seed gives the Python
-loop's run.
+:class:`CompiledClosedLoop` is the compiled :class:`~lola_sim.control.tick.Tick`: the stabilizer, the IK
+step, MuJoCo's step, the estimator, the log row and the recorded quantities run in
+lola_sim.control.compiled.tick on the arrays of lola_sim.control.compiled.tick_arguments. What happens once
+per run or once per fall alarm it takes from the Python tick it is built around (:attr:`python`, a
+:class:`~lola_sim.control.python_tick.ClosedLoop` on the same MuJoCo data): the start pose and the converged
+first IK (:meth:`reset`), the fall detector's verdict, the ground truth for the evaluation. Noisy sensors:
+the compiled estimator draws its noise from the Python reader's generator in the reader's order
+(lola_sim.control.compiled.sensor_noise), so a seed gives the Python tick's run.
 
-The control law and its order are the Python loop's, so both walk the same run up to floating-point
-rounding (tests/test_compiled_loop.py). The rows go to a :class:`~lola_sim.control.compiled.tick_log.TickLog`
-and a :class:`~lola_sim.control.compiled.tick_record.TickRecord`; :meth:`finish_log` and :meth:`record`
-hand them on.
+The control law and its order are the Python tick's, so both walk the same run up to floating-point
+rounding (tests/test_compiled_loop.py). The rows go to :attr:`log` (a :class:`~lola_sim.control.tick.TickLog`)
+and the recorded quantities to a :class:`~lola_sim.control.compiled.tick_record.TickRecord`, which
+:meth:`advance` hands to its sink.
 """
 
 from __future__ import annotations
@@ -33,14 +34,14 @@ from lola_sim.control.compiled.snapshots import (
     output_snapshot,
     state_snapshot,
 )
+from lola_sim.control.compiled.tick import SECTIONS
 from lola_sim.control.compiled.tick_arguments import TickArguments
-from lola_sim.control.compiled.tick_log import TickLog
 from lola_sim.control.controller import ControllerConfig
-from lola_sim.control.estimator import EstimatedState, EstimatorConfig
+from lola_sim.control.estimator import EstimatorConfig
 from lola_sim.control.python_tick import ClosedLoop, FallDetection
 from lola_sim.control.reference import ReferenceSamples
-from lola_sim.control.run_metrics import COMPILED_TICK_SECTIONS, RunLog
-from lola_sim.control.sensors import SensorFrame, SensorNoise
+from lola_sim.control.sensors import SensorNoise
+from lola_sim.control.tick import TickLog
 from lola_sim.world.scene import Scene
 from planners.errors import ConfigError, LolaSimError
 from planners.pattern import FootPose
@@ -50,14 +51,13 @@ if TYPE_CHECKING:
     from lola_sim.control.tick import RecordingSink
 
 
-class CompiledClosedLoop(ClosedLoop):
-    """The closed loop of the module docstring (same constructor and use as :class:`ClosedLoop`).
+class CompiledClosedLoop:
+    """The compiled tick of the module docstring (same constructor and use as :class:`ClosedLoop`).
 
-    ``frame``, ``state`` and ``output`` are snapshots built when read.
+    ``frame``, ``state`` and ``output`` are snapshots of the compiled arrays, built when read.
     """
 
-    TICK_SECTIONS = COMPILED_TICK_SECTIONS
-    RECORDS_IN_BULK = True
+    SECTIONS = SECTIONS
 
     def __init__(
         self,
@@ -68,15 +68,18 @@ class CompiledClosedLoop(ClosedLoop):
         noise: SensorNoise | None = None,
         fall: FallDetection | None = None,
     ):
-        """Build the Python loop (start pose, noisy sensors, fall detector) and the compiled arrays, and
-        compile (or load) the compiled code.
+        """Build the Python tick it starts from (start pose, noisy sensors, fall detector) and the compiled
+        arrays, and compile (or load) the compiled code.
 
         Raises:
             ConfigError: ``controller.ik_iterations`` is not 1 or the IK uses its null space (the compiled
                 tick takes one square IK step; ``RunConfig(tick="python")`` runs those).
             ModelError, LolaSimError: as :class:`ClosedLoop`.
         """
-        super().__init__(scene, robot, controller, estimator, noise, fall)
+        self.python = python = ClosedLoop(scene, robot, controller, estimator, noise, fall)
+        """The Python tick on the same MuJoCo data: reset, fall verdict, ground truth."""
+        self.scene, self.robot, self.model, self.data = scene, robot, python.model, python.data
+        self.controller, self.sensors, self.fall = python.controller, python.sensors, python.fall
         cfg = self.controller.config
         if cfg.ik_iterations != 1:
             raise ConfigError(
@@ -93,51 +96,48 @@ class CompiledClosedLoop(ClosedLoop):
                 "False (RunConfig(tick='python') for the null space)",
             )
         self.tick = TickArguments(
-            scene, self.data, robot, self.joints, cfg, estimator, self.controller.ik.kinematics.model,
+            scene, self.data, robot, python.joints, cfg, estimator, self.controller.ik.kinematics.model,
             sensors=self.sensors, min_upper_body_height=self.fall.min_upper_body_height,
         )  # fmt: skip
         self.tick.load_compiled_code()
         self._t, self._k, self._residual = 0.0, 0, 0.0
+        self.tick_time = 0.0
+        """Wall-clock time [s] of the last :meth:`step`'s control and sensing (not the physics)."""
+        self.section_times = (0.0, 0.0, 0.0)
+        """Wall-clock times [s] of the last :meth:`step`'s (control, physics, sensing and estimation)."""
 
     @property
-    def tick_log(self) -> TickLog:
-        """The rows of the ticks walked (what the run log gets at :meth:`finish_log`)."""
+    def log(self) -> TickLog:
+        """A row per tick walked since :meth:`reset`."""
         return self.tick.log
 
-    # -- the snapshots a run reads (the parent's attributes of the same names) --------------------------
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    # -- the snapshots of the compiled arrays (what ClosedLoop keeps as frame, state and output) ------------
     @property
     def frame(self) -> CompiledFrame:
         return frame_snapshot(self._t, self.tick.estimate)
-
-    @frame.setter
-    def frame(self, value: SensorFrame | None) -> None:  # ClosedLoop.__init__ and reset set it
-        self._python_frame = value
 
     @property
     def state(self) -> CompiledState:
         return state_snapshot(self._t, self.tick.estimate)
 
-    @state.setter
-    def state(self, value: EstimatedState | None) -> None:
-        self._python_state = value
-
     @property
     def output(self) -> CompiledOutput:
         return output_snapshot(self.tick.targets, self.tick.out, self._residual, self._k)
 
-    @output.setter
-    def output(self, value: object) -> None:
-        self._python_output = value
-
     # -- the loop -------------------------------------------------------------------------------------------
     def set_reference(self, reference: ReferenceSamples) -> None:
         """Track a new pre-sampled pattern from the next tick on (after a planning cycle)."""
-        super().set_reference(reference)
+        self.python.set_reference(reference)
         self.tick.use_reference(ReferenceArrays.of(reference))
 
     def reset(self, qpos: np.ndarray, feet: Mapping[str, FootPose], reference: ReferenceSamples) -> None:
-        """:meth:`ClosedLoop.reset` (start pose, converged first IK), then the compiled state: the IK warm
-        start, zero feedback, and the estimator reset at ``feet`` (the Python reset's first estimate).
+        """:meth:`ClosedLoop.reset` of :attr:`python` (start pose, converged first IK), then the compiled
+        state: the IK warm start, zero feedback, and the estimator reset at ``feet`` (the Python reset's first
+        estimate).
 
         Raises:
             IKNotConverged: as :meth:`ClosedLoop.reset`.
@@ -145,7 +145,7 @@ class CompiledClosedLoop(ClosedLoop):
         # The Python reset reads the sensors once; the compiled reset draws that same noise again.
         rng = self.sensors.rng
         state = None if rng is None else rng.bit_generator.state
-        super().reset(qpos, feet, reference)
+        self.python.reset(qpos, feet, reference)
         if rng is not None:
             rng.bit_generator.state = state
         tick = self.tick
@@ -161,7 +161,7 @@ class CompiledClosedLoop(ClosedLoop):
         run_reset(tick.estimator, tick.estimate, tick.sensordata, self._t, soles, tick.noise(1)[0])
 
     def step(self) -> None:
-        """One tick: compiled control from the current estimate, MuJoCo's step (from Python), the estimate,
+        """One tick from Python: compiled control from the current estimate, MuJoCo's step, the estimate,
         the tick's log row and recorded quantities (section times as :meth:`ClosedLoop.step`)."""
         tick = self.tick
         if not tick.has_reference:
@@ -182,12 +182,20 @@ class CompiledClosedLoop(ClosedLoop):
         tick.log.tick_time[row] = self.tick_time
         tick.log.sections[row, :3] = self.section_times
 
-    def advance(self, n: int, log: RunLog) -> tuple[int, str | None]:
-        """:meth:`ClosedLoop.advance` with whole ticks compiled (MuJoCo's step included): Python runs only
-        when the fall detector's quick check fires (then :meth:`fallen` decides) and after the ``n`` ticks.
-        The rows go to :attr:`tick_log` (``log`` gets them at :meth:`finish_log`)."""
+    def advance(self, n: int, sink: RecordingSink | None = None) -> tuple[int, str | None]:
+        """Walk up to ``n`` ticks compiled (MuJoCo's step included); Python runs only when the fall
+        detector's quick check fires (then :meth:`fallen` decides) and after the ``n`` ticks. The rows go to
+        :attr:`log`; the ticks walked, also when an error cut the walk short, to ``sink`` (its scalar rate
+        and the pose rate pick what it keeps)."""
         if not self.tick.has_reference:
             raise LolaSimError("CompiledClosedLoop.advance called before reset")
+        try:
+            return self._walk(n)
+        finally:
+            if sink is not None:
+                self.tick.record.flush(sink, self.tick.log)
+
+    def _walk(self, n: int) -> tuple[int, str | None]:
         noise = self.tick.noise(n)  # drawn up front in the reader's order (a false fall alarm keeps the rest)
         done = 0
         while done < n:
@@ -202,14 +210,19 @@ class CompiledClosedLoop(ClosedLoop):
                     return done, why
         return done, None
 
-    def record(self, recorder: RecordingSink) -> None:
-        """Every tick walked since the last call into ``recorder`` (its scalar rate and the pose rate pick
-        what it keeps)."""
-        self.tick.record.flush(recorder, self.tick.log)
+    # -- what the Python tick decides ---------------------------------------------------------------------
+    def check_stable(self, t: float) -> None:
+        """:meth:`ClosedLoop.check_stable`."""
+        self.python.check_stable(t)
 
-    def append_log(self, log: RunLog) -> None:
-        """Nothing: :meth:`step` wrote the tick's row into :attr:`tick_log` already."""
+    def fallen(self) -> str | None:
+        """:meth:`ClosedLoop.fallen` (the same MuJoCo data)."""
+        return self.python.fallen()
 
-    def finish_log(self, log: RunLog) -> None:
-        """Hand the tick log's rows and section times to ``log``."""
-        self.tick.log.hand_over(log)
+    def feet_midpoint(self) -> np.ndarray:
+        """Midpoint (x, y) of the two sole sites from MuJoCo [m] (evaluation only)."""
+        return self.python.feet_midpoint()
+
+    def ground_truth_com(self) -> np.ndarray:
+        """Whole-body CoM from MuJoCo [m] (evaluation only, never fed to the controller)."""
+        return self.python.ground_truth_com()

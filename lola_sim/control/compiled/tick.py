@@ -14,7 +14,6 @@ from lola_sim.control.compiled.c_calls import mj_step, monotonic
 from lola_sim.control.compiled.estimator import EstimateArrays, estimate
 from lola_sim.control.compiled.ik_step import IKArrays, ik_track
 from lola_sim.control.compiled.stabilizer import StabilizerOutput, stabilize
-from lola_sim.control.compiled.tick_log import write_row
 from lola_sim.control.compiled.tick_record import record_tick
 
 # Places of fields in the plain tuples the compiled functions take (compile-time constants for Numba).
@@ -27,6 +26,11 @@ _COM_REFERENCE, _ZMP_REFERENCE = (
 _COM_TARGET, _FOOT_POSITION, _FOOT_ROTATION, _TOE_ANGLE = (
     StabilizerOutput._fields.index(f) for f in ("com_target", "foot_position", "foot_rotation", "toe_angle")
 )
+
+
+#: The wall-clock sections of a compiled tick (``CompiledClosedLoop.SECTIONS``): stabilizer and IK step,
+#: MuJoCo's step, the estimate with the tick's log row and recorded quantities, the fall detector's check.
+SECTIONS = ("control", "physics", "sensing_estimation", "fall_check")
 
 
 #: Places in :func:`walk_ticks`' ``control`` tuple (:func:`control_tick`'s arguments after ``t``).
@@ -76,6 +80,20 @@ def sense_tick(sensordata, t, noise, estimator, estimate_out, log, row, com_true
     :func:`log_tick`)."""
     estimate(sensordata, t, noise, *estimator, *estimate_out)
     log_tick(log, row, estimate_out, com_true, out, residual)
+
+
+@njit(cache=True)
+def write_row(log, row, q, q_dot, com, com_planned, zmp, zmp_planned, ik_residual) -> None:
+    """Row ``row`` of the :meth:`~lola_sim.control.tick.TickLog.arrays` tuple ``log`` from one tick's values
+    (tick time aside)."""
+    log_q, log_q_dot, log_com, log_com_planned, log_zmp, log_zmp_planned, log_residual = log
+    log_q[row, :] = q
+    log_q_dot[row, :] = q_dot
+    log_com[row, :] = com
+    log_com_planned[row, :] = com_planned
+    log_zmp[row, :] = zmp
+    log_zmp_planned[row, :] = zmp_planned
+    log_residual[row] = ik_residual
 
 
 @njit(cache=True)

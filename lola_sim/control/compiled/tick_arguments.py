@@ -24,12 +24,12 @@ from lola_sim.control.compiled.ik_step import ik_arrays
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays
 from lola_sim.control.compiled.sensor_noise import draw, draws_per_tick
 from lola_sim.control.compiled.stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
-from lola_sim.control.compiled.tick import control_tick, sense_tick, walk_ticks, write_ctrl
-from lola_sim.control.compiled.tick_log import TickLog
+from lola_sim.control.compiled.tick import SECTIONS, control_tick, sense_tick, walk_ticks, write_ctrl
 from lola_sim.control.compiled.tick_record import TickRecord, record_tick
 from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.estimator import EstimatorConfig
 from lola_sim.control.sensors import SensorReader
+from lola_sim.control.tick import INITIAL_ROWS, TickLog
 from lola_sim.world.model import JointTable
 from lola_sim.world.scene import Scene
 from planners.robot import RobotDescription
@@ -98,7 +98,7 @@ class TickArguments:
             scene.clock_sensor_address(),
             self._dt,
         )
-        self.log = TickLog(n_joints)
+        self.log = TickLog(n_joints, SECTIONS, capacity=INITIAL_ROWS)  # allocated now, not inside a walk
         self.record = TickRecord(n_joints, model.nbody, self.log.capacity)
         self._control: tuple = ()
         self._torso_points = np.zeros((1, 3))

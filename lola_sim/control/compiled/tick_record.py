@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from lola_sim.control.compiled.tick_log import TickLog, touched
+from lola_sim.control.tick import TickLog, touched
 from lola_sim.defaults import POSE_RATE
 
 if TYPE_CHECKING:

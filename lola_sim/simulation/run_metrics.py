@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from planners.evaluation import AT_LIMIT_BAND, joint_limit_margins, joint_velocity_cost, time_at_limit
 from planners.robot import RobotDescription
 
-#: The parts of a closed-loop tick timed separately: the controller without its IK, the whole-body IK, the
-#: MuJoCo step, sensor read plus state estimation, the recording of the tick, the fall check.
-TICK_SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
-#: The same for the compiled tick (lola_sim.control.compiled): stabilizer and IK are one section ("control"),
-#: the log row is written with the estimate ("sensing_estimation").
-COMPILED_TICK_SECTIONS = ("control", "physics", "sensing_estimation", "fall_check")
+if TYPE_CHECKING:
+    from lola_sim.control.tick import TickLog
 
 
 def _stats(values: list[float]) -> dict[str, float]:
@@ -36,12 +34,10 @@ def timing_stats(values: list[float], with_cycles: bool = False) -> dict[str, ob
 
 
 class RunLog:
-    """Collects what the result needs, one row per tick; arrays are built once in :meth:`result_fields`.
+    """What the result needs of a run's ticks, one row per tick, taken from the tick's own log at the end
+    (:meth:`take`); the result numbers are computed once, in :meth:`result_fields`."""
 
-    Each tick's arrays are kept as they come (list appends: the cheapest bookkeeping per tick; copying
-    them into a preallocated array costs about 3 us a tick in the loop)."""
-
-    def __init__(self, robot: RobotDescription, dt: float, sections: tuple[str, ...] = TICK_SECTIONS):
+    def __init__(self, robot: RobotDescription, dt: float, sections: tuple[str, ...]):
         self.robot, self.dt, self.section_names = robot, dt, sections
         self.q: list[np.ndarray] = []
         self.q_dot: list[np.ndarray] = []
@@ -58,29 +54,20 @@ class RunLog:
     def __len__(self) -> int:
         return len(self.q)
 
-    def append(
-        self,
-        *,
-        q: np.ndarray,
-        q_dot: np.ndarray,
-        com: np.ndarray,
-        com_planned: np.ndarray,
-        zmp: np.ndarray,
-        zmp_planned: np.ndarray,
-        tick_time: float,
-        ik_residual: float,
-    ) -> None:
-        """One tick: encoder angles [rad] and rates [rad/s], true and planned CoM [m], measured and
-        planned ZMP (x, y) [m], controller wall time [s], IK residual [m or rad]. The arrays are kept, not
-        copied: the caller hands over arrays it does not change later."""
-        self.q.append(q)
-        self.q_dot.append(q_dot)
-        self.com.append(com)
-        self.com_planned.append(com_planned)
-        self.zmp.append(zmp)
-        self.zmp_planned.append(zmp_planned)
-        self.tick_time.append(tick_time)
-        self.ik_residual.append(ik_residual)
+    def take(self, log: TickLog) -> None:
+        """The rows of a tick's log (copied), replacing what was kept: the run's ticks, at its end."""
+        n = log.rows
+        self.set_rows(
+            q=log.q[:n].copy(),
+            q_dot=log.q_dot[:n].copy(),
+            com=log.com[:n].copy(),
+            com_planned=log.com_planned[:n].copy(),
+            zmp=log.zmp[:n].copy(),
+            zmp_planned=log.zmp_planned[:n].copy(),
+            tick_time=log.tick_time[:n].copy(),
+            ik_residual=log.ik_residual[:n].copy(),
+        )
+        self.set_sections(log.sections[:n])
 
     def set_rows(
         self,
@@ -106,16 +93,6 @@ class RunLog:
         self.q, self.q_dot, self.com, self.com_planned = list(q), list(q_dot), list(com), list(com_planned)
         self.zmp, self.zmp_planned = list(zmp), list(zmp_planned)
         self.tick_time, self.ik_residual = [float(v) for v in tick_time], [float(v) for v in ik_residual]
-
-    def append_sections(self, *times: float) -> None:
-        """Wall-clock times [s] of one tick's parts, in :attr:`section_names` order.
-
-        Raises:
-            ValueError: not one time per section.
-        """
-        if len(times) != len(self.section_names):
-            raise ValueError(f"append_sections: {len(times)} times for the sections {self.section_names}")
-        self._section_times.extend(times)
 
     def set_sections(self, times: np.ndarray) -> None:
         """All ticks' section times [s] at once, (n_ticks, len(section_names)); replaces what was logged.
