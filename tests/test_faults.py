@@ -1,11 +1,15 @@
 """Nothing lost: signals at start-up, mid-walk and while closing, a full disk, concurrent writers, and an
-unstable simulation in either tick. The command line runs as a real process (``lola-sim run``); the
-recordings are checked with ``rerun rrd verify``, the result files by reading them back."""
+unstable simulation or a MuJoCo fatal error in either tick. The command line runs as a real process
+(``lola-sim run``); the recordings are checked with ``rerun rrd verify``, the result files by reading them
+back."""
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -15,8 +19,11 @@ from pathlib import Path
 import pytest
 
 from lola_sim.result import RunResult
+from lola_sim.simulation import runner
 from lola_sim.simulation.runner import RunConfig, run
+from lola_sim.world.model import SCENE_PATH
 from lola_sim.world.scenario import load_scenario
+from lola_sim.world.scene import build_scene
 
 RERUN = Path(sys.executable).parent / "rerun"
 LOLA_SIM = [sys.executable, "-m", "lola_sim.cli.commands"]
@@ -175,3 +182,94 @@ def test_an_unstable_simulation_is_outcome_error_with_its_time_and_mujocos_messa
     _verify(tmp_path / "run.rrd")
     result.to_json(tmp_path / "run.json")
     assert json.loads((tmp_path / "run.json").read_text())["outcome"] == "error"
+
+
+def _small_arena_scene(tmp_path: Path, memory: str = "4K") -> Path:
+    """The shipped scene with MuJoCo's arena cut to ``memory``: the second step overflows MuJoCo's stack
+    (``mju_error`` "mj_stackAlloc: out of memory"), a fatal error, not a warning."""
+    folder = tmp_path / "scene"
+    shutil.copytree(SCENE_PATH.parent, folder)
+    scene = folder / SCENE_PATH.name
+    include = '<include file="lola.xml"/>'
+    text = scene.read_text()
+    assert include in text
+    scene.write_text(text.replace(include, f'{include}\n  <size memory="{memory}"/>'))
+    return scene
+
+
+@pytest.mark.parametrize("tick, hook", [("compiled", None), ("compiled", "on_tick"), ("python", None)])
+def test_a_mujoco_fatal_error_in_either_tick_is_outcome_error_with_mujocos_message(tmp_path, monkeypatch,
+                                                                                   tick, hook):  # fmt: skip
+    # compiled without a hook: the whole ticks inside Numba (walk_ticks' guarded mj_step); with on_tick:
+    # tick by tick, MuJoCo's step from Python
+    scene = _small_arena_scene(tmp_path)
+    monkeypatch.setattr(runner, "build_scene", functools.partial(build_scene, scene_path=scene))
+    config = RunConfig(load_scenario("flat_walk"), "constant", max_steps=2, tick=tick,
+                       on_tick=(lambda model, data: True) if hook else None,
+                       record_path=tmp_path / "run.rrd")  # fmt: skip
+    result = run(config)  # a process that survives: the compiled tick's mju_error used to end it
+    assert result.outcome == "error"
+    assert result.message.startswith("simulation error at t=0.001 s: MuJoCo error: mj_stackAlloc: out of")
+    assert 'increase <size memory="..."/>' in result.message  # MuJoCo's own words, whole
+    assert result.extra["ticks"] == 1 and result.sim_time == pytest.approx(0.001)  # the tick before is kept
+    _verify(tmp_path / "run.rrd")
+
+
+def test_the_compiled_step_guard_returns_mujocos_error_and_gives_the_hook_back(tmp_path):
+    """The guarded ``mj_step`` of compiled code: 0 after a step, 1 and MuJoCo's text after ``mju_error``;
+    then MuJoCo's error hook is as before, so a step from Python still raises the bindings' FatalError."""
+    import mujoco
+    from numba import njit
+
+    from lola_sim.control.compiled.c_calls import MUJOCO_LIBRARY, mj_step, mujoco_error_message
+
+    @njit
+    def guarded_step(model, data):
+        return mj_step(model, data)
+
+    model = build_scene(scene_path=_small_arena_scene(tmp_path)).model
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    assert guarded_step(model._address, data._address) == 0 and data.time == pytest.approx(0.001)
+    assert guarded_step(model._address, data._address) == 1  # the second step overflows (as in a run)
+    assert mujoco_error_message().startswith("mj_stackAlloc: out of memory")
+    assert ctypes.c_void_p.in_dll(ctypes.CDLL(MUJOCO_LIBRARY), "mju_user_error").value is None
+    fresh = mujoco.MjData(model)
+    mujoco.mj_forward(model, fresh)
+    with pytest.raises(mujoco.FatalError, match="mj_stackAlloc: out of memory"):
+        for _ in range(2):
+            mujoco.mj_step(model, fresh)
+
+
+def test_a_mujoco_fatal_error_ends_the_program_with_exit_1_a_result_and_a_recording(tmp_path):
+    """The command line itself (a real process): exit 1 as for other simulation errors, the result JSON
+    says ``error`` with MuJoCo's message, the recording verifies, no traceback."""
+    scene = _small_arena_scene(tmp_path)
+    program = (
+        "import functools, sys\n"
+        "import lola_sim.simulation.runner as s\n"
+        "from lola_sim.world.scene import build_scene\n"
+        f"s.build_scene = functools.partial(build_scene, scene_path={str(scene)!r})\n"
+        "from lola_sim.cli.commands import main\n"
+        "sys.exit(main())\n"
+    )
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(Path(__file__).parents[1])}
+    args = [
+        "run",
+        "flat_walk",
+        "--method",
+        "constant",
+        "--steps",
+        "2",
+        "--record",
+        "run.rrd",
+        "--json",
+        "run.json",
+    ]
+    done = subprocess.run([sys.executable, "-c", program, *args], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert "Traceback" not in done.stdout + done.stderr
+    result = RunResult.from_json(tmp_path / "run.json")
+    assert result.outcome == "error" and "MuJoCo error: mj_stackAlloc" in result.message
+    _verify(tmp_path / "run.rrd")

@@ -244,7 +244,7 @@ class ClosedLoop:
         t1 = clock()
         try:
             mujoco.mj_step(self.model, self.data)
-        except mujoco.FatalError as exc:  # mju_error: the Python bindings raise it (the compiled tick cannot)
+        except mujoco.FatalError as exc:  # mju_error: the Python bindings raise it
             raise SimulationError(self.data.time, f"MuJoCo error: {exc}") from None
         t2 = clock()
         self.frame = self.sensors.read(self.data)

@@ -42,7 +42,7 @@ from lola_sim.control.reference import ReferenceSamples
 from lola_sim.control.run_metrics import COMPILED_TICK_SECTIONS, RunLog
 from lola_sim.control.sensors import SensorFrame, SensorNoise
 from lola_sim.world.scene import Scene
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import ConfigError, LolaSimError, SimulationError
 from planners.pattern import FootPose
 from planners.robot import SIDES, RobotDescription
 
@@ -170,7 +170,10 @@ class CompiledClosedLoop(ClosedLoop):
         t0 = clock()
         self._k, self._residual = tick.control(self._t)
         t1 = clock()
-        mujoco.mj_step(self.model, self.data)
+        try:
+            mujoco.mj_step(self.model, self.data)
+        except mujoco.FatalError as exc:  # mju_error, raised by the Python bindings (as ClosedLoop.step)
+            raise SimulationError(self._t, f"MuJoCo error: {exc}") from None
         t2 = clock()
         self._t = t = float(self.data.time)
         row = tick.log.next_row()
@@ -191,7 +194,11 @@ class CompiledClosedLoop(ClosedLoop):
         noise = self.tick.noise(n)  # drawn up front in the reader's order (a false fall alarm keeps the rest)
         done = 0
         while done < n:
-            ran, self._k, self._residual, suspect = self.tick.walk(n - done, self._t, noise[done:])
+            try:
+                ran, self._k, self._residual, suspect = self.tick.walk(n - done, self._t, noise[done:])
+            except SimulationError as exc:  # mju_error: the walk's time is the failed tick's start
+                self._t = exc.t
+                raise
             done += ran
             t_walked = self._t + ran * float(self.model.opt.timestep)  # MjData.time restarts after a reset
             self._t = float(self.data.time)

@@ -29,6 +29,9 @@ _COM_TARGET, _FOOT_POSITION, _FOOT_ROTATION, _TOE_ANGLE = (
 )
 
 
+#: How :func:`walk_ticks` ended: every tick ran (or the fall check fired), the IK failed, MuJoCo failed.
+WALKED, IK_FAILED, MUJOCO_ERROR = 0, 1, 2
+
 #: Places in :func:`walk_ticks`' ``control`` tuple (:func:`control_tick`'s arguments after ``t``).
 _OUT, _TARGETS = 5, 9
 
@@ -139,8 +142,9 @@ def walk_ticks(
     each tick's sensor-noise row (m = 0: ideal sensors).
 
     Returns:
-        (ticks walked, time after them [s], last reference index, last IK residual, fall suspected, the IK
-        failed: a non-finite task error in the tick after the ones walked).
+        (ticks walked, time after them [s], last reference index, last IK residual, fall suspected, why the
+        tick after the ones walked failed: :data:`WALKED` (none failed), :data:`IK_FAILED` (a non-finite IK
+        task error) or :data:`MUJOCO_ERROR` (``mju_error`` in MuJoCo's step)).
     """
     k, residual = 0, 0.0
     for i in range(n):
@@ -150,10 +154,11 @@ def walk_ticks(
             c = control
             k, residual = control_tick(t, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9])
         except Exception:  # Numba catches by class only; the IK raises ValueError alone
-            return i, t, k, residual, False, True
+            return i, t, k, residual, False, IK_FAILED
         write_ctrl(ctrl, actuators, control[_TARGETS])
         c1 = monotonic(clock)
-        mj_step(model, data)
+        if mj_step(model, data) != 0:  # mju_error: the step did not finish (c_calls.mujoco_error_message)
+            return i, t, k, residual, False, MUJOCO_ERROR
         c2 = monotonic(clock)
         t = t + dt  # MuJoCo's own time update (mj_step: d->time += m->opt.timestep)
         out = control[_OUT]
@@ -168,5 +173,5 @@ def walk_ticks(
         sections[row + i, 0], sections[row + i, 1] = c1 - c0, c2 - c1
         sections[row + i, 2], sections[row + i, 3] = c3 - c2, c4 - c3
         if suspect:
-            return i + 1, t, k, residual, True, False
-    return n, t, k, residual, False, False
+            return i + 1, t, k, residual, True, WALKED
+    return n, t, k, residual, False, WALKED

@@ -12,7 +12,7 @@ import mujoco
 import numba
 import numpy as np
 
-from lola_sim.control.compiled.c_calls import clock_buffer
+from lola_sim.control.compiled.c_calls import clock_buffer, mujoco_error_message
 from lola_sim.control.compiled.estimator import (
     EstimateArrays,
     EstimatorArrays,
@@ -24,7 +24,14 @@ from lola_sim.control.compiled.ik_step import ik_arrays
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays
 from lola_sim.control.compiled.sensor_noise import draw, draws_per_tick
 from lola_sim.control.compiled.stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
-from lola_sim.control.compiled.tick import control_tick, sense_tick, walk_ticks, write_ctrl
+from lola_sim.control.compiled.tick import (
+    IK_FAILED,
+    MUJOCO_ERROR,
+    control_tick,
+    sense_tick,
+    walk_ticks,
+    write_ctrl,
+)
 from lola_sim.control.compiled.tick_log import TickLog
 from lola_sim.control.compiled.tick_record import TickRecord, record_tick
 from lola_sim.control.controller import ControllerConfig
@@ -32,6 +39,7 @@ from lola_sim.control.estimator import EstimatorConfig
 from lola_sim.control.sensors import SensorReader
 from lola_sim.world.model import JointTable
 from lola_sim.world.scene import Scene
+from planners.errors import SimulationError
 from planners.robot import RobotDescription
 
 
@@ -181,14 +189,18 @@ class TickArguments:
 
         Raises:
             ValueError: the IK's task error became non-finite (the ticks before are kept).
+            SimulationError: MuJoCo's step raised a fatal error (``mju_error``; its time is the failed
+                tick's start, the ticks before are kept).
         """
         log = self.log
         log.reserve(n)
         self.record.reserve(log.rows + n, n)
         ran, t_end, k, residual, suspect, failed = walk_ticks(n, t, *self._walk_arguments(log.rows), noise)
         log.rows += ran
-        if failed:
+        if failed == IK_FAILED:
             raise ValueError(f"IK targets at t={t_end:.3f} s give a non-finite task error")
+        if failed == MUJOCO_ERROR:
+            raise SimulationError(t_end, f"MuJoCo error: {mujoco_error_message()}")
         return ran, k, residual, suspect
 
     def _walk_arguments(self, row: int) -> tuple:
