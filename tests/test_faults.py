@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -97,6 +98,71 @@ def test_a_signal_at_start_up_gives_one_line_and_no_files(tmp_path, name):
     assert proc.returncode == 130, err
     assert f"interrupted ({name}) before the walk started" in _one_line(err)
     assert not list(tmp_path.iterdir())
+
+
+#: The console script's own lines (pip writes them for ``lola-sim = "lola_sim.cli:main"``), with a signal
+#: sent by the process to itself while it imports the command line's modules (``lola_sim.cli.commands``).
+_SIGNAL_WHILE_IMPORTING = """
+import os, signal, sys
+class SignalOnImport:
+    def find_spec(self, name, path=None, target=None):
+        if name == "lola_sim.cli.commands":
+            os.kill(os.getpid(), signal.{name})
+        return None
+sys.meta_path.insert(0, SignalOnImport())
+from lola_sim.cli import main
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize("name", ["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_program_imports_gives_one_line_and_exit_130(tmp_path, name):
+    """The console script's entry point handles signals before the command line's modules import: a signal
+    then (SIGTERM used to end the process silently, SIGINT with a traceback) gets the one line and 130."""
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert pyproject["project"]["scripts"]["lola-sim"] == "lola_sim.cli:main"  # what the program below runs
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(Path(__file__).parents[1])}
+    program = _SIGNAL_WHILE_IMPORTING.replace("{name}", name)
+    args = ["run", "flat_walk", "--record", "run.rrd", "--json", "run.json"]
+    done = subprocess.run([sys.executable, "-c", program, *args], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 130, done.stderr
+    assert f"interrupted ({name}) before the walk started" in _one_line(done.stderr)
+    assert not list(tmp_path.iterdir())
+
+
+def test_importing_the_entry_point_leaves_the_signal_handlers_alone():
+    """``import lola_sim.cli`` (tests, callers in Python) installs nothing; only ``main()`` of the program."""
+    done = subprocess.run(
+        [sys.executable, "-c", "import signal, lola_sim.cli\nprint(signal.getsignal(signal.SIGTERM) == "
+         "signal.SIG_DFL, signal.getsignal(signal.SIGINT) is signal.default_int_handler)"],
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}, capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.stdout.split() == ["True", "True"], done.stderr
+
+
+def test_a_signal_inside_an_extension_modules_import_is_an_interruption(monkeypatch, capsys):
+    """A signal while a C extension initializes (``import mujoco`` in ``lola-sim run``, measured at 0.4 s)
+    reaches the command line as ``ImportError("initialization failed")`` caused by the KeyboardInterrupt:
+    the one line and 130, as for any signal before the walk; any other ImportError is no interruption."""
+    from lola_sim.cli import commands
+
+    def interrupted_import(argv):
+        try:
+            raise KeyboardInterrupt("SIGTERM")
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(commands, "_main", interrupted_import)
+    assert commands.main([]) == 130
+    assert "interrupted (SIGTERM) before the walk started" in _one_line(capsys.readouterr().err)
+
+    def missing(argv):
+        raise ImportError("no module named x")
+
+    monkeypatch.setattr(commands, "_main", missing)
+    with pytest.raises(ImportError, match="no module named x"):
+        commands.main([])
 
 
 def _mount_full_disk(path: Path) -> None:

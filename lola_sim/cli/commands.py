@@ -282,7 +282,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Parse the command line and run the command; returns the exit status (see the module docstring).
 
     ``argv`` ``None`` (the ``lola-sim`` program): the process's signals are handled too (SIGTERM as Ctrl-C,
-    :func:`lola_sim.simulation.interrupts.install`; ignored once the exit status is decided); a list (tests,
+    :func:`lola_sim.simulation.interrupts.install`; ignored once the exit status is decided; the console
+    script's :func:`lola_sim.cli.main` installs the handler before this module imports); a list (tests,
     callers in Python) leaves the caller's signal handlers alone."""
     import lola_sim.simulation.interrupts as interrupts
 
@@ -293,9 +294,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     # them once, as a WriteError naming the file. Read when rerun is first imported, so set it first.
     os.environ.setdefault("RUST_LOG", "off")
     try:
+        interrupts.end_start_up()  # a signal while the program imported (lola_sim.cli.main) stops it here
         return _main(argv)
-    except KeyboardInterrupt as exc:  # before the walk started (a run catches its own): nothing written
-        why = exc.args[0] if exc.args else "SIGINT"
+    except (KeyboardInterrupt, ImportError) as exc:  # before the walk started (a run catches its own)
+        # A signal inside a C extension's module init (mujoco, numpy) comes out as its ImportError.
+        interruption = interrupts.interruption_in(exc)
+        if interruption is None:
+            raise
+        why = interruption.args[0] if interruption.args else "SIGINT"
         print(f"lola-sim: interrupted ({why}) before the walk started; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED_AT_START
     finally:

@@ -6,6 +6,10 @@ the outcome ``interrupted``. Inside :func:`shielded` (the simulation's result an
 file's write) a signal raises nothing: it is counted (:func:`received`) and the block runs to its end, so a
 second Ctrl-C, or a SIGTERM after a Ctrl-C, still leaves a valid result file and recording. Outside the main
 thread (where Python delivers no signals) both are no-ops.
+
+The ``lola-sim`` console script's :func:`lola_sim.cli.main` calls :func:`start_up` before the command line
+imports its modules: a signal while they import is counted, and :func:`end_start_up` (the command line's
+first step) raises it once the program can answer it in one line.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from collections.abc import Iterator
 #: The signals handled: Ctrl-C and the polite kill (``kill PID``, a service manager's stop).
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-_state = {"shield": 0, "received": [], "installed": False}
+_state = {"shield": 0, "received": [], "installed": False, "start_up": False}
 
 
 def _handler(signum: int, frame: object) -> None:
@@ -38,6 +42,40 @@ def install() -> None:
         for s in SIGNALS:
             signal.signal(s, _handler)
         _state["installed"] = True
+
+
+def start_up() -> None:
+    """:func:`install`, shielded until :func:`end_start_up`: for a program's first line, so that a signal
+    while its modules import is counted instead of raising a ``KeyboardInterrupt`` with a traceback."""
+    if _main_thread() and not _state["installed"]:
+        _state["shield"] += 1  # before the handler: no moment where a signal raises at module level
+        _state["start_up"] = True
+        install()
+
+
+def end_start_up() -> None:
+    """End :func:`start_up`'s shield (no-op without it).
+
+    Raises:
+        KeyboardInterrupt: a signal arrived while the program started (its name as the argument).
+    """
+    if _state["start_up"]:
+        _state["start_up"] = False
+        _state["shield"] -= 1
+        if _state["received"]:
+            raise KeyboardInterrupt(_state["received"][0])
+
+
+def interruption_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The :class:`KeyboardInterrupt` that is ``exc`` or caused it (an extension module whose import a
+    signal interrupted raises ``ImportError("initialization failed")`` from it), or ``None``."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def hold() -> None:
