@@ -203,3 +203,26 @@ def test_the_default_job_count_is_one_on_two_cpus_and_one_per_four_runs_beyond(r
     from lola_sim.studies.bench import default_jobs
 
     assert default_jobs(runs, cpus) == jobs
+
+
+def test_bench_real_time_runs_every_row_wall_clock_bounded_and_says_so(tmp_path):
+    out = tmp_path / "bench"
+    args = ["bench", "--scenarios", "flat_walk", "--methods", "on", "constant", "--steps", "1", "--jobs", "1"]
+    status = cli.main([*args, "--no-figures", "--real-time", "--out", str(out)])
+    assert status == 0
+    rows = [RunResult.from_json(p) for p in sorted((out / "runs").glob("*.json"))]
+    assert len(rows) == 2 and all(r.outcome == "completed" for r in rows)
+    assert all(r.wall_clock_bounded and r.config["real_time"] for r in rows)
+    capped = sum(r.capped_cycles for r in rows)
+    text = (out / "results.md").read_text()
+    said = "- real-time mode (`--real-time`) in 2 of 2 run(s): the torso-height search also stopped at its "
+    assert f"{said}wall-clock cap, {capped} planning cycle(s) capped" in text
+    with pytest.raises(ConfigError, match="real_time"):
+        BenchConfig(real_time="yes")
+
+
+def test_a_bench_without_real_time_is_counted_and_its_table_does_not_mention_the_mode(bench_out):
+    out, _ = bench_out
+    rows = [RunResult.from_json(p) for p in sorted((out / "runs").glob("*.json"))]
+    assert rows and not any(r.wall_clock_bounded for r in rows)
+    assert "real-time mode" not in (out / "results.md").read_text()

@@ -120,6 +120,9 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors of every run (default: ideal)")  # fmt: skip
     b.add_argument("--noise-seed", metavar="N", type=seed, default=0, help="seed of the sensor noise (0)")
+    b.add_argument("--real-time", action="store_true",
+                   help="real-time mode for every run (as run --real-time): the rows then say "
+                        "wall_clock_bounded and depend on machine load")  # fmt: skip
     f = sub.add_parser("figures", help="redraw the paper's figures from a bench folder")
     f.add_argument("dir", metavar="DIR", type=Path, help="a lola-sim bench output folder")
     f.add_argument("--no-dt-exp", action="store_true", help="skip the planner-only dt_exp figure (fig. 15)")

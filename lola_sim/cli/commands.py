@@ -190,6 +190,7 @@ def bench(args: argparse.Namespace, command: str) -> int:
         figures=not args.no_figures,
         sensor_noise=args.sensor_noise,
         noise_seed=args.noise_seed,
+        real_time=args.real_time,
         command=command,
     )
     result = run_bench(config)

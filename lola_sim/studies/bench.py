@@ -62,6 +62,9 @@ class BenchConfig:
     """``ideal`` or ``moderate`` (``SensorNoise.moderate``); every run uses ``noise_seed``."""
     noise_seed: int = 0
     """Seed of the sensor noise of every run."""
+    real_time: bool = False
+    """Real-time mode for every run (``RunConfig.real_time``): the torso-height search also stops at its
+    wall-clock cap; the rows then say ``wall_clock_bounded`` and may depend on the machine's load."""
     command: str = "lola-sim bench"
     """The command line, written into ``results.md``."""
 
@@ -74,6 +77,8 @@ class BenchConfig:
             raise ConfigError("BenchConfig", "n_steps", f"got {self.n_steps}", "an integer >= 1")
         if not self.methods:
             raise ConfigError("BenchConfig", "methods", "empty", ", ".join(available_strategies()))
+        if not isinstance(self.real_time, bool):
+            raise ConfigError("BenchConfig", "real_time", f"got {self.real_time!r}", "True or False")
         if self.figures and not self.record:
             raise ConfigError("BenchConfig", "record", "False with figures=True", "True, or figures=False")
         if self.sensor_noise not in NOISE_LEVELS:
@@ -98,6 +103,7 @@ class BenchTask:
     sensor_noise: str = "ideal"
     noise_seed: int = 0
     record: bool = True
+    real_time: bool = False
 
     @property
     def stem(self) -> str:
@@ -175,6 +181,7 @@ def run_task(task: BenchTask) -> str:
             record_path=task.rrd_path if task.record else None,
             max_steps=task.max_steps,
             sensor_noise=SensorNoise.named(task.sensor_noise, task.noise_seed),
+            real_time=task.real_time,
         )
         result = simulation.run(config)
     except Exception:  # a bug or bad configuration in one run: keep it as the row's message
@@ -257,6 +264,7 @@ def tasks_of(config: BenchConfig) -> list[BenchTask]:
             config.sensor_noise,
             config.noise_seed,
             config.record,
+            config.real_time,
         )
         for s in scenarios
         for m in dict.fromkeys(config.methods)

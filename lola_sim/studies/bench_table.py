@@ -103,6 +103,14 @@ def results_markdown(
         f"- runs: {len(results)} on {jobs} process(es), wall time {wall_time:.1f} s (without the figures)",
         f"- sensor noise: {sensor_noise}",
     ]
+    bounded = [r for r in results if r.wall_clock_bounded]
+    if bounded:
+        capped = sum(r.capped_cycles for r in bounded)
+        lines.append(
+            f"- real-time mode (`--real-time`) in {len(bounded)} of {len(results)} run(s): the torso-height "
+            f"search also stopped at its wall-clock cap, {capped} planning cycle(s) capped; these numbers "
+            "depend on the machine's load"
+        )
     if figures_md:
         lines.append(f"- figures: [{figures_md}]({figures_md})")
     lines += ["", "| " + " | ".join(COLUMNS) + " |", "|" + " --- |" * len(COLUMNS)]
