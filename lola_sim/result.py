@@ -17,21 +17,39 @@ import math
 import os
 import platform
 from dataclasses import dataclass, field
+from enum import StrEnum
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from planners.errors import LolaSimError, WriteError
+from planners.errors import ConfigError, LolaSimError, WriteError
 from planners.robot import LEG_JOINT_NAMES
 
 #: Written into every result file; bump when a field changes meaning.
 SCHEMA = "lola-sim/result/1"
 
-#: Outcomes of a run; only ``completed`` exits the command line with status 0. ``error``: the run itself
-#: raised (a bug, not a fall); ``lola-sim bench`` keeps such a run as a row whose message holds the traceback.
-OUTCOMES = ("completed", "fell", "plan_failed", "interrupted", "error")
+
+class Outcome(StrEnum):
+    """How a run ended. The values are the result file's strings, and a member equals its string
+    (``Outcome.FELL == "fell"``). Only ``completed`` exits the command line with status 0."""
+
+    COMPLETED = "completed"
+    """Walked to the end of the pattern (or ``max_sim_time``) without falling."""
+    FELL = "fell"
+    """The fall detector fired (``RunResult.fall_time``, the message says which geom or height)."""
+    PLAN_FAILED = "plan_failed"
+    """A planning cycle raised a ``LolaSimError`` (an infeasible step, the IK out of reach)."""
+    INTERRUPTED = "interrupted"
+    """SIGINT or SIGTERM, or ``on_tick`` returned ``False``."""
+    ERROR = "error"
+    """The simulation failed (a MuJoCo error, an unstable simulation) or the run itself raised (a bug, not
+    a fall); ``lola-sim bench`` keeps such a run as a row whose message holds the traceback."""
+
+
+#: The outcomes' strings, in :class:`Outcome` order.
+OUTCOMES = tuple(o.value for o in Outcome)
 
 #: Distributions whose versions go into every result file.
 _PACKAGES = ("lola-sim", "mujoco", "pin", "numpy", "scipy", "nlopt", "rerun-sdk", "dm-control")
@@ -107,8 +125,8 @@ class RunResult:
     scenario: str
     method: str
     """Torso-height strategy name."""
-    outcome: str
-    """One of :data:`OUTCOMES`."""
+    outcome: Outcome
+    """How the run ended (a string of :data:`OUTCOMES` is taken and made an :class:`Outcome`)."""
     message: str
     """Why the run ended (the fall, the planning error, or "walked to the end")."""
     fall_time: float | None
@@ -156,11 +174,12 @@ class RunResult:
 
     def __post_init__(self) -> None:
         if self.outcome not in OUTCOMES:
-            raise LolaSimError(f"RunResult.outcome: '{self.outcome}' is not one of {', '.join(OUTCOMES)}")
+            raise ConfigError("RunResult", "outcome", f"got {self.outcome!r}", ", ".join(OUTCOMES))
+        self.outcome = Outcome(self.outcome)
 
     @property
     def completed(self) -> bool:
-        return self.outcome == "completed"
+        return self.outcome == Outcome.COMPLETED
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON data (NaN and inf as ``None``), with the :data:`SCHEMA` tag first."""

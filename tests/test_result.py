@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from lola_sim.result import SCHEMA, RunResult, package_versions, to_jsonable
-from planners.errors import LolaSimError
+from lola_sim.result import OUTCOMES, SCHEMA, Outcome, RunResult, package_versions, to_jsonable
+from planners.errors import ConfigError, LolaSimError
 
 
 def make_result(**overrides) -> RunResult:
@@ -86,8 +86,21 @@ def test_fall_time_none_survives_the_round_trip(tmp_path):
 
 
 def test_unknown_outcome_is_rejected():
-    with pytest.raises(LolaSimError, match="outcome"):
+    with pytest.raises(
+        ConfigError, match="RunResult: 'outcome': got 'stumbled' \\(allowed: completed, fell, "
+    ):
         make_result(outcome="stumbled")
+
+
+def test_the_outcome_is_an_outcome_whose_value_is_the_files_string(tmp_path):
+    result = make_result(outcome="plan_failed")
+    assert result.outcome is Outcome.PLAN_FAILED and result.outcome == "plan_failed"
+    assert f"{result.outcome}" == "plan_failed" and not result.completed
+    result.to_json(tmp_path / "r.json")
+    assert json.loads((tmp_path / "r.json").read_text())["outcome"] == "plan_failed"
+    assert RunResult.from_json(tmp_path / "r.json").outcome is Outcome.PLAN_FAILED
+    assert make_result(outcome=Outcome.COMPLETED).completed
+    assert OUTCOMES == ("completed", "fell", "plan_failed", "interrupted", "error")
 
 
 @pytest.mark.parametrize(

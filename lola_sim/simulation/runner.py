@@ -26,7 +26,7 @@ from lola_sim.control.run_metrics import RunLog, timing_stats
 from lola_sim.control.sensors import SensorNoise
 from lola_sim.defaults import DEFAULT_METHOD, SCALAR_RATE, TICKS
 from lola_sim.output_paths import check_output_file
-from lola_sim.result import RunResult
+from lola_sim.result import Outcome, RunResult
 from lola_sim.world.scenario import Scenario
 from lola_sim.world.scene import build_scene
 from planners.errors import ConfigError, LolaSimError, SimulationError, WriteError
@@ -192,7 +192,7 @@ class _Run:
             )
 
     def execute(self) -> RunResult:
-        outcome, message, fall_time, trace = "interrupted", "", None, ""
+        outcome, message, fall_time, trace = Outcome.INTERRUPTED, "", None, ""
         self._open_recorder()  # a signal before this line leaves nothing behind (run() abandons the file)
         signals = len(interrupts.received())
         # The objects alive now (models, scene, planner, imported modules: ~150k) stay alive for the whole
@@ -209,10 +209,10 @@ class _Run:
             why = f" by {exc.args[0]}" if exc.args else ""
             message = f"interrupted{why} at t={self.loop.time:.3f} s"
         except SimulationError as exc:  # unstable or a MuJoCo error: the time and MuJoCo's message
-            outcome, message = "error", f"simulation error at t={exc.t:.3f} s: {exc}"
+            outcome, message = Outcome.ERROR, f"simulation error at t={exc.t:.3f} s: {exc}"
             trace = traceback.format_exc()
         except Exception as exc:  # a bug or a numerical failure mid-run: keep the result and the recording
-            outcome, message = "error", f"{type(exc).__name__} at t={self.loop.time:.3f} s: {exc}"
+            outcome, message = Outcome.ERROR, f"{type(exc).__name__} at t={self.loop.time:.3f} s: {exc}"
             trace = traceback.format_exc()
         finally:
             with interrupts.shielded():  # a second signal waits: the result and the recording get written
@@ -220,12 +220,12 @@ class _Run:
                 if freeze:
                     gc.unfreeze()
                 result = self._result(outcome, message, fall_time, wall)
-                if outcome == "error":
+                if outcome == Outcome.ERROR:
                     result.extra["traceback"] = trace
                 failure = self._close_recording(result)
-                if interrupts.interrupted_since(signals) and result.outcome != "interrupted":
+                if interrupts.interrupted_since(signals) and result.outcome != Outcome.INTERRUPTED:
                     late = ", ".join(interrupts.received()[signals:])
-                    result.outcome = "interrupted"
+                    result.outcome = Outcome.INTERRUPTED
                     result.message = f"interrupted by {late} while the run was closing ({result.message})"
         if failure is not None:
             raise failure
@@ -261,7 +261,7 @@ class _Run:
             self.recorder.log_plan(pattern)
         return pattern
 
-    def _plan_and_walk(self) -> tuple[str, str, float | None]:
+    def _plan_and_walk(self) -> tuple[Outcome, str, float | None]:
         cfg, scenario, loop = self.config, self.config.scenario, self.loop
         commands = scenario.steps if cfg.max_steps is None else scenario.steps[: cfg.max_steps]
         planner = PlannerConfig(
@@ -282,7 +282,7 @@ class _Run:
             self.planning[0] += setup
             loop.reset(self.qpos, self.feet, sample_pattern(pattern, 0.0, dt=cfg.controller.dt))
         except LolaSimError as exc:
-            return "plan_failed", f"first planning cycle: {exc}", None
+            return Outcome.PLAN_FAILED, f"first planning cycle: {exc}", None
         t_end = (
             self.generator.t_final
             if cfg.max_sim_time is None
@@ -296,17 +296,17 @@ class _Run:
                 try:
                     pattern = self._plan(pattern)
                 except LolaSimError as exc:
-                    return "plan_failed", f"planning cycle at t={t:.3f} s: {exc}", None
+                    return Outcome.PLAN_FAILED, f"planning cycle at t={t:.3f} s: {exc}", None
                 loop.set_reference(sample_pattern(pattern, t, dt=dt))
             ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.log)
             done += ran
             if self.recorder is not None:
                 loop.record(self.recorder)
             if why is not None:
-                return "fell", why, loop.time
+                return Outcome.FELL, why, loop.time
             if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
-                return "interrupted", f"stopped at t={loop.time:.3f} s (on_tick)", None
-        return "completed", f"walked to t={loop.time:.3f} s without falling", None
+                return Outcome.INTERRUPTED, f"stopped at t={loop.time:.3f} s (on_tick)", None
+        return Outcome.COMPLETED, f"walked to t={loop.time:.3f} s without falling", None
 
     def _chunk(self, t: float, t_replan: float, ticks_left: int) -> int:
         """How many ticks the loop may walk from time ``t`` [s] before Python is needed again: the next
@@ -320,7 +320,7 @@ class _Run:
             n = min(n, round(max(self.recorder.next_due - t, 0.0) / dt))
         return max(1, n)
 
-    def _result(self, outcome: str, message: str, fall_time: float | None, wall: float) -> RunResult:
+    def _result(self, outcome: Outcome, message: str, fall_time: float | None, wall: float) -> RunResult:
         self.loop.finish_log(self.log)
         fields = self.log.result_fields()
         sim_time = self.loop.time

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import TextIO
 
 from lola_sim.defaults import DEFAULT_METHODS, NOISE_LEVELS
-from lola_sim.result import RunResult
+from lola_sim.result import Outcome, RunResult
 from lola_sim.studies.bench_table import results_markdown
 from planners.errors import ConfigError, UnknownMethod
 from planners.torso import available_strategies
@@ -135,7 +135,7 @@ def error_result(task: BenchTask, message: str) -> RunResult:
     return RunResult(
         scenario=task.scenario,
         method=task.method,
-        outcome="error",
+        outcome=Outcome.ERROR,
         message=message,
         fall_time=None,
         sim_time=nan,
