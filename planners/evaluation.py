@@ -20,16 +20,19 @@ AT_LIMIT_BAND = np.deg2rad(1.0)
 
 @dataclass(frozen=True)
 class EvaluationConfig:
-    """Weights of eq. (7) on the full model and the IK settings of the evaluation."""
+    """Weights of eq. (7) on the full model and the IK settings of the evaluation. The weights have the
+    names of ``planners.torso.on.OnConfig``'s (``w_velocity``, ``w_joint_limit``, ``w_z_max``: the paper's
+    w, w_jl, w_zm); the terms they weigh are the full model's."""
 
-    velocity_weight: float = 1.0
+    w_velocity: float = 1.0
     """w of eq. (7), on q_dot^T q_dot over all 24 joints [1/(rad/s)^2]."""
-    joint_limit_weight: float = 1.0
+    w_joint_limit: float = 1.0
     """w_jl of eq. (7) [-]."""
     joint_limit_band: float = np.deg2rad(5.0)
     """Width of the band inside the software limits where H_jl grows [rad]."""
-    residual_weight: float = 1.0
-    """w_zm of eq. (7) on the full model: weight of the IK-residual penalty H_zm [-]."""
+    w_z_max: float = 1.0
+    """w_zm of eq. (7) on the full model: weight of H_zm, here the IK-residual penalty (the full model's
+    "beyond reach") [-]."""
     residual_scale: float = 1e-3
     """IK residual at which H_zm reaches 1 [m or rad]."""
     ik_tolerance: float = 1e-6
@@ -41,7 +44,7 @@ class EvaluationConfig:
         for name in ("joint_limit_band", "residual_scale", "ik_tolerance"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError("EvaluationConfig", name, f"got {getattr(self, name)!r}", "> 0")
-        for name in ("velocity_weight", "joint_limit_weight", "residual_weight"):
+        for name in ("w_velocity", "w_joint_limit", "w_z_max"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("EvaluationConfig", name, f"got {getattr(self, name)!r}", ">= 0")
         if self.ik_max_iterations < 1:
@@ -223,10 +226,10 @@ def evaluate_pattern(
     hw_margin, sw_margin = joint_limit_margins(angles, hw), joint_limit_margins(angles, sw)
     weights = sample_weights(times)
     terms = {
-        "velocity": config.velocity_weight * joint_velocity_cost(times, velocities),
-        "joint_limit": config.joint_limit_weight
+        "velocity": config.w_velocity * joint_velocity_cost(times, velocities),
+        "joint_limit": config.w_joint_limit
         * float(weights @ joint_limit_penalty(angles, sw, config.joint_limit_band)),
-        "residual": config.residual_weight * float(weights @ (residual / config.residual_scale) ** 2),
+        "residual": config.w_z_max * float(weights @ (residual / config.residual_scale) ** 2),
     }
     support = _support_height(pattern, times, targets)
     return PatternEvaluation(

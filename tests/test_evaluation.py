@@ -189,7 +189,7 @@ def test_evaluation_of_a_sideways_shift_agrees_with_independent_ik_per_sample(ki
 
 def test_evaluation_cost_is_the_weighted_sum_of_eq_7_terms(kin, ik, robot):
     pattern = _sideways_shift_pattern(kin, shift=0.04)
-    config = EvaluationConfig(velocity_weight=2.0, joint_limit_weight=3.0, residual_weight=5.0)
+    config = EvaluationConfig(w_velocity=2.0, w_joint_limit=3.0, w_z_max=5.0)
     ev = evaluate_pattern(pattern, robot, 0.0, 1.0, dt=0.05, ik=ik, config=config)
     assert ev.cost_terms["velocity"] == pytest.approx(2.0 * ev.joint_velocity_cost)
     assert ev.cost == pytest.approx(sum(ev.cost_terms.values()))
@@ -223,7 +223,7 @@ def test_evaluation_rejects_an_empty_interval(kin, ik, robot):
 
 
 @pytest.mark.parametrize(
-    ("field", "value"), [("joint_limit_band", 0.0), ("velocity_weight", -1.0), ("ik_max_iterations", 0)]
+    ("field", "value"), [("joint_limit_band", 0.0), ("w_velocity", -1.0), ("ik_max_iterations", 0)]
 )
 def test_a_bad_evaluation_config_raises_config_error_naming_the_field(field, value):
     with pytest.raises(ConfigError, match=f"EvaluationConfig: '{field}'"):

@@ -158,7 +158,7 @@ class FinalHeightCost:
         band = e.joint_limit_band
         limits = float(self._weights @ joint_limit_penalty(angles, self.context.robot.software_limits, band))
         unreachable = float(self._weights @ (residual / e.residual_scale) ** 2)
-        f = e.velocity_weight * velocity + e.joint_limit_weight * limits + e.residual_weight * unreachable
+        f = e.w_velocity * velocity + e.w_joint_limit * limits + e.w_z_max * unreachable
         below = np.maximum(self._floor - z, 0.0)
         f += cfg.w_floor * float(self._weights @ (below * below))
         self.record.append((float(height), f, float(residual.max())))
