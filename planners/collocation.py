@@ -199,7 +199,7 @@ def solve_horizontal(
             get the break continuity too, so that the body can follow.
 
     Raises:
-        ValueError: ``terminal`` unknown, or ``breaks`` not increasing / not starting at ``initial.t``.
+        ConfigError: ``terminal`` unknown, or ``breaks`` not increasing / not starting at ``initial.t``.
         PlanningError: z_b is not above the support, F_z <= 0, or the solution is not finite.
     """
     return HorizontalProblem(
@@ -213,7 +213,7 @@ class HorizontalProblem:
     tries (the estimate with z_b,est, then the strategy's z_b).
 
     Raises:
-        ValueError: ``terminal`` unknown, or ``breaks`` not increasing / not starting at ``initial.t``.
+        ConfigError: ``terminal`` unknown, or ``breaks`` not increasing / not starting at ``initial.t``.
     """
 
     def __init__(
@@ -229,9 +229,14 @@ class HorizontalProblem:
     ):
         breaks = np.asarray(breaks, dtype=float)
         if terminal not in ("capture", "rest"):
-            raise ValueError(f"solve_horizontal: terminal '{terminal}' unknown (allowed: capture, rest)")
+            raise ConfigError("solve_horizontal", "terminal", f"got {terminal!r}", "capture, rest")
         if breaks.size < 2 or np.any(np.diff(breaks) <= 0.0) or abs(breaks[0] - initial.t) > 1e-9:
-            raise ValueError(f"solve_horizontal: breaks {breaks} must increase from initial.t={initial.t}")
+            raise ConfigError(
+                "solve_horizontal",
+                "breaks",
+                f"got {breaks}",
+                f"at least two, increasing from initial.t={initial.t}",
+            )
         self.model, self.terminal, self.config, self.breaks = model, terminal, config, breaks
         k = config.degree
         x, reduced = _knots(breaks, np.sort(np.asarray(kinks, dtype=float)), config)

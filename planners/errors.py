@@ -80,7 +80,8 @@ class TerrainError(LolaSimError):
 
 
 class ConfigError(LolaSimError, ValueError):
-    """A bad configuration field or option; the message names the config, the field and what is allowed.
+    """A bad configuration field or option, or a bad argument of a function of the API; the message names
+    the config (or function), the field (or argument) and what is allowed.
 
     Also a ``ValueError`` (a bad value), so that code catching either sees it."""
 
@@ -90,6 +91,25 @@ class ConfigError(LolaSimError, ValueError):
         if allowed:
             msg += f" (allowed: {allowed})"
         super().__init__(msg)
+
+
+class NumericalError(LolaSimError, ValueError):
+    """A computation met a value it cannot go on from (a non-finite IK task error, a ZMP without vertical
+    force); the message says what and, where there is one, the time [s]. Also a ``ValueError``."""
+
+
+class UsageError(LolaSimError, RuntimeError):
+    """An object used out of order (a controller, estimator or loop stepped before its reset); the message
+    names the method and what has to come first. Also a ``RuntimeError``."""
+
+
+class ReadError(LolaSimError):
+    """A file that cannot be read as what it should be (a recording, a result file, a README section):
+    names the file and the problem."""
+
+    def __init__(self, path: str, problem: str):
+        self.path, self.problem = path, problem
+        super().__init__(f"{path}: {problem}")
 
 
 class OutputPathError(LolaSimError):

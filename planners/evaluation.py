@@ -109,10 +109,12 @@ class PatternEvaluation:
         """Minimum margin [rad] per joint name, to the ``"hardware"`` or ``"software"`` limits.
 
         Raises:
-            ValueError: ``kind`` is neither.
+            ConfigError: ``kind`` is neither.
         """
         if kind not in ("hardware", "software"):
-            raise ValueError(f"kind must be 'hardware' or 'software', got {kind!r}")
+            raise ConfigError(
+                "PatternEvaluation.margin_by_joint", "kind", f"got {kind!r}", "hardware, software"
+            )
         margin = self.hardware_margin if kind == "hardware" else self.software_margin
         return dict(zip(self.joint_names, margin.tolist(), strict=True))
 
@@ -164,10 +166,10 @@ def finite_difference_velocities(times: np.ndarray, values: np.ndarray) -> np.nd
     """d values / dt along axis 0 by second-order finite differences (central inside, one-sided at ends).
 
     Raises:
-        ValueError: fewer than 3 samples.
+        ConfigError: fewer than 3 samples.
     """
     if len(times) < 3:
-        raise ValueError(f"need at least 3 samples for finite differences, got {len(times)}")
+        raise ConfigError("finite_difference_velocities", "times", f"{len(times)} samples", "at least 3")
     return np.gradient(np.asarray(values, dtype=float), np.asarray(times, dtype=float), axis=0, edge_order=2)
 
 
@@ -202,12 +204,15 @@ def evaluate_pattern(
         config: weights and IK settings.
 
     Raises:
-        ValueError: ``t1 <= t0``, ``dt <= 0``, a non-finite pattern sample, or (converged IK only) a
-            sample whose motion needs a pulling ground force (no ZMP, see :func:`multibody_zmp`).
+        ConfigError: ``t1 <= t0`` or ``dt <= 0``.
+        NumericalError: a non-finite pattern sample, or (converged IK only) a sample whose motion needs a
+            pulling ground force (no ZMP, see :func:`multibody_zmp`).
     """
     config = config if config is not None else EvaluationConfig()
     if not t1 > t0 or not dt > 0.0:
-        raise ValueError(f"need t1 > t0 and dt > 0, got t0={t0}, t1={t1}, dt={dt}")
+        raise ConfigError(
+            "evaluate_pattern", "t0, t1, dt", f"got t0={t0}, t1={t1}, dt={dt}", "t1 > t0 and dt > 0"
+        )
     ik = ik if ik is not None else WholeBodyIK(robot)
     kin = ik.kinematics
     n = max(3, int(np.ceil((t1 - t0) / dt - 1e-9)) + 1)

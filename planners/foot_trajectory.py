@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import PPoly
 
+from .errors import ConfigError
 from .pattern import Step, Trajectory
 from .polynomial import quintic_hermite, step_function
 from .robot import SIDES, RobotDescription
@@ -87,15 +88,17 @@ def foot_trajectories(
 
     Raises:
         InfeasibleStep: no swing shape keeps the sole above the terrain (with the step and the time).
-        ValueError: ``steps`` is empty.
+        ConfigError: ``steps`` is empty, or ``swings`` is not one plan per step.
     """
     if not steps:
-        raise ValueError("foot_trajectories: need at least one step")
+        raise ConfigError("foot_trajectories", "steps", "none", "at least one step")
     config = FootTrajectoryConfig() if config is None else config
     if swings is None:
         swings = tuple(plan_swing(step, robot, terrain, config) for step in steps)
     elif len(swings) != len(steps):
-        raise ValueError(f"foot_trajectories: {len(swings)} swing plans for {len(steps)} steps")
+        raise ConfigError(
+            "foot_trajectories", "swings", f"{len(swings)} swing plans", f"one per step ({len(steps)})"
+        )
     swings = tuple(swings)
     t_first = steps[0].t_start
     if previous is not None and not previous.t_flat > t_first + 1e-9:

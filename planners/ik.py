@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .errors import IKNotConverged
+from .errors import ConfigError, IKNotConverged, NumericalError
 from .ik_config import IKConfig, IKResult, IKStep
 from .ik_step import GaussNewtonStep
 from .ik_targets import IKTargets
@@ -50,7 +50,7 @@ class WholeBodyIK:
 
         Raises:
             ModelError: the MJCF lacks a frame or joint the tasks use.
-            ValueError: the joint coordinates of ``q`` or ``v`` are not one contiguous block in one order.
+            ModelError: the joint coordinates of ``q`` or ``v`` are not one contiguous block in one order.
         """
         self.robot = robot
         self.config = config if config is not None else IKConfig()
@@ -80,27 +80,33 @@ class WholeBodyIK:
             returned ``q``; the controller's 1-iteration tick costs one linearization more than one step).
 
         Raises:
-            ValueError: ``q_init`` or ``targets.posture`` has the wrong shape, ``max_iterations < 0``, or the
-                task error is not finite (a NaN in ``q_init`` or in the targets).
+            ConfigError: ``q_init`` or ``targets.posture`` has the wrong shape, or ``max_iterations < 0``.
+            NumericalError: the task error is not finite (a NaN in ``q_init`` or in the targets).
         """
         q = np.asarray(q_init, dtype=float)  # never written: every step makes a new array
         if q.shape != (self._model.nq,):
-            raise ValueError(
-                f"q_init must be a Pinocchio configuration of shape ({self._model.nq},), got {q.shape}"
+            raise ConfigError(
+                "WholeBodyIK.solve",
+                "q_init",
+                f"shape {q.shape}",
+                f"a Pinocchio configuration, ({self._model.nq},)",
             )
         if max_iterations < 0:
-            raise ValueError(f"max_iterations must be >= 0, got {max_iterations}")
+            raise ConfigError("WholeBodyIK.solve", "max_iterations", f"got {max_iterations}", ">= 0")
         if targets.posture is None:
             posture = self._tasks.stand_posture
         elif len(targets.posture) == len(self.robot.joint_names):
             posture = np.asarray(targets.posture, dtype=float)[self._tasks.posture_joints]
         else:
-            raise ValueError(f"targets.posture must have {len(self.robot.joint_names)} joint angles")
+            n = len(self.robot.joint_names)
+            raise ConfigError(
+                "WholeBodyIK.solve", "targets.posture", f"{len(targets.posture)} angles", f"{n}"
+            )
         it, moved = 0, math.inf
         while True:
             residual = self._errors(q, targets, posture, jacobians=it < max_iterations)
             if not math.isfinite(residual):
-                raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
+                raise NumericalError(f"IK targets at t={t:.3f} s give a non-finite task error")
             # null_space: the secondary cost has converged when a step no longer moves q
             settled = not self._null_space or moved <= tolerance
             if (residual <= tolerance and settled) or it >= max_iterations:
@@ -123,7 +129,7 @@ class WholeBodyIK:
 
         Raises:
             IKNotConverged: with ``t``, the residual, the iterations and the worst task.
-            ValueError: as :meth:`solve`.
+            ConfigError, NumericalError: as :meth:`solve`.
         """
         result = self.solve(targets, q_init, max_iterations=max_iterations, tolerance=tolerance, t=t)
         if not result.converged:
@@ -158,7 +164,7 @@ class WholeBodyIK:
             t: time [s], only for messages.
 
         Raises:
-            ValueError: the task error is not finite (a NaN in ``q`` or in the targets).
+            NumericalError: the task error is not finite (a NaN in ``q`` or in the targets).
         """
         self._tasks.update(
             q, com, torso_rotation, foot_position, foot_rotation, toe_angle, self._tasks.stand_posture, True
@@ -178,7 +184,7 @@ class WholeBodyIK:
         non-convergence: each :class:`IKResult` says whether it converged.
 
         Raises:
-            ValueError: as :meth:`solve`.
+            ConfigError, NumericalError: as :meth:`solve`.
         """
         results, q = [], q_init
         for targets in targets_seq:
@@ -201,10 +207,16 @@ class WholeBodyIK:
         Raises:
             IKNotConverged: at the first sample that misses ``tolerance`` (``t`` from ``times`` if given,
                 else the sample index).
-            ValueError: as :meth:`solve`, or ``times`` has another length than ``targets_seq``.
+            ConfigError, NumericalError: as :meth:`solve`, or (ConfigError) ``times`` has another length
+                than ``targets_seq``.
         """
         if times is not None and len(times) != len(targets_seq):
-            raise ValueError(f"times has {len(times)} entries, targets_seq {len(targets_seq)}")
+            raise ConfigError(
+                "WholeBodyIK.solve_trajectory",
+                "times",
+                f"{len(times)} entries",
+                f"one per target ({len(targets_seq)})",
+            )
         out = np.empty((len(targets_seq), self._model.nq))
         q = q_init
         for k, targets in enumerate(targets_seq):

@@ -8,10 +8,12 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
+from .errors import ModelError, NumericalError
 from .ik_config import IKConfig
 from .ik_null_space import NullSpaceStep
 from .ik_tasks import POSTURE_START, TaskStack
 from .kinematics import RobotKinematics
+from .robot import RobotDescription
 
 #: ``ndarray.max`` without its Python-level wrapper (the tick calls it twice).
 _max = np.maximum.reduce
@@ -36,7 +38,7 @@ class GaussNewtonStep:
             config: damping, ``max_step`` and the null-space weights.
 
         Raises:
-            ValueError: the joint coordinates of ``q`` or ``v`` are not one contiguous block in one order.
+            ModelError: the joint coordinates of ``q`` or ``v`` are not one contiguous block in one order.
         """
         robot, nv, c = kin.robot, kin.nv, config
         self._model = kin.model
@@ -44,7 +46,7 @@ class GaussNewtonStep:
         # The task stack's arrays (written in place by it), read by every step.
         self._e, self._Jw, self._sqrt_w, self._inv_sqrt_w = tasks.e, tasks.Jw, tasks.sqrt_w, tasks.inv_sqrt_w
         # Hardware limits in the order of the joint coordinates in q (a contiguous block, clamped as a view).
-        self._joint_slice = _contiguous_slice(kin.joint_q_index)
+        self._joint_slice = _contiguous_slice(kin.joint_q_index, robot)
         order = np.argsort(kin.joint_q_index)
         self._lower = robot.hardware_limits.lower[order].copy()
         self._upper = robot.hardware_limits.upper[order].copy()
@@ -61,9 +63,10 @@ class GaussNewtonStep:
         self._damping, self._error_damping = c.damping, c.error_damping
         # The joint velocity coordinates, contiguous and in the order of the joint coordinates in q: the step
         # actually taken on a joint is then the change of its angle (for linearized_residual).
-        self._joint_v_slice = _contiguous_slice(kin.joint_v_index)
+        self._joint_v_slice = _contiguous_slice(kin.joint_v_index, robot)
         if not np.array_equal(np.argsort(kin.joint_v_index), order):
-            raise ValueError("the joint coordinates of q and v are not in the same order")
+            problem = "the joint coordinates of q and v are not in the same order"
+            raise ModelError(str(robot.model_path), "", "", problem=problem)
         self._null_space = c.null_space
         self._null_space_step_solver = (
             NullSpaceStep(
@@ -88,7 +91,7 @@ class GaussNewtonStep:
         With ``IKConfig.null_space`` the step is :meth:`_null_space_step`'s instead.
 
         Raises:
-            ValueError: the task error is not finite.
+            NumericalError: the task error is not finite.
         """
         self._tasks.fill_jacobians()
         if self._null_space:
@@ -99,7 +102,7 @@ class GaussNewtonStep:
         np.dot(Jw.T, ew, out=b)
         weighted = float(ew.dot(ew))
         if not math.isfinite(weighted):
-            raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
+            raise NumericalError(f"IK targets at t={t:.3f} s give a non-finite task error")
         self._A_diagonal += self._damping + self._error_damping * weighted
         _, dv, info = dposv(self._A_fortran, b, lower=1, overwrite_a=1, overwrite_b=1)
         if info != 0:  # cannot happen with damping > 0; without it, a singular system: minimum-norm step
@@ -128,7 +131,7 @@ class GaussNewtonStep:
         e1w = ew[:POSTURE_START]
         weighted = float(e1w.dot(e1w))
         if not math.isfinite(weighted):
-            raise ValueError(f"IK targets at t={t:.3f} s give a non-finite task error")
+            raise NumericalError(f"IK targets at t={t:.3f} s give a non-finite task error")
         delta = self._damping + self._error_damping * weighted
         self._b[:] = self._null_space_step_solver.solve(
             self._Jw[:POSTURE_START], e1w, self._tasks.e_posture, q, delta
@@ -148,13 +151,15 @@ class GaussNewtonStep:
         return q
 
 
-def _contiguous_slice(indices: np.ndarray) -> slice:
-    """The slice covering ``indices`` when they are a permutation of a contiguous range.
+def _contiguous_slice(indices: np.ndarray, robot: RobotDescription) -> slice:
+    """The slice covering ``indices`` (of ``robot``'s model) when they are a permutation of a contiguous
+    range.
 
     Raises:
-        ValueError: they are not (the joint coordinates must then be gathered one by one).
+        ModelError: they are not (the joint coordinates must then be gathered one by one).
     """
     lo, hi = int(indices.min()), int(indices.max()) + 1
     if hi - lo != len(indices) or len(set(indices.tolist())) != len(indices):
-        raise ValueError(f"joint coordinates {indices.tolist()} are not one contiguous block of q")
+        problem = f"joint coordinates {indices.tolist()} are not one contiguous block of q"
+        raise ModelError(str(robot.model_path), "", "", problem=problem)
     return slice(lo, hi)

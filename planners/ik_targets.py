@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ConfigError
 from .frames import rot_y, rot_z
 from .pattern import Pattern
 from .robot import SIDES, RobotDescription
@@ -32,16 +33,24 @@ class IKTargets:
 
     def __post_init__(self) -> None:
         if np.shape(self.com) != (3,) or np.shape(self.torso_rotation) != (3, 3):
-            raise ValueError("IKTargets: com must have shape (3,) and torso_rotation (3, 3)")
+            shapes = f"com {np.shape(self.com)}, torso_rotation {np.shape(self.torso_rotation)}"
+            raise ConfigError("IKTargets", "com, torso_rotation", f"shape {shapes}", "(3,) and (3, 3)")
         for side in SIDES:
             if side not in self.foot_position or side not in self.foot_rotation or side not in self.toe_angle:
-                raise ValueError(
-                    f"IKTargets: foot_position, foot_rotation and toe_angle need both sides {SIDES}"
+                raise ConfigError(
+                    "IKTargets",
+                    "foot_position, foot_rotation, toe_angle",
+                    f"no {side!r}",
+                    f"both sides {SIDES}",
                 )
             if np.shape(self.foot_position[side]) != (3,) or np.shape(self.foot_rotation[side]) != (3, 3):
-                raise ValueError(f"IKTargets: {side} foot position must be (3,) and rotation (3, 3)")
+                raise ConfigError(
+                    "IKTargets", f"foot_position/foot_rotation[{side!r}]", "wrong shape", "(3,) and (3, 3)"
+                )
         if self.posture is not None and np.ndim(self.posture) != 1:
-            raise ValueError("IKTargets: posture must be a (24,) vector or None")
+            raise ConfigError(
+                "IKTargets", "posture", f"shape {np.shape(self.posture)}", "a (24,) vector or None"
+            )
 
 
 def _foot_rotation(yaw: float, pitch: float) -> np.ndarray:

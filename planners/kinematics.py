@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelError
+from .errors import ConfigError, ModelError
 from .robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
 #: Frame kinds searched by :meth:`RobotKinematics.frame_id`, in order: MJCF sites, then bodies.
@@ -102,11 +102,13 @@ class RobotKinematics:
             joint_angles: (24,) in ``robot.joint_names`` order [rad].
 
         Raises:
-            ValueError: a shape is wrong or ``base_rotation`` is not a rotation matrix.
+            ConfigError: a shape is wrong or ``base_rotation`` is not a rotation matrix.
         """
         rotation = np.asarray(base_rotation, dtype=float)
         if rotation.shape != (3, 3) or not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6):
-            raise ValueError(f"base_rotation must be a (3, 3) rotation matrix, got {rotation!r}")
+            raise ConfigError(
+                "RobotKinematics", "base_rotation", f"got {rotation!r}", "a (3, 3) rotation matrix"
+            )
         angles = self._check_angles(joint_angles)
         desired = pin.SE3(pin.Quaternion(rotation).normalized().matrix(), np.asarray(base_position, float))
         joint_motion = self._base_offset.actInv(desired) * self._base_frame_offset.inverse()
@@ -141,8 +143,11 @@ class RobotKinematics:
         angles = np.asarray(joint_angles, dtype=float)
         n = len(self.robot.joint_names)
         if angles.shape != (n,):
-            raise ValueError(
-                f"joint_angles must have shape ({n},) (robot.joint_names order), got {angles.shape}"
+            raise ConfigError(
+                "RobotKinematics",
+                "joint_angles",
+                f"shape {angles.shape}",
+                f"shape ({n},), robot.joint_names order",
             )
         return angles
 
@@ -204,5 +209,5 @@ class RobotKinematics:
 
     def _side(self, table: dict[str, int], side: str) -> int:
         if side not in table:
-            raise ValueError(f"side must be one of {SIDES}, got {side!r}")
+            raise ConfigError("RobotKinematics", "side", f"got {side!r}", ", ".join(SIDES))
         return table[side]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .errors import ConfigError, NumericalError
 from .kinematics import RobotKinematics
 from .robot import RobotDescription
 
@@ -59,17 +60,19 @@ def multibody_zmp(
         kinematics: reuse an existing model and data (else one is built).
 
     Raises:
-        ValueError: shapes do not match, fewer than 3 samples, times not increasing, or f_z <= 0 (the
-            robot would have to be pulled down: no ZMP).
+        ConfigError: shapes do not match, fewer than 3 samples, or times not increasing.
+        NumericalError: f_z <= 0 (the robot would have to be pulled down: no ZMP).
     """
     kin = kinematics if kinematics is not None else RobotKinematics(robot)
     model, data = kin.model, kin.data
     times = np.asarray(times, dtype=float)
     q = np.asarray(q, dtype=float)
     if q.ndim != 2 or q.shape != (len(times), model.nq):
-        raise ValueError(f"q must have shape ({len(times)}, {model.nq}), got {q.shape}")
+        raise ConfigError("multibody_zmp", "q", f"shape {q.shape}", f"shape ({len(times)}, {model.nq})")
     if len(times) < 3 or np.any(np.diff(times) <= 0.0):
-        raise ValueError("times must hold at least 3 strictly increasing samples")
+        raise ConfigError(
+            "multibody_zmp", "times", f"{len(times)} samples", "at least 3, strictly increasing"
+        )
     height = np.broadcast_to(np.asarray(support_height, dtype=float), times.shape)
     v, a = _manifold_derivatives(model, times, q)
     b, jid = kin.base_v_index, kin.base_joint_id
@@ -80,7 +83,7 @@ def multibody_zmp(
         wrench = data.oMi[jid].act(pin.Force(tau[b : b + 6]))  # world axes, about the world origin
         f, n = wrench.linear, wrench.angular
         if f[2] <= 0.0:
-            raise ValueError(f"vertical ground force {f[2]:.3g} N <= 0 at t={times[k]:.3f} s: no ZMP")
+            raise NumericalError(f"vertical ground force {f[2]:.3g} N <= 0 at t={times[k]:.3f} s: no ZMP")
         h = height[k]
         zmp[k] = ((h * f[0] - n[1]) / f[2], (n[0] + h * f[1]) / f[2])
     return zmp

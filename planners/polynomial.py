@@ -6,6 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .errors import ConfigError
+
 if TYPE_CHECKING:  # SciPy loads when a PPoly is built; smoothstep and blend (swing paths) need NumPy only
     from scipy.interpolate import PPoly
 
@@ -17,7 +19,7 @@ def smoothstep(tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
     ends, so joining pieces of it at rest is C2.
 
     Raises:
-        ValueError: ``nu`` is not 0, 1, 2 or 3.
+        ConfigError: ``nu`` is not 0, 1, 2 or 3.
     """
     tau = np.asarray(tau, dtype=float)
     x = np.clip(tau, 0.0, 1.0)
@@ -30,7 +32,7 @@ def smoothstep(tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
         return np.where(inside, 60.0 * x * (1.0 - x) * (1.0 - 2.0 * x), 0.0)
     if nu == 3:
         return np.where(inside, 60.0 * (1.0 - 6.0 * x + 6.0 * x**2), 0.0)
-    raise ValueError(f"smoothstep: derivative order nu={nu} not available (allowed: 0, 1, 2, 3)")
+    raise ConfigError("smoothstep", "nu", f"derivative order nu={nu}", "0, 1, 2, 3")
 
 
 def blend(t: np.ndarray | float, t0: float, t1: float, nu: int = 0) -> np.ndarray:
@@ -88,21 +90,23 @@ def quintic_hermite(
         pad: length of the extrapolation pieces [s] (> 0).
 
     Raises:
-        ValueError: fewer than one knot, knots not strictly increasing, or shapes that disagree.
+        ConfigError: fewer than one knot, knots not strictly increasing, or shapes that disagree.
     """
     t = np.asarray(t, dtype=float)
     p = np.asarray(position, dtype=float)
     v = np.zeros_like(p) if velocity is None else np.asarray(velocity, dtype=float)
     a = np.zeros_like(p) if acceleration is None else np.asarray(acceleration, dtype=float)
     if t.ndim != 1 or t.size < 1:
-        raise ValueError(f"quintic_hermite: need a 1-D array of knot times, got shape {t.shape}")
+        raise ConfigError("quintic_hermite", "knots", f"shape {t.shape}", "a 1-D array of knot times")
     if p.shape[0] != t.size or v.shape != p.shape or a.shape != p.shape:
-        raise ValueError(
-            f"quintic_hermite: {t.size} knots but position {p.shape}, velocity {v.shape}, "
-            f"acceleration {a.shape}"
+        raise ConfigError(
+            "quintic_hermite",
+            "position, velocity, acceleration",
+            f"{t.size} knots but shapes {p.shape}, {v.shape}, {a.shape}",
+            "one row per knot, the same shapes",
         )
     if np.any(np.diff(t) <= 0.0):
-        raise ValueError("quintic_hermite: knot times must be strictly increasing")
+        raise ConfigError("quintic_hermite", "knots", "not increasing", "strictly increasing knot times")
     pieces = [_taylor_piece(p[0], v[0], a[0], -pad)]
     if t.size > 1:
         pieces.append(_quintic_coefficients(np.diff(t), p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:]))
@@ -130,12 +134,17 @@ def step_function(t_switch: np.ndarray, values: np.ndarray) -> PPoly:
         values: the m + 1 values.
 
     Raises:
-        ValueError: the number of values is not one more than the number of switching times.
+        ConfigError: the number of values is not one more than the number of switching times.
     """
     t_switch = np.asarray(t_switch, dtype=float)
     values = np.asarray(values, dtype=float)
     if values.shape[0] != t_switch.size + 1:
-        raise ValueError(f"step_function: {t_switch.size} switching times need {t_switch.size + 1} values")
+        raise ConfigError(
+            "step_function",
+            "values",
+            f"{values.shape[0]} for {t_switch.size} switching times",
+            f"{t_switch.size + 1}",
+        )
     start = (t_switch[0] if t_switch.size else 0.0) - 1.0
     breaks = np.concatenate([[start], t_switch, [(t_switch[-1] if t_switch.size else 0.0) + 1.0]])
     from scipy.interpolate import PPoly

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ConfigError
 from .pattern import Trajectory
 from .robot import RobotDescription
 
@@ -44,10 +45,10 @@ class FootMassPoint:
         """The ``nu``-th derivative (0, 1 or 2) of r_fi at ``t`` [s]; shape ``t.shape + (3,)``.
 
         Raises:
-            ValueError: ``nu`` is not 0, 1 or 2.
+            ConfigError: ``nu`` is not 0, 1 or 2.
         """
         if nu not in (0, 1, 2):
-            raise ValueError(f"FootMassPoint: derivative order nu={nu} not available (allowed: 0, 1, 2)")
+            raise ConfigError("FootMassPoint", "nu", f"derivative order nu={nu}", "0, 1, 2")
         psi = np.asarray(self.yaw(t))
         turned = turned_offset(self.offset, psi)
         if nu == 0:

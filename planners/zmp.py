@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PPoly
 
-from .errors import ConfigError
+from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectories, contact_soles
 from .pattern import FootPose, Step, Trajectory
 from .polynomial import rest_to_rest
@@ -240,7 +240,7 @@ def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescri
 
     def add(t: float, p: np.ndarray) -> None:
         if times and t <= times[-1] + 1e-9:
-            raise ValueError(f"ZMP waypoints out of order at t={t:.4f} s")
+            raise PlanningError(f"ZMP waypoints out of order at t={t:.4f} s")
         times.append(t)
         points.append(np.asarray(p, dtype=float))
 
@@ -276,7 +276,7 @@ def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescri
 
 def _reference(steps, feet, robot, config) -> PPoly:
     if not steps:
-        raise ValueError("reference_zmp: need at least one step")
+        raise ConfigError("reference_zmp", "steps", "none", "at least one step")
     times, points = _waypoints(steps, feet, robot, config)
     return rest_to_rest(times, points)
 
@@ -293,7 +293,8 @@ def reference_zmp(
         config: where the ZMP goes on each foot.
 
     Raises:
-        ValueError: no steps, or steps whose times do not follow each other.
+        ConfigError: no steps.
+        PlanningError: steps whose times do not follow each other.
     """
     full = _reference(steps, feet, robot, config)
     return PPoly(full.c[..., :2], full.x, extrapolate=True)
@@ -307,7 +308,7 @@ def zmp_support_height(
     On one level it is that level; in double support between two levels it blends between them.
 
     Raises:
-        ValueError: as :func:`reference_zmp`.
+        ConfigError, PlanningError: as :func:`reference_zmp`.
     """
     full = _reference(steps, feet, robot, config)
     return PPoly(full.c[..., 2], full.x, extrapolate=True)
@@ -320,7 +321,7 @@ def reference_zmp_and_support_height(
     cycle needs both).
 
     Raises:
-        ValueError: as :func:`reference_zmp`.
+        ConfigError, PlanningError: as :func:`reference_zmp`.
     """
     full = _reference(steps, feet, robot, config)
     return PPoly(full.c[..., :2], full.x, extrapolate=True), PPoly(full.c[..., 2], full.x, extrapolate=True)
@@ -352,14 +353,19 @@ def contact_moments(
         horizontal_force: (F_x, F_y) (..., 2) [N]; needed only if ``zmp_height`` is not 0.
 
     Raises:
-        ValueError: ``zmp_height`` is not 0 but ``horizontal_force`` is missing.
+        ConfigError: ``zmp_height`` is not 0 but ``horizontal_force`` is missing.
     """
     p = np.asarray(zmp_xy, dtype=float)
     f_z = np.asarray(total_vertical_force, dtype=float)
     t_x, t_y = p[..., 1] * f_z, -p[..., 0] * f_z
     if np.any(np.asarray(zmp_height) != 0.0):
         if horizontal_force is None:
-            raise ValueError("contact_moments: a ZMP above z = 0 needs the horizontal force (F_x, F_y)")
+            raise ConfigError(
+                "contact_moments",
+                "horizontal_force",
+                "None with a ZMP above z = 0",
+                "the horizontal force (F_x, F_y)",
+            )
         f = np.asarray(horizontal_force, dtype=float)
         t_x, t_y = t_x - zmp_height * f[..., 1], t_y + zmp_height * f[..., 0]
     return np.stack([t_x, t_y], axis=-1)

@@ -133,7 +133,7 @@ def test_zmp_of_a_joint_motion_matches_centroidal_dynamics(kin, robot):
 
 
 def test_zmp_rejects_mismatched_shapes(kin, robot):
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ConfigError, match="shape"):
         multibody_zmp(np.arange(4) * 0.01, np.tile(robot.stand_configuration, (3, 1)), robot, kinematics=kin)
 
 
@@ -218,7 +218,7 @@ def test_evaluation_of_an_unreachable_pattern_reports_its_residual_without_raisi
 
 
 def test_evaluation_rejects_an_empty_interval(kin, ik, robot):
-    with pytest.raises(ValueError, match="t1 > t0"):
+    with pytest.raises(ConfigError, match="t1 > t0"):
         evaluate_pattern(_sideways_shift_pattern(kin, 0.01), robot, 1.0, 1.0, ik=ik)
 
 

@@ -275,7 +275,7 @@ def test_given_swing_plans_give_the_trajectories_planned_here(walk, robot):
     for side in SIDES:
         for name in ("position", "yaw", "pitch", "toe_angle", "contact"):
             np.testing.assert_array_equal(getattr(given, name)[side](t), getattr(planned, name)[side](t))
-    with pytest.raises(ValueError, match="swing plans"):
+    with pytest.raises(ConfigError, match="swing plans"):
         foot_trajectories(window, robot, terrain, swings=given.swings[:1])
 
 

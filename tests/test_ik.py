@@ -8,7 +8,7 @@ import pytest
 import scipy.linalg
 from scipy.interpolate import PPoly
 
-from planners.errors import ConfigError, IKNotConverged
+from planners.errors import ConfigError, IKNotConverged, NumericalError
 from planners.frames import rot_y, rot_z
 from planners.ik import WholeBodyIK
 from planners.ik_config import IKConfig
@@ -151,7 +151,7 @@ def test_track_residual_reports_what_a_joint_limit_leaves(ik, robot):
 
 def test_track_raises_on_a_non_finite_target(ik, robot):
     targets = _targets_of(ik, robot.stand_configuration, with_posture=False)
-    with pytest.raises(ValueError, match=r"t=0\.250 s give a non-finite"):
+    with pytest.raises(NumericalError, match=r"t=0\.250 s give a non-finite"):
         ik.track(
             robot.stand_configuration,
             np.array([np.nan, 0.0, 1.0]),
@@ -222,11 +222,11 @@ def test_initial_guess_puts_the_com_on_target(ik, robot):
 def test_non_finite_target_and_bad_shapes_raise_value_error(ik, robot):
     targets = _targets_of(ik, robot.stand_configuration)
     nan = IKTargets(**{**targets.__dict__, "com": np.array([np.nan, 0.0, 1.0])})
-    with pytest.raises(ValueError, match="non-finite"):
+    with pytest.raises(NumericalError, match="non-finite"):
         ik.solve(nan, robot.stand_configuration, max_iterations=3, tolerance=1e-6)
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ConfigError, match="shape"):
         ik.solve(targets, robot.stand_configuration[:-1], max_iterations=3, tolerance=1e-6)
-    with pytest.raises(ValueError, match="com"):
+    with pytest.raises(ConfigError, match="com"):
         IKTargets(**{**targets.__dict__, "com": np.zeros(2)})
     with pytest.raises(ConfigError, match="IKConfig: 'posture_weight': got 0"):
         IKConfig(posture_weight=0.0)

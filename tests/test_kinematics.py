@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 from lola_sim.world.model import build_joint_table
-from planners.errors import ModelError
+from planners.errors import ConfigError, ModelError
 from planners.frames import pinocchio_q_to_mujoco, rot_x, rot_z
 from planners.kinematics import RobotKinematics
 from planners.robot import SIDES
@@ -48,9 +48,9 @@ def test_configuration_round_trips_base_pose_and_joint_angles_far_from_origin(ki
 
 def test_configuration_rejects_a_non_rotation_and_a_wrong_joint_count(kin):
     angles = np.zeros(24)
-    with pytest.raises(ValueError, match="rotation"):
+    with pytest.raises(ConfigError, match="rotation"):
         kin.configuration(np.zeros(3), 2.0 * np.eye(3), angles)
-    with pytest.raises(ValueError, match="joint_angles"):
+    with pytest.raises(ConfigError, match="joint_angles"):
         kin.configuration(np.zeros(3), np.eye(3), np.zeros(23))
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from footstep_walks import piece_jumps
 
+from planners.errors import ConfigError
 from planners.polynomial import blend, quintic_hermite, rest_to_rest, smoothstep, step_function
 
 
@@ -16,7 +17,7 @@ def test_smoothstep_derivatives_match_finite_differences():
         numeric = (smoothstep(tau + eps, nu) - smoothstep(tau - eps, nu)) / (2 * eps)
         np.testing.assert_allclose(numeric, smoothstep(tau, nu + 1), atol=1e-5)
     assert smoothstep(-1.0) == 0.0 and smoothstep(2.0) == 1.0 and smoothstep(2.0, 1) == 0.0
-    with pytest.raises(ValueError, match="nu=4"):
+    with pytest.raises(ConfigError, match="nu=4"):
         smoothstep(0.5, 4)
 
 
@@ -54,9 +55,9 @@ def test_rest_to_rest_stops_at_every_waypoint():
 
 
 def test_quintic_hermite_rejects_bad_knots():
-    with pytest.raises(ValueError, match="increasing"):
+    with pytest.raises(ConfigError, match="increasing"):
         quintic_hermite(np.array([0.0, 0.0]), np.zeros(2))
-    with pytest.raises(ValueError, match="knots"):
+    with pytest.raises(ConfigError, match="knots"):
         quintic_hermite(np.array([0.0, 1.0]), np.zeros(3))
 
 
@@ -64,5 +65,5 @@ def test_step_function_switches_values():
     f = step_function(np.array([1.0, 2.0]), np.array([1.0, 0.0, 1.0]))
     np.testing.assert_array_equal(f(np.array([0.5, 1.5, 2.5])), [1.0, 0.0, 1.0])
     np.testing.assert_array_equal(f(np.array([0.5, 1.5]), 1), [0.0, 0.0])
-    with pytest.raises(ValueError, match="switching"):
+    with pytest.raises(ConfigError, match="switching"):
         step_function(np.array([1.0]), np.array([1.0]))

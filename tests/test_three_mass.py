@@ -217,9 +217,9 @@ def test_bad_arguments_raise_value_error(robot):
     _, z_b = _split(_torso())
     reference = lambda t, nu=0: np.zeros((*np.shape(t), 2))  # noqa: E731
     initial = PlannedState(0.0, np.zeros(3), np.zeros(3), np.zeros(3))
-    with pytest.raises(ValueError, match="terminal"):
+    with pytest.raises(ConfigError, match="terminal"):
         solve_horizontal(model, z_b, reference, initial, [0.0, 1.0], "periodic")
-    with pytest.raises(ValueError, match="breaks"):
+    with pytest.raises(ConfigError, match="breaks"):
         solve_horizontal(model, z_b, reference, initial, [0.5, 1.0])
     with pytest.raises(ConfigError, match="knot_spacing"):
         CollocationConfig(knot_spacing=0.0)

@@ -116,7 +116,7 @@ def test_contact_moments_sign_convention():
     np.testing.assert_allclose(
         contact_moments(p[:2], f[2], zmp_height=p[2], horizontal_force=f[:2]), expected
     )
-    with pytest.raises(ValueError, match="horizontal force"):
+    with pytest.raises(ConfigError, match="horizontal force"):
         contact_moments(p[:2], f[2], zmp_height=0.1)
 
 
