@@ -20,16 +20,19 @@ AT_LIMIT_BAND = np.deg2rad(1.0)
 
 @dataclass(frozen=True)
 class EvaluationConfig:
-    """Weights of eq. (7) on the full model and the IK settings of the evaluation."""
+    """Weights of eq. (7) on the full model and the IK settings of the evaluation. The weights have the
+    names of ``planners.torso.on.OnConfig``'s (``w_velocity``, ``w_joint_limit``, ``w_z_max``: the paper's
+    w, w_jl, w_zm); the terms they weigh are the full model's."""
 
-    velocity_weight: float = 1.0
+    w_velocity: float = 1.0
     """w of eq. (7), on q_dot^T q_dot over all 24 joints [1/(rad/s)^2]."""
-    joint_limit_weight: float = 1.0
+    w_joint_limit: float = 1.0
     """w_jl of eq. (7) [-]."""
     joint_limit_band: float = np.deg2rad(5.0)
     """Width of the band inside the software limits where H_jl grows [rad]."""
-    residual_weight: float = 1.0
-    """w_zm of eq. (7) on the full model: weight of the IK-residual penalty H_zm [-]."""
+    w_z_max: float = 1.0
+    """w_zm of eq. (7) on the full model: weight of H_zm, here the IK-residual penalty (the full model's
+    "beyond reach") [-]."""
     residual_scale: float = 1e-3
     """IK residual at which H_zm reaches 1 [m or rad]."""
     ik_tolerance: float = 1e-6
@@ -41,7 +44,7 @@ class EvaluationConfig:
         for name in ("joint_limit_band", "residual_scale", "ik_tolerance"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError("EvaluationConfig", name, f"got {getattr(self, name)!r}", "> 0")
-        for name in ("velocity_weight", "joint_limit_weight", "residual_weight"):
+        for name in ("w_velocity", "w_joint_limit", "w_z_max"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("EvaluationConfig", name, f"got {getattr(self, name)!r}", ">= 0")
         if self.ik_max_iterations < 1:
@@ -106,10 +109,12 @@ class PatternEvaluation:
         """Minimum margin [rad] per joint name, to the ``"hardware"`` or ``"software"`` limits.
 
         Raises:
-            ValueError: ``kind`` is neither.
+            ConfigError: ``kind`` is neither.
         """
         if kind not in ("hardware", "software"):
-            raise ValueError(f"kind must be 'hardware' or 'software', got {kind!r}")
+            raise ConfigError(
+                "PatternEvaluation.margin_by_joint", "kind", f"got {kind!r}", "hardware, software"
+            )
         margin = self.hardware_margin if kind == "hardware" else self.software_margin
         return dict(zip(self.joint_names, margin.tolist(), strict=True))
 
@@ -161,10 +166,10 @@ def finite_difference_velocities(times: np.ndarray, values: np.ndarray) -> np.nd
     """d values / dt along axis 0 by second-order finite differences (central inside, one-sided at ends).
 
     Raises:
-        ValueError: fewer than 3 samples.
+        ConfigError: fewer than 3 samples.
     """
     if len(times) < 3:
-        raise ValueError(f"need at least 3 samples for finite differences, got {len(times)}")
+        raise ConfigError("finite_difference_velocities", "times", f"{len(times)} samples", "at least 3")
     return np.gradient(np.asarray(values, dtype=float), np.asarray(times, dtype=float), axis=0, edge_order=2)
 
 
@@ -199,12 +204,15 @@ def evaluate_pattern(
         config: weights and IK settings.
 
     Raises:
-        ValueError: ``t1 <= t0``, ``dt <= 0``, a non-finite pattern sample, or (converged IK only) a
-            sample whose motion needs a pulling ground force (no ZMP, see :func:`multibody_zmp`).
+        ConfigError: ``t1 <= t0`` or ``dt <= 0``.
+        NumericalError: a non-finite pattern sample, or (converged IK only) a sample whose motion needs a
+            pulling ground force (no ZMP, see :func:`multibody_zmp`).
     """
     config = config if config is not None else EvaluationConfig()
     if not t1 > t0 or not dt > 0.0:
-        raise ValueError(f"need t1 > t0 and dt > 0, got t0={t0}, t1={t1}, dt={dt}")
+        raise ConfigError(
+            "evaluate_pattern", "t0, t1, dt", f"got t0={t0}, t1={t1}, dt={dt}", "t1 > t0 and dt > 0"
+        )
     ik = ik if ik is not None else WholeBodyIK(robot)
     kin = ik.kinematics
     n = max(3, int(np.ceil((t1 - t0) / dt - 1e-9)) + 1)
@@ -223,10 +231,10 @@ def evaluate_pattern(
     hw_margin, sw_margin = joint_limit_margins(angles, hw), joint_limit_margins(angles, sw)
     weights = sample_weights(times)
     terms = {
-        "velocity": config.velocity_weight * joint_velocity_cost(times, velocities),
-        "joint_limit": config.joint_limit_weight
+        "velocity": config.w_velocity * joint_velocity_cost(times, velocities),
+        "joint_limit": config.w_joint_limit
         * float(weights @ joint_limit_penalty(angles, sw, config.joint_limit_band)),
-        "residual": config.residual_weight * float(weights @ (residual / config.residual_scale) ** 2),
+        "residual": config.w_z_max * float(weights @ (residual / config.residual_scale) ** 2),
     }
     support = _support_height(pattern, times, targets)
     return PatternEvaluation(

@@ -133,7 +133,7 @@ def test_zmp_of_a_joint_motion_matches_centroidal_dynamics(kin, robot):
 
 
 def test_zmp_rejects_mismatched_shapes(kin, robot):
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ConfigError, match="shape"):
         multibody_zmp(np.arange(4) * 0.01, np.tile(robot.stand_configuration, (3, 1)), robot, kinematics=kin)
 
 
@@ -189,7 +189,7 @@ def test_evaluation_of_a_sideways_shift_agrees_with_independent_ik_per_sample(ki
 
 def test_evaluation_cost_is_the_weighted_sum_of_eq_7_terms(kin, ik, robot):
     pattern = _sideways_shift_pattern(kin, shift=0.04)
-    config = EvaluationConfig(velocity_weight=2.0, joint_limit_weight=3.0, residual_weight=5.0)
+    config = EvaluationConfig(w_velocity=2.0, w_joint_limit=3.0, w_z_max=5.0)
     ev = evaluate_pattern(pattern, robot, 0.0, 1.0, dt=0.05, ik=ik, config=config)
     assert ev.cost_terms["velocity"] == pytest.approx(2.0 * ev.joint_velocity_cost)
     assert ev.cost == pytest.approx(sum(ev.cost_terms.values()))
@@ -218,12 +218,12 @@ def test_evaluation_of_an_unreachable_pattern_reports_its_residual_without_raisi
 
 
 def test_evaluation_rejects_an_empty_interval(kin, ik, robot):
-    with pytest.raises(ValueError, match="t1 > t0"):
+    with pytest.raises(ConfigError, match="t1 > t0"):
         evaluate_pattern(_sideways_shift_pattern(kin, 0.01), robot, 1.0, 1.0, ik=ik)
 
 
 @pytest.mark.parametrize(
-    ("field", "value"), [("joint_limit_band", 0.0), ("velocity_weight", -1.0), ("ik_max_iterations", 0)]
+    ("field", "value"), [("joint_limit_band", 0.0), ("w_velocity", -1.0), ("ik_max_iterations", 0)]
 )
 def test_a_bad_evaluation_config_raises_config_error_naming_the_field(field, value):
     with pytest.raises(ConfigError, match=f"EvaluationConfig: '{field}'"):

@@ -1,22 +1,30 @@
 """Nothing lost: signals at start-up, mid-walk and while closing, a full disk, concurrent writers, and an
-unstable simulation in either tick. The command line runs as a real process (``lola-sim run``); the
-recordings are checked with ``rerun rrd verify``, the result files by reading them back."""
+unstable simulation or a MuJoCo fatal error in either tick. The command line runs as a real process
+(``lola-sim run``); the recordings are checked with ``rerun rrd verify``, the result files by reading them
+back."""
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import pytest
 
 from lola_sim.result import RunResult
+from lola_sim.simulation import runner
 from lola_sim.simulation.runner import RunConfig, run
+from lola_sim.world.model import SCENE_PATH
 from lola_sim.world.scenario import load_scenario
+from lola_sim.world.scene import build_scene
 
 RERUN = Path(sys.executable).parent / "rerun"
 LOLA_SIM = [sys.executable, "-m", "lola_sim.cli"]
@@ -90,6 +98,71 @@ def test_a_signal_at_start_up_gives_one_line_and_no_files(tmp_path, name):
     assert proc.returncode == 130, err
     assert f"interrupted ({name}) before the walk started" in _one_line(err)
     assert not list(tmp_path.iterdir())
+
+
+#: The console script's own lines (pip writes them for ``lola-sim = "lola_sim.cli:main"``), with a signal
+#: sent by the process to itself while it imports the command line's modules (``lola_sim.cli.commands``).
+_SIGNAL_WHILE_IMPORTING = """
+import os, signal, sys
+class SignalOnImport:
+    def find_spec(self, name, path=None, target=None):
+        if name == "lola_sim.cli.commands":
+            os.kill(os.getpid(), signal.{name})
+        return None
+sys.meta_path.insert(0, SignalOnImport())
+from lola_sim.cli import main
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize("name", ["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_program_imports_gives_one_line_and_exit_130(tmp_path, name):
+    """The console script's entry point handles signals before the command line's modules import: a signal
+    then (SIGTERM used to end the process silently, SIGINT with a traceback) gets the one line and 130."""
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert pyproject["project"]["scripts"]["lola-sim"] == "lola_sim.cli:main"  # what the program below runs
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(Path(__file__).parents[1])}
+    program = _SIGNAL_WHILE_IMPORTING.replace("{name}", name)
+    args = ["run", "flat_walk", "--record", "run.rrd", "--json", "run.json"]
+    done = subprocess.run([sys.executable, "-c", program, *args], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 130, done.stderr
+    assert f"interrupted ({name}) before the walk started" in _one_line(done.stderr)
+    assert not list(tmp_path.iterdir())
+
+
+def test_importing_the_entry_point_leaves_the_signal_handlers_alone():
+    """``import lola_sim.cli`` (tests, callers in Python) installs nothing; only ``main()`` of the program."""
+    done = subprocess.run(
+        [sys.executable, "-c", "import signal, lola_sim.cli\nprint(signal.getsignal(signal.SIGTERM) == "
+         "signal.SIG_DFL, signal.getsignal(signal.SIGINT) is signal.default_int_handler)"],
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}, capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.stdout.split() == ["True", "True"], done.stderr
+
+
+def test_a_signal_inside_an_extension_modules_import_is_an_interruption(monkeypatch, capsys):
+    """A signal while a C extension initializes (``import mujoco`` in ``lola-sim run``, measured at 0.4 s)
+    reaches the command line as ``ImportError("initialization failed")`` caused by the KeyboardInterrupt:
+    the one line and 130, as for any signal before the walk; any other ImportError is no interruption."""
+    from lola_sim.cli import commands
+
+    def interrupted_import(argv):
+        try:
+            raise KeyboardInterrupt("SIGTERM")
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(commands, "_main", interrupted_import)
+    assert commands.main([]) == 130
+    assert "interrupted (SIGTERM) before the walk started" in _one_line(capsys.readouterr().err)
+
+    def missing(argv):
+        raise ImportError("no module named x")
+
+    monkeypatch.setattr(commands, "_main", missing)
+    with pytest.raises(ImportError, match="no module named x"):
+        commands.main([])
 
 
 def _mount_full_disk(path: Path) -> None:
@@ -175,3 +248,94 @@ def test_an_unstable_simulation_is_outcome_error_with_its_time_and_mujocos_messa
     _verify(tmp_path / "run.rrd")
     result.to_json(tmp_path / "run.json")
     assert json.loads((tmp_path / "run.json").read_text())["outcome"] == "error"
+
+
+def _small_arena_scene(tmp_path: Path, memory: str = "4K") -> Path:
+    """The shipped scene with MuJoCo's arena cut to ``memory``: the second step overflows MuJoCo's stack
+    (``mju_error`` "mj_stackAlloc: out of memory"), a fatal error, not a warning."""
+    folder = tmp_path / "scene"
+    shutil.copytree(SCENE_PATH.parent, folder)
+    scene = folder / SCENE_PATH.name
+    include = '<include file="lola.xml"/>'
+    text = scene.read_text()
+    assert include in text
+    scene.write_text(text.replace(include, f'{include}\n  <size memory="{memory}"/>'))
+    return scene
+
+
+@pytest.mark.parametrize("tick, hook", [("compiled", None), ("compiled", "on_tick"), ("python", None)])
+def test_a_mujoco_fatal_error_in_either_tick_is_outcome_error_with_mujocos_message(tmp_path, monkeypatch,
+                                                                                   tick, hook):  # fmt: skip
+    # compiled without a hook: the whole ticks inside Numba (walk_ticks' guarded mj_step); with on_tick:
+    # tick by tick, MuJoCo's step from Python
+    scene = _small_arena_scene(tmp_path)
+    monkeypatch.setattr(runner, "build_scene", functools.partial(build_scene, scene_path=scene))
+    config = RunConfig(load_scenario("flat_walk"), "constant", max_steps=2, tick=tick,
+                       on_tick=(lambda model, data: True) if hook else None,
+                       record_path=tmp_path / "run.rrd")  # fmt: skip
+    result = run(config)  # a process that survives: the compiled tick's mju_error used to end it
+    assert result.outcome == "error"
+    assert result.message.startswith("simulation error at t=0.001 s: MuJoCo error: mj_stackAlloc: out of")
+    assert 'increase <size memory="..."/>' in result.message  # MuJoCo's own words, whole
+    assert result.extra["ticks"] == 1 and result.sim_time == pytest.approx(0.001)  # the tick before is kept
+    _verify(tmp_path / "run.rrd")
+
+
+def test_the_compiled_step_guard_returns_mujocos_error_and_gives_the_hook_back(tmp_path):
+    """The guarded ``mj_step`` of compiled code: 0 after a step, 1 and MuJoCo's text after ``mju_error``;
+    then MuJoCo's error hook is as before, so a step from Python still raises the bindings' FatalError."""
+    import mujoco
+    from numba import njit
+
+    from lola_sim.control.compiled.c_calls import MUJOCO_LIBRARY, mj_step, mujoco_error_message
+
+    @njit
+    def guarded_step(model, data):
+        return mj_step(model, data)
+
+    model = build_scene(scene_path=_small_arena_scene(tmp_path)).model
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    assert guarded_step(model._address, data._address) == 0 and data.time == pytest.approx(0.001)
+    assert guarded_step(model._address, data._address) == 1  # the second step overflows (as in a run)
+    assert mujoco_error_message().startswith("mj_stackAlloc: out of memory")
+    assert ctypes.c_void_p.in_dll(ctypes.CDLL(MUJOCO_LIBRARY), "mju_user_error").value is None
+    fresh = mujoco.MjData(model)
+    mujoco.mj_forward(model, fresh)
+    with pytest.raises(mujoco.FatalError, match="mj_stackAlloc: out of memory"):
+        for _ in range(2):
+            mujoco.mj_step(model, fresh)
+
+
+def test_a_mujoco_fatal_error_ends_the_program_with_exit_1_a_result_and_a_recording(tmp_path):
+    """The command line itself (a real process): exit 1 as for other simulation errors, the result JSON
+    says ``error`` with MuJoCo's message, the recording verifies, no traceback."""
+    scene = _small_arena_scene(tmp_path)
+    program = (
+        "import functools, sys\n"
+        "import lola_sim.simulation.runner as s\n"
+        "from lola_sim.world.scene import build_scene\n"
+        f"s.build_scene = functools.partial(build_scene, scene_path={str(scene)!r})\n"
+        "from lola_sim.cli.commands import main\n"
+        "sys.exit(main())\n"
+    )
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(Path(__file__).parents[1])}
+    args = [
+        "run",
+        "flat_walk",
+        "--method",
+        "constant",
+        "--steps",
+        "2",
+        "--record",
+        "run.rrd",
+        "--json",
+        "run.json",
+    ]
+    done = subprocess.run([sys.executable, "-c", program, *args], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert "Traceback" not in done.stdout + done.stderr
+    result = RunResult.from_json(tmp_path / "run.json")
+    assert result.outcome == "error" and "MuJoCo error: mj_stackAlloc" in result.message
+    _verify(tmp_path / "run.rrd")
