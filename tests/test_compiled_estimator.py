@@ -11,7 +11,7 @@ from python_walk import PythonWalk
 from lola_sim.control.compiled.estimator import EstimateArrays, estimator_arrays, run_estimate, run_reset
 from lola_sim.control.sensors import SensorNoise
 from lola_sim.world.model import build_joint_table
-from planners.errors import LolaSimError
+from planners.errors import LolaSimError, UsageError
 from planners.robot import SIDES
 
 TICKS = 1700
@@ -128,5 +128,5 @@ def test_estimate_before_reset_raises(scene_model, joints, robot, pin_model):
     out = EstimateArrays.allocate(len(joints), pin_model.nq)
     data = mujoco.MjData(scene_model)
     mujoco.mj_forward(scene_model, data)
-    with pytest.raises(ValueError, match="before reset"):
+    with pytest.raises(UsageError, match="before reset"):
         run_estimate(arrays, out, data.sensordata, data.time)

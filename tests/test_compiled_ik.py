@@ -12,6 +12,7 @@ from python_walk import PythonWalk
 
 from lola_sim.control.compiled.ik_step import cholesky_solve, ik_arrays, ik_track, log3_error
 from lola_sim.control.controller import ControllerConfig
+from planners.errors import ConfigError, NumericalError
 from planners.ik import WholeBodyIK
 from planners.ik_config import IKConfig
 from planners.robot import SIDES
@@ -156,14 +157,14 @@ def test_randomly_perturbed_states_equal_the_python_ik(calls, arrays, reference)
 def test_a_non_finite_target_raises(calls, arrays):
     call = calls[0]
     com = np.array([np.nan, 0.0, 0.9])
-    with pytest.raises(ValueError, match="non-finite"):
+    with pytest.raises(NumericalError, match="non-finite"):
         _compiled(arrays, (call.q, com, *_track_args(call)[2:]))
 
 
 def test_unsupported_configurations_are_rejected(robot):
-    with pytest.raises(ValueError, match="null_space"):
+    with pytest.raises(ConfigError, match="null_space"):
         ik_arrays(robot, IKConfig(null_space=True))
-    with pytest.raises(ValueError, match="damping"):
+    with pytest.raises(ConfigError, match="damping"):
         ik_arrays(robot, IKConfig(damping=0.0))
 
 
@@ -192,5 +193,5 @@ def test_cholesky_solve_equals_numpy():
         x, A_work = b.copy(), A.copy()
         cholesky_solve(A_work, x)
         np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-9, atol=1e-12)
-    with pytest.raises(ValueError, match="positive definite"):
+    with pytest.raises(NumericalError, match="positive definite"):
         cholesky_solve(-np.eye(3), np.ones(3))

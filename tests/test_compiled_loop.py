@@ -19,7 +19,7 @@ from lola_sim.simulation.run_metrics import RunLog
 from lola_sim.simulation.runner import RunConfig, _Run, run
 from lola_sim.world.scenario import load_scenario
 from lola_sim.world.scene import build_scene
-from planners.errors import ConfigError
+from planners.errors import ConfigError, NumericalError
 from planners.ik_config import IKConfig
 
 
@@ -206,7 +206,7 @@ def test_a_non_finite_ik_error_mid_walk_raises_and_keeps_the_ticks_before(flat_w
     k = reference.index(loop.time)
     loop.tick._control[1][3][k + 10] = np.nan  # the reference CoM ten samples ahead
     rows = loop.log.rows
-    with pytest.raises(ValueError, match="non-finite task error"):
+    with pytest.raises(NumericalError, match="non-finite task error"):
         loop.advance(50)
     assert loop.log.rows - rows == 10  # the ticks before the bad sample are logged
     assert np.isfinite(loop.log.q[: loop.log.rows]).all()

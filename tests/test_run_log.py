@@ -8,6 +8,7 @@ import pytest
 from lola_sim.control.python_tick import ClosedLoop
 from lola_sim.control.tick import TickLog
 from lola_sim.simulation.run_metrics import RunLog
+from planners.errors import ConfigError
 
 SECTIONS = ClosedLoop.SECTIONS
 
@@ -65,7 +66,7 @@ def test_a_second_take_replaces_the_first_and_bad_rows_are_refused(robot):
     run_log.take(long_log)
     run_log.take(short_log)
     assert len(run_log) == 5 and run_log.tick_time == pytest.approx(rows["tick_time"])
-    with pytest.raises(ValueError, match="row counts"):
+    with pytest.raises(ConfigError, match="row counts"):
         run_log.set_rows(**{k: v for k, v in rows.items() if k != "sections"} | {"q": rows["q"][:-1]})
-    with pytest.raises(ValueError, match="set_sections"):
+    with pytest.raises(ConfigError, match="set_sections"):
         run_log.set_sections(np.zeros((5, 2)))

@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from planners.errors import ConfigError
 from planners.evaluation import AT_LIMIT_BAND, joint_limit_margins, joint_velocity_cost, time_at_limit
 from planners.robot import RobotDescription
 
@@ -85,11 +86,12 @@ class RunLog:
         quantities and units of :meth:`append`. Replaces what was logged before.
 
         Raises:
-            ValueError: the arrays do not have the same number of rows.
+            ConfigError: the arrays do not have the same number of rows.
         """
         rows = (q, q_dot, com, com_planned, zmp, zmp_planned, tick_time, ik_residual)
         if len({len(r) for r in rows}) != 1:
-            raise ValueError(f"RunLog.set_rows: row counts differ: {[len(r) for r in rows]}")
+            counts = [len(r) for r in rows]
+            raise ConfigError("RunLog.set_rows", "rows", f"row counts differ: {counts}", "one count")
         self.q, self.q_dot, self.com, self.com_planned = list(q), list(q_dot), list(com), list(com_planned)
         self.zmp, self.zmp_planned = list(zmp), list(zmp_planned)
         self.tick_time, self.ik_residual = [float(v) for v in tick_time], [float(v) for v in ik_residual]
@@ -98,11 +100,14 @@ class RunLog:
         """All ticks' section times [s] at once, (n_ticks, len(section_names)); replaces what was logged.
 
         Raises:
-            ValueError: not one column per section.
+            ConfigError: not one column per section.
         """
         times = np.asarray(times, dtype=float)
         if times.ndim != 2 or times.shape[1] != len(self.section_names):
-            raise ValueError(f"set_sections: shape {times.shape} for the sections {self.section_names}")
+            sections = self.section_names
+            raise ConfigError(
+                "RunLog.set_sections", "times", f"shape {times.shape}", f"a column per {sections}"
+            )
         self._section_times = times.ravel().tolist()
 
     @property

@@ -8,6 +8,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from planners.errors import ReadError
+
 #: Project root (README.md lives here).
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -61,14 +63,14 @@ def synced(readme: str, root: Path = ROOT) -> str:
     """``readme`` with every generated section replaced by its report's current text.
 
     Raises:
-        ValueError: a section's begin marker is present without its end marker.
+        ReadError: a section's begin marker is present without its end marker.
     """
     for name in SECTIONS:
         begin, end = _begin(name), _end(name)
         if begin not in readme:
             continue
         if end not in readme:
-            raise ValueError(f"README.md: section '{name}' has '{begin}' but no '{end}'")
+            raise ReadError("README.md", f"section '{name}' has '{begin}' but no '{end}'")
         head, rest = readme.split(begin, 1)
         _, tail = rest.split(end, 1)
         readme = f"{head}{begin}\n{section_text(name, root)}\n{end}{tail}"

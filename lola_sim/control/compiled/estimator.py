@@ -22,7 +22,7 @@ from lola_sim.control.estimator import EstimatorConfig
 from lola_sim.control.leg_odometry import _ROLL_HYSTERESIS
 from lola_sim.control.sensors import IMU_GYRO, IMU_ORIENTATION, SensorNoise, _sensor_adr
 from lola_sim.world.model import JointTable
-from planners.errors import LolaSimError
+from planners.errors import LolaSimError, UsageError
 from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
 #: Indices into ``EstimatorArrays.settings``, ``.flags`` and the rows of ``.previous`` (see the fields in
@@ -146,10 +146,10 @@ def estimate(
     (:func:`~lola_sim.control.compiled.estimator.run_estimate` passes them).
 
     Raises:
-        ValueError: called before :func:`reset`.
+        UsageError: called before :func:`reset`.
     """
     if not flags[HAS_PREVIOUS] and not flags[RESET_PENDING]:
-        raise ValueError("compiled estimate called before reset")
+        raise UsageError("compiled estimate called before reset")
     R, force, torque, adr = base_rotation, foot_force, foot_torque, (encoder_adr, imu_adr, wrench_adr, pin_q)
     gx, gy, gz = _read_sensors(sensordata, *adr, frame_q, frame_q_dot, q, R, force, torque)
     if noise.shape[0] > 0:  # SensorReader._noisy: no row for ideal sensors

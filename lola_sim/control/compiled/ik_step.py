@@ -15,6 +15,7 @@ from lola_sim.control.compiled.tree import (
     frame_pose,
     integrate,
 )
+from planners.errors import ConfigError, ModelError, NumericalError
 from planners.ik_config import IKConfig
 from planners.ik_tasks import POSTURE_START, TASK_ROWS, TaskStack
 from planners.kinematics import UPPER_BODY_FRAME, RobotKinematics
@@ -81,19 +82,23 @@ def ik_arrays(robot: RobotDescription, config: IKConfig) -> IKArrays:
     """The arrays of :class:`~planners.ik.WholeBodyIK` (``robot``, ``config``) for :func:`ik_track`.
 
     Raises:
-        ValueError: ``config.null_space`` (not compiled), ``damping`` not > 0 (the Cholesky solve needs a
-            positive definite matrix), the upper body not the free-flyer joint frame, a joint not RX/RY/RZ.
-        ModelError: the MJCF lacks a frame or joint the tasks use.
+        ConfigError: ``config.null_space`` (not compiled), ``damping`` not > 0 (the Cholesky solve needs a
+            positive definite matrix).
+        ModelError: the MJCF lacks a frame or joint the tasks use, the upper body is not the free-flyer
+            joint frame, a joint is not RX/RY/RZ.
     """
     if config.null_space:
-        raise ValueError("IKConfig.null_space is not compiled: use planners.ik.WholeBodyIK")
+        raise ConfigError(
+            "IKConfig", "null_space", "True: not compiled", "False; planners.ik.WholeBodyIK has it"
+        )
     if not config.damping > 0.0:
-        raise ValueError(f"IKConfig.damping must be > 0 for the compiled step, got {config.damping}")
+        raise ConfigError("IKConfig", "damping", f"got {config.damping} for the compiled step", "> 0")
     kin = RobotKinematics(robot)
     tasks = TaskStack(kin, config)
     torso = kin.model.frames[kin.upper_body_frame]
     if torso.parentJoint != kin.base_joint_id or not torso.placement.isIdentity():
-        raise ValueError(f"frame '{UPPER_BODY_FRAME}' must be the free-flyer joint frame, identity placement")
+        problem = f"frame '{UPPER_BODY_FRAME}' must be the free-flyer joint frame, identity placement"
+        raise ModelError(str(robot.model_path), "", "", problem=problem)
     tree = build_tree(kin.model, IK_FRAMES)
     nj, nv, n_rows = len(tree.parent), kin.nv, tasks.n_rows
     return IKArrays(
@@ -172,7 +177,7 @@ def cholesky_solve(A, b) -> None:
     loop ranges: no negative-index wraparound, so that LLVM vectorizes them).
 
     Raises:
-        ValueError: a pivot is not > 0 (``A`` not positive definite, or NaN).
+        NumericalError: a pivot is not > 0 (``A`` not positive definite, or NaN).
     """
     n = A.shape[0]
     un = uint64(n)
@@ -191,7 +196,7 @@ def cholesky_solve(A, b) -> None:
             k += 1
         d = A[j, j]
         if not d > 0.0:
-            raise ValueError("the IK normal matrix is not positive definite")
+            raise NumericalError("the IK normal matrix is not positive definite")
         d = np.sqrt(d)
         A[j, j] = d
         for i in range(uj + uint64(1), un):
@@ -226,7 +231,7 @@ def ik_track(
     ``max |(ew - Jw dv) / sqrt_w|`` [m or rad] with dv the step taken (clamp included).
 
     Raises:
-        ValueError: the task error is not finite.
+        NumericalError: the task error is not finite.
     """
     nv, n_rows, un = A.shape[0], e.shape[0], uint64(A.shape[0])
     forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, op)
@@ -258,7 +263,7 @@ def ik_track(
         ew[r] = e[r] * sqrt_w[r]
         weighted += ew[r] * ew[r]
     if not np.isfinite(weighted):
-        raise ValueError("IK targets give a non-finite task error")
+        raise NumericalError("IK targets give a non-finite task error")
     # A = Jw^T Jw + lambda I (upper triangle), b = Jw^T ew: sums of the rows' outer products, three rows per
     # pass up to the toe rows, then the unit rows (toes, posture) one by one
     diagonal = damping + error_damping * weighted

@@ -171,7 +171,7 @@ def walk_ticks(
             # (arguments written out: Numba compiles no star-argument call inside a try block)
             c = control
             k, residual = control_tick(t, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9])
-        except Exception:  # Numba catches by class only; the IK raises ValueError alone
+        except Exception:  # Numba catches by class only; the IK raises NumericalError alone
             return i, t, k, residual, False, IK_FAILED
         write_ctrl(ctrl, actuators, control[_TARGETS])
         c1 = monotonic(clock)

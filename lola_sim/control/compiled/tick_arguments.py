@@ -40,7 +40,7 @@ from lola_sim.control.sensors import SensorReader
 from lola_sim.control.tick import INITIAL_ROWS, TickLog
 from lola_sim.world.model import JointTable
 from lola_sim.world.scene import Scene
-from planners.errors import SimulationError
+from planners.errors import NumericalError, SimulationError
 from planners.robot import RobotDescription
 
 
@@ -189,7 +189,7 @@ class TickArguments:
         :attr:`record`: (ticks, reference index, IK residual, fall suspected).
 
         Raises:
-            ValueError: the IK's task error became non-finite (the ticks before are kept).
+            NumericalError: the IK's task error became non-finite (the ticks before are kept).
             SimulationError: MuJoCo's step raised a fatal error (``mju_error``; its time is the failed
                 tick's start, the ticks before are kept).
         """
@@ -199,7 +199,7 @@ class TickArguments:
         ran, t_end, k, residual, suspect, failed = walk_ticks(n, t, *self._walk_arguments(log.rows), noise)
         log.rows += ran
         if failed == IK_FAILED:
-            raise ValueError(f"IK targets at t={t_end:.3f} s give a non-finite task error")
+            raise NumericalError(f"IK targets at t={t_end:.3f} s give a non-finite task error")
         if failed == MUJOCO_ERROR:
             raise SimulationError(t_end, f"MuJoCo error: {mujoco_error_message()}")
         return ran, k, residual, suspect

@@ -55,7 +55,7 @@ def build_tree(model: pin.Model, frame_names: Sequence[str]) -> KinematicTree:
 
     Raises:
         ModelError: a frame name is neither a site nor a body.
-        ValueError: a joint is neither the universe, the free flyer nor revolute about x, y or z, or the
+        ModelError: a joint is neither the universe, the free flyer nor revolute about x, y or z, or the
             free-flyer joint placement is not the identity.
     """
     nj = model.njoints
@@ -66,12 +66,14 @@ def build_tree(model: pin.Model, frame_names: Sequence[str]) -> KinematicTree:
         if kind == "JointModelFreeFlyer":
             if j != 1 or model.parents[j] != 0 or not model.jointPlacements[j].isIdentity():
                 name = model.names[j]
-                raise ValueError(f"free-flyer joint '{name}' must be joint 1 with an identity placement")
+                problem = f"free-flyer joint '{name}' must be joint 1 with an identity placement"
+                raise ModelError(model.name, "", "", problem=problem)
             axis[j] = FREE_FLYER
         elif kind in _REVOLUTE_AXIS:
             axis[j] = _REVOLUTE_AXIS[kind]
         else:
-            raise ValueError(f"joint '{model.names[j]}' is a {kind}: only RX, RY, RZ and one free flyer")
+            problem = f"joint '{model.names[j]}' is a {kind}: only RX, RY, RZ and one free flyer"
+            raise ModelError(model.name, "", "", problem=problem)
     frame_ids = [_frame_id(model, name) for name in frame_names]
     frames = [model.frames[f] for f in frame_ids]
     return KinematicTree(
