@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from planners.errors import ConfigError, LolaSimError, WriteError
+from planners.errors import ConfigError, ReadError, WriteError
 from planners.robot import LEG_JOINT_NAMES
 
 #: Written into every result file; bump when a field changes meaning.
@@ -211,22 +211,22 @@ class RunResult:
         """Read a file written by :meth:`to_json`; ``null`` floats come back as NaN (``fall_time``: None).
 
         Raises:
-            LolaSimError: the file is not a result file (not JSON, other schema, fields missing or unknown).
+            ReadError: the file is not a result file (not JSON, other schema, fields missing or unknown).
         """
         path = Path(path)
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
-            raise LolaSimError(f"{path}: not a readable result file: {exc}") from None
+            raise ReadError(str(path), f"not a readable result file: {exc}") from None
         if not isinstance(data, dict) or data.pop("schema", None) != SCHEMA:
-            raise LolaSimError(f"{path}: not a result file of schema '{SCHEMA}'")
+            raise ReadError(str(path), f"not a result file of schema '{SCHEMA}'")
         names = {f.name for f in dataclasses.fields(cls)}
         required = {f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING
                     and f.default_factory is dataclasses.MISSING}  # fmt: skip
         missing, unknown = sorted(required - set(data)), sorted(set(data) - names)
         if missing or unknown:
-            raise LolaSimError(
-                f"{path}: result fields missing: {missing or 'none'}; unknown: {unknown or 'none'}"
+            raise ReadError(
+                str(path), f"result fields missing: {missing or 'none'}; unknown: {unknown or 'none'}"
             )
         for name in _FLOAT_FIELDS:
             data[name] = math.nan if data[name] is None else float(data[name])

@@ -11,7 +11,7 @@ from python_walk import PythonWalk
 from lola_sim.control.compiled.estimator import EstimateArrays, estimator_arrays, run_estimate, run_reset
 from lola_sim.control.sensors import SensorNoise
 from lola_sim.world.model import build_joint_table
-from planners.errors import LolaSimError, UsageError
+from planners.errors import ModelError, UsageError
 from planners.robot import SIDES
 
 TICKS = 1700
@@ -119,7 +119,7 @@ def test_an_imu_rotated_against_the_base_is_rejected(scene_model, joints, robot,
     frame = model.frames[imu]
     frame.placement = pin.SE3(pin.utils.rotate("z", 0.1), frame.placement.translation)
     model.frames[imu] = frame
-    with pytest.raises(LolaSimError, match="IMU frame"):
+    with pytest.raises(ModelError, match="IMU frame"):
         estimator_arrays(scene_model, joints, robot, model=model)
 
 

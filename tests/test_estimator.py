@@ -10,7 +10,7 @@ from lola_sim.control.estimator import EstimatorConfig, StateEstimator
 from lola_sim.control.measured_zmp import measured_zmp
 from lola_sim.control.sensors import SensorReader
 from lola_sim.world.model import build_joint_table
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import ConfigError, UsageError
 from planners.robot import SIDES
 
 SWAY_AMPLITUDE = 0.06
@@ -113,7 +113,7 @@ def test_zmp_is_nan_without_contact_force():
 def test_update_before_reset_is_an_error(scene_model, joints, robot):
     data = mujoco.MjData(scene_model)
     mujoco.mj_forward(scene_model, data)
-    with pytest.raises(LolaSimError, match="before reset"):
+    with pytest.raises(UsageError, match="before reset"):
         StateEstimator(robot, joints).update(SensorReader(scene_model, joints).read(data))
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lola_sim.control.leg_odometry import LegOdometry
-from planners.errors import LolaSimError
+from planners.errors import UsageError
 
 HEEL_LENGTH, TOE_AXIS_X = 0.08, 0.15
 """Sole point to heel edge and to toe axis [m]."""
@@ -51,7 +51,7 @@ def _legs(base=BASE0):
 def test_update_before_reset_is_an_error():
     odometry = LegOdometry(HEEL_LENGTH, TOE_AXIS_X, ON, OFF, DT)
     assert odometry.needs_reset
-    with pytest.raises(LolaSimError, match="before reset"):
+    with pytest.raises(UsageError, match="before reset"):
         _tick(odometry, _legs(), {"left": 300.0, "right": 300.0})
 
 

@@ -15,7 +15,7 @@ from rerun.chunk import RrdReader
 from lola_sim.recording.layout import VISUAL_GROUP, body_shapes
 from lola_sim.recording.recorder import POSE_RATE, Recorder
 from lola_sim.result import RunResult
-from planners.errors import LolaSimError
+from planners.errors import ConfigError
 from planners.pattern import FootPose, Pattern, Step, TorsoHeightPlan
 from planners.robot import SIDES
 from planners.terrain import Terrain, TerrainBox
@@ -299,7 +299,7 @@ def test_due_tells_which_ticks_a_decimated_recorder_keeps(tmp_path, scene_model,
 
 def test_wrong_joint_vector_length_is_an_error(tmp_path, scene_model, robot):
     with Recorder(tmp_path / "bad.rrd", scene_model, robot, TERRAIN) as recorder:
-        with pytest.raises(LolaSimError, match="24 joint angles"):
+        with pytest.raises(ConfigError, match="24 joint angles"):
             recorder.log_tick(
                 0.0,
                 q=np.zeros(23),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lola_sim.result import OUTCOMES, SCHEMA, Outcome, RunResult, package_versions, to_jsonable
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import ConfigError, ReadError
 
 
 def make_result(**overrides) -> RunResult:
@@ -117,14 +117,14 @@ def test_from_json_rejects_files_that_are_not_results(tmp_path, edit, message):
     data = json.loads(path.read_text())
     edit(data)
     path.write_text(json.dumps(data))
-    with pytest.raises(LolaSimError, match=message):
+    with pytest.raises(ReadError, match=message):
         RunResult.from_json(path)
 
 
 def test_from_json_rejects_broken_json(tmp_path):
     path = tmp_path / "r.json"
     path.write_text("{ not json")
-    with pytest.raises(LolaSimError, match="not a readable result file"):
+    with pytest.raises(ReadError, match="not a readable result file"):
         RunResult.from_json(path)
 
 

@@ -23,7 +23,7 @@ from typing import TextIO
 from lola_sim.cli.args import DEMO_DIR, DEMO_SCENARIO, build_parser
 from lola_sim.defaults import DEFAULT_METHOD
 from lola_sim.output_paths import check_distinct, check_output_dir, check_output_file
-from planners.errors import ConfigError, LolaSimError, OutputPathError, UnknownMethod, WriteError
+from planners.errors import ConfigError, LolaSimError, OutputPathError, ReadError, UnknownMethod, WriteError
 
 # Only what --help and argument errors need is imported here: each command imports its own modules
 # (scenarios: the scenario loader and Pinocchio; run: MuJoCo, the planner, the Numba tick; Rerun only to
@@ -205,7 +205,7 @@ def figures(args: argparse.Namespace) -> int:
     from lola_sim.studies.figures import make_figures
 
     if not (args.dir / "runs").is_dir():
-        raise LolaSimError(f"{args.dir}: not a bench folder (no runs/ inside); make one with lola-sim bench")
+        raise ReadError(str(args.dir), "not a bench folder (no runs/ inside); make one with lola-sim bench")
     paths = make_figures(args.dir, dt_exp=False if args.no_dt_exp else None, progress=sys.stderr)
     print(paths[-1].read_text(encoding="utf-8"))
     print(f"figures: {paths[-1].parent}")

@@ -41,7 +41,7 @@ from lola_sim.control.force_control import (
 )
 from lola_sim.control.reference import ReferenceSamples
 from lola_sim.control.support import SupportOffsets
-from planners.errors import LolaSimError
+from planners.errors import UsageError
 from planners.ik import WholeBodyIK
 from planners.ik_config import IKConfig
 from planners.ik_targets import IKTargets
@@ -221,10 +221,10 @@ class WalkingController:
         """One tick: the joint targets for the estimated state at ``state.t``.
 
         Raises:
-            LolaSimError: called before :meth:`set_reference` and :meth:`reset`.
+            UsageError: called before :meth:`set_reference` and :meth:`reset`.
         """
         if self._ref is None or self._q_ik is None:
-            raise LolaSimError("WalkingController.update called before set_reference and reset")
+            raise UsageError("WalkingController.update called before set_reference and reset")
         cfg, ref, col = self.config, self._ref, self._columns
         first, second = SIDES  # per-side dicts written out: a comprehension costs a call every tick
         k = ref.index(state.t)
@@ -308,7 +308,7 @@ class WalkingController:
             IKNotConverged: the reference is not reachable from ``q_init``.
         """
         if self._ref is None:
-            raise LolaSimError("WalkingController.converged_ik called before set_reference")
+            raise UsageError("WalkingController.converged_ik called before set_reference")
         k = self._ref.index(t)
         targets = self._targets(k, self._ref.com[k], modified=False)
         return self.ik.solve_or_raise(targets, q_init, max_iterations=200, tolerance=1e-9, t=t).q
@@ -317,10 +317,10 @@ class WalkingController:
         """Joint angles [rad] of the current IK configuration (24,), for the first tick's actuators.
 
         Raises:
-            LolaSimError: called before :meth:`reset`.
+            UsageError: called before :meth:`reset`.
         """
         if self._q_ik is None:
-            raise LolaSimError("WalkingController.joint_targets_now called before reset")
+            raise UsageError("WalkingController.joint_targets_now called before reset")
         return self._q_ik[self._joint_q]
 
     # ------------------------------------------------------------------ internals

@@ -15,7 +15,7 @@ from lola_sim.control.leg_odometry import LegOdometry, Vec3
 from lola_sim.control.measured_zmp import zmp_of_foot_wrenches
 from lola_sim.control.sensors import SensorFrame
 from lola_sim.world.model import JointTable, as_block
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import ConfigError, ModelError, UsageError
 from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 from planners.validate import check_fields
 
@@ -115,7 +115,7 @@ class StateEstimator:
 
         Raises:
             ModelError: the model file is missing, or it has not exactly one free-flyer joint.
-            LolaSimError: the IMU site is not on the floating-base body.
+            ModelError: the IMU site is not on the floating-base body.
         """
         self.robot, self.config = robot, config
         self._model = load_pinocchio_model(robot.model_path) if model is None else model
@@ -127,7 +127,12 @@ class StateEstimator:
         )
         imu = self._model.frames[self._model.getFrameId("imu")]
         if imu.parentJoint != free_flyer_joint(self._model, robot.model_path):
-            raise LolaSimError("the IMU site must sit on the floating-base body (upper_body)")
+            raise ModelError(
+                str(robot.model_path),
+                "",
+                "",
+                problem="the IMU site must sit on the floating-base body (upper_body)",
+            )
         imu_R_base = imu.placement.rotation.T.copy()
         self._imu_R_base = None if np.allclose(imu_R_base, np.eye(3), atol=1e-12) else imu_R_base
         self._alpha = 1.0 - np.exp(-2.0 * np.pi * config.velocity_cutoff * config.dt)
@@ -146,11 +151,13 @@ class StateEstimator:
         """Start the odometry with both feet in contact at known sole positions [m] (the start pose).
 
         Raises:
-            LolaSimError: ``foot_position`` lacks a side.
+            ConfigError: ``foot_position`` lacks a side.
         """
         missing = [s for s in SIDES if s not in foot_position]
         if missing:
-            raise LolaSimError(f"StateEstimator.reset: foot_position lacks {missing}; give {list(SIDES)}")
+            raise ConfigError(
+                "StateEstimator.reset", "foot_position", f"lacks {missing}", f"both sides {list(SIDES)}"
+            )
         self._odometry.reset(foot_position)
         self._state = self._previous = None
         return self.update(frame)
@@ -159,11 +166,11 @@ class StateEstimator:
         """Fold in one sensor frame and return the new estimate.
 
         Raises:
-            LolaSimError: called before :meth:`reset`.
+            UsageError: called before :meth:`reset`.
         """
         odometry = self._odometry
         if self._state is None and odometry.needs_reset:
-            raise LolaSimError("StateEstimator.update called before reset")
+            raise UsageError("StateEstimator.update called before reset")
         model, data, q, cfg = self._model, self._data, self._q, self.config
         if self._imu_R_base is None:  # the IMU frame is the base frame
             rot = frame.imu_rotation

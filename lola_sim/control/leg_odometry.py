@@ -6,7 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from planners.errors import LolaSimError
+from planners.errors import UsageError
 from planners.robot import SIDES
 
 #: A standing foot's anchor moves from heel edge to toe axis (or back) once the other point is this much
@@ -97,7 +97,7 @@ class LegOdometry:
             velocity: the base velocity [m/s], world, to coast with while no foot is in contact.
 
         Raises:
-            LolaSimError: called before :meth:`reset`.
+            UsageError: called before :meth:`reset`.
         """
         anchor, point, contact, loaded = self._anchor, self._point, self.contact, self._loaded
         first, second = SIDES
@@ -106,7 +106,7 @@ class LegOdometry:
         if base_prev is None:  # right after reset: anchors from the known sole positions
             reset_soles = self._reset_soles
             if reset_soles is None:
-                raise LolaSimError("LegOdometry.update called before reset")
+                raise UsageError("LegOdometry.update called before reset")
             self._point = point = dict.fromkeys(SIDES, 0)
             for s in SIDES:
                 anchor[s] = _sub(_add(reset_soles[s], points[s][0]), soles[s])

@@ -19,7 +19,7 @@ from lola_sim.control.sensors import SensorFrame, SensorNoise, SensorReader
 from lola_sim.control.tick import TickLog
 from lola_sim.world.model import as_block, build_joint_table
 from lola_sim.world.scene import Scene
-from planners.errors import LolaSimError, SimulationError
+from planners.errors import ConfigError, SimulationError
 from planners.frames import mujoco_qpos_to_pinocchio, pinocchio_q_to_mujoco, rot_z
 from planners.pattern import FootPose
 from planners.robot import SIDES, RobotDescription, load_pinocchio_model
@@ -104,16 +104,16 @@ class ClosedLoop:
 
         Raises:
             ModelError: the scene lacks a sensor, joint or body the loop needs.
-            LolaSimError: the model's time step differs from the controller tick.
+            ConfigError: the model's time step differs from the controller tick.
         """
         controller = ControllerConfig() if controller is None else controller
         estimator = EstimatorConfig() if estimator is None else estimator
         noise = SensorNoise() if noise is None else noise
         self.scene, self.robot, self.model = scene, robot, scene.model
         if abs(self.model.opt.timestep - controller.dt) > 1e-12:
-            raise LolaSimError(
-                f"model time step {self.model.opt.timestep} s differs from the controller tick "
-                f"{controller.dt} s"
+            step = self.model.opt.timestep
+            raise ConfigError(
+                "ControllerConfig", "dt", f"{controller.dt} s", f"the model's time step, {step} s"
             )
         self.data = mujoco.MjData(self.model)
         self.joints = joints = build_joint_table(self.model, load_pinocchio_model(robot.model_path))

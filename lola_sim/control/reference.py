@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planners.errors import LolaSimError
+from planners.errors import ConfigError, NumericalError
 from planners.pattern import Pattern
 from planners.robot import SIDES
 from planners.three_mass import GRAVITY
@@ -91,14 +91,17 @@ def sample_pattern(
     """Sample ``pattern`` every ``dt`` [s] on [t_from, t_to] (default: to ``pattern.t_end``), vectorized.
 
     Raises:
-        LolaSimError: the span is empty, or the pattern gives a non-finite value in it.
+        ConfigError: the span is empty or not finite.
+        NumericalError: the pattern gives a non-finite value in it.
     """
     t_to = pattern.t_end if t_to is None else t_to
     if not (np.isfinite(t_from) and np.isfinite(t_to)):
-        raise LolaSimError(f"sample_pattern: span [{t_from}, {t_to}] s is not finite")
+        raise ConfigError("sample_pattern", "t_from, t_to", f"[{t_from}, {t_to}] s", "a finite span")
     n = int(np.floor((t_to - t_from) / dt + 1e-9)) + 1
     if n < 1:
-        raise LolaSimError(f"sample_pattern: empty span [{t_from}, {t_to}] s")
+        raise ConfigError(
+            "sample_pattern", "t_from, t_to", f"empty span [{t_from}, {t_to}] s", "t_to >= t_from"
+        )
     t = t_from + dt * np.arange(n)
     com = np.asarray(pattern.com(t), dtype=float).reshape(n, 3)
     com_velocity = np.asarray(pattern.com(t, 1), dtype=float).reshape(n, 3)
@@ -112,7 +115,7 @@ def sample_pattern(
     torso_point = np.asarray(pattern.torso_point(t), dtype=float).reshape(n, 3)
     for name, arr in (("com", com), ("zmp", zmp), ("torso_point", torso_point), *feet.items()):
         if not np.all(np.isfinite(arr)):
-            raise LolaSimError(f"pattern gives a non-finite {name} in [{t_from:.3f}, {t_to:.3f}] s")
+            raise NumericalError(f"pattern gives a non-finite {name} in [{t_from:.3f}, {t_to:.3f}] s")
     # Support height: mean height of the planned contact feet (both feet when none is planned).
     in_contact = np.stack([contact[s] for s in SIDES], axis=1).astype(float)
     in_contact[in_contact.sum(axis=1) == 0.0] = 1.0

@@ -19,7 +19,7 @@ import numpy as np
 
 from lola_sim.recording.reader import Recording, read_recording
 from lola_sim.world.scenario import Scenario
-from planners.errors import ConfigError, LolaSimError
+from planners.errors import ConfigError, ModelError, ReadError
 from planners.frames import quat_xyzw_to_wxyz
 
 IMAGE_SUFFIXES = (".gif", ".png")
@@ -91,7 +91,8 @@ def replay_frames(scenario: Scenario, recording: Recording, config: RenderConfig
     """Render the recorded motion at :func:`frame_times`: a list of (height, width, 3) uint8 images.
 
     Raises:
-        LolaSimError: the recording lacks the joint angles or the floating-base pose.
+        ReadError: the recording lacks the joint angles or the floating-base pose.
+        ModelError: the scene has not one free joint.
     """
     import mujoco
 
@@ -101,7 +102,9 @@ def replay_frames(scenario: Scenario, recording: Recording, config: RenderConfig
     data = mujoco.MjData(model)
     free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
     if len(free) != 1:
-        raise LolaSimError(f"render: the scene has {len(free)} free joints, expected 1 (the floating base)")
+        raise ModelError(
+            "the render scene", "", "", problem=f"{len(free)} free joints, expected 1 (the floating base)"
+        )
     root = model.body(model.jnt_bodyid[free[0]]).name
     t_pose, position, quat_xyzw = recording.pose(f"world/robot/{root}")
     joints = [
@@ -110,7 +113,7 @@ def replay_frames(scenario: Scenario, recording: Recording, config: RenderConfig
         if j != free[0] and recording.has(f"joints/{model.joint(j).name}/measured")
     ]
     if not joints:
-        raise LolaSimError(f"{recording.path}: no measured joint angles to replay")
+        raise ReadError(str(recording.path), "no measured joint angles to replay")
     times = frame_times(float(t_pose[-1]), config)
     angles = {name: recording.series(f"joints/{name}/measured") for name in joints}
     camera = mujoco.MjvCamera()
@@ -166,7 +169,7 @@ def render_run(scenario: Scenario, config: RenderConfig, recording_path: Path | 
 
     Raises:
         ConfigError: bad configuration (from :class:`RenderConfig` or the run).
-        LolaSimError: the recording is unreadable or lacks what the replay needs.
+        ReadError: the recording is unreadable, of another scenario, or lacks what the replay needs.
     """
     os.environ.setdefault("MUJOCO_GL", "egl")
     outcome = "replayed"
@@ -184,9 +187,10 @@ def render_run(scenario: Scenario, config: RenderConfig, recording_path: Path | 
             outcome = simulation.run(run_config).outcome
         recording = read_recording(recording_path)
         if recording.scenario not in (None, scenario.name):
-            raise LolaSimError(
-                f"{recording_path}: a recording of scenario '{recording.scenario}', not '{scenario.name}'; "
-                f"render it with `lola-sim render {recording.scenario} --recording {recording_path}`"
+            raise ReadError(
+                str(recording_path),
+                f"a recording of scenario '{recording.scenario}', not '{scenario.name}'; "
+                f"render it with `lola-sim render {recording.scenario} --recording {recording_path}`",
             )
         frames = replay_frames(scenario, recording, config)
     path, size, count = save_image(frames, config)

@@ -16,7 +16,7 @@ import pyarrow as pa
 from rerun.chunk import RrdReader
 
 from lola_sim.recording.layout import TIMELINE
-from planners.errors import LolaSimError
+from planners.errors import LolaSimError, ReadError
 
 _SCALARS = "Scalars:scalars"
 _RESULT, _TEXT = "result", "TextDocument:text"
@@ -82,16 +82,16 @@ def read_recording(path: str | Path) -> Recording:
     """Read every scalar series and every body pose of an .rrd file written by :class:`Recorder`.
 
     Raises:
-        LolaSimError: the file does not exist or is not a readable recording.
+        ReadError: the file does not exist or is not a readable recording.
     """
     path = Path(path)
     if not path.is_file():
-        raise LolaSimError(f"{path}: no such recording")
+        raise ReadError(str(path), "no such recording")
     try:
         store = RrdReader(str(path)).stream().collect()
         chunks = store.stream().to_chunks()
     except Exception as exc:  # the reader raises its own (Rust) error types; name the file
-        raise LolaSimError(f"{path}: not a readable Rerun recording: {exc}") from exc
+        raise ReadError(str(path), f"not a readable Rerun recording: {exc}") from exc
     scalars: dict[str, list[tuple[np.ndarray, np.ndarray]]] = defaultdict(list)
     poses: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = defaultdict(list)
     scenario = None

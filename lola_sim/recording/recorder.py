@@ -29,7 +29,7 @@ from lola_sim.output_paths import temporary_name, write_failure
 from lola_sim.recording.columns import POSE_RATE, Rows, send_poses, send_ticks
 from lola_sim.recording.plans import PlanHistory
 from lola_sim.result import RunResult
-from planners.errors import LolaSimError, WriteError
+from planners.errors import ConfigError, WriteError
 from planners.frames import WXYZ_TO_XYZW
 from planners.pattern import Pattern
 from planners.robot import RobotDescription
@@ -58,11 +58,11 @@ class Recorder:
             scalar_rate: keep ticks at this rate [Hz] for the scalar series; ``None``: every tick.
 
         Raises:
-            LolaSimError: ``scalar_rate`` is not positive.
+            ConfigError: ``scalar_rate`` is not positive.
             WriteError: the file cannot be started (its folder cannot be created or written).
         """
         if scalar_rate is not None and not scalar_rate > 0.0:
-            raise LolaSimError(f"Recorder: scalar_rate must be > 0 Hz or None, got {scalar_rate}")
+            raise ConfigError("Recorder", "scalar_rate", f"got {scalar_rate}", "> 0 Hz or None")
         self._scalar_period = 0.0 if scalar_rate is None else 1.0 / scalar_rate
         self._next_tick_t = -math.inf
         self.path = Path(path)
@@ -151,13 +151,16 @@ class Recorder:
             xquat: MuJoCo body orientations (nbody, 4), quaternion (w, x, y, z).
 
         Raises:
-            LolaSimError: an array of the wrong length (the joint vectors must follow ``robot.joint_names``).
+            ConfigError: an array of the wrong length (the joint vectors must follow ``robot.joint_names``).
         """
         n = len(self._joints)
         q, q_planned = np.asarray(q, float).ravel(), np.asarray(q_planned, float).ravel()
         if q.size != n or q_planned.size != n:
-            raise LolaSimError(
-                f"Recorder.log_tick: q and q_planned need {n} joint angles, got {q.size}, {q_planned.size}"
+            raise ConfigError(
+                "Recorder.log_tick",
+                "q, q_planned",
+                f"{q.size}, {q_planned.size} angles",
+                f"{n} joint angles each",
             )
         parts = [
             [t],
@@ -172,7 +175,12 @@ class Recorder:
             np.asarray(foot_wrench["right"], float)[:6],
         ]
         if sum(map(len, parts)) != self._ticks.data.shape[1]:
-            raise LolaSimError("Recorder.log_tick: com/com_planned need 3 values, zmp 2, each foot wrench 6")
+            raise ConfigError(
+                "Recorder.log_tick",
+                "com, zmp, foot_wrench",
+                "wrong sizes",
+                "com/com_planned 3, zmp 2, each foot wrench 6",
+            )
         if t >= self._next_tick_t:
             self._next_tick_t = t + self._scalar_period - 1e-9
             np.concatenate(parts, out=self._ticks.new_row())  # straight into the buffer

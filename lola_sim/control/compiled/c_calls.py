@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 from numba import njit, types
 
-from planners.errors import LolaSimError
+from planners.errors import ReadError
 
 
 def _load_mujoco() -> str:
@@ -37,7 +37,7 @@ def _load_mujoco() -> str:
     found = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")))
     found += sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.dylib")))
     if not found:
-        raise LolaSimError(f"no libmujoco shared library next to {mujoco.__file__}")
+        raise ReadError(os.path.dirname(mujoco.__file__), "no libmujoco shared library in the mujoco package")
     llvm.load_library_permanently(found[0])
     return found[0]
 

@@ -22,7 +22,7 @@ from lola_sim.control.estimator import EstimatorConfig
 from lola_sim.control.leg_odometry import _ROLL_HYSTERESIS
 from lola_sim.control.sensors import IMU_GYRO, IMU_ORIENTATION, SensorNoise, _sensor_adr
 from lola_sim.world.model import JointTable
-from planners.errors import LolaSimError, UsageError
+from planners.errors import ModelError, UsageError
 from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
 
 #: Indices into ``EstimatorArrays.settings``, ``.flags`` and the rows of ``.previous`` (see the fields in
@@ -293,7 +293,7 @@ def estimator_arrays(
     noise itself comes per tick from the reader's generator (lola_sim.control.compiled.sensor_noise.draw).
 
     Raises:
-        LolaSimError: the IMU site is not on the floating-base body, or it is rotated against it.
+        ModelError: the IMU site is not on the floating-base body, or it is rotated against it.
         ModelError: a sensor is missing or has the wrong dimension, or a sole frame is missing.
     """
     config = EstimatorConfig() if config is None else config
@@ -301,9 +301,11 @@ def estimator_arrays(
     model = load_pinocchio_model(robot.model_path) if model is None else model
     imu = model.frames[model.getFrameId("imu")]
     if imu.parentJoint != free_flyer_joint(model, robot.model_path):
-        raise LolaSimError("the IMU site must sit on the floating-base body (upper_body)")
+        problem = "the IMU site must sit on the floating-base body (upper_body)"
+        raise ModelError(str(robot.model_path), "", "", problem=problem)
     if not np.allclose(imu.placement.rotation, np.eye(3), atol=1e-12):
-        raise LolaSimError("the compiled estimator needs the IMU frame = the base frame; use StateEstimator")
+        problem = "the compiled estimator needs the IMU frame = the base frame; use StateEstimator"
+        raise ModelError(str(robot.model_path), "", "", problem=problem)
     quat, gyro = _sensor_adr(mj_model, IMU_ORIENTATION, 4), _sensor_adr(mj_model, IMU_GYRO, 3)
     wrench = [
         [_sensor_adr(mj_model, f"{s}_foot_{k}", 3) + np.arange(3) for k in ("force", "torque")] for s in SIDES

@@ -43,7 +43,7 @@ from lola_sim.control.reference import ReferenceSamples
 from lola_sim.control.sensors import SensorNoise
 from lola_sim.control.tick import TickLog
 from lola_sim.world.scene import Scene
-from planners.errors import ConfigError, LolaSimError, SimulationError
+from planners.errors import ConfigError, SimulationError, UsageError
 from planners.pattern import FootPose
 from planners.robot import SIDES, RobotDescription
 
@@ -74,7 +74,7 @@ class CompiledClosedLoop:
         Raises:
             ConfigError: ``controller.ik_iterations`` is not 1 or the IK uses its null space (the compiled
                 tick takes one square IK step; ``RunConfig(tick="python")`` runs those).
-            ModelError, LolaSimError: as :class:`ClosedLoop`.
+            ModelError, ConfigError: as :class:`ClosedLoop`.
         """
         self.python = python = ClosedLoop(scene, robot, controller, estimator, noise, fall)
         """The Python tick on the same MuJoCo data: reset, fall verdict, ground truth."""
@@ -165,7 +165,7 @@ class CompiledClosedLoop:
         the tick's log row and recorded quantities (section times as :meth:`ClosedLoop.step`)."""
         tick = self.tick
         if not tick.has_reference:
-            raise LolaSimError("CompiledClosedLoop.step called before reset")
+            raise UsageError("CompiledClosedLoop.step called before reset")
         clock = time.perf_counter
         t0 = clock()
         self._k, self._residual = tick.control(self._t)
@@ -191,7 +191,7 @@ class CompiledClosedLoop:
         :attr:`log`; the ticks walked, also when an error cut the walk short, to ``sink`` (its scalar rate
         and the pose rate pick what it keeps)."""
         if not self.tick.has_reference:
-            raise LolaSimError("CompiledClosedLoop.advance called before reset")
+            raise UsageError("CompiledClosedLoop.advance called before reset")
         try:
             return self._walk(n)
         finally:
