@@ -23,7 +23,7 @@ Every trajectory attribute is a :class:`Trajectory`: a vectorized callable ``f(t
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Protocol
 
 import numpy as np
@@ -118,16 +118,57 @@ class PlannedState:
 
 
 @dataclass(frozen=True)
+class TorsoSolveReport:
+    """What one torso-height solve did: the solver's status, the eq. (7) costs, its effort and its time.
+
+    A field is ``None`` where the method has no such number (``constant`` solves nothing). The result file
+    keeps every solve's report (``extra["torso_height_cycles"]``, :meth:`row`).
+    """
+
+    solve_time: float = 0.0
+    """Timing: wall-clock time of the whole strategy [s] (the result's ``torso_optimization_time``)."""
+    cost_initial: float | None = None
+    """Eq. (7) at the start of the search (``on``: the nominal-height spline) [-]."""
+    cost_final: float | None = None
+    """Eq. (7) of the height returned (``on``: the 2-D model's; ``off``: the full model's; NaN when the
+    height was given) [-]."""
+    status: str | None = None
+    """Why the solver stopped: ``on`` NLopt's result (``success``, ``ftol_reached``, ``xtol_reached``,
+    ``maxeval_reached`` at the counted budget, ``maxtime_reached`` at the real-time cap, ...); ``off``
+    ``converged``, ``max_candidates``, ``max_time`` or ``given``; ``nishiwaki`` ``optimal``."""
+    evaluations: int | None = None
+    """The solver's iterations, counted as cost evaluations (``on``: SLSQP's; ``off``: candidate heights)."""
+    optimize_time: float | None = None
+    """Timing: the optimizer alone, without the set-up of the 2-D problem [s] (``on``)."""
+    ik_residual_max: float | None = None
+    """Largest IK residual of the chosen candidate's full-model evaluation [m or rad] (``off``)."""
+    max_slack: float | None = None
+    """Largest slack of the softened bounds in the LP's solution [m, m/s or m/s^2] (``nishiwaki``)."""
+
+    def row(self) -> dict[str, object]:
+        """The numbers the method has (``None`` fields left out), without ``solve_time``: one cycle of the
+        result's ``extra["torso_height_cycles"]``."""
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "solve_time"}
+        return {name: value for name, value in values.items() if value is not None}
+
+
+@dataclass(frozen=True)
 class TorsoHeightPlan:
-    """Stage 4's output: z_b(t) plus what the recording and the result need."""
+    """Stage 4's output: z_b(t), the solve's report, and the sampled quantities the recording draws."""
 
     method: str
     z_b: Trajectory
     """Torso height [m] over the horizon."""
-    solve_time: float = 0.0
-    """Wall-clock time of the strategy [s] (the torso optimization alone for ``on``)."""
+    report: TorsoSolveReport = field(default_factory=TorsoSolveReport)
+    """Status, costs, effort and time of the solve."""
     diagnostics: Mapping[str, object] = field(default_factory=dict)
-    """Strategy-specific numbers (cost before/after, solver status, iterations, z_min/z_max samples)."""
+    """Strategy-specific samples for the recording and the figures (``t``, ``z_min``, ``z_max``, ``q_2d``,
+    the knots or the candidate heights)."""
+
+    @property
+    def solve_time(self) -> float:
+        """Wall-clock time of the strategy [s] (:attr:`TorsoSolveReport.solve_time`)."""
+        return self.report.solve_time
 
 
 @dataclass(frozen=True)

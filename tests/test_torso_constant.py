@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from footstep_walks import SCENARIOS, WIDTH, piece_jumps, standing_feet
@@ -57,6 +59,10 @@ def test_flat_walk_keeps_the_nominal_height(robot):
     t = np.arange(context.t_start, context.t_end, 1e-3)
     np.testing.assert_allclose(plan.z_b(t), NOMINAL, atol=1e-12)
     assert plan.method == "constant" and plan.solve_time >= 0.0
+    # no solve: a report with its time only, an empty row in the result, frozen like the plan
+    assert plan.report.row() == {} and plan.report.solve_time == plan.solve_time
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.report.status = "optimal"
 
 
 def test_joins_the_initial_state_c2_and_is_c2_at_every_knot(robot):

@@ -26,7 +26,10 @@ def test_height_stays_below_z_max_minus_the_margin(context):
     strategy = NishiwakiStrategy()
     plan = strategy.plan(context)
     d = plan.diagnostics
-    assert d["max_slack"] < 1e-9
+    assert plan.report.max_slack < 1e-9 and plan.report.row() == {
+        "status": "optimal",
+        "max_slack": plan.report.max_slack,
+    }
     np.testing.assert_array_less(plan.z_b(d["t"]), d["z_max"] - strategy.config.margin + 1e-7)
 
 
@@ -76,7 +79,7 @@ def test_a_start_above_the_limit_still_gives_the_closest_plan(robot):
     context = walk_context(robot, *UP, z0=NOMINAL_HEIGHT + 0.1)
     plan = NishiwakiStrategy().plan(context)
     d = plan.diagnostics
-    assert d["max_slack"] > 0.01
+    assert plan.report.max_slack > 0.01
     assert plan.z_b(context.t_end) < d["z_max"][-1]  # it comes down below the limit
     assert "q_2d" in d and "z_min" in d
 

@@ -60,16 +60,17 @@ def test_plan_joins_the_initial_state_c2(strategy, context):
 
 
 def test_chosen_height_is_the_best_candidate_and_beats_both_ends_of_the_range(strategy, context, robot):
-    d = strategy.plan(context).diagnostics
+    plan = strategy.plan(context)
+    d, r = plan.diagnostics, plan.report
     low, top = d["search_range"]
     height = d["final_heights"][0]
     assert low <= height <= top
-    assert d["cost_final"] == pytest.approx(d["candidates"][:, 1].min())
-    assert d["evaluations"] >= 3 and d["ik_residual_max"] < 1e-3
+    assert r.cost_final == pytest.approx(d["candidates"][:, 1].min())
+    assert r.evaluations >= 3 and r.ik_residual_max < 1e-3
     floor = (d["t"], d["z_floor"])
     cost = FinalHeightCost(context, WholeBodyIK(robot), _state(context), strategy.config, floor)
     best = cost(height)
-    assert best == pytest.approx(d["cost_final"], rel=1e-3)
+    assert best == pytest.approx(r.cost_final, rel=1e-3)
     assert best <= cost(low) and best <= cost(top)
 
 
@@ -92,7 +93,7 @@ def test_a_given_final_torso_height_is_used_without_search(strategy, context):
     first = dataclasses.replace(context.steps[0], final_torso_height=NOMINAL_HEIGHT - 0.02)
     given = dataclasses.replace(context, steps=(first, *context.steps[1:]))
     plan = strategy.plan(given)
-    assert plan.diagnostics["status"] == "given" and plan.diagnostics["evaluations"] == 0
+    assert plan.report.status == "given" and plan.report.evaluations == 0
     assert plan.z_b(first.t_end) == pytest.approx(NOMINAL_HEIGHT - 0.02, abs=1e-9)
 
 
@@ -100,15 +101,15 @@ def test_in_real_time_mode_a_spent_time_budget_keeps_the_best_candidate_so_far(r
     context = dataclasses.replace(walk_context(robot, *FLAT, first=1), real_time=True)
     plan = OffStrategy(OffConfig(max_time=1e-6)).plan(context)
     d = plan.diagnostics
-    assert d["status"] == "max_time" and d["evaluations"] == 1
+    assert plan.report.status == "max_time" and plan.report.evaluations == 1
     assert d["final_heights"][0] == pytest.approx(d["candidates"][0, 0])
 
 
 def test_outside_real_time_mode_only_the_candidate_budget_stops_the_search(robot):
     context = walk_context(robot, *FLAT, first=1)
-    d = OffStrategy(OffConfig(max_time=1e-6, max_candidates=3)).plan(context).diagnostics
-    assert d["status"] == "max_candidates" and d["evaluations"] == 3
-    assert d["cost_final"] == min(d["candidates"][:, 1])
+    plan = OffStrategy(OffConfig(max_time=1e-6, max_candidates=3)).plan(context)
+    assert plan.report.status == "max_candidates" and plan.report.evaluations == 3
+    assert plan.report.cost_final == min(plan.diagnostics["candidates"][:, 1])
 
 
 def test_diagnostics_carry_the_2d_bounds_and_angles_for_the_recording(strategy, context):

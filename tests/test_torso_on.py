@@ -102,8 +102,8 @@ def test_cost_gradient_matches_finite_differences_above_z_max(robot, name):
 def test_optimized_cost_never_exceeds_the_initial_solution(robot, name):
     context = _context(robot, name)
     plan = OnStrategy().plan(context)
-    d = plan.diagnostics
-    assert d["evaluations"] > 1 and plan.solve_time > 0.0
+    r = plan.report
+    assert r.evaluations > 1 and plan.solve_time > 0.0 and r.solve_time == plan.solve_time
     # Re-evaluate eq. (7) independently of the optimizer's bookkeeping: on a fresh problem, at the parameters
     # that reproduce the returned z_b and at the initial solution of eqs. (4)-(6).
     problem = OnStrategy().setup(context)
@@ -112,39 +112,38 @@ def test_optimized_cost_never_exceeds_the_initial_solution(robot, name):
     params, *_ = np.linalg.lstsq(z_map.matrix, returned - z_map.offset, rcond=None)
     assert np.abs(z_map(params) - returned).max() < 1e-9  # the returned z_b is a point of the spline space
     cost_returned, cost_initial = problem.cost(params)[0], problem.cost(problem.p_init)[0]
-    assert cost_returned == pytest.approx(d["cost_final"], rel=1e-9)
-    assert cost_initial == pytest.approx(d["cost_initial"], rel=1e-9)
+    assert cost_returned == pytest.approx(r.cost_final, rel=1e-9)
+    assert cost_initial == pytest.approx(r.cost_initial, rel=1e-9)
     assert cost_returned <= cost_initial
 
 
 def test_in_real_time_mode_a_spent_time_budget_still_returns_a_plan_no_worse_than_the_start(robot):
     context = dataclasses.replace(_context(robot, "up"), real_time=True)
     plan = OnStrategy(OnConfig(max_time=1e-6)).plan(context)
-    d = plan.diagnostics
-    assert d["status"] == "maxtime_reached"
-    assert d["cost_final"] <= d["cost_initial"]
-    assert np.all(np.isfinite(plan.z_b(d["t"])))
+    r = plan.report
+    assert r.status == "maxtime_reached"
+    assert r.cost_final <= r.cost_initial
+    assert np.all(np.isfinite(plan.z_b(plan.diagnostics["t"])))
 
 
 def test_outside_real_time_mode_the_time_cap_does_not_stop_the_optimization(robot):
     context = _context(robot, "up")
-    capped = OnStrategy(OnConfig(max_time=1e-6)).plan(context).diagnostics
-    free = OnStrategy().plan(context).diagnostics
-    assert capped["status"] == free["status"] != "maxtime_reached"
-    assert capped["evaluations"] == free["evaluations"] > 1
-    assert capped["cost_final"] == free["cost_final"]  # bit for bit: the cap is not consulted
+    capped = OnStrategy(OnConfig(max_time=1e-6)).plan(context).report
+    free = OnStrategy().plan(context).report
+    assert capped.status == free.status != "maxtime_reached"
+    assert capped.evaluations == free.evaluations > 1
+    assert capped.cost_final == free.cost_final  # bit for bit: the cap is not consulted
 
 
 def test_a_spent_evaluation_budget_returns_the_best_point_no_worse_than_the_start(robot):
-    plan = OnStrategy(OnConfig(max_evaluations=3)).plan(_context(robot, "up"))
-    d = plan.diagnostics
-    assert d["status"] == "maxeval_reached" and d["evaluations"] == 1 + 3  # the initial solution, then 3
-    assert d["cost_final"] <= d["cost_initial"]
+    r = OnStrategy(OnConfig(max_evaluations=3)).plan(_context(robot, "up")).report
+    assert r.status == "maxeval_reached" and r.evaluations == 1 + 3  # the initial solution, then 3
+    assert r.cost_final <= r.cost_initial
 
 
 def test_optimization_lowers_the_cost_of_stepping_up(robot):
-    d = OnStrategy().plan(_context(robot, "up")).diagnostics
-    assert d["cost_final"] < 0.9 * d["cost_initial"]
+    r = OnStrategy().plan(_context(robot, "up")).report
+    assert r.cost_final < 0.9 * r.cost_initial
 
 
 @pytest.mark.parametrize("name", ["flat", "down_trailing"])
@@ -173,7 +172,8 @@ def test_stepping_down_where_the_bounds_cross_gives_a_finite_plan(robot):
     assert np.any(d["z_min"] > d["z_max"])
     assert np.all(np.isfinite(plan.z_b(d["t"])))
     assert all(np.all(np.isfinite(v)) for v in d["q_2d"].values())
-    assert np.isfinite(d["cost_final"]) and d["cost_final"] <= d["cost_initial"]
+    r = plan.report
+    assert np.isfinite(r.cost_final) and r.cost_final <= r.cost_initial
 
 
 def test_control_points_follow_the_z_max_minimum_near_lift_off_up_and_touch_down_down(robot):
@@ -197,21 +197,15 @@ def test_flat_walking_is_highest_in_single_support(robot):
     assert min(rise) > 0.002, rise
 
 
-def test_diagnostics_hold_what_the_recorder_and_benchmarks_read(robot):
+def test_diagnostics_and_report_hold_what_the_recorder_and_benchmarks_read(robot):
     plan = make_strategy("on").plan(_context(robot, "flat"))
     d = plan.diagnostics
-    for key in (
-        "t",
-        "z_min",
-        "z_max",
-        "q_2d",
-        "cost_initial",
-        "cost_final",
-        "status",
-        "evaluations",
-        "z_init",
-    ):
+    for key in ("t", "z_min", "z_max", "q_2d", "z_init"):
         assert key in d, key
+    row = plan.report.row()  # one cycle of the result's torso_height_cycles: on's five numbers, in order
+    assert list(row) == ["cost_initial", "cost_final", "status", "evaluations", "optimize_time"]
+    assert isinstance(row["status"], str) and row["evaluations"] > 1
+    assert 0.0 < row["optimize_time"] <= plan.report.solve_time
     n = d["t"].size
     assert d["z_min"].shape == d["z_max"].shape == d["z_init"].shape == (n,)
     assert set(d["q_2d"]) == {
@@ -241,9 +235,9 @@ def test_an_initial_state_off_the_horizon_start_raises_planning_error(robot):
 def test_a_huge_initial_cost_is_still_optimized(robot):
     """NLopt's bounded SLSQP stops after one evaluation on gradients ~1e6 unless the cost is scaled."""
     cfg = OnConfig(max_acceleration=0.2, w_acceleration_limit=1e8)
-    d = OnStrategy(cfg).plan(_context(robot, "up")).diagnostics
-    assert d["cost_initial"] > 1e5
-    assert d["evaluations"] > 5 and d["cost_final"] < 0.2 * d["cost_initial"]
+    r = OnStrategy(cfg).plan(_context(robot, "up")).report
+    assert r.cost_initial > 1e5
+    assert r.evaluations > 5 and r.cost_final < 0.2 * r.cost_initial
 
 
 @pytest.mark.parametrize("name", ["up", "down"])

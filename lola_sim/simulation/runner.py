@@ -252,8 +252,8 @@ class _Run:
         )
         self.planning.append(time.perf_counter() - t0)
         self.torso_time.append(float(pattern.torso_height.solve_time))
-        scalars = {k: _plain(v) for k, v in pattern.torso_height.diagnostics.items() if np.isscalar(v)}
-        self.torso_cycles.append({"t": float(pattern.t_start), **scalars})
+        report = {k: _plain(v) for k, v in pattern.torso_height.report.row().items()}
+        self.torso_cycles.append({"t": float(pattern.t_start), **report})
         if self.recorder is not None:
             self.recorder.log_plan(pattern)
         return pattern

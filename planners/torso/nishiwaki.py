@@ -18,7 +18,7 @@ from scipy import sparse
 from scipy.optimize import linprog
 
 from ..errors import ConfigError, PlanningError
-from ..pattern import TorsoHeightPlan
+from ..pattern import TorsoHeightPlan, TorsoSolveReport
 from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .inputs2d import horizon_samples
@@ -91,14 +91,12 @@ class NishiwakiStrategy:
         return TorsoHeightPlan(
             method=self.name,
             z_b=spline.ppoly(params),
-            solve_time=solve_time,
+            report=TorsoSolveReport(solve_time=solve_time, status="optimal", max_slack=slack),
             diagnostics={
                 "t": t,
                 "z_min": z_min,
                 "z_max": z_max,
                 "q_2d": model.as_dict(model.joint_angles(inputs, z)),
-                "max_slack": slack,
-                "status": "optimal",
             },
         )
 

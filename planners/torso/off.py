@@ -39,7 +39,7 @@ from ..evaluation import (
 from ..frames import rot_y, rot_z
 from ..ik import WholeBodyIK
 from ..ik_targets import IKTargets
-from ..pattern import Step, TorsoHeightPlan
+from ..pattern import Step, TorsoHeightPlan, TorsoSolveReport
 from ..polynomial import quintic_hermite
 from ..robot import SIDES, RobotDescription
 from ..three_mass import turned_offset
@@ -204,13 +204,14 @@ class OffStrategy:
             float(context.initial.acceleration[2]),
         )
         finals = [self._preview_height(context, s, float(z_max[i])) for s, i in zip(steps, ends, strict=True)]
-        search = {"status": "given", "candidates": np.empty((0, 2)), "cost_final": np.nan, "evaluations": 0}
+        report = {"status": "given", "cost_final": np.nan, "evaluations": 0}
+        search: dict[str, object] = {"candidates": np.empty((0, 2))}
         z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
         if steps[0].final_torso_height is None:
             top, low = self.search_range(float(z_min[ends[0]]), float(z_max[ends[0]]))
             floor = (t2d, z_floor) if cfg.w_floor > 0.0 else None
             cost = FinalHeightCost(context, ik, state, cfg, floor)
-            finals[0], search = self._search(cost, low, top, context.real_time)
+            finals[0], report, search = self._search(cost, low, top, context.real_time)
         knots = np.array([context.t_start] + [s.t_end for s in steps])
         zeros = np.zeros(len(steps))
         z_b = quintic_hermite(
@@ -222,7 +223,7 @@ class OffStrategy:
         return TorsoHeightPlan(
             method=self.name,
             z_b=z_b,
-            solve_time=time.perf_counter() - start,
+            report=TorsoSolveReport(solve_time=time.perf_counter() - start, **report),
             diagnostics={
                 "t": t2d,
                 "z_min": z_min,
@@ -248,9 +249,11 @@ class OffStrategy:
         feet = float(mean_foothold_heights((step,))[0])
         return min(feet + context.nominal_height, z_max_end - self.config.top_margin)
 
-    def _search(self, cost: FinalHeightCost, low: float, top: float, real_time: bool) -> tuple[float, dict]:
+    def _search(
+        self, cost: FinalHeightCost, low: float, top: float, real_time: bool
+    ) -> tuple[float, dict, dict]:
         """Bounded Brent search of H in [low, top] within ``max_candidates`` (and, in real-time mode,
-        ``max_time``); returns H and the search record."""
+        ``max_time``); returns H, the report's numbers and the search record (candidates, range)."""
         cfg = self.config
         deadline = time.perf_counter() + cfg.max_time
 
@@ -270,14 +273,17 @@ class OffStrategy:
         except _BudgetSpent:
             status = "max_time"
         best = min(cost.record, key=lambda r: r[1])
-        return best[0], {
+        report = {
             "status": status,
-            "candidates": np.array([r[:2] for r in cost.record]),
             "cost_final": best[1],
             "evaluations": len(cost.record),
             "ik_residual_max": best[2],
-            "search_range": (low, top),
         }
+        return (
+            best[0],
+            report,
+            {"candidates": np.array([r[:2] for r in cost.record]), "search_range": (low, top)},
+        )
 
 
 def _fixed_targets(context: TorsoHeightContext, t: np.ndarray) -> dict:

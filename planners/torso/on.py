@@ -40,7 +40,7 @@ import nlopt
 import numpy as np
 
 from ..errors import ConfigError, PlanningError
-from ..pattern import Step, TorsoHeightPlan
+from ..pattern import Step, TorsoHeightPlan, TorsoSolveReport
 from ..robot import SIDES
 from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, register_strategy
@@ -457,7 +457,14 @@ class OnStrategy:
         return TorsoHeightPlan(
             method=self.name,
             z_b=problem.spline.ppoly(p_best),
-            solve_time=solve_time,
+            report=TorsoSolveReport(
+                solve_time=solve_time,
+                cost_initial=f_init,
+                cost_final=f_best,
+                status=status,
+                evaluations=problem.cost.evaluations,
+                optimize_time=solve_time - (optimize_start - start),
+            ),
             diagnostics={
                 "t": inputs.t,
                 "z_min": problem.z_min,
@@ -468,11 +475,6 @@ class OnStrategy:
                 "q_2d": model.as_dict(model.joint_angles(inputs, problem.z_map(p_best))),
                 "knots": problem.spline.knots,
                 "knot_heights": problem.spline.knot_heights(p_best),
-                "cost_initial": f_init,
-                "cost_final": f_best,
-                "status": status,
-                "evaluations": problem.cost.evaluations,
-                "optimize_time": solve_time - (optimize_start - start),
             },
         )
 

@@ -64,14 +64,14 @@ def torso_budget(scenarios: Sequence[str], method: str = "on") -> dict[str, dict
     for name in scenarios:
         walk = plan_walk(load_scenario(name), method)
         stage = np.array(walk.torso_time)
-        d = [p.torso_height.diagnostics for p in walk.patterns]
-        opt = np.array([x.get("optimize_time", np.nan) for x in d], dtype=float)
+        d = [p.torso_height.report for p in walk.patterns]
+        opt = np.array([np.nan if x.optimize_time is None else x.optimize_time for x in d], dtype=float)
         out[name] = {
             "median": float(np.median(stage)),
             "max": float(stage.max()),
             "optimizer_median": float(np.median(opt)),
             "optimizer_max": float(np.max(opt)),
             "cycles": float(stage.size),
-            "capped": float(sum(x.get("status") in _BUDGET_STATUSES for x in d)),
+            "capped": float(sum(x.status in _BUDGET_STATUSES for x in d)),
         }
     return out
