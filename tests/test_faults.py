@@ -281,6 +281,21 @@ def test_a_mujoco_fatal_error_in_either_tick_is_outcome_error_with_mujocos_messa
     _verify(tmp_path / "run.rrd")
 
 
+@pytest.mark.parametrize("tick", ["compiled", "python"])
+def test_an_arena_too_small_for_the_constraints_is_outcome_error_not_a_fall(tmp_path, monkeypatch, tick):
+    """With 8K of arena MuJoCo steps on but leaves constraints out (a warning, not mju_error), and the robot
+    sinks into the floor: that is MuJoCo's failure, said in its words, not a fall of the controller."""
+    scene = _small_arena_scene(tmp_path, memory="8K")
+    monkeypatch.setattr(runner, "build_scene", functools.partial(build_scene, scene_path=scene))
+    result = run(RunConfig(load_scenario("flat_walk"), "constant", max_steps=2, tick=tick))
+    assert result.outcome == "error" and result.fall_time is None
+    assert result.message.startswith(
+        "simulation error at t=0.002 s: MuJoCo: Insufficient arena memory for the"
+    )
+    # the ticks up to the warning are kept (the compiled tick logs the warning's tick too, as for a reset)
+    assert result.extra["ticks"] == (2 if tick == "compiled" else 1)
+
+
 def test_the_compiled_step_guard_returns_mujocos_error_and_gives_the_hook_back(tmp_path):
     """The guarded ``mj_step`` of compiled code: 0 after a step, 1 and MuJoCo's text after ``mju_error``;
     then MuJoCo's error hook is as before, so a step from Python still raises the bindings' FatalError."""

@@ -43,6 +43,21 @@ _UNSTABLE = tuple(
     )
 )
 
+#: MuJoCo's warnings of a step it could not take as modelled: contacts or constraints left out (the arena,
+#: ``<size memory>``, too small for them), controls it set to zero (not finite).
+_INCOMPLETE = tuple(
+    int(w)
+    for w in (
+        mujoco.mjtWarning.mjWARN_CONTACTFULL,
+        mujoco.mjtWarning.mjWARN_CNSTRFULL,
+        mujoco.mjtWarning.mjWARN_BADCTRL,
+    )
+)
+
+#: Every warning :meth:`ClosedLoop.check_stable` turns into a :class:`SimulationError` (the compiled tick's
+#: quick check watches the same counters, ``MjData.warning.number``).
+SIMULATION_WARNINGS = _UNSTABLE + _INCOMPLETE
+
 
 @dataclass(frozen=True)
 class FallDetection:
@@ -261,13 +276,18 @@ class ClosedLoop:
 
     def check_stable(self, t: float) -> None:
         """Raise :class:`SimulationError` when MuJoCo found the simulation unstable since :meth:`reset` (a
-        NaN, infinite or huge position, velocity or acceleration: MuJoCo then warns and resets the data);
-        ``t`` [s]: the walk's time to report (``MjData.time`` restarts at the reset)."""
+        NaN, infinite or huge position, velocity or acceleration: MuJoCo then warns and resets the data), or
+        could not step it as modelled (contacts or constraints left out for want of arena memory, controls
+        that were not finite); ``t`` [s]: the walk's time to report (``MjData.time`` restarts at a reset)."""
         warnings = self.data.warning
         for w in _UNSTABLE:
             if warnings[w].number:
                 text = mujoco.mju_warningText(w, warnings[w].lastinfo)
                 raise SimulationError(t, f"MuJoCo: {text} (MuJoCo reset the simulation)")
+        for w in _INCOMPLETE:
+            if warnings[w].number:
+                text = mujoco.mju_warningText(w, warnings[w].lastinfo)
+                raise SimulationError(t, f"MuJoCo: {text}")
 
     def fallen(self) -> str | None:
         """Why the robot counts as fallen now, or ``None``."""

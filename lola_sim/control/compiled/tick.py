@@ -130,14 +130,21 @@ def terrain_height(boxes, x, y) -> float:
 
 
 @njit(cache=True)
-def fall_suspected(sensordata, t_step, fall_adr, xpos, upper_body, boxes, min_height, clock_adr, dt) -> bool:
+def fall_suspected(
+    sensordata, t_step, fall_adr, xpos, upper_body, boxes, min_height, clock_adr, dt, warnings, watched
+) -> bool:
     """The fall detector of ``ClosedLoop.fallen`` as a quick check: a contact sensor of a robot geom that may
     not touch (lola_sim.world.scene ``fall_contact_*``) counts a contact, or the upper-body origin is less
     than ``min_height`` [m] above the terrain; also true when MuJoCo's clock sensor (``clock_adr``) is not at
     ``t_step``, the time [s] at the start of the step (tick ``dt`` [s]): MuJoCo reset the unstable
-    simulation. The caller asks ``ClosedLoop.check_stable`` and ``ClosedLoop.fallen`` for the verdict."""
+    simulation; and when one of MuJoCo's warning counters ``warnings`` (``MjData.warning.number``) at the
+    indices ``watched`` (``python_tick.SIMULATION_WARNINGS``) is not zero. The caller asks
+    ``ClosedLoop.check_stable`` and ``ClosedLoop.fallen`` for the verdict."""
     if abs(sensordata[clock_adr] - t_step) > 0.5 * dt:
         return True
+    for i in range(watched.shape[0]):
+        if warnings[watched[i]] > 0:
+            return True
     for i in range(fall_adr.shape[0]):
         if sensordata[fall_adr[i]] > 0.0:
             return True

@@ -36,6 +36,7 @@ from lola_sim.control.compiled.tick import (
 from lola_sim.control.compiled.tick_record import TickRecord, record_tick
 from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.estimator import EstimatorConfig
+from lola_sim.control.python_tick import SIMULATION_WARNINGS
 from lola_sim.control.sensors import SensorReader
 from lola_sim.control.tick import INITIAL_ROWS, TickLog
 from lola_sim.world.model import JointTable
@@ -106,6 +107,8 @@ class TickArguments:
             float(min_upper_body_height),
             scene.clock_sensor_address(),
             self._dt,
+            data.warning.number,  # a view of MjData's warning counters
+            np.array(SIMULATION_WARNINGS, dtype=np.int64),
         )
         self.log = TickLog(n_joints, SECTIONS, capacity=INITIAL_ROWS)  # allocated now, not inside a walk
         self.record = TickRecord(n_joints, model.nbody, self.log.capacity)
