@@ -119,14 +119,13 @@ class PlannedState:
 
 @dataclass(frozen=True)
 class TorsoSolveReport:
-    """What one torso-height solve did: the solver's status, the eq. (7) costs, its effort and its time.
+    """What one torso-height solve did: the solver's status, the eq. (7) costs, its effort and the
+    optimizer's time (the whole stage's is :attr:`TorsoHeightPlan.solve_time`).
 
     A field is ``None`` where the method has no such number (``constant`` solves nothing). The result file
     keeps every solve's report (``extra["torso_height_cycles"]``, :meth:`row`).
     """
 
-    solve_time: float = 0.0
-    """Timing: wall-clock time of the whole strategy [s] (the result's ``torso_optimization_time``)."""
     cost_initial: float | None = None
     """Eq. (7) at the start of the search (``on``: the nominal-height spline) [-]."""
     cost_final: float | None = None
@@ -146,29 +145,26 @@ class TorsoSolveReport:
     """Largest slack of the softened bounds in the LP's solution [m, m/s or m/s^2] (``nishiwaki``)."""
 
     def row(self) -> dict[str, object]:
-        """The numbers the method has (``None`` fields left out), without ``solve_time``: one cycle of the
-        result's ``extra["torso_height_cycles"]``."""
-        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "solve_time"}
+        """The numbers the method has (``None`` fields left out): one cycle of the result's
+        ``extra["torso_height_cycles"]``."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
         return {name: value for name, value in values.items() if value is not None}
 
 
 @dataclass(frozen=True)
 class TorsoHeightPlan:
-    """Stage 4's output: z_b(t), the solve's report, and the sampled quantities the recording draws."""
+    """Stage 4's output: z_b(t), its time, the sampled quantities the recording draws, the solve's report."""
 
     method: str
     z_b: Trajectory
     """Torso height [m] over the horizon."""
-    report: TorsoSolveReport = field(default_factory=TorsoSolveReport)
-    """Status, costs, effort and time of the solve."""
+    solve_time: float = 0.0
+    """Timing: wall-clock time of the strategy [s] (the result's ``torso_optimization_time``)."""
     diagnostics: Mapping[str, object] = field(default_factory=dict)
     """Strategy-specific samples for the recording and the figures (``t``, ``z_min``, ``z_max``, ``q_2d``,
     the knots or the candidate heights)."""
-
-    @property
-    def solve_time(self) -> float:
-        """Wall-clock time of the strategy [s] (:attr:`TorsoSolveReport.solve_time`)."""
-        return self.report.solve_time
+    report: TorsoSolveReport = field(default_factory=TorsoSolveReport)
+    """Status, costs and effort of the solve (empty for a method that solves nothing)."""
 
 
 @dataclass(frozen=True)

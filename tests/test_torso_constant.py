@@ -59,8 +59,8 @@ def test_flat_walk_keeps_the_nominal_height(robot):
     t = np.arange(context.t_start, context.t_end, 1e-3)
     np.testing.assert_allclose(plan.z_b(t), NOMINAL, atol=1e-12)
     assert plan.method == "constant" and plan.solve_time >= 0.0
-    # no solve: a report with its time only, an empty row in the result, frozen like the plan
-    assert plan.report.row() == {} and plan.report.solve_time == plan.solve_time
+    # no solve: an empty report (no numbers in the result's cycle), frozen like the plan
+    assert plan.report.row() == {}
     with pytest.raises(dataclasses.FrozenInstanceError):
         plan.report.status = "optimal"
 

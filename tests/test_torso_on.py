@@ -103,7 +103,7 @@ def test_optimized_cost_never_exceeds_the_initial_solution(robot, name):
     context = _context(robot, name)
     plan = OnStrategy().plan(context)
     r = plan.report
-    assert r.evaluations > 1 and plan.solve_time > 0.0 and r.solve_time == plan.solve_time
+    assert r.evaluations > 1 and plan.solve_time > 0.0
     # Re-evaluate eq. (7) independently of the optimizer's bookkeeping: on a fresh problem, at the parameters
     # that reproduce the returned z_b and at the initial solution of eqs. (4)-(6).
     problem = OnStrategy().setup(context)
@@ -205,7 +205,7 @@ def test_diagnostics_and_report_hold_what_the_recorder_and_benchmarks_read(robot
     row = plan.report.row()  # one cycle of the result's torso_height_cycles: on's five numbers, in order
     assert list(row) == ["cost_initial", "cost_final", "status", "evaluations", "optimize_time"]
     assert isinstance(row["status"], str) and row["evaluations"] > 1
-    assert 0.0 < row["optimize_time"] <= plan.report.solve_time
+    assert 0.0 < row["optimize_time"] <= plan.solve_time
     n = d["t"].size
     assert d["z_min"].shape == d["z_max"].shape == d["z_init"].shape == (n,)
     assert set(d["q_2d"]) == {

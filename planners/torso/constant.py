@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass
 
 from ..errors import ConfigError
-from ..pattern import TorsoHeightPlan, TorsoSolveReport
+from ..pattern import TorsoHeightPlan
 from ..validate import check_fields
 from .base import (
     TorsoHeightContext,
@@ -63,7 +63,7 @@ class ConstantHeight:
         return TorsoHeightPlan(
             method=self.name,
             z_b=z_b,
-            report=TorsoSolveReport(solve_time=time.perf_counter() - started),
+            solve_time=time.perf_counter() - started,
             diagnostics={"step_end_heights": targets.tolist(), "mean_foothold_heights": feet_height.tolist()},
         )
 

@@ -91,7 +91,8 @@ class NishiwakiStrategy:
         return TorsoHeightPlan(
             method=self.name,
             z_b=spline.ppoly(params),
-            report=TorsoSolveReport(solve_time=solve_time, status="optimal", max_slack=slack),
+            solve_time=solve_time,
+            report=TorsoSolveReport(status="optimal", max_slack=slack),
             diagnostics={
                 "t": t,
                 "z_min": z_min,

@@ -223,7 +223,8 @@ class OffStrategy:
         return TorsoHeightPlan(
             method=self.name,
             z_b=z_b,
-            report=TorsoSolveReport(solve_time=time.perf_counter() - start, **report),
+            solve_time=time.perf_counter() - start,
+            report=TorsoSolveReport(**report),
             diagnostics={
                 "t": t2d,
                 "z_min": z_min,

@@ -457,8 +457,8 @@ class OnStrategy:
         return TorsoHeightPlan(
             method=self.name,
             z_b=problem.spline.ppoly(p_best),
+            solve_time=solve_time,
             report=TorsoSolveReport(
-                solve_time=solve_time,
                 cost_initial=f_init,
                 cost_final=f_best,
                 status=status,
