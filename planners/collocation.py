@@ -14,11 +14,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline, PPoly
 from scipy.linalg import solveh_banded
 
+from .bspline import BSplineBasis
 from .errors import ConfigError, PlanningError
 from .pattern import PlannedState, Trajectory
+from .polynomial import PPoly
 from .three_mass import GRAVITY, ThreeMassModel
 
 
@@ -244,7 +245,7 @@ class HorizontalProblem:
         repeat[0] = repeat[-1] = k + 1
         knots = np.repeat(x, repeat)
         n = len(knots) - k - 1
-        basis = BSpline(knots, np.eye(n), k, extrapolate=False)
+        basis = BSplineBasis(knots, k, extrapolate=False)
         tc, self.quad_w = _collocation_points(x, repeat, config.points_per_interval)
         self.x, self.n, self.tc = x, n, tc
         # Rows: ZMP(u)(tc) - p_ref(tc) = A c - b, ZMP(u) = [m_b (z''+g) u - m_b (z-p_z) u'' + S] / F_z.

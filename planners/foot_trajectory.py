@@ -12,11 +12,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import PPoly
 
 from .errors import ConfigError
 from .pattern import Step, Trajectory
-from .polynomial import quintic_hermite, step_function
+from .polynomial import PPoly, quintic_hermite, step_function
 from .robot import SIDES, RobotDescription
 from .swing import (
     FootTrajectoryConfig as FootTrajectoryConfig,

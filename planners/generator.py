@@ -20,7 +20,6 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from scipy.interpolate import PPoly
 
 from .capture import capture_point, virtual_zmp_waypoints
 from .collocation import CollocationConfig, HorizontalProblem
@@ -28,6 +27,7 @@ from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
 from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand
 from .pattern_tables import MeanYaw, TorsoPoint, motion_tables, sample_grid
+from .polynomial import PPoly
 from .robot import SIDES, RobotDescription, load_pinocchio_model
 from .steps import plan_steps
 from .swing import SwingPlan, plan_swing

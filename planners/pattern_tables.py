@@ -11,10 +11,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import PPoly
 
 from .pattern import Trajectory
-from .polynomial import quintic_hermite
+from .polynomial import PPoly, quintic_hermite
 from .robot import SIDES
 from .three_mass import ThreeMassModel
 

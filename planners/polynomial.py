@@ -1,15 +1,74 @@
-"""Piecewise-polynomial helpers: quintic smoothsteps and C2 quintic Hermite curves as ``scipy`` PPoly."""
+"""Piecewise polynomials: the :class:`PPoly` every trajectory of the pattern is, quintic smoothsteps and C2
+quintic Hermite curves."""
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import ConfigError
 
-if TYPE_CHECKING:  # SciPy loads when a PPoly is built; smoothstep and blend (swing paths) need NumPy only
-    from scipy.interpolate import PPoly
+
+class PPoly:
+    """A piecewise polynomial in the power basis, vector-valued: on [x[i], x[i+1]) its value is
+    ``sum_m c[m, i] (t - x[i])^(k - 1 - m)`` (k = ``c.shape[0]``, highest power first), with trailing
+    dimensions of ``c`` as the value's shape; times outside [x[0], x[-1]] extrapolate the first or last
+    piece (or give NaN with ``extrapolate=False``).
+
+    The representation, the interval search and the arithmetic are those of ``scipy.interpolate.PPoly``
+    (ascending breakpoints; each value is the sum over the powers, lowest first, of c * s^j * (derivative
+    factor), the powers of s = t - x[i] by repeated multiplication), so values agree to the bit
+    (tests/test_polynomial.py); this one needs NumPy only (SciPy's interpolation package took 0.2 s of
+    CPU and 25 MiB to import) and evaluates with about a tenth of SciPy's Python overhead.
+
+    Args:
+        c: coefficients, shape (k, m, ...), highest power first.
+        x: breakpoints, shape (m + 1,), non-decreasing.
+        extrapolate: evaluate outside [x[0], x[-1]] with the end pieces (otherwise NaN).
+
+    Raises:
+        ValueError: shapes that disagree, fewer than two breakpoints, or breakpoints that decrease.
+    """
+
+    __slots__ = ("c", "x", "extrapolate", "_pieces")
+
+    def __init__(self, c: np.ndarray, x: np.ndarray, extrapolate: bool = True):
+        self.c = np.ascontiguousarray(c, dtype=float)
+        self.x = np.ascontiguousarray(x, dtype=float)
+        self.extrapolate = bool(extrapolate)
+        if self.c.ndim < 2 or self.x.ndim != 1 or self.x.size < 2 or self.c.shape[1] != self.x.size - 1:
+            raise ValueError(f"PPoly: coefficients {self.c.shape} do not fit breakpoints {self.x.shape}")
+        if not np.all(self.x[1:] >= self.x[:-1]):
+            raise ValueError("PPoly: breakpoints must be non-decreasing")
+        self._pieces = self.c.reshape(self.c.shape[0], self.c.shape[1], -1)
+
+    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        """The ``nu``-th derivative at ``t``, shape ``t.shape + c.shape[2:]``."""
+        t = np.asarray(t, dtype=float)
+        flat = t.reshape(-1)
+        x, pieces = self.x, self._pieces
+        i = np.searchsorted(x, flat, side="right")
+        i -= 1
+        np.clip(i, 0, x.size - 2, out=i)
+        s = (flat - x[i])[:, None]
+        gathered = pieces[:, i]  # (k, n, values)
+        k = pieces.shape[0]
+        res = np.zeros(gathered.shape[1:])
+        z = None
+        for kp in range(nu, k):
+            term = gathered[k - kp - 1] if z is None else gathered[k - kp - 1] * z
+            if nu > 0:
+                prefactor = 1.0
+                for j in range(kp, kp - nu, -1):
+                    prefactor *= j
+                term = term * prefactor
+            res = res + term
+            if kp < k - 1:
+                z = s if z is None else z * s
+        if k - nu <= 1 or not self.extrapolate:  # SciPy gives NaN for NaN times (and outside, unextrapolated)
+            outside = np.isnan(flat) if self.extrapolate else ~((flat >= x[0]) & (flat <= x[-1]))
+            if outside.any():
+                res[outside] = np.nan
+        return res.reshape(t.shape + self.c.shape[2:])
 
 
 def smoothstep(tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
@@ -112,8 +171,6 @@ def quintic_hermite(
         pieces.append(_quintic_coefficients(np.diff(t), p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:]))
     pieces.append(_taylor_piece(p[-1], v[-1], a[-1], 0.0))
     breaks = np.concatenate([[t[0] - pad], t, [t[-1] + pad]])
-    from scipy.interpolate import PPoly
-
     return PPoly(np.concatenate(pieces, axis=1), breaks, extrapolate=True)
 
 
@@ -147,6 +204,4 @@ def step_function(t_switch: np.ndarray, values: np.ndarray) -> PPoly:
         )
     start = (t_switch[0] if t_switch.size else 0.0) - 1.0
     breaks = np.concatenate([[start], t_switch, [(t_switch[-1] if t_switch.size else 0.0) + 1.0]])
-    from scipy.interpolate import PPoly
-
     return PPoly(values[None, ...], breaks, extrapolate=True)

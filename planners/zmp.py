@@ -24,12 +24,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import PPoly
 
 from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectories, contact_soles
 from .pattern import FootPose, Step, Trajectory
-from .polynomial import rest_to_rest
+from .polynomial import PPoly, rest_to_rest
 from .robot import RobotDescription
 from .terrain import Terrain
 

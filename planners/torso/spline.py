@@ -19,9 +19,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline, PPoly
 
+from ..bspline import BSplineBasis
 from ..errors import PlanningError
+from ..polynomial import PPoly
 
 _DEGREE = 3
 
@@ -63,8 +64,7 @@ class TorsoSpline:
             )
         k0, k1 = self.knots[:1], self.knots[-1:]
         full = np.concatenate([np.repeat(k0, _DEGREE), self.knots, np.repeat(k1, _DEGREE)])
-        n_basis = full.size - _DEGREE - 1  # N + 2
-        self._basis = BSpline(full, np.eye(n_basis), _DEGREE)
+        self._basis = BSplineBasis(full, _DEGREE)
         # Only the first three basis functions (and their first two derivatives) are nonzero at t_0.
         at_start = np.array([self._basis(self.knots[0], nu)[:3] for nu in range(3)])
         self._fixed = np.linalg.solve(at_start, self.initial)
@@ -109,13 +109,12 @@ class TorsoSpline:
         return self.linear_map(self.knots[1:])(params)
 
     def ppoly(self, params: np.ndarray) -> PPoly:
-        """The spline for ``params`` as a :class:`scipy.interpolate.PPoly` on the knots (extrapolates)."""
+        """The spline for ``params`` as a :class:`~planners.polynomial.PPoly` on the knots (extrapolates)."""
         coefficients = np.concatenate([self._fixed, np.asarray(params, dtype=float)])
-        spline = BSpline(self._basis.t, coefficients, _DEGREE)
         left, width = self.knots[:-1], np.diff(self.knots)
         mid = left + 0.5 * width
         # Taylor coefficients at each piece's midpoint, shifted to its left knot (exact for cubics).
-        d = np.array([spline(mid, nu) for nu in range(4)]) / np.array([1.0, 1.0, 2.0, 6.0])[:, None]
+        d = np.array([self._basis.combine(coefficients, mid, nu) for nu in range(4)]) / np.array([1.0, 1.0, 2.0, 6.0])[:, None]
         h = -0.5 * width
         c = np.empty((4, mid.size))  # highest power first, in s = t - left
         c[0] = d[3]
