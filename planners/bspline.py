@@ -9,6 +9,8 @@ recursion, the interval search and the order of every operation are those of ``s
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 
@@ -29,6 +31,9 @@ class BSplineBasis:
         self.t = np.ascontiguousarray(knots, dtype=float)
         self.k = int(degree)
         self.extrapolate = bool(extrapolate)
+        self._knots: list[float] | None = None  # t as Python floats, for single times (built on first use)
+        self._offsets = np.arange(-int(degree) + 1, int(degree) + 1)[:, None]
+        self._columns = np.arange(-int(degree), 1)  # B_{l-k} .. B_l
         k, t = self.k, self.t
         self.n = t.size - k - 1
         if k < 0 or t.ndim != 1 or self.n < 1:
@@ -38,41 +43,80 @@ class BSplineBasis:
 
     def _nonzero(self, x: np.ndarray, nu: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The k + 1 B-splines (their ``nu``-th derivatives) nonzero at each time: (interval l per time,
-        values (times, k + 1) of B_{l-k} .. B_l, mask of times that give NaN)."""
+        values (k + 1, times) of B_{l-k} .. B_l, mask of times that give NaN)."""
         k, t, n = self.k, self.t, self.n
         if not 0 <= nu <= k:
             raise ValueError(f"B-spline basis: derivative order {nu} not in 0 .. {k}")
-        interval = np.searchsorted(t, x, side="right")
+        interval = t.searchsorted(x, "right")
         interval -= 1
-        np.clip(interval, k, n - 1, out=interval)
+        np.minimum(interval, n - 1, out=interval)
+        np.maximum(interval, k, out=interval)
         nan = np.isnan(x) if self.extrapolate else ~((x >= t[k]) & (x <= t[n]))
-        # Knots around each time: window[:, k - 1 + d] = t[l + d] for d = -k + 1 .. k.
-        window = t[interval[:, None] + np.arange(-k + 1, k + 1)]
-        xc = x[:, None]
-        h = np.ones((x.size, 1))
+        # Knots around each time: window[k - 1 + d] = t[l + d] for d = -k + 1 .. k, shape (2k, times).
+        window = t[interval + self._offsets]
+        after, before = window - x, x - window  # t[l + d] - x and x - t[l + d]
+        h = np.ones((1, x.size))
         for j in range(1, k + 1):  # h holds the j nonzero splines of degree j - 1 (derivatives at the end)
-            xb = window[:, k : k + j]  # t[l + 1 .. l + j]
-            xa = window[:, k - j : k]  # t[l + 1 - j .. l]
-            new = np.zeros((x.size, j + 1))
+            width = window[k : k + j] - window[k - j : k]  # t[l + 1 .. l + j] - t[l + 1 - j .. l]
+            new = np.empty((j + 1, x.size))
+            new[0] = 0.0
             if j <= k - nu:
-                w = h / (xb - xa)
-                new[:, 1:] = w * (xc - xa)
-                new[:, :j] += w * (xb - xc)
+                w = h / width
+                np.multiply(w, before[k - j : k], out=new[1:])
+                new[:j] += w * after[k : k + j]
             else:
-                w = j * h / (xb - xa)
-                new[:, 1:] = w
-                new[:, :j] -= w
+                w = j * h / width
+                new[1:] = w
+                new[:j] -= w
             h = new
         return interval, h, nan
+
+    def _nonzero_at(self, x: float, nu: int) -> tuple[int, list[float]]:
+        """:meth:`_nonzero` at one time in Python floats (the same operations in the same order): (l, the
+        k + 1 values); l = -1 where the basis is NaN."""
+        k, n = self.k, self.n
+        if not 0 <= nu <= k:
+            raise ValueError(f"B-spline basis: derivative order {nu} not in 0 .. {k}")
+        t = self._knots
+        if t is None:
+            t = self._knots = self.t.tolist()
+        if x != x or (not self.extrapolate and not t[k] <= x <= t[n]):
+            return -1, []
+        ell = min(max(bisect.bisect_right(t, x) - 1, k), n - 1)
+        h = [1.0]
+        for j in range(1, k + 1):
+            new = [0.0] * (j + 1)
+            if j <= k - nu:
+                for m in range(1, j + 1):
+                    xb, xa = t[ell + m], t[ell + m - j]
+                    w = h[m - 1] / (xb - xa)
+                    new[m - 1] += w * (xb - x)
+                    new[m] = w * (x - xa)
+            else:
+                for m in range(1, j + 1):
+                    w = j * h[m - 1] / (t[ell + m] - t[ell + m - j])
+                    new[m - 1] -= w
+                    new[m] = w
+            h = new
+        return ell, h
 
     def __call__(self, x: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """The basis matrix: the ``nu``-th derivative of every B-spline at ``x``, shape ``x.shape + (n,)``."""
         x = np.asarray(x, dtype=float)
+        if x.ndim == 0:
+            ell, h = self._nonzero_at(float(x), nu)
+            out = np.zeros(self.n)
+            if ell < 0:
+                out[:] = np.nan
+            else:
+                out[ell - self.k : ell + 1] = h
+                out += 0.0  # SciPy's 0.0 + sum: no -0.0
+            return out
         flat = x.reshape(-1)
         interval, h, nan = self._nonzero(flat, nu)
         out = np.zeros((flat.size, self.n))
         rows = np.arange(flat.size)[:, None]
-        out[rows, interval[:, None] + np.arange(-self.k, 1)] = h + 0.0  # SciPy's 0.0 + sum: no -0.0
+        out[rows, interval[:, None] + self._columns] = h.T + 0.0  # SciPy's 0.0 + sum: no -0.0
         if nan.any():
             out[nan] = np.nan
         return out.reshape(x.shape + (self.n,))
@@ -86,6 +130,6 @@ class BSplineBasis:
         c = np.asarray(coefficients, dtype=float)
         out = np.zeros(flat.size)
         for a in range(self.k + 1):
-            out = out + c[interval + a - self.k] * h[:, a]
+            out = out + c[interval + a - self.k] * h[a]
         out[nan] = np.nan
         return out.reshape(x.shape)

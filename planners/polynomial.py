@@ -3,6 +3,9 @@ quintic Hermite curves."""
 
 from __future__ import annotations
 
+import bisect
+import functools
+
 import numpy as np
 
 from .errors import ConfigError
@@ -29,7 +32,7 @@ class PPoly:
         ValueError: shapes that disagree, fewer than two breakpoints, or breakpoints that decrease.
     """
 
-    __slots__ = ("c", "x", "extrapolate", "_pieces")
+    __slots__ = ("c", "x", "extrapolate", "_pieces", "_last", "_breaks")
 
     def __init__(self, c: np.ndarray, x: np.ndarray, extrapolate: bool = True):
         self.c = np.ascontiguousarray(c, dtype=float)
@@ -39,36 +42,95 @@ class PPoly:
             raise ValueError(f"PPoly: coefficients {self.c.shape} do not fit breakpoints {self.x.shape}")
         if not np.all(self.x[1:] >= self.x[:-1]):
             raise ValueError("PPoly: breakpoints must be non-decreasing")
-        self._pieces = self.c.reshape(self.c.shape[0], self.c.shape[1], -1)
+        k, m = self.c.shape[:2]
+        # Per power, (values, m): gathered by interval, the sample axis comes last (NumPy's fast inner loop).
+        self._pieces = np.ascontiguousarray(self.c.reshape(k, m, -1).transpose(0, 2, 1))
+        self._last = m - 1
+        self._breaks: list[float] | None = None  # x as Python floats, for scalar times (built on first use)
 
     def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """The ``nu``-th derivative at ``t``, shape ``t.shape + c.shape[2:]``."""
         t = np.asarray(t, dtype=float)
-        flat = t.reshape(-1)
         x, pieces = self.x, self._pieces
-        i = np.searchsorted(x, flat, side="right")
-        i -= 1
-        np.clip(i, 0, x.size - 2, out=i)
-        s = (flat - x[i])[:, None]
-        gathered = pieces[:, i]  # (k, n, values)
         k = pieces.shape[0]
-        res = np.zeros(gathered.shape[1:])
-        z = None
-        for kp in range(nu, k):
-            term = gathered[k - kp - 1] if z is None else gathered[k - kp - 1] * z
-            if nu > 0:
-                prefactor = 1.0
-                for j in range(kp, kp - nu, -1):
-                    prefactor *= j
-                term = term * prefactor
-            res = res + term
-            if kp < k - 1:
-                z = s if z is None else z * s
-        if k - nu <= 1 or not self.extrapolate:  # SciPy gives NaN for NaN times (and outside, unextrapolated)
-            outside = np.isnan(flat) if self.extrapolate else ~((flat >= x[0]) & (flat <= x[-1]))
-            if outside.any():
-                res[outside] = np.nan
-        return res.reshape(t.shape + self.c.shape[2:])
+        count = k - nu  # powers of s that remain after ``nu`` derivatives
+        if count < 1:
+            values = np.zeros((pieces.shape[1], t.size))
+            return self._finish(self._nan_where_undefined(values, t), t)
+        if t.ndim == 0:
+            return self._at_scalar(float(t), nu, count)
+        flat = t.reshape(-1)
+        i = x.searchsorted(flat, "right")
+        i -= 1
+        np.minimum(i, self._last, out=i)
+        np.maximum(i, 0, out=i)
+        # 0.0 + c_0 + c_1 s + c_2 s^2 + ... (times the derivative factors), s^j by repeated multiplication:
+        # SciPy's loop, term by term (NumPy sums fewer than 8 terms along the first axis in order).
+        terms = np.take(pieces[count - 1 :: -1] if count < k else pieces[::-1], i, axis=2)  # s^0 first
+        if count > 1:
+            powers = np.empty((count - 1, 1, flat.size))
+            s = powers[0, 0]
+            np.subtract(flat, x[i], out=s)
+            for j in range(1, count - 1):
+                np.multiply(powers[j - 1, 0], s, out=powers[j, 0])
+            terms[1:] *= powers
+        if nu > 0:
+            terms *= _derivative_factors(k, nu)
+        if count < 8:
+            values = np.add.reduce(terms, axis=0, initial=0.0)
+        else:
+            values = terms[0] + 0.0
+            for term in terms[1:]:
+                values += term
+        if count == 1 or not self.extrapolate:
+            values = self._nan_where_undefined(values, flat)
+        return self._finish(values, t)
+
+    def _at_scalar(self, t: float, nu: int, count: int) -> np.ndarray:
+        """:meth:`__call__` at one time, in Python floats (the same operations in the same order)."""
+        breaks = self._breaks
+        if breaks is None:
+            breaks = self._breaks = self.x.tolist()
+        if t != t or (not self.extrapolate and not breaks[0] <= t <= breaks[-1]):
+            return np.full(self.c.shape[2:], np.nan)
+        i = min(max(bisect.bisect_right(breaks, t) - 1, 0), self._last)
+        s = t - breaks[i]
+        k = self._pieces.shape[0]
+        factors = _derivative_factors(k, nu).ravel().tolist() if nu > 0 else None
+        values = []
+        for column in self._pieces[:, :, i].T.tolist():  # per value: its k coefficients
+            value, z = 0.0, 1.0
+            for j in range(count):
+                term = column[count - 1 - j] * z
+                value = value + (term * factors[j] if factors else term)
+                z *= s
+            values.append(value)
+        return np.array(values).reshape(self.c.shape[2:])
+
+    def _finish(self, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """(values, samples) to the shape ``t.shape + c.shape[2:]``."""
+        return values.T.reshape(t.shape + self.c.shape[2:])
+
+    def _nan_where_undefined(self, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """NaN at NaN times and, without extrapolation, outside the breakpoints (as SciPy)."""
+        t = t.reshape(-1)
+        undefined = np.isnan(t) if self.extrapolate else ~((t >= self.x[0]) & (t <= self.x[-1]))
+        if undefined.any():
+            values[:, undefined] = np.nan
+        return values
+
+
+@functools.cache
+def _derivative_factors(k: int, nu: int) -> np.ndarray:
+    """The factors j (j - 1) ... (j - nu + 1) of the ``nu``-th derivative of s^j, j = nu .. k - 1, shape
+    (k - nu, 1, 1) (each a product of integers from 1.0 on, as SciPy's)."""
+    factors = []
+    for kp in range(nu, k):
+        factor = 1.0
+        for j in range(kp, kp - nu, -1):
+            factor *= j
+        factors.append(factor)
+    return np.array(factors)[:, None, None]
 
 
 def smoothstep(tau: np.ndarray | float, nu: int = 0) -> np.ndarray:

@@ -320,7 +320,8 @@ def test_listing_scenarios_needs_only_numpy_and_pinocchio():
 
 def test_a_walk_without_recording_imports_neither_rerun_nor_dm_control_nor_matplotlib():
     loaded = _modules_after(
-        "import lola_sim.simulation.runner, lola_sim.control.compiled.loop, planners.torso._load_all"
+        "import lola_sim.simulation.runner, lola_sim.control.compiled.loop\n"
+        "from planners.torso import make_strategy\nmake_strategy('on')"
     )
-    assert {"mujoco", "numba"} <= loaded  # the probe does load the simulator
+    assert {"mujoco", "numba", "nlopt"} <= loaded  # the probe does load the simulator and the method
     assert not loaded & {"rerun", "pyarrow", "dm_control", "matplotlib"}, loaded

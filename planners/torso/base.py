@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
@@ -90,6 +91,10 @@ class TorsoHeightStrategy(Protocol):
 
 _REGISTRY: dict[str, Callable[..., TorsoHeightStrategy]] = {}
 
+#: The shipped strategies: name -> module of this package that registers it when imported. A run imports
+#: only its own method's module (``off`` and ``nishiwaki`` need SciPy's optimizers, ``on`` NLopt).
+BUILT_IN = {"constant": "constant", "on": "on", "off": "off", "nishiwaki": "nishiwaki"}
+
 
 def register_strategy(name: str, factory: Callable[..., TorsoHeightStrategy]) -> None:
     """Make a strategy available under ``name`` (called at import by each strategy module)."""
@@ -97,21 +102,21 @@ def register_strategy(name: str, factory: Callable[..., TorsoHeightStrategy]) ->
 
 
 def available_strategies() -> tuple[str, ...]:
-    """Names of the registered torso-height strategies, sorted."""
-    from . import _load_all  # noqa: F401  (imports every strategy module, which registers itself)
-
-    return tuple(sorted(_REGISTRY))
+    """Names of the shipped and the registered torso-height strategies, sorted (imports none of them)."""
+    return tuple(sorted({*BUILT_IN, *_REGISTRY}))
 
 
 def make_strategy(name: str, **options: object) -> TorsoHeightStrategy:
-    """Instantiate the strategy registered under ``name`` with its options.
+    """Instantiate the strategy registered under ``name`` with its options (a shipped strategy's module is
+    imported on first use).
 
     Raises:
         UnknownMethod: ``name`` is not registered; the message lists the available names.
     """
-    names = available_strategies()
+    if name not in _REGISTRY and name in BUILT_IN:
+        importlib.import_module(f"{__package__}.{BUILT_IN[name]}")
     if name not in _REGISTRY:
-        raise UnknownMethod(name, names)
+        raise UnknownMethod(name, available_strategies())
     return _REGISTRY[name](**options)
 
 

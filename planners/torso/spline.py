@@ -114,7 +114,10 @@ class TorsoSpline:
         left, width = self.knots[:-1], np.diff(self.knots)
         mid = left + 0.5 * width
         # Taylor coefficients at each piece's midpoint, shifted to its left knot (exact for cubics).
-        d = np.array([self._basis.combine(coefficients, mid, nu) for nu in range(4)]) / np.array([1.0, 1.0, 2.0, 6.0])[:, None]
+        d = (
+            np.array([self._basis.combine(coefficients, mid, nu) for nu in range(4)])
+            / np.array([1.0, 1.0, 2.0, 6.0])[:, None]
+        )
         h = -0.5 * width
         c = np.empty((4, mid.size))  # highest power first, in s = t - left
         c[0] = d[3]
