@@ -119,7 +119,7 @@ class BSplineBasis:
         out[rows, interval[:, None] + self._columns] = h.T + 0.0  # SciPy's 0.0 + sum: no -0.0
         if nan.any():
             out[nan] = np.nan
-        return out.reshape(x.shape + (self.n,))
+        return out.reshape((*x.shape, self.n))
 
     def combine(self, coefficients: np.ndarray, x: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """The spline sum_i coefficients[i] B_i (its ``nu``-th derivative) at ``x``: shape ``x.shape``

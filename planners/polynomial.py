@@ -32,7 +32,7 @@ class PPoly:
         ValueError: shapes that disagree, fewer than two breakpoints, or breakpoints that decrease.
     """
 
-    __slots__ = ("c", "x", "extrapolate", "_pieces", "_last", "_breaks")
+    __slots__ = ("_breaks", "_last", "_pieces", "c", "extrapolate", "x")
 
     def __init__(self, c: np.ndarray, x: np.ndarray, extrapolate: bool = True):
         self.c = np.ascontiguousarray(c, dtype=float)
