@@ -41,12 +41,19 @@ class BSplineBasis:
         if not np.all(t[1:] >= t[:-1]) or not (t[k] < t[k + 1] and t[self.n - 1] < t[self.n]):
             raise ValueError("B-spline basis: knots must be non-decreasing with non-empty end intervals")
 
-    def _nonzero(self, x: np.ndarray, nu: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _check(self, orders: tuple[int, ...]) -> None:
+        for nu in orders:
+            if not 0 <= nu <= self.k:
+                raise ValueError(f"B-spline basis: derivative order {nu} not in 0 .. {self.k}")
+
+    def _nonzero(
+        self, x: np.ndarray, orders: tuple[int, ...]
+    ) -> tuple[np.ndarray, dict[int, np.ndarray], np.ndarray]:
         """The k + 1 B-splines (their ``nu``-th derivatives) nonzero at each time: (interval l per time,
-        values (k + 1, times) of B_{l-k} .. B_l, mask of times that give NaN)."""
+        per order the values (k + 1, times) of B_{l-k} .. B_l, mask of times that give NaN). The value
+        recursion up to degree k - nu is shared by all orders."""
         k, t, n = self.k, self.t, self.n
-        if not 0 <= nu <= k:
-            raise ValueError(f"B-spline basis: derivative order {nu} not in 0 .. {k}")
+        self._check(orders)
         interval = t.searchsorted(x, "right")
         interval -= 1
         np.minimum(interval, n - 1, out=interval)
@@ -55,81 +62,111 @@ class BSplineBasis:
         # Knots around each time: window[k - 1 + d] = t[l + d] for d = -k + 1 .. k, shape (2k, times).
         window = t[interval + self._offsets]
         after, before = window - x, x - window  # t[l + d] - x and x - t[l + d]
-        h = np.ones((1, x.size))
-        for j in range(1, k + 1):  # h holds the j nonzero splines of degree j - 1 (derivatives at the end)
-            width = window[k : k + j] - window[k - j : k]  # t[l + 1 .. l + j] - t[l + 1 - j .. l]
+        widths = [window[k : k + j] - window[k - j : k] for j in range(k + 1)]  # t[l+1..l+j] - t[l+1-j..l]
+        results: dict[int, np.ndarray] = {}
+        h = np.ones((1, x.size))  # the j nonzero splines of degree j - 1
+        for j in range(1, k + 2):
+            for nu in orders:  # values of degree k - nu done: the derivative recursion from here
+                if k - nu == j - 1 and nu not in results:
+                    d = h
+                    for jd in range(j, k + 1):
+                        w = jd * d / widths[jd]
+                        d = np.empty((jd + 1, x.size))
+                        d[0] = 0.0
+                        d[1:] = w
+                        d[:jd] -= w
+                    results[nu] = d
+            if j > k:
+                break
             new = np.empty((j + 1, x.size))
             new[0] = 0.0
-            if j <= k - nu:
-                w = h / width
-                np.multiply(w, before[k - j : k], out=new[1:])
-                new[:j] += w * after[k : k + j]
-            else:
-                w = j * h / width
-                new[1:] = w
-                new[:j] -= w
+            w = h / widths[j]
+            np.multiply(w, before[k - j : k], out=new[1:])
+            new[:j] += w * after[k : k + j]
             h = new
-        return interval, h, nan
+        return interval, results, nan
 
-    def _nonzero_at(self, x: float, nu: int) -> tuple[int, list[float]]:
-        """:meth:`_nonzero` at one time in Python floats (the same operations in the same order): (l, the
-        k + 1 values); l = -1 where the basis is NaN."""
+    def _nonzero_at(self, x: float, orders: tuple[int, ...]) -> tuple[int, dict[int, list[float]]]:
+        """:meth:`_nonzero` at one time in Python floats (the same operations in the same order): (l, per
+        order the k + 1 values); l = -1 where the basis is NaN."""
         k, n = self.k, self.n
-        if not 0 <= nu <= k:
-            raise ValueError(f"B-spline basis: derivative order {nu} not in 0 .. {k}")
+        self._check(orders)
         t = self._knots
         if t is None:
             t = self._knots = self.t.tolist()
         if x != x or (not self.extrapolate and not t[k] <= x <= t[n]):
-            return -1, []
+            return -1, {}
         ell = min(max(bisect.bisect_right(t, x) - 1, k), n - 1)
+        results: dict[int, list[float]] = {}
         h = [1.0]
-        for j in range(1, k + 1):
+        for j in range(1, k + 2):
+            for nu in orders:
+                if k - nu == j - 1 and nu not in results:
+                    d = h
+                    for jd in range(j, k + 1):
+                        new = [0.0] * (jd + 1)
+                        for m in range(1, jd + 1):
+                            w = jd * d[m - 1] / (t[ell + m] - t[ell + m - jd])
+                            new[m - 1] -= w
+                            new[m] = w
+                        d = new
+                    results[nu] = d
+            if j > k:
+                break
             new = [0.0] * (j + 1)
-            if j <= k - nu:
-                for m in range(1, j + 1):
-                    xb, xa = t[ell + m], t[ell + m - j]
-                    w = h[m - 1] / (xb - xa)
-                    new[m - 1] += w * (xb - x)
-                    new[m] = w * (x - xa)
-            else:
-                for m in range(1, j + 1):
-                    w = j * h[m - 1] / (t[ell + m] - t[ell + m - j])
-                    new[m - 1] -= w
-                    new[m] = w
+            for m in range(1, j + 1):
+                xb, xa = t[ell + m], t[ell + m - j]
+                w = h[m - 1] / (xb - xa)
+                new[m - 1] += w * (xb - x)
+                new[m] = w * (x - xa)
             h = new
-        return ell, h
+        return ell, results
 
     def __call__(self, x: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """The basis matrix: the ``nu``-th derivative of every B-spline at ``x``, shape ``x.shape + (n,)``."""
+        return self.derivatives(x, (nu,))[0]
+
+    def derivatives(self, x: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
+        """``[self(x, nu) for nu in orders]``, sharing the recursion."""
         x = np.asarray(x, dtype=float)
         if x.ndim == 0:
-            ell, h = self._nonzero_at(float(x), nu)
-            out = np.zeros(self.n)
-            if ell < 0:
-                out[:] = np.nan
-            else:
-                out[ell - self.k : ell + 1] = h
-                out += 0.0  # SciPy's 0.0 + sum: no -0.0
+            ell, values = self._nonzero_at(float(x), orders)
+            out = []
+            for nu in orders:
+                row = np.zeros(self.n)
+                if ell < 0:
+                    row[:] = np.nan
+                else:
+                    row[ell - self.k : ell + 1] = values[nu]
+                    row += 0.0  # SciPy's 0.0 + sum: no -0.0
+                out.append(row)
             return out
         flat = x.reshape(-1)
-        interval, h, nan = self._nonzero(flat, nu)
-        out = np.zeros((flat.size, self.n))
+        interval, values, nan = self._nonzero(flat, orders)
         rows = np.arange(flat.size)[:, None]
-        out[rows, interval[:, None] + self._columns] = h.T + 0.0  # SciPy's 0.0 + sum: no -0.0
-        if nan.any():
-            out[nan] = np.nan
-        return out.reshape((*x.shape, self.n))
+        columns = interval[:, None] + self._columns
+        out = []
+        for nu in orders:
+            matrix = np.zeros((flat.size, self.n))
+            matrix[rows, columns] = values[nu].T + 0.0  # SciPy's 0.0 + sum: no -0.0
+            if nan.any():
+                matrix[nan] = np.nan
+            out.append(matrix.reshape((*x.shape, self.n)))
+        return out
 
-    def combine(self, coefficients: np.ndarray, x: np.ndarray | float, nu: int = 0) -> np.ndarray:
-        """The spline sum_i coefficients[i] B_i (its ``nu``-th derivative) at ``x``: shape ``x.shape``
-        (``coefficients`` (n,))."""
+    def combine(self, coefficients: np.ndarray, x: np.ndarray | float, orders: tuple[int, ...]) -> list:
+        """The spline sum_i coefficients[i] B_i at ``x``, its ``nu``-th derivative for each of ``orders``:
+        arrays of shape ``x.shape`` (``coefficients`` (n,))."""
         x = np.asarray(x, dtype=float)
         flat = x.reshape(-1)
-        interval, h, nan = self._nonzero(flat, nu)
+        interval, values, nan = self._nonzero(flat, orders)
         c = np.asarray(coefficients, dtype=float)
-        out = np.zeros(flat.size)
-        for a in range(self.k + 1):
-            out = out + c[interval + a - self.k] * h[a]
-        out[nan] = np.nan
-        return out.reshape(x.shape)
+        out = []
+        for nu in orders:
+            h = values[nu]
+            spline = np.zeros(flat.size)
+            for a in range(self.k + 1):
+                spline = spline + c[interval + a - self.k] * h[a]
+            spline[nan] = np.nan
+            out.append(spline.reshape(x.shape))
+        return out

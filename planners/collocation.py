@@ -253,18 +253,18 @@ class HorizontalProblem:
             breaks[0], tc
         ]  # the start too: the deviation there is fixed by the initial state
         self.fz_f, self.s, self.p_z = model._feet_terms(ts)
-        self.basis_ts, self.basis_ts_dd = basis(ts), basis(ts, 2)
+        self.basis_ts, self.basis_ts_dd = basis.derivatives(ts, (0, 2))
         self.zmp_ref_ts = np.asarray(zmp_reference(ts))
         # Boundary conditions C c = d with the pinned coefficients P (first three, last one or three).
         t_a, t_e = breaks[0], breaks[-1]
-        self.start = np.vstack([basis(t_a, nu) for nu in range(3)])
+        self.start = np.vstack(basis.derivatives(t_a, (0, 1, 2)))
         self.d_start = np.vstack([initial.position[:2], initial.velocity[:2], initial.acceleration[:2]])
         point = np.asarray(zmp_reference(t_e) if terminal_point is None else terminal_point, dtype=float)
         self.end_rest = model.rest_position(point, t_e)
-        self.b_end = [basis(t_e, nu) for nu in range(3)]
+        self.b_end = basis.derivatives(t_e, (0, 1, 2))
         self.support_end = float(model.support_height(t_e))
         # Piecewise-polynomial form: local Taylor coefficients at each knot.
-        self.basis_knots = [basis(x[:-1], nu) for nu in range(k, -1, -1)]
+        self.basis_knots = basis.derivatives(x[:-1], tuple(range(k, -1, -1)))
         self.fact = np.array([float(np.prod(np.arange(1, m + 1))) for m in range(k, -1, -1)])
         self.sqrt_dt = np.sqrt(np.diff(ts)[:, None])
         pinned_end = [n - 1] if terminal == "capture" else [n - 3, n - 2, n - 1]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .pattern import Trajectory
-from .polynomial import PPoly, quintic_hermite
+from .polynomial import PPoly, derivatives, quintic_hermite
 from .robot import SIDES
 from .three_mass import ThreeMassModel
 
@@ -27,10 +27,19 @@ class TorsoPoint:
     t_hold: float = np.inf
 
     def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        return self.derivatives(t, (nu,))[0]
+
+    def derivatives(self, t: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
+        """``[self(t, nu) for nu in orders]`` with one evaluation of each coordinate."""
         t = np.asarray(t, dtype=float)
         tc = np.minimum(t, self.t_hold)
-        r = np.concatenate([np.asarray(self.xy(tc, nu)), np.asarray(self.z(tc, nu))[..., None]], axis=-1)
-        return r if nu == 0 else np.where((t > self.t_hold)[..., None], 0.0, r)
+        out = []
+        for nu, xy, z in zip(
+            orders, derivatives(self.xy, tc, orders), derivatives(self.z, tc, orders), strict=True
+        ):
+            r = np.concatenate([np.asarray(xy), np.asarray(z)[..., None]], axis=-1)
+            out.append(r if nu == 0 else np.where((t > self.t_hold)[..., None], 0.0, r))
+        return out
 
 
 @dataclass(frozen=True)

@@ -50,15 +50,15 @@ class PPoly:
 
     def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
         """The ``nu``-th derivative at ``t``, shape ``t.shape + c.shape[2:]``."""
+        return self.derivatives(t, (nu,))[0]
+
+    def derivatives(self, t: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
+        """``[self(t, nu) for nu in orders]``, the interval search and the powers of s shared."""
         t = np.asarray(t, dtype=float)
         x, pieces = self.x, self._pieces
         k = pieces.shape[0]
-        count = k - nu  # powers of s that remain after ``nu`` derivatives
-        if count < 1:
-            values = np.zeros((pieces.shape[1], t.size))
-            return self._finish(self._nan_where_undefined(values, t), t)
         if t.ndim == 0:
-            return self._at_scalar(float(t), nu, count)
+            return [self._at_scalar(float(t), nu, k - nu) for nu in orders]
         flat = t.reshape(-1)
         i = x.searchsorted(flat, "right")
         i -= 1
@@ -66,25 +66,42 @@ class PPoly:
         np.maximum(i, 0, out=i)
         # 0.0 + c_0 + c_1 s + c_2 s^2 + ... (times the derivative factors), s^j by repeated multiplication:
         # SciPy's loop, term by term (NumPy sums fewer than 8 terms along the first axis in order).
-        terms = np.take(pieces[count - 1 :: -1] if count < k else pieces[::-1], i, axis=2)  # s^0 first
-        if count > 1:
-            powers = np.empty((count - 1, 1, flat.size))
-            s = powers[0, 0]
-            np.subtract(flat, x[i], out=s)
-            for j in range(1, count - 1):
-                np.multiply(powers[j - 1, 0], s, out=powers[j, 0])
-            terms[1:] *= powers
-        if nu > 0:
-            terms *= _derivative_factors(k, nu)
-        if count < 8:
-            values = np.add.reduce(terms, axis=0, initial=0.0)
-        else:
-            values = terms[0] + 0.0
-            for term in terms[1:]:
-                values += term
-        if count == 1 or not self.extrapolate:
-            values = self._nan_where_undefined(values, flat)
-        return self._finish(values, t)
+        lowest = min(orders)
+        most = k - lowest  # the most powers any order needs
+        if most < 1:
+            return [self._constant(np.zeros((pieces.shape[1], flat.size)), flat, t) for _ in orders]
+        # coefficients[j] multiplies s^(j - (nu - lowest)) in the ``nu``-th derivative
+        coefficients = np.take(pieces[most - 1 :: -1] if most < k else pieces[::-1], i, axis=2)
+        powers = np.empty((max(most - 1, 1), 1, flat.size))
+        s = powers[0, 0]
+        np.subtract(flat, x[i], out=s)
+        for j in range(1, most - 1):
+            np.multiply(powers[j - 1, 0], s, out=powers[j, 0])
+        results = []
+        for nu in orders:
+            count = k - nu  # powers of s that remain after ``nu`` derivatives
+            if count < 1:
+                results.append(self._constant(np.zeros((pieces.shape[1], flat.size)), flat, t))
+                continue
+            terms = coefficients[nu - lowest :]
+            if count > 1:
+                terms = terms.copy()
+                terms[1:] *= powers[: count - 1]
+            if nu > 0:
+                terms = terms * _derivative_factors(k, nu)
+            if count < 8:
+                values = np.add.reduce(terms, axis=0, initial=0.0)
+            else:
+                values = terms[0] + 0.0
+                for term in terms[1:]:
+                    values += term
+            if count == 1 or not self.extrapolate:
+                values = self._nan_where_undefined(values, flat)
+            results.append(self._finish(values, t))
+        return results
+
+    def _constant(self, values: np.ndarray, flat: np.ndarray, t: np.ndarray) -> np.ndarray:
+        return self._finish(self._nan_where_undefined(values, flat), t)
 
     def _at_scalar(self, t: float, nu: int, count: int) -> np.ndarray:
         """:meth:`__call__` at one time, in Python floats (the same operations in the same order)."""
@@ -131,6 +148,15 @@ def _derivative_factors(k: int, nu: int) -> np.ndarray:
             factor *= j
         factors.append(factor)
     return np.array(factors)[:, None, None]
+
+
+def derivatives(f, t: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
+    """``[f(t, nu) for nu in orders]`` for a :class:`~planners.pattern.Trajectory` ``f``, in one evaluation
+    where ``f`` offers it (a :class:`PPoly`, ``f.derivatives``)."""
+    several = getattr(f, "derivatives", None)
+    if several is not None:
+        return several(t, orders)
+    return [np.asarray(f(t, nu)) for nu in orders]
 
 
 def smoothstep(tau: np.ndarray | float, nu: int = 0) -> np.ndarray:

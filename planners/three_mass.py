@@ -24,6 +24,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .pattern import Trajectory
+from .polynomial import derivatives
 from .robot import RobotDescription
 
 GRAVITY = 9.81
@@ -49,31 +50,34 @@ class FootMassPoint:
         """
         if nu not in (0, 1, 2):
             raise ConfigError("FootMassPoint", "nu", f"derivative order nu={nu}", "0, 1, 2")
-        psi = np.asarray(self.yaw(t))
-        turned = turned_offset(self.offset, psi)
         if nu == 0:
-            return np.asarray(self.position(t)) + turned
-        return self._derivative(t, nu, psi, turned)
+            psi = np.asarray(self.yaw(t))
+            return np.asarray(self.position(t)) + turned_offset(self.offset, psi)
+        psi, *yaw_rates = derivatives(self.yaw, t, tuple(range(nu + 1)))
+        return self._derivative(nu, psi, turned_offset(self.offset, psi), yaw_rates, self.position(t, nu))
 
     def position_and_acceleration(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """``self(t)`` and ``self(t, 2)`` with one evaluation of the heading."""
-        psi = np.asarray(self.yaw(t))
+        """``self(t)`` and ``self(t, 2)`` with one evaluation of the heading and one of the sole point."""
+        psi, *yaw_rates = derivatives(self.yaw, t, (0, 1, 2))
         turned = turned_offset(self.offset, psi)
-        return np.asarray(self.position(t)) + turned, self._derivative(t, 2, psi, turned)
+        position, acceleration = derivatives(self.position, t, (0, 2))
+        return np.asarray(position) + turned, self._derivative(2, psi, turned, yaw_rates, acceleration)
 
-    def _derivative(self, t: np.ndarray | float, nu: int, psi: np.ndarray, turned: np.ndarray) -> np.ndarray:
-        """The ``nu``-th derivative (1 or 2) from the heading ``psi`` and its :func:`turned_offset` at t."""
+    @staticmethod
+    def _derivative(
+        nu: int, psi: np.ndarray, turned: np.ndarray, yaw_rates: list[np.ndarray], sole: np.ndarray
+    ) -> np.ndarray:
+        """The ``nu``-th derivative (1 or 2) from the heading ``psi``, its :func:`turned_offset`, its
+        derivatives psi' (and psi'') and the sole point's ``nu``-th derivative at t."""
         w = turned[..., :2]  # the horizontal offset turned by psi; its derivatives turn with psi'
         perp = np.stack([-w[..., 1], w[..., 0]], axis=-1)
         if nu == 1:
-            d_xy = np.asarray(self.yaw(t, 1))[..., None] * perp
+            d_xy = np.asarray(yaw_rates[0])[..., None] * perp
             d = np.concatenate([d_xy, np.zeros((*psi.shape, 1))], axis=-1)
         else:
-            d_xy = (
-                np.asarray(self.yaw(t, 2))[..., None] * perp - np.asarray(self.yaw(t, 1))[..., None] ** 2 * w
-            )
+            d_xy = np.asarray(yaw_rates[1])[..., None] * perp - np.asarray(yaw_rates[0])[..., None] ** 2 * w
             d = np.concatenate([d_xy, np.zeros((*psi.shape, 1))], axis=-1)
-        return np.asarray(self.position(t, nu)) + d
+        return np.asarray(sole) + d
 
 
 def _position_and_acceleration(point: Trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -143,11 +147,9 @@ class ThreeMassModel:
         """Every trajectory the ZMP and the contact wrench need, evaluated once at ``t`` [s]."""
         t = np.asarray(t, dtype=float)
         feet = tuple(_position_and_acceleration(p, t) for p in self.foot_points.values())
+        torso, torso_acceleration = derivatives(torso_point, t, (0, 2))
         return MotionSamples(
-            np.asarray(self.support_height(t)),
-            feet,
-            np.asarray(torso_point(t)),
-            np.asarray(torso_point(t, 2)),
+            np.asarray(self.support_height(t)), feet, np.asarray(torso), np.asarray(torso_acceleration)
         )
 
     def _feet_terms(

@@ -407,11 +407,11 @@ def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCac
         knots += [*sorted([t1, t2]), step.t_end]
     initial = [float(context.initial.position[2]), float(context.initial.velocity[2])]
     spline = TorsoSpline(knots, [*initial, float(context.initial.acceleration[2])])
-    z_map = spline.linear_map(t)
+    use_acceleration = cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0
+    z_map, *acceleration_maps = spline.linear_maps(t, (0, 2) if use_acceleration else (0,))
+    acceleration = acceleration_maps[0] if use_acceleration else None
     t1 = tuple(t1 for t1, _ in times)
     p_init = initial_solution(spline, steps, t1, t, z_max, cfg)
-    use_acceleration = cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0
-    acceleration = spline.linear_map(t, 2) if use_acceleration else None
     z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
     z_top = model.z_at_knee(inputs, top_knee_reserve(steps, t, cfg))  # z_max for zero reserves
     cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration)

@@ -66,7 +66,7 @@ class TorsoSpline:
         full = np.concatenate([np.repeat(k0, _DEGREE), self.knots, np.repeat(k1, _DEGREE)])
         self._basis = BSplineBasis(full, _DEGREE)
         # Only the first three basis functions (and their first two derivatives) are nonzero at t_0.
-        at_start = np.array([self._basis(self.knots[0], nu)[:3] for nu in range(3)])
+        at_start = np.array([row[:3] for row in self._basis.derivatives(self.knots[0], (0, 1, 2))])
         self._fixed = np.linalg.solve(at_start, self.initial)
 
     @property
@@ -82,10 +82,19 @@ class TorsoSpline:
         Raises:
             PlanningError: ``nu`` is not 0, 1 or 2.
         """
-        if nu not in (0, 1, 2):
-            raise PlanningError(f"torso spline: derivative order must be 0, 1 or 2, got {nu}")
-        phi = self._basis(np.atleast_1d(np.asarray(t, dtype=float)), nu)
-        return LinearMap(matrix=phi[:, 3:], offset=phi[:, :3] @ self._fixed)
+        return self.linear_maps(t, (nu,))[0]
+
+    def linear_maps(self, t: np.ndarray, orders: tuple[int, ...]) -> list[LinearMap]:
+        """:meth:`linear_map` for each derivative order of ``orders`` at the same times (one recursion).
+
+        Raises:
+            PlanningError: an order is not 0, 1 or 2.
+        """
+        for nu in orders:
+            if nu not in (0, 1, 2):
+                raise PlanningError(f"torso spline: derivative order must be 0, 1 or 2, got {nu}")
+        phis = self._basis.derivatives(np.atleast_1d(np.asarray(t, dtype=float)), orders)
+        return [LinearMap(matrix=phi[:, 3:], offset=phi[:, :3] @ self._fixed) for phi in phis]
 
     def solve_conditions(self, rows: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Parameters that satisfy N - 1 linear conditions ``rows @ params = rhs`` (an initial solution).
@@ -115,7 +124,7 @@ class TorsoSpline:
         mid = left + 0.5 * width
         # Taylor coefficients at each piece's midpoint, shifted to its left knot (exact for cubics).
         d = (
-            np.array([self._basis.combine(coefficients, mid, nu) for nu in range(4)])
+            np.array(self._basis.combine(coefficients, mid, (0, 1, 2, 3)))
             / np.array([1.0, 1.0, 2.0, 6.0])[:, None]
         )
         h = -0.5 * width
