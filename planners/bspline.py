@@ -36,6 +36,7 @@ class BSplineBasis:
         self._columns = np.arange(-int(degree), 1)  # B_{l-k} .. B_l
         k, t = self.k, self.t
         self.n = t.size - k - 1
+        self._inner = t[k + 1 : self.n]  # searched for the interval l: k + number of these <= x
         if k < 0 or t.ndim != 1 or self.n < 1:
             raise ValueError(f"B-spline basis: {t.size} knots are too few for degree {degree}")
         if not np.all(t[1:] >= t[:-1]) or not (t[k] < t[k + 1] and t[self.n - 1] < t[self.n]):
@@ -54,10 +55,8 @@ class BSplineBasis:
         recursion up to degree k - nu is shared by all orders."""
         k, t, n = self.k, self.t, self.n
         self._check(orders)
-        interval = t.searchsorted(x, "right")
-        interval -= 1
-        np.minimum(interval, n - 1, out=interval)
-        np.maximum(interval, k, out=interval)
+        interval = self._inner.searchsorted(x, "right")  # the last knot <= x, clamped to [k, n - 1]
+        interval += k
         nan = np.isnan(x) if self.extrapolate else ~((x >= t[k]) & (x <= t[n]))
         # Knots around each time: window[k - 1 + d] = t[l + d] for d = -k + 1 .. k, shape (2k, times).
         window = t[interval + self._offsets]

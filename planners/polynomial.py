@@ -32,7 +32,7 @@ class PPoly:
         ValueError: shapes that disagree, fewer than two breakpoints, or breakpoints that decrease.
     """
 
-    __slots__ = ("_breaks", "_last", "_pieces", "c", "extrapolate", "x")
+    __slots__ = ("_breaks", "_inner", "_last", "_pieces", "c", "extrapolate", "x")
 
     def __init__(self, c: np.ndarray, x: np.ndarray, extrapolate: bool = True):
         self.c = np.ascontiguousarray(c, dtype=float)
@@ -46,6 +46,7 @@ class PPoly:
         # Per power, (values, m): gathered by interval, the sample axis comes last (NumPy's fast inner loop).
         self._pieces = np.ascontiguousarray(self.c.reshape(k, m, -1).transpose(0, 2, 1))
         self._last = m - 1
+        self._inner = self.x[1:-1]  # searched for the interval: index = number of inner breakpoints <= t
         self._breaks: list[float] | None = None  # x as Python floats, for scalar times (built on first use)
 
     def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
@@ -60,10 +61,8 @@ class PPoly:
         if t.ndim == 0:
             return [self._at_scalar(float(t), nu, k - nu) for nu in orders]
         flat = t.reshape(-1)
-        i = x.searchsorted(flat, "right")
-        i -= 1
-        np.minimum(i, self._last, out=i)
-        np.maximum(i, 0, out=i)
+        # The interval: the last breakpoint <= t, the end pieces beyond the ends (NaN: the last piece).
+        i = self._inner.searchsorted(flat, "right")
         # 0.0 + c_0 + c_1 s + c_2 s^2 + ... (times the derivative factors), s^j by repeated multiplication:
         # SciPy's loop, term by term (NumPy sums fewer than 8 terms along the first axis in order).
         lowest = min(orders)
@@ -85,7 +84,8 @@ class PPoly:
                 continue
             terms = coefficients[nu - lowest :]
             if count > 1:
-                terms = terms.copy()
+                if len(orders) > 1:
+                    terms = terms.copy()
                 terms[1:] *= powers[: count - 1]
             if nu > 0:
                 terms = terms * _derivative_factors(k, nu)
