@@ -226,25 +226,32 @@ class TickArguments:
             record,
         )
 
-    def load_compiled_code(self) -> None:
-        """Compile every compiled function for these argument types now, or load it from Numba's disk cache,
-        so that no run pays for it inside its timed walk (about 20 s once after a clean install, well under
-        a second from the cache). Runs nothing."""
+    def load_compiled_code(self, single_ticks: bool = False) -> None:
+        """Compile the compiled functions a walk calls (:meth:`walk`, the estimator's reset) for these
+        argument types now, or load them from Numba's disk cache, so that no run pays for it inside its timed
+        walk (about 20 s once after a clean install, well under a second from the cache). Runs nothing.
+
+        The one-tick functions of :meth:`control`, :meth:`sense` and :meth:`record_row` (``step()``, tests)
+        load on their first call unless ``single_ticks``: a walk never calls them, and each costs 20-50 ms
+        of CPU and a few MiB to load."""
         self.use_reference(ReferenceArrays.zeros())
-        e, out, a = self.estimate, tuple(self.out), self.estimator
+        e, a = self.estimate, self.estimator
         block = np.zeros((1, self._draws))  # the noise's array types, not drawn (2-D per walk, 1-D per tick)
         row = block[0]
-        sense = (self.sensordata, 0.0, row, self._estimator_args, self._estimate, self.log.row_arrays, 0,
-                 self._com_true, out, 0.0)  # fmt: skip
         calls = [
-            (control_tick, (0.0, *self._control)),
-            (write_ctrl, (self._ctrl, self._actuators, self.targets)),
-            (record_tick, self._record_arguments(0, 0.0, 0)),
             (walk_ticks, (0, 0.0, *self._walk_arguments(0), block)),
-            (sense_tick, sense),
             (estimate, (self.sensordata, 0.0, row, *self._estimator_args, *e)),
             (reset_estimator, (np.zeros((2, 3)), a.reset_soles, a.contact, a.loaded, a.previous, a.flags)),
         ]
+        if single_ticks:
+            sense = (self.sensordata, 0.0, row, self._estimator_args, self._estimate, self.log.row_arrays, 0,
+                     self._com_true, tuple(self.out), 0.0)  # fmt: skip
+            calls += [
+                (control_tick, (0.0, *self._control)),
+                (write_ctrl, (self._ctrl, self._actuators, self.targets)),
+                (record_tick, self._record_arguments(0, 0.0, 0)),
+                (sense_tick, sense),
+            ]
         for function, args in calls:
             function.compile(tuple(numba.typeof(arg) for arg in args))
         self.has_reference = False
