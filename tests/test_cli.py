@@ -325,3 +325,20 @@ def test_a_walk_without_recording_imports_neither_rerun_nor_dm_control_nor_matpl
     )
     assert {"mujoco", "numba", "nlopt"} <= loaded  # the probe does load the simulator and the method
     assert not loaded & {"rerun", "pyarrow", "dm_control", "matplotlib"}, loaded
+
+
+def test_planning_with_the_papers_method_imports_no_scipy_interpolation_or_optimizers():
+    """PPoly and the B-spline basis are NumPy code (planners/polynomial.py, planners/bspline.py), and only the
+    method a run uses is imported: SciPy's interpolation package (0.2 s, 25 MiB) and optimizers stay out."""
+    probe = (
+        "from lola_sim.world.scenario import load_scenario\n"
+        "from lola_sim.simulation.planner_only import plan_walk\n"
+        "plan_walk(load_scenario('flat_walk'), 'on', max_steps=2)\n"
+        "import sys\nprint(' '.join(sorted(sys.modules)))"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    loaded = set(done.stdout.split())
+    assert not {m for m in loaded if m.startswith(("scipy.interpolate", "scipy.optimize"))}
+    assert "planners.torso.on" in loaded
+    assert not loaded & {"planners.torso.off", "planners.torso.nishiwaki"}

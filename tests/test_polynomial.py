@@ -67,3 +67,46 @@ def test_step_function_switches_values():
     np.testing.assert_array_equal(f(np.array([0.5, 1.5]), 1), [0.0, 0.0])
     with pytest.raises(ConfigError, match="switching"):
         step_function(np.array([1.0]), np.array([1.0]))
+
+
+# ---- PPoly: SciPy's representation and arithmetic in NumPy (the plans depend on every bit of it).
+
+
+def _random_ppoly(rng, k: int, m: int, values: tuple[int, ...], repeated: bool):
+    x = np.sort(rng.normal(size=m + 1))
+    if repeated and m > 2:
+        x[2] = x[1]  # an empty piece, as where two knots of one event coincide
+    c = rng.normal(size=(k, m, *values)) * 10.0 ** rng.integers(-4, 4)
+    return c, x
+
+
+@pytest.mark.parametrize("extrapolate", [True, False])
+def test_ppoly_equals_scipy_to_the_bit(extrapolate):
+    """Values, every derivative order, scalar and array times, extrapolation and NaN as scipy's PPoly."""
+    from scipy.interpolate import PPoly as ScipyPPoly
+
+    from planners.polynomial import PPoly
+
+    rng = np.random.default_rng(7)
+    for trial in range(300):
+        k, m = int(rng.integers(1, 7)), int(rng.integers(1, 8))
+        c, x = _random_ppoly(rng, k, m, [(), (2,), (3,), (2, 3)][trial % 4], trial % 3 == 0)
+        mine, scipy_pp = PPoly(c, x, extrapolate), ScipyPPoly(c, x, extrapolate)
+        t = np.concatenate([rng.uniform(x[0] - 1.0, x[-1] + 1.0, 30), x, [np.nan]])
+        for times in (t, t[3], t[:12].reshape(3, 4)):
+            orders = tuple(range(k + 2))
+            for nu, value in zip(orders, mine.derivatives(times, orders), strict=True):
+                expected = scipy_pp(times, nu)
+                assert value.shape == expected.shape
+                assert np.array_equal(value, expected, equal_nan=True), (trial, nu)
+                assert np.array_equal(np.signbit(value), np.signbit(expected))
+                assert np.array_equal(mine(times, nu), expected, equal_nan=True)
+
+
+def test_ppoly_rejects_coefficients_that_do_not_fit_the_breakpoints():
+    from planners.polynomial import PPoly
+
+    with pytest.raises(ValueError, match="do not fit"):
+        PPoly(np.zeros((2, 3)), np.arange(3.0))
+    with pytest.raises(ValueError, match="non-decreasing"):
+        PPoly(np.zeros((2, 2)), np.array([0.0, 2.0, 1.0]))
