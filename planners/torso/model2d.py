@@ -138,10 +138,12 @@ class Model2D:
         h_z = np.asarray(z_b)[None, :] - self.hip_drop - inputs.z_ankle
         h2 = h_x * h_x + h_z * h_z
         h = np.sqrt(h2)
-        c_alpha = (l1 * l1 + l2 * l2 - h2) / (2.0 * l1 * l2)  # eq. (1A)
-        c_gamma2 = (l1 * l1 + h2 - l2 * l2) / (2.0 * l1 * h)  # eq. (1C)
-        alpha = np.arccos(np.minimum(np.maximum(c_alpha, -1.0), 1.0))  # np.clip, without its dispatch
-        gamma2 = np.arccos(np.minimum(np.maximum(c_gamma2, -1.0), 1.0))
+        # cos alpha (eq. 1A) and cos gamma_2 (eq. 1C) stacked, so that each elementwise step is one call
+        cosines = np.empty((2, *h.shape))
+        c_alpha, c_gamma2 = cosines
+        np.divide(l1 * l1 + l2 * l2 - h2, 2.0 * l1 * l2, out=c_alpha)
+        np.divide(l1 * l1 + h2 - l2 * l2, 2.0 * l1 * h, out=c_gamma2)
+        alpha, gamma2 = np.arccos(np.minimum(np.maximum(cosines, -1.0), 1.0))  # np.clip without dispatch
         psi = np.arctan2(h_x, h_z)
         q = np.empty((3, *h.shape))
         q[0] = -gamma2 - psi  # eq. (1D), both signs of h_x
@@ -149,13 +151,12 @@ class Model2D:
         q[2] = inputs.foot_pitch - q[0] - q[1]
         if not with_slopes:
             return q, None
-        inside = np.abs(c_alpha) < 1.0
-        sin_alpha = np.sqrt(np.maximum(1.0 - c_alpha * c_alpha, _EPS))
-        sin_gamma2 = np.sqrt(np.maximum(1.0 - c_gamma2 * c_gamma2, _EPS))
+        inside_alpha, inside_gamma2 = np.abs(cosines) < 1.0
+        sin_alpha, sin_gamma2 = np.sqrt(np.maximum(1.0 - cosines * cosines, _EPS))
         dh_dz = h_z / h
-        dq1_dh = np.where(inside, -h / (l1 * l2 * sin_alpha), 0.0)
+        dq1_dh = np.where(inside_alpha, -h / (l1 * l2 * sin_alpha), 0.0)
         dc_gamma2_dh = 1.0 / (2.0 * l1) - (l1 * l1 - l2 * l2) / (2.0 * l1 * h2)
-        dgamma2_dh = np.where(np.abs(c_gamma2) < 1.0, -dc_gamma2_dh / sin_gamma2, 0.0)
+        dgamma2_dh = np.where(inside_gamma2, -dc_gamma2_dh / sin_gamma2, 0.0)
         dq = np.empty_like(q)
         dq[0] = -dgamma2_dh * dh_dz + h_x / h2
         dq[1] = dq1_dh * dh_dz
