@@ -128,8 +128,8 @@ class BSplineBasis:
     def derivatives(self, x: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
         """``[self(x, nu) for nu in orders]``, sharing the recursion."""
         x = np.asarray(x, dtype=float)
-        if x.ndim == 0:
-            ell, values = self._nonzero_at(float(x), orders)
+        if x.size == 1:  # one time (scalar or not): in Python floats, about ten times faster than arrays
+            ell, values = self._nonzero_at(float(x.reshape(())), orders)
             out = []
             for nu in orders:
                 row = np.zeros(self.n)
@@ -138,7 +138,7 @@ class BSplineBasis:
                 else:
                     row[ell - self.k : ell + 1] = values[nu]
                     row += 0.0  # SciPy's 0.0 + sum: no -0.0
-                out.append(row)
+                out.append(row.reshape((*x.shape, self.n)))
             return out
         flat = x.reshape(-1)
         interval, values, nan = self._nonzero(flat, orders)

@@ -58,8 +58,9 @@ class PPoly:
         t = np.asarray(t, dtype=float)
         x, pieces = self.x, self._pieces
         k = pieces.shape[0]
-        if t.ndim == 0:
-            return [self._at_scalar(float(t), nu, k - nu) for nu in orders]
+        if t.size == 1:  # one time (scalar or not): in Python floats, about ten times faster than arrays
+            shape = t.shape + self.c.shape[2:]
+            return [self._at_scalar(float(t.reshape(())), nu, k - nu).reshape(shape) for nu in orders]
         flat = t.reshape(-1)
         # The interval: the last breakpoint <= t, the end pieces beyond the ends (NaN: the last piece).
         i = self._inner.searchsorted(flat, "right")
