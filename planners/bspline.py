@@ -13,6 +13,8 @@ import bisect
 
 import numpy as np
 
+from .errors import ConfigError
+
 
 class BSplineBasis:
     """The n = len(knots) - degree - 1 B-splines of ``degree`` on ``knots``, evaluated at times.
@@ -24,7 +26,7 @@ class BSplineBasis:
         extrapolate: times outside [knots[k], knots[n]] use the end intervals' polynomials (otherwise NaN).
 
     Raises:
-        ValueError: too few knots, decreasing knots or an empty end interval.
+        ConfigError: too few knots, decreasing knots or an empty end interval.
     """
 
     def __init__(self, knots: np.ndarray, degree: int, extrapolate: bool = True):
@@ -38,14 +40,19 @@ class BSplineBasis:
         self.n = t.size - k - 1
         self._inner = t[k + 1 : self.n]  # searched for the interval l: k + number of these <= x
         if k < 0 or t.ndim != 1 or self.n < 1:
-            raise ValueError(f"B-spline basis: {t.size} knots are too few for degree {degree}")
+            raise ConfigError("BSplineBasis", "knots", f"{t.size} are too few for degree {degree}")
         if not np.all(t[1:] >= t[:-1]) or not (t[k] < t[k + 1] and t[self.n - 1] < t[self.n]):
-            raise ValueError("B-spline basis: knots must be non-decreasing with non-empty end intervals")
+            raise ConfigError(
+                "BSplineBasis",
+                "knots",
+                "decreasing or an empty end interval",
+                "non-decreasing knots with non-empty end intervals",
+            )
 
     def _check(self, orders: tuple[int, ...]) -> None:
         for nu in orders:
             if not 0 <= nu <= self.k:
-                raise ValueError(f"B-spline basis: derivative order {nu} not in 0 .. {self.k}")
+                raise ConfigError("BSplineBasis", "nu", f"derivative order {nu}", f"0 .. {self.k}")
 
     def _nonzero(
         self, x: np.ndarray, orders: tuple[int, ...]

@@ -29,7 +29,7 @@ class PPoly:
         extrapolate: evaluate outside [x[0], x[-1]] with the end pieces (otherwise NaN).
 
     Raises:
-        ValueError: shapes that disagree, fewer than two breakpoints, or breakpoints that decrease.
+        ConfigError: shapes that disagree, fewer than two breakpoints, or breakpoints that decrease.
     """
 
     __slots__ = ("_breaks", "_inner", "_last", "_pieces", "c", "extrapolate", "x")
@@ -39,9 +39,9 @@ class PPoly:
         self.x = np.ascontiguousarray(x, dtype=float)
         self.extrapolate = bool(extrapolate)
         if self.c.ndim < 2 or self.x.ndim != 1 or self.x.size < 2 or self.c.shape[1] != self.x.size - 1:
-            raise ValueError(f"PPoly: coefficients {self.c.shape} do not fit breakpoints {self.x.shape}")
+            raise ConfigError("PPoly", "c", f"shape {self.c.shape} does not fit breakpoints {self.x.shape}")
         if not np.all(self.x[1:] >= self.x[:-1]):
-            raise ValueError("PPoly: breakpoints must be non-decreasing")
+            raise ConfigError("PPoly", "x", "decreasing", "non-decreasing breakpoints")
         k, m = self.c.shape[:2]
         # Per power, (values, m): gathered by interval, the sample axis comes last (NumPy's fast inner loop).
         self._pieces = np.ascontiguousarray(self.c.reshape(k, m, -1).transpose(0, 2, 1))

@@ -46,7 +46,7 @@ def test_basis_and_spline_equal_scipy_to_the_bit(extrapolate):
 def test_bad_knots_and_orders_raise_value_error():
     with pytest.raises(ValueError, match="too few"):
         BSplineBasis(np.zeros(3), 3)
-    with pytest.raises(ValueError, match="non-empty end intervals"):
+    with pytest.raises(ValueError, match="empty end interval"):
         BSplineBasis(np.array([0.0, 0.0, 0.0, 1.0, 1.0, 1.0]), 1)  # clamped too far: empty end pieces
     basis = BSplineBasis(np.r_[[0.0] * 3, np.linspace(0.0, 1.0, 5), [1.0] * 3], 3)
     with pytest.raises(ValueError, match="derivative order 4"):

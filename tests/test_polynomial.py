@@ -106,7 +106,7 @@ def test_ppoly_equals_scipy_to_the_bit(extrapolate):
 def test_ppoly_rejects_coefficients_that_do_not_fit_the_breakpoints():
     from planners.polynomial import PPoly
 
-    with pytest.raises(ValueError, match="do not fit"):
+    with pytest.raises(ValueError, match="does not fit"):
         PPoly(np.zeros((2, 3)), np.arange(3.0))
-    with pytest.raises(ValueError, match="non-decreasing"):
+    with pytest.raises(ValueError, match="non-decreasing breakpoints"):
         PPoly(np.zeros((2, 2)), np.array([0.0, 2.0, 1.0]))
