@@ -1,15 +1,163 @@
-"""Piecewise-polynomial helpers: quintic smoothsteps and C2 quintic Hermite curves as ``scipy`` PPoly."""
+"""Piecewise polynomials: the :class:`PPoly` every trajectory of the pattern is, quintic smoothsteps and C2
+quintic Hermite curves."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import bisect
+import functools
 
 import numpy as np
 
 from .errors import ConfigError
 
-if TYPE_CHECKING:  # SciPy loads when a PPoly is built; smoothstep and blend (swing paths) need NumPy only
-    from scipy.interpolate import PPoly
+
+class PPoly:
+    """A piecewise polynomial in the power basis, vector-valued: on [x[i], x[i+1]) its value is
+    ``sum_m c[m, i] (t - x[i])^(k - 1 - m)`` (k = ``c.shape[0]``, highest power first), with trailing
+    dimensions of ``c`` as the value's shape; times outside [x[0], x[-1]] extrapolate the first or last
+    piece (or give NaN with ``extrapolate=False``).
+
+    The representation, the interval search and the arithmetic are those of ``scipy.interpolate.PPoly``
+    (ascending breakpoints; each value is the sum over the powers, lowest first, of c * s^j * (derivative
+    factor), the powers of s = t - x[i] by repeated multiplication), so values agree to the bit
+    (tests/test_polynomial.py); this one needs NumPy only (SciPy's interpolation package took 0.2 s of
+    CPU and 25 MiB to import) and evaluates with about a tenth of SciPy's Python overhead.
+
+    Args:
+        c: coefficients, shape (k, m, ...), highest power first.
+        x: breakpoints, shape (m + 1,), non-decreasing.
+        extrapolate: evaluate outside [x[0], x[-1]] with the end pieces (otherwise NaN).
+
+    Raises:
+        ConfigError: shapes that disagree, fewer than two breakpoints, or breakpoints that decrease.
+    """
+
+    __slots__ = ("_breaks", "_inner", "_last", "_pieces", "c", "extrapolate", "x")
+
+    def __init__(self, c: np.ndarray, x: np.ndarray, extrapolate: bool = True):
+        self.c = np.ascontiguousarray(c, dtype=float)
+        self.x = np.ascontiguousarray(x, dtype=float)
+        self.extrapolate = bool(extrapolate)
+        if self.c.ndim < 2 or self.x.ndim != 1 or self.x.size < 2 or self.c.shape[1] != self.x.size - 1:
+            raise ConfigError("PPoly", "c", f"shape {self.c.shape} does not fit breakpoints {self.x.shape}")
+        if not np.all(self.x[1:] >= self.x[:-1]):
+            raise ConfigError("PPoly", "x", "decreasing", "non-decreasing breakpoints")
+        k, m = self.c.shape[:2]
+        # Per power, (values, m): gathered by interval, the sample axis comes last (NumPy's fast inner loop).
+        self._pieces = np.ascontiguousarray(self.c.reshape(k, m, -1).transpose(0, 2, 1))
+        self._last = m - 1
+        self._inner = self.x[1:-1]  # searched for the interval: index = number of inner breakpoints <= t
+        self._breaks: list[float] | None = None  # x as Python floats, for scalar times (built on first use)
+
+    def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
+        """The ``nu``-th derivative at ``t``, shape ``t.shape + c.shape[2:]``."""
+        return self.derivatives(t, (nu,))[0]
+
+    def derivatives(self, t: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
+        """``[self(t, nu) for nu in orders]``, the interval search and the powers of s shared."""
+        t = np.asarray(t, dtype=float)
+        x, pieces = self.x, self._pieces
+        k = pieces.shape[0]
+        if t.size == 1:  # one time (scalar or not): in Python floats, about ten times faster than arrays
+            shape = t.shape + self.c.shape[2:]
+            return [self._at_scalar(float(t.reshape(())), nu, k - nu).reshape(shape) for nu in orders]
+        flat = t.reshape(-1)
+        # The interval: the last breakpoint <= t, the end pieces beyond the ends (NaN: the last piece).
+        i = self._inner.searchsorted(flat, "right")
+        # 0.0 + c_0 + c_1 s + c_2 s^2 + ... (times the derivative factors), s^j by repeated multiplication:
+        # SciPy's loop, term by term (NumPy sums fewer than 8 terms along the first axis in order).
+        lowest = min(orders)
+        most = k - lowest  # the most powers any order needs
+        if most < 1:
+            return [self._constant(np.zeros((pieces.shape[1], flat.size)), flat, t) for _ in orders]
+        # coefficients[j] multiplies s^(j - (nu - lowest)) in the ``nu``-th derivative
+        coefficients = np.take(pieces[most - 1 :: -1] if most < k else pieces[::-1], i, axis=2)
+        powers = np.empty((max(most - 1, 1), 1, flat.size))
+        s = powers[0, 0]
+        np.subtract(flat, x[i], out=s)
+        for j in range(1, most - 1):
+            np.multiply(powers[j - 1, 0], s, out=powers[j, 0])
+        results = []
+        for nu in orders:
+            count = k - nu  # powers of s that remain after ``nu`` derivatives
+            if count < 1:
+                results.append(self._constant(np.zeros((pieces.shape[1], flat.size)), flat, t))
+                continue
+            terms = coefficients[nu - lowest :]
+            if count > 1:
+                if len(orders) > 1:
+                    terms = terms.copy()
+                terms[1:] *= powers[: count - 1]
+            if nu > 0:
+                terms = terms * _derivative_factors(k, nu)
+            if count < 8:
+                values = np.add.reduce(terms, axis=0, initial=0.0)
+            else:
+                values = terms[0] + 0.0
+                for term in terms[1:]:
+                    values += term
+            if count == 1 or not self.extrapolate:
+                values = self._nan_where_undefined(values, flat)
+            results.append(self._finish(values, t))
+        return results
+
+    def _constant(self, values: np.ndarray, flat: np.ndarray, t: np.ndarray) -> np.ndarray:
+        return self._finish(self._nan_where_undefined(values, flat), t)
+
+    def _at_scalar(self, t: float, nu: int, count: int) -> np.ndarray:
+        """:meth:`__call__` at one time, in Python floats (the same operations in the same order)."""
+        breaks = self._breaks
+        if breaks is None:
+            breaks = self._breaks = self.x.tolist()
+        if t != t or (not self.extrapolate and not breaks[0] <= t <= breaks[-1]):
+            return np.full(self.c.shape[2:], np.nan)
+        i = min(max(bisect.bisect_right(breaks, t) - 1, 0), self._last)
+        s = t - breaks[i]
+        k = self._pieces.shape[0]
+        factors = _derivative_factors(k, nu).ravel().tolist() if nu > 0 else None
+        values = []
+        for column in self._pieces[:, :, i].T.tolist():  # per value: its k coefficients
+            value, z = 0.0, 1.0
+            for j in range(count):
+                term = column[count - 1 - j] * z
+                value = value + (term * factors[j] if factors else term)
+                z *= s
+            values.append(value)
+        return np.array(values).reshape(self.c.shape[2:])
+
+    def _finish(self, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """(values, samples) to the shape ``t.shape + c.shape[2:]``."""
+        return values.T.reshape(t.shape + self.c.shape[2:])
+
+    def _nan_where_undefined(self, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """NaN at NaN times and, without extrapolation, outside the breakpoints (as SciPy)."""
+        t = t.reshape(-1)
+        undefined = np.isnan(t) if self.extrapolate else ~((t >= self.x[0]) & (t <= self.x[-1]))
+        if undefined.any():
+            values[:, undefined] = np.nan
+        return values
+
+
+@functools.cache
+def _derivative_factors(k: int, nu: int) -> np.ndarray:
+    """The factors j (j - 1) ... (j - nu + 1) of the ``nu``-th derivative of s^j, j = nu .. k - 1, shape
+    (k - nu, 1, 1) (each a product of integers from 1.0 on, as SciPy's)."""
+    factors = []
+    for kp in range(nu, k):
+        factor = 1.0
+        for j in range(kp, kp - nu, -1):
+            factor *= j
+        factors.append(factor)
+    return np.array(factors)[:, None, None]
+
+
+def derivatives(f, t: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
+    """``[f(t, nu) for nu in orders]`` for a :class:`~planners.pattern.Trajectory` ``f``, in one evaluation
+    where ``f`` offers it (a :class:`PPoly`, ``f.derivatives``)."""
+    several = getattr(f, "derivatives", None)
+    if several is not None:
+        return several(t, orders)
+    return [np.asarray(f(t, nu)) for nu in orders]
 
 
 def smoothstep(tau: np.ndarray | float, nu: int = 0) -> np.ndarray:
@@ -112,8 +260,6 @@ def quintic_hermite(
         pieces.append(_quintic_coefficients(np.diff(t), p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:]))
     pieces.append(_taylor_piece(p[-1], v[-1], a[-1], 0.0))
     breaks = np.concatenate([[t[0] - pad], t, [t[-1] + pad]])
-    from scipy.interpolate import PPoly
-
     return PPoly(np.concatenate(pieces, axis=1), breaks, extrapolate=True)
 
 
@@ -147,6 +293,4 @@ def step_function(t_switch: np.ndarray, values: np.ndarray) -> PPoly:
         )
     start = (t_switch[0] if t_switch.size else 0.0) - 1.0
     breaks = np.concatenate([[start], t_switch, [(t_switch[-1] if t_switch.size else 0.0) + 1.0]])
-    from scipy.interpolate import PPoly
-
     return PPoly(values[None, ...], breaks, extrapolate=True)
