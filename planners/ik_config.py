@@ -56,6 +56,13 @@ class IKConfig:
     """Posture weight of the two pelvis joints in the null-space cost [1/rad^2] (``null_space`` only)."""
     limit_avoidance_weight: float = 1e-2
     """Weight of the leg joints' limit-avoidance cost [-] (``null_space`` only)."""
+    min_knee_flexion: float | None = None
+    """Lower clamp of both knees [rad] where it is above their hardware limit; ``None``: the hardware limit.
+    The knees' hardware limits are hyperextensions (-4.4/-4.5 deg). A step that clamps a knee there has
+    left the leg's branch: near the stretched leg its length decreases *away* from 0 on both sides, so a
+    warm-started IK whose knee crossed 0 shortens the leg by hyperextending it further, against the clamp,
+    and stays stretched after the target is back in reach (docs/DESIGN_NOTES.md, "Stairs: the knee trap").
+    A small positive floor keeps the IK on the flexed branch (the 1 kHz controller's choice)."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -74,6 +81,19 @@ class IKConfig:
         for name in ("damping", "error_damping"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("IKConfig", name, f"got {getattr(self, name)!r}", ">= 0")
+        knee = self.min_knee_flexion
+        if knee is not None and not (isinstance(knee, (int, float)) and 0.0 <= knee <= 0.5):
+            raise ConfigError("IKConfig", "min_knee_flexion", f"got {knee!r}", "None or 0 to 0.5 rad")
+
+    def clamp_limits(self, names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray):
+        """The (lower, upper) joint clamp [rad] of the IK for joints ``names`` with hardware limits ``lower``,
+        ``upper``: the hardware limits, the knees' lower one raised to :attr:`min_knee_flexion`."""
+        lower = np.array(lower, dtype=float)
+        if self.min_knee_flexion is not None:
+            for i, name in enumerate(names):
+                if name.endswith("_knee"):
+                    lower[i] = max(lower[i], float(self.min_knee_flexion))
+        return lower, np.array(upper, dtype=float)
 
 
 @dataclass(frozen=True)

@@ -48,8 +48,9 @@ class GaussNewtonStep:
         # Hardware limits in the order of the joint coordinates in q (a contiguous block, clamped as a view).
         self._joint_slice = _contiguous_slice(kin.joint_q_index, robot)
         order = np.argsort(kin.joint_q_index)
-        self._lower = robot.hardware_limits.lower[order].copy()
-        self._upper = robot.hardware_limits.upper[order].copy()
+        hw = robot.hardware_limits
+        lower, upper = c.clamp_limits(robot.joint_names, hw.lower, hw.upper)
+        self._lower, self._upper = lower[order].copy(), upper[order].copy()
         self._max_step = c.max_step
         self._ew = np.empty(tasks.n_rows)
         self._r = np.empty(tasks.n_rows)

@@ -50,6 +50,10 @@ from planners.validate import check_fields
 
 # ---- The stabilizer's configuration: the validated gains and limits.
 
+#: The controller IK's lower clamp of the knees [rad] (IKConfig.min_knee_flexion): 2 deg, above the
+#: hyperextended hardware limits, so that a leg stretched for a moment comes back bent (DESIGN_NOTES.md).
+MIN_KNEE_FLEXION = 0.035
+
 
 @dataclass(frozen=True)
 class ControllerConfig:
@@ -93,7 +97,9 @@ class ControllerConfig:
     ik_iterations: int = 1
     """(d) Gauss-Newton iterations of the whole-body IK per tick (warm-started)."""
     ik: IKConfig = field(
-        default_factory=lambda: IKConfig(foot_position_weight=100.0, foot_rotation_weight=100.0)
+        default_factory=lambda: IKConfig(
+            foot_position_weight=100.0, foot_rotation_weight=100.0, min_knee_flexion=MIN_KNEE_FLEXION
+        )
     )
     """(d) Task weights of the IK. The soles weigh 100x the CoM and torso: when a target is out of reach (a
     joint at its limit), the CoM and torso give way, never a standing foot (which would tip the robot)."""
