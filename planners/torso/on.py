@@ -25,7 +25,10 @@ Documented deviations from eq. (7), each on by default:
   above z_b while the swing leg is bent far (it tracks the three-mass CoM); going up 15 cm stairs the
   stance knee reached its stretched hardware limit where the 2-D knee still had 7 deg (docs/DESIGN_NOTES.md,
   "Stairs (issue 11)"). The landing leg of a step down keeps 10 deg, so that it can come near stretched.
-* Soft |z_b_ddot| bound (``max_acceleration``): the feet stay loaded only while z_b_ddot > -g.
+* Soft |z_b_ddot| bound (``max_acceleration``, 2 m/s^2): the feet stay loaded only while z_b_ddot > -g, and
+  the position-servoed robot lags a fast rise: stepping up 20 cm with 4 m/s^2 the stance knee trailed its
+  target by 5-6 deg (the CoM 2.7 cm low), then caught up while the plan decelerated at -3.4 m/s^2 and the
+  robot left the ground for 70 ms (docs/DESIGN_NOTES.md, "Stairs: the knee trap and the hop").
 * Weights: the paper gives none. With w_jl = 1e5 the back ankle went 0.5-1 deg past its software limit
   stepping down (a quadratic penalty that cheap loses to the front knee's velocities near z_max); 1e6
   (w_zm 1e7) keeps the shipped stairs within 0.2 deg where a range of 7-14 mm is left between them.
@@ -89,9 +92,10 @@ class OnConfig:
     floor (module docstring) [cost per m^2 per s]."""
     floor_knee: float = float(np.deg2rad(40.0))
     """Knee flexion the floor leaves the straighter leg [rad] (module docstring; ``stand``: 30 deg)."""
-    max_acceleration: float = 4.0
+    max_acceleration: float = 2.0
     """|z_b_ddot| beyond which the soft acceleration bound acts [m/s^2]. Not in the paper: a physical guard
-    (the feet stay loaded only while z_b_ddot > -g); without it the spline's free end can bend below -g."""
+    (the feet stay loaded only while z_b_ddot > -g, less the servos' lag: module docstring); without it the
+    spline's free end can bend below -g."""
     w_acceleration_limit: float = 1e4
     """Weight of the squared excess of |z_b_ddot| over ``max_acceleration`` [cost per (m/s^2)^2 per s]."""
     w_acceleration: float = 0.0
