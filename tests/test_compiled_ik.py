@@ -195,3 +195,26 @@ def test_cholesky_solve_equals_numpy():
         np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-9, atol=1e-12)
     with pytest.raises(NumericalError, match="positive definite"):
         cholesky_solve(-np.eye(3), np.ones(3))
+
+
+def test_the_compiled_ik_clamps_the_knees_at_the_controllers_floor(arrays, reference, robot):
+    # The controller's IKConfig raises the knees' lower clamp above their hardware limit (min_knee_flexion):
+    # a step that asks for a straighter knee stops there in both IKs.
+    floor = ControllerConfig().ik.min_knee_flexion
+    knees = [robot.joint_index(f"{s}_knee") for s in SIDES]
+    assert floor > 0.0 and np.all(arrays.lower[knees] == floor)
+    kin = reference.kinematics
+    q = robot.stand_configuration.copy()
+    com = kin.com(q) + np.array([0.0, 0.0, 0.2])  # out of reach: both legs stretch
+    soles = {s: kin.sole_pose(q, s) for s in SIDES}
+    args = (
+        q, com, kin.upper_body_rotation(q),
+        np.array([soles[s].translation for s in SIDES]), np.array([soles[s].rotation for s in SIDES]),
+        np.zeros(2),
+    )  # fmt: skip
+    for _ in range(200):
+        q_c, _ = _compiled(arrays, args)
+        q_p, _ = _python(reference, args)
+        np.testing.assert_allclose(q_c, q_p, atol=TOLERANCE)
+        args = (q_c, *args[1:])
+    assert np.allclose(kin.joint_angles(q_c)[knees], floor, atol=1e-12)

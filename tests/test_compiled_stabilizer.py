@@ -19,6 +19,7 @@ from lola_sim.control.compiled.stabilizer import (
 )
 from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.estimator import EstimatedState
+from lola_sim.control.force_control import HEEL_UP_BLEND
 from lola_sim.control.reference import ReferenceSamples
 from planners.robot import SIDES, describe_robot
 
@@ -78,7 +79,7 @@ def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]
     state, out = StabilizerState.zeros(), StabilizerOutput.zeros()
     ref: ReferenceSamples | None = None
     worst: dict[str, float] = {}
-    contacts = []
+    contacts, heel_up = [], 0
     for _ in range(ticks):
         walk.replan_if_due()
         if loop.controller.reference is not ref:
@@ -87,6 +88,11 @@ def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]
         estimate = loop.state
         arrays_in = _Estimate.of(estimate)
         contacts.append(arrays_in.contact)
+        k_now = ref.index(estimate.t)
+        heel_up += sum(
+            bool(arrays_in.contact[i]) and ref.toe_angle[s][k_now] < -HEEL_UP_BLEND
+            for i, s in enumerate(SIDES)
+        )
         k = stabilize_arrays(estimate.t, arrays_in, arrays, gains, state, out)
         loop.step()
         c, py = loop.controller, loop.output
@@ -110,7 +116,7 @@ def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]
         for name, value in expected.items():
             worst[name] = max(worst.get(name, 0.0), float(np.max(np.abs(got[name] - value))))
         np.testing.assert_array_equal(state.previous_contact, [c.support._contact[s] for s in SIDES])
-    return {"worst": worst, "contacts": np.array(contacts), "state": state}
+    return {"worst": worst, "contacts": np.array(contacts), "state": state, "heel_up": heel_up}
 
 
 @pytest.fixture(scope="module")
@@ -141,6 +147,7 @@ def test_stabilizer_matches_the_controller_through_a_step(tracked):
     assert max(tracked["worst"].values()) <= TOLERANCE, tracked["worst"]
     assert np.abs(tracked["state"].offset).max() > 1e-5  # the touch-down offsets were exercised
     assert np.abs(tracked["state"].rotation).max() > 1e-4  # and the admittance
+    assert tracked["heel_up"] > 50  # and the toe-segment CoP region of a heel-up contact foot
 
 
 def test_stabilizer_matches_the_controller_without_foothold_tracking(untracked):

@@ -10,6 +10,7 @@ from stand_pattern import stand_pattern
 
 from lola_sim.control.controller import ControllerConfig, ControllerOutput
 from lola_sim.control.force_control import (
+    HEEL_UP_BLEND,
     AdmittanceGains,
     FootAdmittance,
     SolePlacement,
@@ -22,7 +23,7 @@ from lola_sim.control.reference import sample_pattern
 from lola_sim.control.support import SupportOffsets
 from lola_sim.world.scene import build_scene
 from planners.errors import ConfigError
-from planners.robot import SIDES
+from planners.robot import SIDES, describe_robot
 
 #: All feedback off: the IK replays the pattern (position control only).
 NO_FEEDBACK = {
@@ -88,6 +89,27 @@ def test_a_zmp_beyond_the_toe_asks_for_the_cop_at_the_sole_edge():
     region = SoleRegion(-0.05, 0.12, 0.06)
     wrench = distribute_zmp((0.5, 0.0), 500.0, {"left": SolePlacement(0.0, 0.0, 1.0, 0.0)}, region)
     assert wrench["left"] == pytest.approx((0.0, -0.12 * 500.0, 500.0))
+
+
+def test_a_heel_up_foot_asks_for_its_cop_on_the_toe_segment():
+    robot = describe_robot()
+    margin = 0.015
+    region = SoleRegion.of(robot, margin)
+    flat = (-robot.heel_length + margin, robot.toe_axis_x - margin)
+    assert region.x_range(0.0) == flat and region.x_range(0.05) == flat  # flat, or toe joint bent down
+    for pitch in (HEEL_UP_BLEND, 0.2, 0.5):  # toe flat on the ground, heel up by ``pitch``
+        axis = robot.toe_axis_x * math.cos(pitch)
+        assert region.x_range(-pitch) == pytest.approx((axis + margin, axis + robot.toe_length - margin))
+    lo, hi = region.x_range(-0.5 * HEEL_UP_BLEND)  # half-way through the blend
+    assert flat[0] < lo < robot.toe_axis_x < hi and flat[1] < hi
+    # A ZMP under the heel of a heel-up foot asks for the CoP at the toe segment's rear edge (the region's
+    # lower bound), a ZMP past the toe tip for its front edge.
+    sole = SolePlacement(0.0, 0.0, 1.0, 0.0, -0.3)
+    axis = robot.toe_axis_x * math.cos(0.3)
+    for zmp_x, cop_x in ((-0.05, axis + margin), (0.5, axis + robot.toe_length - margin)):
+        wrench = distribute_zmp((zmp_x, 0.0), 500.0, {"left": sole}, region)
+        assert wrench["left"] == pytest.approx((0.0, -cop_x * 500.0, 500.0))
+    assert SoleRegion(-0.05, 0.12, 0.06).x_range(-0.3) == (-0.05, 0.12)  # no toe segment: flat always
 
 
 def test_admittance_turns_the_toe_down_and_the_edge_down_to_move_the_cop():

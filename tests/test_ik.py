@@ -384,3 +384,51 @@ def test_null_space_solution_is_a_constrained_minimum_of_the_secondary_cost(ik, 
     held = ik.solve(targets, start, max_iterations=50, tolerance=1e-11).q  # the pelvis at its posture
     _, along_held, largest_held = _projected_gradient(ik, null_space_ik, held)
     assert along_held > 1e-2 * largest_held
+
+
+def _knee_trap(ik: WholeBodyIK, robot, compiled=None) -> tuple[float, float]:
+    """Left knee angle [rad] and residual after 300 warm-started track steps toward a reachable bent-knee
+    target, started from the same configuration with that knee hyperextended to its hardware limit
+    (the way a leg stretched past its reach for a moment leaves the IK)."""
+    kin = ik.kinematics
+    knee = robot.joint_index("left_knee")
+    angles = kin.joint_angles(robot.stand_configuration)
+    target = _targets_of(ik, robot.stand_configuration, with_posture=False)
+    angles[knee] = robot.hardware_limits.lower[knee]
+    q = kin.with_joint_angles(robot.stand_configuration, angles)
+    for _ in range(300):
+        if compiled is None:
+            step = _track(ik, target, q)
+            q, residual = step.q, step.residual
+        else:
+            q, residual = compiled(q, target)
+    return float(kin.joint_angles(q)[knee]), float(residual)
+
+
+def test_a_hyperextended_knee_stays_trapped_at_its_hardware_limit(ik, robot):
+    # Near the stretched leg its length falls on both sides of 0: from the hyperextended side the IK
+    # shortens the leg by hyperextending further, against the clamp, and never comes back.
+    knee_angle, residual = _knee_trap(ik, robot)
+    assert knee_angle == pytest.approx(robot.hardware_limits.lower[robot.joint_index("left_knee")])
+    assert residual > 1e-2
+
+
+def test_the_knee_floor_brings_a_stretched_knee_back_to_the_bent_target(robot):
+    config = IKConfig(foot_position_weight=100.0, foot_rotation_weight=100.0, min_knee_flexion=0.035)
+    ik = WholeBodyIK(robot, config)
+    knee_angle, residual = _knee_trap(ik, robot)
+    stand_knee = ik.kinematics.joint_angles(robot.stand_configuration)[robot.joint_index("left_knee")]
+    assert stand_knee > 0.3 and knee_angle == pytest.approx(stand_knee, abs=1e-6) and residual < 1e-6
+    lower, _ = config.clamp_limits(
+        robot.joint_names, robot.hardware_limits.lower, robot.hardware_limits.upper
+    )
+    knees = [robot.joint_index(f"{s}_knee") for s in SIDES]
+    assert lower[knees].tolist() == [0.035, 0.035]
+    others = np.setdiff1d(np.arange(len(lower)), knees)
+    np.testing.assert_array_equal(lower[others], robot.hardware_limits.lower[others])
+
+
+@pytest.mark.parametrize("value", [-0.1, 0.6, "0.1"])
+def test_min_knee_flexion_must_be_a_small_angle(value):
+    with pytest.raises(ConfigError, match="min_knee_flexion"):
+        IKConfig(min_knee_flexion=value)

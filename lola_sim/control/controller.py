@@ -9,7 +9,8 @@ tick, from the estimated state (sensors only) and the pattern sampled at that ti
     desired ZMP, p_d = p_ref + K_xi (xi - xi_ref) + dp_tilt, and a leaky integral of the CoM error shifts
     the CoM target of the IK;
 (b) force/moment control: p_d is split between the contact feet (force share alpha along the line between
-    the soles, the rest as a common CoP offset, clamped to each sole); each contact foot is rotated
+    the soles, the rest as a common CoP offset, clamped to the part of each sole that touches: the toe
+    segment of a heel-up foot, force_control.SoleRegion); each contact foot is rotated
     (roll, pitch) and, in double support, lifted or lowered against the other, by a leaky, limited
     admittance law on the low-passed measured wrench: d(phi)/dt = K_T (T_meas - T_des) - phi / T_leak;
 (d) whole-body IK (planners.ik.WholeBodyIK.track: one step warm-started from the last tick) turns the
@@ -267,7 +268,9 @@ class WalkingController:
         for s in SIDES:
             if state.contact[s]:
                 (x, y), o = planned[s], offset[s]
-                soles[s] = SolePlacement(x + o[0], y + o[1], ref.foot_cos[s][k], ref.foot_sin[s][k])
+                soles[s] = SolePlacement(
+                    x + o[0], y + o[1], ref.foot_cos[s][k], ref.foot_sin[s][k], col.toe_angle[s][k]
+                )
         self.admittance.update(distribute_zmp((px, py), f_total, soles, self._region), force)
 
         # (d) whole-body IK on the modified targets.

@@ -22,30 +22,67 @@ from planners.robot import SIDES, RobotDescription
 Wrench = tuple[float, float, float]
 
 
+#: Heel-up pitch [rad] over which the desired-CoP region moves from the flat sole to the toe segment.
+HEEL_UP_BLEND = 0.02
+
+
 @dataclass(frozen=True)
 class SoleRegion:
-    """Where a desired CoP may lie, relative to the sole point in the foot's heading frame [m]."""
+    """Where a desired CoP may lie, relative to the sole point in the foot's heading frame [m].
+
+    A flat foot: ``x_min .. x_max`` (the sole behind the toe joint). A foot whose toe segment stands flat
+    while its heel is up (heel-off, toe-first landing: toe angle ``-p`` for a heel-up pitch ``p``) touches
+    with the toe segment only, from the toe axis (``toe_axis_x cos p`` ahead of the sole point) to the toe
+    tip, shrunk by ``margin``; over the first :data:`HEEL_UP_BLEND` of pitch the bounds move linearly from
+    the one to the other. ``toe_length = 0``: no toe segment, the flat region at every toe angle.
+    """
 
     x_min: float
     x_max: float
     half_width: float
+    toe_axis_x: float = 0.0
+    """Toe axis ahead of the sole point [m]."""
+    toe_length: float = 0.0
+    """Toe segment from the axis to the tip [m] (0: the flat region only)."""
+    margin: float = 0.0
+    """Distance kept from the toe segment's ends [m]."""
 
     @classmethod
     def of(cls, robot: RobotDescription, margin: float) -> SoleRegion:
-        """The flat sole behind the toe joint, shrunk by ``margin`` [m] on every side."""
-        return cls(-robot.heel_length + margin, robot.toe_axis_x - margin, robot.foot_width / 2.0 - margin)
+        """The flat sole behind the toe joint and the toe segment of ``robot``, shrunk by ``margin`` [m]."""
+        return cls(
+            -robot.heel_length + margin,
+            robot.toe_axis_x - margin,
+            robot.foot_width / 2.0 - margin,
+            toe_axis_x=robot.toe_axis_x,
+            toe_length=robot.toe_length,
+            margin=margin,
+        )
 
-    def clamp(self, x: float, y: float) -> tuple[float, float]:
-        return min(self.x_max, max(self.x_min, x)), min(self.half_width, max(-self.half_width, y))
+    def x_range(self, toe_angle: float) -> tuple[float, float]:
+        """(x_min, x_max) [m] of a contact foot whose toe joint is at ``toe_angle`` [rad] (class doc)."""
+        blend = -toe_angle / HEEL_UP_BLEND
+        if not (blend > 0.0 and self.toe_length > 0.0):
+            return self.x_min, self.x_max
+        blend = min(1.0, blend)
+        axis = self.toe_axis_x * math.cos(toe_angle)
+        lo, hi = axis + self.margin, axis + self.toe_length - self.margin
+        return self.x_min + blend * (lo - self.x_min), self.x_max + blend * (hi - self.x_max)
+
+    def clamp(self, x: float, y: float, toe_angle: float = 0.0) -> tuple[float, float]:
+        x_lo, x_hi = self.x_range(toe_angle)
+        return min(x_hi, max(x_lo, x)), min(self.half_width, max(-self.half_width, y))
 
 
 class SolePlacement(NamedTuple):
-    """A contact sole: sole point (x, y) in world [m] and the cos/sin of its heading (built every tick)."""
+    """A contact sole: sole point (x, y) in world [m], the cos/sin of its heading and its planned toe angle
+    [rad] (which part of the sole touches, :class:`SoleRegion`) (built every tick)."""
 
     x: float
     y: float
     cos_yaw: float
     sin_yaw: float
+    toe_angle: float = 0.0
 
 
 def distribute_zmp(
@@ -55,8 +92,9 @@ def distribute_zmp(
 
     Two feet: the force share alpha of the left foot is the projection of the ZMP on the line from the
     right to the left sole point (clamped to [0, 1]); the part of the ZMP off that line becomes the same
-    CoP offset under both feet. One foot carries everything. Each CoP is clamped to ``region``, so a ZMP
-    outside the support polygon asks for the nearest achievable wrench.
+    CoP offset under both feet. One foot carries everything. Each CoP is clamped to ``region`` (the toe
+    segment of a heel-up foot, :meth:`SoleRegion.x_range`), so a ZMP outside the support polygon asks for
+    the nearest achievable wrench.
     """
     if not soles:
         return {}
@@ -80,7 +118,8 @@ def _sole_wrench(sole: SolePlacement, ox: float, oy: float, fz: float, region: S
     """The wrench of a CoP offset (ox, oy) (world axes) from the sole point under ``fz``, clamped to
     ``region`` in the foot's heading frame."""
     c, s = sole.cos_yaw, sole.sin_yaw
-    hx = min(region.x_max, max(region.x_min, c * ox + s * oy))
+    x_lo, x_hi = region.x_range(sole.toe_angle)
+    hx = min(x_hi, max(x_lo, c * ox + s * oy))
     hy = min(region.half_width, max(-region.half_width, -s * ox + c * oy))
     return (hy * fz, -hx * fz, fz)
 

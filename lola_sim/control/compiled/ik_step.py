@@ -35,11 +35,11 @@ class IKArrays(NamedTuple):
     and ``inv_sqrt_w`` (30,) the row weights' square roots and their inverses (TaskStack); ``toe_q`` (2,) and
     ``posture_q`` (10,) the q indices of the toe and posture joints, ``stand_posture`` (10,) the latter's
     ``stand`` angles [rad]; ``joint_q``, ``joint_v`` (24,) the q and v indices of the joints and ``lower``,
-    ``upper`` (24,) their clamp (``IKConfig.clamp_limits``) [rad] (``robot.joint_names`` order); IKConfig's ``damping``,
-    ``error_damping`` [-] and ``max_step`` [rad or m]. Work: joint placements ``oR``, ``op``, subtree masses,
-    frame poses ``pose_R`` (3, 3, 3), ``pose_p`` (3, 3), task error ``e`` and weighted error ``ew`` (30,),
-    weighted Jacobian ``Jw`` (30, nv; toe and posture rows constant), normal matrix ``A`` (nv, nv; upper
-    triangle), right-hand side / step ``b`` (nv,).
+    ``upper`` (24,) their clamp (``IKConfig.clamp_limits``) [rad] (``robot.joint_names`` order);
+    IKConfig's ``damping``, ``error_damping`` [-] and ``max_step`` [rad or m]. Work: joint placements ``oR``,
+    ``op``, subtree masses, frame poses ``pose_R`` (3, 3, 3), ``pose_p`` (3, 3), task error ``e`` and
+    weighted error ``ew`` (30,), weighted Jacobian ``Jw`` (30, nv; toe and posture rows constant), normal
+    matrix ``A`` (nv, nv; upper triangle), right-hand side / step ``b`` (nv,).
     """
 
     parent: np.ndarray
@@ -100,7 +100,9 @@ def ik_arrays(robot: RobotDescription, config: IKConfig) -> IKArrays:
         problem = f"frame '{UPPER_BODY_FRAME}' must be the free-flyer joint frame, identity placement"
         raise ModelError(str(robot.model_path), "", "", problem=problem)
     tree = build_tree(kin.model, IK_FRAMES)
-    lower, upper = config.clamp_limits(robot.joint_names, robot.hardware_limits.lower, robot.hardware_limits.upper)
+    lower, upper = config.clamp_limits(
+        robot.joint_names, robot.hardware_limits.lower, robot.hardware_limits.upper
+    )
     nj, nv, n_rows = len(tree.parent), kin.nv, tasks.n_rows
     return IKArrays(
         *tree,

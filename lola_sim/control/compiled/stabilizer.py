@@ -16,7 +16,7 @@ from numba import njit
 
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays, reference_index
 from lola_sim.control.controller import ControllerConfig
-from lola_sim.control.force_control import SoleRegion
+from lola_sim.control.force_control import HEEL_UP_BLEND, SoleRegion
 from planners.robot import RobotDescription
 
 # Index order of the ``gains`` array of :func:`stabilizer_gains`.
@@ -25,7 +25,8 @@ REGION_X_MIN, REGION_X_MAX, REGION_HALF_WIDTH = range(7, 10)
 WRENCH_ALPHA, SUPPORT_KEEP = 10, 11
 MOMENT_GAIN, ROTATION_LEAK, ROTATION_LIMIT, FORCE_GAIN, HEIGHT_LEAK, HEIGHT_LIMIT, SWING_LEAK = range(12, 19)
 TRACK_FOOTHOLDS = 19
-N_GAINS = 20
+TOE_AXIS_X, TOE_LENGTH, REGION_MARGIN = range(20, 23)
+N_GAINS = 23
 
 
 def stabilizer_gains(config: ControllerConfig, robot: RobotDescription) -> np.ndarray:
@@ -35,7 +36,8 @@ def stabilizer_gains(config: ControllerConfig, robot: RobotDescription) -> np.nd
     com_correction_limit [m], dt [s]; 7-9 SoleRegion.of(robot, zmp_margin) x_min, x_max, half_width [m];
     10 wrench low-pass alpha = 1 - exp(-2 pi f_c dt); 11 support decay keep = exp(-foothold_offset_decay dt);
     12-18 admittance moment_gain, rotation_leak, rotation_limit, force_gain, height_leak, height_limit,
-    swing_leak (config.admittance_gains()); 19 track_footholds (1.0 or 0.0).
+    swing_leak (config.admittance_gains()); 19 track_footholds (1.0 or 0.0); 20-22 the SoleRegion's
+    toe_axis_x, toe_length, margin [m].
     """
     region = SoleRegion.of(robot, config.zmp_margin)
     adm = config.admittance_gains()
@@ -54,6 +56,7 @@ def stabilizer_gains(config: ControllerConfig, robot: RobotDescription) -> np.nd
     g[FORCE_GAIN], g[HEIGHT_LEAK], g[HEIGHT_LIMIT] = adm.force_gain, adm.height_leak, adm.height_limit
     g[SWING_LEAK] = adm.swing_leak
     g[TRACK_FOOTHOLDS] = 1.0 if config.track_footholds else 0.0
+    g[TOE_AXIS_X], g[TOE_LENGTH], g[REGION_MARGIN] = region.toe_axis_x, region.toe_length, region.margin
     return g
 
 
@@ -134,10 +137,20 @@ def _clamp(x: float, limit: float) -> float:
 
 
 @njit(cache=True)
-def _sole_wrench(c: float, s: float, ox: float, oy: float, fz: float, gains: np.ndarray) -> tuple:
+def _sole_wrench(
+    c: float, s: float, ox: float, oy: float, fz: float, gains: np.ndarray, toe_angle: float
+) -> tuple:
     """force_control._sole_wrench: (T_x, T_y, F_z) of a CoP offset (ox, oy) (world axes) from the sole
-    point under ``fz`` [N], clamped to the sole region in the heading frame (heading cos ``c``, sin ``s``)."""
-    hx = _min(gains[REGION_X_MAX], _max(gains[REGION_X_MIN], c * ox + s * oy))
+    point under ``fz`` [N], clamped to the sole region in the heading frame (heading cos ``c``, sin ``s``)
+    of a foot whose toe joint is at ``toe_angle`` [rad] (SoleRegion.x_range)."""
+    x_lo, x_hi = gains[REGION_X_MIN], gains[REGION_X_MAX]
+    blend = -toe_angle / HEEL_UP_BLEND
+    if blend > 0.0 and gains[TOE_LENGTH] > 0.0:
+        blend = _min(1.0, blend)
+        axis = gains[TOE_AXIS_X] * math.cos(toe_angle)
+        lo, hi = axis + gains[REGION_MARGIN], axis + gains[TOE_LENGTH] - gains[REGION_MARGIN]
+        x_lo, x_hi = x_lo + blend * (lo - x_lo), x_hi + blend * (hi - x_hi)
+    hx = _min(x_hi, _max(x_lo, c * ox + s * oy))
     hw = gains[REGION_HALF_WIDTH]
     hy = _min(hw, _max(-hw, -s * ox + c * oy))
     return hy * fz, -hx * fz, fz
@@ -221,17 +234,19 @@ def stabilize(
         alpha = _min(1.0, _max(0.0, alpha))
         ox, oy = px - (rx + alpha * ax), py - (ry + alpha * ay)
         l_tx, l_ty, l_fz = _sole_wrench(
-            ref_foot_cos[0, k], ref_foot_sin[0, k], ox, oy, alpha * f_total, gains
+            ref_foot_cos[0, k], ref_foot_sin[0, k], ox, oy, alpha * f_total, gains, ref_toe_angle[0, k]
         )
         r_fz = (1.0 - alpha) * f_total
-        r_tx, r_ty, r_fz = _sole_wrench(ref_foot_cos[1, k], ref_foot_sin[1, k], ox, oy, r_fz, gains)
+        r_tx, r_ty, r_fz = _sole_wrench(
+            ref_foot_cos[1, k], ref_foot_sin[1, k], ox, oy, r_fz, gains, ref_toe_angle[1, k]
+        )
     elif contact[0]:
         l_tx, l_ty, l_fz = _sole_wrench(
-            ref_foot_cos[0, k], ref_foot_sin[0, k], px - lx, py - ly, f_total, gains
+            ref_foot_cos[0, k], ref_foot_sin[0, k], px - lx, py - ly, f_total, gains, ref_toe_angle[0, k]
         )
     elif contact[1]:
         r_tx, r_ty, r_fz = _sole_wrench(
-            ref_foot_cos[1, k], ref_foot_sin[1, k], px - rx, py - ry, f_total, gains
+            ref_foot_cos[1, k], ref_foot_sin[1, k], px - rx, py - ry, f_total, gains, ref_toe_angle[1, k]
         )
     step, rlim, kt = gains[DT], gains[ROTATION_LIMIT], gains[MOMENT_GAIN]
     rleak, swing = gains[ROTATION_LEAK], gains[SWING_LEAK]
