@@ -394,3 +394,41 @@ def test_a_swing_that_cannot_clear_a_box_is_refused_at_load_time_naming_the_box(
     assert err.field == "walk.steps[1]" and "step 4 (left foot), repeat 4 of 8" in err.problem
     assert "cannot clear terrain box 'post'" in err.problem and "z=0.560 m" in err.problem
     assert "at most z=0.400 m (0.3 m above the stance foot)" in err.allowed
+
+
+STAIRS_30 = """
+description = "three 15 cm stairs, 0.30 m treads: the sole plus the loader's two 2 cm margins"
+[[terrain.stairs]]
+name = "s"
+start = 1.32
+n = 3
+rise = 0.15
+run = 0.30
+top = 0.60
+down = true
+[walk]
+step_time = 0.9
+[[walk.steps]]
+length = 0.15
+[[walk.steps]]
+repeat = 3
+length = 0.3
+[[walk.steps]]
+length = {first}
+[[walk.steps]]
+repeat = 6
+length = 0.30
+[[walk.steps]]
+repeat = 2
+length = 0.3
+"""
+
+
+def test_a_tread_as_long_as_the_sole_and_margins_holds_a_centred_sole(tmp_path, robot):
+    # The sole grown by the 2 cm margins ends exactly on the tread's edges (shared with the neighbours):
+    # within EDGE_TOLERANCE it counts as on the tread; 1 mm off centre it is not.
+    scenario = load_scenario(write(tmp_path, STAIRS_30.format(first=0.35)))
+    on_treads = [x for _, (x, _, z), _ in footholds(scenario, robot) if z > 0.0]
+    np.testing.assert_allclose(on_treads, [1.40, 1.70, 2.00, 2.30, 2.60, 2.90], atol=1e-9)
+    with pytest.raises(ScenarioError, match=r"walk.steps\[2\].*within 0.02 m of the edge"):
+        load_scenario(write(tmp_path, STAIRS_30.format(first=0.351)))

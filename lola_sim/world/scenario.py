@@ -342,6 +342,11 @@ def list_scenarios(check_swings: bool = True) -> tuple[Scenario, ...]:
 EDGE_MARGIN = 0.02
 """The sole, grown by this much on every side, must lie on one terrain level [m]."""
 
+EDGE_TOLERANCE = 1e-6
+"""A margin met to within this counts as met [m]: a sole grown by :data:`EDGE_MARGIN` on a tread exactly that
+much longer than the sole (0.30 m for the 0.26 m sole) ends on the tread's edges, which the neighbour boxes
+share, and floating-point rounding put it over them (the tread check of ``_check_tread`` lets it pass)."""
+
 #: Which file field an :class:`InfeasibleStep` points at, by the name of its first value.
 _FIELD_OF_VALUE = {
     "length": "length",
@@ -379,7 +384,7 @@ def _edge_problem(robot: RobotDescription, terrain: Terrain, side: str, foot: Fo
     The sole grown by :data:`EDGE_MARGIN` must lie on one level; on a box with an ``overhang`` (a stair
     tread) it may instead reach over lower terrain by up to that overhang plus the margin, never towards
     higher terrain (a riser)."""
-    points = sole_outline(robot, foot, EDGE_MARGIN)
+    points = sole_outline(robot, foot, EDGE_MARGIN - EDGE_TOLERANCE)
     z = terrain.height_at(points[:, 0], points[:, 1])
     if float(z.max() - z.min()) <= 1e-9:
         return None
