@@ -1,9 +1,10 @@
 """Closed loop in MuJoCo on the stairs scenarios of issue 11: what the paper's method `on` walks of them.
 
-CI-sized: the climbs stop when both feet are on the top (``max_sim_time``), the part that `on` walks with
-ideal and with moderate sensor noise. Of the whole walks, up and down, `on` completes stairs_15 (toe-first
-landings and the trailing heel rising before touch-down, planners/swing.py); it still falls stepping down
-18 cm stairs and on the 20 cm platform (docs/DESIGN_NOTES.md, "Stairs (issue 11)", measures why).
+The climbs stop when both feet are on the top (``max_sim_time``); the whole walks, up and down, of the
+three shipped scenarios and of a staircase none was tuned on (0.28 m treads with an overhang, 0.8 s steps)
+complete with ideal and with moderate sensor noise. Stepping down 18 cm and 20 cm needed the controller
+IK's knee floor (the knee trap) and the 2 m/s^2 bound on z_b_ddot (the hop after a 20 cm step up):
+docs/DESIGN_NOTES.md, "Stairs: the knee trap, the hop, the CoP region on the toe".
 """
 
 from __future__ import annotations
@@ -46,11 +47,59 @@ def test_on_walks_the_stairs_and_the_20cm_platform_up_within_the_hardware_limits
     assert np.isfinite(result.torso_optimization_time["max"])
 
 
+#: A staircase of none of the shipped files: 3 x 12 cm over 0.28 m treads (shorter than the sole plus the
+#: loader's margins: the heel reaches 2 cm over the nosing going up, the toe going down), 0.8 s steps, one
+#: step per tread. Sole points 6 cm past the nosing going up, 8 cm past the riser going down.
+STAIRS_12_28 = """
+description = "3 x 12 cm stairs, 0.28 m treads, 0.8 s steps"
+[[terrain.stairs]]
+name = "stairs"
+start = 1.32
+n = 3
+rise = 0.12
+run = 0.28
+top = 0.56
+down = true
+overhang = 0.02
+[walk]
+step_time = 0.8
+[[walk.steps]]
+length = 0.15
+[[walk.steps]]
+repeat = 3
+length = 0.3
+[[walk.steps]]
+length = 0.33
+[[walk.steps]]
+repeat = 3
+length = 0.28
+[[walk.steps]]
+length = 0.30
+[[walk.steps]]
+repeat = 2
+length = 0.28
+[[walk.steps]]
+repeat = 2
+length = 0.3
+"""
+
+
+def _scenario(name: str, tmp_path):
+    if name != "stairs_12_28":
+        return load_scenario(name)
+    path = tmp_path / "stairs_12_28.toml"
+    path.write_text(STAIRS_12_28)
+    return load_scenario(path)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("noise", [None, "moderate"])
-def test_on_walks_stairs_15_up_and_down_within_the_hardware_limits(noise):
+@pytest.mark.parametrize("name", ["stairs_15", "stairs_18", "platform_20", "stairs_12_28"])
+def test_on_walks_the_stairs_and_the_20cm_platform_up_and_down_within_the_hardware_limits(
+    name, noise, tmp_path
+):
     sensor_noise = SensorNoise.moderate(seed=1) if noise else SensorNoise()
-    config = RunConfig(load_scenario("stairs_15"), "on", sensor_noise=sensor_noise)
+    config = RunConfig(_scenario(name, tmp_path), "on", sensor_noise=sensor_noise)
     result = run(config)
     assert result.outcome == "completed", result.message
     legs = {k: v for k, v in result.joint_limit_margin.items() if k.split("_", 1)[1] in LEG_JOINTS}
