@@ -14,50 +14,73 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from lola_sim.control.compiled.layout import GAIN, GAIN_NAMES, gains_array
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays, reference_index
 from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.force_control import HEEL_UP_BLEND, SoleRegion
 from planners.robot import RobotDescription
 
-# Index order of the ``gains`` array of :func:`stabilizer_gains`.
-TILT_KP, TILT_KD, DCM_GAIN, COM_GAIN, COM_LEAK, COM_LIMIT, DT = range(7)
-REGION_X_MIN, REGION_X_MAX, REGION_HALF_WIDTH = range(7, 10)
-WRENCH_ALPHA, SUPPORT_KEEP = 10, 11
-MOMENT_GAIN, ROTATION_LEAK, ROTATION_LIMIT, FORCE_GAIN, HEIGHT_LEAK, HEIGHT_LIMIT, SWING_LEAK = range(12, 19)
-TRACK_FOOTHOLDS = 19
-TOE_AXIS_X, TOE_LENGTH, REGION_MARGIN = range(20, 23)
-N_GAINS = 23
+# Places in the ``gains`` array (compile-time constants for Numba), from its layout (layout.GAIN_NAMES).
+TILT_KP = GAIN["tilt_kp"]
+TILT_KD = GAIN["tilt_kd"]
+DCM_GAIN = GAIN["dcm_gain"]
+COM_GAIN = GAIN["com_gain"]
+COM_LEAK = GAIN["com_leak"]
+COM_LIMIT = GAIN["com_correction_limit"]
+DT = GAIN["dt"]
+REGION_X_MIN = GAIN["region_x_min"]
+REGION_X_MAX = GAIN["region_x_max"]
+REGION_HALF_WIDTH = GAIN["region_half_width"]
+WRENCH_ALPHA = GAIN["wrench_alpha"]
+SUPPORT_KEEP = GAIN["support_keep"]
+MOMENT_GAIN = GAIN["moment_gain"]
+ROTATION_LEAK = GAIN["rotation_leak"]
+ROTATION_LIMIT = GAIN["rotation_limit"]
+FORCE_GAIN = GAIN["force_gain"]
+HEIGHT_LEAK = GAIN["height_leak"]
+HEIGHT_LIMIT = GAIN["height_limit"]
+SWING_LEAK = GAIN["swing_leak"]
+TRACK_FOOTHOLDS = GAIN["track_footholds"]
+TOE_AXIS_X = GAIN["toe_axis_x"]
+TOE_LENGTH = GAIN["toe_length"]
+REGION_MARGIN = GAIN["region_margin"]
+N_GAINS = len(GAIN_NAMES)
 
 
 def stabilizer_gains(config: ControllerConfig, robot: RobotDescription) -> np.ndarray:
-    """The float64 ``gains`` array of :func:`stabilize` (indices: the module constants).
-
-    0-6 tilt_kp [N m/rad], tilt_kd [N m s/rad], dcm_gain [-], com_gain [1/s], com_leak [1/s],
-    com_correction_limit [m], dt [s]; 7-9 SoleRegion.of(robot, zmp_margin) x_min, x_max, half_width [m];
-    10 wrench low-pass alpha = 1 - exp(-2 pi f_c dt); 11 support decay keep = exp(-foothold_offset_decay dt);
-    12-18 admittance moment_gain, rotation_leak, rotation_limit, force_gain, height_leak, height_limit,
-    swing_leak (config.admittance_gains()); 19 track_footholds (1.0 or 0.0); 20-22 the SoleRegion's
-    toe_axis_x, toe_length, margin [m].
-    """
+    """The float64 ``gains`` array of :func:`stabilize`, entries named by ``layout.GAIN_NAMES``: the
+    controller's gains as they are, the sole region ``SoleRegion.of(robot, zmp_margin)``, the wrench
+    low-pass alpha = 1 - exp(-2 pi f_c dt), the foothold-offset decay per tick exp(-decay dt), the admittance
+    gains (``config.admittance_gains()``) and ``track_footholds`` as 1.0 or 0.0."""
     region = SoleRegion.of(robot, config.zmp_margin)
     adm = config.admittance_gains()
-    g = np.zeros(N_GAINS)
-    g[TILT_KP], g[TILT_KD], g[DCM_GAIN] = config.tilt_kp, config.tilt_kd, config.dcm_gain
-    g[COM_GAIN], g[COM_LEAK], g[COM_LIMIT] = config.com_gain, config.com_leak, config.com_correction_limit
-    g[DT] = config.dt
-    g[REGION_X_MIN], g[REGION_X_MAX], g[REGION_HALF_WIDTH] = region.x_min, region.x_max, region.half_width
-    g[WRENCH_ALPHA] = 1.0 - math.exp(-2.0 * math.pi * config.wrench_cutoff * config.dt)
-    g[SUPPORT_KEEP] = math.exp(-config.foothold_offset_decay * config.dt)
-    g[MOMENT_GAIN], g[ROTATION_LEAK], g[ROTATION_LIMIT] = (
-        adm.moment_gain,
-        adm.rotation_leak,
-        adm.rotation_limit,
+    return gains_array(
+        {
+            "tilt_kp": config.tilt_kp,
+            "tilt_kd": config.tilt_kd,
+            "dcm_gain": config.dcm_gain,
+            "com_gain": config.com_gain,
+            "com_leak": config.com_leak,
+            "com_correction_limit": config.com_correction_limit,
+            "dt": config.dt,
+            "region_x_min": region.x_min,
+            "region_x_max": region.x_max,
+            "region_half_width": region.half_width,
+            "wrench_alpha": 1.0 - math.exp(-2.0 * math.pi * config.wrench_cutoff * config.dt),
+            "support_keep": math.exp(-config.foothold_offset_decay * config.dt),
+            "moment_gain": adm.moment_gain,
+            "rotation_leak": adm.rotation_leak,
+            "rotation_limit": adm.rotation_limit,
+            "force_gain": adm.force_gain,
+            "height_leak": adm.height_leak,
+            "height_limit": adm.height_limit,
+            "swing_leak": adm.swing_leak,
+            "track_footholds": 1.0 if config.track_footholds else 0.0,
+            "toe_axis_x": region.toe_axis_x,
+            "toe_length": region.toe_length,
+            "region_margin": region.margin,
+        }
     )
-    g[FORCE_GAIN], g[HEIGHT_LEAK], g[HEIGHT_LIMIT] = adm.force_gain, adm.height_leak, adm.height_limit
-    g[SWING_LEAK] = adm.swing_leak
-    g[TRACK_FOOTHOLDS] = 1.0 if config.track_footholds else 0.0
-    g[TOE_AXIS_X], g[TOE_LENGTH], g[REGION_MARGIN] = region.toe_axis_x, region.toe_length, region.margin
-    return g
 
 
 class StabilizerState(NamedTuple):

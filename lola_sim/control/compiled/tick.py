@@ -13,6 +13,7 @@ from numba import njit
 from lola_sim.control.compiled.c_calls import mj_step, monotonic
 from lola_sim.control.compiled.estimator import EstimateArrays, estimate
 from lola_sim.control.compiled.ik_step import IKArrays, ik_track
+from lola_sim.control.compiled.layout import CONTROL_OUT, CONTROL_TARGETS
 from lola_sim.control.compiled.stabilizer import StabilizerOutput, stabilize
 from lola_sim.control.compiled.tick_record import record_tick
 
@@ -37,7 +38,7 @@ WALKED, IK_FAILED, MUJOCO_ERROR = 0, 1, 2
 
 
 #: Places in :func:`walk_ticks`' ``control`` tuple (:func:`control_tick`'s arguments after ``t``).
-_OUT, _TARGETS = 5, 9
+_OUT, _TARGETS = CONTROL_OUT, CONTROL_TARGETS
 
 
 @njit(cache=True)

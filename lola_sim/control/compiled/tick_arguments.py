@@ -21,6 +21,7 @@ from lola_sim.control.compiled.estimator import (
     reset as reset_estimator,
 )
 from lola_sim.control.compiled.ik_step import ik_arrays
+from lola_sim.control.compiled.layout import STABILIZER_ESTIMATE, STABILIZER_REFERENCE, ControlArgs
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays
 from lola_sim.control.compiled.sensor_noise import draw, draws_per_tick
 from lola_sim.control.compiled.stabilizer import StabilizerOutput, StabilizerState, stabilizer_gains
@@ -73,16 +74,7 @@ class TickArguments:
         self._draws = 0 if self._rng is None else draws_per_tick(sensors.noise, n_joints)
         self.estimate = e = EstimateArrays.allocate(n_joints, nq)
         self._estimate = tuple(e)
-        self._estimate_in = (
-            e.tilt,
-            e.tilt_rate,
-            e.com,
-            e.com_velocity,
-            e.contact,
-            e.foot_position,
-            e.foot_force,
-            e.foot_torque,
-        )
+        self._estimate_in = tuple(getattr(e, name) for name in STABILIZER_ESTIMATE)
         self.stabilizer_state = StabilizerState.zeros()
         self.out = StabilizerOutput.zeros()
         self._gains = stabilizer_gains(controller, robot)
@@ -118,34 +110,21 @@ class TickArguments:
 
     def use_reference(self, a: ReferenceArrays) -> None:
         """Track the reference ``a`` from the next tick on."""
-        reference = (
-            a.t0,
-            a.dt,
-            a.n,
-            a.com,
-            a.com_velocity,
-            a.zmp,
-            a.omega,
-            a.torso_cos,
-            a.torso_sin,
-            a.foot_position,
-            a.foot_rotation,
-            a.foot_cos,
-            a.foot_sin,
-            a.toe_angle,
-        )
+        reference = tuple(getattr(a, name) for name in STABILIZER_REFERENCE)
         self._torso_points = a.torso_point
-        self._control = (
-            self._estimate_in,
-            reference,
-            a.torso_rotation,
-            self._gains,
-            tuple(self.stabilizer_state),
-            tuple(self.out),
-            self._ik,
-            self.q_ik,
-            self._q_next,
-            self.targets,
+        self._control = tuple(
+            ControlArgs(
+                estimate_in=self._estimate_in,
+                reference=reference,
+                torso_rotation=a.torso_rotation,
+                gains=self._gains,
+                state=tuple(self.stabilizer_state),
+                out=tuple(self.out),
+                ik=self._ik,
+                q_ik=self.q_ik,
+                q_next=self._q_next,
+                targets=self.targets,
+            )
         )
         self.has_reference = True
 
