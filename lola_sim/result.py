@@ -218,8 +218,19 @@ class RunResult:
             data = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
             raise ReadError(str(path), f"not a readable result file: {exc}") from None
-        if not isinstance(data, dict) or data.pop("schema", None) != SCHEMA:
+        return cls.from_dict(data, str(path))
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "result") -> RunResult:
+        """The result of :meth:`to_dict`'s data (as JSON gives it back); ``source`` names it in errors.
+
+        Raises:
+            ReadError: not a result of this schema (fields missing or unknown).
+        """
+        path = source
+        if not isinstance(data, dict) or data.get("schema") != SCHEMA:
             raise ReadError(str(path), f"not a result file of schema '{SCHEMA}'")
+        data = {k: v for k, v in data.items() if k != "schema"}
         names = {f.name for f in dataclasses.fields(cls)}
         required = {f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING
                     and f.default_factory is dataclasses.MISSING}  # fmt: skip

@@ -307,13 +307,29 @@ def load_scenario(
     if not path.is_file():
         raise UnknownScenario(text, shipped_names())
     try:  # utf-8-sig: a byte-order mark some editors write is not part of the TOML
-        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
+        source = path.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise ScenarioError(str(path), "(file)", f"cannot be read: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(str(path), "(syntax)", str(exc), "TOML 1.0") from None
     except UnicodeDecodeError as exc:
         raise ScenarioError(str(path), "(encoding)", str(exc), "UTF-8 text") from None
+    return scenario_from_text(source, path, robot, check_swings=check_swings)
+
+
+def scenario_from_text(
+    text: str, path: str | Path, robot: RobotDescription | None = None, *, check_swings: bool = True
+) -> Scenario:
+    """A scenario file's TOML ``text``, validated as :func:`load_scenario` does the file at ``path`` (its
+    name and the messages' file; the file need not exist: a study's worker on another machine gets the
+    text).
+
+    Raises:
+        ScenarioError: the text is not valid TOML or breaks the format (names ``path`` and the field).
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(str(path), "(syntax)", str(exc), "TOML 1.0") from None
     return _parse(path, data, robot if robot is not None else describe_robot(), check_swings)
 
 
