@@ -18,7 +18,6 @@ from pathlib import Path
 import pytest
 
 from lola_sim.result import without_timings
-from lola_sim.scenario import load_scenario, scenario_from_text
 from lola_sim.studies.runner import (
     MANIFEST,
     Finished,
@@ -36,6 +35,7 @@ from lola_sim.studies.runner import (
     stored_row,
 )
 from lola_sim.studies.sweep import KIND as SWEEP, Grid, options_label, sweep
+from lola_sim.world.scenario import load_scenario, scenario_from_text
 from planners.errors import ConfigError, UnknownMethod
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -78,9 +78,9 @@ def walk_point(
 
 def run_config(point: Mapping[str, Any], scenario=None, record_path: Path | None = None):
     """The ``RunConfig`` of a point (its scenario parsed from the point's text unless given)."""
-    from ..world.scenario import scenario_from_text
     from ..control.sensors import SensorNoise
     from ..simulation import RunConfig
+    from ..world.scenario import scenario_from_text
 
     if point["sensor_noise"] not in NOISE_LEVELS:
         raise ConfigError("sweep", "sensor_noise", f"got {point['sensor_noise']!r}", ", ".join(NOISE_LEVELS))
