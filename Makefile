@@ -43,9 +43,9 @@ docs: setup
 	$(VENV)/bin/lola-sim perf --out docs/bench --bench docs/bench
 	$(VENV)/bin/lola-sim render platform_12_5 --out docs/bench/platform_12_5.png
 	$(VENV)/bin/lola-sim render stairs_18 --steps 10 --out docs/bench/stairs_18.png
-	$(PY) -m lola_sim.studies.findings --out docs/bench/findings.md
-	$(PY) -m lola_sim.studies.speed_map --out docs/bench/speed_map
-	$(PY) -m lola_sim.studies.push_map --out docs/bench/push_map
+	$(VENV)/bin/lola-sim findings --out docs/bench/findings.md
+	$(VENV)/bin/lola-sim speed-map --out docs/bench/speed_map
+	$(VENV)/bin/lola-sim push-map --out docs/bench/push_map
 	$(PY) -m lola_sim.studies.docs_sync
 
 clean:

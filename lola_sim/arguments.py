@@ -1,6 +1,6 @@
 """Argument value types (argparse ``type=``) shared by ``lola-sim`` and the studies' own entry points
 (``python -m lola_sim.studies.speed_map`` and ``push_map``), each rejecting a bad value with what is
-allowed."""
+allowed; the options every study shares (--jobs, --backend, --address, --shard)."""
 
 from __future__ import annotations
 
@@ -28,3 +28,45 @@ def bounded(
 positive_int = bounded(int, lambda v: v >= 1, "a positive integer")
 seed = bounded(int, lambda v: v >= 0, "an integer >= 0")
 positive_float = bounded(float, lambda v: v > 0.0, "a positive number")
+
+
+def _shard(text: str) -> str:
+    """``K/N`` of ``--shard`` (1 <= K <= N), kept as text."""
+    k, sep, n = text.partition("/")
+    if not (sep and k.isdigit() and n.isdigit() and 1 <= int(k) <= int(n)):
+        raise argparse.ArgumentTypeError(f"expected K/N with integers 1 <= K <= N (e.g. 2/3), got '{text}'")
+    return text
+
+
+def add_study_options(p: argparse.ArgumentParser, jobs_default: str) -> None:
+    """``--jobs``, ``--backend``, ``--address`` and ``--shard`` of a study (bench, speed-map, push-map);
+    check them after parsing with :func:`check_study_options`."""
+    p.add_argument(
+        "--jobs",
+        metavar="N",
+        type=positive_int,
+        help=f"worker processes, or CPUs of a local Ray instance (default: {jobs_default})",
+    )
+    p.add_argument(
+        "--backend",
+        choices=("pool", "ray"),
+        default="pool",
+        help="pool: processes on this machine (default); ray: a Ray cluster or a local Ray instance",
+    )
+    p.add_argument(
+        "--address",
+        metavar="HOST:PORT",
+        help="with --backend ray: the head of a running cluster (default: start a local instance)",
+    )
+    p.add_argument(
+        "--shard",
+        metavar="K/N",
+        type=_shard,
+        help="only every N-th task from the K-th on (one machine's part; join the parts with lola-sim merge)",
+    )
+
+
+def check_study_options(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """``--address`` only with ``--backend ray`` (argparse's error: exit 2)."""
+    if args.address is not None and args.backend != "ray":
+        p.error("argument --address: expected --backend ray with it")

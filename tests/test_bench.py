@@ -5,14 +5,14 @@ from __future__ import annotations
 import io
 import math
 import re
-from pathlib import Path
 
 import pytest
 
 from lola_sim.cli import commands as cli
 from lola_sim.result import RunResult
-from lola_sim.studies.bench import BenchConfig, BenchTask, error_result, run_task, tasks_of
+from lola_sim.studies.bench import BenchConfig, tasks_of
 from lola_sim.studies.bench_table import COLUMNS, NA, results_markdown
+from lola_sim.studies.sweep import error_result, walk, walk_point
 from planners.errors import ConfigError
 from planners.robot import LEG_JOINT_NAMES
 
@@ -103,20 +103,23 @@ def test_reduced_bench_draws_the_figures_its_runs_allow(bench_out):
 
 
 def test_a_run_that_raises_becomes_an_error_row(tmp_path):
-    task = BenchTask("ghost", str(tmp_path / "ghost.toml"), "on", str(tmp_path), None, 2)
-    path = run_task(task)
-    row = RunResult.from_json(path)
-    assert row.outcome == "error" and "Traceback" in row.message and "ghost" in row.message
-    cells = results_markdown([row], command="c", date="d", wall_time=0.0, jobs=1)
+    point = {
+        **walk_point("flat_walk", "on"),
+        "scenario": "ghost",
+        "scenario_path": str(tmp_path / "ghost.toml"),
+    }
+    point["scenario_toml"] = "[walk]\nsteps = 3\n"  # the worker cannot parse it: a row, not a crash
+    row = RunResult.from_dict(walk(point).data)
+    assert row.outcome == "error" and "Traceback" in row.message and "ghost.toml" in row.message
+    cells = results_markdown([row], command="c", date="d", runs_line="1")
     assert "| ghost | on | error | - | n/a | n/a | n/a | n/a | n/a | n/a | n/a | n/a |" in cells
     assert "- ghost x on: error: " in cells
 
 
 def test_failed_runs_are_listed_under_the_table():
-    task = BenchTask("flat_walk", "flat_walk.toml", "off", "/nowhere", None, 2)
-    fell = error_result(task, "the torso touched the floor")
+    fell = error_result(walk_point("flat_walk", "off"), "the torso touched the floor")
     fell.outcome, fell.fall_time = "fell", 2.5
-    text = results_markdown([fell], command="c", date="d", wall_time=1.0, jobs=1)
+    text = results_markdown([fell], command="c", date="d", runs_line="1 on 1 worker")
     assert "| flat_walk | off | fell | 2.50 |" in text
     assert "- flat_walk x off: fell: the torso touched the floor" in text
     assert "Completed per method: off 0/1." in text
@@ -128,8 +131,9 @@ def test_default_matrix_is_every_shipped_scenario_times_four_methods(tmp_path):
 
     tasks = tasks_of(BenchConfig(out=tmp_path))
     assert len(tasks) == 4 * len(list_scenarios()) > 0
-    assert {t.method for t in tasks} == {"on", "off", "constant", "nishiwaki"}
-    assert all(Path(t.runs_dir) == tmp_path / "runs" for t in tasks)
+    assert {t.point["method"] for t in tasks} == {"on", "off", "constant", "nishiwaki"}
+    assert all(t.key == f"{t.point['scenario']}__{t.point['method']}" for t in tasks)
+    assert all(t.point["record"] and t.point["max_steps"] is None for t in tasks)
 
 
 def test_a_noisy_bench_run_walks_with_the_moderate_noise_of_its_seed(tmp_path):
@@ -137,14 +141,14 @@ def test_a_noisy_bench_run_walks_with_the_moderate_noise_of_its_seed(tmp_path):
         BenchConfig(scenarios=("flat_walk",), methods=("constant",), out=tmp_path, max_steps=1,
                     sensor_noise="moderate", noise_seed=3)
     )  # fmt: skip
-    row = RunResult.from_json(run_task(task))
+    row = RunResult.from_dict(walk(task.point).data)
     assert row.outcome == "completed", row.message
     noise = row.config["sensor_noise"]
     assert noise["seed"] == 3 and noise["tilt_std"] > 0.0 and noise["force_std"] > 0.0
     with pytest.raises(ConfigError, match="sensor_noise"):
         BenchConfig(sensor_noise="loud")
     noise = "moderate (seed 3)"
-    text = results_markdown([row], command="c", date="d", wall_time=1.0, jobs=1, sensor_noise=noise)
+    text = results_markdown([row], command="c", date="d", runs_line="1", sensor_noise=noise)
     assert "- sensor noise: moderate (seed 3)" in text
 
 
@@ -165,7 +169,7 @@ def test_bad_bench_input_exits_2_with_a_message(args, message, tmp_path, capsys)
 
 
 def test_progress_without_a_terminal_prints_one_line_per_run():
-    from lola_sim.studies.bench import ProgressBar
+    from lola_sim.studies.runner import ProgressBar
 
     stream = io.StringIO()
     bar = ProgressBar(2, stream)
@@ -177,18 +181,21 @@ def test_progress_without_a_terminal_prints_one_line_per_run():
 
 
 def test_progress_says_what_it_does_from_the_start_to_the_figures(tmp_path, monkeypatch):
-    """A line before the scenarios load, one when the workers start, 'walking: ...' lines while a run is
+    """A line before the scenarios load, one when the workers start, 'running: ...' lines while a run is
     in flight, one per run, one per figure."""
-    from lola_sim.studies import bench
+    from lola_sim.studies import bench, runner
 
-    monkeypatch.setattr(bench, "HEARTBEAT", 0.5)
+    monkeypatch.setattr(runner, "HEARTBEAT", 0.5)
     stream = io.StringIO()
     config = bench.BenchConfig(scenarios=("platform_12_5",), methods=("on",), out=tmp_path, max_steps=2)
     bench.run_bench(config, progress=stream)
     lines = stream.getvalue().splitlines()
     assert lines[0] == f"lola-sim bench: platform_12_5 x on -> {tmp_path}"
-    assert lines[1].startswith("lola-sim bench: 1 runs on 1 process(es); starting the worker(s)")
-    walking = [line for line in lines if "walking: platform_12_5 x on" in line]
+    assert (
+        lines[1]
+        == f"bench: 1 task(s), 0 kept from an earlier run, 1 to run (pool, 1 worker(s)) -> {tmp_path}"
+    )
+    walking = [line for line in lines if "running: platform_12_5 x on" in line]
     done = next(line for line in lines if line.endswith("platform_12_5 x on: completed"))
     assert walking and lines.index(walking[0]) < lines.index(done)
     figures = [line for line in lines if line.startswith("figures: ")]
@@ -200,7 +207,7 @@ def test_progress_says_what_it_does_from_the_start_to_the_figures(tmp_path, monk
     [(36, 1, 1), (36, 2, 1), (4, 2, 1), (4, 8, 1), (9, 8, 3), (36, 8, 7), (36, 4, 3)],
 )
 def test_the_default_job_count_is_one_on_two_cpus_and_one_per_four_runs_beyond(runs, cpus, jobs):
-    from lola_sim.studies.bench import default_jobs
+    from lola_sim.studies.runner import default_jobs
 
     assert default_jobs(runs, cpus) == jobs
 

@@ -290,8 +290,7 @@ def test_the_readme_command_table_names_every_command_and_every_module_entry_poi
     for command in sub.choices:
         assert f"`lola-sim {command}" in table, command
     assert "--version" in table
-    for module in ("speed_map", "push_map", "findings", "zmp_check", "docs_sync"):
-        assert f"`python -m lola_sim.studies.{module}" in table, module
+    assert "`python -m lola_sim.studies.docs_sync" in table
 
 
 def _modules_after(code: str) -> set[str]:
@@ -302,12 +301,14 @@ def _modules_after(code: str) -> set[str]:
     return set(done.stdout.split())
 
 
-HEAVY = {"mujoco", "numba", "llvmlite", "rerun", "pyarrow", "dm_control", "matplotlib", "scipy", "pinocchio"}
+HEAVY = {"mujoco", "numba", "llvmlite", "rerun", "pyarrow", "dm_control", "matplotlib", "scipy", "pinocchio",
+         "ray"}  # fmt: skip
 
 
 def test_help_and_argument_errors_import_none_of_the_heavy_packages():
     """``--help``, ``--version`` and a bad argument answer without MuJoCo, Numba, Rerun, SciPy, Pinocchio."""
-    for argv in (["--help"], ["run", "--help"], ["--version"], ["run", "flat_walk", "--steps", "0"]):
+    for argv in (["--help"], ["run", "--help"], ["--version"], ["run", "flat_walk", "--steps", "0"],
+                 ["bench", "--help"], ["merge", "--help"], ["bench", "--address", "head:6379"]):  # fmt: skip
         code = f"from lola_sim import cli\ntry:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass"
         loaded = _modules_after(code) & HEAVY
         assert not loaded, (argv, loaded)

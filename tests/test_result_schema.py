@@ -12,7 +12,7 @@ import jsonschema
 import pytest
 
 from lola_sim.result import SCHEMA, TIMING_EXTRA, TIMING_FIELDS, RunResult
-from lola_sim.studies.bench import BenchTask, error_result
+from lola_sim.studies.sweep import error_result, walk_point
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA_FILE = ROOT / "schemas" / "result.schema.json"
@@ -82,8 +82,7 @@ def test_the_committed_bench_results_validate(validator):
 
 
 def test_an_error_row_validates(validator, tmp_path):
-    task = BenchTask("flat_walk", "scenarios/flat_walk.toml", "on", str(tmp_path), None, 2)
-    row = error_result(task, "Traceback ...")
+    row = error_result(walk_point("flat_walk", "on"), "Traceback ...")
     row.to_json(tmp_path / "e.json")
     validator.validate(json.loads((tmp_path / "e.json").read_text()))
 

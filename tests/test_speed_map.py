@@ -12,7 +12,7 @@ from matplotlib.colors import to_rgb
 
 from lola_sim import load_scenario
 from lola_sim.result import RunResult
-from lola_sim.studies.bench import BenchConfig, BenchTask, error_result, tasks_of
+from lola_sim.studies.bench import BenchConfig, tasks_of
 from lola_sim.studies.speed_map import (
     COLORS,
     DEFAULT_LENGTHS,
@@ -24,6 +24,7 @@ from lola_sim.studies.speed_map import (
     speed_map_markdown,
     write_scenarios,
 )
+from lola_sim.studies.sweep import error_result
 from planners.errors import ConfigError
 
 GRID = [SpeedCell(L, T, 3) for L in (0.3, 0.42, 0.5, 0.55) for T in (0.5, 0.6, 0.8, 1.0)]
@@ -37,8 +38,9 @@ def table(text: str) -> list[list[str]]:
 
 def row(cell, method: str, outcome: str, fall_time: float | None = None) -> RunResult:
     """A hand-made result row (a unit-test double; the real runs are in the slow test)."""
-    task = BenchTask(cell.name, f"{cell.name}.toml", method, "runs", None, 2)
-    return dataclasses.replace(error_result(task, "test row"), outcome=outcome, fall_time=fall_time)
+    point = {"scenario": cell.name, "scenario_path": f"{cell.name}.toml", "method": method, "n_steps": 2,
+             "max_steps": None}  # fmt: skip
+    return dataclasses.replace(error_result(point, "test row"), outcome=outcome, fall_time=fall_time)
 
 
 @pytest.mark.parametrize("cell", GRID, ids=lambda c: c.name)
@@ -178,6 +180,6 @@ def test_one_real_cell_walks_and_the_map_says_so(tmp_path):
 
 def test_the_map_runs_a_json_only_bench_and_a_json_only_bench_has_no_figures(tmp_path):
     config = BenchConfig(("flat_walk",), ("on", "off"), tmp_path, figures=False, record=False)
-    assert [t.record for t in tasks_of(config)] == [False, False]
+    assert [t.point["record"] for t in tasks_of(config)] == [False, False]
     with pytest.raises(ConfigError, match="'record'"):
         BenchConfig(("flat_walk",), out=tmp_path, record=False)

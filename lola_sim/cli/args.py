@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from lola_sim.arguments import positive_float, positive_int, seed
+from lola_sim.arguments import add_study_options, positive_float, positive_int, seed
 from lola_sim.defaults import DEFAULT_METHOD, DEFAULT_METHODS, NOISE_LEVELS, TICKS
 
 #: Where ``lola-sim demo`` writes by default (the Makefile's ``make demo``).
@@ -99,13 +99,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Study commands whose options their own modules parse (``lola-sim speed-map ...`` is ``python -m
+#: lola_sim.studies.speed_map ...``): name -> help line. Their modules load only when the command runs.
+STUDY_COMMANDS = {
+    "speed-map": "which steady step lengths and times each method walks: table, figure (speed_map.md, .png)",
+    "push-map": "the largest push each method survives per direction, bisected: table, figure",
+    "findings": "measure the paper's findings (ankle, knee, fast walk, dt_exp, budget): a Markdown report",
+    "zmp-check": "the three-mass ZMP against multibody inverse dynamics on a planned walk",
+}
+
+
 def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b = sub.add_parser("bench", help="run the scenario x method matrix headless: table, JSON rows, figures")
     b.add_argument("--scenarios", nargs="+", metavar="SCENARIO", help="default: every shipped scenario")
     add_methods(b)
     b.add_argument("--out", metavar="DIR", type=Path, default=Path("out/bench"), help="default: out/bench")
-    b.add_argument("--jobs", metavar="N", type=positive_int,
-                   help="worker processes (default: 1 on <= 2 CPUs, else 1 per 4 runs)")  # fmt: skip
+    add_study_options(b, "1 on <= 2 CPUs, else 1 per 4 runs; Ray: every CPU")
     b.add_argument(
         "--steps",
         metavar="N",
@@ -123,6 +132,11 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--real-time", action="store_true",
                    help="real-time mode for every run (as run --real-time): the rows then say "
                         "wall_clock_bounded and depend on machine load")  # fmt: skip
+    for name, what in STUDY_COMMANDS.items():  # their own parsers (lola-sim NAME --help), read when run
+        sub.add_parser(name, help=what, add_help=False)
+    m = sub.add_parser("merge", help="join study folders (shards of several machines) into one: rows, report")
+    m.add_argument("folders", nargs="+", metavar="DIR", type=Path, help="study folders of one kind")
+    m.add_argument("--out", metavar="DIR", type=Path, required=True, help="the merged folder")
     f = sub.add_parser("figures", help="redraw the paper's figures from a bench folder")
     f.add_argument("dir", metavar="DIR", type=Path, help="a lola-sim bench output folder")
     f.add_argument("--no-dt-exp", action="store_true", help="skip the planner-only dt_exp figure (fig. 15)")

@@ -1,4 +1,5 @@
-"""The ``lola-sim`` command line: scenarios, run, demo, bench, figures, perf, render, view.
+"""The ``lola-sim`` command line: scenarios, run, demo, bench, speed-map, push-map, merge, findings,
+zmp-check, figures, perf, render, view.
 
 Exit status: 0 the run (every bench run) completed; 1 the robot fell, the plan failed, the simulation
 failed (outcome ``error``) or the run was interrupted (the result file and the recording are still
@@ -20,7 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from lola_sim.cli.args import DEMO_DIR, DEMO_SCENARIO, build_parser
+from lola_sim.arguments import check_study_options
+from lola_sim.cli.args import DEMO_DIR, DEMO_SCENARIO, STUDY_COMMANDS, build_parser
 from lola_sim.defaults import DEFAULT_METHOD
 from lola_sim.output_paths import check_distinct, check_output_dir, check_output_file
 from planners.errors import ConfigError, LolaSimError, OutputPathError, ReadError, UnknownMethod, WriteError
@@ -192,12 +194,42 @@ def bench(args: argparse.Namespace, command: str) -> int:
         noise_seed=args.noise_seed,
         real_time=args.real_time,
         command=command,
+        backend=args.backend,
+        address=args.address,
+        shard=args.shard,
     )
     result = run_bench(config)
     print(result.results_md.read_text(encoding="utf-8"))
     print(f"results: {result.results_md}  (JSON rows and recordings in {config.out / 'runs'})")
     print(f"bench wall time: {result.wall_time:.1f} s")
     return EXIT_COMPLETED if all(r.completed for r in result.rows) else EXIT_FAILED
+
+
+def merge(args: argparse.Namespace, command: str) -> int:
+    """``lola-sim merge DIR ... --out DIR``: one study folder and its report from several; 1 when some task
+    has no finished row in any of them."""
+    from lola_sim.studies.merge import merge_studies
+
+    check_output_dir("--out", args.out)
+    merged, paths = merge_studies(args.folders, args.out, command=command)
+    for path in paths:
+        if path.suffix == ".md":
+            print(path.read_text(encoding="utf-8"))
+    came = ", ".join(f"{sum(p == f for p in merged.sources.values())} from {f}" for f in args.folders)
+    print(f"merged {len(merged.rows)} of {len(merged.manifest['tasks'])} rows ({came}) -> {args.out}")
+    if merged.missing:
+        print(f"lola-sim merge: no finished row in any folder: {', '.join(merged.missing)}", file=sys.stderr)
+    return EXIT_FAILED if merged.missing else EXIT_COMPLETED
+
+
+def study_command(name: str, argv: Sequence[str]) -> int:
+    """``lola-sim speed-map|push-map|findings|zmp-check ...``: the study module's own ``main`` (its options,
+    its outputs), named ``lola-sim NAME`` in its help and in the command lines its reports record."""
+    import importlib
+
+    module = {"speed-map": "speed_map", "push-map": "push_map", "findings": "findings.report",
+              "zmp-check": "zmp_check"}[name]  # fmt: skip
+    return importlib.import_module(f"lola_sim.studies.{module}").main(list(argv), prog=f"lola-sim {name}")
 
 
 def figures(args: argparse.Namespace) -> int:
@@ -313,11 +345,25 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     command_line = shlex.join(["lola-sim", *argv])
+    if argv and argv[0] in STUDY_COMMANDS:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        try:
+            return study_command(argv[0], argv[1:])
+        except SystemExit as exc:  # their argparse: 2 on bad arguments, 0 on --help
+            return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+        except LolaSimError as exc:
+            print(f"lola-sim {argv[0]}: error: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    if hasattr(args, "backend"):
+        try:
+            check_study_options(parser, args)
+        except SystemExit as exc:
+            return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     if args.command != "view":  # headless unless the caller chose; the viewer needs the default (glfw)
         os.environ.setdefault("MUJOCO_GL", "egl")
     try:
@@ -360,6 +406,7 @@ def _main(argv: Sequence[str] | None) -> int:
 
 _COMMANDS = {
     "bench": bench,
+    "merge": merge,
     "figures": lambda args, _: figures(args),
     "perf": perf,
     "render": lambda args, _: render(args),

@@ -1,46 +1,44 @@
 """``lola-sim bench``: the scenario x method matrix walked headless in parallel; JSON rows, table, figures.
 
-Layout of the output folder::
+Layout of the output folder (a study folder of :mod:`lola_sim.studies.runner`)::
 
+    DIR/study.json                       the manifest: settings, every run's key and digest, the shard
     DIR/runs/<scenario>__<method>.json   RunResult JSON (resolved configuration, package versions)
     DIR/runs/<scenario>__<method>.rrd    the run's Rerun recording
     DIR/results.md                       the table (lola_sim.studies.bench_table), date and command line
     DIR/figures/*.png, figures.md        the paper's figures (lola_sim.studies.figures)
 
-Each run is one task of a ``ProcessPoolExecutor`` (spawn context: workers import everything afresh). A run
-that falls, fails to plan or raises is still a row: the worker turns an exception into the outcome
-``error`` with the traceback as its message, and a worker that dies is recorded the same way by the parent.
+Each run is one task of the study runner (:func:`lola_sim.studies.sweep.walk`) on a local process pool or
+on Ray; a bench run again into its folder keeps the rows it finished before. A run that falls, fails to
+plan or raises is still a row: the worker turns an exception into the outcome ``error`` with the traceback
+as its message, and a worker that dies is recorded the same way by the driver (and runs again on resume).
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
-import math
-import multiprocessing
-import os
 import sys
 import time
-import traceback
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from lola_sim.defaults import DEFAULT_METHODS, NOISE_LEVELS
-from lola_sim.result import Outcome, RunResult
+from lola_sim.result import RunResult
 from lola_sim.studies.bench_table import results_markdown
+from lola_sim.studies.runner import BACKENDS, JSON, Shard, Task, make_backend, run_study
+from lola_sim.studies.sweep import rows_of, walk_kind, walk_point
 from planners.errors import ConfigError, UnknownMethod
 from planners.torso import available_strategies
 
-#: While runs are in flight and none has finished, a progress line at least this often [s].
-HEARTBEAT = 5.0
-
-#: Methods of a default bench: the paper's two, the usual practice and the peer baseline.
+#: The kind of a bench folder (its rows: ``runs/<scenario>__<method>.json``).
+KIND = walk_kind("bench", "runs", title=lambda task: f"{task.point['scenario']} x {task.point['method']}")
 
 
 @dataclass(frozen=True)
 class BenchConfig:
-    """What ``lola-sim bench`` runs and where it writes."""
+    """What ``lola-sim bench`` runs, where it writes and on what."""
 
     scenarios: tuple[str, ...] = ()
     """Scenario names or files; empty: every shipped scenario."""
@@ -49,7 +47,8 @@ class BenchConfig:
     out: Path = Path("out/bench")
     """Output folder."""
     jobs: int | None = None
-    """Worker processes; ``None``: ``os.cpu_count()``."""
+    """Worker processes (pool) or CPUs of a local Ray instance; ``None``: ``runner.default_jobs`` (pool),
+    every CPU (Ray)."""
     max_steps: int | None = None
     """Walk only the first N commanded steps of each scenario; ``None``: all."""
     n_steps: int = 2
@@ -67,6 +66,12 @@ class BenchConfig:
     wall-clock cap; the rows then say ``wall_clock_bounded`` and may depend on the machine's load."""
     command: str = "lola-sim bench"
     """The command line, written into ``results.md``."""
+    backend: str = "pool"
+    """Where the runs walk: ``pool`` (this machine's processes) or ``ray`` (``runner.BACKENDS``)."""
+    address: str | None = None
+    """Ray only: ``HOST:PORT`` of a running cluster's head; ``None``: a local Ray instance."""
+    shard: str | None = None
+    """``K/N``: only every N-th run from the K-th on (one machine's part; ``lola-sim merge`` joins them)."""
 
     def __post_init__(self) -> None:
         if self.jobs is not None and self.jobs < 1:
@@ -84,38 +89,25 @@ class BenchConfig:
         if self.sensor_noise not in NOISE_LEVELS:
             noise = self.sensor_noise
             raise ConfigError("BenchConfig", "sensor_noise", f"got {noise!r}", ", ".join(NOISE_LEVELS))
+        if self.backend not in BACKENDS:
+            raise ConfigError("BenchConfig", "backend", f"got {self.backend!r}", ", ".join(BACKENDS))
+        if self.shard is not None:
+            Shard.parse(self.shard)
         for method in self.methods:
             if method not in available_strategies():
                 raise UnknownMethod(method, available_strategies())
 
-
-@dataclass(frozen=True)
-class BenchTask:
-    """One run of the matrix, as sent to a worker (plain, picklable data)."""
-
-    scenario: str
-    """Scenario name (the row's name)."""
-    scenario_path: str
-    method: str
-    runs_dir: str
-    max_steps: int | None
-    n_steps: int
-    sensor_noise: str = "ideal"
-    noise_seed: int = 0
-    record: bool = True
-    real_time: bool = False
-
-    @property
-    def stem(self) -> str:
-        return f"{self.scenario}__{self.method}"
-
-    @property
-    def json_path(self) -> Path:
-        return Path(self.runs_dir) / f"{self.stem}.json"
-
-    @property
-    def rrd_path(self) -> Path:
-        return Path(self.runs_dir) / f"{self.stem}.rrd"
+    def settings(self) -> dict[str, Any]:
+        """What every run of the bench shares (the manifest's settings; merged folders must agree)."""
+        return {
+            "n_steps": self.n_steps,
+            "max_steps": self.max_steps,
+            "sensor_noise": self.sensor_noise,
+            "noise_seed": self.noise_seed,
+            "real_time": self.real_time,
+            "record": self.record,
+            "figures": self.figures,
+        }
 
 
 @dataclass(frozen=True)
@@ -123,159 +115,78 @@ class BenchResult:
     """What a bench wrote."""
 
     rows: tuple[RunResult, ...]
+    """The rows of this bench's runs (of its shard), in table order."""
     results_md: Path
     figures: tuple[Path, ...]
     wall_time: float
     """Wall-clock time of the whole bench, figures included [s] (``results.md`` gives the runs' alone)."""
+    ran: tuple[str, ...] = ()
+    """Keys of the runs walked now (the others were kept from an earlier bench into the folder)."""
 
 
-def error_result(task: BenchTask, message: str) -> RunResult:
-    """The row of a run that raised instead of returning a result (outcome ``error``)."""
-    nan = float("nan")
-    return RunResult(
-        scenario=task.scenario,
-        method=task.method,
-        outcome=Outcome.ERROR,
-        message=message,
-        fall_time=None,
-        sim_time=nan,
-        wall_time=nan,
-        real_time_factor=nan,
-        planning_time={},
-        torso_optimization_time={},
-        controller_tick_time={},
-        joint_limit_margin={},
-        time_at_limit={},
-        joint_velocity_cost=nan,
-        com_tracking_error={},
-        zmp_tracking_error={},
-        final_position=[],
-        planned_final_position=[],
-        final_position_error=nan,
-        config={
-            "scenario": task.scenario,
-            "scenario_path": task.scenario_path,
-            "torso_height": task.method,
-            "n_steps": task.n_steps,
-            "max_steps": task.max_steps,
-        },
-    )
-
-
-def run_task(task: BenchTask) -> str:
-    """Worker: walk one scenario x method (recorded if ``task.record``), write its JSON row; returns its path.
-
-    Never raises for a failed run: an exception becomes a row with outcome ``error``.
-    """
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before dm_control / mujoco pick a GL backend
-    task.rrd_path.unlink(missing_ok=True)  # a run that fails before recording leaves no stale file
-    try:
-        import lola_sim.simulation.runner as simulation
-        from lola_sim.control.sensors import SensorNoise
-        from lola_sim.world.scenario import load_scenario
-
-        config = simulation.RunConfig(
-            scenario=load_scenario(task.scenario_path),
-            torso_height=task.method,
-            n_steps=task.n_steps,
-            record_path=task.rrd_path if task.record else None,
-            max_steps=task.max_steps,
-            sensor_noise=SensorNoise.named(task.sensor_noise, task.noise_seed),
-            real_time=task.real_time,
-        )
-        result = simulation.run(config)
-    except Exception:  # a bug or bad configuration in one run: keep it as the row's message
-        result = error_result(task, traceback.format_exc())
-    recording = str(task.rrd_path) if task.record else None
-    result.extra["bench"] = {"recording": recording, "worker_pid": os.getpid()}
-    result.to_json(task.json_path)
-    return str(task.json_path)
-
-
-class ProgressBar:
-    """A plain-text progress bar on a stream: redrawn in place on a terminal, one line per run otherwise."""
-
-    def __init__(self, total: int, stream: TextIO | None, width: int = 24):
-        self.total, self.stream, self.width, self.done = total, stream, width, 0
-        self.t0 = time.perf_counter()
-        self.tty = stream is not None and hasattr(stream, "isatty") and stream.isatty()
-
-    def update(self, label: str) -> None:
-        """One more item done: redraw with ``label``."""
-        self.done += 1
-        self.status(label)
-
-    def status(self, label: str) -> None:
-        """Redraw with ``label`` (what is going on) without counting an item."""
-        if self.stream is None:
-            return
-        filled = round(self.width * self.done / self.total)
-        elapsed = time.perf_counter() - self.t0
-        eta = f"{elapsed / self.done * (self.total - self.done):3.0f} s" if self.done else "  ?"
-        line = (
-            f"[{'#' * filled}{'.' * (self.width - filled)}] {self.done}/{self.total} "
-            f"{elapsed:5.0f} s (eta {eta}) {label}"
-        )
-        self.stream.write(f"\r{line:<100}" if self.tty else line + "\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.stream is not None and self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
-def default_jobs(n_runs: int, cpus: int | None = None) -> int:
-    """Worker processes when ``--jobs`` is not given: one on a machine with one or two CPUs, else one per
-    four runs up to all CPUs but one.
-
-    Each spawned worker pays its own start-up (the imports and loading the compiled tick: about 3 s of CPU,
-    as much as two or three recorded runs), and the parent and the operating system need a CPU too. On the
-    2-core machine two workers were slower than one, under load and without (docs/DESIGN_NOTES.md "Bench
-    jobs"); a larger machine has CPUs to spare for workers that each walk several runs.
-    """
-    if cpus is None:
-        cpus = os.cpu_count() or 1
-    if cpus <= 2:
-        return 1
-    return max(1, min(cpus - 1, math.ceil(n_runs / 4)))
-
-
-def tasks_of(config: BenchConfig) -> list[BenchTask]:
-    """The matrix in table order (scenarios, then methods; repeats dropped), each scenario loaded to check it.
+def tasks_of(config: BenchConfig) -> list[Task]:
+    """The matrix in table order (scenarios, then methods; repeats dropped), each scenario loaded to check it;
+    keys ``<scenario>__<method>``.
 
     Raises:
         UnknownScenario: a name that is no shipped scenario or file.
         ScenarioError: a broken scenario file.
     """
-    from lola_sim.world.scenario import list_scenarios, load_scenario
+    from lola_sim.world.scenario import shipped_names
 
-    names = dict.fromkeys(config.scenarios)
-    scenarios = [load_scenario(s) for s in names] if names else list(list_scenarios())
-    runs_dir = str(Path(config.out) / "runs")
-    return [
-        BenchTask(
-            s.name,
-            str(s.path),
-            m,
-            runs_dir,
-            config.max_steps,
-            config.n_steps,
-            config.sensor_noise,
-            config.noise_seed,
-            config.record,
-            config.real_time,
-        )
-        for s in scenarios
-        for m in dict.fromkeys(config.methods)
-    ]
+    options = {"n_steps": config.n_steps, "max_steps": config.max_steps, "sensor_noise": config.sensor_noise,
+               "real_time": config.real_time}  # fmt: skip
+    tasks = []
+    for scenario in dict.fromkeys(config.scenarios) or shipped_names():
+        for method in dict.fromkeys(config.methods):
+            point = walk_point(scenario, method, options, config.noise_seed, config.record)
+            tasks.append(Task(f"{point['scenario']}__{method}", point))
+    return tasks
+
+
+def _sensor_noise(settings: Mapping[str, Any]) -> str:
+    noise = settings["sensor_noise"]
+    return "ideal" if noise == "ideal" else f"{noise} (seed {settings['noise_seed']})"
+
+
+def write_report(
+    out: Path,
+    rows: Sequence[RunResult],
+    settings: Mapping[str, Any],
+    *,
+    command: str,
+    runs_line: str,
+    progress: TextIO | None = None,
+) -> tuple[Path, tuple[Path, ...]]:
+    """``results.md`` of ``rows`` and (``settings["figures"]``) the figures of their recordings."""
+    figures = bool(settings.get("figures"))
+    text = results_markdown(  # written before the figures: the table stands even if a figure fails
+        rows,
+        command=command,
+        date=datetime.now().astimezone().isoformat(timespec="seconds"),
+        runs_line=runs_line,
+        figures_md="figures/figures.md" if figures else None,
+        sensor_noise=_sensor_noise(settings),
+    )
+    results_md = out / "results.md"
+    results_md.write_text(text, encoding="utf-8")
+    if not figures:
+        return results_md, ()
+    from lola_sim.studies.figures import make_figures
+
+    if progress is not None:
+        print(f"lola-sim bench: table {results_md}; drawing the figures ...", file=progress, flush=True)
+    only = [(r.scenario, r.method) for r in rows]
+    return results_md, tuple(make_figures(out, only=only, progress=progress))
 
 
 def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> BenchResult:
-    """Run the matrix in parallel, then write ``results.md`` and (``config.figures``) the figures.
+    """Walk the matrix (the runs ``config.out`` does not hold yet), then write ``results.md`` and
+    (``config.figures``) the figures.
 
     Raises:
         UnknownScenario, ScenarioError: a scenario cannot be loaded (checked before any run starts).
+        StudyError: the folder holds another kind of study; Ray is missing or its cluster not reachable.
     """
     t0 = time.perf_counter()
     out = Path(config.out)
@@ -283,59 +194,30 @@ def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> Benc
         what = " ".join(config.scenarios) if config.scenarios else "every shipped scenario"
         print(f"lola-sim bench: {what} x {' '.join(config.methods)} -> {out}", file=progress, flush=True)
     tasks = tasks_of(config)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    jobs = min(config.jobs or default_jobs(len(tasks)), len(tasks))
-    if progress is not None:
-        print(
-            f"lola-sim bench: {len(tasks)} runs on {jobs} process(es); starting the worker(s) "
-            "(imports and the compiled tick, a few seconds each)",
-            file=progress,
-            flush=True,
-        )
-    bar = ProgressBar(len(tasks), progress)
-    rows: dict[str, RunResult] = {}
-    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
-    try:
-        futures = {pool.submit(run_task, task): task for task in tasks}
-        pending = set(futures)
-        while pending:
-            finished, pending = cf.wait(pending, timeout=HEARTBEAT, return_when=cf.FIRST_COMPLETED)
-            if not finished:  # still walking: say which runs are in flight
-                running = [f"{futures[f].scenario} x {futures[f].method}" for f in pending if f.running()]
-                bar.status(f"walking: {', '.join(running[:jobs]) or 'starting the worker(s)'}")
-            for future in sorted(finished, key=lambda f: tasks.index(futures[f])):
-                task = futures[future]
-                try:
-                    rows[task.stem] = RunResult.from_json(future.result())
-                except Exception as exc:  # the worker died (BrokenProcessPool) or its row is unreadable
-                    result = error_result(task, f"worker failed: {type(exc).__name__}: {exc}")
-                    result.to_json(task.json_path)
-                    rows[task.stem] = result
-                bar.update(f"{task.scenario} x {task.method}: {rows[task.stem].outcome}")
-    finally:  # on Ctrl-C: runs not started are cancelled, running ones end "interrupted" and keep their rows
-        pool.shutdown(wait=True, cancel_futures=True)
-        bar.close()
-    ordered = tuple(rows[t.stem] for t in tasks)
-    text = results_markdown(  # written before the figures: the table stands even if a figure fails
-        ordered,
-        command=config.command,
-        date=datetime.now().astimezone().isoformat(timespec="seconds"),
-        wall_time=time.perf_counter() - t0,
-        jobs=jobs,
-        figures_md="figures/figures.md" if config.figures else None,
-        sensor_noise=(
-            "ideal" if config.sensor_noise == "ideal" else f"{config.sensor_noise} (seed {config.noise_seed})"
-        ),
+    backend = make_backend(config.backend, config.jobs, config.address)
+    shard = None if config.shard is None else Shard.parse(config.shard)
+    study = run_study(
+        KIND, tasks, out, settings=config.settings(), backend=backend, shard=shard, command=config.command,
+        progress=progress,
+    )  # fmt: skip
+    rows = rows_of(study)
+    kept = f", {len(study.kept)} kept from an earlier run" if study.kept else ""
+    part = f", shard {shard} of {len(tasks)} runs" if shard is not None else ""
+    runs_line = (
+        f"{len(rows)}{part}{kept}; {len(study.ran)} walked now on {study.workers} {backend.name} worker(s), "
+        f"wall time {study.wall_time:.1f} s (without the figures)"
     )
-    results_md = out / "results.md"
-    results_md.write_text(text, encoding="utf-8")
-    figure_paths: tuple[Path, ...] = ()
-    if config.figures:
-        from lola_sim.studies.figures import make_figures
+    results_md, figures = write_report(
+        out, rows, config.settings(), command=config.command, runs_line=runs_line, progress=progress
+    )
+    return BenchResult(rows, results_md, figures, time.perf_counter() - t0, study.ran)
 
-        if progress is not None:
-            print(f"lola-sim bench: table {results_md}; drawing the figures ...", file=progress, flush=True)
-        only = [(t.scenario, t.method) for t in tasks]
-        figure_paths = tuple(make_figures(out, only=only, progress=progress))
-    wall = time.perf_counter() - t0
-    return BenchResult(rows=ordered, results_md=results_md, figures=figure_paths, wall_time=wall)
+
+def report_merged(
+    out: Path, manifest: JSON, rows: Mapping[str, JSON], command: str, sources: str
+) -> list[Path]:
+    """The table and figures of a merged bench folder (:func:`lola_sim.studies.merge.merge`)."""
+    results = [RunResult.from_dict(data, key) for key, data in rows.items()]
+    line = f"{len(results)} of {len(manifest['tasks'])}, merged from {sources}"
+    results_md, figures = write_report(out, results, manifest["settings"], command=command, runs_line=line)
+    return [results_md, *figures]

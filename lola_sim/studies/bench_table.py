@@ -79,8 +79,7 @@ def results_markdown(
     *,
     command: str,
     date: str,
-    wall_time: float,
-    jobs: int,
+    runs_line: str,
     figures_md: str | None = None,
     sensor_noise: str = "ideal",
 ) -> str:
@@ -90,8 +89,7 @@ def results_markdown(
         results: the runs, in table order.
         command: the exact command line that made them.
         date: when (ISO 8601).
-        wall_time: wall-clock time of the runs [s].
-        jobs: worker processes used.
+        runs_line: the runs' line: how many, where they ran and their wall-clock time (or where from).
         figures_md: relative link to the figures' index, if there is one.
         sensor_noise: the sensor noise of the runs, as the report should name it.
     """
@@ -100,7 +98,7 @@ def results_markdown(
         "",
         f"- date: {date}",
         f"- command: `{command}`",
-        f"- runs: {len(results)} on {jobs} process(es), wall time {wall_time:.1f} s (without the figures)",
+        f"- runs: {runs_line}",
         f"- sensor noise: {sensor_noise}",
     ]
     bounded = [r for r in results if r.wall_clock_bounded]

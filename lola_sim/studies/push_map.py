@@ -3,23 +3,23 @@
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
+import dataclasses
 import math
-import multiprocessing
 import os
 import shlex
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from lola_sim.arguments import bounded, positive_int
+from lola_sim.arguments import add_study_options, bounded, check_study_options, positive_int
+from lola_sim.defaults import DEFAULT_METHODS
 from lola_sim.simulation.runner import RunConfig, run
-from lola_sim.studies.bench import DEFAULT_METHODS, ProgressBar
+from lola_sim.studies.runner import Row, Shard, StudyKind, Task, make_backend, run_study
 from lola_sim.world.disturbance import DIRECTIONS, push
-from lola_sim.world.scenario import load_scenario
+from lola_sim.world.scenario import load_scenario, scenario_from_text
 from planners.errors import LolaSimError
 from planners.torso import available_strategies
 
@@ -125,9 +125,10 @@ class PushCell:
         return f"error: {self.error}" if self.error else self.bracket.text(duration)
 
 
-def bisect_cell(settings: PushSettings, method: str, direction: str) -> PushCell:
-    """Worker: the whole bisection of one (method, direction)."""
-    t0, s, scenario = time.perf_counter(), settings, load_scenario(settings.scenario)
+def bisect_cell(settings: PushSettings, method: str, direction: str, scenario=None) -> PushCell:
+    """The whole bisection of one (method, direction) (``scenario``: the loaded one, else by name)."""
+    t0, s = time.perf_counter(), settings
+    scenario = scenario or load_scenario(settings.scenario)
 
     def trial(force: float) -> Trial:
         hook = push(force, direction, s.at, s.duration)  # on the upper body, world frame
@@ -135,6 +136,61 @@ def bisect_cell(settings: PushSettings, method: str, direction: str) -> PushCell
         return Trial(force, r.outcome, r.fall_time)
 
     return PushCell(method, direction, bisect_push(trial, s.high, s.trials), time.perf_counter() - t0)
+
+
+def cell_point(settings: PushSettings, method: str, direction: str) -> dict:
+    """A bisection's point for the study runner: the settings, the cell, the scenario file's text."""
+    scenario = load_scenario(settings.scenario)
+    text = scenario.path.read_text(encoding="utf-8-sig")
+    return {**dataclasses.asdict(settings), "scenario_path": str(scenario.path), "scenario_toml": text,
+            "method": method, "direction": direction}  # fmt: skip
+
+
+def bisect_task(point: Mapping) -> Row:
+    """Worker: the bisection of a point (:func:`cell_point`) as a row."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    fields = {f.name for f in dataclasses.fields(PushSettings)}
+    settings = PushSettings(**{k: v for k, v in point.items() if k in fields})
+    scenario = scenario_from_text(point["scenario_toml"], point["scenario_path"])
+    return Row(cell_data(bisect_cell(settings, point["method"], point["direction"], scenario)))
+
+
+def cell_data(cell: PushCell) -> dict:
+    """A cell as a row's JSON (its trials as ``[force N, outcome, fall time s or null]``)."""
+    trials = [[t.force, t.outcome, t.fall_time] for t in cell.bracket.trials]
+    wall = cell.wall_time if math.isfinite(cell.wall_time) else None
+    return {"method": cell.method, "direction": cell.direction, "trials": trials, "wall_time": wall,
+            "error": cell.error}  # fmt: skip
+
+
+def cell_of(data: Mapping) -> PushCell:
+    """The cell of a row's JSON (:func:`cell_data`)."""
+    bracket = Bracket(tuple(Trial(f, outcome, fall) for f, outcome, fall in data["trials"]))
+    wall = math.nan if data.get("wall_time") is None else data["wall_time"]
+    return PushCell(data["method"], data["direction"], bracket, wall, data.get("error"))
+
+
+def _final(data: Mapping) -> bool:
+    """A bisection that Ctrl-C cut short runs again on resume."""
+    return not data.get("error") and all(outcome != "interrupted" for _, outcome, _ in data["trials"])
+
+
+def _failed(task: Task, message: str) -> Row:
+    p = task.point
+    return Row(cell_data(PushCell(p["method"], p["direction"], Bracket(()), error=message)))
+
+
+#: The kind of a push-map folder: one row per bisection, ``cells/<method>__<direction>.json``.
+KIND = StudyKind(
+    name="push-map",
+    work=bisect_task,
+    rows_dir="cells",
+    final=_final,
+    failed=_failed,
+    label=lambda data: cell_of(data).text(0.1).split(" (")[0],
+    title=lambda task: f"{task.point['method']} x {task.point['direction']}",
+    union_settings=("methods", "directions"),
+)
 
 
 def _grid(cells: Sequence[PushCell]) -> tuple[list[str], list[str], dict[tuple[str, str], PushCell]]:
@@ -214,38 +270,51 @@ def push_map_figure(cells: Sequence[PushCell], settings: PushSettings, path: Pat
     return path
 
 
-def run_push_map(
-    settings: PushSettings, cells: Sequence[tuple[str, str]], out: Path, jobs: int | None, command: str
-) -> tuple[Path, Path]:
-    """Bisect every (method, direction) of ``cells`` in its own worker process (spawn context, as
-    ``lola_sim.studies.bench``), then write ``push_map.md`` and ``push_map.png``; returns their paths."""
-    t0, done = time.perf_counter(), {}
-    jobs = min(jobs or os.cpu_count() or 1, len(cells))
-    print(f"push map: {len(cells)} bisections on {jobs} process(es) -> {out}", file=sys.stderr)
-    bar = ProgressBar(len(cells), sys.stderr)
-    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
-    try:
-        futures = {pool.submit(bisect_cell, settings, *cell): cell for cell in cells}
-        for future in cf.as_completed(futures):
-            (m, x) = cell = futures[future]
-            try:
-                done[cell] = future.result()
-            except Exception as exc:  # the worker died or the scene could not be built: the cell says so
-                done[cell] = PushCell(m, x, Bracket(()), error=f"{type(exc).__name__}: {exc}")
-            bar.update(f"{m} x {x}: {done[cell].text(settings.duration)}")
-    finally:  # on Ctrl-C: bisections not started are cancelled
-        pool.shutdown(wait=True, cancel_futures=True)
-        bar.close()
-    ordered, date = [done[c] for c in cells], datetime.now().astimezone().isoformat(timespec="seconds")
-    wall = time.perf_counter() - t0
+def _write(cells: Sequence[PushCell], settings: PushSettings, out: Path, command: str, wall: float):
+    date = datetime.now().astimezone().isoformat(timespec="seconds")
     out.mkdir(parents=True, exist_ok=True)
     md = out / "push_map.md"
-    md.write_text(push_map_markdown(ordered, settings, command=command, date=date, wall_time=wall), "utf-8")
-    return md, push_map_figure(ordered, settings, out / "push_map.png")
+    md.write_text(push_map_markdown(cells, settings, command=command, date=date, wall_time=wall), "utf-8")
+    return md, push_map_figure(cells, settings, out / "push_map.png")
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m lola_sim.studies.push_map", description=__doc__)
+def run_push_map(
+    settings: PushSettings,
+    cells: Sequence[tuple[str, str]],
+    out: Path,
+    jobs: int | None,
+    command: str,
+    *,
+    backend: str = "pool",
+    address: str | None = None,
+    shard: str | None = None,
+) -> tuple[Path, Path]:
+    """Bisect every (method, direction) of ``cells`` as one task of the study runner (a bisection's trials
+    run in order in one worker; bisections ``out/cells/`` holds from before are kept), then write
+    ``push_map.md`` and ``push_map.png``; returns their paths."""
+    t0 = time.perf_counter()
+    tasks = [Task(f"{m}__{x}", cell_point(settings, m, x)) for m, x in cells]
+    grid = {**dataclasses.asdict(settings), "methods": list(dict.fromkeys(m for m, _ in cells)),
+            "directions": list(dict.fromkeys(x for _, x in cells))}  # fmt: skip
+    study = run_study(
+        KIND, tasks, out, settings=grid, backend=make_backend(backend, jobs or os.cpu_count(), address),
+        shard=None if shard is None else Shard.parse(shard), command=command,
+    )  # fmt: skip
+    done = [cell_of(data) for data in study.rows.values()]
+    return _write(done, settings, out, command, time.perf_counter() - t0)
+
+
+def report_merged(out: Path, manifest: dict, rows: Mapping[str, dict], command: str, sources: str):
+    """The map of a merged push-map folder (:mod:`lola_sim.studies.merge`)."""
+    grid = manifest["settings"]
+    settings = PushSettings(**{f.name: grid[f.name] for f in dataclasses.fields(PushSettings)})
+    by = {(c.method, c.direction): c for c in map(cell_of, rows.values())}
+    order = [by[m, x] for m in grid["methods"] for x in grid["directions"] if (m, x) in by]
+    return list(_write(order, settings, out, command, math.nan))
+
+
+def _parser(prog: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog, description=__doc__)
     methods, directions = available_strategies(), sorted(DIRECTIONS)
     method = bounded(str, lambda m: m in methods, f"one of {', '.join(methods)}")
     direction = bounded(str, lambda x: x in DIRECTIONS, f"one of {', '.join(directions)}")
@@ -263,17 +332,19 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--trials", metavar="N", type=positive_int, default=5, help="halvings (default: 5)")
     p.add_argument("--max-sim-time", metavar="SECONDS", type=seconds,
                    help="where each trial stops [s] (default: the scenario's end)")  # fmt: skip
-    p.add_argument("--jobs", metavar="N", type=positive_int, help="worker processes (default: CPU count)")
+    add_study_options(p, "CPU count; Ray: every CPU")
     p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Exit status: 0 the map ran (falls are results), 1 interrupted, 2 bad arguments or input."""
+def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.studies.push_map") -> int:
+    """``lola-sim push-map``. Exit status: 0 the map ran (falls are results), 1 interrupted, 2 bad
+    arguments or input."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = _parser()
+    parser = _parser(prog)
     try:
         args = parser.parse_args(argv)
+        check_study_options(parser, args)
         end = args.at + args.duration
         if args.max_sim_time is not None and args.max_sim_time <= end:
             parser.error(f"argument --max-sim-time: expected a time after the push's end {end:g} s")
@@ -285,9 +356,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     settings = PushSettings(args.scenario, args.at, args.duration, args.high, args.trials, args.max_sim_time)
     cells = [(m, x) for m in dict.fromkeys(args.methods) for x in dict.fromkeys(args.directions)]
-    command = shlex.join(["python", "-m", "lola_sim.studies.push_map", *argv])
+    command = shlex.join([*prog.split(), *argv])
     try:
-        md, png = run_push_map(settings, cells, args.out, args.jobs, command)
+        md, png = run_push_map(
+            settings, cells, args.out, args.jobs, command, backend=args.backend, address=args.address,
+            shard=args.shard,
+        )  # fmt: skip
+    except LolaSimError as exc:
+        print(f"push_map: error: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("push_map: interrupted", file=sys.stderr)
         return 1

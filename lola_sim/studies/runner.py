@@ -32,9 +32,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol, TextIO
 
+from lola_sim.output_paths import temporary_name, write_failure
 from planners.errors import ConfigError, LolaSimError, WriteError
-
-from ..output_paths import temporary_name, write_failure
 
 #: The manifest's file name inside a study folder.
 MANIFEST = "study.json"
@@ -104,6 +103,10 @@ def _failure_row(task: Task, message: str) -> Row:
     return Row({"error": message})
 
 
+def _key_title(task: Task) -> str:
+    return task.key
+
+
 def _no_label(data: JSON) -> str:
     return "error" if "error" in data else "done"
 
@@ -128,6 +131,8 @@ class StudyKind:
     """The row of a task whose worker died or raised (it runs again on resume)."""
     label: Callable[[JSON], str] = _no_label
     """A row's outcome in a few words, for the progress line."""
+    title: Callable[[Task], str] = _key_title
+    """A task's name on the progress line (default: its key)."""
     union_settings: tuple[str, ...] = ()
     """Settings (lists) that merging folders joins; every other setting must be equal in them."""
     place: Callable[[Task, Row, Path], Row] | None = None
@@ -525,7 +530,8 @@ def run_study(
     try:
         for event in backend.run(kind.work, todo):
             if isinstance(event, tuple):  # a heartbeat: still running
-                bar.status(f"running: {', '.join(t.key for t in event) or 'starting the worker(s)'}")
+                running = ", ".join(kind.title(t) for t in event) or "starting the worker(s)"
+                bar.status(f"running: {running}")
                 continue
             final, row = event.row is not None, event.row
             if row is None:
@@ -534,7 +540,7 @@ def run_study(
                 row = kind.place(event.task, row, out / kind.rows_dir)
             rows[event.task.key] = store_row(kind, out, event.task, row, final)
             ran.append(event.task.key)
-            bar.update(f"{event.task.key}: {kind.label(rows[event.task.key])}")
+            bar.update(f"{kind.title(event.task)}: {kind.label(rows[event.task.key])}")
     finally:
         bar.close()
     return StudyRun(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import itertools
 import math
 import shlex
@@ -13,9 +14,12 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from lola_sim.arguments import bounded, positive_int
+from lola_sim.arguments import add_study_options, bounded, check_study_options
+from lola_sim.defaults import DEFAULT_METHODS
 from lola_sim.result import RunResult
-from lola_sim.studies.bench import DEFAULT_METHODS, BenchConfig, run_bench
+from lola_sim.studies.bench import write_report
+from lola_sim.studies.runner import Shard, Task, make_backend, run_study
+from lola_sim.studies.sweep import walk_kind, walk_point
 from lola_sim.world.scenario import MAX_LENGTH, MAX_REPEAT, STEP_TIME_RANGE, load_scenario, planned_steps
 from planners.errors import ConfigError, LolaSimError, ScenarioError
 from planners.robot import describe_robot
@@ -170,7 +174,8 @@ def speed_map_markdown(speed_map: SpeedMap, *, command: str, date: str, wall_tim
         "",
         f"- date: {date}",
         f"- command: `{command}`",
-        f"- runs: {len(speed_map.rows)} (JSON in runs/, table in results.md), wall time {wall_time:.0f} s",
+        f"- runs: {len(speed_map.rows)} (JSON in runs/, table in results.md), "
+        + (f"wall time {wall_time:.0f} s" if math.isfinite(wall_time) else "merged from several folders"),
         "- each cell: a closed-loop MuJoCo walk on flat ground from rest: 0.15 m at 0.8 s, then 0.1 m longer "
         f"per step with the step time moving toward T (at most L), steady steps of L at T: {steady}, "
         "then min(0.35 m, L) at T and min(0.2 m, L) at 0.75 s, the closing step and 1 s standing (the files "
@@ -228,26 +233,87 @@ def speed_map_figure(speed_map: SpeedMap, path: Path) -> Path:
     return path
 
 
-def run_speed_map(
-    cells: Sequence[SpeedCell], methods: Sequence[str], out: Path, jobs: int | None, command: str
+def _title(task: Task) -> str:
+    return f"{task.point['scenario']} x {task.point['method']}"
+
+
+#: The kind of a speed-map folder: its runs' rows in ``runs/`` (RunResult JSON, no recordings).
+KIND = dataclasses.replace(walk_kind("speed-map", "runs", title=_title), union_settings=("cells", "methods"))
+
+
+def _rows(rows: Mapping[str, dict]) -> dict[tuple[str, str], RunResult]:
+    results = (RunResult.from_dict(data, key) for key, data in rows.items())
+    return {(r.scenario, r.method): r for r in results}
+
+
+def _write(
+    scenarios: Sequence[CellScenario],
+    methods: Sequence[str],
+    rows,
+    out: Path,
+    command: str,
+    runs_line: str,
+    wall_time: float,
 ) -> tuple[Path, Path]:
-    """Write the cells' scenarios, walk the feasible ones with every method (``lola_sim.studies.bench``, JSON
-    rows only), then write ``speed_map.md`` and ``speed_map.png``; returns their paths."""
-    t0 = time.perf_counter()
-    scenarios = write_scenarios(cells, out / "scenarios")
-    feasible = tuple(str(s.path) for s in scenarios if s.rejected is None)
-    config = BenchConfig(feasible, tuple(methods), out, jobs, figures=False, record=False, command=command)
-    rows = {(r.scenario, r.method): r for r in run_bench(config).rows} if feasible else {}
+    """``results.md`` (the runs' table), ``speed_map.md`` and ``speed_map.png`` of the map's rows."""
+    ordered = [rows[s.cell.name, m] for s in scenarios for m in methods if (s.cell.name, m) in rows]
+    settings = {"figures": False, "sensor_noise": "ideal", "noise_seed": 0}
+    write_report(out, ordered, settings, command=command, runs_line=runs_line)
     speed_map = SpeedMap(tuple(scenarios), tuple(methods), rows)
     date = datetime.now().astimezone().isoformat(timespec="seconds")
-    text = speed_map_markdown(speed_map, command=command, date=date, wall_time=time.perf_counter() - t0)
     md = out / "speed_map.md"
-    md.write_text(text, encoding="utf-8")
+    md.write_text(speed_map_markdown(speed_map, command=command, date=date, wall_time=wall_time), "utf-8")
     return md, speed_map_figure(speed_map, out / "speed_map.png")
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m lola_sim.studies.speed_map", description=__doc__)
+def run_speed_map(
+    cells: Sequence[SpeedCell],
+    methods: Sequence[str],
+    out: Path,
+    jobs: int | None,
+    command: str,
+    *,
+    backend: str = "pool",
+    address: str | None = None,
+    shard: str | None = None,
+) -> tuple[Path, Path]:
+    """Write the cells' scenarios, walk the feasible ones with every method (the study runner; JSON rows
+    only; rows ``out`` holds from before are kept), then write ``speed_map.md`` and ``speed_map.png``;
+    returns their paths."""
+    t0 = time.perf_counter()
+    scenarios = write_scenarios(cells, out / "scenarios")
+    tasks = [
+        Task(f"{s.cell.name}__{m}", walk_point(s.path, m))
+        for s in scenarios
+        if s.rejected is None
+        for m in methods
+    ]
+    settings = {"cells": [[c.length, c.step_time, c.steady_steps] for c in cells], "methods": list(methods)}
+    part = None if shard is None else Shard.parse(shard)
+    study = run_study(
+        KIND, tasks, out, settings=settings, backend=make_backend(backend, jobs, address), shard=part,
+        command=command,
+    )  # fmt: skip
+    kept = f", {len(study.kept)} kept from an earlier run" if study.kept else ""
+    runs_line = (
+        f"{len(study.rows)}{kept}; {len(study.ran)} walked now on {study.workers} {backend} worker(s), "
+        f"wall time {study.wall_time:.1f} s"
+    )
+    return _write(scenarios, methods, _rows(study.rows), out, command, runs_line, time.perf_counter() - t0)
+
+
+def report_merged(out: Path, manifest: dict, rows: Mapping[str, dict], command: str, sources: str):
+    """The map of a merged speed-map folder (:mod:`lola_sim.studies.merge`): the scenarios written again
+    from the cells, the table and the figure from the joined rows."""
+    cells = [SpeedCell(length, t, n) for length, t, n in manifest["settings"]["cells"]]
+    scenarios = write_scenarios(cells, out / "scenarios")
+    line = f"{len(rows)} of {len(manifest['tasks'])}, merged from {sources}"
+    methods = manifest["settings"]["methods"]
+    return list(_write(scenarios, methods, _rows(rows), out, command, line, math.nan))
+
+
+def _parser(prog: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog, description=__doc__)
     methods, (t_min, t_max) = available_strategies(), STEP_TIME_RANGE
     lists = (  # flag, metavar, convert, ok, allowed, default, what
         ("--lengths", "L", float, lambda v: 0.0 < v <= MAX_LENGTH, f"a number in (0, {MAX_LENGTH}] m",
@@ -263,16 +329,19 @@ def _parser() -> argparse.ArgumentParser:
                        default=list(default), help=text)  # fmt: skip
     steady = bounded(int, lambda n: 1 <= n <= MAX_REPEAT, f"an integer in 1 .. {MAX_REPEAT}")
     p.add_argument("--steady-steps", metavar="N", type=steady, default=6, help="steps of L at T (default: 6)")
-    p.add_argument("--jobs", metavar="N", type=positive_int, help="worker processes (default: CPU count)")
+    add_study_options(p, "1 on <= 2 CPUs, else 1 per 4 runs; Ray: every CPU")
     p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Exit status: 0 the map ran (falls are results), 1 interrupted, 2 bad arguments or input."""
+def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.studies.speed_map") -> int:
+    """``lola-sim speed-map``. Exit status: 0 the map ran (falls are results), 1 interrupted, 2 bad
+    arguments or input."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    parser = _parser(prog)
     try:
-        args = _parser().parse_args(argv)
+        args = parser.parse_args(argv)
+        check_study_options(parser, args)
     except SystemExit as exc:  # argparse exits 2 on bad arguments, 0 on --help
         return exc.code if isinstance(exc.code, int) else 2
     cells = [
@@ -280,9 +349,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         for length in dict.fromkeys(args.lengths)
         for t in dict.fromkeys(args.step_times)
     ]
-    command = shlex.join(["python", "-m", "lola_sim.studies.speed_map", *argv])
+    command = shlex.join([*prog.split(), *argv])
+    methods = list(dict.fromkeys(args.methods))
     try:
-        md, png = run_speed_map(cells, list(dict.fromkeys(args.methods)), args.out, args.jobs, command)
+        md, png = run_speed_map(
+            cells, methods, args.out, args.jobs, command, backend=args.backend, address=args.address,
+            shard=args.shard,
+        )  # fmt: skip
     except LolaSimError as exc:
         print(f"speed_map: error: {exc}", file=sys.stderr)
         return 2

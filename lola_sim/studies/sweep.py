@@ -27,11 +27,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+from lola_sim.defaults import DEFAULT_METHODS, NOISE_LEVELS, TICKS
+from lola_sim.result import RunResult
+from lola_sim.studies.runner import (
+    JSON,
+    Backend,
+    Row,
+    Shard,
+    StudyKind,
+    StudyRun,
+    Task,
+    digest,
+    make_backend,
+    run_study,
+)
 from planners.errors import ConfigError
-
-from ..defaults import DEFAULT_METHODS, NOISE_LEVELS, TICKS
-from ..result import RunResult
-from .runner import JSON, Backend, Row, Shard, StudyKind, StudyRun, Task, digest, make_backend, run_study
 
 #: The options a grid varies (``RunConfig`` fields) and their defaults.
 RUN_OPTIONS: Mapping[str, Any] = {
@@ -41,6 +51,7 @@ RUN_OPTIONS: Mapping[str, Any] = {
     "max_sim_time": None,
     "sensor_noise": "ideal",
     "tick": "compiled",
+    "real_time": False,
 }
 _LABEL = re.compile(r"[A-Za-z0-9_.,=+-]{1,40}")
 
@@ -54,7 +65,7 @@ def walk_point(
         UnknownScenario, ScenarioError: the scenario cannot be loaded.
         UnknownMethod, ConfigError: a bad method, option name or value (as ``RunConfig`` says).
     """
-    from ..world.scenario import load_scenario, scenario_from_text
+    from lola_sim.world.scenario import load_scenario, scenario_from_text
 
     options = dict(options or {})
     unknown = sorted(set(options) - set(RUN_OPTIONS))
@@ -78,9 +89,9 @@ def walk_point(
 
 def run_config(point: Mapping[str, Any], scenario=None, record_path: Path | None = None):
     """The ``RunConfig`` of a point (its scenario parsed from the point's text unless given)."""
-    from ..control.sensors import SensorNoise
-    from ..simulation import RunConfig
-    from ..world.scenario import scenario_from_text
+    from lola_sim.control.sensors import SensorNoise
+    from lola_sim.simulation import RunConfig
+    from lola_sim.world.scenario import scenario_from_text
 
     if point["sensor_noise"] not in NOISE_LEVELS:
         raise ConfigError("sweep", "sensor_noise", f"got {point['sensor_noise']!r}", ", ".join(NOISE_LEVELS))
@@ -96,6 +107,7 @@ def run_config(point: Mapping[str, Any], scenario=None, record_path: Path | None
         max_sim_time=point["max_sim_time"],
         sensor_noise=SensorNoise.named(point["sensor_noise"], point["noise_seed"]),
         tick=point["tick"],
+        real_time=point["real_time"],
     )
 
 
@@ -140,7 +152,7 @@ def walk(point: Mapping[str, Any]) -> Row:
     with tempfile.TemporaryDirectory(prefix="lola-sim-walk-") as tmp:
         record = Path(tmp) / "run.rrd" if point["record"] else None
         try:
-            from ..simulation import run
+            from lola_sim.simulation import run
 
             result = run(run_config(point, record_path=record))
         except Exception:  # a bug or bad configuration in one run: keep it as the row's message
@@ -176,8 +188,9 @@ def _walk_label(data: JSON) -> str:
     return str(data.get("outcome"))
 
 
-def walk_kind(name: str, rows_dir: str) -> StudyKind:
-    """A study of closed-loop runs, its rows ``RunResult`` files in ``rows_dir`` (bench: ``runs``)."""
+def walk_kind(name: str, rows_dir: str, title=None) -> StudyKind:
+    """A study of closed-loop runs, its rows ``RunResult`` files in ``rows_dir`` (bench: ``runs``);
+    ``title``: a task's name on the progress line (default: its key)."""
     return StudyKind(
         name=name,
         work=walk,
@@ -188,6 +201,7 @@ def walk_kind(name: str, rows_dir: str) -> StudyKind:
         failed=_failed_walk,
         label=_walk_label,
         place=place_walk,
+        **({} if title is None else {"title": title}),
     )
 
 
@@ -227,7 +241,7 @@ class Grid:
         Raises:
             UnknownScenario, ScenarioError, UnknownMethod, ConfigError: a bad scenario, method or option.
         """
-        from ..world.scenario import shipped_names
+        from lola_sim.world.scenario import shipped_names
 
         scenarios = list(dict.fromkeys(self.scenarios)) or list(shipped_names())
         methods = list(dict.fromkeys(self.methods))

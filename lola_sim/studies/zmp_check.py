@@ -96,10 +96,9 @@ def zmp_cross_check(
     )
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m lola_sim.studies.zmp_check", description=__doc__.splitlines()[0]
-    )
+def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.studies.zmp_check") -> int:
+    """``lola-sim zmp-check [SCENARIO] [--method M] [--dt S]``: the cross-check as a Markdown table."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", default="flat_walk")
     parser.add_argument("--method", default="constant")
     parser.add_argument("--dt", type=float, default=0.005, help="sample spacing [s]")

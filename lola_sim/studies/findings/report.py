@@ -111,13 +111,11 @@ def markdown(
     return "\n".join(rows)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m lola_sim.studies.findings [--no-closed-loop] [--out FILE.md]``: measure and print the
+def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.studies.findings") -> int:
+    """``lola-sim findings [--no-closed-loop] [--out FILE.md]``: measure and print the
     findings (Markdown); with ``--out`` also write them as a report (``make docs`` copies it into the
     README)."""
-    parser = argparse.ArgumentParser(
-        prog="python -m lola_sim.studies.findings", description=__doc__.splitlines()[0]
-    )
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--no-closed-loop", action="store_true", help="planner-only findings (seconds)")
     parser.add_argument("--out", metavar="FILE.md", type=Path, help="also write the report to this file")
     args = parser.parse_args(argv)
@@ -131,7 +129,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     sys.stdout.write(text + "\n")
     if args.out is not None:
-        command = "python -m lola_sim.studies.findings" + (" --no-closed-loop" if not closed else "")
+        command = prog + (" --no-closed-loop" if not closed else "")
         header = (
             "# lola-sim findings\n\n"
             f"- date: {datetime.now(UTC).isoformat(timespec='seconds')}\n"
