@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import io
+import json
 import math
 import re
+import shutil
+from pathlib import Path
 
 import pytest
 
@@ -233,3 +236,41 @@ def test_a_bench_without_real_time_is_counted_and_its_table_does_not_mention_the
     rows = [RunResult.from_json(p) for p in sorted((out / "runs").glob("*.json"))]
     assert rows and not any(r.wall_clock_bounded for r in rows)
     assert "real-time mode" not in (out / "results.md").read_text()
+
+
+def comparable(path: Path) -> dict:
+    from lola_sim.result import without_timings
+
+    return without_timings(json.loads(path.read_text()))
+
+
+def test_a_bench_run_again_into_its_folder_walks_nothing_and_keeps_its_rows(bench_out, tmp_path, capsys):
+    out, _ = bench_out
+    again = tmp_path / "again"
+    shutil.copytree(out, again)
+    stamps = {p.name: p.stat().st_mtime_ns for p in (again / "runs").iterdir()}
+    cli.main([*ARGS, "--out", str(again), "--no-figures"])
+    assert "4, 4 kept from an earlier run; 0 walked now" in (again / "results.md").read_text()
+    assert {p.name: p.stat().st_mtime_ns for p in (again / "runs").iterdir()} == stamps
+    assert (
+        "bench: 4 task(s), 4 kept from an earlier run, 0 to run (nothing to run)" in capsys.readouterr().err
+    )
+
+
+@pytest.mark.slow
+def test_the_shards_of_a_bench_merge_into_one_table_with_the_rows_of_a_whole_bench(bench_out, tmp_path):
+    out, _ = bench_out
+    args = ["bench", "--scenarios", "flat_walk", "--methods", *METHODS, "--steps", "2", "--no-figures"]
+    for k in (1, 2):
+        cli.main([*args, "--shard", f"{k}/2", "--out", str(tmp_path / f"part{k}")])
+    assert [p.name for p in (tmp_path / "part2" / "runs").glob("*.json")] == ["flat_walk__constant.json"]
+    merged = tmp_path / "merged"
+    status = cli.main(["merge", str(tmp_path / "part1"), str(tmp_path / "part2"), "--out", str(merged)])
+    assert status == 0
+    table = parse_table((merged / "results.md").read_text())
+    assert [(r["scenario"], r["method"]) for r in table] == [("flat_walk", m) for m in METHODS]
+    assert "merged from" in (merged / "results.md").read_text()
+    for m in METHODS:  # the same points as the whole bench's: the same rows, timings aside
+        name = f"flat_walk__{m}"
+        assert comparable(merged / "runs" / f"{name}.json") == comparable(out / "runs" / f"{name}.json")
+        assert (merged / "runs" / f"{name}.rrd").stat().st_size > 0

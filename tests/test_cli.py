@@ -325,3 +325,25 @@ def test_a_walk_without_recording_imports_neither_rerun_nor_dm_control_nor_matpl
     )
     assert {"mujoco", "numba"} <= loaded  # the probe does load the simulator
     assert not loaded & {"rerun", "pyarrow", "dm_control", "matplotlib"}, loaded
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["speed-map", "--jobs", "0"],
+            "lola-sim speed-map: error: argument --jobs: expected a positive integer",
+        ),
+        (["push-map", "--address", "head:6379"], "argument --address: expected --backend ray with it"),
+        (["bench", "--shard", "3/2"], "argument --shard: expected K/N with integers 1 <= K <= N"),
+        (["zmp-check", "moon_walk"], "lola-sim zmp-check: error: unknown scenario 'moon_walk'"),
+        (["findings", "--bogus"], "lola-sim findings: error: unrecognized arguments: --bogus"),
+        (["merge", ".", "--out", "merged"], "not a study folder (no study.json inside)"),
+    ],
+)
+def test_the_study_commands_refuse_bad_input_with_exit_2_and_one_message(argv, message, tmp_path, capsys,
+                                                                         monkeypatch):  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err

@@ -27,7 +27,7 @@ def test_readme_starts_with_the_demo_and_test_commands_and_ci_calls_the_test_com
 
 
 def test_readme_python_snippet_runs_and_writes_its_result_and_recording(tmp_path, monkeypatch):
-    snippet, _ = _code_blocks("python")
+    snippet, _, _ = _code_blocks("python")
     monkeypatch.chdir(tmp_path)
     exec(compile(snippet, "README.md", "exec"), {})
     result = json.loads((tmp_path / "out/api/result.json").read_text())
@@ -37,8 +37,20 @@ def test_readme_python_snippet_runs_and_writes_its_result_and_recording(tmp_path
     assert (tmp_path / "out/api/run.rrd").stat().st_size > 0
 
 
+@pytest.mark.slow
+def test_readme_sweep_example_walks_its_grid_into_its_folder(tmp_path):
+    _, example, _ = _code_blocks("python")
+    # In a fresh interpreter: the process pool's workers are spawned from it.
+    command = [sys.executable, "-c", example]
+    done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=600, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == ["flat_walk__on__max_steps=2 completed 2",
+                                        "flat_walk__on__max_steps=2,n_steps=3 completed 3"]  # fmt: skip
+    assert (tmp_path / "out/my_sweep/study.json").is_file()
+
+
 def test_readme_strategy_example_registers_a_method_that_walks(tmp_path):
-    _, example = _code_blocks("python")
+    _, _, example = _code_blocks("python")
     # In a fresh interpreter: the example registers a method, which must not leak into the other tests.
     command = [sys.executable, "-c", example]
     done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
