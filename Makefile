@@ -39,13 +39,13 @@ bench: setup
 
 ## Regenerate the README's results: the full bench, perf, the picture, then copy them into README.md.
 docs: setup
-	$(VENV)/bin/lola-sim bench --out docs/bench || [ $$? -eq 1 ]  # 1: some runs fell; 2: bad input
+	$(VENV)/bin/lola-sim bench --rerun --out docs/bench || [ $$? -eq 1 ]  # 1: some runs fell; 2: bad input
 	$(VENV)/bin/lola-sim perf --out docs/bench --bench docs/bench
 	$(VENV)/bin/lola-sim render platform_12_5 --out docs/bench/platform_12_5.png
 	$(VENV)/bin/lola-sim render stairs_18 --steps 10 --out docs/bench/stairs_18.png
 	$(VENV)/bin/lola-sim findings --out docs/bench/findings.md
-	$(VENV)/bin/lola-sim speed-map --out docs/bench/speed_map
-	$(VENV)/bin/lola-sim push-map --out docs/bench/push_map
+	$(VENV)/bin/lola-sim speed-map --rerun --out docs/bench/speed_map
+	$(VENV)/bin/lola-sim push-map --rerun --out docs/bench/push_map
 	$(PY) -m lola_sim.studies.docs_sync
 
 clean:

@@ -5,7 +5,7 @@
 Each trial is one closed-loop run with the ``on_tick`` hook of ``lola_sim.world.disturbance.push``, which
 writes MuJoCo's ``xfrc_applied`` on the upper body during [at, at + duration); the controller sees only its
 sensors. The walk must complete with ``--low`` and fall with ``--high`` (both are tried first); then each
-trial halves the bracket (``lola_sim.studies.push_map.bisect_push``; ``python -m lola_sim.studies.push_map``
+trial halves the bracket (``lola_sim.studies.push_map.bisect_push``; ``lola-sim push-map``
 bisects every method x direction). Prints every trial and the bracket [survived, fell] in N and N s; exit
 status 1 when there is no bracket.
 """

@@ -39,8 +39,8 @@ def _shard(text: str) -> str:
 
 
 def add_study_options(p: argparse.ArgumentParser, jobs_default: str) -> None:
-    """``--jobs``, ``--backend``, ``--address`` and ``--shard`` of a study (bench, speed-map, push-map);
-    check them after parsing with :func:`check_study_options`."""
+    """``--jobs``, ``--backend``, ``--address``, ``--shard`` and ``--rerun`` of a study (bench, speed-map,
+    push-map); check them after parsing with :func:`check_study_options`."""
     p.add_argument(
         "--jobs",
         metavar="N",
@@ -63,6 +63,11 @@ def add_study_options(p: argparse.ArgumentParser, jobs_default: str) -> None:
         metavar="K/N",
         type=_shard,
         help="only every N-th task from the K-th on (one machine's part; join the parts with lola-sim merge)",
+    )
+    p.add_argument(
+        "--rerun",
+        action="store_true",
+        help="run every task again, also those whose rows the output folder holds (fresh timings)",
     )
 
 

@@ -197,6 +197,7 @@ def bench(args: argparse.Namespace, command: str) -> int:
         backend=args.backend,
         address=args.address,
         shard=args.shard,
+        rerun=args.rerun,
     )
     result = run_bench(config)
     print(result.results_md.read_text(encoding="utf-8"))

@@ -72,6 +72,8 @@ class BenchConfig:
     """Ray only: ``HOST:PORT`` of a running cluster's head; ``None``: a local Ray instance."""
     shard: str | None = None
     """``K/N``: only every N-th run from the K-th on (one machine's part; ``lola-sim merge`` joins them)."""
+    rerun: bool = False
+    """Walk every run again, also those ``out`` holds from before (``False``: keep those, resume)."""
 
     def __post_init__(self) -> None:
         if self.jobs is not None and self.jobs < 1:
@@ -198,7 +200,7 @@ def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> Benc
     shard = None if config.shard is None else Shard.parse(config.shard)
     study = run_study(
         KIND, tasks, out, settings=config.settings(), backend=backend, shard=shard, command=config.command,
-        progress=progress,
+        progress=progress, rerun=config.rerun,
     )  # fmt: skip
     rows = rows_of(study)
     kept = f", {len(study.kept)} kept from an earlier run" if study.kept else ""

@@ -18,6 +18,7 @@ from lola_sim.arguments import add_study_options, bounded, check_study_options, 
 from lola_sim.defaults import DEFAULT_METHODS
 from lola_sim.simulation.runner import RunConfig, run
 from lola_sim.studies.runner import Row, Shard, StudyKind, Task, make_backend, run_study
+from lola_sim.studies.sweep import code_digest
 from lola_sim.world.disturbance import DIRECTIONS, push
 from lola_sim.world.scenario import load_scenario, scenario_from_text
 from planners.errors import LolaSimError
@@ -139,11 +140,11 @@ def bisect_cell(settings: PushSettings, method: str, direction: str, scenario=No
 
 
 def cell_point(settings: PushSettings, method: str, direction: str) -> dict:
-    """A bisection's point for the study runner: the settings, the cell, the scenario file's text."""
+    """A bisection's point for the study runner: settings, cell, the scenario file's text, the code."""
     scenario = load_scenario(settings.scenario)
     text = scenario.path.read_text(encoding="utf-8-sig")
     return {**dataclasses.asdict(settings), "scenario_path": str(scenario.path), "scenario_toml": text,
-            "method": method, "direction": direction}  # fmt: skip
+            "method": method, "direction": direction, "code": code_digest()}  # fmt: skip
 
 
 def bisect_task(point: Mapping) -> Row:
@@ -288,17 +289,18 @@ def run_push_map(
     backend: str = "pool",
     address: str | None = None,
     shard: str | None = None,
+    rerun: bool = False,
 ) -> tuple[Path, Path]:
     """Bisect every (method, direction) of ``cells`` as one task of the study runner (a bisection's trials
-    run in order in one worker; bisections ``out/cells/`` holds from before are kept), then write
-    ``push_map.md`` and ``push_map.png``; returns their paths."""
+    run in order in one worker; bisections ``out/cells/`` holds from before are kept unless ``rerun``),
+    then write ``push_map.md`` and ``push_map.png``; returns their paths."""
     t0 = time.perf_counter()
     tasks = [Task(f"{m}__{x}", cell_point(settings, m, x)) for m, x in cells]
     grid = {**dataclasses.asdict(settings), "methods": list(dict.fromkeys(m for m, _ in cells)),
             "directions": list(dict.fromkeys(x for _, x in cells))}  # fmt: skip
     study = run_study(
         KIND, tasks, out, settings=grid, backend=make_backend(backend, jobs or os.cpu_count(), address),
-        shard=None if shard is None else Shard.parse(shard), command=command,
+        shard=None if shard is None else Shard.parse(shard), command=command, rerun=rerun,
     )  # fmt: skip
     done = [cell_of(data) for data in study.rows.values()]
     return _write(done, settings, out, command, time.perf_counter() - t0)
@@ -360,7 +362,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     try:
         md, png = run_push_map(
             settings, cells, args.out, args.jobs, command, backend=args.backend, address=args.address,
-            shard=args.shard,
+            shard=args.shard, rerun=args.rerun,
         )  # fmt: skip
     except LolaSimError as exc:
         print(f"push_map: error: {exc}", file=sys.stderr)

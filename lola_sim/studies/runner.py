@@ -491,9 +491,11 @@ def run_study(
     shard: Shard | None = None,
     command: str = "",
     progress: TextIO | None = sys.stderr,
+    rerun: bool = False,
 ) -> StudyRun:
-    """Run the tasks of ``shard`` (all: ``None``) whose rows ``out`` does not keep yet; write each row as it
-    comes back; returns them all. Ctrl-C stops the study: the rows written so far stay (resume later).
+    """Run the tasks of ``shard`` (all: ``None``) whose rows ``out`` does not keep yet (``rerun``: every
+    one); write each row as it comes back; returns them all. Ctrl-C stops the study: the rows written so far
+    stay (resume later).
 
     Raises:
         ConfigError: two tasks with one key.
@@ -512,7 +514,7 @@ def run_study(
             raise StudyError(f"{out}: holds a {held} study, not a {kind.name} one; choose another folder")
     write_manifest(out, kind, settings or {}, tasks, shard, command)
     mine = shard.select(tasks) if shard is not None else list(tasks)
-    rows = {t.key: data for t in mine if (data := stored_row(kind, out, t)) is not None}
+    rows = {} if rerun else {t.key: d for t in mine if (d := stored_row(kind, out, t)) is not None}
     kept = tuple(rows)
     todo = [t for t in mine if t.key not in rows]
     workers = backend.workers(len(todo)) if todo else 0

@@ -276,10 +276,11 @@ def run_speed_map(
     backend: str = "pool",
     address: str | None = None,
     shard: str | None = None,
+    rerun: bool = False,
 ) -> tuple[Path, Path]:
     """Write the cells' scenarios, walk the feasible ones with every method (the study runner; JSON rows
-    only; rows ``out`` holds from before are kept), then write ``speed_map.md`` and ``speed_map.png``;
-    returns their paths."""
+    only; rows ``out`` holds from before are kept unless ``rerun``), then write ``speed_map.md`` and
+    ``speed_map.png``; returns their paths."""
     t0 = time.perf_counter()
     scenarios = write_scenarios(cells, out / "scenarios")
     tasks = [
@@ -292,7 +293,7 @@ def run_speed_map(
     part = None if shard is None else Shard.parse(shard)
     study = run_study(
         KIND, tasks, out, settings=settings, backend=make_backend(backend, jobs, address), shard=part,
-        command=command,
+        command=command, rerun=rerun,
     )  # fmt: skip
     kept = f", {len(study.kept)} kept from an earlier run" if study.kept else ""
     runs_line = (
@@ -354,7 +355,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     try:
         md, png = run_speed_map(
             cells, methods, args.out, args.jobs, command, backend=args.backend, address=args.address,
-            shard=args.shard,
+            shard=args.shard, rerun=args.rerun,
         )  # fmt: skip
     except LolaSimError as exc:
         print(f"speed_map: error: {exc}", file=sys.stderr)

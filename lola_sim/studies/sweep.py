@@ -17,6 +17,8 @@ stopped runs again into its folder without redoing its finished rows (:mod:`lola
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 import re
 import sys
@@ -42,6 +44,7 @@ from lola_sim.studies.runner import (
     run_study,
 )
 from planners.errors import ConfigError
+from planners.robot import DEFAULT_MODEL_PATH
 
 #: The options a grid varies (``RunConfig`` fields) and their defaults.
 RUN_OPTIONS: Mapping[str, Any] = {
@@ -56,10 +59,25 @@ RUN_OPTIONS: Mapping[str, Any] = {
 _LABEL = re.compile(r"[A-Za-z0-9_.,=+-]{1,40}")
 
 
+@functools.cache
+def code_digest() -> str:
+    """A hash of the code and the robot model a run executes (``lola_sim``, ``planners``, ``models/``): part
+    of every point, so that a resumed study reruns its rows after a code change and a merge refuses rows of
+    other code. Compiled caches and ``__pycache__`` are left out."""
+    root = Path(DEFAULT_MODEL_PATH).parents[2]
+    files = [p for d in ("lola_sim", "planners") for p in (root / d).rglob("*.py")]
+    files += list((root / "models").rglob("*.xml"))
+    h = hashlib.sha256()
+    for path in sorted(files):
+        h.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
 def walk_point(
     scenario: str | Path, method: str, options: Mapping[str, Any] | None = None, seed: int = 0, record=False
 ) -> dict[str, Any]:
-    """The point of one run: the scenario (its name, path and text) x method x run options x noise seed.
+    """The point of one run: the scenario (its name, path and text) x method x run options x noise seed, and
+    the code that walks it (:func:`code_digest`).
 
     Raises:
         UnknownScenario, ScenarioError: the scenario cannot be loaded.
@@ -82,6 +100,7 @@ def walk_point(
         "torso_options": dict(options.get("torso_options") or {}),
         "noise_seed": seed,
         "record": bool(record),
+        "code": code_digest(),
     }
     run_config(point, scenario_from_text(text, loaded.path))  # a bad option fails here, before any worker
     return point
@@ -289,8 +308,10 @@ def sweep(
     shard: Shard | str | None = None,
     progress: TextIO | None = sys.stderr,
     command: str = "lola_sim.studies.sweep.sweep",
+    rerun: bool = False,
 ) -> SweepResult:
-    """Run every point of ``grid`` (of ``shard``: ``"2/3"``) whose row ``out`` does not hold yet.
+    """Run every point of ``grid`` (of ``shard``: ``"2/3"``) whose row ``out`` does not hold yet (``rerun``:
+    every point).
 
     Args:
         backend: ``pool`` (this machine's processes, ``jobs`` of them), ``ray`` (a local Ray instance with
@@ -308,6 +329,6 @@ def sweep(
     settings = {"record": grid.record}
     study = run_study(
         KIND, tasks, Path(out), settings=settings, backend=backend, shard=shard, command=command,
-        progress=progress,
+        progress=progress, rerun=rerun,
     )  # fmt: skip
     return SweepResult(rows_of(study), tuple(study.rows), study)
