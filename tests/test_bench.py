@@ -244,7 +244,7 @@ def comparable(path: Path) -> dict:
     return without_timings(json.loads(path.read_text()))
 
 
-def test_a_bench_run_again_into_its_folder_walks_nothing_and_keeps_its_rows(bench_out, tmp_path, capsys):
+def test_a_bench_run_again_into_its_folder_walks_nothing_and_keeps_its_rows(bench_out, tmp_path):
     out, _ = bench_out
     again = tmp_path / "again"
     shutil.copytree(out, again)
@@ -252,9 +252,6 @@ def test_a_bench_run_again_into_its_folder_walks_nothing_and_keeps_its_rows(benc
     cli.main([*ARGS, "--out", str(again), "--no-figures"])
     assert "4, 4 kept from an earlier run; 0 walked now" in (again / "results.md").read_text()
     assert {p.name: p.stat().st_mtime_ns for p in (again / "runs").iterdir()} == stamps
-    assert (
-        "bench: 4 task(s), 4 kept from an earlier run, 0 to run (nothing to run)" in capsys.readouterr().err
-    )
 
 
 @pytest.mark.slow

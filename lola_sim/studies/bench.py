@@ -134,12 +134,12 @@ def tasks_of(config: BenchConfig) -> list[Task]:
         UnknownScenario: a name that is no shipped scenario or file.
         ScenarioError: a broken scenario file.
     """
-    from lola_sim.world.scenario import shipped_names
+    from lola_sim.world.scenario import load_scenario, shipped_names
 
     options = {"n_steps": config.n_steps, "max_steps": config.max_steps, "sensor_noise": config.sensor_noise,
                "real_time": config.real_time}  # fmt: skip
     tasks = []
-    for scenario in dict.fromkeys(config.scenarios) or shipped_names():
+    for scenario in [load_scenario(s) for s in dict.fromkeys(config.scenarios) or shipped_names()]:
         for method in dict.fromkeys(config.methods):
             point = walk_point(scenario, method, options, config.noise_seed, config.record)
             tasks.append(Task(f"{point['scenario']}__{method}", point))

@@ -74,22 +74,23 @@ def code_digest() -> str:
 
 
 def walk_point(
-    scenario: str | Path, method: str, options: Mapping[str, Any] | None = None, seed: int = 0, record=False
+    scenario, method: str, options: Mapping[str, Any] | None = None, seed: int = 0, record=False
 ) -> dict[str, Any]:
     """The point of one run: the scenario (its name, path and text) x method x run options x noise seed, and
-    the code that walks it (:func:`code_digest`).
+    the code that walks it (:func:`code_digest`). ``scenario``: a loaded ``Scenario``, a shipped name or a
+    file.
 
     Raises:
         UnknownScenario, ScenarioError: the scenario cannot be loaded.
         UnknownMethod, ConfigError: a bad method, option name or value (as ``RunConfig`` says).
     """
-    from lola_sim.world.scenario import load_scenario, scenario_from_text
+    from lola_sim.world.scenario import Scenario, load_scenario
 
     options = dict(options or {})
     unknown = sorted(set(options) - set(RUN_OPTIONS))
     if unknown:
         raise ConfigError("sweep", "options", f"unknown: {', '.join(unknown)}", ", ".join(RUN_OPTIONS))
-    loaded = load_scenario(scenario)
+    loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     text = loaded.path.read_text(encoding="utf-8-sig")
     point = {
         "scenario": loaded.name,
@@ -102,7 +103,7 @@ def walk_point(
         "record": bool(record),
         "code": code_digest(),
     }
-    run_config(point, scenario_from_text(text, loaded.path))  # a bad option fails here, before any worker
+    run_config(point, loaded)  # a bad option fails here, before any worker
     return point
 
 
@@ -260,9 +261,9 @@ class Grid:
         Raises:
             UnknownScenario, ScenarioError, UnknownMethod, ConfigError: a bad scenario, method or option.
         """
-        from lola_sim.world.scenario import shipped_names
+        from lola_sim.world.scenario import load_scenario, shipped_names
 
-        scenarios = list(dict.fromkeys(self.scenarios)) or list(shipped_names())
+        scenarios = [load_scenario(s) for s in dict.fromkeys(self.scenarios) or shipped_names()]
         methods = list(dict.fromkeys(self.methods))
         if not methods or not self.options or not self.seeds:
             raise ConfigError("Grid", "methods, options, seeds", "one is empty", "at least one of each")
