@@ -175,3 +175,28 @@ def test_one_real_bisection_writes_the_map_and_counts_a_cut_run_as_survived(tmp_
     assert "0.0 N completed; 400.0 N fell at 4.19 s; 200.0 N completed" in text
     assert (out / "push_map.png").stat().st_size > 10_000
     assert capsys.readouterr().out.startswith("# lola-sim push map")
+
+
+def test_cells_of_two_folders_merge_into_one_map(tmp_path, hand_made_cells):
+    """Folders as the runner leaves them (hand-made cells; a real bisection: the slow test), merged."""
+    import dataclasses
+
+    from lola_sim.studies import push_map
+    from lola_sim.studies.merge import merge_studies
+    from lola_sim.studies.runner import Row, Task, store_row, write_manifest
+
+    cells = hand_made_cells[:4]  # on, constant x forward, left
+    grid = {**dataclasses.asdict(SETTINGS), "methods": ["on", "constant"], "directions": ["forward", "left"]}
+    tasks = [Task(f"{c.method}__{c.direction}", {"m": c.method, "x": c.direction}) for c in cells]
+    for k, part in enumerate(("a", "b")):
+        write_manifest(tmp_path / part, push_map.KIND, grid, tasks)
+        for task, c in list(zip(tasks, cells, strict=True))[k::2]:
+            store_row(push_map.KIND, tmp_path / part, task, Row(push_map.cell_data(c)))
+    merged, [md, png] = merge_studies([tmp_path / "a", tmp_path / "b"], tmp_path / "map")
+    assert merged.missing == () and md.name == "push_map.md" and png.stat().st_size > 10_000
+    assert table(md.read_text()) == [
+        ["method", "forward", "left"],
+        ["on", "survived 250.0 N (25.00 N s), fell at 300.0 N", ">= 400.0 N (40.00 N s)"],
+        ["constant", "falls unpushed", "survived 50.0 N (5.00 N s), fell at 100.0 N"],
+    ]
+    assert [push_map.cell_of(push_map.cell_data(c)) for c in cells] == cells  # the row keeps the cell

@@ -183,3 +183,31 @@ def test_the_map_runs_a_json_only_bench_and_a_json_only_bench_has_no_figures(tmp
     assert [t.point["record"] for t in tasks_of(config)] == [False, False]
     with pytest.raises(ConfigError, match="'record'"):
         BenchConfig(("flat_walk",), out=tmp_path, record=False)
+
+
+def test_two_halves_of_a_map_merge_into_one_table_and_figure(tmp_path):
+    """Shard folders as the runner leaves them (hand-made rows; real runs: tests/test_bench.py), merged."""
+    from lola_sim.studies import speed_map
+    from lola_sim.studies.merge import merge_studies
+    from lola_sim.studies.runner import Row, Shard, Task, store_row, write_manifest
+
+    cells = [SpeedCell(0.4, 0.8, 2), SpeedCell(0.5, 0.7, 2)]
+    written = write_scenarios(cells, tmp_path / "scenarios")
+    tasks = [Task(f"{s.cell.name}__on", {"cell": s.cell.name}) for s in written]
+    settings = {"cells": [[c.length, c.step_time, c.steady_steps] for c in cells], "methods": ["on"]}
+    for k, (task, outcome) in enumerate(zip(tasks, ("completed", "fell"), strict=True), start=1):
+        part = tmp_path / f"part{k}"
+        write_manifest(part, speed_map.KIND, settings, tasks, Shard(k, 2))
+        result = row(written[k - 1].cell, "on", outcome, 3.0 if outcome == "fell" else None)
+        store_row(speed_map.KIND, part, task, Row(result.to_dict()))
+    merged, paths = merge_studies(
+        [tmp_path / "part1", tmp_path / "part2"], tmp_path / "map", "lola-sim merge"
+    )
+    assert merged.missing == () and [p.name for p in paths] == ["speed_map.md", "speed_map.png"]
+    text = (tmp_path / "map" / "speed_map.md").read_text()
+    assert table(text)[1:] == [
+        ["0.40", "0.80", "0.50", "walked"],
+        ["0.50", "0.70", "0.71", "fell at 3.0 s (ramp)"],
+    ]
+    assert "merged from several folders" in text and (tmp_path / "map" / "results.md").is_file()
+    assert (tmp_path / "map" / "scenarios" / "speed_L0.50_T0.70.toml").read_text() == cells[1].toml()
