@@ -284,6 +284,8 @@ def test_ray_rows_equal_pool_rows_and_the_shards_of_two_backends_merge(tmp_path)
 
 
 SCRIPT = """
+import signal
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal (a background job ignores it)
 from lola_sim.studies.sweep import Grid, sweep
 grid = Grid(["flat_walk"], ["on", "off", "constant"], options=[{"max_steps": 2}])
 sweep(grid, OUT, jobs=1)
