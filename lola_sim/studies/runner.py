@@ -243,33 +243,23 @@ class PoolBackend:
             pool.shutdown(wait=True, cancel_futures=True)
 
 
-@dataclass(frozen=True)
 class RayBackend:
     """Ray tasks of one CPU each: on a local Ray instance started here, or on a running cluster."""
 
-    address: str | None = None
-    """``HOST:PORT`` of a cluster's head (``ray start --head``), ``auto`` for the one on this machine;
-    ``None``: start a local instance for this study (stopped at its end)."""
-    jobs: int | None = None
-    """CPUs of a local instance; ``None``: all of this machine's (ignored with an ``address``)."""
-    name: str = "ray"
+    name = "ray"
 
-    def __post_init__(self) -> None:
-        if self.jobs is not None and self.jobs < 1:
-            raise ConfigError("RayBackend", "jobs", f"got {self.jobs}", "None or an integer >= 1")
+    def __init__(self, address: str | None = None, jobs: int | None = None):
+        """``address``: ``HOST:PORT`` of a cluster's head (``ray start --head``), ``auto`` for the one on
+        this machine; ``None``: a local instance for this study (stopped at its end). ``jobs``: CPUs of a
+        local instance; ``None``: all of this machine's (ignored with an ``address``)."""
+        if jobs is not None and jobs < 1:
+            raise ConfigError("RayBackend", "jobs", f"got {jobs}", "None or an integer >= 1")
+        self.address, self.jobs, self._started = address, jobs, False
 
-    def workers(self, n_tasks: int) -> int:
+    def connect(self):
+        """Ray, initialized: connected to ``address`` or a local instance started (once)."""
         ray = _import_ray()
-        if ray.is_initialized():
-            return max(1, min(int(ray.cluster_resources().get("CPU", 1)), n_tasks))
-        return max(1, min(self.jobs or os.cpu_count() or 1, n_tasks)) if self.address is None else n_tasks
-
-    def run(self, work, tasks):
-        if not tasks:
-            return
-        ray = _import_ray()
-        started = not ray.is_initialized()
-        if started:
+        if not ray.is_initialized():
             options: dict[str, Any] = {"include_dashboard": False, "logging_level": "warning"}
             if self.address is None:
                 options["num_cpus"] = self.jobs or os.cpu_count() or 1
@@ -277,6 +267,18 @@ class RayBackend:
                 ray.init(address=self.address, **options)
             except (ConnectionError, ValueError, RuntimeError) as exc:
                 raise StudyError(f"--address {self.address}: cannot connect to Ray: {exc}") from None
+            self._started = True
+        return ray
+
+    def workers(self, n_tasks: int) -> int:
+        """The cluster's CPUs (at most ``n_tasks``): connects."""
+        cpus = int(self.connect().cluster_resources().get("CPU", 1))
+        return max(1, min(cpus, n_tasks))
+
+    def run(self, work, tasks):
+        if not tasks:
+            return
+        ray = self.connect()
         remote = ray.remote(num_cpus=1)(work)
         refs = {remote.remote(dict(task.point)): task for task in tasks}
         pending = list(refs)
@@ -293,8 +295,9 @@ class RayBackend:
         finally:
             for ref in pending:
                 ray.cancel(ref, force=True)
-            if started:
+            if self._started:  # a local instance or connection of this study's own
                 ray.shutdown()
+                self._started = False
 
 
 def _import_ray():
