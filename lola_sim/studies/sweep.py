@@ -9,6 +9,9 @@ The Python API for a user's own study, and the runs of ``lola-sim bench`` and th
     result = sweep.sweep(grid, out="out/my_sweep", backend="ray")  # a local Ray instance or a cluster
     for row in result.rows: print(row.scenario, row.method, row.outcome)
 
+In a script, call ``sweep`` under ``if __name__ == "__main__":`` (the pool's spawned workers import the
+script; README "Studies").
+
 Each point's row is a :class:`lola_sim.result.RunResult` file ``DIR/rows/<key>.json`` (the key:
 ``<scenario>__<method>``, then ``__<options>`` and ``__seed<N>`` when the grid has more than one of those).
 A point carries the scenario file's text, so a worker on another machine walks the same steps; a sweep that
