@@ -36,7 +36,7 @@ from lola_sim.studies.runner import (
 )
 from lola_sim.studies.sweep import KIND as SWEEP, Grid, options_label, sweep
 from lola_sim.world.scenario import load_scenario, scenario_from_text
-from planners.errors import ConfigError, UnknownMethod
+from planners.errors import ConfigError, ReadError, UnknownMethod
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -186,7 +186,7 @@ def test_merge_refuses_other_kinds_other_settings_other_points_and_plain_folders
         merge_folders(kind_of, [a, c], tmp_path / "out")
     with pytest.raises(StudyError, match="only studies of one kind merge"):
         merge_folders(kind_of, [a, d], tmp_path / "out")
-    with pytest.raises(StudyError, match=f"not a study folder \\(no {MANIFEST} inside\\)"):
+    with pytest.raises(ReadError, match=f"not a study folder \\(no {MANIFEST} inside\\)"):
         merge_folders(kind_of, [a, tmp_path], tmp_path / "out")
 
 

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, Protocol, TextIO
 
 from lola_sim.output_paths import temporary_name, write_failure
-from planners.errors import ConfigError, LolaSimError, WriteError
+from planners.errors import ConfigError, LolaSimError, ReadError, WriteError
 
 #: The manifest's file name inside a study folder.
 MANIFEST = "study.json"
@@ -446,20 +446,20 @@ def read_manifest(out: Path) -> JSON:
     """The manifest of the study folder ``out``.
 
     Raises:
-        StudyError: no manifest, or not one of this schema.
+        ReadError: no manifest, or not one of this schema.
     """
     path = Path(out) / MANIFEST
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise StudyError(f"{out}: not a study folder (no {MANIFEST} inside)") from None
+        raise ReadError(str(out), f"not a study folder (no {MANIFEST} inside)") from None
     except (OSError, ValueError) as exc:
-        raise StudyError(f"{path}: not a readable study manifest: {exc}") from None
+        raise ReadError(str(path), f"not a readable study manifest: {exc}") from None
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:
-        raise StudyError(f"{path}: not a study manifest of schema '{SCHEMA}'")
+        raise ReadError(str(path), f"not a study manifest of schema '{SCHEMA}'")
     missing = sorted({"kind", "settings", "tasks", "rows"} - set(data))
     if missing:
-        raise StudyError(f"{path}: manifest fields missing: {', '.join(missing)}")
+        raise ReadError(str(path), f"manifest fields missing: {', '.join(missing)}")
     return data
 
 
@@ -503,6 +503,7 @@ def run_study(
     Raises:
         ConfigError: two tasks with one key.
         StudyError: ``out`` holds a study of another kind.
+        ReadError: ``out`` holds a broken manifest.
         WriteError: a row or the manifest cannot be written.
     """
     t0 = time.perf_counter()
@@ -596,8 +597,8 @@ def merge_folders(kind_of: Callable[[str], StudyKind], sources: Sequence[Path], 
     union of their tasks, each task's finished row (with its files) from the first folder that has it.
 
     Raises:
-        StudyError: a folder without manifest, folders of different kinds or settings, or one key with two
-            different points.
+        ReadError: a folder without a readable manifest.
+        StudyError: folders of different kinds or settings, or one key with two different points.
     """
     out = Path(out)
     manifests = [(Path(s), read_manifest(s)) for s in sources]
