@@ -290,8 +290,7 @@ def test_the_readme_command_table_names_every_command_and_every_module_entry_poi
     for command in sub.choices:
         assert f"`lola-sim {command}" in table, command
     assert "--version" in table
-    for module in ("speed_map", "push_map", "findings", "zmp_check", "docs_sync"):
-        assert f"`python -m lola_sim.studies.{module}" in table, module
+    assert "`python -m lola_sim.studies.docs_sync" in table
 
 
 def _modules_after(code: str) -> set[str]:
@@ -302,12 +301,14 @@ def _modules_after(code: str) -> set[str]:
     return set(done.stdout.split())
 
 
-HEAVY = {"mujoco", "numba", "llvmlite", "rerun", "pyarrow", "dm_control", "matplotlib", "scipy", "pinocchio"}
+HEAVY = {"mujoco", "numba", "llvmlite", "rerun", "pyarrow", "dm_control", "matplotlib", "scipy", "pinocchio",
+         "ray"}  # fmt: skip
 
 
 def test_help_and_argument_errors_import_none_of_the_heavy_packages():
     """``--help``, ``--version`` and a bad argument answer without MuJoCo, Numba, Rerun, SciPy, Pinocchio."""
-    for argv in (["--help"], ["run", "--help"], ["--version"], ["run", "flat_walk", "--steps", "0"]):
+    for argv in (["--help"], ["run", "--help"], ["--version"], ["run", "flat_walk", "--steps", "0"],
+                 ["bench", "--help"], ["merge", "--help"], ["bench", "--address", "head:6379"]):  # fmt: skip
         code = f"from lola_sim import cli\ntry:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass"
         loaded = _modules_after(code) & HEAVY
         assert not loaded, (argv, loaded)
@@ -342,3 +343,25 @@ def test_planning_with_the_papers_method_imports_no_scipy_interpolation_or_optim
     assert not {m for m in loaded if m.startswith(("scipy.interpolate", "scipy.optimize"))}
     assert "planners.torso.on" in loaded
     assert not loaded & {"planners.torso.off", "planners.torso.nishiwaki"}
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["speed-map", "--jobs", "0"],
+            "lola-sim speed-map: error: argument --jobs: expected a positive integer",
+        ),
+        (["push-map", "--address", "head:6379"], "argument --address: expected --backend ray with it"),
+        (["bench", "--shard", "3/2"], "argument --shard: expected K/N with integers 1 <= K <= N"),
+        (["zmp-check", "moon_walk"], "lola-sim zmp-check: error: unknown scenario 'moon_walk'"),
+        (["findings", "--bogus"], "lola-sim findings: error: unrecognized arguments: --bogus"),
+        (["merge", ".", "--out", "merged"], "not a study folder (no study.json inside)"),
+    ],
+)
+def test_the_study_commands_refuse_bad_input_with_exit_2_and_one_message(argv, message, tmp_path, capsys,
+                                                                         monkeypatch):  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
