@@ -132,10 +132,12 @@ def test_a_signal_while_the_program_imports_gives_one_line_and_exit_130(tmp_path
 
 
 def test_importing_the_entry_point_leaves_the_signal_handlers_alone():
-    """``import lola_sim.cli`` (tests, callers in Python) installs nothing; only ``main()`` of the program."""
+    """``import lola_sim.cli`` (tests, callers in Python) installs nothing; only ``main()`` of the program.
+    Compared with the handlers the child started with (a background job starts with SIGINT ignored)."""
     done = subprocess.run(
-        [sys.executable, "-c", "import signal, lola_sim.cli\nprint(signal.getsignal(signal.SIGTERM) == "
-         "signal.SIG_DFL, signal.getsignal(signal.SIGINT) is signal.default_int_handler)"],
+        [sys.executable, "-c", "import signal\nbefore = [signal.getsignal(s) for s in (signal.SIGTERM, "
+         "signal.SIGINT)]\nimport lola_sim.cli\nafter = [signal.getsignal(s) for s in (signal.SIGTERM, "
+         "signal.SIGINT)]\nprint(before == after, len(after) == 2)"],
         env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}, capture_output=True, text=True,
     )  # fmt: skip
     assert done.stdout.split() == ["True", "True"], done.stderr

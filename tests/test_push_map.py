@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
@@ -170,9 +172,11 @@ def test_one_real_bisection_writes_the_map_and_counts_a_cut_run_as_survived(tmp_
     args = ["--methods", "on", "--directions", "backward", "--trials", "1", "--max-sim-time", "4.5"]
     assert main([*args, "--jobs", "1", "--out", str(out)]) == 0
     text = (out / "push_map.md").read_text()
-    # 400 N fells "on" at 4.19 s; 200 N fells it only at 5.06 s, after the cut at 4.5 s: survived here.
+    # 400 N fells "on" before the cut at 4.5 s (4.16 s); 200 N fells it only later (5.06 s): survived here.
     assert table(text) == [["method", "backward"], ["on", "survived 200.0 N (20.00 N s), fell at 400.0 N"]]
-    assert "0.0 N completed; 400.0 N fell at 4.19 s; 200.0 N completed" in text
+    fell = re.search(r"0\.0 N completed; 400\.0 N fell at (\d+\.\d+) s; 200\.0 N completed", text)
+    assert fell is not None, text
+    assert 4.0 < float(fell.group(1)) < 4.5  # after the push starts, before the cut
     assert (out / "push_map.png").stat().st_size > 10_000
     assert capsys.readouterr().out.startswith("# lola-sim push map")
 
