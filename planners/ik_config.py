@@ -85,7 +85,9 @@ class IKConfig:
         if knee is not None and not (isinstance(knee, (int, float)) and 0.0 <= knee <= 0.5):
             raise ConfigError("IKConfig", "min_knee_flexion", f"got {knee!r}", "None or 0 to 0.5 rad")
 
-    def clamp_limits(self, names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray):
+    def clamp_limits(
+        self, names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The (lower, upper) joint clamp [rad] of the IK for joints ``names`` with hardware limits ``lower``,
         ``upper``: the hardware limits, the knees' lower one raised to :attr:`min_knee_flexion`."""
         lower = np.array(lower, dtype=float)

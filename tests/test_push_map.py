@@ -170,8 +170,9 @@ def test_one_real_bisection_writes_the_map_and_counts_a_cut_run_as_survived(tmp_
     args = ["--methods", "on", "--directions", "backward", "--trials", "1", "--max-sim-time", "4.5"]
     assert main([*args, "--jobs", "1", "--out", str(out)]) == 0
     text = (out / "push_map.md").read_text()
-    # 400 N fells "on" at 4.19 s; 200 N fells it only at 5.06 s, after the cut at 4.5 s: survived here.
+    # 400 N fells "on" at 4.16 s (4.19 s before the stabilizer's CoP region followed the toe and the knee
+    # floor, DESIGN_NOTES "Stairs: the knee trap ..."); 200 N fells it only after the cut at 4.5 s: survived.
     assert table(text) == [["method", "backward"], ["on", "survived 200.0 N (20.00 N s), fell at 400.0 N"]]
-    assert "0.0 N completed; 400.0 N fell at 4.19 s; 200.0 N completed" in text
+    assert "0.0 N completed; 400.0 N fell at 4.16 s; 200.0 N completed" in text
     assert (out / "push_map.png").stat().st_size > 10_000
     assert capsys.readouterr().out.startswith("# lola-sim push map")
