@@ -70,6 +70,8 @@ class PPoly:
         most = k - lowest  # the most powers any order needs
         if most < 1:
             return [self._constant(np.zeros((pieces.shape[1], flat.size)), flat, t) for _ in orders]
+        if flat.size * pieces.shape[1] > _LARGE:
+            return self._large(flat, t, i, orders, most)
         # coefficients[j] multiplies s^(j - (nu - lowest)) in the ``nu``-th derivative
         coefficients = np.take(pieces[most - 1 :: -1] if most < k else pieces[::-1], i, axis=2)
         powers = np.empty((max(most - 1, 1), 1, flat.size))
@@ -96,6 +98,39 @@ class PPoly:
                 values = terms[0] + 0.0
                 for term in terms[1:]:
                     values += term
+            if count == 1 or not self.extrapolate:
+                values = self._nan_where_undefined(values, flat)
+            results.append(self._finish(values, t))
+        return results
+
+    def _large(
+        self, flat: np.ndarray, t: np.ndarray, i: np.ndarray, orders: tuple[int, ...], most: int
+    ) -> list[np.ndarray]:
+        """:meth:`derivatives` for many samples: the same sums power by power, each term gathered, scaled
+        and added while it is in cache (about three times faster than the stacked terms at 1750 samples)."""
+        pieces = self._pieces
+        k = pieces.shape[0]
+        s = flat - self.x[i]
+        powers = [s]  # powers[j - 1] = s^j, by repeated multiplication
+        for _ in range(2, most):
+            powers.append(powers[-1] * s)
+        results = []
+        for nu in orders:
+            count = k - nu
+            if count < 1:
+                results.append(self._constant(np.zeros((pieces.shape[1], flat.size)), flat, t))
+                continue
+            factors = _derivative_factors(k, nu).ravel().tolist() if nu > 0 else None
+            values = np.take(pieces[count - 1], i, axis=1)
+            if factors:
+                values *= factors[0]
+            values += 0.0
+            for j in range(1, count):
+                term = np.take(pieces[count - 1 - j], i, axis=1)
+                term *= powers[j - 1]
+                if factors:
+                    term *= factors[j]
+                values += term
             if count == 1 or not self.extrapolate:
                 values = self._nan_where_undefined(values, flat)
             results.append(self._finish(values, t))
@@ -136,6 +171,10 @@ class PPoly:
         if undefined.any():
             values[:, undefined] = np.nan
         return values
+
+
+_LARGE = 4096
+"""Samples times values above which :meth:`PPoly.derivatives` sums power by power (:meth:`PPoly._large`)."""
 
 
 @functools.cache

@@ -93,7 +93,8 @@ def test_ppoly_equals_scipy_to_the_bit(extrapolate):
         c, x = _random_ppoly(rng, k, m, [(), (2,), (3,), (2, 3)][trial % 4], trial % 3 == 0)
         mine, scipy_pp = PPoly(c, x, extrapolate), ScipyPPoly(c, x, extrapolate)
         t = np.concatenate([rng.uniform(x[0] - 1.0, x[-1] + 1.0, 30), x, [np.nan]])
-        for times in (t, t[3], t[:12].reshape(3, 4)):
+        many = rng.uniform(x[0] - 1.0, x[-1] + 1.0, 1500)  # the tables' sizes: summed power by power
+        for times in (t, t[3], t[:12].reshape(3, 4), many):
             orders = tuple(range(k + 2))
             for nu, value in zip(orders, mine.derivatives(times, orders), strict=True):
                 expected = scipy_pp(times, nu)
