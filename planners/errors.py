@@ -47,6 +47,14 @@ class UnknownMethod(LolaSimError):
         super().__init__(f"unknown torso-height method '{name}'; available: {', '.join(self.available)}")
 
 
+class UnknownRobot(LolaSimError):
+    """A robot name that :mod:`planners.robots` does not register."""
+
+    def __init__(self, name: str, available: Iterable[str]):
+        self.name, self.available = name, sorted(available)
+        super().__init__(f"unknown robot '{name}'; available: {', '.join(self.available)}")
+
+
 class PlanningError(LolaSimError):
     """The planning cycle could not produce a pattern."""
 

@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from planners.errors import ModelError
+from planners.robot import RobotDeclaration, RobotDescription, Sole, derive_description, shrunk_limits
 
 #: The PyPI distribution that ships Talos' URDF, SRDF and meshes.
 PACKAGE = "example-robot-data"
@@ -35,6 +36,8 @@ SIDES = ("left", "right")
 BASE_LINK = "base_link"
 #: Pinocchio's name of the free-flyer joint added at :data:`BASE_LINK`.
 ROOT_JOINT = "root_joint"
+#: Fall threshold: the base frame (the pelvis, 1.02 m up at ``stand``) this low is a fall [m]; Lola's value.
+MIN_BASE_HEIGHT = 0.6
 #: The SRDF's reference posture, the model's ``stand`` (feet flat, knees bent 49 deg).
 STAND_STATE = "half_sitting"
 
@@ -198,3 +201,34 @@ def load_pinocchio_model() -> pin.Model:
         ModelError: :data:`PACKAGE` is missing, or its files lack a frame or posture used here.
     """
     return pin.Model(_load_cached())  # a copy: callers may add frames
+
+
+def declaration() -> RobotDeclaration:
+    """Talos' side of the robot contract: the URDF's model, its leg joints by role, ``base_link`` as the
+    floating base, the SRDF's sole rectangle centred below the ankle, software limits 5 deg inside the URDF's
+    (the rule Lola's follow; PAL publishes none).
+
+    Raises:
+        ModelError: :data:`PACKAGE` is missing (the message says what to install).
+    """
+    size = sole_size()
+    return RobotDeclaration(
+        name="talos",
+        model_path=urdf_path(),
+        load_model=load_pinocchio_model,
+        leg_joints={s: {role: leg_joint(s, role) for role in LEG_JOINT_NUMBER} for s in SIDES},
+        base_frame=BASE_LINK,
+        sole=lambda _model, _side: Sole(heel_length=size.length / 2.0, width=size.width),
+        software_limits=lambda _names, hardware: shrunk_limits(hardware),
+        min_base_height=MIN_BASE_HEIGHT,
+    )
+
+
+@cache
+def describe() -> RobotDescription:
+    """Talos' :class:`~planners.robot.RobotDescription` (cached).
+
+    Raises:
+        ModelError: :data:`PACKAGE` is missing (the message says what to install).
+    """
+    return derive_description(declaration())
