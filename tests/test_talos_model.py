@@ -20,7 +20,7 @@ try:
 except metadata.PackageNotFoundError:  # pragma: no cover - `make test` installs it (the dev extra)
     pytest.skip(f"{talos.PACKAGE} is not installed: {talos.INSTALL_HINT}", allow_module_level=True)
 
-from lola_sim.model import build_joint_table
+from lola_sim.world.model import build_joint_table
 from lola_sim.world.robots import talos as talos_mujoco
 
 N_CONFIGURATIONS = 100

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import mujoco
 
-from lola_sim.model import load_mujoco_model
+from lola_sim.world.model import load_mujoco_model
 from planners.errors import UnknownRobot
 from planners.robots import ROBOTS
 
