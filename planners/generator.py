@@ -12,7 +12,6 @@ for the pattern that executes it).
 
 from __future__ import annotations
 
-import functools
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -28,7 +27,7 @@ from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
 from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand
 from .pattern_tables import MeanYaw, TorsoPoint, motion_tables, sample_grid
 from .polynomial import PPoly
-from .robot import SIDES, RobotDescription, load_pinocchio_model
+from .robot import SIDES, RobotDescription
 from .steps import plan_steps
 from .swing import SwingPlan, plan_swing
 from .terrain import Terrain
@@ -94,10 +93,12 @@ def _same_ppoly(a: object, b: object) -> bool:
     )
 
 
-@functools.cache
-def _stand_torso_height(model_path: Path) -> float:
+#: :func:`stand_torso_height` per model file.
+_STAND_TORSO_HEIGHT: dict[Path, float] = {}
+
+
+def _stand_torso_height(model: pin.Model) -> float:
     """Height of the site ``torso_point`` above the mean sole height in the ``stand`` keyframe [m]."""
-    model = load_pinocchio_model(model_path)
     data = model.createData()
     pin.framesForwardKinematics(model, data, model.referenceConfigurations["stand"])
     z = {
@@ -109,7 +110,10 @@ def _stand_torso_height(model_path: Path) -> float:
 
 def stand_torso_height(robot: RobotDescription) -> float:
     """The ``stand`` keyframe's torso point r_b above the mean of its two sole points [m] (Pinocchio)."""
-    return _stand_torso_height(Path(robot.model_path))
+    path = Path(robot.model_path)
+    if path not in _STAND_TORSO_HEIGHT:
+        _STAND_TORSO_HEIGHT[path] = _stand_torso_height(robot.pinocchio_model())
+    return _STAND_TORSO_HEIGHT[path]
 
 
 class PatternGenerator:

@@ -48,7 +48,7 @@ class NullSpaceStep:
         robot = kin.robot
         toes = set(np.asarray(toe_joints).tolist())
         legs = np.array([i for s in SIDES for i in robot.leg_joint_indices(s) if i not in toes], dtype=int)
-        pelvis = {i for i, name in enumerate(robot.joint_names) if name.startswith("pelvis")}
+        pelvis = _pelvis_joints(kin)
         posture_w = [pelvis_weight if i in pelvis else posture_weight for i in posture_joints]
         lower, upper = robot.hardware_limits.lower[legs], robot.hardware_limits.upper[legs]
         self._n_posture = len(posture_joints)
@@ -85,3 +85,16 @@ class NullSpaceStep:
             return solve(K, rhs, assume_a="sym", check_finite=False)[:nv]
         except np.linalg.LinAlgError:  # only without damping: a singular system, minimum-norm step
             return np.linalg.lstsq(K, rhs, rcond=None)[0][:nv]
+
+
+def _pelvis_joints(kin) -> set[int]:
+    """Indices (``robot.joint_names`` order) of the joints between the floating base and the hips (Lola's
+    pelvis yaw and roll; none on Talos, whose legs hang from the base)."""
+    model, robot = kin.model, kin.robot
+    names = set()
+    for side in SIDES:
+        j = model.parents[model.getJointId(robot.leg_joint(side, "hip_yaw"))]
+        while j != kin.base_joint_id and j > 0:
+            names.add(model.names[j])
+            j = model.parents[j]
+    return {robot.joint_index(n) for n in names}

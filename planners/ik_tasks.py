@@ -50,9 +50,11 @@ class TaskStack:
         self.posture_joints = np.array([i for i in range(len(robot.joint_names)) if i not in leg], dtype=int)
         """Indices (``robot.joint_names`` order) of the posture joints, in the order of the posture rows."""
         self._posture_q = kin.joint_q_index[self.posture_joints]
-        self.toe_joints = np.array([robot.joint_index(f"{s}_toe") for s in SIDES], dtype=int)
-        """Indices of the two toe joints (``SIDES`` order)."""
-        self._toe_q = kin.joint_q_index[self.toe_joints]
+        toes = [robot.role_index(s, "toe") for s in SIDES] if robot.has_toe else []
+        self.toe_joints = np.array(toes, dtype=int)
+        """Indices of the two toe joints (``SIDES`` order); none on a robot without toes, whose two toe rows
+        then stay zero (no error, no Jacobian: the foot rolls about the sole's front edge instead)."""
+        self._toe_q = kin.joint_q_index[self.toe_joints] if robot.has_toe else None
         self.stand_posture = kin.joint_angles(robot.stand_configuration)[self.posture_joints].copy()
         """The ``stand`` keyframe's angles of the posture joints [rad]."""
         self.n_rows = n_rows = POSTURE_START + len(self.posture_joints)
@@ -132,9 +134,10 @@ class TaskStack:
         oMf = pin.updateFramePlacement(model, data, second_frame)
         np.subtract(foot_position[second], oMf.translation, out=second_position)
         second_rotation[:] = pin.log3(foot_rotation[second].dot(oMf.rotation.T))
-        toe = _TOE.start
-        e[toe] = toe_angle[first] - q[self._toe_q[0]]
-        e[toe + 1] = toe_angle[second] - q[self._toe_q[1]]
+        if self._toe_q is not None:
+            toe = _TOE.start
+            e[toe] = toe_angle[first] - q[self._toe_q[0]]
+            e[toe + 1] = toe_angle[second] - q[self._toe_q[1]]
         np.subtract(posture, q[self._posture_q], out=self.e_posture)
 
     def fill_jacobians(self) -> None:

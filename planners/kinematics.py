@@ -6,13 +6,10 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ConfigError, ModelError
-from .robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
+from .robot import SIDES, RobotDescription, free_flyer_joint
 
 #: Frame kinds searched by :meth:`RobotKinematics.frame_id`, in order: MJCF sites, then bodies.
 _FRAME_TYPES = (pin.FrameType.OP_FRAME, pin.FrameType.BODY)
-
-#: The body of the floating base (the upper body carries the IMU, arms and head; LOLA_SPEC.md s. 1).
-UPPER_BODY_FRAME = "upper_body"
 
 #: Pinocchio's reference frame of every Jacobian here: origin at the frame, axes of the world.
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -36,7 +33,7 @@ class RobotKinematics:
             ModelError: the file, a joint of ``robot.joint_names`` or the free-flyer base is missing.
         """
         self.robot = robot
-        self.model = load_pinocchio_model(robot.model_path)
+        self.model = robot.pinocchio_model()
         self.data = self.model.createData()
         model = self.model
         path = str(robot.model_path)
@@ -56,7 +53,7 @@ class RobotKinematics:
         """Index in ``q`` of each actuated joint, in ``robot.joint_names`` order."""
         self.joint_v_index = np.array(v_idx, dtype=int)
         """Index in ``v`` of each actuated joint, in ``robot.joint_names`` order."""
-        self.upper_body_frame = self.frame_id(UPPER_BODY_FRAME)
+        self.upper_body_frame = self.frame_id(robot.base_frame)
         # World -> free-flyer joint placement, and joint -> upper-body frame (both identity for lola.xml).
         self._base_offset = pin.SE3(model.jointPlacements[self.base_joint_id])
         self._base_frame_offset = pin.SE3(model.frames[self.upper_body_frame].placement)

@@ -57,7 +57,7 @@ class StepLimits:
     def from_robot(cls, robot: RobotDescription, min_foot_gap: float = 0.02) -> StepLimits:
         """Limits from the leg geometry: 0.65 L_max long, 0.23 L_max high (0.2 m for Lola), 0.5 L_max wide;
         the turn within the smaller hip-yaw hardware range of the two legs."""
-        hip_yaw = [robot.joint_index(f"{s}_hip_yaw") for s in SIDES]
+        hip_yaw = [robot.role_index(s, "hip_yaw") for s in SIDES]
         lower, upper = robot.hardware_limits.lower[hip_yaw], robot.hardware_limits.upper[hip_yaw]
         return cls(
             max_length=0.65 * robot.leg_length_max,

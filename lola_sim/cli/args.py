@@ -8,6 +8,7 @@ from pathlib import Path
 
 from lola_sim.arguments import add_study_options, positive_float, positive_int, seed
 from lola_sim.defaults import DEFAULT_METHOD, DEFAULT_METHODS, NOISE_LEVELS, TICKS
+from planners.robots import DEFAULT_ROBOT, ROBOTS
 
 #: Where ``lola-sim demo`` writes by default (the Makefile's ``make demo``).
 DEMO_DIR = Path("out/demo")
@@ -53,6 +54,12 @@ def add_method(p: argparse.ArgumentParser, what: str = "torso-height method") ->
                    replacement="--method", help=argparse.SUPPRESS)  # fmt: skip
 
 
+def add_robot(p: argparse.ArgumentParser) -> None:
+    """``--robot NAME``: a registered robot (default: Lola)."""
+    p.add_argument("--robot", choices=ROBOTS, default=DEFAULT_ROBOT,
+                   help=f"the robot (default: {DEFAULT_ROBOT}; talos needs example-robot-data)")  # fmt: skip
+
+
 def add_methods(p: argparse.ArgumentParser, default: tuple[str, ...] = DEFAULT_METHODS) -> None:
     """``--methods METHOD ...``: the methods of a matrix (bench, perf)."""
     p.add_argument("--methods", nargs="+", metavar="METHOD", default=list(default),
@@ -72,6 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="walk one scenario in closed loop and write the result JSON")
     p.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     add_method(p)
+    add_robot(p)
     p.add_argument("--record", metavar="FILE.rrd", type=Path, help="write a Rerun recording")
     p.add_argument("--json", metavar="FILE.json", type=Path,
                    help="result file (default: out/runs/<scenario>-<method>.json)")  # fmt: skip

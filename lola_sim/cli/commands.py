@@ -26,6 +26,7 @@ from lola_sim.cli.args import DEMO_DIR, DEMO_SCENARIO, STUDY_COMMANDS, build_par
 from lola_sim.defaults import DEFAULT_METHOD
 from lola_sim.output_paths import check_distinct, check_output_dir, check_output_file
 from planners.errors import ConfigError, LolaSimError, OutputPathError, ReadError, UnknownMethod, WriteError
+from planners.robots import DEFAULT_ROBOT
 
 # Only what --help and argument errors need is imported here: each command imports its own modules
 # (scenarios: the scenario loader and Pinocchio; run: MuJoCo, the planner, the Numba tick; Rerun only to
@@ -66,6 +67,9 @@ class RunCommand:
     """The 1 kHz tick's implementation (``RunConfig.tick``): ``compiled`` or ``python``."""
     real_time: bool = False
     """Real-time mode (``RunConfig.real_time``): the torso-height search also stops at its wall-clock cap."""
+    robot: str = DEFAULT_ROBOT
+    """The robot (``RunConfig.robot``); the default result file of another robot than Lola ends in
+    ``-<robot>.json``."""
 
 
 def run(command: RunCommand, out: TextIO | None = None) -> int:
@@ -94,13 +98,16 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         raise ConfigError("--torso-option", ", ".join(twice), "given more than once", "each option once")
     from lola_sim.control.sensors import SensorNoise
     from lola_sim.world.scenario import load_scenario
+    from planners.robots import describe
     from planners.torso import available_strategies
 
-    scenario = load_scenario(command.scenario)
+    robot = command.robot
+    scenario = load_scenario(command.scenario, robot=describe(robot))
     methods = available_strategies()
     if command.method not in methods:
         raise UnknownMethod(command.method, methods)
-    json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.method}.json"
+    suffix = "" if robot == DEFAULT_ROBOT else f"-{robot}"
+    json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.method}{suffix}.json"
     check_output_file("--json", json_path)
     check_output_file("--record", command.record)
     check_distinct({"--json": json_path, "--record": command.record})
@@ -119,6 +126,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         sensor_noise=SensorNoise.named(command.sensor_noise, command.noise_seed),
         tick=command.tick,
         real_time=command.real_time,
+        robot=robot,
     )
     failures: list[WriteError] = []
     try:
@@ -387,6 +395,7 @@ def _main(argv: Sequence[str] | None) -> int:
             noise_seed=args.noise_seed,
             tick=args.tick,
             real_time=args.real_time,
+            robot=args.robot,
         )
         return run(command)
     except WriteError as exc:

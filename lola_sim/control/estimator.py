@@ -16,7 +16,7 @@ from lola_sim.control.measured_zmp import zmp_of_foot_wrenches
 from lola_sim.control.sensors import SensorFrame
 from lola_sim.world.model import JointTable, as_block
 from planners.errors import ConfigError, ModelError, UsageError
-from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
+from planners.robot import SIDES, RobotDescription, free_flyer_joint
 from planners.validate import check_fields
 
 #: The base velocity [m/s] the odometry coasts with on the first update after a reset.
@@ -118,7 +118,7 @@ class StateEstimator:
             ModelError: the IMU site is not on the floating-base body.
         """
         self.robot, self.config = robot, config
-        self._model = load_pinocchio_model(robot.model_path) if model is None else model
+        self._model = robot.pinocchio_model() if model is None else model
         self._data = self._model.createData()
         self._pin_q = as_block(joints.pin_q)  # where the encoder angles go in q
         self._sole = {s: self._model.getFrameId(f"{s}_sole") for s in SIDES}

@@ -22,14 +22,13 @@ from lola_sim.world.scene import Scene
 from planners.errors import ConfigError, SimulationError
 from planners.frames import mujoco_qpos_to_pinocchio, pinocchio_q_to_mujoco, rot_z
 from planners.pattern import FootPose
-from planners.robot import SIDES, RobotDescription, load_pinocchio_model
+from planners.robot import SIDES, RobotDescription
 from planners.validate import check_fields
 
 if TYPE_CHECKING:
     from lola_sim.control.tick import RecordingSink
 
 STAND_KEYFRAME = "stand"
-UPPER_BODY = "upper_body"
 TORSO_POINT = "torso_point"
 
 
@@ -82,7 +81,7 @@ def stand_at(
         ModelError: the model has no ``stand`` keyframe.
     """
     qpos = np.array(mj_model.key(STAND_KEYFRAME).qpos, dtype=float)
-    model = load_pinocchio_model(robot.model_path)
+    model = robot.pinocchio_model()
     data = model.createData()
     pin.framesForwardKinematics(model, data, mujoco_qpos_to_pinocchio(qpos))
     soles = [data.oMf[model.getFrameId(f"{s}_sole")].translation.copy() for s in SIDES]
@@ -131,14 +130,14 @@ class ClosedLoop:
                 "ControllerConfig", "dt", f"{controller.dt} s", f"the model's time step, {step} s"
             )
         self.data = mujoco.MjData(self.model)
-        self.joints = joints = build_joint_table(self.model, load_pinocchio_model(robot.model_path))
+        self.joints = joints = build_joint_table(self.model, robot.pinocchio_model())
         self.actuators = as_block(joints.mj_actuator)
         self.sensors = SensorReader(self.model, joints, noise)
         self.controller = WalkingController(robot, controller)
         # The estimator reads the IK's Pinocchio model (each has its own data): one model in the caches.
         self.estimator = StateEstimator(robot, joints, estimator, model=self.controller.ik.kinematics.model)
         self.fall = FallDetection() if fall is None else fall
-        self._upper_body = self.model.body(UPPER_BODY).id
+        self._upper_body = self.model.body(robot.base_frame).id
         self.torso_point_site = self.model.site(TORSO_POINT).id
         self._sole_sites = [self.model.site(f"{s}_sole").id for s in SIDES]
         self._bad_geom = np.zeros(self.model.ngeom, dtype=bool)  # the robot geoms that may not touch

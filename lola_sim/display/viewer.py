@@ -94,11 +94,11 @@ def follow_camera(model: mujoco.MjModel, camera: mujoco.MjvCamera | None = None)
     the terrain around it in view. Sets ``camera`` (the viewer's) when given, else a new one."""
     import mujoco
 
-    from lola_sim.world.scene import ROBOT_ROOT_BODY
+    from lola_sim.world.scene import robot_root_body
 
     camera = mujoco.MjvCamera() if camera is None else camera
     camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-    camera.trackbodyid = model.body(ROBOT_ROOT_BODY).id
+    camera.trackbodyid = robot_root_body(model)
     camera.fixedcamid = -1
     camera.distance, camera.azimuth, camera.elevation = CAMERA_DISTANCE, CAMERA_AZIMUTH, CAMERA_ELEVATION
     return camera

@@ -33,7 +33,8 @@ from lola_sim.world.scene import build_scene
 from planners.errors import ConfigError, LolaSimError, SimulationError, WriteError
 from planners.generator import PatternGenerator, PlannerConfig
 from planners.pattern import Pattern
-from planners.robot import RobotDescription, describe_robot
+from planners.robot import RobotDescription
+from planners.robots import DEFAULT_ROBOT, ROBOTS, describe
 from planners.torso.base import make_strategy
 from planners.validate import check_fields
 
@@ -79,6 +80,8 @@ class RunConfig:
     """The 1 kHz tick's implementation, one of :data:`TICKS`: ``compiled`` (lola_sim.control.compiled, Numba)
     or ``python`` (lola_sim.control.python_tick, the reference implementation); the same control law, results
     equal to floating-point rounding."""
+    robot: str = DEFAULT_ROBOT
+    """The robot, one of :data:`planners.robots.ROBOTS` (``lola``, ``talos``)."""
     on_tick: Callable[[mujoco.MjModel, mujoco.MjData], bool] | None = field(default=None, compare=False)
     """Called after every 1 ms tick with the simulation's model and data (the viewer syncs its window
     here); returning ``False`` stops the run with the outcome ``interrupted``. Not part of the result."""
@@ -107,6 +110,8 @@ class RunConfig:
         check_fields(self, {"n_steps": (1, 10), "max_steps": (1, 100_000), "max_sim_time": (1e-3, 86_400.0)})
         if self.tick not in TICKS:
             raise ConfigError("RunConfig", "tick", f"got {self.tick!r}", " or ".join(TICKS))
+        if self.robot not in ROBOTS:
+            raise ConfigError("RunConfig", "robot", f"got {self.robot!r}", " or ".join(ROBOTS))
         # UnknownMethod for a bad name, ConfigError for an option the strategy does not know or a bad value.
         options = dict(self.torso_options)
         config = getattr(make_strategy(self.torso_height, **options), "config", None)
@@ -126,6 +131,7 @@ class RunConfig:
             "max_sim_time": self.max_sim_time,
             "tick": self.tick,
             "real_time": self.real_time,
+            "robot": self.robot,
         }
         for name in ("controller", "estimator", "sensor_noise", "fall"):
             out[name] = dataclasses.asdict(getattr(self, name))
@@ -164,9 +170,9 @@ class _Run:
 
     def __init__(self, config: RunConfig):
         self.config = config
-        self.robot: RobotDescription = describe_robot()
+        self.robot: RobotDescription = describe(config.robot)
         scenario = config.scenario
-        self.scene = build_scene(scenario.terrain)
+        self.scene = build_scene(scenario.terrain, robot=config.robot)
         loop_class = CompiledClosedLoop if config.tick == "compiled" else ClosedLoop
         self.loop: Tick = loop_class(
             self.scene, self.robot, config.controller, config.estimator, config.sensor_noise, config.fall

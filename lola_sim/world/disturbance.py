@@ -6,10 +6,10 @@ from collections.abc import Callable
 
 import mujoco
 
+from lola_sim.world.scene import robot_root_body
+
 #: Push directions: (component of MuJoCo's ``xfrc_applied`` force, sign), world frame.
 DIRECTIONS = {"forward": (0, 1.0), "backward": (0, -1.0), "left": (1, 1.0), "right": (1, -1.0)}
-
-UPPER_BODY = "upper_body"
 
 
 def push(
@@ -26,7 +26,7 @@ def push(
 
     def hook(model: mujoco.MjModel, data: mujoco.MjData) -> bool:
         if not body:
-            body.append(model.body(UPPER_BODY).id)
+            body.append(robot_root_body(model))
         data.xfrc_applied[body[0], axis] = sign * force if at <= data.time < at + duration else 0.0
         return True  # never stops the run
 

@@ -12,9 +12,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from lola_sim.world.model import SCENE_PATH
+from lola_sim.world.robots import flat_scene_spec
 from planners.errors import ModelError, TerrainError
 from planners.robot import SIDES
+from planners.robots import DEFAULT_ROBOT
 from planners.terrain import Terrain, TerrainBox
 
 #: Prefix of the static geom that represents a :class:`~planners.terrain.TerrainBox` named ``<name>``.
@@ -26,8 +27,12 @@ TERRAIN_MATERIAL = "terrain"
 #: The floor geom of ``scene.xml``; terrain boxes copy its friction.
 FLOOR_GEOM = "floor"
 
-#: Collision geoms the robot may stand on: a contact of any other robot geom is a fall.
-ROBOT_CONTACT_GEOMS = tuple(f"{side}_{part}_collision" for side in SIDES for part in ("foot", "toe"))
+#: Collision geoms a robot may stand on (the robot contract's names): the sole of each foot, and each toe if
+#: the robot has toes. A contact of any other robot geom is a fall.
+SOLE_GEOMS = tuple(f"{side}_foot_collision" for side in SIDES)
+TOE_GEOMS = tuple(f"{side}_toe_collision" for side in SIDES)
+#: Lola's: soles and toes.
+ROBOT_CONTACT_GEOMS = tuple(g for pair in zip(SOLE_GEOMS, TOE_GEOMS, strict=True) for g in pair)
 
 #: Terrain collides with the robot's collision geoms (contype 2, conaffinity 1) like the floor does.
 _TERRAIN_CONTYPE = 1
@@ -41,7 +46,8 @@ FALL_SENSOR_PREFIX = "fall_contact_"
 #: time, so that an unstable simulation, which MuJoCo resets (time back to 0), stops the walk at once.
 CLOCK_SENSOR = "sim_clock"
 
-#: The body at the root of the robot's kinematic tree (its floating base).
+#: Lola's body at the root of the robot's kinematic tree (its floating base); any robot's is
+#: :func:`robot_root_body`.
 ROBOT_ROOT_BODY = "upper_body"
 
 
@@ -91,14 +97,33 @@ def terrain_geom_name(box: TerrainBox) -> str:
     return f"{TERRAIN_GEOM_PREFIX}{box.name}"
 
 
+def support_geom_names(model: mujoco.MjModel) -> tuple[str, ...]:
+    """The geoms of ``model`` the robot may stand on: :data:`SOLE_GEOMS`, and :data:`TOE_GEOMS` if the robot
+    has toes (a geom ``left_toe_collision``); for Lola :data:`ROBOT_CONTACT_GEOMS`."""
+    has_toes = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, TOE_GEOMS[0]) >= 0
+    return ROBOT_CONTACT_GEOMS if has_toes else SOLE_GEOMS
+
+
+def robot_root_body(model: mujoco.MjModel) -> int:
+    """Id of the robot's floating base: the body of the model's free joint.
+
+    Raises:
+        ModelError: the model has no free joint.
+    """
+    free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+    if not free:
+        raise ModelError("scene", "", "", problem="the robot needs a free joint at its floating base")
+    return int(model.jnt_bodyid[free[0]])
+
+
 def support_geom_ids(model: mujoco.MjModel) -> frozenset[int]:
-    """Ids of the foot and toe collision geoms (:data:`ROBOT_CONTACT_GEOMS`) in ``model``.
+    """Ids of the foot (and toe) collision geoms (:func:`support_geom_names`) in ``model``.
 
     Raises:
         ModelError: one of the geoms is missing.
     """
     ids = []
-    for name in ROBOT_CONTACT_GEOMS:
+    for name in support_geom_names(model):
         gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
         if gid < 0:
             raise ModelError("scene", "geom", name)
@@ -110,14 +135,14 @@ def is_support_geom(model: mujoco.MjModel, geom_id: int) -> bool:
     """True if ``geom_id`` is one of the robot's foot or toe collision geoms.
 
     Raises:
-        ModelError: ``model`` lacks one of :data:`ROBOT_CONTACT_GEOMS`.
+        ModelError: ``model`` lacks one of :func:`support_geom_names`.
     """
     return int(geom_id) in support_geom_ids(model)
 
 
 def robot_bodies(model: mujoco.MjModel) -> set[int]:
-    """Ids of the bodies of the robot: :data:`ROBOT_ROOT_BODY` and its subtree."""
-    root = model.body(ROBOT_ROOT_BODY).id
+    """Ids of the bodies of the robot: :func:`robot_root_body` and its subtree."""
+    root = robot_root_body(model)
     bodies = {root}
     for b in range(model.nbody):
         parent = b
@@ -180,30 +205,29 @@ def _add_box(spec: mujoco.MjSpec, box: TerrainBox, friction: np.ndarray) -> None
     )
 
 
-def build_scene(terrain: Terrain | None = None, scene_path: str | Path = SCENE_PATH) -> Scene:
-    """Build and compile the scene of ``scene_path`` (robot, floor, light) with ``terrain``'s boxes.
+def build_scene(
+    terrain: Terrain | None = None, scene_path: str | Path | None = None, robot: str = DEFAULT_ROBOT
+) -> Scene:
+    """Build and compile the scene of ``robot`` (robot, floor, light) with ``terrain``'s boxes.
 
     Each :class:`~planners.terrain.TerrainBox` becomes a static box geom ``terrain_<name>`` on the floor,
     with the floor's friction and the ``terrain`` material.
 
     Args:
         terrain: Boxes to add; ``None`` or an empty terrain gives the flat-ground scene.
-        scene_path: The scene MJCF; it must define the floor geom and the ``terrain`` material.
+        scene_path: The scene MJCF (default: the robot's, e.g. ``models/lola/scene.xml``); it must define the
+            floor geom and the ``terrain`` material.
+        robot: A registered robot (:data:`planners.robots.ROBOTS`).
 
     Raises:
         ModelError: the scene file, its floor geom or its ``terrain`` material is missing, or the robot
-            lacks a foot or toe collision geom.
+            lacks a foot or toe collision geom, or its files are missing.
+        UnknownRobot: ``robot`` is not registered.
         TerrainError: two boxes share a name, or a name is empty or contains '/'.
     """
     terrain = Terrain() if terrain is None else terrain
-    path = Path(scene_path)
-    if not path.is_file():
-        raise ModelError(str(path), "file", path.name)
     _check_box_names(terrain)
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-    except ValueError as exc:  # MuJoCo's parse error: file, line and what is wrong
-        raise ModelError(str(path), "", "", problem=str(exc).strip()) from None
+    spec, path = flat_scene_spec(robot, scene_path)
     floor = spec.geom(FLOOR_GEOM)
     if floor is None:
         raise ModelError(str(path), "geom", FLOOR_GEOM)

@@ -1,27 +1,29 @@
 """The registered robots and their descriptions, one module per robot (no MuJoCo here:
-lola_sim.world.robots builds each robot's MuJoCo model from the same files)."""
+lola_sim.world.robots builds each robot's MuJoCo model from the same files).
+
+Importing this package is cheap (the command line's ``--robot`` choices come from here); a robot's module,
+and Pinocchio with it, is imported by :func:`describe`.
+"""
 
 from __future__ import annotations
 
+import importlib
+
 from planners.errors import UnknownRobot
-from planners.robot import RobotDescription
 
-from . import lola, talos
-
-#: Registered robot names; the first is the default.
+#: Registered robot names, each the name of a module here with ``declaration()`` and ``describe()``; the
+#: first is the default.
 ROBOTS = ("lola", "talos")
 DEFAULT_ROBOT = ROBOTS[0]
 
-_DESCRIBE = {"lola": lola.describe, "talos": talos.describe}
 
-
-def describe(name: str = DEFAULT_ROBOT) -> RobotDescription:
-    """The description of the registered robot ``name``.
+def describe(name: str = DEFAULT_ROBOT):
+    """The :class:`~planners.robot.RobotDescription` of the registered robot ``name``.
 
     Raises:
         UnknownRobot: ``name`` is not registered.
         ModelError: the robot's files are missing (for Talos: the message says what to install).
     """
-    if name not in _DESCRIBE:
+    if name not in ROBOTS:
         raise UnknownRobot(name, ROBOTS)
-    return _DESCRIBE[name]()
+    return importlib.import_module(f".{name}", __name__).describe()

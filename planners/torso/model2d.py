@@ -44,7 +44,7 @@ class Model2D:
         self.l2 = robot.shank_length
         self.leg_max = robot.leg_length_max
         self.ankle_height = robot.ankle_height
-        self.joint_names = tuple(f"{s}_{j}" for j in SAGITTAL_JOINTS for s in SIDES)
+        self.joint_names = tuple(robot.leg_joint(s, j) for j in SAGITTAL_JOINTS for s in SIDES)
         offsets = np.array([robot.hip_offset[s] for s in SIDES])  # (2, 3) in the upper-body frame
         self._hip_xy = offsets[:, :2]
         self.hip_drop = -float(offsets[0, 2])
@@ -54,7 +54,7 @@ class Model2D:
 
     def _limit_arrays(self, limits: JointLimits) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper limits [rad] of the 2-D joints as (3, 2, 1) arrays (joint, leg, -)."""
-        idx = np.array([[self.robot.joint_index(f"{s}_{j}") for s in SIDES] for j in SAGITTAL_JOINTS])
+        idx = np.array([[self.robot.role_index(s, j) for s in SIDES] for j in SAGITTAL_JOINTS])
         return limits.lower[idx][..., None], limits.upper[idx][..., None]
 
     # -- inputs ----------------------------------------------------------------------------------------
@@ -164,8 +164,9 @@ class Model2D:
         return q, dq
 
     def as_dict(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        """A (3, 2, n) joint-angle array as ``{"left_knee": (n,), ...}`` (RobotDescription names)."""
-        return {f"{s}_{j}": q[a, b] for a, j in enumerate(SAGITTAL_JOINTS) for b, s in enumerate(SIDES)}
+        """A (3, 2, n) joint-angle array as ``{"left_knee": (n,), ...}`` (the robot's joint names)."""
+        leg = self.robot.leg_joint
+        return {leg(s, j): q[a, b] for a, j in enumerate(SAGITTAL_JOINTS) for b, s in enumerate(SIDES)}
 
     @staticmethod
     def joint_velocities(q: np.ndarray, t: np.ndarray) -> np.ndarray:

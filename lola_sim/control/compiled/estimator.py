@@ -23,7 +23,7 @@ from lola_sim.control.leg_odometry import _ROLL_HYSTERESIS
 from lola_sim.control.sensors import IMU_GYRO, IMU_ORIENTATION, SensorNoise, _sensor_adr
 from lola_sim.world.model import JointTable
 from planners.errors import ModelError, UsageError
-from planners.robot import SIDES, RobotDescription, free_flyer_joint, load_pinocchio_model
+from planners.robot import SIDES, RobotDescription, free_flyer_joint
 
 #: Indices into ``EstimatorArrays.settings``, ``.flags`` and the rows of ``.previous`` (see the fields in
 #: lola_sim.control.compiled.estimator).
@@ -298,7 +298,7 @@ def estimator_arrays(
     """
     config = EstimatorConfig() if config is None else config
     noise = SensorNoise() if noise is None else noise
-    model = load_pinocchio_model(robot.model_path) if model is None else model
+    model = robot.pinocchio_model() if model is None else model
     imu = model.frames[model.getFrameId("imu")]
     if imu.parentJoint != free_flyer_joint(model, robot.model_path):
         problem = "the IMU site must sit on the floating-base body (upper_body)"

@@ -18,20 +18,26 @@ from lola_sim.control.compiled.tree import (
 from planners.errors import ConfigError, ModelError, NumericalError
 from planners.ik_config import IKConfig
 from planners.ik_tasks import POSTURE_START, TASK_ROWS, TaskStack
-from planners.kinematics import UPPER_BODY_FRAME, RobotKinematics
+from planners.kinematics import RobotKinematics
 from planners.robot import SIDES, RobotDescription
 
 #: Pinocchio's log3 thresholds: machine epsilon and its Taylor precision of degree 2, eps^(1/3).
 _EPS, _PREC = float(np.finfo(float).eps), float(np.finfo(float).eps) ** (1.0 / 3.0)
+
+
 #: Frames of the IK's tree, in this order: the upper body, then the soles in SIDES order.
-IK_FRAMES = (UPPER_BODY_FRAME, *(f"{s}_sole" for s in SIDES))
+def ik_frames(robot: RobotDescription) -> tuple[str, ...]:
+    """The frames the compiled IK poses: the base frame, then the two soles."""
+    return (robot.base_frame, *(f"{s}_sole" for s in SIDES))
+
+
 _TOE_ROW = TASK_ROWS[-1][1]  # the first toe row; from here on every row of Jw is a constant unit row
 
 
 class IKArrays(NamedTuple):
     """Everything :func:`ik_track` needs besides the targets (Python side; pass the fields in this order).
 
-    The :class:`~lola_sim.control.compiled.tree.KinematicTree` fields (frames :data:`IK_FRAMES`); ``sqrt_w``
+    The :class:`~lola_sim.control.compiled.tree.KinematicTree` fields (frames :func:`ik_frames`); ``sqrt_w``
     and ``inv_sqrt_w`` (30,) the row weights' square roots and their inverses (TaskStack); ``toe_q`` (2,) and
     ``posture_q`` (10,) the q indices of the toe and posture joints, ``stand_posture`` (10,) the latter's
     ``stand`` angles [rad]; ``joint_q``, ``joint_v`` (24,) the q and v indices of the joints and ``lower``,
@@ -97,9 +103,10 @@ def ik_arrays(robot: RobotDescription, config: IKConfig) -> IKArrays:
     tasks = TaskStack(kin, config)
     torso = kin.model.frames[kin.upper_body_frame]
     if torso.parentJoint != kin.base_joint_id or not torso.placement.isIdentity():
-        problem = f"frame '{UPPER_BODY_FRAME}' must be the free-flyer joint frame, identity placement"
+        problem = f"frame '{robot.base_frame}' must be the free-flyer joint frame, identity placement"
         raise ModelError(str(robot.model_path), "", "", problem=problem)
-    tree = build_tree(kin.model, IK_FRAMES)
+    frames = ik_frames(robot)
+    tree = build_tree(kin.model, frames)
     lower, upper = config.clamp_limits(
         robot.joint_names, robot.hardware_limits.lower, robot.hardware_limits.upper
     )
@@ -108,7 +115,7 @@ def ik_arrays(robot: RobotDescription, config: IKConfig) -> IKArrays:
         *tree,
         sqrt_w=tasks.sqrt_w.copy(),
         inv_sqrt_w=tasks.inv_sqrt_w.copy(),
-        toe_q=kin.joint_q_index[tasks.toe_joints].astype(np.int64),
+        toe_q=kin.joint_q_index[tasks.toe_joints].astype(np.int64) if robot.has_toe else np.full(2, -1),
         posture_q=kin.joint_q_index[tasks.posture_joints].astype(np.int64),
         stand_posture=tasks.stand_posture.copy(),
         joint_q=kin.joint_q_index.astype(np.int64),
@@ -122,8 +129,8 @@ def ik_arrays(robot: RobotDescription, config: IKConfig) -> IKArrays:
         op=np.empty((nj, 3)),
         sub_mass=np.empty(nj),
         sub_moment=np.empty((nj, 3)),
-        pose_R=np.empty((len(IK_FRAMES), 3, 3)),
-        pose_p=np.empty((len(IK_FRAMES), 3)),
+        pose_R=np.empty((len(frames), 3, 3)),
+        pose_p=np.empty((len(frames), 3)),
         e=np.zeros(n_rows),
         ew=np.zeros(n_rows),
         Jw=tasks.Jw.copy(),  # toe and posture rows set; the others are written every step
@@ -254,7 +261,7 @@ def ik_track(
             e[row + a] = foot_position[s, a] - pose_p[f, a]
         log3_error(foot_rotation[s], pose_R[f], e, row + 3)
         frame_jacobian_lwa(parent, axis, v_index, frame_joint[f], pose_p[f], oR, op, Jw[row : row + 6])
-        e[_TOE_ROW + s] = toe_angle[s] - q[toe_q[s]]
+        e[_TOE_ROW + s] = toe_angle[s] - q[toe_q[s]] if toe_q[s] >= 0 else 0.0  # -1: no toe joint
     for k in range(posture_q.shape[0]):
         e[POSTURE_START + k] = stand_posture[k] - q[posture_q[k]]
     for r in range(_TOE_ROW):  # weight the rows written here (toe and posture rows are constant)

@@ -41,7 +41,7 @@ from lola_sim.control.python_tick import SIMULATION_WARNINGS
 from lola_sim.control.sensors import SensorReader
 from lola_sim.control.tick import INITIAL_ROWS, TickLog
 from lola_sim.world.model import JointTable
-from lola_sim.world.scene import Scene
+from lola_sim.world.scene import Scene, robot_root_body
 from planners.errors import NumericalError, SimulationError
 from planners.robot import RobotDescription
 
@@ -82,7 +82,7 @@ class TickArguments:
         self.q_ik, self._q_next, self.targets = np.zeros(nq), np.zeros(nq), np.zeros(n_joints)
         self._ctrl = data.ctrl  # views of MjData's buffers (they never move)
         self.sensordata = data.sensordata
-        upper_body = model.body("upper_body").id
+        upper_body = robot_root_body(model)
         self._com_true = data.subtree_com[upper_body]  # ground truth, logged for the evaluation only
         self._torso_site = data.site_xpos[model.site("torso_point").id]
         self._xpos, self._xquat = data.xpos, data.xquat

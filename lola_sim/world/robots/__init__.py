@@ -3,13 +3,37 @@ the robot's own files."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import mujoco
 
-from lola_sim.world.model import load_mujoco_model
-from planners.errors import UnknownRobot
+from lola_sim.world.model import SCENE_PATH, load_mujoco_model
+from planners.errors import ModelError, UnknownRobot
 from planners.robots import ROBOTS
 
 from . import talos
+
+
+def flat_scene_spec(name: str, scene_path: str | Path | None = None) -> tuple[mujoco.MjSpec, Path]:
+    """The flat-ground scene of the registered robot ``name`` as an ``MjSpec`` (not compiled), and the scene
+    file it comes from; ``scene_path`` replaces the robot's own scene file.
+
+    Raises:
+        UnknownRobot: ``name`` is not registered.
+        ModelError: the scene file does not exist or does not parse, or the robot's files are missing.
+    """
+    if name not in ROBOTS:
+        raise UnknownRobot(name, ROBOTS)
+    default = SCENE_PATH if name == "lola" else talos.SCENE_PATH
+    path = Path(default if scene_path is None else scene_path)
+    if not path.is_file():
+        raise ModelError(str(path), "file", path.name)
+    if name == "talos":
+        return talos.build_scene_spec(path), path
+    try:
+        return mujoco.MjSpec.from_file(str(path)), path
+    except ValueError as exc:  # MuJoCo's parse error: file, line and what is wrong
+        raise ModelError(str(path), "", "", problem=str(exc).strip()) from None
 
 
 def load_flat_scene(name: str) -> mujoco.MjModel:
