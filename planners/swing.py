@@ -390,8 +390,9 @@ def plan_swing(
     ahead = float((step.target.position[:2] - stance.position[:2]) @ u_stance)
     t_ho = max(step.t_start, step.t_liftoff - config.heel_off_duration)
     stance_below = float(swing.position[2] - stance.position[2]) > 0.5 * config.toe_strike_drop
-    if stance_below and config.early_heel_off > 0.0:
-        # The trailing foot of a step down: its heel rises in the step before, ahead of the landing.
+    if stance_below and config.early_heel_off > 0.0 and robot.has_toe:
+        # The trailing foot of a step down: its heel rises in the step before, ahead of the landing (on its
+        # toe segment: a foot without a toe cannot stand on its front edge alone, and keeps its heel down).
         t_ho = step.t_start - config.early_heel_off
     t_flat = min(step.t_end, step.t_touchdown + config.roll_duration)
     phi_lo = config.heel_off_pitch * np.clip(trailing / config.heel_off_length, 0.0, 1.0)
@@ -416,7 +417,8 @@ def plan_swing(
     # starts at t_end: both heels up at the step boundary, no instant with both feet flat).
     t_flat_toe = step.t_end + config.toe_roll_overlap * (step.t_end - step.t_touchdown)
     phi_ts = float(min(phi_ts, config.max_pitch_rate * (t_flat_toe - step.t_touchdown) / 1.875))
-    if phi_ts > 0.0 and _edge_supported(strike_axis, step.target.yaw, robot, terrain):
+    if phi_ts > 0.0 and robot.has_toe and _edge_supported(strike_axis, step.target.yaw, robot, terrain):
+        # (Without a toe there is no segment to land on: such a foot strikes with the heel.)
         phi_hs, t_flat = 0.0, t_flat_toe
     else:
         phi_ts = 0.0

@@ -287,6 +287,10 @@ def load_scenario(
 ) -> Scenario:
     """Load and validate a shipped scenario by name (``flat_walk``) or any scenario file by path.
 
+    A shipped name loads ``scenarios/<robot>/<name>.toml`` when the robot has its own version of the scenario
+    there (footholds placed for its feet: Talos' sole reaches 0.10 m behind its sole point, Lola's 0.06 m),
+    else ``scenarios/<name>.toml``.
+
     Args:
         name_or_path: a shipped name, or a path (a ``Path``, or a string ending in ``.toml`` or holding a
             ``/``).
@@ -302,6 +306,9 @@ def load_scenario(
     text = str(name_or_path)
     is_path = isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text
     path = Path(name_or_path) if is_path else SCENARIO_DIR / f"{text}.toml"
+    own = None if is_path or robot is None else SCENARIO_DIR / robot.name / f"{text}.toml"
+    if own is not None and own.is_file():
+        path = own
     if path.is_dir():
         raise ScenarioError(str(path), "(file)", "is a folder", "a scenario .toml file or a shipped name")
     if not path.is_file():
