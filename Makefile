@@ -43,6 +43,7 @@ docs: setup
 	$(VENV)/bin/lola-sim perf --out docs/bench --bench docs/bench
 	$(VENV)/bin/lola-sim render platform_12_5 --out docs/bench/platform_12_5.png
 	$(VENV)/bin/lola-sim render stairs_18 --steps 10 --out docs/bench/stairs_18.png
+	$(VENV)/bin/lola-sim render platform_10 --robot talos --out docs/bench/talos_platform_10.png
 	$(VENV)/bin/lola-sim findings --out docs/bench/findings.md
 	$(VENV)/bin/lola-sim speed-map --rerun --out docs/bench/speed_map
 	$(VENV)/bin/lola-sim push-map --rerun --out docs/bench/push_map

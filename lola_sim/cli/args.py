@@ -133,6 +133,8 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b.add_argument(
         "--n-steps", metavar="N", type=positive_int, default=2, help="planning horizon (default: 2)"
     )
+    b.add_argument("--robots", nargs="+", choices=ROBOTS, default=[DEFAULT_ROBOT], metavar="ROBOT",
+                   help=f"robots: {', '.join(ROBOTS)} (default: {DEFAULT_ROBOT})")  # fmt: skip
     b.add_argument("--no-figures", action="store_true", help="skip the figures")
     b.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors of every run (default: ideal)")  # fmt: skip
@@ -176,6 +178,7 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
         "--out", metavar="FILE", type=Path, help="FILE.gif or FILE.png (default: out/render/<scenario>.png)"
     )
     add_method(r)
+    add_robot(r)
     r.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
     r.add_argument("--fps", type=positive_float, default=10.0, help="GIF frames per simulated second (10)")
     r.add_argument("--width", type=positive_int, default=480, help="frame width [px] (480)")
@@ -191,5 +194,6 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     v = sub.add_parser("view", help="walk a scenario in the interactive MuJoCo viewer (needs a display)")
     v.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     add_method(v)
+    add_robot(v)
     v.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
     v.add_argument("--speed", type=positive_float, default=1.0, help="times real time (default: 1)")

@@ -280,10 +280,12 @@ def render(args: argparse.Namespace) -> int:
     """``lola-sim render SCENARIO``: a GIF or PNG strip of the walk; 1 when the run did not complete."""
     from lola_sim.display.render import RenderConfig, render_run
     from lola_sim.world.scenario import load_scenario
+    from planners.robots import describe
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, robot=describe(args.robot))
     _check_method(args.method)
-    out = check_output_file("--out", args.out or Path("out/render") / f"{scenario.name}.png")
+    suffix = "" if args.robot == DEFAULT_ROBOT else f"-{args.robot}"
+    out = check_output_file("--out", args.out or Path("out/render") / f"{scenario.name}{suffix}.png")
     config = RenderConfig(
         out=out,
         method=args.method,
@@ -293,6 +295,7 @@ def render(args: argparse.Namespace) -> int:
         strip_frames=args.frames,
         max_steps=args.max_steps,
         shadows=not args.fast,
+        robot=args.robot,
     )
     rendered = render_run(scenario, config, recording_path=args.recording)
     print(

@@ -43,6 +43,8 @@ class RenderConfig:
     """Frames side by side in a PNG strip (evenly spaced over the run)."""
     max_steps: int | None = None
     """Walk only the first N commanded steps; ``None``: all."""
+    robot: str = "lola"
+    """The robot (``planners.robots.ROBOTS``)."""
     shadows: bool = True
     """Shadows and floor reflections (about 5x the render time per frame with the software renderer)."""
     distance: float = 3.4
@@ -98,7 +100,7 @@ def replay_frames(scenario: Scenario, recording: Recording, config: RenderConfig
 
     from lola_sim.world.scene import build_scene
 
-    model = build_scene(scenario.terrain).model
+    model = build_scene(scenario.terrain, robot=config.robot).model
     data = mujoco.MjData(model)
     free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
     if len(free) != 1:
@@ -183,6 +185,7 @@ def render_run(scenario: Scenario, config: RenderConfig, recording_path: Path | 
                 torso_height=config.method,
                 record_path=recording_path,
                 max_steps=config.max_steps,
+                robot=config.robot,
             )
             outcome = simulation.run(run_config).outcome
         recording = read_recording(recording_path)

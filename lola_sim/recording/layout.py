@@ -97,11 +97,16 @@ def body_shapes(model: mujoco.MjModel, body: int) -> dict[str, object]:
         mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinders",
         mujoco.mjtGeom.mjGEOM_SPHERE: "spheres",
     }
+    meshes = []
     for g in geoms:
         kind = by_type.get(int(model.geom_type[g]))
         if kind is not None:
             kinds[kind].append(g)
+        elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            meshes.append(g)
     shapes: dict[str, object] = {}
+    if meshes:  # the mesh geoms of a body as one triangle mesh (Talos' URDF meshes)
+        shapes["meshes"] = _body_mesh(model, meshes)
     for kind, ids in kinds.items():
         if not ids:
             continue
@@ -136,6 +141,27 @@ def body_shapes(model: mujoco.MjModel, body: int) -> dict[str, object]:
                 colors=colors,
             )
     return shapes
+
+
+def _body_mesh(model: mujoco.MjModel, geoms: list[int]) -> rr.Mesh3D:
+    """The mesh geoms ``geoms`` of one body as one ``Mesh3D`` in the body frame, each vertex in its geom's
+    colour."""
+    vertices, triangles, colors, offset = [], [], [], 0
+    for g in geoms:
+        mesh = int(model.geom_dataid[g])
+        v0, nv = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+        f0, nf = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
+        rotation = np.zeros(9)
+        mujoco.mju_quat2Mat(rotation, model.geom_quat[g])
+        vertices.append(model.mesh_vert[v0 : v0 + nv] @ rotation.reshape(3, 3).T + model.geom_pos[g])
+        triangles.append(model.mesh_face[f0 : f0 + nf] + offset)
+        colors.append(np.repeat(_rgba(model, g)[None, :], nv, axis=0))
+        offset += nv
+    return rr.Mesh3D(
+        vertex_positions=np.vstack(vertices),
+        triangle_indices=np.vstack(triangles),
+        vertex_colors=np.vstack(colors),
+    )
 
 
 def world_statics(model: mujoco.MjModel, bodies: list[int], terrain: Terrain) -> dict[str, object]:

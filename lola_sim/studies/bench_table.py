@@ -6,11 +6,13 @@ import math
 from collections.abc import Sequence
 
 from lola_sim.result import RunResult
-from planners.robot import LEG_JOINT_NAMES
+from planners.errors import LolaSimError
+from planners.robots import DEFAULT_ROBOT, describe
 
 #: Column headers of the results table, in order (units in brackets).
 COLUMNS = (
     "scenario",
+    "robot",
     "method",
     "outcome",
     "fall time [s]",
@@ -37,11 +39,25 @@ def _pair(d: dict, keys: tuple[str, str], scale: float, fmt: str) -> str:
 
 def _margin(result: RunResult) -> str:
     # the legs only: the arms stand 7 deg from their shoulder-roll limit in every run and would hide them
-    margins = {k: v for k, v in result.joint_limit_margin.items() if k in LEG_JOINT_NAMES and _finite(v)}
+    legs = _leg_joints(robot_of(result))
+    margins = {k: v for k, v in result.joint_limit_margin.items() if k in legs and _finite(v)}
     if not margins:
         return NA
     joint = min(margins, key=margins.get)
     return f"{math.degrees(margins[joint]):.1f} ({joint})"
+
+
+def robot_of(result: RunResult) -> str:
+    """The robot of a run (``config.robot``; results written before robots had names are Lola's)."""
+    return str(result.config.get("robot", DEFAULT_ROBOT))
+
+
+def _leg_joints(robot: str) -> set[str]:
+    try:
+        roles = describe(robot).leg_joints
+    except LolaSimError:  # an unknown robot, or its package missing: no leg joints to pick
+        return set()
+    return {name for side in roles.values() for name in side.values()}
 
 
 def _at_limit(result: RunResult) -> str:
@@ -60,6 +76,7 @@ def table_row(result: RunResult) -> tuple[str, ...]:
     rtf = f"{result.real_time_factor:.1f}" if _finite(result.real_time_factor) else NA
     return (
         result.scenario,
+        robot_of(result),
         result.method,
         result.outcome,
         fall,
@@ -114,17 +131,23 @@ def results_markdown(
     lines += ["", "| " + " | ".join(COLUMNS) + " |", "|" + " --- |" * len(COLUMNS)]
     lines += ["| " + " | ".join(c.replace("|", "/") for c in table_row(r)) + " |" for r in results]
     methods = list(dict.fromkeys(r.method for r in results))
-    counts = [
-        f"{m} {sum(r.completed for r in results if r.method == m)}/{sum(r.method == m for r in results)}"
-        for m in methods
-    ]
-    lines += ["", "Completed per method: " + ", ".join(counts) + "."]
+    robots = list(dict.fromkeys(robot_of(r) for r in results))
+    for robot in robots:
+        rows = [r for r in results if robot_of(r) == robot]
+        counts = [
+            f"{m} {sum(r.completed for r in rows if r.method == m)}/{sum(r.method == m for r in rows)}"
+            for m in methods
+            if any(r.method == m for r in rows)
+        ]
+        per = "" if robots == [DEFAULT_ROBOT] else f" ({robot})"
+        lines += ["", f"Completed per method{per}: " + ", ".join(counts) + "."]
     failed = [r for r in results if not r.completed]
     if failed:
         lines += ["", "## Runs that did not complete", ""]
         for r in failed:
             first = r.message.strip().splitlines()[-1] if r.message.strip() else "(no message)"
-            lines.append(f"- {r.scenario} x {r.method}: {r.outcome}: {first}")
+            robot = "" if robot_of(r) == DEFAULT_ROBOT else f" ({robot_of(r)})"
+            lines.append(f"- {r.scenario} x {r.method}{robot}: {r.outcome}: {first}")
     if results:
         versions = ", ".join(f"{k} {v}" for k, v in results[0].versions.items() if v is not None)
         lines += ["", f"Versions: {versions}."]

@@ -68,7 +68,8 @@ def result_velocity_costs(runs_dir: Path, scenario: str) -> dict[str, float]:
     out = {}
     for path in sorted(runs_dir.glob(f"{scenario}__*.json")):
         result = RunResult.from_json(path)
-        out[result.method] = result.joint_velocity_cost
+        if result.config.get("robot", "lola") == "lola":  # the figures are Lola's (another robot: __<robot>)
+            out[result.method] = result.joint_velocity_cost
     return out
 
 
