@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from planners.errors import ConfigError, ReadError, WriteError
-from planners.robot import LEG_JOINT_NAMES
+from planners.robots import DEFAULT_ROBOT, leg_joint_names
 
 #: Written into every result file; bump when a field changes meaning.
 SCHEMA = "lola-sim/result/1"
@@ -257,7 +257,8 @@ class RunResult:
 
         margins = {k: v for k, v in self.joint_limit_margin.items() if v is not None}
         worst = min(margins, key=margins.get) if margins else None
-        legs = {k: v for k, v in margins.items() if k in LEG_JOINT_NAMES}
+        leg_joints = leg_joint_names(str(self.config.get("robot", DEFAULT_ROBOT)))
+        legs = {k: v for k, v in margins.items() if k in leg_joints}
         worst_leg = min(legs, key=legs.get) if legs else None
         at_limit = sum(v for v in self.time_at_limit.values() if v is not None)
         rows = [

@@ -75,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"lola-sim {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    sub.add_parser("scenarios", help="list the shipped scenarios")
+    add_robot(sub.add_parser("scenarios", help="list the shipped scenarios"))
     p = sub.add_parser("run", help="walk one scenario in closed loop and write the result JSON")
     p.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     add_method(p)

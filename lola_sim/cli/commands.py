@@ -25,7 +25,15 @@ from lola_sim.arguments import check_study_options
 from lola_sim.cli.args import DEMO_DIR, DEMO_SCENARIO, STUDY_COMMANDS, build_parser
 from lola_sim.defaults import DEFAULT_METHOD
 from lola_sim.output_paths import check_distinct, check_output_dir, check_output_file
-from planners.errors import ConfigError, LolaSimError, OutputPathError, ReadError, UnknownMethod, WriteError
+from planners.errors import (
+    ConfigError,
+    LolaSimError,
+    OutputPathError,
+    ReadError,
+    ScenarioError,
+    UnknownMethod,
+    WriteError,
+)
 from planners.robots import DEFAULT_ROBOT
 
 # Only what --help and argument errors need is imported here: each command imports its own modules
@@ -172,16 +180,33 @@ def demo(out_dir: Path = DEMO_DIR, out: TextIO | None = None, method: str = DEFA
     return run(command, out)
 
 
-def print_scenarios(out: TextIO | None = None) -> int:
-    """List the shipped scenarios with their descriptions (a Markdown table)."""
-    from lola_sim.world.scenario import list_scenarios
+def print_scenarios(out: TextIO | None = None, robot: str = DEFAULT_ROBOT) -> int:
+    """List the shipped scenarios with their descriptions (a Markdown table), as ``robot`` walks them (its
+    own versions of ``scenarios/<robot>/`` where it has them)."""
+    from lola_sim.world.scenario import list_scenarios, load_scenario, shipped_names
 
     out = sys.stdout if out is None else out
     print("| scenario | steps | terrain | description |", file=out)
     print("| --- | --- | --- | --- |", file=out)
-    for s in list_scenarios(check_swings=False):  # the shipped swings are tested; planning them needs SciPy
+
+    def row(s) -> str:
         terrain = ", ".join(f"{b.name} {100 * b.height:g} cm" for b in s.terrain.boxes) or "flat"
-        print(f"| {s.name} | {len(s.steps)} | {terrain} | {s.description} |", file=out)
+        return f"| {s.name} | {len(s.steps)} | {terrain} | {s.description} |"
+
+    if robot == DEFAULT_ROBOT:  # the shipped swings are tested; planning them needs SciPy
+        rows = [row(s) for s in list_scenarios(check_swings=False)]
+    else:
+        from planners.robots import describe
+
+        description, rows = describe(robot), []
+        for name in shipped_names():
+            try:
+                rows.append(row(load_scenario(name, description, check_swings=False)))
+            except ScenarioError as exc:  # a shipped scenario this robot cannot walk: say so in its row
+                reason = str(exc).split("infeasible step: ")[-1].split(" (allowed")[0]
+                rows.append(f"| {name} | - | - | not walkable by {robot}: {reason} |")
+    for line in rows:
+        print(line, file=out)
     return EXIT_COMPLETED
 
 
@@ -309,10 +334,11 @@ def view(args: argparse.Namespace) -> int:
     """``lola-sim view SCENARIO``: the interactive viewer (exit 2 without a display)."""
     from lola_sim.display.viewer import view as open_viewer
     from lola_sim.world.scenario import load_scenario
+    from planners.robots import describe
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, robot=describe(args.robot))
     _check_method(args.method)
-    outcome = open_viewer(scenario, args.method, args.max_steps, speed=args.speed)
+    outcome = open_viewer(scenario, args.method, args.max_steps, speed=args.speed, robot=args.robot)
     return EXIT_COMPLETED if outcome == "completed" else EXIT_FAILED
 
 
@@ -380,7 +406,7 @@ def _main(argv: Sequence[str] | None) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         if args.command == "scenarios":
-            return print_scenarios()
+            return print_scenarios(robot=args.robot)
         if args.command == "demo":
             return demo(args.out, method=args.method)
         if args.command in _COMMANDS:

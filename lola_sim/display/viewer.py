@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 from lola_sim.defaults import DEFAULT_METHOD
 from lola_sim.world.scenario import Scenario
 from planners.errors import LolaSimError
+from planners.robots import DEFAULT_ROBOT
 
 if TYPE_CHECKING:
     import mujoco
@@ -109,6 +110,7 @@ def walk_live(
     on_tick: Callable[[object, object], bool],
     method: str = DEFAULT_METHOD,
     max_steps: int | None = None,
+    robot: str = DEFAULT_ROBOT,
 ) -> tuple[str, str]:
     """Plan and walk ``scenario`` in closed loop, calling ``on_tick(mj_model, mj_data)`` after every tick.
 
@@ -119,6 +121,7 @@ def walk_live(
         on_tick: called after each 1 ms tick; return ``False`` to stop (outcome ``interrupted``).
         method: torso-height method.
         max_steps: walk only the first N commanded steps; ``None``: all.
+        robot: a registered robot (``planners.robots.ROBOTS``).
 
     Returns:
         (outcome, message): ``completed``, ``fell``, ``plan_failed`` or ``interrupted``, and why.
@@ -129,23 +132,29 @@ def walk_live(
     """
     from lola_sim.simulation.runner import RunConfig, run
 
-    result = run(RunConfig(scenario=scenario, torso_height=method, max_steps=max_steps, on_tick=on_tick))
+    config = RunConfig(
+        scenario=scenario, torso_height=method, max_steps=max_steps, on_tick=on_tick, robot=robot
+    )
+    result = run(config)
     return result.outcome, result.message
 
 
-def start_frame(scenario: Scenario, method: str = DEFAULT_METHOD) -> tuple[mujoco.MjModel, mujoco.MjData]:
+def start_frame(
+    scenario: Scenario, method: str = DEFAULT_METHOD, robot: str = DEFAULT_ROBOT
+) -> tuple[mujoco.MjModel, mujoco.MjData]:
     """The window's first picture: its model (:func:`display_model`, titled for ``method``) and data with the
     robot standing at the scenario's start, as the run starts it (``closed_loop.stand_at``)."""
     import mujoco
 
     from lola_sim.control.python_tick import stand_at
     from lola_sim.world.scene import build_scene
-    from planners.robot import describe_robot
+    from planners.robots import describe
 
-    model = display_model(build_scene(scenario.terrain).xml, window_title(scenario.name, method))
+    scene = build_scene(scenario.terrain, robot=robot)
+    model = display_model(scene.xml, window_title(scenario.name, method))
     data = mujoco.MjData(model)
     ground = float(scenario.terrain.height_at(scenario.start[0], scenario.start[1]))
-    data.qpos[:] = stand_at(model, describe_robot(), scenario.start, ground)[0]
+    data.qpos[:] = stand_at(model, describe(robot), scenario.start, ground)[0]
     mujoco.mj_forward(model, data)
     return model, data
 
@@ -153,11 +162,11 @@ def start_frame(scenario: Scenario, method: str = DEFAULT_METHOD) -> tuple[mujoc
 class _Window:
     """The viewer window: its model and data (a copy of the walk), the pacing to real time."""
 
-    def __init__(self, scenario: Scenario, method: str, speed: float):
+    def __init__(self, scenario: Scenario, method: str, speed: float, robot: str = DEFAULT_ROBOT):
         import mujoco.viewer
 
-        self.scenario, self.method, self.speed = scenario, method, speed
-        self.model, self.data = start_frame(scenario, method)
+        self.scenario, self.method, self.speed, self.robot = scenario, method, speed, robot
+        self.model, self.data = start_frame(scenario, method, robot)
         self.handle = mujoco.viewer.launch_passive(
             self.model, self.data, show_left_ui=False, show_right_ui=False
         )
@@ -198,7 +207,7 @@ class _Window:
         from lola_sim.world.scene import build_scene
 
         title = window_title(self.scenario.name, self.method, outcome)
-        model = display_model(build_scene(self.scenario.terrain).xml, title)
+        model = display_model(build_scene(self.scenario.terrain, robot=self.robot).xml, title)
         data = mujoco.MjData(model)
         data.qpos[:], data.time = self.data.qpos, self.data.time
         mujoco.mj_forward(model, data)
@@ -215,7 +224,11 @@ class _Window:
 
 
 def view(
-    scenario: Scenario, method: str = DEFAULT_METHOD, max_steps: int | None = None, speed: float = 1.0
+    scenario: Scenario,
+    method: str = DEFAULT_METHOD,
+    max_steps: int | None = None,
+    speed: float = 1.0,
+    robot: str = DEFAULT_ROBOT,
 ) -> str:
     """Open the interactive viewer and walk ``scenario`` in it at ``speed`` x real time; returns the outcome.
 
@@ -230,8 +243,8 @@ def view(
     if not has_display():
         raise NoDisplay()
     _check_display_opens()
-    window = _Window(scenario, method, speed)
-    outcome, message = walk_live(scenario, window.on_tick, method, max_steps)
+    window = _Window(scenario, method, speed, robot)
+    outcome, message = walk_live(scenario, window.on_tick, method, max_steps, robot)
     print(f"{window_title(scenario.name, method, outcome)} ({message}); close the window to quit")
     if window.handle.is_running():
         window.show_outcome(outcome)

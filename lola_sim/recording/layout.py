@@ -18,6 +18,8 @@ Entity tree (one timeline, ``sim_time``, a duration in seconds):
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import mujoco
 import numpy as np
 import rerun as rr
@@ -222,19 +224,27 @@ def _z_axis(quat_wxyz: np.ndarray) -> np.ndarray:
     return mat.reshape(3, 3)[:, 2]
 
 
-def _joint_groups(joint_names: tuple[str, ...]) -> dict[str, list[str]]:
-    groups = {f"{side} leg": [f"{side}_{j}" for j in LEG_JOINTS] for side in SIDES}
+def _joint_groups(
+    joint_names: tuple[str, ...], leg_joints: Mapping[str, Mapping[str, str]] | None = None
+) -> dict[str, list[str]]:
+    if leg_joints is None:  # Lola's names
+        leg_joints = {side: {j: f"{side}_{j}" for j in LEG_JOINTS} for side in SIDES}
+    groups = {f"{side} leg": list(leg_joints[side].values()) for side in SIDES}
     legs = {j for names in groups.values() for j in names}
     groups["pelvis, arms, head"] = [j for j in joint_names if j not in legs]
     return {k: [j for j in v if j in joint_names] for k, v in groups.items()}
 
 
-def blueprint(joint_names: tuple[str, ...]) -> rrb.Blueprint:
-    """3-D view and result on the left; joint angles (a tab per limb) over torso height, CoM/ZMP, forces."""
+def blueprint(
+    joint_names: tuple[str, ...], leg_joints: Mapping[str, Mapping[str, str]] | None = None
+) -> rrb.Blueprint:
+    """3-D view and result on the left; joint angles (a tab per limb) over torso height, CoM/ZMP, forces.
+
+    ``leg_joints``: per side, the leg's joints by role (``RobotDescription.leg_joints``; default Lola's)."""
     joint_tabs = rrb.Tabs(
         *[
             rrb.Grid(*[rrb.TimeSeriesView(origin=f"/joints/{j}", name=j) for j in names], name=group)
-            for group, names in _joint_groups(joint_names).items()
+            for group, names in _joint_groups(joint_names, leg_joints).items()
         ],
         name="joint angles against limits",
     )

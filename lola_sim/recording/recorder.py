@@ -70,6 +70,7 @@ class Recorder:
         self._partial = temporary_name(self.path)  # this writer's own: concurrent runs never share one
         self.robot, self.terrain = robot, terrain
         self._joints = robot.joint_names
+        self._leg_joints = robot.leg_joints or None
         self._bodies = [b for b in range(1, mj_model.nbody) if layout.body_shapes(mj_model, b)]
         # (body, component) indices that gather the drawn bodies' quaternions in Pinocchio/Rerun order
         # (x, y, z, w) from MuJoCo's xquat (w, x, y, z) in one indexing operation.
@@ -94,7 +95,7 @@ class Recorder:
         self._rec.set_log_time_enabled(False)  # one timeline only: sim_time
         self._rec.set_log_tick_enabled(False)
         try:
-            self._rec.save(self._partial, default_blueprint=layout.blueprint(self._joints))
+            self._rec.save(self._partial, default_blueprint=layout.blueprint(self._joints, self._leg_joints))
             self._log_static(mj_model)
         except BaseException:  # Ctrl-C or an error while opening: no half-started file stays behind
             self._closed = True

@@ -6,8 +6,7 @@ import math
 from collections.abc import Sequence
 
 from lola_sim.result import RunResult
-from planners.errors import LolaSimError
-from planners.robots import DEFAULT_ROBOT, describe
+from planners.robots import DEFAULT_ROBOT, leg_joint_names
 
 #: Column headers of the results table, in order (units in brackets).
 COLUMNS = (
@@ -39,7 +38,7 @@ def _pair(d: dict, keys: tuple[str, str], scale: float, fmt: str) -> str:
 
 def _margin(result: RunResult) -> str:
     # the legs only: the arms stand 7 deg from their shoulder-roll limit in every run and would hide them
-    legs = _leg_joints(robot_of(result))
+    legs = leg_joint_names(robot_of(result))
     margins = {k: v for k, v in result.joint_limit_margin.items() if k in legs and _finite(v)}
     if not margins:
         return NA
@@ -50,14 +49,6 @@ def _margin(result: RunResult) -> str:
 def robot_of(result: RunResult) -> str:
     """The robot of a run (``config.robot``; results written before robots had names are Lola's)."""
     return str(result.config.get("robot", DEFAULT_ROBOT))
-
-
-def _leg_joints(robot: str) -> set[str]:
-    try:
-        roles = describe(robot).leg_joints
-    except LolaSimError:  # an unknown robot, or its package missing: no leg joints to pick
-        return set()
-    return {name for side in roles.values() for name in side.values()}
 
 
 def _at_limit(result: RunResult) -> str:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 
-from planners.errors import UnknownRobot
+from planners.errors import LolaSimError, UnknownRobot
 
 #: Registered robot names, each the name of a module here with ``declaration()`` and ``describe()``; the
 #: first is the default.
@@ -27,3 +27,13 @@ def describe(name: str = DEFAULT_ROBOT):
     if name not in ROBOTS:
         raise UnknownRobot(name, ROBOTS)
     return importlib.import_module(f".{name}", __name__).describe()
+
+
+def leg_joint_names(name: str) -> frozenset[str]:
+    """The names of the leg joints of the registered robot ``name`` (both sides); empty for a name that is
+    not registered or a robot whose files are missing (for tables of results written elsewhere)."""
+    try:
+        roles = describe(name).leg_joints
+    except LolaSimError:
+        return frozenset()
+    return frozenset(joint for side in roles.values() for joint in side.values())
