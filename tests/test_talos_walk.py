@@ -94,3 +94,17 @@ def test_bench_rows_of_another_robot_carry_its_name():
     lola = BenchTask("flat_walk", "f.toml", "on", "runs", None, 2)
     other = BenchTask("flat_walk", "f.toml", "on", "runs", None, 2, robot="talos")
     assert (lola.stem, other.stem) == ("flat_walk__on", "flat_walk__on__talos")
+
+
+@needs_talos
+def test_a_talos_bench_has_its_own_scenario_versions_and_leaves_out_what_it_cannot_walk():
+    from lola_sim.studies.bench import BenchConfig, tasks_of
+
+    config = BenchConfig(methods=("on",), figures=False, record=False, robots=("lola", "talos"))
+    tasks = tasks_of(config)
+    lola = {t.scenario for t in tasks if t.robot == "lola"}
+    by_name = {t.scenario: t for t in tasks if t.robot == "talos"}
+    assert {"flat_walk", "platform_10", "step_up_7_5", "turn", "side_step"} <= set(by_name)
+    assert {"fast_walk", "platform_12_5", "stairs_18"} <= lola - set(by_name)  # Lola's footholds or reach
+    assert by_name["platform_10"].scenario_path.endswith("scenarios/talos/platform_10.toml")
+    assert by_name["platform_10"].stem == "platform_10__on__talos"
