@@ -249,3 +249,19 @@ def test_a_missing_example_robot_data_is_a_model_error_that_says_what_to_install
     monkeypatch.setattr(talos.metadata, "distribution", missing)
     with pytest.raises(ModelError, match=r"pip install 'lola-sim\[talos\]'"):
         talos.urdf_path()
+
+
+def test_the_recording_draws_talos_from_its_visual_meshes(model):
+    """Talos' visual geoms are meshes: the recording's layout turns each body's into one Rerun Mesh3D."""
+    from lola_sim.recording import layout
+
+    shapes = layout.body_shapes(model, model.body(talos.BASE_LINK).id)
+    assert set(shapes) == {"meshes"}
+    mesh = shapes["meshes"]
+    n_vertices = sum(
+        model.mesh_vertnum[model.geom_dataid[g]]
+        for g in range(model.ngeom)
+        if model.geom_bodyid[g] == model.body(talos.BASE_LINK).id
+        and model.geom_group[g] == layout.VISUAL_GROUP
+    )
+    assert len(mesh.vertex_positions.as_arrow_array()) == n_vertices > 100

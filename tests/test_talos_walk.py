@@ -51,6 +51,7 @@ def test_talos_walks_the_first_four_steps_of_flat_walk_with_both_ticks(tick):
         ("step_up_7_5", "off"),
         ("platform_10", "on"),
         ("platform_10", "off"),
+        ("podium", "on"),  # as written for Lola: 10 cm stairs up and down
     ],
 )
 def test_talos_walks_the_scenario_to_the_end(scenario, method):

@@ -136,7 +136,8 @@ class ClosedLoop:
         self.controller = WalkingController(robot, controller)
         # The estimator reads the IK's Pinocchio model (each has its own data): one model in the caches.
         self.estimator = StateEstimator(robot, joints, estimator, model=self.controller.ik.kinematics.model)
-        self.fall = FallDetection() if fall is None else fall
+        # None: the robot's own threshold (its declaration's min_base_height; 0.6 m for Lola and Talos)
+        self.fall = FallDetection(min_upper_body_height=robot.min_base_height) if fall is None else fall
         self._upper_body = self.model.body(robot.base_frame).id
         self.torso_point_site = self.model.site(TORSO_POINT).id
         self._sole_sites = [self.model.site(f"{s}_sole").id for s in SIDES]

@@ -69,8 +69,9 @@ class RunConfig:
     """Contact detection and filters of the state estimator."""
     sensor_noise: SensorNoise = field(default_factory=SensorNoise)
     """Noise on the simulated sensors (default: ideal sensors)."""
-    fall: FallDetection = field(default_factory=FallDetection)
-    """When the robot counts as fallen."""
+    fall: FallDetection | None = None
+    """When the robot counts as fallen; ``None``: at the robot's own threshold
+    (``RobotDescription.min_base_height``, 0.6 m for Lola and Talos)."""
     real_time: bool = False
     """Real-time mode: the torso-height search also stops at its wall-clock cap (``on``: the paper's
     T_opt = 400 ms, ``OnConfig.max_time``; ``off``: ``OffConfig.max_time``), as onboard; the result says
@@ -133,8 +134,10 @@ class RunConfig:
             "real_time": self.real_time,
             "robot": self.robot,
         }
-        for name in ("controller", "estimator", "sensor_noise", "fall"):
+        for name in ("controller", "estimator", "sensor_noise"):
             out[name] = dataclasses.asdict(getattr(self, name))
+        fall = self.fall or FallDetection(min_upper_body_height=describe(self.robot).min_base_height)
+        out["fall"] = dataclasses.asdict(fall)
         return out
 
 
