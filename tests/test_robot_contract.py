@@ -112,6 +112,8 @@ def test_the_fall_threshold_is_the_robots_unless_the_run_sets_one():
     from lola_sim.world.scene import build_scene
 
     robot, scene = describe("lola"), build_scene()
-    assert ClosedLoop(scene, dataclasses.replace(robot, min_base_height=0.75)).fall.min_upper_body_height == 0.75
+    assert (
+        ClosedLoop(scene, dataclasses.replace(robot, min_base_height=0.75)).fall.min_upper_body_height == 0.75
+    )
     chosen = ClosedLoop(scene, robot, fall=FallDetection(min_upper_body_height=0.5))
     assert chosen.fall.min_upper_body_height == 0.5

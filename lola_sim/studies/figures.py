@@ -152,10 +152,18 @@ def torso_height_figure(runs: BenchRuns, scenario: str, out: Path) -> Figure:
     return Figure(file, TORSO_FIGURES.get(scenario, ""), f"torso height, {scenario}", "; ".join(numbers))
 
 
+def _lola():
+    """Lola's description: the figures are drawn from a bench's Lola runs (another robot's rows carry
+    ``__<robot>`` in their names and are left out)."""
+    from planners.robots import describe
+
+    return describe("lola")
+
+
 def knee_model_figure(runs: BenchRuns, out: Path, scenario: str = "platform_12_5") -> Figure:
     """Left knee of the 2-D model against the 3-D model and the measured angle, method ``on`` (fig. 9)."""
     rec = runs.get(scenario, "on")
-    joint = "left_knee"
+    joint = _lola().leg_joint("left", "knee")
     t2, q2 = rec.series(f"joints/{joint}/planned_2d")
     t3, q3 = rec.series(f"joints/{joint}/planned")
     tm, qm = rec.series(f"joints/{joint}/measured")
@@ -183,7 +191,7 @@ def ankle_figure(runs: BenchRuns, out: Path, scenario: str = "platform_12_5") ->
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     numbers = []
     for ax, side in zip(axes, ("left", "right"), strict=True):
-        joint = f"{side}_ankle_pitch"
+        joint = _lola().leg_joint(side, "ankle_pitch")
         for m, rec in recs.items():
             t, q = rec.series(f"joints/{joint}/measured")
             ax.plot(t, np.degrees(q), color=COLORS[m], label=m)
@@ -212,7 +220,7 @@ def stairs_joints_figure(runs: BenchRuns, out: Path, scenario: str = STAIRS_SCEN
     worst: dict[str, tuple[float, str, float]] = {}
     for row, name in enumerate(STAIRS_JOINTS):
         for col, side in enumerate(("left", "right")):
-            ax, joint = axes[row, col], f"{side}_{name}"
+            ax, joint = axes[row, col], _lola().leg_joint(side, name)
             for m, rec in recs.items():
                 t, q = rec.series(f"joints/{joint}/measured")
                 ax.plot(t, np.degrees(q), color=COLORS.get(m), lw=1.0, label=m)

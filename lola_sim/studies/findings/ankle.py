@@ -54,7 +54,7 @@ def ankle_step_down(
     robot = describe_robot()
     sc = load_scenario(scenario)
     t0, t1, down = step_window(planned_steps(plan_walk(sc, "constant")), -1.0)
-    back = f"{down[0].stance_side}_ankle_pitch"
+    back = robot.leg_joint(down[0].stance_side, "ankle_pitch")
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for method in methods:
@@ -63,7 +63,7 @@ def ankle_step_down(
             rec = read_recording(path)
             best = None
             for side in SIDES:
-                joint = f"{side}_ankle_pitch"
+                joint = robot.leg_joint(side, "ankle_pitch")
                 t, q = rec.series(f"joints/{joint}/measured")
                 keep = (t >= t0) & (t <= t1)
                 if keep.sum() < 2:

@@ -112,17 +112,19 @@ def knee_model_gap(
         pelvis = max(pelvis, float(np.abs(ev.joint_angles[:, names.index("pelvis_roll")]).max()))
         yaw = max(yaw, float(np.abs(ev.joint_angles[:, names.index("pelvis_yaw")]).max()))
         for side in SIDES:
-            q3 = ev.joint_angles[:, names.index(f"{side}_knee")]
-            q2 = np.interp(ev.times, d["t"], d["q_2d"][f"{side}_knee"])
+            knee = robot.leg_joint(side, "knee")
+            q3 = ev.joint_angles[:, names.index(knee)]
+            q2 = np.interp(ev.times, d["t"], d["q_2d"][knee])
             diff = q2 - q3
-            hip = max(hip, float(np.abs(ev.joint_angles[:, names.index(f"{side}_hip_roll")]).max()))
+            hip_roll = robot.leg_joint(side, "hip_roll")
+            hip = max(hip, float(np.abs(ev.joint_angles[:, names.index(hip_roll)]).max()))
             below, total = below + int((diff < 0.0).sum()), total + diff.size
             k = int(np.argmax(np.abs(diff)))
             if best is None or abs(diff[k]) > best[2]:
                 t = float(ev.times[k])
                 z_b = float(pattern.torso_height.z_b(t))
                 legs = leg_lengths(robot, ik.kinematics, ev.configurations[k], side, float(q2[k]), z_b)
-                best = (f"{side}_knee", t, abs(float(diff[k])), float(diff[k]), legs)
+                best = (knee, t, abs(float(diff[k])), float(diff[k]), legs)
         z3 = np.array([ik.kinematics.torso_point(q)[2] for q in ev.configurations])
         dz = max(dz, float(np.abs(z3 - np.asarray(pattern.torso_height.z_b(ev.times))).max()))
     joint, t, gap, difference, legs = best
