@@ -46,10 +46,6 @@ FALL_SENSOR_PREFIX = "fall_contact_"
 #: time, so that an unstable simulation, which MuJoCo resets (time back to 0), stops the walk at once.
 CLOCK_SENSOR = "sim_clock"
 
-#: Lola's body at the root of the robot's kinematic tree (its floating base); any robot's is
-#: :func:`robot_root_body`.
-ROBOT_ROOT_BODY = "upper_body"
-
 
 @dataclass(frozen=True, eq=False)
 class Scene:
