@@ -115,7 +115,7 @@ def test_a_run_that_raises_becomes_an_error_row(tmp_path):
     row = RunResult.from_dict(walk(point).data)
     assert row.outcome == "error" and "Traceback" in row.message and "ghost.toml" in row.message
     cells = results_markdown([row], command="c", date="d", runs_line="1")
-    assert "| ghost | on | error | - | n/a | n/a | n/a | n/a | n/a | n/a | n/a | n/a |" in cells
+    assert "| ghost | lola | on | error | - | n/a | n/a | n/a | n/a | n/a | n/a | n/a | n/a |" in cells
     assert "- ghost x on: error: " in cells
 
 
@@ -123,7 +123,7 @@ def test_failed_runs_are_listed_under_the_table():
     fell = error_result(walk_point("flat_walk", "off"), "the torso touched the floor")
     fell.outcome, fell.fall_time = "fell", 2.5
     text = results_markdown([fell], command="c", date="d", runs_line="1 on 1 worker")
-    assert "| flat_walk | off | fell | 2.50 |" in text
+    assert "| flat_walk | lola | off | fell | 2.50 |" in text
     assert "- flat_walk x off: fell: the torso touched the floor" in text
     assert "Completed per method: off 0/1." in text
     assert NA in text

@@ -10,7 +10,6 @@ import pytest
 
 from lola_sim.cli import commands as cli
 from lola_sim.simulation.runner import RunConfig, run
-from lola_sim.studies.bench import BenchTask
 from lola_sim.world.scenario import SCENARIO_DIR, load_scenario
 from planners.errors import ConfigError
 from planners.robots import describe, talos
@@ -91,21 +90,27 @@ def test_a_talos_run_without_example_robot_data_exits_2_saying_what_to_install(m
     assert not (tmp_path / "r.json").exists()
 
 
-def test_bench_rows_of_another_robot_carry_its_name():
-    lola = BenchTask("flat_walk", "f.toml", "on", "runs", None, 2)
-    other = BenchTask("flat_walk", "f.toml", "on", "runs", None, 2, robot="talos")
-    assert (lola.stem, other.stem) == ("flat_walk__on", "flat_walk__on__talos")
-
-
 @needs_talos
 def test_a_talos_bench_has_its_own_scenario_versions_and_leaves_out_what_it_cannot_walk():
     from lola_sim.studies.bench import BenchConfig, tasks_of
 
     config = BenchConfig(methods=("on",), figures=False, record=False, robots=("lola", "talos"))
     tasks = tasks_of(config)
-    lola = {t.scenario for t in tasks if t.robot == "lola"}
-    by_name = {t.scenario: t for t in tasks if t.robot == "talos"}
+    lola = {t.point["scenario"] for t in tasks if "robot" not in t.point}
+    by_name = {t.point["scenario"]: t for t in tasks if t.point.get("robot") == "talos"}
     assert {"flat_walk", "platform_10", "step_up_7_5", "turn", "side_step"} <= set(by_name)
     assert {"fast_walk", "platform_12_5", "stairs_18"} <= lola - set(by_name)  # Lola's footholds or reach
-    assert by_name["platform_10"].scenario_path.endswith("scenarios/talos/platform_10.toml")
-    assert by_name["platform_10"].stem == "platform_10__on__talos"
+    assert by_name["platform_10"].point["scenario_path"].endswith("scenarios/talos/platform_10.toml")
+    assert by_name["platform_10"].key == "platform_10__on__talos"
+    assert next(t for t in tasks if t.point["scenario"] == "platform_10").key == "platform_10__on"
+
+
+@needs_talos
+def test_a_talos_point_walks_in_a_study_worker_and_its_row_names_the_robot():
+    from lola_sim.studies.sweep import walk, walk_point
+
+    point = walk_point("flat_walk", "on", {"max_steps": 2}, robot="talos")
+    assert point["robot"] == "talos" and "robot" not in walk_point("flat_walk", "on", {"max_steps": 2})
+    row = walk(point).data
+    assert row["outcome"] == "completed", row["message"]
+    assert row["config"]["robot"] == "talos"

@@ -231,6 +231,7 @@ def bench(args: argparse.Namespace, command: str) -> int:
         address=args.address,
         shard=args.shard,
         rerun=args.rerun,
+        robots=tuple(args.robots),
     )
     result = run_bench(config)
     print(result.results_md.read_text(encoding="utf-8"))

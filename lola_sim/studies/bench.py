@@ -26,10 +26,11 @@ from typing import Any, TextIO
 
 from lola_sim.defaults import DEFAULT_METHODS, NOISE_LEVELS
 from lola_sim.result import RunResult
-from lola_sim.studies.bench_table import results_markdown
+from lola_sim.studies.bench_table import results_markdown, robot_of
 from lola_sim.studies.runner import BACKENDS, JSON, Shard, Task, make_backend, run_study
 from lola_sim.studies.sweep import rows_of, walk_kind, walk_point
-from planners.errors import ConfigError, UnknownMethod
+from planners.errors import ConfigError, ScenarioError, UnknownMethod, UnknownRobot
+from planners.robots import DEFAULT_ROBOT, ROBOTS
 from planners.torso import available_strategies
 
 #: The kind of a bench folder (its rows: ``runs/<scenario>__<method>.json``).
@@ -74,6 +75,9 @@ class BenchConfig:
     """``K/N``: only every N-th run from the K-th on (one machine's part; ``lola-sim merge`` joins them)."""
     rerun: bool = False
     """Walk every run again, also those ``out`` holds from before (``False``: keep those, resume)."""
+    robots: tuple[str, ...] = (DEFAULT_ROBOT,)
+    """The robots (``planners.robots.ROBOTS``); each walks its own version of a scenario where it has one
+    (``scenarios/<robot>/``), and leaves out the shipped scenarios it cannot walk."""
 
     def __post_init__(self) -> None:
         if self.jobs is not None and self.jobs < 1:
@@ -98,6 +102,9 @@ class BenchConfig:
         for method in self.methods:
             if method not in available_strategies():
                 raise UnknownMethod(method, available_strategies())
+        for robot in self.robots:
+            if robot not in ROBOTS:
+                raise UnknownRobot(robot, ROBOTS)
 
     def settings(self) -> dict[str, Any]:
         """What every run of the bench shares (the manifest's settings; merged folders must agree)."""
@@ -127,22 +134,32 @@ class BenchResult:
 
 
 def tasks_of(config: BenchConfig) -> list[Task]:
-    """The matrix in table order (scenarios, then methods; repeats dropped), each scenario loaded to check it;
-    keys ``<scenario>__<method>``.
+    """The matrix in table order (robots, scenarios, then methods; repeats dropped), each scenario loaded to
+    check it; keys ``<scenario>__<method>``, then ``__<robot>`` for a robot other than the default. Another
+    robot leaves out the shipped scenarios it cannot walk (its feet, its reach) unless they were asked for.
 
     Raises:
         UnknownScenario: a name that is no shipped scenario or file.
-        ScenarioError: a broken scenario file.
+        ScenarioError: a broken scenario file, or one a robot cannot walk.
     """
     from lola_sim.world.scenario import load_scenario, shipped_names
+    from planners.robots import describe
 
     options = {"n_steps": config.n_steps, "max_steps": config.max_steps, "sensor_noise": config.sensor_noise,
                "real_time": config.real_time}  # fmt: skip
     tasks = []
-    for scenario in [load_scenario(s) for s in dict.fromkeys(config.scenarios) or shipped_names()]:
-        for method in dict.fromkeys(config.methods):
-            point = walk_point(scenario, method, options, config.noise_seed, config.record)
-            tasks.append(Task(f"{point['scenario']}__{method}", point))
+    for robot in dict.fromkeys(config.robots):
+        description, suffix = describe(robot), "" if robot == DEFAULT_ROBOT else f"__{robot}"
+        for name in dict.fromkeys(config.scenarios) or shipped_names():
+            try:
+                scenario = load_scenario(name, robot=description)
+            except ScenarioError:
+                if config.scenarios or robot == DEFAULT_ROBOT:
+                    raise
+                continue
+            for method in dict.fromkeys(config.methods):
+                point = walk_point(scenario, method, options, config.noise_seed, config.record, robot)
+                tasks.append(Task(f"{point['scenario']}__{method}{suffix}", point))
     return tasks
 
 
@@ -178,7 +195,7 @@ def write_report(
 
     if progress is not None:
         print(f"lola-sim bench: table {results_md}; drawing the figures ...", file=progress, flush=True)
-    only = [(r.scenario, r.method) for r in rows]
+    only = [(r.scenario, r.method) for r in rows if robot_of(r) == DEFAULT_ROBOT]  # the figures are Lola's
     return results_md, tuple(make_figures(out, only=only, progress=progress))
 
 

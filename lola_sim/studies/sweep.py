@@ -48,6 +48,7 @@ from lola_sim.studies.runner import (
 )
 from planners.errors import ConfigError
 from planners.robot import DEFAULT_MODEL_PATH
+from planners.robots import DEFAULT_ROBOT, describe
 
 #: The options a grid varies (``RunConfig`` fields) and their defaults.
 RUN_OPTIONS: Mapping[str, Any] = {
@@ -77,11 +78,17 @@ def code_digest() -> str:
 
 
 def walk_point(
-    scenario, method: str, options: Mapping[str, Any] | None = None, seed: int = 0, record=False
+    scenario,
+    method: str,
+    options: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    record=False,
+    robot: str = DEFAULT_ROBOT,
 ) -> dict[str, Any]:
     """The point of one run: the scenario (its name, path and text) x method x run options x noise seed, and
     the code that walks it (:func:`code_digest`). ``scenario``: a loaded ``Scenario``, a shipped name or a
-    file.
+    file (a shipped name: ``robot``'s own version where it has one). A robot other than the default is part
+    of the point (``robot``); the default's points have no such key.
 
     Raises:
         UnknownScenario, ScenarioError: the scenario cannot be loaded.
@@ -93,7 +100,7 @@ def walk_point(
     unknown = sorted(set(options) - set(RUN_OPTIONS))
     if unknown:
         raise ConfigError("sweep", "options", f"unknown: {', '.join(unknown)}", ", ".join(RUN_OPTIONS))
-    loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, robot=describe(robot))
     text = loaded.path.read_text(encoding="utf-8-sig")
     point = {
         "scenario": loaded.name,
@@ -105,6 +112,7 @@ def walk_point(
         "noise_seed": seed,
         "record": bool(record),
         "code": code_digest(),
+        **({} if robot == DEFAULT_ROBOT else {"robot": robot}),
     }
     run_config(point, loaded)  # a bad option fails here, before any worker
     return point
@@ -116,12 +124,14 @@ def run_config(point: Mapping[str, Any], scenario=None, record_path: Path | None
     from lola_sim.simulation import RunConfig
     from lola_sim.world.scenario import scenario_from_text
 
+    robot = point.get("robot", DEFAULT_ROBOT)
     if point["sensor_noise"] not in NOISE_LEVELS:
         raise ConfigError("sweep", "sensor_noise", f"got {point['sensor_noise']!r}", ", ".join(NOISE_LEVELS))
     if point["tick"] not in TICKS:
         raise ConfigError("sweep", "tick", f"got {point['tick']!r}", ", ".join(TICKS))
     return RunConfig(
-        scenario=scenario or scenario_from_text(point["scenario_toml"], point["scenario_path"]),
+        scenario=scenario
+        or scenario_from_text(point["scenario_toml"], point["scenario_path"], describe(robot)),
         torso_height=point["method"],
         torso_options=dict(point["torso_options"]),
         n_steps=point["n_steps"],
@@ -131,6 +141,7 @@ def run_config(point: Mapping[str, Any], scenario=None, record_path: Path | None
         sensor_noise=SensorNoise.named(point["sensor_noise"], point["noise_seed"]),
         tick=point["tick"],
         real_time=point["real_time"],
+        robot=robot,
     )
 
 
@@ -163,6 +174,7 @@ def error_result(point: Mapping[str, Any], message: str) -> RunResult:
             "torso_height": point["method"],
             "n_steps": point["n_steps"],
             "max_steps": point["max_steps"],
+            "robot": point.get("robot", DEFAULT_ROBOT),
         },
     )
 
