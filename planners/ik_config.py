@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -86,14 +87,20 @@ class IKConfig:
             raise ConfigError("IKConfig", "min_knee_flexion", f"got {knee!r}", "None or 0 to 0.5 rad")
 
     def clamp_limits(
-        self, names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray
+        self,
+        names: tuple[str, ...],
+        lower: np.ndarray,
+        upper: np.ndarray,
+        knees: Collection[str] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The (lower, upper) joint clamp [rad] of the IK for joints ``names`` with hardware limits ``lower``,
-        ``upper``: the hardware limits, the knees' lower one raised to :attr:`min_knee_flexion`."""
+        ``upper``: the hardware limits, the knees' lower one raised to :attr:`min_knee_flexion`. ``knees``:
+        the knee joints' names (``RobotDescription.leg_joint(side, "knee")``); ``None``: the names ending in
+        ``_knee`` (Lola's)."""
         lower = np.array(lower, dtype=float)
         if self.min_knee_flexion is not None:
             for i, name in enumerate(names):
-                if name.endswith("_knee"):
+                if name in knees if knees is not None else name.endswith("_knee"):
                     lower[i] = max(lower[i], float(self.min_knee_flexion))
         return lower, np.array(upper, dtype=float)
 

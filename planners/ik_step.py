@@ -13,7 +13,7 @@ from .ik_config import IKConfig
 from .ik_null_space import NullSpaceStep
 from .ik_tasks import POSTURE_START, TaskStack
 from .kinematics import RobotKinematics
-from .robot import RobotDescription
+from .robot import SIDES, RobotDescription
 
 #: ``ndarray.max`` without its Python-level wrapper (the tick calls it twice).
 _max = np.maximum.reduce
@@ -49,7 +49,8 @@ class GaussNewtonStep:
         self._joint_slice = _contiguous_slice(kin.joint_q_index, robot)
         order = np.argsort(kin.joint_q_index)
         hw = robot.hardware_limits
-        lower, upper = c.clamp_limits(robot.joint_names, hw.lower, hw.upper)
+        knees = {robot.leg_joint(s, "knee") for s in SIDES}
+        lower, upper = c.clamp_limits(robot.joint_names, hw.lower, hw.upper, knees)
         self._lower, self._upper = lower[order].copy(), upper[order].copy()
         self._max_step = c.max_step
         self._ew = np.empty(tasks.n_rows)

@@ -107,8 +107,9 @@ def ik_arrays(robot: RobotDescription, config: IKConfig) -> IKArrays:
         raise ModelError(str(robot.model_path), "", "", problem=problem)
     frames = ik_frames(robot)
     tree = build_tree(kin.model, frames)
+    knees = {robot.leg_joint(s, "knee") for s in SIDES}
     lower, upper = config.clamp_limits(
-        robot.joint_names, robot.hardware_limits.lower, robot.hardware_limits.upper
+        robot.joint_names, robot.hardware_limits.lower, robot.hardware_limits.upper, knees
     )
     nj, nv, n_rows = len(tree.parent), kin.nv, tasks.n_rows
     return IKArrays(
