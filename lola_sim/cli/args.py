@@ -8,6 +8,7 @@ from pathlib import Path
 
 from lola_sim.arguments import add_study_options, positive_float, positive_int, seed
 from lola_sim.defaults import DEFAULT_METHOD, DEFAULT_METHODS, NOISE_LEVELS, TICKS
+from planners.robots import DEFAULT_ROBOT, ROBOTS
 
 #: Where ``lola-sim demo`` writes by default (the Makefile's ``make demo``).
 DEMO_DIR = Path("out/demo")
@@ -53,6 +54,12 @@ def add_method(p: argparse.ArgumentParser, what: str = "torso-height method") ->
                    replacement="--method", help=argparse.SUPPRESS)  # fmt: skip
 
 
+def add_robot(p: argparse.ArgumentParser) -> None:
+    """``--robot NAME``: a registered robot (default: Lola)."""
+    p.add_argument("--robot", choices=ROBOTS, default=DEFAULT_ROBOT,
+                   help=f"the robot (default: {DEFAULT_ROBOT}; talos needs example-robot-data)")  # fmt: skip
+
+
 def add_methods(p: argparse.ArgumentParser, default: tuple[str, ...] = DEFAULT_METHODS) -> None:
     """``--methods METHOD ...``: the methods of a matrix (bench, perf)."""
     p.add_argument("--methods", nargs="+", metavar="METHOD", default=list(default),
@@ -68,10 +75,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"lola-sim {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    sub.add_parser("scenarios", help="list the shipped scenarios")
+    add_robot(sub.add_parser("scenarios", help="list the shipped scenarios"))
     p = sub.add_parser("run", help="walk one scenario in closed loop and write the result JSON")
     p.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     add_method(p)
+    add_robot(p)
     p.add_argument("--record", metavar="FILE.rrd", type=Path, help="write a Rerun recording")
     p.add_argument("--json", metavar="FILE.json", type=Path,
                    help="result file (default: out/runs/<scenario>-<method>.json)")  # fmt: skip
@@ -125,6 +133,8 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b.add_argument(
         "--n-steps", metavar="N", type=positive_int, default=2, help="planning horizon (default: 2)"
     )
+    b.add_argument("--robots", nargs="+", choices=ROBOTS, default=[DEFAULT_ROBOT], metavar="ROBOT",
+                   help=f"robots: {', '.join(ROBOTS)} (default: {DEFAULT_ROBOT})")  # fmt: skip
     b.add_argument("--no-figures", action="store_true", help="skip the figures")
     b.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors of every run (default: ideal)")  # fmt: skip
@@ -168,6 +178,7 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
         "--out", metavar="FILE", type=Path, help="FILE.gif or FILE.png (default: out/render/<scenario>.png)"
     )
     add_method(r)
+    add_robot(r)
     r.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
     r.add_argument("--fps", type=positive_float, default=10.0, help="GIF frames per simulated second (10)")
     r.add_argument("--width", type=positive_int, default=480, help="frame width [px] (480)")
@@ -183,5 +194,6 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     v = sub.add_parser("view", help="walk a scenario in the interactive MuJoCo viewer (needs a display)")
     v.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     add_method(v)
+    add_robot(v)
     v.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
     v.add_argument("--speed", type=positive_float, default=1.0, help="times real time (default: 1)")

@@ -25,7 +25,16 @@ from lola_sim.arguments import check_study_options
 from lola_sim.cli.args import DEMO_DIR, DEMO_SCENARIO, STUDY_COMMANDS, build_parser
 from lola_sim.defaults import DEFAULT_METHOD
 from lola_sim.output_paths import check_distinct, check_output_dir, check_output_file
-from planners.errors import ConfigError, LolaSimError, OutputPathError, ReadError, UnknownMethod, WriteError
+from planners.errors import (
+    ConfigError,
+    LolaSimError,
+    OutputPathError,
+    ReadError,
+    ScenarioError,
+    UnknownMethod,
+    WriteError,
+)
+from planners.robots import DEFAULT_ROBOT
 
 # Only what --help and argument errors need is imported here: each command imports its own modules
 # (scenarios: the scenario loader and Pinocchio; run: MuJoCo, the planner, the Numba tick; Rerun only to
@@ -66,6 +75,9 @@ class RunCommand:
     """The 1 kHz tick's implementation (``RunConfig.tick``): ``compiled`` or ``python``."""
     real_time: bool = False
     """Real-time mode (``RunConfig.real_time``): the torso-height search also stops at its wall-clock cap."""
+    robot: str = DEFAULT_ROBOT
+    """The robot (``RunConfig.robot``); the default result file of another robot than Lola ends in
+    ``-<robot>.json``."""
 
 
 def run(command: RunCommand, out: TextIO | None = None) -> int:
@@ -94,13 +106,16 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         raise ConfigError("--torso-option", ", ".join(twice), "given more than once", "each option once")
     from lola_sim.control.sensors import SensorNoise
     from lola_sim.world.scenario import load_scenario
+    from planners.robots import describe
     from planners.torso import available_strategies
 
-    scenario = load_scenario(command.scenario)
+    robot = command.robot
+    scenario = load_scenario(command.scenario, robot=describe(robot))
     methods = available_strategies()
     if command.method not in methods:
         raise UnknownMethod(command.method, methods)
-    json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.method}.json"
+    suffix = "" if robot == DEFAULT_ROBOT else f"-{robot}"
+    json_path = command.json or Path("out/runs") / f"{scenario.name}-{command.method}{suffix}.json"
     check_output_file("--json", json_path)
     check_output_file("--record", command.record)
     check_distinct({"--json": json_path, "--record": command.record})
@@ -119,6 +134,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
         sensor_noise=SensorNoise.named(command.sensor_noise, command.noise_seed),
         tick=command.tick,
         real_time=command.real_time,
+        robot=robot,
     )
     failures: list[WriteError] = []
     try:
@@ -164,16 +180,33 @@ def demo(out_dir: Path = DEMO_DIR, out: TextIO | None = None, method: str = DEFA
     return run(command, out)
 
 
-def print_scenarios(out: TextIO | None = None) -> int:
-    """List the shipped scenarios with their descriptions (a Markdown table)."""
-    from lola_sim.world.scenario import list_scenarios
+def print_scenarios(out: TextIO | None = None, robot: str = DEFAULT_ROBOT) -> int:
+    """List the shipped scenarios with their descriptions (a Markdown table), as ``robot`` walks them (its
+    own versions of ``scenarios/<robot>/`` where it has them)."""
+    from lola_sim.world.scenario import list_scenarios, load_scenario, shipped_names
 
     out = sys.stdout if out is None else out
     print("| scenario | steps | terrain | description |", file=out)
     print("| --- | --- | --- | --- |", file=out)
-    for s in list_scenarios(check_swings=False):  # the shipped swings are tested; planning them needs SciPy
+
+    def row(s) -> str:
         terrain = ", ".join(f"{b.name} {100 * b.height:g} cm" for b in s.terrain.boxes) or "flat"
-        print(f"| {s.name} | {len(s.steps)} | {terrain} | {s.description} |", file=out)
+        return f"| {s.name} | {len(s.steps)} | {terrain} | {s.description} |"
+
+    if robot == DEFAULT_ROBOT:  # the shipped swings are tested; planning them needs SciPy
+        rows = [row(s) for s in list_scenarios(check_swings=False)]
+    else:
+        from planners.robots import describe
+
+        description, rows = describe(robot), []
+        for name in shipped_names():
+            try:
+                rows.append(row(load_scenario(name, description, check_swings=False)))
+            except ScenarioError as exc:  # a shipped scenario this robot cannot walk: say so in its row
+                reason = str(exc).split("infeasible step: ")[-1].split(" (allowed")[0]
+                rows.append(f"| {name} | - | - | not walkable by {robot}: {reason} |")
+    for line in rows:
+        print(line, file=out)
     return EXIT_COMPLETED
 
 
@@ -198,6 +231,7 @@ def bench(args: argparse.Namespace, command: str) -> int:
         address=args.address,
         shard=args.shard,
         rerun=args.rerun,
+        robots=tuple(args.robots),
     )
     result = run_bench(config)
     print(result.results_md.read_text(encoding="utf-8"))
@@ -272,10 +306,12 @@ def render(args: argparse.Namespace) -> int:
     """``lola-sim render SCENARIO``: a GIF or PNG strip of the walk; 1 when the run did not complete."""
     from lola_sim.display.render import RenderConfig, render_run
     from lola_sim.world.scenario import load_scenario
+    from planners.robots import describe
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, robot=describe(args.robot))
     _check_method(args.method)
-    out = check_output_file("--out", args.out or Path("out/render") / f"{scenario.name}.png")
+    suffix = "" if args.robot == DEFAULT_ROBOT else f"-{args.robot}"
+    out = check_output_file("--out", args.out or Path("out/render") / f"{scenario.name}{suffix}.png")
     config = RenderConfig(
         out=out,
         method=args.method,
@@ -285,6 +321,7 @@ def render(args: argparse.Namespace) -> int:
         strip_frames=args.frames,
         max_steps=args.max_steps,
         shadows=not args.fast,
+        robot=args.robot,
     )
     rendered = render_run(scenario, config, recording_path=args.recording)
     print(
@@ -298,10 +335,11 @@ def view(args: argparse.Namespace) -> int:
     """``lola-sim view SCENARIO``: the interactive viewer (exit 2 without a display)."""
     from lola_sim.display.viewer import view as open_viewer
     from lola_sim.world.scenario import load_scenario
+    from planners.robots import describe
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, robot=describe(args.robot))
     _check_method(args.method)
-    outcome = open_viewer(scenario, args.method, args.max_steps, speed=args.speed)
+    outcome = open_viewer(scenario, args.method, args.max_steps, speed=args.speed, robot=args.robot)
     return EXIT_COMPLETED if outcome == "completed" else EXIT_FAILED
 
 
@@ -369,7 +407,7 @@ def _main(argv: Sequence[str] | None) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         if args.command == "scenarios":
-            return print_scenarios()
+            return print_scenarios(robot=args.robot)
         if args.command == "demo":
             return demo(args.out, method=args.method)
         if args.command in _COMMANDS:
@@ -387,6 +425,7 @@ def _main(argv: Sequence[str] | None) -> int:
             noise_seed=args.noise_seed,
             tick=args.tick,
             real_time=args.real_time,
+            robot=args.robot,
         )
         return run(command)
     except WriteError as exc:

@@ -18,6 +18,8 @@ Entity tree (one timeline, ``sim_time``, a duration in seconds):
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import mujoco
 import numpy as np
 import rerun as rr
@@ -97,11 +99,16 @@ def body_shapes(model: mujoco.MjModel, body: int) -> dict[str, object]:
         mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinders",
         mujoco.mjtGeom.mjGEOM_SPHERE: "spheres",
     }
+    meshes = []
     for g in geoms:
         kind = by_type.get(int(model.geom_type[g]))
         if kind is not None:
             kinds[kind].append(g)
+        elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            meshes.append(g)
     shapes: dict[str, object] = {}
+    if meshes:  # the mesh geoms of a body as one triangle mesh (Talos' URDF meshes)
+        shapes["meshes"] = _body_mesh(model, meshes)
     for kind, ids in kinds.items():
         if not ids:
             continue
@@ -136,6 +143,27 @@ def body_shapes(model: mujoco.MjModel, body: int) -> dict[str, object]:
                 colors=colors,
             )
     return shapes
+
+
+def _body_mesh(model: mujoco.MjModel, geoms: list[int]) -> rr.Mesh3D:
+    """The mesh geoms ``geoms`` of one body as one ``Mesh3D`` in the body frame, each vertex in its geom's
+    colour."""
+    vertices, triangles, colors, offset = [], [], [], 0
+    for g in geoms:
+        mesh = int(model.geom_dataid[g])
+        v0, nv = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+        f0, nf = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
+        rotation = np.zeros(9)
+        mujoco.mju_quat2Mat(rotation, model.geom_quat[g])
+        vertices.append(model.mesh_vert[v0 : v0 + nv] @ rotation.reshape(3, 3).T + model.geom_pos[g])
+        triangles.append(model.mesh_face[f0 : f0 + nf] + offset)
+        colors.append(np.repeat(_rgba(model, g)[None, :], nv, axis=0))
+        offset += nv
+    return rr.Mesh3D(
+        vertex_positions=np.vstack(vertices),
+        triangle_indices=np.vstack(triangles),
+        vertex_colors=np.vstack(colors),
+    )
 
 
 def world_statics(model: mujoco.MjModel, bodies: list[int], terrain: Terrain) -> dict[str, object]:
@@ -196,19 +224,27 @@ def _z_axis(quat_wxyz: np.ndarray) -> np.ndarray:
     return mat.reshape(3, 3)[:, 2]
 
 
-def _joint_groups(joint_names: tuple[str, ...]) -> dict[str, list[str]]:
-    groups = {f"{side} leg": [f"{side}_{j}" for j in LEG_JOINTS] for side in SIDES}
+def _joint_groups(
+    joint_names: tuple[str, ...], leg_joints: Mapping[str, Mapping[str, str]] | None = None
+) -> dict[str, list[str]]:
+    if leg_joints is None:  # Lola's names
+        leg_joints = {side: {j: f"{side}_{j}" for j in LEG_JOINTS} for side in SIDES}
+    groups = {f"{side} leg": list(leg_joints[side].values()) for side in SIDES}
     legs = {j for names in groups.values() for j in names}
     groups["pelvis, arms, head"] = [j for j in joint_names if j not in legs]
     return {k: [j for j in v if j in joint_names] for k, v in groups.items()}
 
 
-def blueprint(joint_names: tuple[str, ...]) -> rrb.Blueprint:
-    """3-D view and result on the left; joint angles (a tab per limb) over torso height, CoM/ZMP, forces."""
+def blueprint(
+    joint_names: tuple[str, ...], leg_joints: Mapping[str, Mapping[str, str]] | None = None
+) -> rrb.Blueprint:
+    """3-D view and result on the left; joint angles (a tab per limb) over torso height, CoM/ZMP, forces.
+
+    ``leg_joints``: per side, the leg's joints by role (``RobotDescription.leg_joints``; default Lola's)."""
     joint_tabs = rrb.Tabs(
         *[
             rrb.Grid(*[rrb.TimeSeriesView(origin=f"/joints/{j}", name=j) for j in names], name=group)
-            for group, names in _joint_groups(joint_names).items()
+            for group, names in _joint_groups(joint_names, leg_joints).items()
         ],
         name="joint angles against limits",
     )
