@@ -66,11 +66,14 @@ class FootTrajectoryConfig:
     """Toe-up pitch at touch-down for a step of ``heel_strike_length`` or longer [rad] (magnitude)."""
     heel_strike_length: float = 0.3
     """Forward distance of the target ahead of the stance foot for the full heel-strike pitch [m]."""
-    toe_strike_pitch: float = np.deg2rad(12.0)
+    toe_strike_pitch: float = np.deg2rad(20.0)
     """Heel-up pitch at touch-down of a step down by ``toe_strike_drop`` or more [rad]: the foot lands on its
     toe segment (flat on the tread) and rolls about the toe axis to flat, instead of striking with the heel.
     Its ankle then lands higher (by about ``toe_axis_x`` sin(pitch)) and further from the nosing it steps
-    down from, which opens the 2-D model's height window at touch-down (docs/DESIGN_NOTES.md, "Stairs")."""
+    down from, which opens the 2-D model's height window at touch-down (docs/DESIGN_NOTES.md, "Stairs").
+    20 deg (was 12): with the controller IK's knee floor the larger pitch no longer stretches the landing
+    knee into the trap, and it keeps the trailing ankle off its stop (DESIGN_NOTES, "Stairs: the knee
+    trap ...", last paragraph)."""
     toe_roll_overlap: float = 0.5
     """A toe-first landing's roll to flat ends this many half double supports after the step's end [-]
     (the next step's start): the landing foot's heel comes down while the trailing foot's heel rises."""
