@@ -27,7 +27,7 @@ _EXPORTS = {
     "evaluate_pattern": "evaluation",
     "WholeBodyIK": "ik",
     "IKConfig": "ik_config",
-    "IKResult": "ik_config",
+    "IKResult": "ik",
     "IKTargets": "ik_targets",
     "targets_from_pattern": "ik_targets",
     "RobotKinematics": "kinematics",
@@ -59,8 +59,8 @@ if TYPE_CHECKING:
         UnknownScenario as UnknownScenario,
     )
     from .evaluation import PatternEvaluation as PatternEvaluation, evaluate_pattern as evaluate_pattern
-    from .ik import WholeBodyIK as WholeBodyIK
-    from .ik_config import IKConfig as IKConfig, IKResult as IKResult
+    from .ik import IKResult as IKResult, WholeBodyIK as WholeBodyIK
+    from .ik_config import IKConfig as IKConfig
     from .ik_targets import IKTargets as IKTargets, targets_from_pattern as targets_from_pattern
     from .kinematics import RobotKinematics as RobotKinematics
     from .multibody import multibody_zmp as multibody_zmp

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import ConfigError, IKNotConverged, NumericalError
-from .ik_config import IKConfig, IKResult, IKStep
+from .ik_config import IKConfig
 from .ik_step import GaussNewtonStep
 from .ik_targets import IKTargets
 from .ik_tasks import POSTURE_START, TaskStack
@@ -17,6 +19,36 @@ from .robot import RobotDescription
 
 #: ``ndarray.max`` without its Python-level wrapper.
 _max = np.maximum.reduce
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of :meth:`~planners.ik.WholeBodyIK.solve`."""
+
+    q: np.ndarray
+    """Pinocchio configuration (quaternion x, y, z, w); after any step, joints within the hardware limits."""
+    residual: float
+    """Largest task error at ``q`` [m or rad] (max norm over all task components; the posture counts only
+    without ``IKConfig.null_space``)."""
+    iterations: int
+    """Gauss-Newton steps taken."""
+    converged: bool
+    """``residual <= tolerance``."""
+    worst_task: str = ""
+    """When not converged: the task holding the largest error component (``com``, ``torso``,
+    ``left_foot``, ``right_foot``, ``toe``, ``posture:<joint>``); empty when converged."""
+
+
+class IKStep(NamedTuple):
+    """Outcome of :meth:`~planners.ik.WholeBodyIK.track`: a Gauss-Newton step, no second model evaluation."""
+
+    q: np.ndarray
+    """Pinocchio configuration after the step (a new array); joints within the hardware limits."""
+    residual: float
+    """Largest task error after the step [m or rad], linearized at the warm start: ``max |e - J dv|`` with
+    ``dv`` the step actually taken (joint clamping included); with ``null_space`` over the task rows only.
+    It omits the step's second-order terms (about ``|dv|^2``, ~1e-6 for a 1 ms tick) but keeps what the
+    damping and the limits leave."""
 
 
 class WholeBodyIK:

@@ -148,7 +148,7 @@ class ControllerOutput(NamedTuple):
     """Desired ZMP after inclination and DCM feedback (x, y) [m]."""
     ik_residual: float
     """Largest IK task error after this tick's iterations [m or rad]. With the default single iteration it is
-    linearized at the warm start (``planners.ik_config.IKStep``): it leaves out the step's second-order
+    linearized at the warm start (``planners.ik.IKStep``): it leaves out the step's second-order
     terms, which matter only when a target jumps (a touch-down shifting the IK frame)."""
     reference_index: int
     """Index of the reference sample this tick tracked (``reference.index(state.t)``): every planned
