@@ -1,4 +1,4 @@
-"""Configuration of the whole-body IK (IKConfig): gains, weights, iterations, the knee floor; its results (IKResult, IKStep) are the solver's, in planners/ik.py."""
+"""Configuration of the whole-body IK (IKConfig); its results (IKResult, IKStep) are in planners/ik.py."""
 
 from __future__ import annotations
 
