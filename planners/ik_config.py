@@ -62,7 +62,8 @@ class IKConfig:
     The knees' hardware limits are hyperextensions (-4.4/-4.5 deg). A step that clamps a knee there has
     left the leg's branch: near the stretched leg its length decreases *away* from 0 on both sides, so a
     warm-started IK whose knee crossed 0 shortens the leg by hyperextending it further, against the clamp,
-    and stays stretched after the target is back in reach (docs/DESIGN_NOTES.md, "Stairs: the knee trap").
+    and stays stretched after the target is back in reach (docs/DESIGN_NOTES.md, "Stairs: the knee trap,
+    ...").
     A small positive floor keeps the IK on the flexed branch (the 1 kHz controller's choice)."""
 
     def __post_init__(self) -> None:

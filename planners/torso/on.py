@@ -28,7 +28,8 @@ Documented deviations from eq. (7), each on by default:
 * Soft |z_b_ddot| bound (``max_acceleration``, 2 m/s^2): the feet stay loaded only while z_b_ddot > -g, and
   the position-servoed robot lags a fast rise: stepping up 20 cm with 4 m/s^2 the stance knee trailed its
   target by 5-6 deg (the CoM 2.7 cm low), then caught up while the plan decelerated at -3.4 m/s^2 and the
-  robot left the ground for 70 ms (docs/DESIGN_NOTES.md, "Stairs: the knee trap and the hop").
+  robot left the ground for 70 ms (docs/DESIGN_NOTES.md, "Stairs: the knee trap, the hop, the CoP region on
+  the toe").
 * Weights: the paper gives none. With w_jl = 1e5 the back ankle went 0.5-1 deg past its software limit
   stepping down (a quadratic penalty that cheap loses to the front knee's velocities near z_max); 1e6
   (w_zm 1e7) keeps the shipped stairs within 0.2 deg where a range of 7-14 mm is left between them.
