@@ -88,13 +88,7 @@ class NullSpaceStep:
 
 
 def _pelvis_joints(kin) -> set[int]:
-    """Indices (``robot.joint_names`` order) of the joints between the floating base and the hips (Lola's
-    pelvis yaw and roll; none on Talos, whose legs hang from the base)."""
-    model, robot = kin.model, kin.robot
-    names = set()
-    for side in SIDES:
-        j = model.parents[model.getJointId(robot.leg_joint(side, "hip_yaw"))]
-        while j != kin.base_joint_id and j > 0:
-            names.add(model.names[j])
-            j = model.parents[j]
-    return {robot.joint_index(n) for n in names}
+    """Indices (``robot.joint_names`` order) of the joints between the floating base and the hips
+    (``RobotDescription.pelvis_joints``: Lola's pelvis yaw and roll; none on Talos)."""
+    robot = kin.robot
+    return {robot.joint_index(n) for n in robot.pelvis_joints.values()}

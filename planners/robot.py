@@ -138,6 +138,10 @@ class RobotDescription:
     """Per side, the joint name of each role present (:data:`LEG_ROLES`)."""
     base_frame: str = "upper_body"
     """Body frame of the floating base."""
+    pelvis_joints: dict[str, str] = field(default_factory=dict, repr=False)
+    """The joints between the floating base and the hips, by the axis they turn about (``roll``, ``pitch``,
+    ``yaw``), derived from the model: Lola's pelvis roll and yaw; none on Talos, whose legs hang from the
+    base."""
     min_base_height: float = 0.6
     """Fall threshold on the base frame's height above the ground [m]."""
     load_model: Callable[[], pin.Model] | None = field(default=None, repr=False, compare=False)
@@ -287,6 +291,10 @@ def mjcf_declaration(path: Path) -> RobotDeclaration:
     )
 
 
+#: The axis a hinge of each Pinocchio joint type turns about, as the role of a pelvis joint.
+_HINGE_AXES = {"JointModelRX": "roll", "JointModelRY": "pitch", "JointModelRZ": "yaw"}
+
+
 def derive_description(declaration: RobotDeclaration) -> RobotDescription:
     """The :class:`RobotDescription` of a declared robot (lengths, masses and limits from its model).
 
@@ -339,6 +347,14 @@ def derive_description(declaration: RobotDeclaration) -> RobotDescription:
     foot_mass_point = _frame_placement(model, data, f"{side}_sole", path).actInv(foot_com / foot_mass)
 
     q_index = [model.joints[j].idx_q for j in actuated]  # one coordinate each (hinges)
+    pelvis = {}
+    for s in SIDES:  # the joints from the hip yaw's parent up to the base
+        j = model.parents[_joint_id(model, declaration.leg_joints[s]["hip_yaw"], path)]
+        while j != base_joint and j > 0:
+            axis = _HINGE_AXES.get(model.joints[j].shortname())
+            if axis is not None:
+                pelvis[axis] = model.names[j]
+            j = model.parents[j]
     hw = JointLimits(lower=model.lowerPositionLimit[q_index], upper=model.upperPositionLimit[q_index])
     return RobotDescription(
         model_path=path,
@@ -361,6 +377,7 @@ def derive_description(declaration: RobotDeclaration) -> RobotDescription:
         name=declaration.name,
         leg_joints={s: dict(roles) for s, roles in declaration.leg_joints.items()},
         base_frame=declaration.base_frame,
+        pelvis_joints=pelvis,
         min_base_height=declaration.min_base_height,
         load_model=declaration.load_model,
     )

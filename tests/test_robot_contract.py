@@ -117,3 +117,11 @@ def test_the_fall_threshold_is_the_robots_unless_the_run_sets_one():
     )
     chosen = ClosedLoop(scene, robot, fall=FallDetection(min_upper_body_height=0.5))
     assert chosen.fall.min_upper_body_height == 0.5
+
+
+def test_the_pelvis_joints_are_derived_from_the_model():
+    """The joints between the base and the hips, by axis: Lola's pelvis roll and yaw, none on Talos."""
+    lola = describe("lola")
+    assert lola.pelvis_joints == {"roll": "pelvis_roll", "yaw": "pelvis_yaw"}
+    assert all(j in lola.joint_names for j in lola.pelvis_joints.values())
+    assert describe("talos").pelvis_joints == {}

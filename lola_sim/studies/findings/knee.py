@@ -109,8 +109,10 @@ def knee_model_gap(
         ev = evaluate_pattern(pattern, robot, step.t_start, step.t_end, dt=dt, ik=ik)
         d = pattern.torso_height.diagnostics
         converged &= ev.converged
-        pelvis = max(pelvis, float(np.abs(ev.joint_angles[:, names.index("pelvis_roll")]).max()))
-        yaw = max(yaw, float(np.abs(ev.joint_angles[:, names.index("pelvis_yaw")]).max()))
+        pelvis = max(
+            pelvis, float(np.abs(ev.joint_angles[:, names.index(robot.pelvis_joints["roll"])]).max())
+        )
+        yaw = max(yaw, float(np.abs(ev.joint_angles[:, names.index(robot.pelvis_joints["yaw"])]).max()))
         for side in SIDES:
             knee = robot.leg_joint(side, "knee")
             q3 = ev.joint_angles[:, names.index(knee)]
@@ -166,7 +168,7 @@ def _pelvis_roll_lowering(
     other joints zero), and the hardware limit in that direction [rad]; NaN roll if no roll does."""
     model = kinematics.model
     q0 = pin.neutral(model)
-    joint = model.getJointId("pelvis_roll")
+    joint = model.getJointId(robot.pelvis_joints["roll"])
     data = model.createData()
     pin.forwardKinematics(model, data, q0)
     placement = data.oMi[joint]
@@ -175,7 +177,7 @@ def _pelvis_roll_lowering(
     angles = np.linspace(-np.pi / 2.0, np.pi / 2.0, 18001)
     lowered = np.array([offset[2] - (pin.exp3(axis * a) @ offset)[2] for a in angles])
     ok = lowered >= drop - 1e-12  # a grid of 0.01 deg
-    i = robot.joint_index("pelvis_roll")
+    i = robot.joint_index(robot.pelvis_joints["roll"])
     if not ok.any():
         return float("nan"), float(robot.hardware_limits.upper[i])
     roll = float(angles[ok][np.argmin(np.abs(angles[ok]))])
