@@ -204,7 +204,7 @@ class ClosedLoop:
             t0 = clock()
             row = self._log_row()
             if sink is not None and sink.due(self.data.time):
-                self._record(sink)
+                self._record(sink, self._log.com[row])
             t1 = clock()
             why = self.fallen()
             t2 = clock()
@@ -215,10 +215,11 @@ class ClosedLoop:
                 return i + 1, why
         return n, None
 
-    def _record(self, sink: RecordingSink) -> None:
-        """The last tick into ``sink``: measured and planned series, wrenches, body poses."""
+    def _record(self, sink: RecordingSink, com: np.ndarray) -> None:
+        """The last tick into ``sink``: measured and planned series, wrenches, body poses (``com``: the
+        ground-truth CoM [m] its log row holds)."""
         d = self.data
-        out, frame, state, com = self.output, self.frame, self.state, self.ground_truth_com()
+        out, frame, state = self.output, self.frame, self.state
         ref = self.controller.reference  # the sample the controller tracked, as for the other planned series
         sink.log_tick(
             d.time,

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from lola_sim.control.compiled.layout import GAIN, GAIN_NAMES, gains_array
+from lola_sim.control.compiled.layout import GAIN, gains_array
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays, reference_index
 from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.force_control import HEEL_UP_BLEND, SoleRegion
@@ -44,7 +44,6 @@ TRACK_FOOTHOLDS = GAIN["track_footholds"]
 TOE_AXIS_X = GAIN["toe_axis_x"]
 TOE_LENGTH = GAIN["toe_length"]
 REGION_MARGIN = GAIN["region_margin"]
-N_GAINS = len(GAIN_NAMES)
 
 
 def stabilizer_gains(config: ControllerConfig, robot: RobotDescription) -> np.ndarray:
