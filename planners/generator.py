@@ -43,8 +43,10 @@ class PlannerConfig:
 
     n_steps: int = 2
     """Planning horizon [steps] (paper: 2); the first step is executed, the rest is preview."""
-    torso_height: str = "constant"
-    """Torso-height strategy, a name from ``planners.torso.available_strategies()``."""
+    torso_height: str = "on"
+    """Torso-height strategy, a name from ``planners.torso.available_strategies()``; by default
+    the paper's method (``planners/torso/on.py``), as everywhere in lola-sim
+    (``lola_sim.defaults.DEFAULT_METHOD``)."""
     torso_options: Mapping[str, object] = field(default_factory=dict)
     """Options of that strategy (its config fields)."""
     nominal_height: float | None = None

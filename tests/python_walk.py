@@ -26,7 +26,7 @@ class PythonWalk:
         self.loop = ClosedLoop(self.scene, robot, self.config)
         ground = float(s.terrain.height_at(s.start[0], s.start[1]))
         self.qpos, self.feet = stand_at(self.scene.model, robot, s.start, ground)
-        planner = PlannerConfig(n_steps=2, step_width=s.step_width)
+        planner = PlannerConfig(n_steps=2, torso_height="constant", step_width=s.step_width)
         self.generator = PatternGenerator(
             robot, s.terrain, s.steps, self.feet, s.first_swing, planner, settle_time=s.settle_time
         )

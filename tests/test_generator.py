@@ -40,20 +40,26 @@ def _walk(generator: PatternGenerator) -> list[Pattern]:
 
 @pytest.fixture(scope="module")
 def flat(robot) -> tuple[PatternGenerator, list[Pattern]]:
-    generator = PatternGenerator(robot, Terrain(), FLAT_WALK, FEET, "left", PlannerConfig())
+    generator = PatternGenerator(
+        robot, Terrain(), FLAT_WALK, FEET, "left", PlannerConfig(torso_height="constant")
+    )
     return generator, _walk(generator)
 
 
 @pytest.fixture(scope="module")
 def platform(robot) -> tuple[PatternGenerator, list[Pattern]]:
-    generator = PatternGenerator(robot, PLATFORM, PLATFORM_WALK, FEET, "left", PlannerConfig())
+    generator = PatternGenerator(
+        robot, PLATFORM, PLATFORM_WALK, FEET, "left", PlannerConfig(torso_height="constant")
+    )
     return generator, _walk(generator)
 
 
 @pytest.fixture(scope="module")
 def fast(robot) -> tuple[PatternGenerator, list[Pattern]]:
     """The paper's fast walk: up to 0.5 m steps at 0.7 s (a long first horizon, many swing kinks)."""
-    generator = PatternGenerator(robot, Terrain(), FAST_WALK, FEET, "left", PlannerConfig())
+    generator = PatternGenerator(
+        robot, Terrain(), FAST_WALK, FEET, "left", PlannerConfig(torso_height="constant")
+    )
     return generator, _walk(generator)
 
 
@@ -203,7 +209,14 @@ def test_bad_config_raises_config_error():
 
 def test_missing_foot_raises_planning_error(robot):
     with pytest.raises(PlanningError, match="right"):
-        PatternGenerator(robot, Terrain(), FLAT_WALK, {"left": FEET["left"]}, "left", PlannerConfig())
+        PatternGenerator(
+            robot,
+            Terrain(),
+            FLAT_WALK,
+            {"left": FEET["left"]},
+            "left",
+            PlannerConfig(torso_height="constant"),
+        )
 
 
 def test_table_grid_fills_every_interval_as_linspace_does():

@@ -26,7 +26,7 @@ def test_estimated_com_and_base_height_follow_ground_truth_while_walking(robot):
     loop = ClosedLoop(scene, robot)
     qpos, feet = stand_at(scene.model, robot, scenario.start, 0.0)
     generator = PatternGenerator(robot, scenario.terrain, scenario.steps[:2], feet, scenario.first_swing,
-                                 PlannerConfig())  # fmt: skip
+                                 PlannerConfig(torso_height="constant"))  # fmt: skip
     pattern = generator.first_pattern()
     loop.reset(qpos, feet, sample_pattern(pattern, 0.0))
     com_err = base_err = 0.0

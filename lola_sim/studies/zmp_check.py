@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lola_sim.defaults import DEFAULT_METHOD
 from lola_sim.simulation.planner_only import plan_walk
 from lola_sim.world.scenario import load_scenario
 from planners.evaluation import evaluate_pattern
@@ -47,7 +48,7 @@ class ZmpCrossCheck:
 
 
 def zmp_cross_check(
-    scenario: str = "flat_walk", method: str = "constant", dt: float = 0.005, max_steps: int | None = None
+    scenario: str = "flat_walk", method: str = DEFAULT_METHOD, dt: float = 0.005, max_steps: int | None = None
 ) -> ZmpCrossCheck:
     """Plan ``scenario`` with ``method`` and compare multibody and three-mass ZMP every ``dt`` [s].
 
@@ -100,7 +101,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     """``lola-sim zmp-check [SCENARIO] [--method M] [--dt S]``: the cross-check as a Markdown table."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", default="flat_walk")
-    parser.add_argument("--method", default="constant")
+    parser.add_argument(
+        "--method", default=DEFAULT_METHOD, help=f"torso-height method (default: {DEFAULT_METHOD})"
+    )
     parser.add_argument("--dt", type=float, default=0.005, help="sample spacing [s]")
     args = parser.parse_args(argv)
     c = zmp_cross_check(args.scenario, args.method, args.dt)

@@ -26,13 +26,18 @@ def planned_steps(walk: PlannedWalk) -> list[Step]:
     return [p.steps[0] for p in walk.patterns]
 
 
+class FindingError(LolaSimError):
+    """A finding that cannot be measured on the scenario it was given (no step that way, a run that ended
+    before the window): the message says which finding and why."""
+
+
 def step_window(steps: Sequence[Step], sign: float) -> tuple[float, float, list[Step]]:
     """[start, end] [s] of the steps going up (``sign`` > 0) or down, and those steps.
 
     Raises:
-        LolaSimError: no step goes that way by more than :data:`LEVEL`.
+        FindingError: no step goes that way by more than :data:`LEVEL`.
     """
     chosen = [s for s in steps if sign * s.height_change > LEVEL]
     if not chosen:
-        raise LolaSimError(f"findings: no step goes {'up' if sign > 0 else 'down'} by more than {LEVEL} m")
+        raise FindingError(f"findings: no step goes {'up' if sign > 0 else 'down'} by more than {LEVEL} m")
     return chosen[0].t_start, chosen[-1].t_end, chosen

@@ -12,9 +12,8 @@ import numpy as np
 from lola_sim.recording.reader import read_recording
 from lola_sim.simulation.planner_only import plan_walk
 from lola_sim.simulation.runner import RunConfig, run
-from lola_sim.studies.findings import planned_steps, step_window
+from lola_sim.studies.findings import FindingError, planned_steps, step_window
 from lola_sim.world.scenario import load_scenario
-from planners.errors import LolaSimError
 from planners.evaluation import AT_LIMIT_BAND
 from planners.robot import SIDES, describe_robot
 
@@ -49,7 +48,7 @@ def ankle_step_down(
         {method: :class:`AnkleMargin`}.
 
     Raises:
-        LolaSimError: the scenario has no step down, or a run ended before it.
+        FindingError: the scenario has no step down, or a run ended before it.
     """
     robot = describe_robot()
     sc = load_scenario(scenario)
@@ -67,7 +66,7 @@ def ankle_step_down(
                 t, q = rec.series(f"joints/{joint}/measured")
                 keep = (t >= t0) & (t <= t1)
                 if keep.sum() < 2:
-                    raise LolaSimError(f"findings: '{method}' ended before the step down: {result.message}")
+                    raise FindingError(f"findings: '{method}' ended before the step down: {result.message}")
                 t, q = t[keep], q[keep]
                 dt = np.gradient(t)
                 i = robot.joint_index(joint)

@@ -94,7 +94,7 @@ def knee_model_gap(
         ik_config: the 3-D IK (default: ``KNEE_IK_VARIANTS["null space"]``).
 
     Raises:
-        LolaSimError: the scenario has no step up.
+        FindingError: the scenario has no step up.
     """
     robot = describe_robot()
     walk = plan_walk(load_scenario(scenario), method)
