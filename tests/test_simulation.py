@@ -5,18 +5,21 @@ from __future__ import annotations
 import dataclasses
 import gc
 import math
+import threading
 
 import mujoco
 import numpy as np
 import pytest
 
+import lola_sim.simulation.runner as runner_module
 from lola_sim.control.compiled.loop import CompiledClosedLoop
 from lola_sim.control.python_tick import ClosedLoop, FallDetection, stand_at
-from lola_sim.result import RunResult
+from lola_sim.result import RunResult, without_timings
 from lola_sim.simulation.runner import RunConfig, run
 from lola_sim.world.scenario import load_scenario
 from lola_sim.world.scene import build_scene
-from planners.errors import ConfigError, UnknownMethod
+from planners.errors import ConfigError, PlanningError, UnknownMethod
+from planners.generator import PatternGenerator
 from planners.pattern import StepCommand
 
 FINAL_POSITION_TOLERANCE = 0.05
@@ -240,3 +243,46 @@ def test_torso_options_given_as_text_are_kept_as_the_values_the_method_parsed(fl
     config = RunConfig(flat_walk, "off", torso_options={"w_floor": "1e4", "max_candidates": "3"})
     assert dict(config.torso_options) == {"w_floor": 1e4, "max_candidates": 3}
     assert config.resolved()["torso_options"] == {"w_floor": 1e4, "max_candidates": 3}
+
+
+def _in_line(monkeypatch) -> None:
+    """Plan every cycle in the loop's thread when it is due (what runs did before the planning thread)."""
+    monkeypatch.setattr(runner_module._Run, "_ahead", lambda self, planning, pattern: None)
+
+
+def test_cycles_planned_alongside_the_walk_give_the_run_planned_in_line(flat_walk, monkeypatch):
+    threads = []
+    original = PatternGenerator.next_pattern
+
+    def next_pattern(self, previous):
+        threads.append(threading.current_thread().name)
+        return original(self, previous)
+
+    monkeypatch.setattr(PatternGenerator, "next_pattern", next_pattern)
+    alongside = run(RunConfig(flat_walk, max_steps=4))
+    assert threads and all(name.startswith("lola-sim-planning") for name in threads)
+    threads.clear()
+    _in_line(monkeypatch)
+    in_line = run(RunConfig(flat_walk, max_steps=4))
+    assert threads and all(name == threading.main_thread().name for name in threads)
+    assert alongside.outcome == in_line.outcome == "completed"
+    assert without_timings(alongside.to_dict()) == without_timings(in_line.to_dict())
+
+
+def test_a_cycle_planned_ahead_that_fails_ends_the_run_when_it_was_due(flat_walk, monkeypatch):
+    original = PatternGenerator.next_pattern
+
+    def failing_third(self, previous):  # a planning error in the third cycle (walking parameters pass)
+        if previous.t_start > 1.0 and not hasattr(self, "_failed"):
+            self._failed = True
+            raise PlanningError("injected planning error")
+        return original(self, previous)
+
+    monkeypatch.setattr(PatternGenerator, "next_pattern", failing_third)
+    alongside = run(RunConfig(flat_walk, max_steps=5))
+    _in_line(monkeypatch)
+    in_line = run(RunConfig(flat_walk, max_steps=5))
+    assert alongside.outcome == in_line.outcome == "plan_failed"
+    assert alongside.message.startswith("planning cycle at t=") and "injected" in alongside.message
+    assert alongside.message == in_line.message
+    assert alongside.sim_time == in_line.sim_time > 1.0

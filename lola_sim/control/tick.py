@@ -119,6 +119,9 @@ class Tick(Protocol):
 
     SECTIONS: ClassVar[tuple[str, ...]]
     """The wall-clock sections of one tick, the columns of ``log.sections``."""
+    RELEASES_GIL: ClassVar[bool]
+    """Whether :meth:`advance` releases Python's GIL while it walks (so that a planning thread runs
+    meanwhile)."""
     scene: Scene
     robot: RobotDescription
     model: mujoco.MjModel

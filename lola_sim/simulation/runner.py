@@ -9,6 +9,7 @@ import os
 import time
 import traceback
 from collections.abc import Callable, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -254,12 +255,18 @@ class _Run:
         result.extra["recording_close_time"] = time.perf_counter() - t0
         return None
 
-    def _plan(self, previous: Pattern | None) -> Pattern:
+    def _next(self, previous: Pattern | None) -> tuple[Pattern, float]:
+        """The planning cycle after ``previous`` (the first one: ``None``) and its wall-clock time [s]. Reads
+        only ``previous`` and the generator, so it may run in the planning thread (:meth:`_plan_and_walk`)."""
         t0 = time.perf_counter()
         pattern = (
             self.generator.first_pattern() if previous is None else self.generator.next_pattern(previous)
         )
-        self.planning.append(time.perf_counter() - t0)
+        return pattern, time.perf_counter() - t0
+
+    def _take(self, pattern: Pattern, seconds: float) -> Pattern:
+        """Keep a planning cycle's timings and report, and log its plan, in the order of the cycles."""
+        self.planning.append(seconds)
         self.torso_time.append(float(pattern.torso_height.solve_time))
         report = {k: _plain(v) for k, v in pattern.torso_height.report.row().items()}
         self.torso_cycles.append({"t": float(pattern.t_start), **report})
@@ -284,7 +291,7 @@ class _Run:
                 settle_time=scenario.settle_time,
             )  # fmt: skip
             setup = time.perf_counter() - t0
-            pattern = self._plan(None)
+            pattern = self._take(*self._next(None))
             self.planning[0] += setup
             loop.reset(self.qpos, self.feet, sample_pattern(pattern, 0.0, dt=cfg.controller.dt))
         except LolaSimError as exc:
@@ -296,21 +303,36 @@ class _Run:
         )
         dt = cfg.controller.dt
         n_ticks, done = math.floor(t_end / dt + 1e-9), 0
-        while done < n_ticks:
-            t = loop.time
-            if t >= pattern.t_replan - 0.5 * dt:
-                try:
-                    pattern = self._plan(pattern)
-                except LolaSimError as exc:
-                    return Outcome.PLAN_FAILED, f"planning cycle at t={t:.3f} s: {exc}", None
-                loop.set_reference(sample_pattern(pattern, t, dt=dt))
-            ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.recorder)
-            done += ran
-            if why is not None:
-                return Outcome.FELL, why, loop.time
-            if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
-                return Outcome.INTERRUPTED, f"stopped at t={loop.time:.3f} s (on_tick)", None
+        # The next planning cycle depends on the current pattern alone (never on the measured state), so it
+        # is planned while the ticks walk, in a thread, where the tick releases the GIL (the compiled one);
+        # it is taken at the same simulated time as when planned in line, so the run is the same
+        # (docs/DESIGN_NOTES.md "Planning alongside the walk").
+        with ThreadPoolExecutor(1, thread_name_prefix="lola-sim-planning") as planning:
+            upcoming = self._ahead(planning, pattern)
+            while done < n_ticks:
+                t = loop.time
+                if t >= pattern.t_replan - 0.5 * dt:
+                    try:
+                        pattern = self._take(*(upcoming.result() if upcoming else self._next(pattern)))
+                    except LolaSimError as exc:
+                        return Outcome.PLAN_FAILED, f"planning cycle at t={t:.3f} s: {exc}", None
+                    loop.set_reference(sample_pattern(pattern, t, dt=dt))
+                    upcoming = self._ahead(planning, pattern)
+                ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.recorder)
+                done += ran
+                if why is not None:
+                    return Outcome.FELL, why, loop.time
+                if cfg.on_tick is not None and not cfg.on_tick(loop.model, loop.data):
+                    return Outcome.INTERRUPTED, f"stopped at t={loop.time:.3f} s (on_tick)", None
         return Outcome.COMPLETED, f"walked to t={loop.time:.3f} s without falling", None
+
+    def _ahead(self, planning: ThreadPoolExecutor, pattern: Pattern) -> Future | None:
+        """The next planning cycle started in the planning thread, where it pays (the tick releases the GIL
+        and the run is not in real-time mode, whose wall-clock caps would then see two busy threads); else
+        ``None``: it is planned in line when due. Also ``None`` after the last cycle."""
+        if not math.isfinite(pattern.t_replan) or not self.loop.RELEASES_GIL or self.config.real_time:
+            return None
+        return planning.submit(self._next, pattern)
 
     def _chunk(self, t: float, t_replan: float, ticks_left: int) -> int:
         """How many ticks the loop may walk from time ``t`` [s] before Python is needed again: the next

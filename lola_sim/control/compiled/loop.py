@@ -58,6 +58,7 @@ class CompiledClosedLoop:
     """
 
     SECTIONS = SECTIONS
+    RELEASES_GIL = True  # walk_ticks is compiled with nogil=True
 
     def __init__(
         self,

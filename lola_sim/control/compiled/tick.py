@@ -153,7 +153,7 @@ def fall_suspected(
     return z - terrain_height(boxes, x, y) < min_height
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # a planning thread runs meanwhile (simulation/runner.py)
 def walk_ticks(
     n, t, dt, model, data, clock, control, ctrl, actuators, sensordata, estimator, estimate_out,
     log, row, com_true, tick_time, sections, fall, record, noise,
