@@ -14,10 +14,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solveh_banded
 
 from .bspline import BSplineBasis
 from .errors import ConfigError, PlanningError
+from .lapack import solveh_banded_upper
 from .pattern import PlannedState, Trajectory
 from .polynomial import PPoly
 from .three_mass import GRAVITY, ThreeMassModel
@@ -115,7 +115,7 @@ def _banded_least_squares(lhs: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     for d in range(width + 1):
         band[width - d, d:] = np.einsum("ri,ri->i", lhs[:, : n - d], lhs[:, d:])
     try:
-        return solveh_banded(band, lhs.T @ rhs)
+        return solveh_banded_upper(band, lhs.T @ rhs)
     except np.linalg.LinAlgError as exc:
         raise PlanningError(f"three-mass collocation: singular normal equations ({exc})") from None
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve
 
 from .kinematics import RobotKinematics
 from .robot import SIDES
@@ -45,6 +44,9 @@ class NullSpaceStep:
             toe_joints: indices of the toe joints (tasks, left out of the limit avoidance).
             n_task_rows: rows of the task Jacobian the constraints take.
         """
+        from scipy.linalg import solve  # here, not at import: only this IK needs SciPy (planners/lapack.py)
+
+        self._solve_kkt = solve
         robot = kin.robot
         toes = set(np.asarray(toe_joints).tolist())
         legs = np.array([i for s in SIDES for i in robot.leg_joint_indices(s) if i not in toes], dtype=int)
@@ -82,7 +84,7 @@ class NullSpaceStep:
         np.dot(self._J2w.T, e2, out=rhs[:nv])
         rhs[nv:] = e1w
         try:
-            return solve(K, rhs, assume_a="sym", check_finite=False)[:nv]
+            return self._solve_kkt(K, rhs, assume_a="sym", check_finite=False)[:nv]
         except np.linalg.LinAlgError:  # only without damping: a singular system, minimum-norm step
             return np.linalg.lstsq(K, rhs, rcond=None)[0][:nv]
 

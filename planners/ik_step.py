@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
 from .errors import ModelError, NumericalError
 from .ik_config import IKConfig
 from .ik_null_space import NullSpaceStep
 from .ik_tasks import POSTURE_START, TaskStack
 from .kinematics import RobotKinematics
+from .lapack import posv_lower_in_place
 from .robot import SIDES, RobotDescription
 
 #: ``ndarray.max`` without its Python-level wrapper (the tick calls it twice).
@@ -106,11 +106,8 @@ class GaussNewtonStep:
         if not math.isfinite(weighted):
             raise NumericalError(f"IK targets at t={t:.3f} s give a non-finite task error")
         self._A_diagonal += self._damping + self._error_damping * weighted
-        _, dv, info = dposv(self._A_fortran, b, lower=1, overwrite_a=1, overwrite_b=1)
-        if info != 0:  # cannot happen with damping > 0; without it, a singular system: minimum-norm step
-            b[:] = np.linalg.lstsq(Jw, ew, rcond=None)[0]
-        elif dv is not b:
-            b[:] = dv
+        if posv_lower_in_place(self._A_fortran, b) != 0:  # cannot happen with damping > 0; without it, a
+            b[:] = np.linalg.lstsq(Jw, ew, rcond=None)[0]  # singular system: the minimum-norm step
         return self._integrate(q)
 
     def linearized_residual(self, q: np.ndarray, q_new: np.ndarray) -> float:
