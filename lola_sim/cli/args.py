@@ -114,6 +114,7 @@ STUDY_COMMANDS = {
     "push-map": "the largest push each method survives per direction, bisected: table, figure",
     "findings": "measure the paper's findings (ankle, knee, fast walk, dt_exp, budget): a Markdown report",
     "zmp-check": "the three-mass ZMP against multibody inverse dynamics on a planned walk",
+    "variations": "write staircase, overhang and platform scenario files not tuned on (to bench)",
 }
 
 

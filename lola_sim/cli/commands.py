@@ -258,12 +258,12 @@ def merge(args: argparse.Namespace, command: str) -> int:
 
 
 def study_command(name: str, argv: Sequence[str]) -> int:
-    """``lola-sim speed-map|push-map|findings|zmp-check ...``: the study module's own ``main`` (its options,
-    its outputs), named ``lola-sim NAME`` in its help and in the command lines its reports record."""
+    """``lola-sim speed-map|push-map|findings|zmp-check|variations ...``: the study module's own ``main`` (its
+    options, its outputs), named ``lola-sim NAME`` in its help and in the command lines its reports record."""
     import importlib
 
     module = {"speed-map": "speed_map", "push-map": "push_map", "findings": "findings.report",
-              "zmp-check": "zmp_check"}[name]  # fmt: skip
+              "zmp-check": "zmp_check", "variations": "variations"}[name]  # fmt: skip
     return importlib.import_module(f"lola_sim.studies.{module}").main(list(argv), prog=f"lola-sim {name}")
 
 
