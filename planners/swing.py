@@ -4,7 +4,8 @@ Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + =
 
 1. flat, from ``t_start`` (mid double support: both feet flat and at rest) to the heel-off start; the
    trailing foot of a step down starts its heel-off ``early_heel_off`` before ``t_start`` instead, in the
-   previous step's single support, so its ankle is not at its dorsiflexion limit when the other foot lands;
+   previous step's single support, so its ankle is not at its dorsiflexion limit when the other foot lands
+   (from a drop of ``deep_drop[0]`` on, earlier and faster: ``deep_early_heel_off``, ``deep_heel_up_share``);
 2. heel-off, ending at lift-off: the foot rotates about its toe axis while the toe segment stays flat and
    fixed (``toe_angle = -pitch``), so the sole point moves on a circle of radius ``toe_axis_x`` about the
    axis; the pitch at lift-off grows with how far the foot trails the stance foot (0 when it does not);
@@ -45,6 +46,8 @@ from .terrain import Terrain
 
 _TOLERANCE = 1e-7
 """Penetration the clearance check tolerates [m] (rounding)."""
+_DROP_ROUNDING = 1e-6
+"""Height [m] by which a drop may exceed ``deep_drop[0]`` by rounding (stair heights are sums of rises)."""
 _LEVEL_SLACK = 5e-3
 """Height [m] by which the terrain under a toe axis or heel edge may lie below it and still support it (the
 initial feet may stand this far above the terrain, planners/steps.py)."""
@@ -80,6 +83,19 @@ class FootTrajectoryConfig:
     early_heel_off: float = 0.15
     """Stepping down, the trailing foot's heel-off starts this long before its step's start [s] (in the
     previous step's late single support, before the leading foot lands); 0: at the step's start."""
+    deep_drop: tuple[float, float] = (0.18, 0.20)
+    """Step-down heights [m] between which the trailing foot's early heel-off goes from ``early_heel_off``
+    (and its pitch rising over the whole heel-off) to ``deep_early_heel_off`` (its pitch reached after
+    ``deep_heel_up_share`` of the heel-off, then held to lift-off), linearly. Stepping down 20 cm with
+    0.40 m steps the 2-D height window closes about 0.06 s before the leading foot lands, which was when
+    the trailing heel began to rise: its ankle reached its stop (docs/DESIGN_NOTES.md, "Stairs: the
+    trailing ankle on a 20 cm step down"). Below ``deep_drop[0]`` nothing changes (the 18 cm staircases at
+    0.8 s fell in their closing steps with the deep setting everywhere)."""
+    deep_early_heel_off: float = 0.20
+    """``early_heel_off`` for a drop of ``deep_drop[1]`` or more [s]."""
+    deep_heel_up_share: float = 0.6
+    """Share of the heel-off (its start to lift-off) after which the pitch is reached, for a drop of
+    ``deep_drop[1]`` or more [-]; then held until lift-off."""
     toe_strike_drop: float = 0.1
     """Step-down height [m] from which a step lands toe first with the full ``toe_strike_pitch`` (the pitch
     grows linearly from 0 at a drop of ``toe_strike_drop / 2``; heel strike below that)."""
@@ -100,7 +116,21 @@ class FootTrajectoryConfig:
     """Time step of the clearance check [s]."""
 
     def __post_init__(self) -> None:
+        lo, hi = self.deep_drop
+        if not 0.0 < lo < hi:
+            raise ConfigError(
+                "FootTrajectoryConfig", "deep_drop", f"{self.deep_drop} out of order", "0 < lo < hi"
+            )
+        if not 0.0 < self.deep_heel_up_share <= 1.0:
+            raise ConfigError(
+                "FootTrajectoryConfig",
+                "deep_heel_up_share",
+                f"{self.deep_heel_up_share} out of range",
+                "(0, 1]",
+            )
         for f in fields(self):
+            if f.name == "deep_drop":
+                continue
             value, may_be_zero = (
                 getattr(self, f.name),
                 f.name in ("heel_off_pitch", "heel_strike_pitch", "toe_strike_pitch"),
@@ -155,6 +185,8 @@ class SwingPlan:
     toe axis to flat (``heel_strike_pitch`` is then 0)."""
     toe_strike_axis: np.ndarray | None = None
     """Centre of the target's toe axis during a toe-first landing roll (fixed on the ground) [m]."""
+    t_heel_up: float | None = None
+    """When the heel-off pitch is reached [s] (held from there to lift-off); ``None``: at lift-off."""
 
 
 def _angle_terms(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -191,7 +223,8 @@ def _about_toe_axis(
 
 def heel_off_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tuple[np.ndarray, ...]:
     """(position (3, n, 3), yaw, pitch, toe (3, n)) during heel-off: rotation about the fixed toe axis."""
-    pitch = plan.heel_off_pitch * _blend3(t, plan.t_heel_off, plan.t_liftoff)
+    t_up = plan.t_liftoff if plan.t_heel_up is None else plan.t_heel_up
+    pitch = plan.heel_off_pitch * _blend3(t, plan.t_heel_off, t_up)
     return _about_toe_axis(plan.toe_axis, plan.yaw_start, pitch, robot)
 
 
@@ -392,14 +425,23 @@ def plan_swing(
     trailing = float((stance.position[:2] - swing.position[:2]) @ u_stance)
     ahead = float((step.target.position[:2] - stance.position[:2]) @ u_stance)
     t_ho = max(step.t_start, step.t_liftoff - config.heel_off_duration)
-    stance_below = float(swing.position[2] - stance.position[2]) > 0.5 * config.toe_strike_drop
-    if stance_below and config.early_heel_off > 0.0 and robot.has_toe:
+    drop = float(swing.position[2] - stance.position[2])
+    t_up = None
+    if drop > 0.5 * config.toe_strike_drop and config.early_heel_off > 0.0 and robot.has_toe:
         # The trailing foot of a step down: its heel rises in the step before, ahead of the landing (on its
         # toe segment: a foot without a toe cannot stand on its front edge alone, and keeps its heel down).
-        t_ho = step.t_start - config.early_heel_off
+        lo, hi = config.deep_drop
+        deep = float(np.clip((drop - lo - _DROP_ROUNDING) / (hi - lo - _DROP_ROUNDING), 0.0, 1.0))
+        t_ho = (
+            step.t_start - config.early_heel_off - deep * (config.deep_early_heel_off - config.early_heel_off)
+        )
+        if deep > 0.0:
+            share = 1.0 - deep * (1.0 - config.deep_heel_up_share)
+            t_up = t_ho + share * (step.t_liftoff - t_ho)
     t_flat = min(step.t_end, step.t_touchdown + config.roll_duration)
     phi_lo = config.heel_off_pitch * np.clip(trailing / config.heel_off_length, 0.0, 1.0)
-    phi_lo = float(min(phi_lo, config.max_pitch_rate * (step.t_liftoff - t_ho) / 1.875))
+    t_pitched = step.t_liftoff if t_up is None else t_up
+    phi_lo = float(min(phi_lo, config.max_pitch_rate * (t_pitched - t_ho) / 1.875))
     phi_hs = config.heel_strike_pitch * np.clip(ahead / config.heel_strike_length, 0.0, 1.0)
     phi_hs = float(min(phi_hs, config.max_pitch_rate * (t_flat - step.t_touchdown) / 1.875))
     a, h = robot.toe_axis_x, robot.heel_length
@@ -471,6 +513,7 @@ def plan_swing(
                 step=step.index,
                 side=step.swing_side,
                 t_heel_off=t_ho,
+                t_heel_up=t_up,
                 t_liftoff=step.t_liftoff,
                 t_touchdown=step.t_touchdown,
                 t_flat=t_flat,

@@ -335,3 +335,36 @@ def test_feet_standing_a_little_above_the_floor_keep_their_heel_off_and_heel_str
             b.heel_off_pitch == pytest.approx(a.heel_off_pitch) and b.heel_strike_pitch == a.heel_strike_pitch
         )
     assert high.swings[1].heel_off_pitch > 0.0
+
+
+def _platform_down(robot, height: float):
+    """Down from a platform of ``height`` [m] (edge at x = 0.6 m) with 0.40 m steps, as the platform
+    variations (lola_sim.studies.variations): (steps, foot trajectories)."""
+    terrain = Terrain((TerrainBox("platform", (-0.05, 0.0), (1.3, 1.0), height),))
+    feet = {
+        s: FootPose(np.array([0.0, y, height]), 0.0)
+        for s, y in zip(SIDES, (WIDTH / 2, -WIDTH / 2), strict=True)
+    }
+    commands = [StepCommand(0.3), StepCommand(0.4), StepCommand(0.4), StepCommand(0.3)]
+    steps = plan_steps(commands, terrain, robot, feet, "left", WIDTH)
+    return steps, foot_trajectories(steps, robot, terrain)
+
+
+def test_deep_drop_heel_off_starts_earlier_and_pitches_faster(robot):
+    config = FootTrajectoryConfig()
+    for height, early, share in ((0.18, config.early_heel_off, 1.0), (0.2, config.deep_early_heel_off, 0.6)):
+        steps, feet = _platform_down(robot, height)
+        # Step 1: the right foot steps down; step 2: the left one, its trailing foot, leaves the platform.
+        assert [round(float(s.target.position[2]), 3) for s in steps[:3]] == [height, 0.0, 0.0]
+        trailing = next(p for p in feet.swings if p.step == 2)
+        step = steps[2]
+        assert trailing.t_heel_off == pytest.approx(step.t_start - early)
+        t_up = trailing.t_liftoff if trailing.t_heel_up is None else trailing.t_heel_up
+        assert t_up == pytest.approx(trailing.t_heel_off + share * (trailing.t_liftoff - trailing.t_heel_off))
+        t = np.linspace(t_up, trailing.t_liftoff, 5)
+        np.testing.assert_allclose(feet.pitch[trailing.side](t), trailing.heel_off_pitch, atol=1e-6)
+        assert trailing.heel_off_pitch > np.deg2rad(15.0)
+        # At the leading foot's touch-down the trailing heel is up by more with the deep setting.
+        lead = next(p for p in feet.swings if p.step == 1)
+        pitch_td = float(feet.pitch[trailing.side](lead.t_touchdown))
+        assert (pitch_td > np.deg2rad(5.0)) == (height == 0.2), np.rad2deg(pitch_td)

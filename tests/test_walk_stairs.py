@@ -14,6 +14,7 @@ import pytest
 
 from lola_sim.control.sensors import SensorNoise
 from lola_sim.simulation.runner import RunConfig, run
+from lola_sim.studies.variations import platform_text
 from lola_sim.world.scenario import load_scenario, planned_steps
 from planners.robot import describe_robot
 
@@ -85,10 +86,11 @@ length = 0.3
 
 
 def _scenario(name: str, tmp_path):
-    if name != "stairs_12_28":
+    texts = {"stairs_12_28": STAIRS_12_28, "platform_20_40": platform_text(0.20, 0.40, 0.9)}
+    if name not in texts:
         return load_scenario(name)
-    path = tmp_path / "stairs_12_28.toml"
-    path.write_text(STAIRS_12_28)
+    path = tmp_path / f"{name}.toml"
+    path.write_text(texts[name])
     return load_scenario(path)
 
 
@@ -108,3 +110,16 @@ def test_on_walks_the_stairs_and_the_20cm_platform_up_and_down_within_the_hardwa
     last_box = max(config.scenario.terrain.boxes, key=lambda b: b.center_xy[0] + 0.5 * b.size_xy[0])
     assert result.final_position[0] > last_box.center_xy[0] + 0.5 * last_box.size_xy[0]
     assert result.final_position_error < 0.05, result.final_position_error
+
+
+@pytest.mark.slow
+def test_on_steps_down_20cm_with_0_40m_steps_within_the_ankle_limits(tmp_path):
+    """The platform variation whose trailing ankle went 0.4 deg past its stop (0.20 m, 0.40 m steps, 0.9 s):
+    the deep-drop heel-off (planners/swing.py, ``deep_drop``) keeps it inside (DESIGN_NOTES, "Stairs: the
+    trailing ankle on a 20 cm step down")."""
+    result = run(RunConfig(_scenario("platform_20_40", tmp_path), "on"))
+    assert result.outcome == "completed", result.message
+    legs = {k: v for k, v in result.joint_limit_margin.items() if k.split("_", 1)[1] in LEG_JOINTS}
+    assert len(legs) == 14 and min(legs.values()) > np.deg2rad(0.5), {
+        k: np.rad2deg(v) for k, v in legs.items()
+    }
