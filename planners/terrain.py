@@ -147,6 +147,26 @@ class Terrain:
             return np.asarray(polygon, dtype=float)
         return box.clip(polygon)
 
+    def sole_x_range(
+        self, position: np.ndarray, yaw: float, back: float, front: float, half_width: float
+    ) -> tuple[float, float]:
+        """(lo, hi) [m] along the heading, from the sole point, of the part of a flat sole on its footing.
+
+        The sole is the rectangle ``back .. front`` x ``-half_width .. half_width`` [m] in its heading frame
+        at the sole point ``position`` (x, y, z: z the footing's height) [m] with heading ``yaw`` [rad]; it is
+        cut as :meth:`cut` cuts it (only a tread with an ``overhang`` cuts). A side that is not cut is
+        infinite: (-inf, inf) for a sole on one level.
+        """
+        c, s = float(np.cos(yaw)), float(np.sin(yaw))
+        local = np.array([[back, -half_width], [front, -half_width], [front, half_width], [back, half_width]])
+        corners = np.asarray(position, dtype=float)[:2] + local @ np.array([[c, s], [-s, c]])
+        part = self.cut(corners, float(position[2]))
+        if len(part) == 0:
+            return -np.inf, np.inf
+        x = (part - np.asarray(position, dtype=float)[:2]) @ np.array([c, s])
+        lo, hi = float(x.min()), float(x.max())
+        return (lo if lo > back + 1e-9 else -np.inf), (hi if hi < front - 1e-9 else np.inf)
+
     def footing(self, points_xy: np.ndarray) -> Footing:
         """The footing of a flat sole covered by the points (n, 2) [m] (e.g. a sole grid), world frame."""
         z = self.height_at(points_xy[:, 0], points_xy[:, 1])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.python_tick import ClosedLoop, stand_at
 from lola_sim.control.reference import sample_pattern
@@ -17,7 +19,10 @@ class PythonWalk:
     it, on the same states."""
 
     def __init__(
-        self, robot: RobotDescription, scenario: str = "flat_walk", config: ControllerConfig | None = None
+        self,
+        robot: RobotDescription,
+        scenario: str | Path = "flat_walk",
+        config: ControllerConfig | None = None,
     ):
         self.config = ControllerConfig() if config is None else config
         self.scenario = load_scenario(scenario, robot)
@@ -31,7 +36,13 @@ class PythonWalk:
             robot, s.terrain, s.steps, self.feet, s.first_swing, planner, settle_time=s.settle_time
         )
         self.pattern = self.generator.first_pattern()
-        self.loop.reset(self.qpos, self.feet, sample_pattern(self.pattern, 0.0, dt=self.config.dt))
+        self.robot = robot
+        self.loop.reset(self.qpos, self.feet, self._sample(0.0))
+
+    def _sample(self, t: float):
+        """The pattern sampled as ``lola_sim.simulation.runner`` samples it (with the soles' cuts)."""
+        terrain = self.scenario.terrain
+        return sample_pattern(self.pattern, t, dt=self.config.dt, terrain=terrain, robot=self.robot)
 
     def replan_if_due(self) -> None:
         """A planning cycle when one is due now (as ``lola_sim.simulation.runner.run`` does before a tick)."""
@@ -39,7 +50,7 @@ class PythonWalk:
         t = loop.time
         if t >= self.pattern.t_replan - 0.5 * dt:
             self.pattern = self.generator.next_pattern(self.pattern)
-            loop.set_reference(sample_pattern(self.pattern, t, dt=dt))
+            loop.set_reference(self._sample(t))
 
     def tick(self) -> None:
         """:meth:`replan_if_due`, then one tick of the loop."""

@@ -58,11 +58,11 @@ class _Estimate(NamedTuple):
         )
 
 
-def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]:
-    """Run the Python closed loop for ``ticks`` ticks of flat_walk; each tick, run the compiled stabilizer on
-    the same estimate and return the largest differences per quantity, and the contact history."""
+def _walk(config: ControllerConfig, ticks: int = TICKS, scenario="flat_walk") -> dict[str, np.ndarray]:
+    """Run the Python closed loop for ``ticks`` ticks of ``scenario``; each tick, run the compiled stabilizer
+    on the same estimate and return the largest differences per quantity, and the contact history."""
     robot = describe_robot()
-    walk = PythonWalk(robot, config=config)
+    walk = PythonWalk(robot, scenario, config=config)
     loop = walk.loop
 
     captured = {}
@@ -79,7 +79,7 @@ def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]
     state, out = StabilizerState.zeros(), StabilizerOutput.zeros()
     ref: ReferenceSamples | None = None
     worst: dict[str, float] = {}
-    contacts, heel_up = [], 0
+    contacts, heel_up, cut = [], 0, 0
     for _ in range(ticks):
         walk.replan_if_due()
         if loop.controller.reference is not ref:
@@ -92,6 +92,9 @@ def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]
         heel_up += sum(
             bool(arrays_in.contact[i]) and ref.toe_angle[s][k_now] < -HEEL_UP_BLEND
             for i, s in enumerate(SIDES)
+        )
+        cut += sum(
+            bool(arrays_in.contact[i]) and np.isfinite(arrays.sole_x_cut[i, k_now]).any() for i in range(2)
         )
         k = stabilize_arrays(estimate.t, arrays_in, arrays, gains, state, out)
         loop.step()
@@ -116,7 +119,7 @@ def _walk(config: ControllerConfig, ticks: int = TICKS) -> dict[str, np.ndarray]
         for name, value in expected.items():
             worst[name] = max(worst.get(name, 0.0), float(np.max(np.abs(got[name] - value))))
         np.testing.assert_array_equal(state.previous_contact, [c.support._contact[s] for s in SIDES])
-    return {"worst": worst, "contacts": np.array(contacts), "state": state, "heel_up": heel_up}
+    return {"worst": worst, "contacts": np.array(contacts), "state": state, "heel_up": heel_up, "cut": cut}
 
 
 @pytest.fixture(scope="module")
@@ -155,6 +158,44 @@ def test_stabilizer_matches_the_controller_without_foothold_tracking(untracked):
     print({k: f"{v:.1e}" for k, v in untracked["worst"].items()})
     assert max(untracked["worst"].values()) <= TOLERANCE, untracked["worst"]
     assert not untracked["state"].offset.any() and not untracked["state"].shift.any()
+
+
+#: Two steps onto a tread with an overhang: the left heel reaches 2 cm over the nosing (sole point 0.75 m,
+#: nosing 0.71 m), so its CoP region is cut while it stands there (the right foot swings past it).
+OVERHANG_STEP = """
+description = "two steps, then onto a 10 cm tread whose nosing the heel overhangs by 2 cm"
+[[terrain.stairs]]
+name = "stairs"
+start = 0.71
+n = 2
+rise = 0.10
+run = 0.28
+top = 0.56
+overhang = 0.04
+[walk]
+first_swing = "left"
+[[walk.steps]]
+length = 0.15
+[[walk.steps]]
+length = 0.3
+[[walk.steps]]
+length = 0.3
+[[walk.steps]]
+length = 0.28
+"""
+
+
+@pytest.fixture(scope="module")
+def overhang(tmp_path_factory):
+    path = tmp_path_factory.mktemp("overhang") / "overhang_step.toml"
+    path.write_text(OVERHANG_STEP)
+    return _walk(ControllerConfig(), ticks=3600, scenario=path)
+
+
+def test_stabilizer_matches_the_controller_on_a_sole_cut_by_a_nosing(overhang):
+    assert overhang["cut"] > 300, overhang["cut"]  # ticks of a contact foot whose region the nosing cuts
+    for name, err in overhang["worst"].items():
+        assert err < TOLERANCE, (name, err)
 
 
 def test_reset_restores_the_initial_state():

@@ -166,6 +166,8 @@ class _Columns(NamedTuple):
     zmp: list[list[float]]
     foot_position: dict[str, list[list[float]]]
     toe_angle: dict[str, list[float]]
+    sole_x_cut: dict[str, list[list[float]]]
+    """(lo, hi) columns per side; empty lists: nothing cut."""
 
     @classmethod
     def of(cls, ref: ReferenceSamples) -> _Columns:
@@ -175,6 +177,7 @@ class _Columns(NamedTuple):
             zmp=ref.zmp.T.tolist(),
             foot_position={s: ref.foot_position[s].T.tolist() for s in SIDES},
             toe_angle={s: np.asarray(ref.toe_angle[s], dtype=float).tolist() for s in SIDES},
+            sole_x_cut={s: ref.sole_x_cut[s].T.tolist() if ref.sole_x_cut else [] for s in SIDES},
         )
 
 
@@ -267,10 +270,11 @@ class WalkingController:
         soles = {}
         for s in SIDES:
             if state.contact[s]:
-                (x, y), o = planned[s], offset[s]
+                (x, y), o, cut = planned[s], offset[s], col.sole_x_cut[s]
                 soles[s] = SolePlacement(
-                    x + o[0], y + o[1], ref.foot_cos[s][k], ref.foot_sin[s][k], col.toe_angle[s][k]
-                )
+                    x + o[0], y + o[1], ref.foot_cos[s][k], ref.foot_sin[s][k], col.toe_angle[s][k],
+                    *((cut[0][k], cut[1][k]) if cut else ()),
+                )  # fmt: skip
         self.admittance.update(distribute_zmp((px, py), f_total, soles, self._region), force)
 
         # (d) whole-body IK on the modified targets.

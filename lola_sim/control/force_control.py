@@ -59,15 +59,24 @@ class SoleRegion:
             margin=margin,
         )
 
-    def x_range(self, toe_angle: float) -> tuple[float, float]:
-        """(x_min, x_max) [m] of a contact foot whose toe joint is at ``toe_angle`` [rad] (class doc)."""
+    def x_range(
+        self, toe_angle: float, cut_lo: float = -math.inf, cut_hi: float = math.inf
+    ) -> tuple[float, float]:
+        """(x_min, x_max) [m] of a contact foot whose toe joint is at ``toe_angle`` [rad] (class doc), within
+        the part ``cut_lo .. cut_hi`` [m] of the sole on its tread (``ReferenceSamples.sole_x_cut``) shrunk by
+        ``margin``; where nothing of it is left, the middle of what the cut leaves."""
         blend = -toe_angle / HEEL_UP_BLEND
         if not (blend > 0.0 and self.toe_length > 0.0):
-            return self.x_min, self.x_max
-        blend = min(1.0, blend)
-        axis = self.toe_axis_x * math.cos(toe_angle)
-        lo, hi = axis + self.margin, axis + self.toe_length - self.margin
-        return self.x_min + blend * (lo - self.x_min), self.x_max + blend * (hi - self.x_max)
+            x_lo, x_hi = self.x_min, self.x_max
+        else:
+            blend = min(1.0, blend)
+            axis = self.toe_axis_x * math.cos(toe_angle)
+            lo, hi = axis + self.margin, axis + self.toe_length - self.margin
+            x_lo, x_hi = self.x_min + blend * (lo - self.x_min), self.x_max + blend * (hi - self.x_max)
+        x_lo, x_hi = max(x_lo, cut_lo + self.margin), min(x_hi, cut_hi - self.margin)
+        if x_lo > x_hi:
+            x_lo = x_hi = 0.5 * (x_lo + x_hi)
+        return x_lo, x_hi
 
     def clamp(self, x: float, y: float, toe_angle: float = 0.0) -> tuple[float, float]:
         x_lo, x_hi = self.x_range(toe_angle)
@@ -75,14 +84,17 @@ class SoleRegion:
 
 
 class SolePlacement(NamedTuple):
-    """A contact sole: sole point (x, y) in world [m], the cos/sin of its heading and its planned toe angle
-    [rad] (which part of the sole touches, :class:`SoleRegion`) (built every tick)."""
+    """A contact sole: sole point (x, y) in world [m], the cos/sin of its heading, its planned toe angle
+    [rad] (which part of the sole touches, :class:`SoleRegion`) and the part of it on its tread along its
+    heading [m] (``ReferenceSamples.sole_x_cut``) (built every tick)."""
 
     x: float
     y: float
     cos_yaw: float
     sin_yaw: float
     toe_angle: float = 0.0
+    cut_lo: float = -math.inf
+    cut_hi: float = math.inf
 
 
 def distribute_zmp(
@@ -118,7 +130,7 @@ def _sole_wrench(sole: SolePlacement, ox: float, oy: float, fz: float, region: S
     """The wrench of a CoP offset (ox, oy) (world axes) from the sole point under ``fz``, clamped to
     ``region`` in the foot's heading frame."""
     c, s = sole.cos_yaw, sole.sin_yaw
-    x_lo, x_hi = region.x_range(sole.toe_angle)
+    x_lo, x_hi = region.x_range(sole.toe_angle, sole.cut_lo, sole.cut_hi)
     hx = min(x_hi, max(x_lo, c * ox + s * oy))
     hy = min(region.half_width, max(-region.half_width, -s * ox + c * oy))
     return (hy * fz, -hx * fz, fz)

@@ -9,7 +9,8 @@ import numpy as np
 
 from planners.errors import ConfigError, NumericalError
 from planners.pattern import Pattern
-from planners.robot import SIDES
+from planners.robot import SIDES, RobotDescription
+from planners.terrain import Terrain
 from planners.three_mass import GRAVITY
 
 #: Smallest CoM height above the support used for the LIPM frequency omega [m] (guards a bad pattern).
@@ -52,6 +53,10 @@ class ReferenceSamples:
     """Toe joint angles [rad], (N,) per side."""
     contact: Mapping[str, np.ndarray] = field(default_factory=dict)
     """Planned contact, (N,) bool per side."""
+    sole_x_cut: Mapping[str, np.ndarray] = field(default_factory=dict)
+    """The part of each sole on its tread, (lo, hi) [m] along the foot's heading from the sole point, (N, 2)
+    per side (``Terrain.sole_x_range`` of the foothold the foot stands on or swings to, from mid-swing on);
+    +-inf where nothing is cut (a sole on one level). Empty: nothing cut anywhere."""
 
     def __len__(self) -> int:
         return len(self.omega)
@@ -85,10 +90,40 @@ def _rot_zy_many(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
     return r
 
 
+def sole_cuts(
+    pattern: Pattern, t: np.ndarray, terrain: Terrain, robot: RobotDescription
+) -> dict[str, np.ndarray]:
+    """Per side (n, 2): the part (lo, hi) [m] of the sole on its tread at the times ``t`` [s] along its
+    heading (``Terrain.sole_x_range``): the foothold of the first step's start, then each swing's target from
+    mid-swing on (a foot that lands early is already on it). +-inf where nothing is cut."""
+    back, front = -robot.heel_length, robot.toe_axis_x + robot.toe_length
+    half_width = 0.5 * robot.foot_width
+    cut = {s: np.tile([-np.inf, np.inf], (t.size, 1)) for s in SIDES}
+    if not any(box.overhang > 0.0 for box in terrain.boxes) or not pattern.steps:
+        return cut
+    for s in SIDES:
+        holds = [(-np.inf, pattern.steps[0].start[s])]
+        holds += [
+            (0.5 * (st.t_liftoff + st.t_touchdown), st.target) for st in pattern.steps if st.swing_side == s
+        ]
+        for t_on, pose in holds:
+            cut[s][t >= t_on] = terrain.sole_x_range(pose.position, pose.yaw, back, front, half_width)
+    return cut
+
+
 def sample_pattern(
-    pattern: Pattern, t_from: float, dt: float = 0.001, t_to: float | None = None
+    pattern: Pattern,
+    t_from: float,
+    dt: float = 0.001,
+    t_to: float | None = None,
+    *,
+    terrain: Terrain | None = None,
+    robot: RobotDescription | None = None,
 ) -> ReferenceSamples:
     """Sample ``pattern`` every ``dt`` [s] on [t_from, t_to] (default: to ``pattern.t_end``), vectorized.
+
+    With ``terrain`` and ``robot``, also where each sole is cut by a tread's nosing (:func:`sole_cuts`); else
+    nothing is cut.
 
     Raises:
         ConfigError: the span is empty or not finite.
@@ -139,4 +174,5 @@ def sample_pattern(
         foot_sin={s: np.sin(yaw[s]).tolist() for s in SIDES},
         toe_angle=toe,
         contact=contact,
+        sole_x_cut={} if terrain is None or robot is None else sole_cuts(pattern, t, terrain, robot),
     )

@@ -21,7 +21,7 @@ from lola_sim.control.compiled.loop import CompiledClosedLoop
 from lola_sim.control.controller import ControllerConfig
 from lola_sim.control.estimator import EstimatorConfig
 from lola_sim.control.python_tick import ClosedLoop, FallDetection, stand_at
-from lola_sim.control.reference import sample_pattern
+from lola_sim.control.reference import ReferenceSamples, sample_pattern
 from lola_sim.control.sensors import SensorNoise
 from lola_sim.control.tick import Tick
 from lola_sim.defaults import DEFAULT_METHOD, SCALAR_RATE, TICKS
@@ -254,6 +254,11 @@ class _Run:
         result.extra["recording_close_time"] = time.perf_counter() - t0
         return None
 
+    def _sample(self, pattern: Pattern, t: float, dt: float) -> ReferenceSamples:
+        """The pattern sampled for the tick from ``t`` [s], with each sole's part on its tread (a nosing it
+        overhangs cuts the controller's CoP region as it cuts the planner's support polygon)."""
+        return sample_pattern(pattern, t, dt=dt, terrain=self.config.scenario.terrain, robot=self.robot)
+
     def _plan(self, previous: Pattern | None) -> Pattern:
         t0 = time.perf_counter()
         pattern = (
@@ -286,7 +291,7 @@ class _Run:
             setup = time.perf_counter() - t0
             pattern = self._plan(None)
             self.planning[0] += setup
-            loop.reset(self.qpos, self.feet, sample_pattern(pattern, 0.0, dt=cfg.controller.dt))
+            loop.reset(self.qpos, self.feet, self._sample(pattern, 0.0, cfg.controller.dt))
         except LolaSimError as exc:
             return Outcome.PLAN_FAILED, f"first planning cycle: {exc}", None
         t_end = (
@@ -303,7 +308,7 @@ class _Run:
                     pattern = self._plan(pattern)
                 except LolaSimError as exc:
                     return Outcome.PLAN_FAILED, f"planning cycle at t={t:.3f} s: {exc}", None
-                loop.set_reference(sample_pattern(pattern, t, dt=dt))
+                loop.set_reference(self._sample(pattern, t, dt))
             ran, why = loop.advance(self._chunk(t, pattern.t_replan, n_ticks - done), self.recorder)
             done += ran
             if why is not None:

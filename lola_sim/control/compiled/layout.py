@@ -90,6 +90,7 @@ STABILIZER_REFERENCE = (
     "foot_cos",
     "foot_sin",
     "toe_angle",
+    "sole_x_cut",
 )
 
 

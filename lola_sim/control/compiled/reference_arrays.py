@@ -50,6 +50,9 @@ class ReferenceArrays(NamedTuple):
     """sin of each foot's heading, (2, n)."""
     toe_angle: np.ndarray
     """Toe joint angles [rad], (2, n)."""
+    sole_x_cut: np.ndarray
+    """The part (lo, hi) [m] of each sole on its tread along its heading, (2, n, 2); +-inf: not cut
+    (``ReferenceSamples.sole_x_cut``)."""
 
     @classmethod
     def of(cls, ref: ReferenceSamples) -> ReferenceArrays:
@@ -78,6 +81,9 @@ class ReferenceArrays(NamedTuple):
             foot_cos=sides(ref.foot_cos),
             foot_sin=sides(ref.foot_sin),
             toe_angle=sides(ref.toe_angle),
+            sole_x_cut=sides(ref.sole_x_cut)
+            if ref.sole_x_cut
+            else arr(np.tile([-np.inf, np.inf], (len(SIDES), len(ref), 1))),
         )
 
     @classmethod
@@ -85,7 +91,7 @@ class ReferenceArrays(NamedTuple):
         """``n`` samples of zeros from t0 = 0 at 1 ms: the argument types of the compiled tick, no pattern."""
         z = np.zeros
         return cls(0.0, 0.001, n, z((n, 3)), z((n, 3)), z((n, 2)), z(n), z((n, 3)), z((n, 3, 3)), z(n), z(n),
-                   z((2, n, 3)), z((2, n, 3, 3)), z((2, n)), z((2, n)), z((2, n)))  # fmt: skip
+                   z((2, n, 3)), z((2, n, 3, 3)), z((2, n)), z((2, n)), z((2, n)), z((2, n, 2)))  # fmt: skip
 
 
 @njit(cache=True)

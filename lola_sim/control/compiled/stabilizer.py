@@ -160,11 +160,13 @@ def _clamp(x: float, limit: float) -> float:
 
 @njit(cache=True)
 def _sole_wrench(
-    c: float, s: float, ox: float, oy: float, fz: float, gains: np.ndarray, toe_angle: float
-) -> tuple:
+    c: float, s: float, ox: float, oy: float, fz: float, gains: np.ndarray, toe_angle: float,
+    cut_lo: float, cut_hi: float,
+) -> tuple:  # fmt: skip
     """force_control._sole_wrench: (T_x, T_y, F_z) of a CoP offset (ox, oy) (world axes) from the sole
     point under ``fz`` [N], clamped to the sole region in the heading frame (heading cos ``c``, sin ``s``)
-    of a foot whose toe joint is at ``toe_angle`` [rad] (SoleRegion.x_range)."""
+    of a foot whose toe joint is at ``toe_angle`` [rad] and whose part on its tread is ``cut_lo .. cut_hi``
+    [m] (SoleRegion.x_range)."""
     x_lo, x_hi = gains[REGION_X_MIN], gains[REGION_X_MAX]
     blend = -toe_angle / HEEL_UP_BLEND
     if blend > 0.0 and gains[TOE_LENGTH] > 0.0:
@@ -172,6 +174,9 @@ def _sole_wrench(
         axis = gains[TOE_AXIS_X] * math.cos(toe_angle)
         lo, hi = axis + gains[REGION_MARGIN], axis + gains[TOE_LENGTH] - gains[REGION_MARGIN]
         x_lo, x_hi = x_lo + blend * (lo - x_lo), x_hi + blend * (hi - x_hi)
+    x_lo, x_hi = _max(x_lo, cut_lo + gains[REGION_MARGIN]), _min(x_hi, cut_hi - gains[REGION_MARGIN])
+    if x_lo > x_hi:
+        x_lo = x_hi = 0.5 * (x_lo + x_hi)
     hx = _min(x_hi, _max(x_lo, c * ox + s * oy))
     hw = gains[REGION_HALF_WIDTH]
     hy = _min(hw, _max(-hw, -s * ox + c * oy))
@@ -182,7 +187,7 @@ def _sole_wrench(
 def stabilize(
     t, tilt, tilt_rate, com, com_velocity, contact, foot_position_est, foot_force, foot_torque,
     t0, dt, n, ref_com, ref_com_velocity, ref_zmp, ref_omega, ref_torso_cos, ref_torso_sin,
-    ref_foot_position, ref_foot_rotation, ref_foot_cos, ref_foot_sin, ref_toe_angle,
+    ref_foot_position, ref_foot_rotation, ref_foot_cos, ref_foot_sin, ref_toe_angle, ref_sole_x_cut,
     gains, dc, wrench, offset, shift, previous_contact, rotation, height_difference,
     com_target, foot_position, foot_rotation, toe_angle, zmp_desired, zmp_reference, com_reference,
 ) -> int:  # fmt: skip
@@ -193,7 +198,8 @@ def stabilize(
             com_velocity: estimated CoM [m], [m/s] (3,); contact: (2,) bool; foot_position_est: estimated
             sole points (2, 3) [m]; foot_force, foot_torque: world ground reaction about each sole point
             (2, 3) [N], [N m].
-        t0 ... ref_toe_angle: the fields of a :class:`ReferenceArrays` (torso_point, torso_rotation left out).
+        t0 ... ref_sole_x_cut: the fields of a :class:`ReferenceArrays` (torso_point, torso_rotation left
+            out).
         gains: :func:`stabilizer_gains`.
         dc ... height_difference: the fields of a :class:`StabilizerState`, updated in place.
         com_target ... com_reference: the fields of a :class:`StabilizerOutput`, written.
@@ -256,20 +262,24 @@ def stabilize(
         alpha = _min(1.0, _max(0.0, alpha))
         ox, oy = px - (rx + alpha * ax), py - (ry + alpha * ay)
         l_tx, l_ty, l_fz = _sole_wrench(
-            ref_foot_cos[0, k], ref_foot_sin[0, k], ox, oy, alpha * f_total, gains, ref_toe_angle[0, k]
-        )
+            ref_foot_cos[0, k], ref_foot_sin[0, k], ox, oy, alpha * f_total, gains, ref_toe_angle[0, k],
+            ref_sole_x_cut[0, k, 0], ref_sole_x_cut[0, k, 1],
+        )  # fmt: skip
         r_fz = (1.0 - alpha) * f_total
         r_tx, r_ty, r_fz = _sole_wrench(
-            ref_foot_cos[1, k], ref_foot_sin[1, k], ox, oy, r_fz, gains, ref_toe_angle[1, k]
-        )
+            ref_foot_cos[1, k], ref_foot_sin[1, k], ox, oy, r_fz, gains, ref_toe_angle[1, k],
+            ref_sole_x_cut[1, k, 0], ref_sole_x_cut[1, k, 1],
+        )  # fmt: skip
     elif contact[0]:
         l_tx, l_ty, l_fz = _sole_wrench(
-            ref_foot_cos[0, k], ref_foot_sin[0, k], px - lx, py - ly, f_total, gains, ref_toe_angle[0, k]
-        )
+            ref_foot_cos[0, k], ref_foot_sin[0, k], px - lx, py - ly, f_total, gains, ref_toe_angle[0, k],
+            ref_sole_x_cut[0, k, 0], ref_sole_x_cut[0, k, 1],
+        )  # fmt: skip
     elif contact[1]:
         r_tx, r_ty, r_fz = _sole_wrench(
-            ref_foot_cos[1, k], ref_foot_sin[1, k], px - rx, py - ry, f_total, gains, ref_toe_angle[1, k]
-        )
+            ref_foot_cos[1, k], ref_foot_sin[1, k], px - rx, py - ry, f_total, gains, ref_toe_angle[1, k],
+            ref_sole_x_cut[1, k, 0], ref_sole_x_cut[1, k, 1],
+        )  # fmt: skip
     step, rlim, kt = gains[DT], gains[ROTATION_LIMIT], gains[MOMENT_GAIN]
     rleak, swing = gains[ROTATION_LEAK], gains[SWING_LEAK]
     for s in range(2):
@@ -327,6 +337,6 @@ def stabilize_arrays(
         t, e.tilt, e.tilt_rate, e.com, e.com_velocity, e.contact,
         e.foot_position, e.foot_force, e.foot_torque,
         ref.t0, ref.dt, ref.n, ref.com, ref.com_velocity, ref.zmp, ref.omega, ref.torso_cos, ref.torso_sin,
-        ref.foot_position, ref.foot_rotation, ref.foot_cos, ref.foot_sin, ref.toe_angle,
+        ref.foot_position, ref.foot_rotation, ref.foot_cos, ref.foot_sin, ref.toe_angle, ref.sole_x_cut,
         gains, *state, *out,
     )  # fmt: skip
