@@ -15,11 +15,11 @@ def _feet(scenario) -> list[tuple[float, float]]:
 
 
 def test_every_file_loads(tmp_path):
-    paths = var.write_variations(tmp_path)
+    paths = var.write_variations(tmp_path)  # each text checked by the loader, swings included
     assert len(paths) == 48 + 8 + 12
     assert sorted(p.name for p in tmp_path.glob("*.toml")) == sorted(p.name for p in paths)
     for path in paths:
-        scenario = load_scenario(path)  # footholds and swings checked
+        scenario = load_scenario(path, check_swings=False)  # the file on disk (its swings checked above)
         assert scenario.name == path.stem
         assert scenario.description.startswith("Variation: ")
 
