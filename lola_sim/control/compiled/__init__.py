@@ -23,6 +23,7 @@ _ROOT = Path(__file__).resolve().parents[3]
 #: classes it takes (control), the shared names, and the planners' IK task layout and kinematics.
 SOURCES = (
     "lola_sim/control/**/*.py",
+    "lola_sim/control/**/*.c",
     "lola_sim/defaults.py",
     "planners/ik_tasks.py",
     "planners/ik_config.py",
@@ -48,12 +49,3 @@ def cache_dir(digest: str | None = None) -> Path:
         os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "lola-sim", "numba"
     )
     return Path(base) / (digest or source_digest())
-
-
-def _use_cache_dir() -> None:
-    import numba
-
-    numba.config.CACHE_DIR = str(cache_dir())  # read when each cached function is decorated (below)
-
-
-_use_cache_dir()

@@ -8,8 +8,8 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
+from lola_sim.control.compiled.kernels import kernel
 from lola_sim.control.compiled.sensor_noise import add_noise, noise_scale
 from lola_sim.control.compiled.tree import (
     KinematicTree,
@@ -32,7 +32,7 @@ HAS_PREVIOUS, RESET_PENDING = range(2)
 BASE, V_BASE, COM, V_COM = range(4)
 
 
-@njit(cache=True)
+@kernel
 def reset(foot_position, reset_soles, contact, loaded, previous, flags) -> None:
     """Start the odometry with both feet in contact at known world sole positions ``foot_position`` (2, 3)
     [m] (``LegOdometry.reset``): the next :func:`estimate` anchors each heel point there, at rest."""
@@ -44,7 +44,7 @@ def reset(foot_position, reset_soles, contact, loaded, previous, flags) -> None:
     flags[RESET_PENDING] = True
 
 
-@njit(cache=True)
+@kernel
 def _read_sensors(d, encoder_adr, imu_adr, wrench_adr, pin_q, frame_q, frame_q_dot, q, R, force, torque):
     """Encoders into ``frame_q``, ``frame_q_dot`` and ``q``; the IMU quaternion into ``q[3:7]`` (x, y, z, w)
     and as world_R_imu into ``R`` (``mju_quat2Mat``); the ground reaction force and torque (minus the
@@ -65,7 +65,7 @@ def _read_sensors(d, encoder_adr, imu_adr, wrench_adr, pin_q, frame_q, frame_q_d
     return d[imu_adr[4]], d[imu_adr[5]], d[imu_adr[6]]
 
 
-@njit(cache=True)
+@kernel
 def _rotate(R, x, y, z):
     """R (3, 3) times the vector (x, y, z), as three floats."""
     return (
@@ -75,13 +75,13 @@ def _rotate(R, x, y, z):
     )
 
 
-@njit(cache=True)
+@kernel
 def _minus(anchor, points, s, p):
     """The base position [m] that side ``s`` anchored at rolling point ``p`` gives, as three floats."""
     return anchor[s, 0] - points[s, p, 0], anchor[s, 1] - points[s, p, 1], anchor[s, 2] - points[s, p, 2]
 
 
-@njit(cache=True)
+@kernel
 def _odometry(points, sole, force, settings, anchor, point, contact, loaded, previous, flags, reset_soles):
     """``LegOdometry.update``: the contact flags, anchors and rolling points from the points (2, 2, 3) and
     soles (2, 3) relative to the base origin [m] and the forces (2, 3) [N], world; returns the base
@@ -127,7 +127,7 @@ def _odometry(points, sole, force, settings, anchor, point, contact, loaded, pre
     return (wl * lx + wr * rx) / total, (wl * ly + wr * ry) / total, (wl * lz + wr * rz) / total
 
 
-@njit(cache=True)
+@kernel
 def estimate(
     sensordata, t, noise,  # MjData.sensordata, MjData.time [s], the tick's standard normals (sensor_noise)
     encoder_adr, imu_adr, wrench_adr, pin_q, settings,  # static EstimatorArrays fields
@@ -194,7 +194,7 @@ def estimate(
     _zmp(foot_position, force, torque, settings[ZMP_MIN_FORCE], zmp)
 
 
-@njit(cache=True)
+@kernel
 def _zmp(foot_position, foot_force, foot_torque, min_force, out) -> None:
     """``zmp_of_foot_wrenches`` into ``out`` (3,) [m] from the feet with more than ``min_force`` [N] of
     vertical force (sole points [m], forces [N], torques [N m] (2, 3), world); NaN when none."""

@@ -5,8 +5,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, uint64
 
+from lola_sim.control.compiled.kernels import kernel, numba_global
 from lola_sim.control.compiled.tree import (
     build_tree,
     com_jacobian,
@@ -20,6 +20,9 @@ from planners.ik_config import IKConfig
 from planners.ik_tasks import POSTURE_START, TASK_ROWS, TaskStack
 from planners.kinematics import RobotKinematics
 from planners.robot import SIDES, RobotDescription
+
+#: Numba's unsigned 64-bit integer (the loop counters of :func:`cholesky_solve` and :func:`ik_track`).
+uint64 = numba_global("uint64", lambda nb: nb.uint64)
 
 #: Pinocchio's log3 thresholds: machine epsilon and its Taylor precision of degree 2, eps^(1/3).
 _EPS, _PREC = float(np.finfo(float).eps), float(np.finfo(float).eps) ** (1.0 / 3.0)
@@ -140,7 +143,7 @@ def ik_arrays(robot: RobotDescription, config: IKConfig) -> IKArrays:
     )
 
 
-@njit(cache=True)
+@kernel
 def log3_error(target, R, e, row) -> None:
     """``e[row:row + 3] = log3(target R^T)`` [rad] (world axes), as Pinocchio's log3: the product's first
     two columns renormalized, a Taylor series near 0 and the axis from the diagonal near pi."""
@@ -181,7 +184,7 @@ def log3_error(target, R, e, row) -> None:
     e[row + k], e[row + i1], e[row + i2] = theta * (x0 / norm), theta * (x1 / norm), theta * (x2 / norm)
 
 
-@njit(cache=True)
+@kernel
 def cholesky_solve(A, b) -> None:
     """Solve ``A x = b`` in place (``b`` becomes x) for a symmetric positive definite ``A`` (n, n) given by
     its upper triangle, overwritten by U (``A = U^T U``); row-oriented, four rows of U per pass (uint64
@@ -224,7 +227,7 @@ def cholesky_solve(A, b) -> None:
         b[i] = s / A[i, i]
 
 
-@njit(cache=True)
+@kernel
 def ik_track(
     parent, axis, q_index, v_index, placement_R, placement_p, mass, lever, frame_joint, frame_R, frame_p,
     sqrt_w, inv_sqrt_w, toe_q, posture_q, stand_posture, joint_q, joint_v, lower, upper,

@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from lola_sim.control.compiled.estimator import run_reset
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays
 from lola_sim.control.compiled.snapshots import (
     CompiledFrame,
@@ -158,7 +157,7 @@ class CompiledClosedLoop:
         tick.log.clear()
         tick.record.clear()
         soles = np.array([feet[s].position for s in SIDES], dtype=float)
-        run_reset(tick.estimator, tick.estimate, tick.sensordata, self._t, soles, tick.noise(1)[0])
+        tick.reset_estimator(self._t, soles, tick.noise(1)[0])
 
     def step(self) -> None:
         """One tick from Python: compiled control from the current estimate, MuJoCo's step, the estimate,

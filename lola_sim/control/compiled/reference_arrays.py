@@ -6,8 +6,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from lola_sim.control.compiled.kernels import kernel
 from lola_sim.control.reference import ReferenceSamples
 from planners.robot import SIDES
 
@@ -88,7 +88,7 @@ class ReferenceArrays(NamedTuple):
                    z((2, n, 3)), z((2, n, 3, 3)), z((2, n)), z((2, n)), z((2, n)))  # fmt: skip
 
 
-@njit(cache=True)
+@kernel
 def reference_index(t: float, t0: float, dt: float, n: int) -> int:
     """Sample index of time ``t`` [s]: exactly ``ReferenceSamples.index`` (round half to even, clamped to
     [0, n - 1]). The clamp is done on the float, so times far out of range cannot overflow the int."""

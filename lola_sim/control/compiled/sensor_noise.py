@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from lola_sim.control.compiled.kernels import kernel
 from lola_sim.control.sensors import SensorNoise
 
 # Places in the :func:`noise_scale` array.
@@ -37,7 +37,7 @@ def draw(rng: np.random.Generator, ticks: int, per_tick: int) -> np.ndarray:
     return rng.standard_normal((ticks, per_tick))
 
 
-@njit(cache=True)
+@kernel
 def _quat_to_mat(w, x, y, z, R) -> None:
     """``mju_quat2Mat`` of (w, x, y, z) into ``R`` (3, 3)."""
     if w == 1.0 and x == 0.0 and y == 0.0 and z == 0.0:
@@ -50,7 +50,7 @@ def _quat_to_mat(w, x, y, z, R) -> None:
     R[2, 0], R[2, 1], R[2, 2] = 2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z
 
 
-@njit(cache=True)
+@kernel
 def matrix_quaternion(R, q) -> None:
     """The unit quaternion of the rotation ``R`` into ``q[3:7]`` as (x, y, z, w): Eigen's conversion, as
     ``pin.Quaternion(R).coeffs()`` computes it (the same sign)."""
@@ -80,7 +80,7 @@ def matrix_quaternion(R, q) -> None:
     q[3], q[4], q[5], q[6] = x, y, z, w
 
 
-@njit(cache=True)
+@kernel
 def add_noise(z, scale, frame_q, frame_q_dot, q, pin_q, R, force, torque, gx, gy, gz, work):
     """One tick's noise row ``z`` (:func:`draw`) on the readings, as ``SensorReader._noisy``: the IMU
     rotation ``R`` turned by the tilt noise (and ``q[3:7]`` from it), the wrenches (2, 3) [N, N m], the

@@ -12,8 +12,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from lola_sim.control.compiled.kernels import kernel
 from lola_sim.control.compiled.layout import GAIN, gains_array
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays, reference_index
 from lola_sim.control.controller import ControllerConfig
@@ -140,25 +140,25 @@ class StabilizerOutput(NamedTuple):
                    np.zeros(3))  # fmt: skip
 
 
-@njit(cache=True)
+@kernel
 def _max(a: float, b: float) -> float:
     """Python's ``max(a, b)`` (keeps ``a`` unless ``b > a``)."""
     return b if b > a else a
 
 
-@njit(cache=True)
+@kernel
 def _min(a: float, b: float) -> float:
     """Python's ``min(a, b)`` (keeps ``a`` unless ``b < a``)."""
     return b if b < a else a
 
 
-@njit(cache=True)
+@kernel
 def _clamp(x: float, limit: float) -> float:
     """``min(limit, max(-limit, x))``."""
     return _min(limit, _max(-limit, x))
 
 
-@njit(cache=True)
+@kernel
 def _sole_wrench(
     c: float, s: float, ox: float, oy: float, fz: float, gains: np.ndarray, toe_angle: float
 ) -> tuple:
@@ -178,7 +178,7 @@ def _sole_wrench(
     return hy * fz, -hx * fz, fz
 
 
-@njit(cache=True)
+@kernel
 def stabilize(
     t, tilt, tilt_rate, com, com_velocity, contact, foot_position_est, foot_force, foot_torque,
     t0, dt, n, ref_com, ref_com_velocity, ref_zmp, ref_omega, ref_torso_cos, ref_torso_sin,

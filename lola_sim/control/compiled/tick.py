@@ -8,11 +8,10 @@ fall detector's quick check fires, with no Python between the ticks.
 
 from __future__ import annotations
 
-from numba import njit
-
 from lola_sim.control.compiled.c_calls import mj_step, monotonic
 from lola_sim.control.compiled.estimator import EstimateArrays, estimate
 from lola_sim.control.compiled.ik_step import IKArrays, ik_track
+from lola_sim.control.compiled.kernels import kernel
 from lola_sim.control.compiled.layout import CONTROL_OUT, CONTROL_TARGETS
 from lola_sim.control.compiled.stabilizer import StabilizerOutput, stabilize
 from lola_sim.control.compiled.tick_record import record_tick
@@ -41,7 +40,7 @@ WALKED, IK_FAILED, MUJOCO_ERROR = 0, 1, 2
 _OUT, _TARGETS = CONTROL_OUT, CONTROL_TARGETS
 
 
-@njit(cache=True)
+@kernel
 def control_tick(t, estimate_in, reference, torso_rotation, gains, state, out, ik, q_ik, q_next, targets):
     """Stabilizer and one IK step at the estimate's time ``t`` [s]: ``q_ik`` moves to the next IK
     configuration and ``targets`` (24,) gets its joint angles [rad]. Returns the reference index and the IK
@@ -70,14 +69,14 @@ def control_tick(t, estimate_in, reference, torso_rotation, gains, state, out, i
     return k, residual
 
 
-@njit(cache=True)
+@kernel
 def write_ctrl(ctrl, actuators, targets) -> None:
     """The position-actuator targets [rad]: ``ctrl[actuators[i]] = targets[i]``."""
     for i in range(actuators.shape[0]):
         ctrl[actuators[i]] = targets[i]
 
 
-@njit(cache=True)
+@kernel
 def sense_tick(sensordata, t, noise, estimator, estimate_out, log, row, com_true, out, residual) -> None:
     """The compiled estimator on ``sensordata`` at ``t`` [s] with the noise row ``noise``
     (lola_sim.control.compiled.sensor_noise; empty: ideal sensors), then row ``row`` of the tick log (see
@@ -86,7 +85,7 @@ def sense_tick(sensordata, t, noise, estimator, estimate_out, log, row, com_true
     log_tick(log, row, estimate_out, com_true, out, residual)
 
 
-@njit(cache=True)
+@kernel
 def write_row(log, row, q, q_dot, com, com_planned, zmp, zmp_planned, ik_residual) -> None:
     """Row ``row`` of the :meth:`~lola_sim.control.tick.TickLog.arrays` tuple ``log`` from one tick's values
     (tick time aside)."""
@@ -100,7 +99,7 @@ def write_row(log, row, q, q_dot, com, com_planned, zmp, zmp_planned, ik_residua
     log_residual[row] = ik_residual
 
 
-@njit(cache=True)
+@kernel
 def log_tick(log, row, estimate_out, com_true, out, residual) -> None:
     """Row ``row`` of the tick log: encoders, the ground-truth CoM ``com_true`` (3,) [m], the planned CoM
     and ZMP of ``out`` (:class:`StabilizerOutput`), the measured ZMP, the IK ``residual``."""
@@ -118,7 +117,7 @@ def log_tick(log, row, estimate_out, com_true, out, residual) -> None:
     )
 
 
-@njit(cache=True)
+@kernel
 def terrain_height(boxes, x, y) -> float:
     """Terrain height [m] under (x, y) [m]: ``planners.terrain.Terrain.height_at`` on the boxes (n, 5) of
     (centre x, centre y, size x, size y, height) [m] (the floor is at 0; the highest box wins)."""
@@ -130,7 +129,7 @@ def terrain_height(boxes, x, y) -> float:
     return z
 
 
-@njit(cache=True)
+@kernel
 def fall_suspected(
     sensordata, t_step, fall_adr, xpos, upper_body, boxes, min_height, clock_adr, dt, warnings, watched
 ) -> bool:
@@ -153,7 +152,7 @@ def fall_suspected(
     return z - terrain_height(boxes, x, y) < min_height
 
 
-@njit(cache=True)
+@kernel
 def walk_ticks(
     n, t, dt, model, data, clock, control, ctrl, actuators, sensordata, estimator, estimate_out,
     log, row, com_true, tick_time, sections, fall, record, noise,

@@ -5,8 +5,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
 
+from lola_sim.control.compiled.kernels import kernel
 from lola_sim.control.tick import TickLog, touched
 from lola_sim.defaults import POSE_RATE
 
@@ -81,7 +81,7 @@ class TickRecord:
         self._sent_rows, self._sent_poses = b, d
 
 
-@njit(cache=True)
+@kernel
 def record_tick(record, row, t, k, targets, torso_site, torso_point, foot_force, foot_torque, xpos, xquat):
     """Row ``row`` of the :meth:`TickRecord.arrays` tuple ``record`` at time ``t`` [s]: the joint ``targets``,
     z_b measured (the ``torso_point`` site's world position ``torso_site``) and planned (row ``k`` of the

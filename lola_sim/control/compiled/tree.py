@@ -7,8 +7,8 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
+from lola_sim.control.compiled.kernels import kernel
 from planners.errors import ModelError
 
 #: Frame kinds searched for a frame name, in order: MJCF sites, then bodies (as RobotKinematics.frame_id).
@@ -99,7 +99,7 @@ def _frame_id(model: pin.Model, name: str) -> int:
     raise ModelError(model.name, "site or body", name, names)
 
 
-@njit(cache=True)
+@kernel
 def forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, op) -> None:
     """World placements of every joint frame at configuration ``q`` (nq,): rotations ``oR`` (nj, 3, 3) and
     origins ``op`` (nj, 3) [m] (``oMi = oMi[parent] * jointPlacement * jMj(q)``); joint 0 is the identity."""
@@ -140,7 +140,7 @@ def forward_kinematics(parent, axis, q_index, placement_R, placement_p, q, oR, o
                 oR[j, a, w] = c * rw - s * ru
 
 
-@njit(cache=True)
+@kernel
 def frame_pose(frame_joint, frame_R, frame_p, oR, op, f, R_out, p_out) -> None:
     """World placement of requested frame ``f`` after :func:`forward_kinematics`: rotation ``R_out`` (3, 3)
     and origin ``p_out`` (3,) [m]."""
@@ -157,7 +157,7 @@ def frame_pose(frame_joint, frame_R, frame_p, oR, op, f, R_out, p_out) -> None:
             R_out[a, b] = s
 
 
-@njit(cache=True)
+@kernel
 def center_of_mass(mass, lever, oR, op, out) -> float:
     """Whole-body CoM in world [m] into ``out`` (3,) after :func:`forward_kinematics`; returns the total
     mass [kg]."""
@@ -173,7 +173,7 @@ def center_of_mass(mass, lever, oR, op, out) -> float:
     return total
 
 
-@njit(cache=True)
+@kernel
 def frame_jacobian_lwa(parent, axis, v_index, joint, point, oR, op, J_out) -> None:
     """(6, nv) Jacobian into ``J_out`` of a frame fixed to ``joint`` with world origin ``point`` (3,) [m],
     LOCAL_WORLD_ALIGNED (``pin.getFrameJacobian(.., LWA)``): rows linear velocity of the origin [m/s], then
@@ -193,7 +193,7 @@ def frame_jacobian_lwa(parent, axis, v_index, joint, point, oR, op, J_out) -> No
         j = parent[j]
 
 
-@njit(cache=True)
+@kernel
 def _point_column(wx, wy, wz, op, j, point, J_out, col) -> None:
     """Column ``col`` of a point Jacobian for a rotation about world axis w through ``op[j]``:
     linear ``w x (point - op[j])``, angular ``w``."""
@@ -201,7 +201,7 @@ def _point_column(wx, wy, wz, op, j, point, J_out, col) -> None:
     J_out[3, col], J_out[4, col], J_out[5, col] = wx, wy, wz
 
 
-@njit(cache=True)
+@kernel
 def _cross_column(wx, wy, wz, dx, dy, dz, J_out, col) -> None:
     """Rows 0-2 of column ``col`` of ``J_out`` = w x d."""
     J_out[0, col] = wy * dz - wz * dy
@@ -209,7 +209,7 @@ def _cross_column(wx, wy, wz, dx, dy, dz, J_out, col) -> None:
     J_out[2, col] = wx * dy - wy * dx
 
 
-@njit(cache=True)
+@kernel
 def com_jacobian(parent, axis, v_index, mass, lever, oR, op, sub_mass, sub_moment, J_out) -> None:
     """(3, nv) Jacobian of the whole-body CoM [m per unit of v] into ``J_out``, world axes
     (``pin.jacobianCenterOfMass(model, data, q, False)``), after :func:`forward_kinematics`.
@@ -248,7 +248,7 @@ def com_jacobian(parent, axis, v_index, mass, lever, oR, op, sub_mass, sub_momen
             _cross_column(oR[j, 0, k], oR[j, 1, k], oR[j, 2, k], dx, dy, dz, J_out, col)
 
 
-@njit(cache=True)
+@kernel
 def integrate(q, v, out) -> None:
     """``out = pin.integrate(model, q, v)`` for a free flyer at q[0:7], v[0:6] followed by revolute joints
     (q[7 + i] + v[6 + i]): base pose ``M exp6(v[0:6])`` with the twist in the base frame, quaternion
