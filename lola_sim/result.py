@@ -66,6 +66,10 @@ TIMING_FIELDS = (
 #: Keys of ``RunResult.extra`` that are timings or facts of the process (not of the run's physics).
 TIMING_EXTRA = ("tick_sections", "recording_close_time", "bench")
 
+#: Keys of ``RunResult.extra`` that say how the process ran the run, not what the run did: left out by
+#: :func:`without_timings` (the ahead-of-time and the JIT builds of the compiled tick give the same run).
+PROCESS_EXTRA = ("tick_build",)
+
 #: Keys of a torso-height cycle's diagnostics (``extra["torso_height_cycles"]``) that are timings.
 TIMING_CYCLE_KEYS = ("optimize_time",)
 
@@ -85,10 +89,11 @@ def package_versions() -> dict[str, str | None]:
 
 
 def without_timings(result: dict[str, Any]) -> dict[str, Any]:
-    """A result's plain data (:meth:`RunResult.to_dict`) without its timings and package versions: what
-    must be equal between two runs of one configuration outside the real-time mode."""
+    """A result's plain data (:meth:`RunResult.to_dict`) without its timings, package versions and how the
+    tick was built (:data:`PROCESS_EXTRA`): what must be equal between two runs of one configuration
+    outside the real-time mode."""
     out = {k: v for k, v in result.items() if k not in (*TIMING_FIELDS, "versions")}
-    extra = {k: v for k, v in out.get("extra", {}).items() if k not in TIMING_EXTRA}
+    extra = {k: v for k, v in out.get("extra", {}).items() if k not in (*TIMING_EXTRA, *PROCESS_EXTRA)}
     if "torso_height_cycles" in extra:
         extra["torso_height_cycles"] = [
             {k: v for k, v in c.items() if k not in TIMING_CYCLE_KEYS} for c in extra["torso_height_cycles"]

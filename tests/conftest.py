@@ -16,6 +16,17 @@ from lola_sim.world.model import load_mujoco_model
 from planners.robot import RobotDescription, describe_robot, load_pinocchio_model
 
 
+@pytest.fixture(scope="session", autouse=True)
+def compiled_tick_built() -> None:
+    """The compiled tick's extension built ahead of time (lola_sim.control.compiled.aot) before any test walks
+    (a fresh clone builds it here, about 20-60 s of CPU, once per source digest): no test's own process pays
+    for the build inside its timeout or prints the build's line into the output it checks."""
+    from lola_sim.simulation.runner import RunConfig, _Run
+    from lola_sim.world.scenario import load_scenario
+
+    _Run(RunConfig(load_scenario("flat_walk")))  # the compiled loop gets its functions when it is made
+
+
 @pytest.fixture(scope="session")
 def robot() -> RobotDescription:
     """The robot description derived from models/lola/lola.xml."""

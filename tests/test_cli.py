@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -324,8 +325,27 @@ def test_a_walk_without_recording_imports_neither_rerun_nor_dm_control_nor_matpl
         "import lola_sim.simulation.runner, lola_sim.control.compiled.loop\n"
         "from planners.torso import make_strategy\nmake_strategy('on')"
     )
-    assert {"mujoco", "numba", "nlopt"} <= loaded  # the probe does load the simulator and the method
-    assert not loaded & {"rerun", "pyarrow", "dm_control", "matplotlib"}, loaded
+    assert {"mujoco", "nlopt"} <= loaded  # the probe does load the simulator and the method
+    assert not loaded & {"rerun", "pyarrow", "dm_control", "matplotlib", "numba", "llvmlite"}, loaded
+
+
+def test_a_walk_with_the_ahead_of_time_tick_imports_neither_numba_nor_llvmlite():
+    """The compiled tick's extension built ahead of time (lola_sim.control.compiled.aot) walks without Numba
+    and LLVM in the process; ``aot`` makes a missing build an error instead of Numba's JIT."""
+    probe = (
+        "from lola_sim.world.scenario import load_scenario\n"
+        "from lola_sim.simulation.runner import RunConfig, run\n"
+        "result = run(RunConfig(load_scenario('flat_walk'), max_steps=2))\n"
+        "assert result.outcome == 'completed' and result.extra['ticks'] > 1000, result.message\n"
+        "assert result.extra['tick_build'] == 'aot', result.extra['tick_build']\n"
+        "import sys\nprint(' '.join(sorted(sys.modules)))"
+    )
+    env = {**os.environ, "LOLA_SIM_TICK_BUILD": "aot"}
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=600, env=env)
+    assert done.returncode == 0, done.stderr
+    loaded = set(done.stdout.split())
+    assert not {m for m in loaded if m.split(".")[0] in ("numba", "llvmlite")}, loaded
+    assert "lola_sim.control.compiled.kernels" in loaded and "mujoco" in loaded
 
 
 def test_planning_with_the_papers_method_imports_no_scipy_interpolation_or_optimizers():

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numba
 
 import lola_sim.control.compiled as compiled
-from lola_sim.control.compiled import tick
+from lola_sim.control.compiled import kernels, tick
 
 
 def test_the_cache_folder_is_named_by_the_sources_digest():
+    kernels.jit()  # Numba's cache folder is set when the kernels become dispatchers
     digest = compiled.source_digest()
     assert len(digest) == 16
     assert numba.config.CACHE_DIR == str(compiled.cache_dir(digest))

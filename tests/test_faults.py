@@ -265,11 +265,23 @@ def _small_arena_scene(tmp_path: Path, memory: str = "4K") -> Path:
     return scene
 
 
-@pytest.mark.parametrize("tick, hook", [("compiled", None), ("compiled", "on_tick"), ("python", None)])
-def test_a_mujoco_fatal_error_in_either_tick_is_outcome_error_with_mujocos_message(tmp_path, monkeypatch,
-                                                                                   tick, hook):  # fmt: skip
-    # compiled without a hook: the whole ticks inside Numba (walk_ticks' guarded mj_step); with on_tick:
-    # tick by tick, MuJoCo's step from Python
+@pytest.mark.parametrize(
+    "tick, hook, build",
+    [
+        ("compiled", None, "aot"),
+        ("compiled", None, "jit"),
+        ("compiled", "on_tick", "aot"),
+        ("python", None, ""),
+    ],
+)
+def test_a_mujoco_fatal_error_in_either_tick_is_outcome_error_with_mujocos_message(
+    tmp_path, monkeypatch, tick, hook, build
+):
+    # compiled without a hook: the whole ticks inside compiled code (walk_ticks' guarded mj_step: guard.c in
+    # the ahead-of-time extension, the LLVM IR guard with Numba's JIT); with on_tick: tick by tick, MuJoCo's
+    # step from Python
+    if build:
+        monkeypatch.setenv("LOLA_SIM_TICK_BUILD", build)
     scene = _small_arena_scene(tmp_path)
     monkeypatch.setattr(runner, "build_scene", functools.partial(build_scene, scene_path=scene))
     config = RunConfig(load_scenario("flat_walk"), "constant", max_steps=2, tick=tick,
@@ -280,6 +292,7 @@ def test_a_mujoco_fatal_error_in_either_tick_is_outcome_error_with_mujocos_messa
     assert result.message.startswith("simulation error at t=0.001 s: MuJoCo error: mj_stackAlloc: out of")
     assert 'increase <size memory="..."/>' in result.message  # MuJoCo's own words, whole
     assert result.extra["ticks"] == 1 and result.sim_time == pytest.approx(0.001)  # the tick before is kept
+    assert result.extra["tick_build"] == (build or "python")
     _verify(tmp_path / "run.rrd")
 
 
@@ -304,6 +317,9 @@ def test_the_compiled_step_guard_returns_mujocos_error_and_gives_the_hook_back(t
     import mujoco
     from numba import njit
 
+    from lola_sim.control.compiled import kernels
+
+    kernels.jit()  # the JIT build's guard (LLVM IR); the extension's (guard.c) is in the runs above
     from lola_sim.control.compiled.c_calls import MUJOCO_LIBRARY, mj_step, mujoco_error_message
 
     @njit

@@ -156,6 +156,7 @@ class ClosedLoop:
     #: The wall-clock sections of a tick: the controller without its IK, the whole-body IK, the MuJoCo step,
     #: sensor read plus state estimation, the log row (and the recording's, when one is due), the fall check.
     SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
+    tick_build = "python"
 
     @property
     def log(self) -> TickLog:

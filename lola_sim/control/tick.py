@@ -119,6 +119,9 @@ class Tick(Protocol):
 
     SECTIONS: ClassVar[tuple[str, ...]]
     """The wall-clock sections of one tick, the columns of ``log.sections``."""
+    tick_build: str
+    """How this tick's code runs: ``python`` (the reference), ``aot`` (the compiled tick's extension built
+    ahead of time) or ``jit`` (the compiled tick by Numba's JIT); the result's ``extra["tick_build"]``."""
     scene: Scene
     robot: RobotDescription
     model: mujoco.MjModel

@@ -358,6 +358,7 @@ class _Run:
                 "ik_residual_max": float(max(self.log.ik_residual, default=0.0)),
                 "tick_sections": self.log.section_stats(),
                 "ticks": len(self.log),
+                "tick_build": self.loop.tick_build,
             },
         )
 

@@ -210,6 +210,11 @@ def load(calls: dict[str, tuple], announce=None) -> AotTick:
     return tick
 
 
+def _build_command(request: Path) -> list[str]:
+    """The child process that builds the extension a request file asks for."""
+    return [sys.executable, "-m", "lola_sim.control.compiled.build_aot", str(request)]
+
+
 def _build(specs: dict[str, list], path: Path, failed: Path, announce) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.parent / ".lock", "a+") as lock:
@@ -225,9 +230,10 @@ def _build(specs: dict[str, list], path: Path, failed: Path, announce) -> None:
         try:
             request = work / "request.json"
             request.write_text(json.dumps({"specs": specs, "output": str(work / path.name)}))
-            command = [sys.executable, "-m", "lola_sim.control.compiled.build_aot", str(request)]
             try:
-                done = subprocess.run(command, capture_output=True, text=True, timeout=BUILD_TIMEOUT)
+                done = subprocess.run(
+                    _build_command(request), capture_output=True, text=True, timeout=BUILD_TIMEOUT
+                )
             except subprocess.TimeoutExpired:
                 failed.write_text(f"the build took more than {BUILD_TIMEOUT:.0f} s\n")
                 raise RuntimeError(f"the build took more than {BUILD_TIMEOUT:.0f} s") from None

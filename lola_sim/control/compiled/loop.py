@@ -106,6 +106,12 @@ class CompiledClosedLoop:
         """Wall-clock times [s] of the last :meth:`step`'s (control, physics, sensing and estimation)."""
 
     @property
+    def tick_build(self) -> str:
+        """``aot`` (the extension built ahead of time) or ``jit`` (Numba's JIT): which build runs."""
+        functions = self.tick.functions
+        return "jit" if functions is None else functions.build
+
+    @property
     def log(self) -> TickLog:
         """A row per tick walked since :meth:`reset`."""
         return self.tick.log
