@@ -30,7 +30,7 @@ import time
 import mujoco
 import numpy as np
 
-from lola_sim.control.compiled.kernels import kernel, numba_global
+from lola_sim.control.compiled.kernels import before_jit, kernel, numba_global
 from planners.errors import ReadError
 
 
@@ -132,6 +132,9 @@ def load_for_jit() -> None:
     called by :func:`lola_sim.control.compiled.kernels.jit`). Imports llvmlite."""
     if not _JIT_GUARD:
         _JIT_GUARD.append(_compile_guard())
+
+
+before_jit(load_for_jit)
 
 
 #: The guard's symbol in both builds.

@@ -42,7 +42,16 @@ KERNEL_MODULES = (
 _PACKAGE = __name__.rpartition(".")[0]
 
 _KERNELS: list[Kernel] = []
+_BEFORE_JIT: list[Callable[[], None]] = []
 _JITTED = False
+
+
+def before_jit(prepare: Callable[[], None]) -> None:
+    """Have :func:`jit` call ``prepare`` before it compiles (at once if it has run)."""
+    if _JITTED:
+        prepare()
+    else:
+        _BEFORE_JIT.append(prepare)
 
 
 class NumbaGlobal:
@@ -134,9 +143,8 @@ def jit() -> None:
     numba.config.CACHE_DIR = str(cache_dir())  # read when each cached function is decorated (below)
     for name in KERNEL_MODULES:
         importlib.import_module(f"{_PACKAGE}.{name}")
-    from lola_sim.control.compiled import c_calls
-
-    c_calls.load_for_jit()  # libmujoco's symbols and the mj_step guard, for Numba's in-process linking
+    for prepare in _BEFORE_JIT:  # c_calls: libmujoco's symbols and the mj_step guard, for Numba's linking
+        prepare()
     for k in _KERNELS:
         k._dispatcher = numba.njit(cache=True)(k.py_func)
     _JITTED = True
