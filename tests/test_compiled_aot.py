@@ -7,6 +7,8 @@ import json
 import subprocess
 import sys
 import textwrap
+import threading
+import time
 
 import numba
 import numpy as np
@@ -162,3 +164,39 @@ def test_the_ahead_of_time_and_the_jit_builds_walk_the_same_run(scenario, noise,
         assert result.extra["tick_build"] == build
         results[build] = json.dumps(without_timings(result.to_dict()), sort_keys=True)
     assert results["aot"] == results["jit"]
+
+
+@pytest.mark.parametrize("build", ["aot", "jit"])
+def test_whole_ticks_release_the_gil_in_both_builds(build, monkeypatch):
+    """walk_ticks is ``nogil`` (a planning thread runs meanwhile, simulation/runner.py): the extension's
+    export releases the GIL as Numba's dispatcher does. With a switch interval of 30 s nothing else makes the
+    walking thread let go, so a counting thread advances during the call only if the call released it."""
+    monkeypatch.setenv("LOLA_SIM_TICK_BUILD", build)
+    walk = _Run(RunConfig(load_scenario("flat_walk"), max_sim_time=0.05))
+    walk.execute()
+    tick, n = walk.loop.tick, 300
+    assert tick.functions.build == build
+    tick.log.reserve(n)
+    tick.record.reserve(tick.log.rows + n, n)
+    args = (n, walk.loop._t, *tick._walk_arguments(tick.log.rows), tick.noise(n))
+    counts, stop = [0], threading.Event()
+
+    def count():
+        while not stop.is_set():
+            counts[0] += 1
+            time.sleep(0)  # lets go of the GIL at every count
+
+    thread = threading.Thread(target=count)
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(30.0)
+    try:
+        thread.start()
+        time.sleep(0.05)
+        before = counts[0]
+        ran = tick.functions.walk_ticks(*args)[0]
+        during = counts[0] - before
+    finally:
+        stop.set()
+        sys.setswitchinterval(interval)
+        thread.join()
+    assert ran == n and during > 0

@@ -36,11 +36,24 @@ def numba_type(spec: list):
 
 def build(specs: dict[str, list], output: Path) -> None:
     """Compile the exports ``specs`` (export name -> argument type specs) into the extension ``output``."""
+    import numba.pycc.compiler as pycc_compiler
     from numba.pycc import CC
 
     from lola_sim.control.compiled import aot, kernels
 
     kernels.jit()
+    nogil = kernels.nogil_functions()
+    compile_extra = pycc_compiler.compile_extra
+
+    def compile_export(typingctx, targetctx, func, args, return_type, flags, **kwargs):
+        """pycc's compile of one export, with Numba's ``nogil`` for the kernels that have it: the export's
+        CPython wrapper then releases the GIL around the call, as the JIT's dispatcher does."""
+        if func in nogil:
+            flags = flags.copy()
+            flags.release_gil = True
+        return compile_extra(typingctx, targetctx, func, args, return_type, flags, **kwargs)
+
+    pycc_compiler.compile_extra = compile_export  # this child process builds nothing else
 
     class TickCC(CC):  # the guard's C source compiled and linked into the extension with Numba's helpers
         _mixin_sources: ClassVar[list[str]] = [*CC._mixin_sources, str(aot.GUARD_SOURCE)]

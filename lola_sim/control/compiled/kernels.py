@@ -84,9 +84,11 @@ def numba_global(name: str, make: Callable[[Any], Any]) -> Any:
 class Kernel:
     """A function of the compiled tick, compiled by Numba on first use (module docstring)."""
 
-    def __init__(self, py_func: Callable):
+    def __init__(self, py_func: Callable, nogil: bool = False):
         self.py_func = py_func
         """The Python function (what Numba and ``numba.pycc`` compile)."""
+        self.nogil = nogil
+        """Does a call from Python release the GIL (Numba's ``nogil``; the extension's export too)?"""
         self.__name__, self.__qualname__ = py_func.__name__, py_func.__qualname__
         self.__module__, self.__doc__ = py_func.__module__, py_func.__doc__
         self._dispatcher: Any = None
@@ -115,15 +117,23 @@ class Kernel:
         return f"<kernel {self.__module__}.{self.__qualname__} ({state})>"
 
 
-def kernel(py_func: Callable) -> Any:
-    """The decorator of the compiled tick's functions: a :class:`Kernel` (after :func:`jit`: a dispatcher)."""
+def kernel(py_func: Callable | None = None, *, nogil: bool = False) -> Any:
+    """The decorator of the compiled tick's functions, ``@kernel`` or ``@kernel(nogil=True)`` (a call from
+    Python releases the GIL: no Python object inside): a :class:`Kernel` (after :func:`jit`: a dispatcher)."""
+    if py_func is None:
+        return lambda f: kernel(f, nogil=nogil)
     if _JITTED:
         import numba
 
-        return numba.njit(cache=True)(py_func)
-    k = Kernel(py_func)
+        return numba.njit(cache=True, nogil=nogil)(py_func)
+    k = Kernel(py_func, nogil)
     _KERNELS.append(k)
     return k
+
+
+def nogil_functions() -> set[Callable]:
+    """The Python functions of the kernels made with ``nogil=True``."""
+    return {k.py_func for k in _KERNELS if k.nogil}
 
 
 def jitted() -> bool:
@@ -146,7 +156,7 @@ def jit() -> None:
     for prepare in _BEFORE_JIT:  # c_calls: libmujoco's symbols and the mj_step guard, for Numba's linking
         prepare()
     for k in _KERNELS:
-        k._dispatcher = numba.njit(cache=True)(k.py_func)
+        k._dispatcher = numba.njit(cache=True, nogil=k.nogil)(k.py_func)
     _JITTED = True
     for module_name, module in list(sys.modules.items()):
         if module is None or not (module_name == _PACKAGE or module_name.startswith(_PACKAGE + ".")):
