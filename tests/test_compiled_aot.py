@@ -195,8 +195,13 @@ def test_whole_ticks_release_the_gil_in_both_builds(build, monkeypatch):
         before = counts[0]
         ran = tick.functions.walk_ticks(*args)[0]
         during = counts[0] - before
+        ctrl = tick.compiled_calls()["write_ctrl"]  # an export without nogil, called for about as long
+        before = counts[0]
+        for _ in range(20_000):
+            tick.functions.write_ctrl(*ctrl)
+        held = counts[0] - before
     finally:
         stop.set()
         sys.setswitchinterval(interval)
         thread.join()
-    assert ran == n and during > 0
+    assert ran == n and during > 0 and held == 0
