@@ -196,6 +196,7 @@ def test_whole_ticks_release_the_gil_in_both_builds(build, monkeypatch):
         ran = tick.functions.walk_ticks(*args)[0]
         during = counts[0] - before
         ctrl = tick.compiled_calls()["write_ctrl"]  # an export without nogil, called for about as long
+        tick.functions.write_ctrl(*ctrl)  # loaded (the JIT's dispatcher reads its disk cache on first call)
         before = counts[0]
         for _ in range(20_000):
             tick.functions.write_ctrl(*ctrl)
