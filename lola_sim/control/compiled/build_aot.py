@@ -3,7 +3,7 @@
 ``python -m lola_sim.control.compiled.build_aot REQUEST.json`` reads the exports' argument types (``specs``,
 :func:`lola_sim.control.compiled.aot.type_spec`'s form) and the output file, compiles the kernels with
 Numba's JIT first (for their return types; from Numba's disk cache when it holds them) and then with
-``numba.pycc`` into the extension, ``guard.c`` compiled into it. Exit 0 and the file written, or an error.
+``numba.pycc`` into the extension (for the request's target CPU), ``guard.c`` compiled into it. Exit 0 and the file written, or an error.
 This process imports Numba; the walking process that asked for the build does not.
 """
 
@@ -34,8 +34,9 @@ def numba_type(spec: list):
     raise ValueError(f"unknown type spec {spec!r}")
 
 
-def build(specs: dict[str, list], output: Path) -> None:
-    """Compile the exports ``specs`` (export name -> argument type specs) into the extension ``output``."""
+def build(specs: dict[str, list], output: Path, cpu: str = "host") -> None:
+    """Compile the exports ``specs`` (export name -> argument type specs) into the extension ``output``, for
+    LLVM's target CPU ``cpu`` (``host``: this machine's, as Numba's JIT; ``""``: LLVM's generic x86-64)."""
     import numba.pycc.compiler as pycc_compiler
     from numba.pycc import CC
 
@@ -61,7 +62,7 @@ def build(specs: dict[str, list], output: Path) -> None:
     cc = TickCC(output.name.split(".")[0])
     cc.output_dir = str(output.parent)
     cc.output_file = output.name
-    cc.target_cpu = aot.TARGET_CPU
+    cc.target_cpu = cpu
     for name, arg_specs in specs.items():
         module, attr = aot.EXPORTS[name]
         dispatcher = getattr(importlib.import_module(f"lola_sim.control.compiled.{module}"), attr)
@@ -78,7 +79,7 @@ def main(argv: list[str]) -> int:
         return 2
     request = json.loads(Path(argv[0]).read_text())
     os.environ.setdefault("PYTHONWARNINGS", "ignore")
-    build(request["specs"], Path(request["output"]))
+    build(request["specs"], Path(request["output"]), request.get("cpu", "host"))
     return 0
 
 
