@@ -229,7 +229,8 @@ def _build(specs: dict[str, list], path: Path, failed: Path, announce) -> None:
         work = Path(tempfile.mkdtemp(prefix=".build-", dir=path.parent))
         try:
             request = work / "request.json"
-            request.write_text(json.dumps({"specs": specs, "output": str(work / path.name), "cpu": TARGET_CPU}))
+            order = {"specs": specs, "output": str(work / path.name), "cpu": TARGET_CPU}
+            request.write_text(json.dumps(order))
             try:
                 done = subprocess.run(
                     _build_command(request), capture_output=True, text=True, timeout=BUILD_TIMEOUT
