@@ -3,8 +3,8 @@
 ``python -m lola_sim.control.compiled.build_aot REQUEST.json`` reads the exports' argument types (``specs``,
 :func:`lola_sim.control.compiled.aot.type_spec`'s form) and the output file, compiles the kernels with
 Numba's JIT first (for their return types; from Numba's disk cache when it holds them) and then with
-``numba.pycc`` into the extension (for the request's target CPU), with ``guard.c``. Exit 0 and the file written, or an error.
-This process imports Numba; the walking process that asked for the build does not.
+``numba.pycc`` into the extension (for the request's target CPU), with ``guard.c``. Exit 0 and the file
+written, or an error. This process imports Numba; the walking process that asked for the build does not.
 """
 
 from __future__ import annotations
