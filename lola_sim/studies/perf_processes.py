@@ -94,7 +94,7 @@ def measure(case: ProcessCase, repeats: int = 3) -> dict:
     simulated time [s], the end-to-end real-time factor (simulated time / median wall time) and the JSON's
     loop-only factor (the median of the repeats)."""
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    runs, loop_factors, sim_time, outcome = [], [], None, None
+    runs, loop_factors, sim_time, outcome, builds = [], [], None, None, set()
     for _ in range(repeats):
         with tempfile.TemporaryDirectory(prefix="lola-sim-perf-") as tmp:
             argv = executable() + [a.replace("{tmp}", tmp) for a in case.args]
@@ -103,6 +103,7 @@ def measure(case: ProcessCase, repeats: int = 3) -> dict:
                 result = json.loads(Path(tmp, "result.json").read_text(encoding="utf-8"))
                 sim_time, outcome = result["sim_time"], result["outcome"]
                 loop_factors.append(result["real_time_factor"])
+                builds.add(str(result.get("extra", {}).get("tick_build", "?")))
     row = {
         "name": case.name,
         "command": " ".join(["lola-sim", *case.args]),
@@ -118,5 +119,6 @@ def measure(case: ProcessCase, repeats: int = 3) -> dict:
             "sim_time": sim_time,
             "real_time_factor": sim_time / row["wall"]["median"] if sim_time else None,
             "loop_real_time_factor": statistics.median(loop_factors),
+            "tick_build": "/".join(sorted(builds)),  # aot (built ahead of time), jit (Numba's JIT), python
         }
     return row

@@ -57,7 +57,8 @@ def _process_lines(data: dict) -> list[str]:
     lines = [
         f"## Whole processes, timed from outside ({rows[0]['repeats']} run(s) each, median (min-max))",
         "",
-        "Everything a user waits for: the interpreter, the imports, the compiled tick loaded from its cache, "
+        "Everything a user waits for: the interpreter, the imports, the compiled tick loaded (built ahead of "
+        "time; `tick aot`, else Numba's JIT from its cache: `tick jit`), "
         "the scene, the walk, the files. The loop-only real-time factor is the result JSON's (the walk "
         "alone)."
         + (f" Load average at the start: {load[0]:.1f} on {data['cpu_count']} CPU(s)." if load else ""),
@@ -72,7 +73,8 @@ def _process_lines(data: dict) -> list[str]:
         if "sim_time" in row:
             factor = (
                 f"{row['real_time_factor']:.1f} x / {row['loop_real_time_factor']:.1f} x "
-                f"({row['sim_time']:.1f} s simulated, {row['outcome']})"
+                f"({row['sim_time']:.1f} s simulated, {row['outcome']}"
+                + (f", tick {row['tick_build']})" if row.get("tick_build") else ")")
             )
             if "--record" not in row["command"]:
                 mib = b["run_peak_memory_max"] / MIB
