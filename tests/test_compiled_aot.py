@@ -206,3 +206,14 @@ def test_whole_ticks_release_the_gil_in_both_builds(build, monkeypatch):
         sys.setswitchinterval(interval)
         thread.join()
     assert ran == n and during > 0 and held == 0
+
+
+@pytest.mark.parametrize("build", ["aot", "jit"])
+def test_both_builds_raise_the_projects_errors(build, monkeypatch):
+    """An exception raised in compiled code (the estimate before its reset) reaches Python as the project's
+    class in either build (the extension unpickles it with pickle, not Numba)."""
+    monkeypatch.setenv("LOLA_SIM_TICK_BUILD", build)
+    tick = _tick()
+    assert tick.functions.build == build
+    with pytest.raises(UsageError, match="compiled estimate called before reset"):
+        tick.functions.estimate(*tick.compiled_calls()["estimate"])
