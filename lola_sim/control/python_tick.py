@@ -157,6 +157,7 @@ class ClosedLoop:
     #: sensor read plus state estimation, the log row (and the recording's, when one is due), the fall check.
     SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
     RELEASES_GIL = False  # Python code throughout
+    tick_build = "python"
 
     @property
     def log(self) -> TickLog:

@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from lola_sim.control.compiled.estimator import run_reset
 from lola_sim.control.compiled.reference_arrays import ReferenceArrays
 from lola_sim.control.compiled.snapshots import (
     CompiledFrame,
@@ -108,6 +107,12 @@ class CompiledClosedLoop:
         """Wall-clock times [s] of the last :meth:`step`'s (control, physics, sensing and estimation)."""
 
     @property
+    def tick_build(self) -> str:
+        """``aot`` (the extension built ahead of time) or ``jit`` (Numba's JIT): which build runs."""
+        functions = self.tick.functions
+        return "jit" if functions is None else functions.build
+
+    @property
     def log(self) -> TickLog:
         """A row per tick walked since :meth:`reset`."""
         return self.tick.log
@@ -159,7 +164,7 @@ class CompiledClosedLoop:
         tick.log.clear()
         tick.record.clear()
         soles = np.array([feet[s].position for s in SIDES], dtype=float)
-        run_reset(tick.estimator, tick.estimate, tick.sensordata, self._t, soles, tick.noise(1)[0])
+        tick.reset_estimator(self._t, soles, tick.noise(1)[0])
 
     def step(self) -> None:
         """One tick from Python: compiled control from the current estimate, MuJoCo's step, the estimate,
