@@ -143,7 +143,10 @@ class RunResult:
     real_time_factor: float
     """Timing: sim_time / wall_time [-]."""
     planning_time: dict
-    """Timing: planning cycles, wall clock: ``{"median": s, "max": s, "cycles": [s, ...]}``."""
+    """Timing: planning cycles, wall clock: ``{"median": s, "max": s, "cycles": [s, ...]}``. With the compiled
+    tick a cycle is planned in a thread while the loop walks the previous one (docs/DESIGN_NOTES.md "Planning
+    alongside the walk"): on a machine with fewer free cores than two it shares a core with the loop, and its
+    wall time grows; ``lola-sim perf`` times the planner alone."""
     torso_optimization_time: dict
     """Timing: the torso-height strategy alone, wall clock, same shape as :attr:`planning_time`."""
     controller_tick_time: dict
