@@ -80,3 +80,16 @@ def test_readme_links_point_to_files_that_exist():
     assert links, "the README links nothing"
     missing = [link for link in links if not (ROOT / link).exists()]
     assert not missing, missing
+
+
+def _anchor(heading: str) -> str:
+    """GitHub's anchor of a Markdown heading: lower case, punctuation dropped, spaces to hyphens."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def test_design_notes_contents_list_every_section_and_link_to_it():
+    notes = (ROOT / "docs" / "DESIGN_NOTES.md").read_text()
+    contents, _, body = notes.partition("\n## ")
+    headings = re.findall(r"^## (.+)$", "## " + body, flags=re.M)
+    links = re.findall(r"\]\(#([^)]+)\)", contents)
+    assert sorted(links) == sorted(_anchor(h) for h in headings)
