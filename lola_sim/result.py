@@ -64,7 +64,7 @@ TIMING_FIELDS = (
 )
 
 #: Keys of ``RunResult.extra`` that are timings or facts of the process (not of the run's physics).
-TIMING_EXTRA = ("tick_sections", "recording_close_time", "bench")
+TIMING_EXTRA = ("tick_sections", "planning_cpu_time", "recording_close_time", "bench")
 
 #: Keys of ``RunResult.extra`` that say how the process ran the run, not what the run did: left out by
 #: :func:`without_timings` (the ahead-of-time and the JIT builds of the compiled tick give the same run).
@@ -281,6 +281,8 @@ class RunResult:
             ("torso-height budget", f"wall clock (real-time mode), {self.capped_cycles} cycle(s) capped"
              if self.wall_clock_bounded else "counted (deterministic)"),
             ("planning cycle median / max", ms(self.planning_time)),
+            *([("planning cycle, CPU of its thread, median / max", ms(self.extra["planning_cpu_time"]))]
+              if "planning_cpu_time" in self.extra else []),
             ("torso optimization median / max", ms(self.torso_optimization_time)),
             ("controller tick median / max", ms(self.controller_tick_time)),
             ("smallest joint-limit margin, legs",

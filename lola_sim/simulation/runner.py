@@ -185,6 +185,7 @@ class _Run:
         self.qpos, self.feet = stand_at(self.scene.model, self.robot, scenario.start, ground)
         self.log = RunLog(self.robot, config.controller.dt, self.loop.SECTIONS)
         self.planning: list[float] = []
+        self.planning_cpu: list[float] = []
         self.torso_time: list[float] = []
         self.torso_cycles: list[dict[str, object]] = []
         self.generator: PatternGenerator | None = None
@@ -260,18 +261,20 @@ class _Run:
         overhangs cuts the controller's CoP region as it cuts the planner's support polygon)."""
         return sample_pattern(pattern, t, dt=dt, terrain=self.config.scenario.terrain, robot=self.robot)
 
-    def _next(self, previous: Pattern | None) -> tuple[Pattern, float]:
-        """The planning cycle after ``previous`` (the first one: ``None``) and its wall-clock time [s]. Reads
-        only ``previous`` and the generator, so it may run in the planning thread (:meth:`_plan_and_walk`)."""
-        t0 = time.perf_counter()
+    def _next(self, previous: Pattern | None) -> tuple[Pattern, float, float]:
+        """The planning cycle after ``previous`` (the first one: ``None``), its wall-clock time and the CPU
+        time of the thread that planned it [s]. Reads only ``previous`` and the generator, so it may run in
+        the planning thread (:meth:`_plan_and_walk`)."""
+        t0, c0 = time.perf_counter(), time.thread_time()
         pattern = (
             self.generator.first_pattern() if previous is None else self.generator.next_pattern(previous)
         )
-        return pattern, time.perf_counter() - t0
+        return pattern, time.perf_counter() - t0, time.thread_time() - c0
 
-    def _take(self, pattern: Pattern, seconds: float) -> Pattern:
+    def _take(self, pattern: Pattern, seconds: float, cpu_seconds: float) -> Pattern:
         """Keep a planning cycle's timings and report, and log its plan, in the order of the cycles."""
         self.planning.append(seconds)
+        self.planning_cpu.append(cpu_seconds)
         self.torso_time.append(float(pattern.torso_height.solve_time))
         report = {k: _plain(v) for k, v in pattern.torso_height.report.row().items()}
         self.torso_cycles.append({"t": float(pattern.t_start), **report})
@@ -384,6 +387,7 @@ class _Run:
                 "torso_height_cycles": self.torso_cycles,
                 "ik_residual_max": float(max(self.log.ik_residual, default=0.0)),
                 "tick_sections": self.log.section_stats(),
+                "planning_cpu_time": timing_stats(self.planning_cpu),
                 "ticks": len(self.log),
                 "tick_build": self.loop.tick_build,
             },
