@@ -5,7 +5,7 @@ Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + =
 1. flat, from ``t_start`` (mid double support: both feet flat and at rest) to the heel-off start; the
    trailing foot of a step down starts its heel-off ``early_heel_off`` before ``t_start`` instead, in the
    previous step's single support, so its ankle is not at its dorsiflexion limit when the other foot lands
-   (from a drop of ``deep_drop[0]`` on, earlier and faster: ``deep_early_heel_off``, ``deep_heel_up_share``);
+   (from a drop of ``deep_drop[0]`` on, earlier and faster: ``deep_early_heel_off_share``, ``deep_heel_up_share``);
 2. heel-off, ending at lift-off: the foot rotates about its toe axis while the toe segment stays flat and
    fixed (``toe_angle = -pitch``), so the sole point moves on a circle of radius ``toe_axis_x`` about the
    axis; the pitch at lift-off grows with how far the foot trails the stance foot (0 when it does not);
@@ -85,14 +85,19 @@ class FootTrajectoryConfig:
     previous step's late single support, before the leading foot lands); 0: at the step's start."""
     deep_drop: tuple[float, float] = (0.18, 0.20)
     """Step-down heights [m] between which the trailing foot's early heel-off goes from ``early_heel_off``
-    (and its pitch rising over the whole heel-off) to ``deep_early_heel_off`` (its pitch reached after
+    (and its pitch rising over the whole heel-off) to ``deep_early_heel_off_share`` of the step's duration (its pitch reached after
     ``deep_heel_up_share`` of the heel-off, then held to lift-off), linearly. Stepping down 20 cm with
     0.40 m steps the 2-D height window closes about 0.06 s before the leading foot lands, which was when
     the trailing heel began to rise: its ankle reached its stop (docs/DESIGN_NOTES.md, "Stairs: the
     trailing ankle on a 20 cm step down"). Below ``deep_drop[0]`` nothing changes (the 18 cm staircases at
     0.8 s fell in their closing steps with the deep setting everywhere)."""
-    deep_early_heel_off: float = 0.20
-    """``early_heel_off`` for a drop of ``deep_drop[1]`` or more [s]."""
+    deep_early_heel_off_share: float = 0.25
+    """``early_heel_off`` for a drop of ``deep_drop[1]`` or more, as a share of the step's duration [-]
+    (0.20 s at 0.8 s steps, 0.25 s at 1.0 s). With the ``on`` method's landing weight
+    (``OnConfig.w_z_max_landing``), which lowers the torso before that touch-down at the trailing ankle's
+    expense, a fixed 0.20 s left the ankle of 1.0 s steps 0.5 deg past its stop and a fixed 0.25 s made
+    ``off`` fall after the 0.8 s step down (docs/DESIGN_NOTES.md, "Stairs: the landing of a 20 cm step
+    down"); before that weight: 0.20 s."""
     deep_heel_up_share: float = 0.6
     """Share of the heel-off (its start to lift-off) after which the pitch is reached, for a drop of
     ``deep_drop[1]`` or more [-]; then held until lift-off."""
@@ -120,6 +125,13 @@ class FootTrajectoryConfig:
         if not 0.0 < lo < hi:
             raise ConfigError(
                 "FootTrajectoryConfig", "deep_drop", f"{self.deep_drop} out of order", "0 < lo < hi"
+            )
+        if not 0.0 < self.deep_early_heel_off_share < 0.5:
+            raise ConfigError(
+                "FootTrajectoryConfig",
+                "deep_early_heel_off_share",
+                f"{self.deep_early_heel_off_share} out of range",
+                "(0, 0.5): a heel-off before the previous step's middle",
             )
         if not 0.0 < self.deep_heel_up_share <= 1.0:
             raise ConfigError(
@@ -432,9 +444,8 @@ def plan_swing(
         # toe segment: a foot without a toe cannot stand on its front edge alone, and keeps its heel down).
         lo, hi = config.deep_drop
         deep = float(np.clip((drop - lo - _DROP_ROUNDING) / (hi - lo - _DROP_ROUNDING), 0.0, 1.0))
-        t_ho = (
-            step.t_start - config.early_heel_off - deep * (config.deep_early_heel_off - config.early_heel_off)
-        )
+        deep_early = config.deep_early_heel_off_share * step.duration
+        t_ho = step.t_start - config.early_heel_off - deep * (deep_early - config.early_heel_off)
         if deep > 0.0:
             share = 1.0 - deep * (1.0 - config.deep_heel_up_share)
             t_up = t_ho + share * (step.t_liftoff - t_ho)

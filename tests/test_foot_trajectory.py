@@ -352,17 +352,18 @@ def _platform_down(robot, height: float):
 
 def test_deep_drop_heel_off_starts_earlier_and_pitches_faster(robot):
     config = FootTrajectoryConfig()
-    for height, early, share in ((0.18, config.early_heel_off, 1.0), (0.2, config.deep_early_heel_off, 0.6)):
+    for height, share in ((0.18, 1.0), (0.2, 0.6)):
         steps, feet = _platform_down(robot, height)
         # Step 1: the right foot steps down; step 2: the left one, its trailing foot, leaves the platform.
         assert [round(float(s.target.position[2]), 3) for s in steps[:3]] == [height, 0.0, 0.0]
         trailing = next(p for p in feet.swings if p.step == 2)
         step = steps[2]
+        early = config.early_heel_off if height < 0.19 else config.deep_early_heel_off_share * step.duration
         assert trailing.t_heel_off == pytest.approx(step.t_start - early)
         t_up = trailing.t_liftoff if trailing.t_heel_up is None else trailing.t_heel_up
         assert t_up == pytest.approx(trailing.t_heel_off + share * (trailing.t_liftoff - trailing.t_heel_off))
         t = np.linspace(t_up, trailing.t_liftoff, 5)
-        np.testing.assert_allclose(feet.pitch[trailing.side](t), trailing.heel_off_pitch, atol=1e-6)
+        np.testing.assert_allclose(feet.pitch[trailing.side](t), trailing.heel_off_pitch, atol=1e-5)  # knots
         assert trailing.heel_off_pitch > np.deg2rad(15.0)
         # At the leading foot's touch-down the trailing heel is up by more with the deep setting.
         lead = next(p for p in feet.swings if p.step == 1)

@@ -14,7 +14,14 @@ from planners.errors import ConfigError, PlanningError
 from planners.generator import stand_torso_height
 from planners.robot import describe_robot
 from planners.torso import make_strategy
-from planners.torso.on import OnConfig, OnStrategy, height_floor, nominal_reference, top_knee_reserve
+from planners.torso.on import (
+    OnConfig,
+    OnStrategy,
+    height_floor,
+    landing_weight,
+    nominal_reference,
+    top_knee_reserve,
+)
 
 FLAT = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0] * 6)
 LONG = ([0.0, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5], [0.0] * 7)
@@ -28,6 +35,13 @@ CASES = {
     "down": (DOWN, 0, 0.25),
     "down_trailing": (DOWN, 1, 0.0),
 }
+
+
+def _deep_context(robot, drop=0.2, lower=0.0):
+    """A step down by ``drop`` [m] with 0.35 m steps, then level (the landing weight's case)."""
+    zs = [drop, drop, 0.0, 0.0, 0.0, 0.0]
+    z0 = drop + NOMINAL_HEIGHT - lower
+    return walk_context(robot, [0.0, 0.0, 0.35, 0.7, 1.0, 1.3], zs, heel_off=0.25, z0=z0)
 
 
 def _context(robot, name, lower=0.0):
@@ -392,3 +406,48 @@ def test_a_call_at_the_previous_point_returns_the_previous_result(robot):
         np.testing.assert_array_equal(g, first[1])
     again[1][:] = 0.0  # a caller that writes into its gradient does not change the remembered one
     np.testing.assert_array_equal(problem.cost(p)[1], first[1])
+
+
+@pytest.mark.parametrize(("drop", "share"), [(0.125, 0.0), (0.18, 0.0), (0.19, 0.5), (0.2, 1.0), (0.25, 1.0)])
+def test_the_landing_weight_acts_before_a_deep_touch_down_only_growing_with_the_drop(robot, drop, share):
+    """w_zm is w_z_max but over ``landing_window`` before the touch-down of a step down deeper than 18 cm,
+    linearly with the drop up to ``w_z_max_landing`` at 20 cm (DESIGN_NOTES, "Stairs: the landing of a
+    20 cm step down")."""
+    cfg = OnConfig()
+    context = _deep_context(robot, drop)
+    t = np.arange(0.0, 1.6, 0.004)
+    weight = landing_weight(context.steps, t, cfg)
+    # The leading foot lands ``drop`` below the stance foot; the trailing one then lands beside it (level).
+    down, beside = context.steps
+    assert down.height_change == beside.height_change == pytest.approx(-drop)
+    window = (t >= down.t_touchdown - cfg.landing_window) & (t <= down.t_touchdown)
+    assert np.all(weight[~window] == cfg.w_z_max)
+    expected = cfg.w_z_max + share * (cfg.w_z_max_landing - cfg.w_z_max)
+    np.testing.assert_allclose(weight[window], expected, rtol=1e-4)
+    # The problem carries it only where it differs (otherwise the arithmetic of a uniform w_zm).
+    problem = OnStrategy(cfg).setup(context)
+    assert (problem.cost.z_max_weight is None) == (share == 0.0)
+
+
+def test_the_landing_weight_enters_the_cost_and_its_gradient(robot):
+    cfg = OnConfig(w_velocity=0.0, w_joint_limit=0.0, w_floor=0.0, w_acceleration_limit=0.0)
+    context = _deep_context(robot)
+    problem = OnStrategy(cfg).setup(context)
+    t, weights = problem.inputs.t, problem.cost.weights
+    weight = landing_weight(context.steps, t, cfg)
+    assert weight.max() == cfg.w_z_max_landing
+    z_top = problem.cost.z_max
+    for shift in (0.0, 0.02, 0.05):
+        p = problem.p_init + shift
+        expected = np.sum(weight * weights * np.maximum(problem.z_map(p) - z_top, 0.0) ** 2)
+        assert problem.cost(p)[0] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    above_everywhere = OnStrategy().setup(_deep_context(robot, lower=-0.25))
+    checked, above = _check_gradient(above_everywhere, 0.3, np.random.default_rng(9))
+    assert checked >= 3 and above == checked
+
+
+def test_the_landing_weight_fields_are_checked():
+    with pytest.raises(ConfigError, match="landing_drop"):
+        OnConfig(landing_drop=0.2, landing_drop_full=0.18)
+    with pytest.raises(ConfigError, match="w_z_max_landing"):
+        OnConfig(w_z_max_landing=-1.0)

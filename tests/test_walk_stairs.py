@@ -113,13 +113,18 @@ def test_on_walks_the_stairs_and_the_20cm_platform_up_and_down_within_the_hardwa
 
 
 @pytest.mark.slow
-def test_on_steps_down_20cm_with_0_40m_steps_within_the_ankle_limits(tmp_path):
+@pytest.mark.parametrize("seed", [None, 2])
+def test_on_steps_down_20cm_with_0_40m_steps_within_the_ankle_limits_and_lands_softly(tmp_path, seed):
     """The platform variation whose trailing ankle went 0.4 deg past its stop (0.20 m, 0.40 m steps, 0.9 s):
-    the deep-drop heel-off (planners/swing.py, ``deep_drop``) keeps it inside (DESIGN_NOTES, "Stairs: the
-    trailing ankle on a 20 cm step down")."""
-    result = run(RunConfig(_scenario("platform_20_40", tmp_path), "on"))
+    the deep-drop heel-off (planners/swing.py, ``deep_drop``) keeps it inside; the landing weight before that
+    touch-down (planners/torso/on.py, ``w_z_max_landing``) lowers the torso so that the landing leg is not
+    stretched: CoM error max 51 mm without it (ideal sensors), and with moderate noise (seed 2) a fall in the
+    closing steps (DESIGN_NOTES, "Stairs: the landing of a 20 cm step down")."""
+    noise = SensorNoise() if seed is None else SensorNoise.moderate(seed=seed)
+    result = run(RunConfig(_scenario("platform_20_40", tmp_path), "on", sensor_noise=noise))
     assert result.outcome == "completed", result.message
     legs = {k: v for k, v in result.joint_limit_margin.items() if k.split("_", 1)[1] in LEG_JOINTS}
     assert len(legs) == 14 and min(legs.values()) > np.deg2rad(0.5), {
         k: np.rad2deg(v) for k, v in legs.items()
     }
+    assert result.com_tracking_error["max"] < 0.03, result.com_tracking_error

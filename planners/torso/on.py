@@ -25,6 +25,15 @@ Documented deviations from eq. (7), each on by default:
   above z_b while the swing leg is bent far (it tracks the three-mass CoM); going up 15 cm stairs the
   stance knee reached its stretched hardware limit where the 2-D knee still had 7 deg (docs/DESIGN_NOTES.md,
   "Stairs (issue 11)"). The landing leg of a step down keeps 10 deg, so that it can come near stretched.
+* Landing weight (``w_z_max_landing``, 1e9 from w_zm's 1e7, over the last ``landing_window`` = 0.15 s before
+  the touch-down of a step whose target lies more than ``landing_drop`` = 18 cm below the stance foot,
+  linearly with that drop up to
+  ``landing_drop_full`` = 20 cm). Stepping down 20 cm the 2-D window between the trailing ankle's
+  *software* limit (H_jl) and z_top is closed in the last 0.1 s before touch-down, and with equal weights
+  SLSQP (converged: ftol reached, the same point with 1e-12 tolerances) settled 13 mm above z_top, the
+  landing leg stretched in 2-D: in closed loop it landed 40 ms early at its knee floor and struck again at
+  ~3100 N. Paired with the trailing heel's earlier deep-drop heel-off (planners/swing.py), which keeps that
+  ankle where it was (docs/DESIGN_NOTES.md, "Stairs: the trailing ankle on a 20 cm step down").
 * Soft |z_b_ddot| bound (``max_acceleration``, 2 m/s^2): the feet stay loaded only while z_b_ddot > -g, and
   the position-servoed robot lags a fast rise: stepping up 20 cm with 4 m/s^2 the stance knee trailed its
   target by 5-6 deg (the CoM 2.7 cm low), then caught up while the plan decelerated at -3.4 m/s^2 and the
@@ -51,6 +60,10 @@ from .base import TorsoHeightContext, config_from_options, register_strategy
 from .inputs2d import SagittalInputs, horizon_samples
 from .model2d import Model2D, Model2DCache
 from .spline import LinearMap, TorsoSpline
+
+_DROP_ROUNDING = 1e-6
+"""Height [m] by which a drop may exceed ``OnConfig.landing_drop`` by rounding (stair heights are sums of
+rises)."""
 
 _STATUS = {
     nlopt.SUCCESS: "success",
@@ -88,6 +101,16 @@ class OnConfig:
     docstring); 0: above the paper's z_max (eq. 3)."""
     top_knee_single_support: float = float(np.deg2rad(20.0))
     """``top_knee`` of the stance leg while the other foot is in the air [rad] (module docstring)."""
+    w_z_max_landing: float = 1e9
+    """w_zm [cost per m^2 per s] over the last ``landing_window`` before the touch-down of a deep step down
+    (module docstring), reached at a drop of ``landing_drop_full``; ``w_z_max`` at ``landing_drop`` and
+    less."""
+    landing_window: float = 0.15
+    """Time before a deep step down's touch-down over which ``w_z_max_landing`` acts [s]."""
+    landing_drop: float = 0.18
+    """Drop [m] from which the landing weight rises from ``w_z_max`` (linearly with the drop)."""
+    landing_drop_full: float = 0.20
+    """Drop [m] at which the landing weight is ``w_z_max_landing`` (the loader's largest step)."""
     w_floor: float = 1e4
     """Not in the paper (0 = eq. 7 as published): weight of the squared distance of z_b below the height
     floor (module docstring) [cost per m^2 per s]."""
@@ -145,10 +168,19 @@ class OnConfig:
             "top_knee",
             "top_knee_single_support",
             "w_acceleration",
+            "w_z_max_landing",
+            "landing_window",
         )
         for name in (*weights, "level_tolerance"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError("OnConfig", name, f"must be >= 0, got {getattr(self, name)}")
+        if not 0.0 < self.landing_drop < self.landing_drop_full:
+            raise ConfigError(
+                "OnConfig",
+                "landing_drop",
+                f"{self.landing_drop} m with landing_drop_full = {self.landing_drop_full} m",
+                "0 < landing_drop < landing_drop_full",
+            )
 
 
 # ---- The cost of eq. (7) on the 2-D model, with its analytic gradient through the spline's linear map.
@@ -211,6 +243,7 @@ class TorsoCost:
         cfg: OnConfig,
         z_floor: np.ndarray | None = None,
         acceleration_map: LinearMap | None = None,
+        z_max_weight: np.ndarray | None = None,
     ):
         self.model, self.inputs, self.z_map, self.z_max, self.cfg = model, inputs, z_map, z_max, cfg
         self.z_floor = np.full_like(z_max, -np.inf) if z_floor is None else np.asarray(z_floor, dtype=float)
@@ -228,7 +261,15 @@ class TorsoCost:
         # Constant factors of the gradient, multiplied out once (the same products, in the same order).
         self._rate_gain = 2.0 * cfg.w_velocity
         self._limit_gain = 2.0 * self.limit_weight
-        self._z_max_gain = 2.0 * cfg.w_z_max * self.weights
+        self.z_max_weight = None if z_max_weight is None else np.asarray(z_max_weight, dtype=float)
+        """w_zm per sample [cost per m^2 per s] where it differs from ``cfg.w_z_max`` anywhere (before a
+        deep landing); ``None``: ``cfg.w_z_max`` everywhere (the same arithmetic as before it existed)."""
+        if self.z_max_weight is None:
+            self._z_max_weights = cfg.w_z_max * self.weights
+            self._z_max_gain = 2.0 * cfg.w_z_max * self.weights
+        else:
+            self._z_max_weights = self.z_max_weight * self.weights
+            self._z_max_gain = 2.0 * self._z_max_weights
         self._floor_gain = 2.0 * cfg.w_floor * self.weights
         self._upper, self._lower = model.software_upper, model.software_lower
         self._matrix_t = z_map.matrix.T
@@ -266,7 +307,10 @@ class TorsoCost:
         cost += _sum(self.limit_weight * over * over)
         g_q += self._limit_gain * over
         above = np.maximum(z - self.z_max, 0.0)
-        cost += cfg.w_z_max * _sum(weights * above * above)
+        if self.z_max_weight is None:
+            cost += cfg.w_z_max * _sum(weights * above * above)
+        else:
+            cost += _sum(self._z_max_weights * above * above)
         g_z = _sum(g_q * dq_dz, axis=(0, 1)) + self._z_max_gain * above
         if cfg.w_floor > 0.0:
             below = np.maximum(self.z_floor - z, 0.0)
@@ -385,6 +429,24 @@ def top_knee_reserve(steps: tuple[Step, ...], t: np.ndarray, cfg: OnConfig) -> n
     return knee
 
 
+def landing_weight(steps: tuple[Step, ...], t: np.ndarray, cfg: OnConfig) -> np.ndarray:
+    """w_zm per sample [cost per m^2 per s], shape (n,): ``cfg.w_z_max``, raised over the last
+    ``cfg.landing_window`` before the touch-down of each step whose target lies more than ``cfg.landing_drop``
+    below the stance foot, linearly
+    with the drop up to ``cfg.w_z_max_landing`` at ``cfg.landing_drop_full`` (module docstring)."""
+    weight = np.full(t.size, cfg.w_z_max, dtype=float)
+    span = cfg.landing_drop_full - cfg.landing_drop
+    for step in steps:
+        # The landing leg's drop below the stance foot (one rise on stairs, where the swing foot drops two).
+        drop = float(step.start[step.stance_side].position[2] - step.target.position[2])
+        deep = float(np.clip((drop - cfg.landing_drop - _DROP_ROUNDING) / (span - _DROP_ROUNDING), 0.0, 1.0))
+        if deep > 0.0:
+            window = (t >= step.t_touchdown - cfg.landing_window) & (t <= step.t_touchdown)
+            w = cfg.w_z_max + deep * (cfg.w_z_max_landing - cfg.w_z_max)
+            weight[window] = np.maximum(weight[window], w)
+    return weight
+
+
 def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCache) -> OnProblem:
     """Sample the 2-D model, place the control points, build the spline, the cost and z_b,init.
 
@@ -419,7 +481,10 @@ def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCac
     p_init = initial_solution(spline, steps, t1, t, z_max, cfg)
     z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
     z_top = model.z_at_knee(inputs, top_knee_reserve(steps, t, cfg))  # z_max for zero reserves
-    cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration)
+    z_max_weight = landing_weight(steps, t, cfg)
+    if np.all(z_max_weight == cfg.w_z_max):
+        z_max_weight = None  # no deep landing in the horizon
+    cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration, z_max_weight)
     return OnProblem(model, inputs, z_min, z_max, z_floor, t1, spline, z_map, cost, p_init)
 
 
