@@ -5,7 +5,8 @@ Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + =
 1. flat, from ``t_start`` (mid double support: both feet flat and at rest) to the heel-off start; the
    trailing foot of a step down starts its heel-off ``early_heel_off`` before ``t_start`` instead, in the
    previous step's single support, so its ankle is not at its dorsiflexion limit when the other foot lands
-   (from a drop of ``deep_drop[0]`` on, earlier and faster: ``deep_early_heel_off_share``, ``deep_heel_up_share``);
+   (from a drop of ``deep_drop[0]`` on, earlier and faster: ``deep_early_heel_off_share``,
+   ``deep_heel_up_share``);
 2. heel-off, ending at lift-off: the foot rotates about its toe axis while the toe segment stays flat and
    fixed (``toe_angle = -pitch``), so the sole point moves on a circle of radius ``toe_axis_x`` about the
    axis; the pitch at lift-off grows with how far the foot trails the stance foot (0 when it does not);
@@ -85,12 +86,13 @@ class FootTrajectoryConfig:
     previous step's late single support, before the leading foot lands); 0: at the step's start."""
     deep_drop: tuple[float, float] = (0.18, 0.20)
     """Step-down heights [m] between which the trailing foot's early heel-off goes from ``early_heel_off``
-    (and its pitch rising over the whole heel-off) to ``deep_early_heel_off_share`` of the step's duration (its pitch reached after
-    ``deep_heel_up_share`` of the heel-off, then held to lift-off), linearly. Stepping down 20 cm with
-    0.40 m steps the 2-D height window closes about 0.06 s before the leading foot lands, which was when
-    the trailing heel began to rise: its ankle reached its stop (docs/DESIGN_NOTES.md, "Stairs: the
-    trailing ankle on a 20 cm step down"). Below ``deep_drop[0]`` nothing changes (the 18 cm staircases at
-    0.8 s fell in their closing steps with the deep setting everywhere)."""
+    (and its pitch rising over the whole heel-off) to ``deep_early_heel_off_share`` of the step's duration
+    (its pitch reached after ``deep_heel_up_share`` of the heel-off, then held to lift-off), linearly.
+    Stepping down 20 cm with 0.40 m steps the 2-D height window closes about 0.06 s before the leading
+    foot lands, which was when the trailing heel began to rise: its ankle reached its stop
+    (docs/DESIGN_NOTES.md, "Stairs: the trailing ankle on a 20 cm step down"). Below ``deep_drop[0]``
+    nothing changes (the 18 cm staircases at 0.8 s fell in their closing steps with the deep setting
+    everywhere)."""
     deep_early_heel_off_share: float = 0.25
     """``early_heel_off`` for a drop of ``deep_drop[1]`` or more, as a share of the step's duration [-]
     (0.20 s at 0.8 s steps, 0.25 s at 1.0 s). With the ``on`` method's landing weight
