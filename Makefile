@@ -39,7 +39,7 @@ bench: setup
 
 ## Regenerate the README's results: the full bench, perf, the picture, then copy them into README.md.
 docs: setup
-	$(VENV)/bin/lola-sim bench --rerun --robots lola talos --out docs/bench || [ $$? -eq 1 ]  # 1: some runs fell; 2: bad input
+	$(VENV)/bin/lola-sim bench --rerun --jobs 1 --robots lola talos --out docs/bench || [ $$? -eq 1 ]  # 1: some runs fell; 2: bad input
 	$(VENV)/bin/lola-sim perf --out docs/bench --bench docs/bench
 	$(VENV)/bin/lola-sim render platform_12_5 --out docs/bench/platform_12_5.png
 	$(VENV)/bin/lola-sim render stairs_18 --steps 10 --out docs/bench/stairs_18.png

@@ -207,9 +207,11 @@ def test_progress_says_what_it_does_from_the_start_to_the_figures(tmp_path, monk
 
 @pytest.mark.parametrize(
     ("runs", "cpus", "jobs"),
-    [(36, 1, 1), (36, 2, 1), (4, 2, 1), (4, 8, 1), (9, 8, 3), (36, 8, 7), (36, 4, 3)],
+    [(36, 1, 1), (36, 2, 2), (6, 2, 2), (5, 2, 1), (2, 2, 1), (4, 8, 1), (9, 8, 3), (36, 8, 7), (36, 4, 3)],
 )
-def test_the_default_job_count_is_one_on_two_cpus_and_one_per_four_runs_beyond(runs, cpus, jobs):
+def test_the_default_job_count_is_two_on_two_cpus_from_six_runs_and_one_per_four_runs_beyond(
+    runs, cpus, jobs
+):
     from lola_sim.studies.runner import default_jobs
 
     assert default_jobs(runs, cpus) == jobs

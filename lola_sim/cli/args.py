@@ -123,7 +123,7 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--scenarios", nargs="+", metavar="SCENARIO", help="default: every shipped scenario")
     add_methods(b)
     b.add_argument("--out", metavar="DIR", type=Path, default=Path("out/bench"), help="default: out/bench")
-    add_study_options(b, "1 on <= 2 CPUs, else 1 per 4 runs; Ray: every CPU")
+    add_study_options(b, "on 2 CPUs 2 from 6 runs on, else 1; more CPUs: 1 per 4 runs; Ray: every CPU")
     b.add_argument(
         "--steps",
         metavar="N",

@@ -191,19 +191,27 @@ class Backend(Protocol):
     ) -> Iterator[Finished | tuple[Task, ...]]: ...
 
 
-def default_jobs(n_runs: int, cpus: int | None = None) -> int:
-    """Worker processes when none are asked for: one on a machine with one or two CPUs, else one per four
-    tasks up to all CPUs but one.
+#: On two CPUs, the task count from which two workers are faster than one (measured at 6; at 2 they were
+#: not always).
+TWO_WORKERS_FROM = 6
 
-    Each spawned worker pays its own start-up (the imports and loading the compiled tick: about 3 s of CPU,
-    as much as two or three recorded runs), and the parent and the operating system need a CPU too. On the
-    2-core machine two workers were slower than one, under load and without (docs/DESIGN_NOTES.md "Bench
-    jobs"); a larger machine has CPUs to spare for workers that each walk several runs.
+
+def default_jobs(n_runs: int, cpus: int | None = None) -> int:
+    """Worker processes when none are asked for: one on one CPU; on two CPUs two from
+    :data:`TWO_WORKERS_FROM` tasks on, else one; on more CPUs one per four tasks up to all CPUs but one.
+
+    Each spawned worker pays its own start-up (the imports and loading the compiled tick), and the parent and
+    the operating system need a CPU too. Since the tick is built ahead of time a worker starts in about 0.5 s
+    of CPU instead of 3 s, and on the 2-core machine two workers walk 6 runs in 0.84 of one worker's time
+    (2 runs: 0.92, one pair of three slower; docs/DESIGN_NOTES.md "Bench jobs"); a larger machine has CPUs
+    to spare for workers that each walk several runs.
     """
     if cpus is None:
         cpus = os.cpu_count() or 1
-    if cpus <= 2:
+    if cpus <= 1:
         return 1
+    if cpus == 2:
+        return 2 if n_runs >= TWO_WORKERS_FROM else 1
     return max(1, min(cpus - 1, math.ceil(n_runs / 4)))
 
 

@@ -330,7 +330,7 @@ def _parser(prog: str) -> argparse.ArgumentParser:
                        default=list(default), help=text)  # fmt: skip
     steady = bounded(int, lambda n: 1 <= n <= MAX_REPEAT, f"an integer in 1 .. {MAX_REPEAT}")
     p.add_argument("--steady-steps", metavar="N", type=steady, default=6, help="steps of L at T (default: 6)")
-    add_study_options(p, "1 on <= 2 CPUs, else 1 per 4 runs; Ray: every CPU")
+    add_study_options(p, "on 2 CPUs 2 from 6 runs on, else 1; more CPUs: 1 per 4 runs; Ray: every CPU")
     p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
     return p
 
