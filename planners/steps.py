@@ -68,6 +68,19 @@ class StepLimits:
         )
 
 
+#: Height [m] by which a drop may exceed the start of a drop-dependent blend by rounding alone (stair
+#: heights are sums of rises): :func:`drop_share` ignores that much.
+DROP_ROUNDING = 1e-6
+
+
+def drop_share(drop: float, lo: float, hi: float) -> float:
+    """How far a step-down height ``drop`` [m] lies between ``lo`` and ``hi`` [m], in [0, 1]: 0 up to ``lo``
+    (and rounding above it, :data:`DROP_ROUNDING`), 1 from ``hi`` on, linear between. The deep-drop
+    settings of the swing (``FootTrajectoryConfig.deep_drop``) and of ``on``'s landing weight
+    (``OnConfig.landing_drop``) blend in with it."""
+    return float(np.clip((drop - lo - DROP_ROUNDING) / (hi - lo - DROP_ROUNDING), 0.0, 1.0))
+
+
 def sole_points(robot: RobotDescription, n_x: int = 9, n_y: int = 5, inflate: float = 0.0) -> np.ndarray:
     """A grid (n_x * n_y, 2) over the flat sole rectangle, heel to toe tip, in the sole frame [m].
 

@@ -42,13 +42,11 @@ from .errors import ConfigError, InfeasibleStep
 from .pattern import Step
 from .polynomial import blend
 from .robot import RobotDescription
-from .steps import sole_points
+from .steps import drop_share, sole_points
 from .terrain import Terrain
 
 _TOLERANCE = 1e-7
 """Penetration the clearance check tolerates [m] (rounding)."""
-_DROP_ROUNDING = 1e-6
-"""Height [m] by which a drop may exceed ``deep_drop[0]`` by rounding (stair heights are sums of rises)."""
 _LEVEL_SLACK = 5e-3
 """Height [m] by which the terrain under a toe axis or heel edge may lie below it and still support it (the
 initial feet may stand this far above the terrain, planners/steps.py)."""
@@ -444,8 +442,7 @@ def plan_swing(
     if drop > 0.5 * config.toe_strike_drop and config.early_heel_off > 0.0 and robot.has_toe:
         # The trailing foot of a step down: its heel rises in the step before, ahead of the landing (on its
         # toe segment: a foot without a toe cannot stand on its front edge alone, and keeps its heel down).
-        lo, hi = config.deep_drop
-        deep = float(np.clip((drop - lo - _DROP_ROUNDING) / (hi - lo - _DROP_ROUNDING), 0.0, 1.0))
+        deep = drop_share(drop, *config.deep_drop)
         deep_early = config.deep_early_heel_off_share * step.duration
         t_ho = step.t_start - config.early_heel_off - deep * (deep_early - config.early_heel_off)
         if deep > 0.0:

@@ -55,15 +55,12 @@ import numpy as np
 from ..errors import ConfigError, PlanningError
 from ..pattern import Step, TorsoHeightPlan, TorsoSolveReport
 from ..robot import SIDES
+from ..steps import drop_share
 from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .inputs2d import SagittalInputs, horizon_samples
 from .model2d import Model2D, Model2DCache
 from .spline import LinearMap, TorsoSpline
-
-_DROP_ROUNDING = 1e-6
-"""Height [m] by which a drop may exceed ``OnConfig.landing_drop`` by rounding (stair heights are sums of
-rises)."""
 
 _STATUS = {
     nlopt.SUCCESS: "success",
@@ -435,11 +432,10 @@ def landing_weight(steps: tuple[Step, ...], t: np.ndarray, cfg: OnConfig) -> np.
     below the stance foot, linearly
     with the drop up to ``cfg.w_z_max_landing`` at ``cfg.landing_drop_full`` (module docstring)."""
     weight = np.full(t.size, cfg.w_z_max, dtype=float)
-    span = cfg.landing_drop_full - cfg.landing_drop
     for step in steps:
         # The landing leg's drop below the stance foot (one rise on stairs, where the swing foot drops two).
         drop = float(step.start[step.stance_side].position[2] - step.target.position[2])
-        deep = float(np.clip((drop - cfg.landing_drop - _DROP_ROUNDING) / (span - _DROP_ROUNDING), 0.0, 1.0))
+        deep = drop_share(drop, cfg.landing_drop, cfg.landing_drop_full)
         if deep > 0.0:
             window = (t >= step.t_touchdown - cfg.landing_window) & (t <= step.t_touchdown)
             w = cfg.w_z_max + deep * (cfg.w_z_max_landing - cfg.w_z_max)
