@@ -7,6 +7,10 @@ export MUJOCO_GL ?= egl
 .PHONY: setup test test-fast demo lint format bench docs clean
 
 setup: $(STAMP)
+	@# Byte-compile the project's own modules: an editable install leaves them uncompiled, and where
+	@# PYTHONDONTWRITEBYTECODE is set (as on these machines) every command would recompile all 80 of them
+	@# (about 0.25 s of each start-up). Only changed files are rewritten; a stale file is never used.
+	@$(PY) -m compileall -q lola_sim planners >/dev/null
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)

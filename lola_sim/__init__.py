@@ -1,15 +1,13 @@
 """The simulated world of lola-sim: scenes, the 1 kHz feedback controller, runs, recordings, benchmarks."""
 
-import os as _os
+from typing import TYPE_CHECKING as _TYPE_CHECKING
+
+from lola_sim import gl_backend as _gl_backend
+from planners.lazy import lazy_exports as _lazy_exports  # the standard library only: mujoco not yet
 
 # dm_control and mujoco choose their OpenGL backend when first imported. Without a display, pick the
 # headless EGL backend here, once, before any submodule imports them (an explicit MUJOCO_GL always wins).
-if "MUJOCO_GL" not in _os.environ and not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
-    _os.environ["MUJOCO_GL"] = "egl"
-
-from typing import TYPE_CHECKING as _TYPE_CHECKING
-
-from planners.lazy import lazy_exports as _lazy_exports
+_gl_backend.default_headless()
 
 # The public names load on first use (PEP 562), so that ``lola-sim --help`` or ``import
 # lola_sim.cli.commands`` does not import MuJoCo, Numba and Rerun; ``from lola_sim import run`` imports the

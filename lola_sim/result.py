@@ -15,15 +15,14 @@ import dataclasses
 import json
 import math
 import os
-import platform
 from dataclasses import dataclass, field
 from enum import StrEnum
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lola_sim.versions import package_versions
 from planners.errors import ConfigError, ReadError, WriteError
 from planners.robots import DEFAULT_ROBOT, leg_joint_names
 
@@ -51,9 +50,6 @@ class Outcome(StrEnum):
 #: The outcomes' strings, in :class:`Outcome` order.
 OUTCOMES = tuple(o.value for o in Outcome)
 
-#: Distributions whose versions go into every result file.
-_PACKAGES = ("lola-sim", "mujoco", "pin", "numpy", "scipy", "nlopt", "rerun-sdk", "dm-control")
-
 #: Result fields that are wall-clock timings (they differ between repeats of the same run).
 TIMING_FIELDS = (
     "wall_time",
@@ -75,17 +71,6 @@ TIMING_CYCLE_KEYS = ("optimize_time",)
 
 #: Float fields that JSON stores as null when not finite, and that read back as NaN.
 _FLOAT_FIELDS = ("sim_time", "wall_time", "real_time_factor", "joint_velocity_cost", "final_position_error")
-
-
-def package_versions() -> dict[str, str | None]:
-    """Python and the versions of the packages a run depends on (``None``: not installed)."""
-    out: dict[str, str | None] = {"python": platform.python_version()}
-    for name in _PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
 
 
 def without_timings(result: dict[str, Any]) -> dict[str, Any]:

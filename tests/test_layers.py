@@ -22,6 +22,8 @@ LAYERS = {
     "lola_sim.arguments": 1,
     "lola_sim.result": 1,
     "lola_sim.output_paths": 1,
+    "lola_sim.versions": 1,
+    "lola_sim.gl_backend": 1,
     "lola_sim.world": 2,
     "lola_sim.control": 3,
     "lola_sim.recording": 3,
@@ -31,7 +33,14 @@ LAYERS = {
     "lola_sim.cli": 7,
 }
 #: The top-level contract modules form one unit: they may import each other.
-CONTRACTS = ("lola_sim.defaults", "lola_sim.arguments", "lola_sim.result", "lola_sim.output_paths")
+CONTRACTS = (
+    "lola_sim.defaults",
+    "lola_sim.arguments",
+    "lola_sim.result",
+    "lola_sim.output_paths",
+    "lola_sim.versions",
+    "lola_sim.gl_backend",
+)
 #: The package's public face re-exports from the layers below it (lazily, PEP 562).
 FACADE = "lola_sim"
 

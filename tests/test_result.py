@@ -154,3 +154,20 @@ def test_summary_gives_the_legs_smallest_margin_apart_from_an_arm_nearer_its_lim
     lines = result.summary().splitlines()
     assert "| smallest joint-limit margin, legs | -0.6 deg (right_ankle_pitch) |" in lines
     assert "| smallest joint-limit margin, all joints | -1.1 deg (left_shoulder_roll) |" in lines
+
+
+def test_package_versions_are_the_installed_distributions():
+    """The versions read off the dist-info files are importlib.metadata's, for every package a result
+    names; an unknown distribution has none."""
+    from importlib import metadata
+
+    from lola_sim.versions import PACKAGES, distribution_version
+
+    versions = package_versions()
+    for name in PACKAGES:
+        try:
+            expected = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            expected = None
+        assert versions[name] == expected, name
+    assert distribution_version("no-such-distribution-lola-sim") is None

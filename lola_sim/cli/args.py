@@ -25,12 +25,9 @@ def _torso_option(text: str) -> tuple[str, str]:
 
 def package_version() -> str:
     """The installed lola-sim version (``pyproject.toml``); ``unknown`` in a tree that is not installed."""
-    from importlib import metadata
+    from lola_sim.versions import distribution_version
 
-    try:
-        return metadata.version("lola-sim")
-    except metadata.PackageNotFoundError:
-        return "unknown"
+    return distribution_version("lola-sim") or "unknown"
 
 
 class _DeprecatedAlias(argparse.Action):

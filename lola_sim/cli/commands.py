@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
+import lola_sim.gl_backend as gl_backend
 from lola_sim.arguments import check_study_options
 from lola_sim.cli.args import DEMO_DIR, DEMO_SCENARIO, STUDY_COMMANDS, build_parser
 from lola_sim.defaults import DEFAULT_METHOD
@@ -119,7 +120,6 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
     check_output_file("--json", json_path)
     check_output_file("--record", command.record)
     check_distinct({"--json": json_path, "--record": command.record})
-    os.environ.setdefault("MUJOCO_GL", "egl")  # headless: dm_control picks its backend on import
     import lola_sim.simulation.interrupts as interrupts
     import lola_sim.simulation.runner as simulation
 
@@ -403,8 +403,7 @@ def _main(argv: Sequence[str] | None) -> int:
             check_study_options(parser, args)
         except SystemExit as exc:
             return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
-    if args.command != "view":  # headless unless the caller chose; the viewer needs the default (glfw)
-        os.environ.setdefault("MUJOCO_GL", "egl")
+    gl_backend.for_command(args.command)
     try:
         if args.command == "scenarios":
             return print_scenarios(robot=args.robot)

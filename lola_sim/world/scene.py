@@ -7,6 +7,7 @@ compares every array), without importing dm_control (half a second and about 70 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -53,10 +54,8 @@ class Scene:
 
     model: mujoco.MjModel
     """The compiled MuJoCo model (keyframes ``stand`` and ``zero`` included)."""
-    xml: str
-    """The MJCF of the whole scene as one string (``MjSpec.to_xml``); ``scene.xml`` has no file assets, so
-    ``mujoco.MjModel.from_xml_string(xml)`` compiles it on its own (to the model up to the rounding of the
-    numbers written out: :attr:`model` is compiled from the spec itself)."""
+    spec: mujoco.MjSpec = field(repr=False)
+    """The spec :attr:`model` was compiled from (not to be edited: :attr:`xml` writes it out)."""
     terrain: Terrain
     """The terrain the boxes were built from."""
     terrain_geoms: tuple[str, ...]
@@ -66,6 +65,14 @@ class Scene:
     fall_geoms: tuple[str, ...]
     """The robot's collision geoms other than the support geoms: a contact of any of them is a fall. Each has
     a contact sensor ``fall_contact_<name>`` (:meth:`fall_sensor_addresses`)."""
+
+    @cached_property
+    def xml(self) -> str:
+        """The MJCF of the whole scene as one string (``MjSpec.to_xml``, written on first use: about 25 ms that
+        a walk does not need); ``scene.xml`` has no file assets, so ``mujoco.MjModel.from_xml_string(xml)``
+        compiles it on its own (to the model up to the rounding of the numbers written out: :attr:`model` is
+        compiled from the spec itself)."""
+        return self.spec.to_xml()
 
     def fall_sensor_addresses(self) -> np.ndarray:
         """Where the :attr:`fall_geoms`' contact counts are in ``MjData.sensordata`` (int64, same order)."""
@@ -242,7 +249,7 @@ def build_scene(
     model = spec.compile()
     return Scene(
         model=model,
-        xml=spec.to_xml(),
+        spec=spec,
         terrain=terrain,
         terrain_geoms=tuple(terrain_geom_name(b) for b in terrain.boxes),
         support_geom_ids=support_geom_ids(model),
