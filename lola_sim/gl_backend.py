@@ -36,3 +36,12 @@ def for_command(command: str) -> None:
         os.environ["MUJOCO_GL"] = "disable"
     elif command != "view":
         os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def caller_environment() -> dict[str, str]:
+    """``os.environ`` without a ``MUJOCO_GL`` that :func:`default_headless` set: for a child ``lola-sim``
+    process that should choose its own backend as a user's command does."""
+    env = dict(os.environ)
+    if _defaulted:
+        env.pop("MUJOCO_GL", None)
+    return env

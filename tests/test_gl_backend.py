@@ -62,3 +62,11 @@ def test_a_walk_from_the_command_line_imports_no_opengl(tmp_path):
     )
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert "OPENGL False 0" in out.stdout, out.stdout + out.stderr
+
+
+def test_a_child_command_chooses_its_own_backend(fresh, monkeypatch):
+    gl_backend.default_headless()
+    assert "MUJOCO_GL" not in gl_backend.caller_environment()
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    monkeypatch.setattr(gl_backend, "_defaulted", False)
+    assert gl_backend.caller_environment()["MUJOCO_GL"] == "osmesa"

@@ -10,7 +10,6 @@ median, the minimum and the maximum of the repeats.
 from __future__ import annotations
 
 import json
-import os
 import statistics
 import subprocess
 import sys
@@ -18,6 +17,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import lola_sim.gl_backend as gl_backend
 from lola_sim.defaults import DEFAULT_METHOD
 
 
@@ -93,7 +93,7 @@ def measure(case: ProcessCase, repeats: int = 3) -> dict:
     """``case`` ``repeats`` times: median / min / max of wall time, CPU time and peak memory; for a walk its
     simulated time [s], the end-to-end real-time factor (simulated time / median wall time) and the JSON's
     loop-only factor (the median of the repeats)."""
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    env = gl_backend.caller_environment()  # the backend the command picks for itself (none for a walk)
     runs, loop_factors, sim_time, outcome, builds = [], [], None, None, set()
     for _ in range(repeats):
         with tempfile.TemporaryDirectory(prefix="lola-sim-perf-") as tmp:

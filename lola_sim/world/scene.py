@@ -68,10 +68,10 @@ class Scene:
 
     @cached_property
     def xml(self) -> str:
-        """The MJCF of the whole scene as one string (``MjSpec.to_xml``, written on first use: about 25 ms that
-        a walk does not need); ``scene.xml`` has no file assets, so ``mujoco.MjModel.from_xml_string(xml)``
-        compiles it on its own (to the model up to the rounding of the numbers written out: :attr:`model` is
-        compiled from the spec itself)."""
+        """The MJCF of the whole scene as one string (``MjSpec.to_xml``, written on first use: about 25 ms
+        that a walk does not need); ``scene.xml`` has no file assets, so
+        ``mujoco.MjModel.from_xml_string(xml)`` compiles it on its own (to the model up to the rounding of the
+        numbers written out: :attr:`model` is compiled from the spec itself)."""
         return self.spec.to_xml()
 
     def fall_sensor_addresses(self) -> np.ndarray:
