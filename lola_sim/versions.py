@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 import re
@@ -28,20 +29,17 @@ def distribution_version(name: str) -> str | None:
     file ``importlib.metadata`` reads: that module and its e-mail parser would add about 50 ms to every
     run's start-up. Other kinds of installs (``.egg-info``) fall back to ``importlib.metadata``.
     """
-    wanted = _normalized(name)
-    for folder in sys.path:
-        for entry in _dist_infos(folder):
-            if _normalized(entry.partition("-")[0]) != wanted:
-                continue
-            try:
-                with open(os.path.join(folder, entry, "METADATA"), encoding="utf-8") as f:
-                    for line in f:
-                        if not line.strip():
-                            break  # the end of the headers
-                        if line.startswith("Version:"):
-                            return line.partition(":")[2].strip()
-            except OSError:
-                pass
+    found = _dist_infos(tuple(sys.path)).get(_normalized(name))
+    if found is not None:
+        try:
+            with open(os.path.join(*found, "METADATA"), encoding="utf-8") as f:
+                for line in f:
+                    if not line.strip():
+                        break  # the end of the headers
+                    if line.startswith("Version:"):
+                        return line.partition(":")[2].strip()
+        except OSError:
+            pass
     from importlib import metadata
 
     try:
@@ -55,10 +53,16 @@ def _normalized(name: str) -> str:
     return re.sub(r"[-_.]+", "_", name).lower()
 
 
-def _dist_infos(folder: str) -> list[str]:
-    """The ``*.dist-info`` entries of a ``sys.path`` folder (none where it is a zip or missing), sorted: the
-    same first match on every machine."""
-    try:
-        return sorted(e for e in os.listdir(folder or ".") if e.endswith(".dist-info"))
-    except OSError:
-        return []
+@functools.cache
+def _dist_infos(path: tuple[str, ...]) -> dict[str, tuple[str, str]]:
+    """The first ``(folder, <name>-<version>.dist-info)`` of each normalized distribution name on ``path``
+    (``sys.path``): each folder listed once per process (zips and missing folders have none)."""
+    first: dict[str, tuple[str, str]] = {}
+    for folder in path:
+        try:
+            entries = sorted(e for e in os.listdir(folder or ".") if e.endswith(".dist-info"))
+        except OSError:
+            continue
+        for entry in entries:
+            first.setdefault(_normalized(entry.partition("-")[0]), (folder or ".", entry))
+    return first

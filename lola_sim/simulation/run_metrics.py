@@ -14,10 +14,10 @@ if TYPE_CHECKING:
     from lola_sim.control.tick import TickLog
 
 
-def _stats(values: list[float]) -> dict[str, float]:
+def _stats(values: list[float] | np.ndarray) -> dict[str, float]:
     """{"median", "p99", "max"} [s] of a list of timings (zeros when empty); the 99th percentile tells a
     slow tick from the odd one the operating system or the garbage collector stretched."""
-    if not values:
+    if len(values) == 0:
         return {"median": 0.0, "p99": 0.0, "max": 0.0}
     return {
         "median": float(np.median(values)),
@@ -40,16 +40,17 @@ class RunLog:
 
     def __init__(self, robot: RobotDescription, dt: float, sections: tuple[str, ...]):
         self.robot, self.dt, self.section_names = robot, dt, sections
-        self.q: list[np.ndarray] = []
-        self.q_dot: list[np.ndarray] = []
-        self.com: list[np.ndarray] = []
-        self.com_planned: list[np.ndarray] = []
-        self.zmp: list[np.ndarray] = []
-        self.zmp_planned: list[np.ndarray] = []
-        self.tick_time: list[float] = []
-        self.ik_residual: list[float] = []
-        # One flat list of every tick's section times (one extend per tick instead of six appends); the
-        # per-section series are cut out of it when asked for.
+        n_joints = 0 if robot is None else len(robot.joint_names)
+        empty = np.zeros((0, 3))
+        self.q, self.q_dot = np.zeros((0, n_joints)), np.zeros((0, n_joints))
+        """Joint angles [rad] and rates [rad/s] per tick, (n_ticks, n_joints)."""
+        self.com, self.com_planned = empty, empty
+        """Measured (ground truth) and planned CoM [m] per tick, (n_ticks, 3)."""
+        self.zmp, self.zmp_planned = empty, empty
+        """Measured and planned ZMP [m] per tick, (n_ticks, 3) (NaN where no foot is loaded)."""
+        self.tick_time, self.ik_residual = np.zeros(0), np.zeros(0)
+        """Wall-clock time of each tick [s]; the whole-body IK's residual [m, rad] per tick."""
+        # One flat list of every tick's section times; the per-section series are cut out of it when asked.
         self._section_times: list[float] = []
 
     def __len__(self) -> int:
@@ -92,9 +93,11 @@ class RunLog:
         if len({len(r) for r in rows}) != 1:
             counts = [len(r) for r in rows]
             raise ConfigError("RunLog.set_rows", "rows", f"row counts differ: {counts}", "one count")
-        self.q, self.q_dot, self.com, self.com_planned = list(q), list(q_dot), list(com), list(com_planned)
-        self.zmp, self.zmp_planned = list(zmp), list(zmp_planned)
-        self.tick_time, self.ik_residual = [float(v) for v in tick_time], [float(v) for v in ik_residual]
+        self.q, self.q_dot = np.asarray(q, dtype=float), np.asarray(q_dot, dtype=float)
+        self.com, self.com_planned = np.asarray(com, dtype=float), np.asarray(com_planned, dtype=float)
+        self.zmp, self.zmp_planned = np.asarray(zmp, dtype=float), np.asarray(zmp_planned, dtype=float)
+        self.tick_time = np.asarray(tick_time, dtype=float)
+        self.ik_residual = np.asarray(ik_residual, dtype=float)
 
     def set_sections(self, times: np.ndarray) -> None:
         """All ticks' section times [s] at once, (n_ticks, len(section_names)); replaces what was logged.
@@ -127,7 +130,7 @@ class RunLog:
         (trapezoid weights), so closed-loop and planned numbers come from one implementation.
         """
         names = self.robot.joint_names
-        if not self.q:
+        if len(self.q) == 0:
             return {
                 "joint_limit_margin": {},
                 "time_at_limit": {},
@@ -136,13 +139,13 @@ class RunLog:
                 "zmp_tracking_error": {"rms": 0.0, "max": 0.0},
                 "controller_tick_time": _stats([]),
             }
-        q, q_dot = np.array(self.q), np.array(self.q_dot)
+        q, q_dot = self.q, self.q_dot
         t = np.arange(len(q)) * self.dt
         limits = self.robot.hardware_limits
         margin = joint_limit_margins(q, limits)
         at_limit = time_at_limit(t, q, limits, AT_LIMIT_BAND)
-        com_err = np.linalg.norm(np.array(self.com) - np.array(self.com_planned), axis=1)
-        zmp_err = np.linalg.norm(np.array(self.zmp)[:, :2] - np.array(self.zmp_planned)[:, :2], axis=1)
+        com_err = np.linalg.norm(self.com - self.com_planned, axis=1)
+        zmp_err = np.linalg.norm(self.zmp[:, :2] - self.zmp_planned[:, :2], axis=1)
         zmp_err = zmp_err[np.isfinite(zmp_err)]
         return {
             "joint_limit_margin": {n: float(v) for n, v in zip(names, margin, strict=True)},

@@ -385,7 +385,7 @@ class _Run:
             capped_cycles=sum(c.get("status") in WALL_CLOCK_STATUSES for c in self.torso_cycles),
             extra={
                 "torso_height_cycles": self.torso_cycles,
-                "ik_residual_max": float(max(self.log.ik_residual, default=0.0)),
+                "ik_residual_max": float(np.max(self.log.ik_residual, initial=0.0)),
                 "tick_sections": self.log.section_stats(),
                 "planning_cpu_time": timing_stats(self.planning_cpu),
                 "ticks": len(self.log),
