@@ -195,11 +195,25 @@ class RobotDescription:
 
 
 def load_pinocchio_model(path: str | Path = DEFAULT_MODEL_PATH) -> pin.Model:
-    """Load the MJCF as a Pinocchio model (free flyer from the MJCF's free joint)."""
+    """Load the MJCF as a Pinocchio model (free flyer from the MJCF's free joint): a fresh copy each call.
+
+    The file is parsed once per version of it (path, modification time and size) and copied after that: a
+    run asks for the model about six times (description, planner, estimator, start pose), and parsing
+    took 4-9 ms each where a copy takes 0.03 ms.
+    """
     path = Path(path)
     if not path.is_file():
         raise ModelError(str(path), "file", path.name)
-    return pin.buildModelFromMJCF(str(path))
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    parsed = _PARSED_MODELS.get(key)
+    if parsed is None:
+        parsed = _PARSED_MODELS[key] = pin.buildModelFromMJCF(str(path))
+    return pin.Model(parsed)
+
+
+#: Pinocchio models parsed from MJCF files, by (resolved path, mtime [ns], size [bytes]); never handed out.
+_PARSED_MODELS: dict[tuple[str, int, int], pin.Model] = {}
 
 
 def _frame_placement(model: pin.Model, data: pin.Data, name: str, path: Path) -> pin.SE3:

@@ -172,3 +172,27 @@ def test_free_flyer_joint_needs_exactly_one_and_only_hinges_besides():
         free_flyer_joint(_model(hinge), "m.xml")
     with pytest.raises(ModelError, match="joint 's' has 4 coordinates"):
         free_flyer_joint(_model(root, ball), "m.xml")
+
+
+def test_the_pinocchio_model_is_a_fresh_copy_of_the_parsed_file(tmp_path):
+    """load_pinocchio_model parses a file once and hands out copies: equal to a fresh parse, independent of
+    each other, and parsed again when the file changes."""
+    import shutil
+
+    import pinocchio as pin
+
+    from planners.robot import DEFAULT_MODEL_PATH, load_pinocchio_model
+
+    first, second = load_pinocchio_model(), load_pinocchio_model()
+    assert first == pin.buildModelFromMJCF(str(DEFAULT_MODEL_PATH))
+    first.lowerPositionLimit[7] += 1.0
+    assert (
+        second.lowerPositionLimit[7]
+        == load_pinocchio_model().lowerPositionLimit[7]
+        != first.lowerPositionLimit[7]
+    )
+    copy = tmp_path / DEFAULT_MODEL_PATH.name
+    shutil.copy(DEFAULT_MODEL_PATH, copy)
+    assert load_pinocchio_model(copy).njoints == second.njoints
+    copy.write_text(copy.read_text().replace('joint name="right_toe"', 'joint name="right_toe_renamed"'))
+    assert "right_toe_renamed" in list(load_pinocchio_model(copy).names)

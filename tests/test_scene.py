@@ -260,3 +260,16 @@ def test_the_scene_is_the_model_dm_control_compiled_array_for_array(terrain):
         if mat_ours >= 0:
             assert ours.material(mat_ours).name == theirs.material(mat_theirs).name
             np.testing.assert_array_equal(ours.mat_rgba[mat_ours], theirs.mat_rgba[mat_theirs])
+
+
+@pytest.mark.parametrize("robot", ["lola", "talos"])
+def test_the_scene_textures_are_small(robot):
+    """MuJoCo builds every builtin texture at each compile: the skybox at 512 x 3072 took 50-60 ms of a
+    scene's ~60 ms compile, twice per run (models/lola/CHANGELOG.md 0.1.3). All textures together stay
+    under 1 MB (the 300 x 300 checker and the 64 x 384 gradient: 0.34 MB of RGB; the old skybox: 4.7 MB)."""
+    from lola_sim.world.robots import flat_scene_spec
+
+    spec, _ = flat_scene_spec(robot, None)
+    model = spec.compile()
+    assert model.ntex >= 2  # the floor's checker and the skybox are still there
+    assert model.ntexdata < 1_000_000, f"{model.ntexdata} bytes of texture data"
