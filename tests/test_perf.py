@@ -51,6 +51,7 @@ def test_perf_md_prints_the_numbers_next_to_the_budgets(perf_out):
     run = result.data["long_run"]
     assert "`lola-sim perf --test`" in md
     assert "median < 10 ms, max < 40 ms" in md and "median < 50 ms" in md and ">= 10 x" in md
+    assert "with `on` (issue 14) median < 5 ms" in md
     assert f"{run['python_tick']['real_time_factor']:.2f} x" in md and "Python tick: sections" in md
     factors = run["real_time_factor_runs"]
     assert len(factors) == 2 and run["real_time_factor"] in factors
@@ -82,6 +83,8 @@ def test_perf_times_whole_processes_from_outside(perf_out):
     w = walk["wall"]
     assert f"| `lola-sim {walk_name} --json {{tmp}}/result.json` | {w['median']:.2f} " in md
     assert "< 0.5 s: " in md and "< 1.5 s, < 300 MiB: " in md
+    scenarios = next(line for line in md.splitlines() if line.startswith("| `lola-sim scenarios`"))
+    assert scenarios.endswith(("< 0.5 s: within |", "< 0.5 s: **over** |"))  # issue 14's start-up budget
 
 
 def test_long_walk_lasts_at_least_the_asked_time():

@@ -37,8 +37,11 @@ BUDGETS = {
     "torso_optimization_median": 0.010,
     "torso_optimization_max": 0.040,
     "planning_cycle_median": 0.050,
+    # issue 14: the paper's method's planning cycle (two-step horizon), median
+    "planning_cycle_median_on": 0.005,
     "real_time_factor_min": 10.0,
-    # whole processes (DESIGN.md "start-up", issue 14): --help and argument errors, one run of a 12 s walk
+    # whole processes (DESIGN.md "start-up", issue 14): --help, argument errors and the scenario list, one
+    # run of a 12 s walk
     "start_up_wall_max": 0.5,
     "run_wall_max": 1.5,
     "run_real_time_factor_min": 8.0,

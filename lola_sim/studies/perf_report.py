@@ -80,7 +80,7 @@ def _process_lines(data: dict) -> list[str]:
                 mib = b["run_peak_memory_max"] / MIB
                 ok = wall["median"] < b["run_wall_max"] and rss["median"] < b["run_peak_memory_max"]
                 budget = f"< {b['run_wall_max']:g} s, < {mib:.0f} MiB: {_verdict(ok)}"
-        elif row["name"] in ("--help",) or row["name"].startswith("argument error"):
+        elif row["name"] in ("--help", "scenarios") or row["name"].startswith("argument error"):
             budget = f"< {b['start_up_wall_max']:g} s: {_verdict(wall['median'] < b['start_up_wall_max'])}"
         lines.append(
             f"| `{row['command']}` | {wall['median']:.2f} ({wall['min']:.2f}-{wall['max']:.2f}) "
@@ -95,6 +95,7 @@ def perf_markdown(data: dict) -> str:
     t_med, t_max = 1e3 * b["torso_optimization_median"], 1e3 * b["torso_optimization_max"]
     torso_budget = f"median < {t_med:g} ms, max < {t_max:g} ms"
     cycle_budget = f"median < {1e3 * b['planning_cycle_median']:g} ms"
+    on_budget = b.get("planning_cycle_median_on")
     lines = [
         "# lola-sim perf",
         "",
@@ -108,7 +109,8 @@ def perf_markdown(data: dict) -> str:
         f"## Planning cycle, planner only ({data['planner']['scenario']}, "
         f"{data['planner']['repeats']} walk(s) per row)",
         "",
-        f"Budgets (two-step horizon): torso optimization {torso_budget}; planning cycle {cycle_budget}.",
+        f"Budgets (two-step horizon): torso optimization {torso_budget}; planning cycle {cycle_budget}"
+        + (f"; with `on` (issue 14) median < {1e3 * on_budget:g} ms." if on_budget else "."),
         "",
         "| method | n_steps | planning cycle median / max [ms] | torso-height strategy median / max [ms] "
         "| cycles | budget (n_steps = 2) |",
@@ -122,6 +124,8 @@ def perf_markdown(data: dict) -> str:
             verdict = (
                 f"torso {_verdict(torso_ok)}, cycle {_verdict(c['median'] < b['planning_cycle_median'])}"
             )
+            if row["method"] == "on" and on_budget:
+                verdict += f"; < {1e3 * on_budget:g} ms: {_verdict(c['median'] < on_budget)}"
         failed = f" ({len(row['failures'])} stopped early)" if row["failures"] else ""
         lines.append(
             f"| {row['method']} | {row['n_steps']} | {_ms(row['planning_cycle'], fmt='.1f')} | "
