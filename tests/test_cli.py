@@ -143,6 +143,20 @@ def test_installed_entry_point_reports_a_broken_file_with_status_2(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+def test_installed_entry_point_ends_a_walk_with_its_files_and_output_complete(tmp_path):
+    """The program ends ``run`` without the interpreter's teardown (lola_sim.cli.QUICK_EXIT): the exit status,
+    the summary on a pipe, the result file and the recording are all there."""
+    json_path, recording = tmp_path / "r.json", tmp_path / "r.rrd"
+    argv = ["run", "flat_walk", "--steps", "2", "--json", str(json_path), "--record", str(recording)]
+    proc = subprocess.run([str(VENV_BIN / "lola-sim"), *argv], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    last = proc.stdout.rstrip().splitlines()[-1]  # the summary's last line reached the pipe
+    assert last.startswith(f"recording: {recording}") and last.endswith(f"rerun {recording})")
+    assert json.loads(json_path.read_text())["outcome"] == "completed"
+    check = subprocess.run([str(VENV_BIN / "rerun"), "rrd", "verify", str(recording)], capture_output=True)
+    assert check.returncode == 0, check.stderr
+
+
 def test_installed_entry_point_lists_scenarios(tmp_path):
     proc = subprocess.run(
         [str(VENV_BIN / "lola-sim"), "scenarios"], capture_output=True, text=True, timeout=120
