@@ -286,3 +286,31 @@ def test_a_cycle_planned_ahead_that_fails_ends_the_run_when_it_was_due(flat_walk
     assert alongside.message.startswith("planning cycle at t=") and "injected" in alongside.message
     assert alongside.message == in_line.message
     assert alongside.sim_time == in_line.sim_time > 1.0
+
+
+def test_the_reference_sampled_to_the_next_cycle_gives_the_run_sampled_to_the_window_end(
+    flat_walk, monkeypatch
+):
+    """A pattern is sampled for the ticks only to REFERENCE_MARGIN ticks past its t_replan (the last one to
+    its end): no tick reads beyond, so the run equals the one with every pattern sampled to its end."""
+    lengths = []
+    original = runner_module.sample_pattern
+
+    def sample_pattern(pattern, t_from, dt=0.001, t_to=None, **kwargs):
+        samples = original(pattern, t_from, dt, t_to, **kwargs)
+        lengths.append((pattern.t_replan, samples.t_last, pattern.t_end))
+        return samples
+
+    monkeypatch.setattr(runner_module, "sample_pattern", sample_pattern)
+    short = run(RunConfig(flat_walk, max_steps=4))
+    *cycles, (last_replan, last_sample, last_end) = lengths
+    margin = runner_module.REFERENCE_MARGIN * 1e-3
+    assert cycles and all(
+        abs(t_last - min(t_end, t_replan + margin)) < 1e-9 for t_replan, t_last, t_end in cycles
+    )
+    assert any(t_last < t_end - 0.1 for _, t_last, t_end in cycles)  # the window's later step is left out
+    assert last_replan == float("inf") and abs(last_sample - last_end) < 1e-3
+    monkeypatch.setattr(runner_module, "REFERENCE_MARGIN", 10**6)  # every pattern to its end, as before
+    whole = run(RunConfig(flat_walk, max_steps=4))
+    assert short.outcome == whole.outcome == "completed"
+    assert without_timings(short.to_dict()) == without_timings(whole.to_dict())

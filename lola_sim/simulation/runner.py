@@ -169,6 +169,11 @@ def run(config: RunConfig) -> RunResult:
         raise
 
 
+#: Ticks of reference sampled past a pattern's ``t_replan`` (:meth:`_Run._sample`): the pattern is replaced
+#: at the tick nearest ``t_replan``, so one would do; the margin covers a tick's time rounding.
+REFERENCE_MARGIN = 5
+
+
 class _Run:
     """The state of one run: the closed loop, the planner, the recorder and what the result needs."""
 
@@ -258,8 +263,18 @@ class _Run:
 
     def _sample(self, pattern: Pattern, t: float, dt: float) -> ReferenceSamples:
         """The pattern sampled for the tick from ``t`` [s], with each sole's part on its tread (a nosing it
-        overhangs cuts the controller's CoP region as it cuts the planner's support polygon)."""
-        return sample_pattern(pattern, t, dt=dt, terrain=self.config.scenario.terrain, robot=self.robot)
+        overhangs cuts the controller's CoP region as it cuts the planner's support polygon).
+
+        Up to :data:`REFERENCE_MARGIN` ticks past the next planning cycle (``t_replan``), where the next
+        pattern takes over (the last pattern: to its end): a tick reads the sample at its own time, so the
+        window's later steps would be sampled (and copied into the compiled tick) for nothing, about half of
+        the samples.
+        """
+        t_to = None
+        if math.isfinite(pattern.t_replan):
+            t_to = min(pattern.t_end, pattern.t_replan + REFERENCE_MARGIN * dt)
+        terrain = self.config.scenario.terrain
+        return sample_pattern(pattern, t, dt=dt, t_to=t_to, terrain=terrain, robot=self.robot)
 
     def _next(self, previous: Pattern | None) -> tuple[Pattern, float, float]:
         """The planning cycle after ``previous`` (the first one: ``None``), its wall-clock time and the CPU
