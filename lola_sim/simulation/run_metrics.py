@@ -50,8 +50,7 @@ class RunLog:
         """Measured and planned ZMP [m] per tick, (n_ticks, 3) (NaN where no foot is loaded)."""
         self.tick_time, self.ik_residual = np.zeros(0), np.zeros(0)
         """Wall-clock time of each tick [s]; the whole-body IK's residual [m, rad] per tick."""
-        # One flat list of every tick's section times; the per-section series are cut out of it when asked.
-        self._section_times: list[float] = []
+        self._section_times = np.zeros((0, len(sections)))  # [s], (n_ticks, len(sections))
 
     def __len__(self) -> int:
         return len(self.q)
@@ -105,23 +104,23 @@ class RunLog:
         Raises:
             ConfigError: not one column per section.
         """
-        times = np.asarray(times, dtype=float)
+        times = np.array(times, dtype=float)  # a copy: the tick log is reused by the next run
         if times.ndim != 2 or times.shape[1] != len(self.section_names):
             sections = self.section_names
             raise ConfigError(
                 "RunLog.set_sections", "times", f"shape {times.shape}", f"a column per {sections}"
             )
-        self._section_times = times.ravel().tolist()
+        self._section_times = times
 
     @property
     def sections(self) -> dict[str, list[float]]:
         """The logged times [s] of each tick section, per name in :attr:`section_names`."""
-        flat, names = self._section_times, self.section_names
-        return {name: flat[i :: len(names)] for i, name in enumerate(names)}
+        return {name: self._section_times[:, i].tolist() for i, name in enumerate(self.section_names)}
 
     def section_stats(self) -> dict[str, dict[str, float]]:
         """Median, 99th percentile and max [s] of each tick section that was logged."""
-        return {name: _stats(values) for name, values in self.sections.items() if values}
+        times = self._section_times
+        return {name: _stats(times[:, i]) for i, name in enumerate(self.section_names) if len(times)}
 
     def result_fields(self) -> dict[str, object]:
         """Joint-limit margins and time at limit, joint-velocity cost, CoM/ZMP errors, tick timing.
