@@ -61,9 +61,18 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
+def _unique_rows(pts: np.ndarray) -> np.ndarray:
+    """The distinct rows of ``pts`` (n, 2), sorted by x, then y: ``np.unique(pts, axis=0)``, which imports
+    ``numpy.ma`` on its first call (18 ms of a run's first planning cycle)."""
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    keep = np.ones(len(pts), dtype=bool)
+    keep[1:] = np.any(pts[1:] != pts[:-1], axis=1)
+    return pts[keep]
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (m, 2) of points (n, 2), collinear points dropped (monotone chain)."""
-    pts = np.unique(np.round(np.asarray(points, dtype=float), 12), axis=0)  # merge points < 1e-12 m apart
+    pts = _unique_rows(np.round(np.asarray(points, dtype=float).reshape(-1, 2), 12))  # merge < 1e-12 m apart
     if len(pts) < 3:
         return pts
 

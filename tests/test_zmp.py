@@ -196,3 +196,15 @@ def test_zmp_stays_on_the_treads_of_overhanging_soles(robot):
     assert min(margins) > 0.0
     # No heel strike onto a heel over a nosing: the foot stepping up lands flat.
     assert feet.swings[3].heel_strike_pitch == 0.0 and feet.swings[1].heel_strike_pitch > 0.0
+
+
+def test_unique_rows_are_numpys_unique_rows():
+    """convex_hull merges equal points as np.unique(axis=0) does, without numpy.ma: same rows, same order."""
+    from planners.zmp import _unique_rows
+
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        n = int(rng.integers(0, 30))
+        points = np.round(rng.normal(size=(n, 2)) * 0.1, int(rng.integers(1, 4)))  # coarse: many repeats
+        points = np.concatenate([points, points[: n // 2]])
+        assert np.array_equal(_unique_rows(points), np.unique(points, axis=0))
