@@ -133,35 +133,12 @@ class Model2D:
         return self._solve(inputs, z_b, with_slopes=True)
 
     def _solve(self, inputs: SagittalInputs, z_b: np.ndarray, with_slopes: bool):
-        l1, l2 = self.l1, self.l2
-        h_x = inputs.h_x
-        h_z = np.asarray(z_b)[None, :] - self.hip_drop - inputs.z_ankle
-        h2 = h_x * h_x + h_z * h_z
-        h = np.sqrt(h2)
-        # cos alpha (eq. 1A) and cos gamma_2 (eq. 1C) stacked, so that each elementwise step is one call
-        cosines = np.empty((2, *h.shape))
-        c_alpha, c_gamma2 = cosines
-        np.divide(l1 * l1 + l2 * l2 - h2, 2.0 * l1 * l2, out=c_alpha)
-        np.divide(l1 * l1 + h2 - l2 * l2, 2.0 * l1 * h, out=c_gamma2)
-        alpha, gamma2 = np.arccos(np.minimum(np.maximum(cosines, -1.0), 1.0))  # np.clip without dispatch
-        psi = np.arctan2(h_x, h_z)
-        q = np.empty((3, *h.shape))
-        q[0] = -gamma2 - psi  # eq. (1D), both signs of h_x
-        q[1] = np.pi - alpha
-        q[2] = inputs.foot_pitch - q[0] - q[1]
-        if not with_slopes:
-            return q, None
-        inside_alpha, inside_gamma2 = np.abs(cosines) < 1.0
-        sin_alpha, sin_gamma2 = np.sqrt(np.maximum(1.0 - cosines * cosines, _EPS))
-        dh_dz = h_z / h
-        dq1_dh = np.where(inside_alpha, -h / (l1 * l2 * sin_alpha), 0.0)
-        dc_gamma2_dh = 1.0 / (2.0 * l1) - (l1 * l1 - l2 * l2) / (2.0 * l1 * h2)
-        dgamma2_dh = np.where(inside_gamma2, -dc_gamma2_dh / sin_gamma2, 0.0)
-        dq = np.empty_like(q)
-        dq[0] = -dgamma2_dh * dh_dz + h_x / h2
-        dq[1] = dq1_dh * dh_dz
-        dq[2] = -dq[0] - dq[1]
-        return q, dq
+        solver = JointSolver(self, inputs)
+        return solver.angles_and_slopes(z_b) if with_slopes else (solver.angles(z_b), None)
+
+    def solver(self, inputs: SagittalInputs) -> JointSolver:
+        """The 2-D IK bound to one cycle's ``inputs``, for many torso heights (the cost of eq. 7)."""
+        return JointSolver(self, inputs)
 
     def as_dict(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """A (3, 2, n) joint-angle array as ``{"left_knee": (n,), ...}`` (the robot's joint names)."""
@@ -237,6 +214,86 @@ class Model2D:
         h2 = inputs.h_x**2 + h_z**2
         gamma1 = np.arccos(np.clip((h2 + l2 * l2 - l1 * l1) / (2.0 * l2 * np.sqrt(h2)), -1.0, 1.0))  # (1B)
         return inputs.foot_pitch + np.arctan2(inputs.h_x, h_z) - gamma1
+
+
+class JointSolver:
+    """The 2-D IK (Appendix eqs. 1A-1D) of one cycle's inputs, evaluated for many torso heights z_b.
+
+    What does not depend on z_b is made once: h_x^2 and the triangle's constants as arrays of the
+    samples' shape (a NumPy operation with an array operand costs about 0.5 us less than one with a Python
+    float, and gives the same bits). Each result is the textbook formula's to the bit
+    (tests/test_torso_on.py compares them); the slopes fold the signs of the formulas into fewer
+    operations, using only identities that hold exactly in floating point (-(a / b) = (-a) / b,
+    -(a - b) = b - a), and skip the masks of a leg at or beyond its stretched or folded limit when no
+    sample has one (|cos| < 1 everywhere, tested exactly as 1 - cos^2 > 0).
+    """
+
+    def __init__(self, model: Model2D, inputs: SagittalInputs):
+        l1, l2 = model.l1, model.l2
+        self.h_x = inputs.h_x
+        self.z_ankle = inputs.z_ankle
+        self.foot_pitch = inputs.foot_pitch
+        self.hip_drop = model.hip_drop
+        shape = inputs.h_x.shape  # (2, n)
+
+        def full(value: float, rows: tuple[int, ...] = ()) -> np.ndarray:
+            return np.full((*rows, *shape), value)
+
+        self._h_x2 = inputs.h_x * inputs.h_x
+        self._alpha_sum = full(l1 * l1 + l2 * l2)  # eq. (1A): cos alpha = (l1^2 + l2^2 - h^2) / (2 l1 l2)
+        self._alpha_den = full(2.0 * l1 * l2)
+        self._l1_sq, self._l2_sq = full(l1 * l1), full(l2 * l2)  # eq. (1C): (l1^2 + h^2 - l2^2) / (2 l1 h)
+        self._two_l1 = full(2.0 * l1)
+        self._minus_one, self._one = full(-1.0, (2,)), full(1.0, (2,))
+        self._pi = full(np.pi)
+        self._eps = full(_EPS, (2,))
+        self._l1_l2 = full(l1 * l2)
+        self._inv_two_l1 = full(1.0 / (2.0 * l1))
+        self._l1_sq_minus_l2_sq = full(l1 * l1 - l2 * l2)
+
+    def _triangle(self, z_b: np.ndarray):
+        """h_z, h^2, h, the clipped cosines (cos alpha, cos gamma_2) and q (3, 2, n) at ``z_b`` (n,)."""
+        h_z = (np.asarray(z_b)[None, :] - self.hip_drop) - self.z_ankle
+        h2 = self._h_x2 + h_z * h_z
+        h = np.sqrt(h2)
+        cosines = np.empty((2, *h.shape))
+        np.divide(np.subtract(self._alpha_sum, h2), self._alpha_den, out=cosines[0])  # eq. (1A)
+        np.divide(np.add(self._l1_sq, h2) - self._l2_sq, self._two_l1 * h, out=cosines[1])  # eq. (1C)
+        np.maximum(cosines, self._minus_one, out=cosines)
+        np.minimum(cosines, self._one, out=cosines)
+        alpha, gamma2 = np.arccos(cosines)
+        q = np.empty((3, *h.shape))
+        np.add(gamma2, np.arctan2(self.h_x, h_z), out=q[0])  # gamma_2 + psi
+        np.negative(q[0], out=q[0])  # eq. (1D): -gamma_2 - psi, both signs of h_x
+        np.subtract(self._pi, alpha, out=q[1])
+        np.subtract(self.foot_pitch - q[0], q[1], out=q[2])
+        return h_z, h2, h, cosines, q
+
+    def angles(self, z_b: np.ndarray) -> np.ndarray:
+        """Joint angles (3, 2, n) [rad] for the torso heights ``z_b`` [m] (:meth:`Model2D.joint_angles`)."""
+        return self._triangle(z_b)[4]
+
+    def angles_and_slopes(self, z_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (3, 2, n) [rad] and d q / d z_b (3, 2, n) [rad/m] (zero slope of alpha or gamma_2
+        where its cosine is clipped)."""
+        h_z, h2, h, cosines, q = self._triangle(z_b)
+        sin2 = np.subtract(self._one, cosines * cosines)  # 1 - cos^2 > 0 exactly where |cos| < 1
+        inside = None if np.minimum.reduce(sin2, axis=None) > 0.0 else sin2 > 0.0  # NaN: masks as well
+        sin_alpha, sin_gamma2 = np.sqrt(np.maximum(sin2, self._eps, out=sin2), out=sin2)
+        dh_dz = h_z / h
+        # d q1 / d z = -h / (l1 l2 sin alpha) dh/dz; kept as its negative, ``knee``.
+        knee = h / (self._l1_l2 * sin_alpha)
+        # -d gamma_2 / d h = (1 / (2 l1) - (l1^2 - l2^2) / (2 l1 h^2)) / sin gamma_2
+        gamma = np.divide(self._inv_two_l1 - self._l1_sq_minus_l2_sq / (self._two_l1 * h2), sin_gamma2)
+        if inside is not None:
+            knee = np.where(inside[0], knee, 0.0)
+            gamma = np.where(inside[1], gamma, 0.0)
+        dq = np.empty_like(q)
+        np.multiply(knee, dh_dz, out=knee)
+        np.add(gamma * dh_dz, self.h_x / h2, out=dq[0])
+        np.negative(knee, out=dq[1])
+        np.subtract(knee, dq[0], out=dq[2])  # -dq0 - dq1
+        return q, dq
 
 
 class Model2DCache:

@@ -271,9 +271,24 @@ class TorsoCost:
         self._upper, self._lower = model.software_upper, model.software_lower
         self._matrix_t = z_map.matrix.T
         self._acceleration_t = None if acceleration_map is None else acceleration_map.matrix.T
+        # The same arithmetic with array operands in place of Python floats (the same bits, about 0.5 us
+        # less per NumPy call; a cycle makes ~40 evaluations of ~80 calls each).
+        self._solver = model.solver(inputs)
+        shape = (3, *inputs.h_x.shape)  # joint, leg, sample
+        self._rate_gains = np.full((*shape[:2], shape[2] - 1), self._rate_gain)
+        self._upper_full = np.broadcast_to(self._upper, shape).copy()
+        self._lower_full = np.broadcast_to(self._lower, shape).copy()
+        self._zeros = np.zeros(inputs.t.size)
+        self._two_weights = 2.0 * self.weights
+        self._acceleration_bound = np.full(inputs.t.size, cfg.max_acceleration)
+        self._minus_acceleration_bound = np.full(inputs.t.size, -cfg.max_acceleration)
+        self._acceleration_limit_weight = np.full(inputs.t.size, cfg.w_acceleration_limit)
         self.evaluations = 0
         """Calls so far (a call at the previous call's parameters included)."""
         self._last: tuple[bytes, float, np.ndarray] | None = None
+        self.best: tuple[float, np.ndarray, np.ndarray] | None = None
+        """(cost, parameters, joint angles (3, 2, n)) of the lowest cost evaluated so far (the first of
+        equal ones): the diagnostics' joint angles at the optimizer's best point without solving again."""
 
     def __call__(self, params: np.ndarray) -> tuple[float, np.ndarray]:
         """Cost and its gradient with respect to the spline parameters.
@@ -290,41 +305,58 @@ class TorsoCost:
         return cost, gradient
 
     def _evaluate(self, params: np.ndarray) -> tuple[float, np.ndarray]:
+        """Eq. (7) and its gradient. A term whose excess is zero at every sample adds exactly 0.0 to the
+        cost and the gradient, so it is left out then (np.count_nonzero of the excess decides: NaN counts)."""
         cfg, weights = self.cfg, self.weights
         z = self.z_map(params)
-        q, dq_dz = self.model.joint_angles_and_slopes(self.inputs, z)
+        q, dq_dz = self._solver.angles_and_slopes(z)
         rate = (q[..., 1:] - q[..., :-1]) * self.inv_dt  # joint velocities between samples
         cost = cfg.w_velocity * _sum(rate * rate / self.inv_dt)
-        g_rate = self._rate_gain * rate
+        g_rate = self._rate_gains * rate
         g_q = np.empty_like(q)  # d cost / d q: the velocity term's two neighbours, then the limit term
         g_q[..., -1] = 0.0
         np.negative(g_rate, out=g_q[..., :-1])
         g_q[..., 1:] += g_rate
-        over = np.maximum(q - self._upper, 0.0) - np.maximum(self._lower - q, 0.0)
-        cost += _sum(self.limit_weight * over * over)
-        g_q += self._limit_gain * over
-        above = np.maximum(z - self.z_max, 0.0)
-        if self.z_max_weight is None:
-            cost += cfg.w_z_max * _sum(weights * above * above)
-        else:
-            cost += _sum(self._z_max_weights * above * above)
-        g_z = _sum(g_q * dq_dz, axis=(0, 1)) + self._z_max_gain * above
+        # max(q - upper, 0) - max(lower - q, 0), the same bits: q - upper, q - lower (= -(lower - q)) or 0
+        over = np.maximum(q, self._lower_full)
+        np.minimum(over, self._upper_full, out=over)
+        np.subtract(q, over, out=over)
+        if np.count_nonzero(over):
+            cost += _sum(self.limit_weight * over * over)
+            g_q += self._limit_gain * over
+        above = np.maximum(z - self.z_max, self._zeros)
+        g_z = _sum(g_q * dq_dz, axis=(0, 1))
+        if np.count_nonzero(above):
+            if self.z_max_weight is None:
+                cost += cfg.w_z_max * _sum(weights * above * above)
+            else:
+                cost += _sum(self._z_max_weights * above * above)
+            g_z += self._z_max_gain * above
         if cfg.w_floor > 0.0:
-            below = np.maximum(self.z_floor - z, 0.0)
-            cost += cfg.w_floor * _sum(weights * below * below)
-            g_z -= self._floor_gain * below
+            below = np.maximum(self.z_floor - z, self._zeros)
+            if np.count_nonzero(below):
+                cost += cfg.w_floor * _sum(weights * below * below)
+                g_z -= self._floor_gain * below
         gradient = self._matrix_t @ g_z
         if self.acceleration_map is not None:
             acc = self.acceleration_map(params)
-            excess = np.maximum(acc - cfg.max_acceleration, 0.0) + np.minimum(acc + cfg.max_acceleration, 0.0)
+            # max(acc - a_max, 0) + min(acc + a_max, 0), the same bits: acc - a_max, acc + a_max or 0
+            excess = np.maximum(acc, self._minus_acceleration_bound)
+            np.minimum(excess, self._acceleration_bound, out=excess)
+            np.subtract(acc, excess, out=excess)
             if cfg.w_acceleration > 0.0:
                 cost += cfg.w_acceleration * _sum(weights * acc * acc)
                 g_acc = 2.0 * weights * (cfg.w_acceleration * acc + cfg.w_acceleration_limit * excess)
-            else:  # the default: the same numbers without the zero-weight term
-                g_acc = 2.0 * weights * (cfg.w_acceleration_limit * excess)
-            cost += cfg.w_acceleration_limit * _sum(weights * excess * excess)
-            gradient += self._acceleration_t @ g_acc
-        return float(cost), gradient
+                cost += cfg.w_acceleration_limit * _sum(weights * excess * excess)
+                gradient += self._acceleration_t @ g_acc
+            elif np.count_nonzero(excess):  # the default: the same numbers without the zero-weight term
+                g_acc = self._two_weights * (self._acceleration_limit_weight * excess)
+                cost += cfg.w_acceleration_limit * _sum(weights * excess * excess)
+                gradient += self._acceleration_t @ g_acc
+        cost = float(cost)
+        if self.best is None or cost < self.best[0]:
+            self.best = (cost, np.array(params, dtype=float), q)
+        return cost, gradient
 
 
 # ---- One cycle's problem: control points, initial solution (eqs. 4-6), cost.
@@ -538,11 +570,20 @@ class OnStrategy:
                 "z_min_software": model.z_bounds(inputs, software=True)[0],
                 "z_floor": problem.z_floor,
                 "z_init": problem.z_map(p_init),
-                "q_2d": model.as_dict(model.joint_angles(inputs, problem.z_map(p_best))),
+                "q_2d": model.as_dict(self._best_angles(problem, p_best)),
                 "knots": problem.spline.knots,
                 "knot_heights": problem.spline.knot_heights(p_best),
             },
         )
+
+    @staticmethod
+    def _best_angles(problem: OnProblem, p_best: np.ndarray) -> np.ndarray:
+        """The 2-D joint angles (3, 2, n) [rad] at ``p_best``: those of the cost's evaluation there (the
+        optimizer's best point is the cost's lowest one), solved again only for another point."""
+        best = problem.cost.best
+        if best is not None and np.array_equal(best[1], p_best):
+            return best[2]
+        return problem.model.joint_angles(problem.inputs, problem.z_map(p_best))
 
     def _optimize(
         self, cost: TorsoCost, p_init: np.ndarray, f_init: float, lower: float, upper: float, real_time: bool
