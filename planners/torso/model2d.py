@@ -164,6 +164,15 @@ class Model2D:
         hip_max, hip_min = self.hip_height_bounds(inputs, software)
         return hip_min.max(axis=0) + self.hip_drop, hip_max.min(axis=0) + self.hip_drop
 
+    def z_bounds_and_software_z_min(self, inputs: SagittalInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``z_bounds(inputs)`` and ``z_bounds(inputs, software=True)[0]`` [m], each (n,), from one pass over
+        both limit sets (the same numbers: every step is elementwise)."""
+        knee_upper = np.stack([self.hardware_upper[1], self.software_upper[1]])  # (2 limit sets, 2 legs, 1)
+        ankle_lower = np.stack([self.hardware_lower[2], self.software_lower[2]])
+        hip_max, hip_min = self._hip_bounds(inputs, knee_upper, ankle_lower)
+        z_min = hip_min.max(axis=1) + self.hip_drop
+        return z_min[0], hip_max.min(axis=0) + self.hip_drop, z_min[1]
+
     def z_at_knee(self, inputs: SagittalInputs, knee: float) -> np.ndarray:
         """Highest torso height z_b [m] at which both legs keep at least ``knee`` [rad] of knee flexion, (n,).
 
@@ -180,20 +189,27 @@ class Model2D:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Per leg (2, n): highest hip height (eq. 2) and lowest one (ankle and knee limits, hardware or
         ``software``) [m]."""
-        l1, l2, h_x, z_a = self.l1, self.l2, inputs.h_x, inputs.z_ankle
         lower, upper = (
             (self.software_lower, self.software_upper)
             if software
             else (self.hardware_lower, self.hardware_upper)
         )
+        return self._hip_bounds(inputs, upper[1], lower[2])
+
+    def _hip_bounds(
+        self, inputs: SagittalInputs, knee_upper: np.ndarray, ankle_lower: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`hip_height_bounds` for the knee flexion limits ``knee_upper`` and the ankle dorsiflexion
+        limits ``ankle_lower`` [rad], shape (2, 1) (leg) or (m, 2, 1) (m limit sets): the highest hip
+        height (2, n) and the lowest one (2, n) or (m, 2, n) [m]."""
+        l1, l2, h_x, z_a = self.l1, self.l2, inputs.h_x, inputs.z_ankle
         hip_max = z_a + np.sqrt(np.maximum(self.leg_max**2 - h_x * h_x, 0.0))  # eq. (2) at the hip
         # Knee flexion limit: h >= h_knee, the hip-ankle distance at q1 = upper limit.
-        q1_max = upper[1]
-        h_knee2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * np.cos(q1_max)
+        h_knee2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * np.cos(knee_upper)
         knee_min = z_a + np.sqrt(np.maximum(h_knee2 - h_x * h_x, 0.0))
         # Ankle dorsiflexion limit: shank pitch beta = q0 + q1 = phi - q2 <= beta_lim. Put the knee on the
         # limit line above the ankle, the hip at x = 0 at distance l1 above the knee (closed form).
-        beta_lim = inputs.foot_pitch - lower[2]
+        beta_lim = inputs.foot_pitch - ankle_lower
         k_x = h_x + l2 * np.sin(beta_lim)  # knee ahead of the hip [m]
         reach = l1 * l1 - k_x * k_x
         ankle_min = z_a + l2 * np.cos(beta_lim) + np.sqrt(np.maximum(reach, 0.0))
@@ -203,7 +219,7 @@ class Model2D:
         top_ok = beta_top <= beta_lim
         # The closed form is the ankle limit only where the 2-D IK reaches that configuration there.
         q = self._ankle_at(inputs, ankle_min)
-        on_branch = (reach >= 0.0) & (np.abs(q - lower[2]) < 1e-6) & (ankle_min <= hip_max)
+        on_branch = (reach >= 0.0) & (np.abs(q - ankle_lower) < 1e-6) & (ankle_min <= hip_max)
         ankle_min = np.where(top_ok, np.where(on_branch, ankle_min, -np.inf), hip_max)
         return hip_max, np.maximum(ankle_min, knee_min)
 

@@ -375,6 +375,8 @@ class OnProblem:
     """Highest torso height (eq. 3) at the samples [m]."""
     z_floor: np.ndarray
     """The height floor of ``w_floor`` at the samples [m]."""
+    z_min_software: np.ndarray
+    """``z_min`` with the software limits [m] (the diagnostics)."""
     t1: tuple[float, ...]
     """The control point t1 of each step [s]."""
     spline: TorsoSpline
@@ -383,6 +385,8 @@ class OnProblem:
     cost: TorsoCost
     p_init: np.ndarray
     """Parameters of the initial solution z_b,init (eqs. 4-6)."""
+    knot_map: LinearMap
+    """The paper's z_k (heights at knots 1 .. N-1) as ``B @ params + b0``, as :meth:`TorsoSpline.knot_heights`."""
 
 
 def control_times(step: Step, t: np.ndarray, z_max: np.ndarray, cfg: OnConfig) -> tuple[float, float]:
@@ -420,14 +424,31 @@ def initial_solution(
     cfg: OnConfig,
 ) -> np.ndarray:
     """Parameters of z_b,init: eqs. (4)-(6) per step, with the initial state fixed."""
+    return initial_solution_and_knot_map(spline, steps, t1, t, z_max, cfg)[0]
+
+
+def initial_solution_and_knot_map(
+    spline: TorsoSpline,
+    steps: tuple[Step, ...],
+    t1: tuple[float, ...],
+    t: np.ndarray,
+    z_max: np.ndarray,
+    cfg: OnConfig,
+) -> tuple[np.ndarray, LinearMap]:
+    """:func:`initial_solution` and the map of the knot heights (:meth:`TorsoSpline.knot_heights`) from one
+    evaluation of the basis and its slope at the knots and the conditions' times (the same rows as one
+    evaluation per time: tests/test_torso_on.py)."""
+    times = np.unique(np.r_[spline.knots, [x for s, t_1 in zip(steps, t1) for x in (t_1, s.t_start, s.t_end)]])
+    maps = spline.linear_maps_each(times, (0, 1))
+    index = {x: k for k, x in enumerate(times.tolist())}
     rows, rhs = [], []
 
     def condition(time_a: float, nu: int, time_b: float | None = None, value: float = 0.0) -> None:
-        a = spline.linear_map(np.array([time_a]), nu)
-        row, offset = a.matrix[0], a.offset[0]
+        a = index[time_a]
+        row, offset = maps[nu].matrix[a], maps[nu].offset[a]
         if time_b is not None:
-            b = spline.linear_map(np.array([time_b]), nu)
-            row, offset = row - b.matrix[0], offset - b.offset[0]
+            b = index[time_b]
+            row, offset = row - maps[nu].matrix[b], offset - maps[nu].offset[b]
         rows.append(row)
         rhs.append(value - offset)
 
@@ -442,7 +463,9 @@ def initial_solution(
             condition(step.t_end, 1, step.t_start)
         else:
             condition(step.t_end, 1)
-    return spline.solve_conditions(np.array(rows), np.array(rhs))
+    knots = [index[x] for x in spline.knots[1:].tolist()]
+    knot_map = LinearMap(maps[0].matrix[knots], maps[0].offset[knots])
+    return spline.solve_conditions(np.array(rows), np.array(rhs)), knot_map
 
 
 def top_knee_reserve(steps: tuple[Step, ...], t: np.ndarray, cfg: OnConfig) -> np.ndarray:
@@ -495,7 +518,7 @@ def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCac
     t = horizon_samples(steps, cfg.dt)
     inputs = model.sample_context(context, t)
     model.check_reach(inputs, steps)
-    z_min, z_max = model.z_bounds(inputs)
+    z_min, z_max, z_min_software = model.z_bounds_and_software_z_min(inputs)
     times = [control_times(s, t, z_max, cfg) for s in steps]
     knots = [steps[0].t_start]
     for step, (t1, t2) in zip(steps, times, strict=True):
@@ -506,14 +529,16 @@ def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCac
     z_map, *acceleration_maps = spline.linear_maps(t, (0, 2) if use_acceleration else (0,))
     acceleration = acceleration_maps[0] if use_acceleration else None
     t1 = tuple(t1 for t1, _ in times)
-    p_init = initial_solution(spline, steps, t1, t, z_max, cfg)
+    p_init, knot_map = initial_solution_and_knot_map(spline, steps, t1, t, z_max, cfg)
     z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
     z_top = model.z_at_knee(inputs, top_knee_reserve(steps, t, cfg))  # z_max for zero reserves
     z_max_weight = landing_weight(steps, t, cfg)
     if np.all(z_max_weight == cfg.w_z_max):
         z_max_weight = None  # no deep landing in the horizon
     cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration, z_max_weight)
-    return OnProblem(model, inputs, z_min, z_max, z_floor, t1, spline, z_map, cost, p_init)
+    return OnProblem(
+        model, inputs, z_min, z_max, z_floor, z_min_software, t1, spline, z_map, cost, p_init, knot_map
+    )
 
 
 class OnStrategy:
@@ -567,12 +592,12 @@ class OnStrategy:
                 "t": inputs.t,
                 "z_min": problem.z_min,
                 "z_max": problem.z_max,
-                "z_min_software": model.z_bounds(inputs, software=True)[0],
+                "z_min_software": problem.z_min_software,
                 "z_floor": problem.z_floor,
                 "z_init": problem.z_map(p_init),
                 "q_2d": model.as_dict(self._best_angles(problem, p_best)),
                 "knots": problem.spline.knots,
-                "knot_heights": problem.spline.knot_heights(p_best),
+                "knot_heights": problem.knot_map(p_best),
             },
         )
 

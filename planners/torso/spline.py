@@ -96,6 +96,29 @@ class TorsoSpline:
         phis = self._basis.derivatives(np.atleast_1d(np.asarray(t, dtype=float)), orders)
         return [LinearMap(matrix=phi[:, 3:], offset=phi[:, :3] @ self._fixed) for phi in phis]
 
+    def linear_maps_each(self, t: np.ndarray, orders: tuple[int, ...]) -> list[LinearMap]:
+        """:meth:`linear_maps` whose rows are, to the bit, ``linear_map(np.array([t_k]), nu)`` for each
+        time ``t_k`` alone (the conditions of an initial solution, one at a time in the paper).
+
+        The basis rows of one recursion over all times are those of one time (planners/bspline.py: the
+        same operations); b0 is taken row by row, as for one time, because a matrix-vector product over
+        several rows may add its three terms in another order than one row's.
+
+        Raises:
+            PlanningError: an order is not 0, 1 or 2.
+        """
+        for nu in orders:
+            if nu not in (0, 1, 2):
+                raise PlanningError(f"torso spline: derivative order must be 0, 1 or 2, got {nu}")
+        phis = self._basis.derivatives(np.atleast_1d(np.asarray(t, dtype=float)), orders)
+        return [
+            LinearMap(
+                matrix=phi[:, 3:],
+                offset=np.array([(phi[k : k + 1, :3] @ self._fixed)[0] for k in range(phi.shape[0])]),
+            )
+            for phi in phis
+        ]
+
     def solve_conditions(self, rows: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Parameters that satisfy N - 1 linear conditions ``rows @ params = rhs`` (an initial solution).
 
