@@ -249,29 +249,47 @@ class JointSolver:
         self.h_x = inputs.h_x
         self.z_ankle = inputs.z_ankle
         self.foot_pitch = inputs.foot_pitch
-        self.hip_drop = model.hip_drop
-        shape = inputs.h_x.shape  # (2, n)
-
-        def full(value: float, rows: tuple[int, ...] = ()) -> np.ndarray:
-            return np.full((*rows, *shape), value)
-
         self._h_x2 = inputs.h_x * inputs.h_x
-        self._alpha_sum = full(l1 * l1 + l2 * l2)  # eq. (1A): cos alpha = (l1^2 + l2^2 - h^2) / (2 l1 l2)
-        self._alpha_den = full(2.0 * l1 * l2)
-        self._l1_sq, self._l2_sq = full(l1 * l1), full(l2 * l2)  # eq. (1C): (l1^2 + h^2 - l2^2) / (2 l1 h)
-        self._two_l1 = full(2.0 * l1)
-        self._minus_one, self._one = full(-1.0, (2,)), full(1.0, (2,))
-        self._pi = full(np.pi)
-        self._eps = full(_EPS, (2,))
-        self._l1_l2 = full(l1 * l2)
-        self._inv_two_l1 = full(1.0 / (2.0 * l1))
-        self._l1_sq_minus_l2_sq = full(l1 * l1 - l2 * l2)
+        values = (
+            l1 * l1 + l2 * l2,  # eq. (1A): cos alpha = (l1^2 + l2^2 - h^2) / (2 l1 l2)
+            2.0 * l1 * l2,
+            l1 * l1,  # eq. (1C): cos gamma_2 = (l1^2 + h^2 - l2^2) / (2 l1 h)
+            l2 * l2,
+            2.0 * l1,
+            np.pi,
+            1.0 / (2.0 * l1),
+            l1 * l1 - l2 * l2,
+            -1.0,  # the clip of both cosines
+            -1.0,
+            1.0,
+            1.0,
+            _EPS,
+            _EPS,
+            l1 * l2,  # the slopes' denominators: l1 l2 sin alpha, sin gamma_2
+            1.0,
+        )
+        constants = np.empty((len(values), *inputs.h_x.shape))  # one (2, n) array per value
+        constants[:] = np.array(values)[:, None, None]
+        (
+            self._alpha_sum,
+            self._alpha_den,
+            self._l1_sq,
+            self._l2_sq,
+            self._two_l1,
+            self._pi,
+            self._inv_two_l1,
+            self._l1_sq_minus_l2_sq,
+        ) = constants[:8]
+        self._minus_one, self._one, self._eps, self._slope_scale = constants[8:].reshape(4, 2, *inputs.h_x.shape)
+        self._hip_drop = np.full(inputs.t.shape, model.hip_drop)
 
     def _triangle(self, z_b: np.ndarray):
-        """h_z, h^2, h, the clipped cosines (cos alpha, cos gamma_2) and q (3, 2, n) at ``z_b`` (n,)."""
-        h_z = (np.asarray(z_b)[None, :] - self.hip_drop) - self.z_ankle
+        """h_z, h^2, h in ``h_pair[0]`` (2, 2, n), the clipped cosines (cos alpha, cos gamma_2) and q
+        (3, 2, n) at ``z_b`` (n,)."""
+        h_z = np.subtract(z_b, self._hip_drop) - self.z_ankle
         h2 = self._h_x2 + h_z * h_z
-        h = np.sqrt(h2)
+        h_pair = np.empty((2, *h2.shape))
+        h = np.sqrt(h2, out=h_pair[0])
         cosines = np.empty((2, *h.shape))
         np.divide(np.subtract(self._alpha_sum, h2), self._alpha_den, out=cosines[0])  # eq. (1A)
         np.divide(np.add(self._l1_sq, h2) - self._l2_sq, self._two_l1 * h, out=cosines[1])  # eq. (1C)
@@ -279,11 +297,12 @@ class JointSolver:
         np.minimum(cosines, self._one, out=cosines)
         alpha, gamma2 = np.arccos(cosines)
         q = np.empty((3, *h.shape))
-        np.add(gamma2, np.arctan2(self.h_x, h_z), out=q[0])  # gamma_2 + psi
+        np.arctan2(self.h_x, h_z, out=q[0])  # psi
+        np.add(gamma2, q[0], out=q[0])
         np.negative(q[0], out=q[0])  # eq. (1D): -gamma_2 - psi, both signs of h_x
         np.subtract(self._pi, alpha, out=q[1])
         np.subtract(self.foot_pitch - q[0], q[1], out=q[2])
-        return h_z, h2, h, cosines, q
+        return h_z, h2, h_pair, cosines, q
 
     def angles(self, z_b: np.ndarray) -> np.ndarray:
         """Joint angles (3, 2, n) [rad] for the torso heights ``z_b`` [m] (:meth:`Model2D.joint_angles`)."""
@@ -292,23 +311,23 @@ class JointSolver:
     def angles_and_slopes(self, z_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint angles (3, 2, n) [rad] and d q / d z_b (3, 2, n) [rad/m] (zero slope of alpha or gamma_2
         where its cosine is clipped)."""
-        h_z, h2, h, cosines, q = self._triangle(z_b)
-        sin2 = np.subtract(self._one, cosines * cosines)  # 1 - cos^2 > 0 exactly where |cos| < 1
-        inside = None if np.minimum.reduce(sin2, axis=None) > 0.0 else sin2 > 0.0  # NaN: masks as well
-        sin_alpha, sin_gamma2 = np.sqrt(np.maximum(sin2, self._eps, out=sin2), out=sin2)
+        h_z, h2, slopes, cosines, q = self._triangle(z_b)
+        h = slopes[0]
+        sin = np.subtract(self._one, cosines * cosines)  # 1 - cos^2 > 0 exactly where |cos| < 1
+        inside = None if np.minimum.reduce(sin, axis=None) > 0.0 else sin > 0.0  # NaN: masks as well
+        np.sqrt(np.maximum(sin, self._eps, out=sin), out=sin)  # sin alpha, sin gamma_2
         dh_dz = h_z / h
-        # d q1 / d z = -h / (l1 l2 sin alpha) dh/dz; kept as its negative, ``knee``.
-        knee = h / (self._l1_l2 * sin_alpha)
-        # -d gamma_2 / d h = (1 / (2 l1) - (l1^2 - l2^2) / (2 l1 h^2)) / sin gamma_2
-        gamma = np.divide(self._inv_two_l1 - self._l1_sq_minus_l2_sq / (self._two_l1 * h2), sin_gamma2)
+        # slopes[0]: h / (l1 l2 sin alpha), so that d q1 / d z = -slopes[0] dh/dz (eq. 1A);
+        # slopes[1]: -d gamma_2 / d h = (1 / (2 l1) - (l1^2 - l2^2) / (2 l1 h^2)) / sin gamma_2 (eq. 1C).
+        np.subtract(self._inv_two_l1, self._l1_sq_minus_l2_sq / (self._two_l1 * h2), out=slopes[1])
+        np.divide(slopes, np.multiply(self._slope_scale, sin, out=sin), out=slopes)
         if inside is not None:
-            knee = np.where(inside[0], knee, 0.0)
-            gamma = np.where(inside[1], gamma, 0.0)
+            slopes = np.where(inside, slopes, 0.0)
+        np.multiply(slopes, dh_dz, out=slopes)
         dq = np.empty_like(q)
-        np.multiply(knee, dh_dz, out=knee)
-        np.add(gamma * dh_dz, self.h_x / h2, out=dq[0])
-        np.negative(knee, out=dq[1])
-        np.subtract(knee, dq[0], out=dq[2])  # -dq0 - dq1
+        np.add(slopes[1], self.h_x / h2, out=dq[0])
+        np.negative(slopes[0], out=dq[1])
+        np.subtract(slopes[0], dq[0], out=dq[2])  # -dq0 - dq1
         return q, dq
 
 
