@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..pattern import Step, Trajectory
+from ..pattern_tables import MeanYaw
 from ..robot import SIDES
 from .base import TorsoHeightContext
 
@@ -69,8 +70,12 @@ def headings(context: TorsoHeightContext, t: np.ndarray) -> tuple[dict[str, np.n
         foot_yaw = {s: np.asarray(context.foot_yaw[s](t), dtype=float).reshape(t.shape) for s in SIDES}
     else:
         foot_yaw = {s: _heading_from_steps(context.steps, s, t) for s in SIDES}
-    if context.torso_yaw is not None:
-        return foot_yaw, np.asarray(context.torso_yaw(t), dtype=float).reshape(t.shape)
+    torso_yaw = context.torso_yaw
+    if isinstance(torso_yaw, MeanYaw) and torso_yaw.foot_yaw is context.foot_yaw:
+        # MeanYaw's sum over the foot yaws sampled above (the generator's torso yaw), not sampled again
+        return foot_yaw, 0.5 * sum(foot_yaw[s] for s in SIDES)
+    if torso_yaw is not None:
+        return foot_yaw, np.asarray(torso_yaw(t), dtype=float).reshape(t.shape)
     left, right = foot_yaw["left"], foot_yaw["right"]
     return foot_yaw, right + 0.5 * np.angle(np.exp(1j * (left - right)))
 
@@ -102,18 +107,16 @@ def sample_inputs(
     t = np.asarray(t, dtype=float)
     xy = np.asarray(torso_xy(t))[:, :2]
     c, s = np.cos(torso_yaw), np.sin(torso_yaw)
-    h_x, z_ankle, pitch, toe = [], [], [], []
-    for k, side in enumerate(SIDES):
-        off = hip_xy[k]
-        hip = xy + np.stack([c * off[0] - s * off[1], s * off[0] + c * off[1]], axis=-1)
-        sole = np.asarray(foot_position[side](t))
-        phi = np.asarray(foot_pitch[side](t), dtype=float).reshape(t.shape)
-        yaw = np.asarray(foot_yaw[side], dtype=float)
-        heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)
-        # ankle = sole + Rz(yaw) Ry(phi) (0, 0, ankle height): forward by a sin(phi), up by a cos(phi)
-        ankle_xy = sole[:, :2] + (ankle_height * np.sin(phi))[:, None] * heading
-        h_x.append(np.sum((ankle_xy - hip) * heading, axis=-1))
-        z_ankle.append(sole[:, 2] + ankle_height * np.cos(phi))
-        pitch.append(phi)
-        toe.append(np.asarray(toe_angle[side](t), dtype=float).reshape(t.shape))
-    return SagittalInputs(t, np.array(h_x), np.array(z_ankle), np.array(pitch), np.array(toe))
+    # Both legs at once, (leg, sample[, x/y]): every step is elementwise, the same numbers as leg by leg.
+    off_x, off_y = hip_xy[:, 0, None], hip_xy[:, 1, None]
+    hip = xy + np.stack([c * off_x - s * off_y, s * off_x + c * off_y], axis=-1)
+    sole = np.array([np.asarray(foot_position[side](t)) for side in SIDES])
+    phi = np.array([np.asarray(foot_pitch[side](t), dtype=float).reshape(t.shape) for side in SIDES])
+    yaw = np.array([np.asarray(foot_yaw[side], dtype=float) for side in SIDES])
+    heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)
+    # ankle = sole + Rz(yaw) Ry(phi) (0, 0, ankle height): forward by a sin(phi), up by a cos(phi)
+    ankle_xy = sole[..., :2] + (ankle_height * np.sin(phi))[..., None] * heading
+    h_x = np.sum((ankle_xy - hip) * heading, axis=-1)
+    z_ankle = sole[..., 2] + ankle_height * np.cos(phi)
+    toe = np.array([np.asarray(toe_angle[side](t), dtype=float).reshape(t.shape) for side in SIDES])
+    return SagittalInputs(t, h_x, z_ankle, phi, toe)
