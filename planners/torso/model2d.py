@@ -164,7 +164,9 @@ class Model2D:
         hip_max, hip_min = self.hip_height_bounds(inputs, software)
         return hip_min.max(axis=0) + self.hip_drop, hip_max.min(axis=0) + self.hip_drop
 
-    def z_bounds_and_software_z_min(self, inputs: SagittalInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def z_bounds_and_software_z_min(
+        self, inputs: SagittalInputs
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``z_bounds(inputs)`` and ``z_bounds(inputs, software=True)[0]`` [m], each (n,), from one pass over
         both limit sets (the same numbers: every step is elementwise)."""
         knee_upper = np.stack([self.hardware_upper[1], self.software_upper[1]])  # (2 limit sets, 2 legs, 1)
@@ -280,7 +282,9 @@ class JointSolver:
             self._inv_two_l1,
             self._l1_sq_minus_l2_sq,
         ) = constants[:8]
-        self._minus_one, self._one, self._eps, self._slope_scale = constants[8:].reshape(4, 2, *inputs.h_x.shape)
+        self._minus_one, self._one, self._eps, self._slope_scale = constants[8:].reshape(
+            4, 2, *inputs.h_x.shape
+        )
         self._hip_drop = np.full(inputs.t.shape, model.hip_drop)
 
     def _triangle(self, z_b: np.ndarray):

@@ -278,11 +278,17 @@ class TorsoCost:
         self._rate_gains = np.full((*shape[:2], shape[2] - 1), self._rate_gain)
         self._upper_full = np.broadcast_to(self._upper, shape).copy()
         self._lower_full = np.broadcast_to(self._lower, shape).copy()
-        self._zeros = np.zeros(inputs.t.size)
         self._two_weights = 2.0 * self.weights
-        self._acceleration_bound = np.full(inputs.t.size, cfg.max_acceleration)
-        self._minus_acceleration_bound = np.full(inputs.t.size, -cfg.max_acceleration)
-        self._acceleration_limit_weight = np.full(inputs.t.size, cfg.w_acceleration_limit)
+        constants = np.empty((4, inputs.t.size))
+        constants[:] = np.array([0.0, cfg.max_acceleration, -cfg.max_acceleration, cfg.w_acceleration_limit])[
+            :, None
+        ]
+        (
+            self._zeros,
+            self._acceleration_bound,
+            self._minus_acceleration_bound,
+            self._acceleration_limit_weight,
+        ) = constants
         self.evaluations = 0
         """Calls so far (a call at the previous call's parameters included)."""
         self._last: tuple[bytes, float, np.ndarray] | None = None
@@ -386,7 +392,7 @@ class OnProblem:
     p_init: np.ndarray
     """Parameters of the initial solution z_b,init (eqs. 4-6)."""
     knot_map: LinearMap
-    """The paper's z_k (heights at knots 1 .. N-1) as ``B @ params + b0``, as :meth:`TorsoSpline.knot_heights`."""
+    """The paper's z_k (heights at knots 1 .. N-1) as ``B @ params + b0`` (``TorsoSpline.knot_heights``)."""
 
 
 def control_times(step: Step, t: np.ndarray, z_max: np.ndarray, cfg: OnConfig) -> tuple[float, float]:
@@ -438,9 +444,10 @@ def initial_solution_and_knot_map(
     """:func:`initial_solution` and the map of the knot heights (:meth:`TorsoSpline.knot_heights`) from one
     evaluation of the basis and its slope at the knots and the conditions' times (the same rows as one
     evaluation per time: tests/test_torso_on.py)."""
-    times = np.unique(np.r_[spline.knots, [x for s, t_1 in zip(steps, t1) for x in (t_1, s.t_start, s.t_end)]])
-    maps = spline.linear_maps_each(times, (0, 1))
-    index = {x: k for k, x in enumerate(times.tolist())}
+    conditions = [x for s, t_1 in zip(steps, t1, strict=True) for x in (t_1, s.t_start, s.t_end)]
+    times = sorted({*spline.knots.tolist(), *conditions})
+    maps = spline.linear_maps_each(np.array(times), (0, 1))
+    index = {x: k for k, x in enumerate(times)}
     rows, rhs = [], []
 
     def condition(time_a: float, nu: int, time_b: float | None = None, value: float = 0.0) -> None:
