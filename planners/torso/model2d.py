@@ -239,11 +239,11 @@ class JointSolver:
 
     What does not depend on z_b is made once: h_x^2 and the triangle's constants as arrays of the
     samples' shape (a NumPy operation with an array operand costs about 0.5 us less than one with a Python
-    float, and gives the same bits). Each result is the textbook formula's to the bit
-    (tests/test_torso_on.py compares them); the slopes fold the signs of the formulas into fewer
-    operations, using only identities that hold exactly in floating point (-(a / b) = (-a) / b,
-    -(a - b) = b - a), and skip the masks of a leg at or beyond its stretched or folded limit when no
-    sample has one (|cos| < 1 everywhere, tested exactly as 1 - cos^2 > 0).
+    float, and gives the same bits). The slopes fold the formulas' signs into fewer operations with
+    identities that hold exactly in floating point (-(a / b) = (-a) / b, -(a - b) = b - a) and skip the
+    masks of a leg at or beyond its stretched or folded limit when no sample has one (|cos| < 1 everywhere,
+    tested exactly as 1 - cos^2 > 0). Each result is the textbook formula's to the bit
+    (tests/test_torso_same_numbers.py), but for the sign of a clipped leg's zero knee slope (-0.0 for 0.0).
     """
 
     def __init__(self, model: Model2D, inputs: SagittalInputs):

@@ -443,7 +443,7 @@ def initial_solution_and_knot_map(
 ) -> tuple[np.ndarray, LinearMap]:
     """:func:`initial_solution` and the map of the knot heights (:meth:`TorsoSpline.knot_heights`) from one
     evaluation of the basis and its slope at the knots and the conditions' times (the same rows as one
-    evaluation per time: tests/test_torso_on.py)."""
+    evaluation per time: tests/test_torso_same_numbers.py)."""
     conditions = [x for s, t_1 in zip(steps, t1, strict=True) for x in (t_1, s.t_start, s.t_end)]
     times = sorted({*spline.knots.tolist(), *conditions})
     maps = spline.linear_maps_each(np.array(times), (0, 1))
