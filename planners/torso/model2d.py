@@ -133,35 +133,12 @@ class Model2D:
         return self._solve(inputs, z_b, with_slopes=True)
 
     def _solve(self, inputs: SagittalInputs, z_b: np.ndarray, with_slopes: bool):
-        l1, l2 = self.l1, self.l2
-        h_x = inputs.h_x
-        h_z = np.asarray(z_b)[None, :] - self.hip_drop - inputs.z_ankle
-        h2 = h_x * h_x + h_z * h_z
-        h = np.sqrt(h2)
-        # cos alpha (eq. 1A) and cos gamma_2 (eq. 1C) stacked, so that each elementwise step is one call
-        cosines = np.empty((2, *h.shape))
-        c_alpha, c_gamma2 = cosines
-        np.divide(l1 * l1 + l2 * l2 - h2, 2.0 * l1 * l2, out=c_alpha)
-        np.divide(l1 * l1 + h2 - l2 * l2, 2.0 * l1 * h, out=c_gamma2)
-        alpha, gamma2 = np.arccos(np.minimum(np.maximum(cosines, -1.0), 1.0))  # np.clip without dispatch
-        psi = np.arctan2(h_x, h_z)
-        q = np.empty((3, *h.shape))
-        q[0] = -gamma2 - psi  # eq. (1D), both signs of h_x
-        q[1] = np.pi - alpha
-        q[2] = inputs.foot_pitch - q[0] - q[1]
-        if not with_slopes:
-            return q, None
-        inside_alpha, inside_gamma2 = np.abs(cosines) < 1.0
-        sin_alpha, sin_gamma2 = np.sqrt(np.maximum(1.0 - cosines * cosines, _EPS))
-        dh_dz = h_z / h
-        dq1_dh = np.where(inside_alpha, -h / (l1 * l2 * sin_alpha), 0.0)
-        dc_gamma2_dh = 1.0 / (2.0 * l1) - (l1 * l1 - l2 * l2) / (2.0 * l1 * h2)
-        dgamma2_dh = np.where(inside_gamma2, -dc_gamma2_dh / sin_gamma2, 0.0)
-        dq = np.empty_like(q)
-        dq[0] = -dgamma2_dh * dh_dz + h_x / h2
-        dq[1] = dq1_dh * dh_dz
-        dq[2] = -dq[0] - dq[1]
-        return q, dq
+        solver = JointSolver(self, inputs)
+        return solver.angles_and_slopes(z_b) if with_slopes else (solver.angles(z_b), None)
+
+    def solver(self, inputs: SagittalInputs) -> JointSolver:
+        """The 2-D IK bound to one cycle's ``inputs``, for many torso heights (the cost of eq. 7)."""
+        return JointSolver(self, inputs)
 
     def as_dict(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """A (3, 2, n) joint-angle array as ``{"left_knee": (n,), ...}`` (the robot's joint names)."""
@@ -187,6 +164,17 @@ class Model2D:
         hip_max, hip_min = self.hip_height_bounds(inputs, software)
         return hip_min.max(axis=0) + self.hip_drop, hip_max.min(axis=0) + self.hip_drop
 
+    def z_bounds_and_software_z_min(
+        self, inputs: SagittalInputs
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``z_bounds(inputs)`` and ``z_bounds(inputs, software=True)[0]`` [m], each (n,), from one pass over
+        both limit sets (the same numbers: every step is elementwise)."""
+        knee_upper = np.stack([self.hardware_upper[1], self.software_upper[1]])  # (2 limit sets, 2 legs, 1)
+        ankle_lower = np.stack([self.hardware_lower[2], self.software_lower[2]])
+        hip_max, hip_min = self._hip_bounds(inputs, knee_upper, ankle_lower)
+        z_min = hip_min.max(axis=1) + self.hip_drop
+        return z_min[0], hip_max.min(axis=0) + self.hip_drop, z_min[1]
+
     def z_at_knee(self, inputs: SagittalInputs, knee: float) -> np.ndarray:
         """Highest torso height z_b [m] at which both legs keep at least ``knee`` [rad] of knee flexion, (n,).
 
@@ -203,20 +191,27 @@ class Model2D:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Per leg (2, n): highest hip height (eq. 2) and lowest one (ankle and knee limits, hardware or
         ``software``) [m]."""
-        l1, l2, h_x, z_a = self.l1, self.l2, inputs.h_x, inputs.z_ankle
         lower, upper = (
             (self.software_lower, self.software_upper)
             if software
             else (self.hardware_lower, self.hardware_upper)
         )
+        return self._hip_bounds(inputs, upper[1], lower[2])
+
+    def _hip_bounds(
+        self, inputs: SagittalInputs, knee_upper: np.ndarray, ankle_lower: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`hip_height_bounds` for the knee flexion limits ``knee_upper`` and the ankle dorsiflexion
+        limits ``ankle_lower`` [rad], shape (2, 1) (leg) or (m, 2, 1) (m limit sets): the highest hip
+        height (2, n) and the lowest one (2, n) or (m, 2, n) [m]."""
+        l1, l2, h_x, z_a = self.l1, self.l2, inputs.h_x, inputs.z_ankle
         hip_max = z_a + np.sqrt(np.maximum(self.leg_max**2 - h_x * h_x, 0.0))  # eq. (2) at the hip
         # Knee flexion limit: h >= h_knee, the hip-ankle distance at q1 = upper limit.
-        q1_max = upper[1]
-        h_knee2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * np.cos(q1_max)
+        h_knee2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * np.cos(knee_upper)
         knee_min = z_a + np.sqrt(np.maximum(h_knee2 - h_x * h_x, 0.0))
         # Ankle dorsiflexion limit: shank pitch beta = q0 + q1 = phi - q2 <= beta_lim. Put the knee on the
         # limit line above the ankle, the hip at x = 0 at distance l1 above the knee (closed form).
-        beta_lim = inputs.foot_pitch - lower[2]
+        beta_lim = inputs.foot_pitch - ankle_lower
         k_x = h_x + l2 * np.sin(beta_lim)  # knee ahead of the hip [m]
         reach = l1 * l1 - k_x * k_x
         ankle_min = z_a + l2 * np.cos(beta_lim) + np.sqrt(np.maximum(reach, 0.0))
@@ -226,7 +221,7 @@ class Model2D:
         top_ok = beta_top <= beta_lim
         # The closed form is the ankle limit only where the 2-D IK reaches that configuration there.
         q = self._ankle_at(inputs, ankle_min)
-        on_branch = (reach >= 0.0) & (np.abs(q - lower[2]) < 1e-6) & (ankle_min <= hip_max)
+        on_branch = (reach >= 0.0) & (np.abs(q - ankle_lower) < 1e-6) & (ankle_min <= hip_max)
         ankle_min = np.where(top_ok, np.where(on_branch, ankle_min, -np.inf), hip_max)
         return hip_max, np.maximum(ankle_min, knee_min)
 
@@ -237,6 +232,107 @@ class Model2D:
         h2 = inputs.h_x**2 + h_z**2
         gamma1 = np.arccos(np.clip((h2 + l2 * l2 - l1 * l1) / (2.0 * l2 * np.sqrt(h2)), -1.0, 1.0))  # (1B)
         return inputs.foot_pitch + np.arctan2(inputs.h_x, h_z) - gamma1
+
+
+class JointSolver:
+    """The 2-D IK (Appendix eqs. 1A-1D) of one cycle's inputs, evaluated for many torso heights z_b.
+
+    What does not depend on z_b is made once: h_x^2 and the triangle's constants as arrays of the
+    samples' shape (a NumPy operation with an array operand costs about 0.5 us less than one with a Python
+    float, and gives the same bits). The slopes fold the formulas' signs into fewer operations with
+    identities that hold exactly in floating point (-(a / b) = (-a) / b, -(a - b) = b - a) and skip the
+    masks of a leg at or beyond its stretched or folded limit when no sample has one (|cos| < 1 everywhere,
+    tested exactly as 1 - cos^2 > 0). Each result is the textbook formula's to the bit
+    (tests/test_torso_same_numbers.py), but for the sign of a clipped leg's zero knee slope (-0.0 for 0.0).
+    """
+
+    def __init__(self, model: Model2D, inputs: SagittalInputs):
+        l1, l2 = model.l1, model.l2
+        self.h_x = inputs.h_x
+        self.z_ankle = inputs.z_ankle
+        self.foot_pitch = inputs.foot_pitch
+        self._h_x2 = inputs.h_x * inputs.h_x
+        values = (
+            l1 * l1 + l2 * l2,  # eq. (1A): cos alpha = (l1^2 + l2^2 - h^2) / (2 l1 l2)
+            2.0 * l1 * l2,
+            l1 * l1,  # eq. (1C): cos gamma_2 = (l1^2 + h^2 - l2^2) / (2 l1 h)
+            l2 * l2,
+            2.0 * l1,
+            np.pi,
+            1.0 / (2.0 * l1),
+            l1 * l1 - l2 * l2,
+            -1.0,  # the clip of both cosines
+            -1.0,
+            1.0,
+            1.0,
+            _EPS,
+            _EPS,
+            l1 * l2,  # the slopes' denominators: l1 l2 sin alpha, sin gamma_2
+            1.0,
+        )
+        constants = np.empty((len(values), *inputs.h_x.shape))  # one (2, n) array per value
+        constants[:] = np.array(values)[:, None, None]
+        (
+            self._alpha_sum,
+            self._alpha_den,
+            self._l1_sq,
+            self._l2_sq,
+            self._two_l1,
+            self._pi,
+            self._inv_two_l1,
+            self._l1_sq_minus_l2_sq,
+        ) = constants[:8]
+        self._minus_one, self._one, self._eps, self._slope_scale = constants[8:].reshape(
+            4, 2, *inputs.h_x.shape
+        )
+        self._hip_drop = np.full(inputs.t.shape, model.hip_drop)
+
+    def _triangle(self, z_b: np.ndarray):
+        """h_z, h^2, h in ``h_pair[0]`` (2, 2, n), the clipped cosines (cos alpha, cos gamma_2) and q
+        (3, 2, n) at ``z_b`` (n,)."""
+        h_z = np.subtract(z_b, self._hip_drop) - self.z_ankle
+        h2 = self._h_x2 + h_z * h_z
+        h_pair = np.empty((2, *h2.shape))
+        h = np.sqrt(h2, out=h_pair[0])
+        cosines = np.empty((2, *h.shape))
+        np.divide(np.subtract(self._alpha_sum, h2), self._alpha_den, out=cosines[0])  # eq. (1A)
+        np.divide(np.add(self._l1_sq, h2) - self._l2_sq, self._two_l1 * h, out=cosines[1])  # eq. (1C)
+        np.maximum(cosines, self._minus_one, out=cosines)
+        np.minimum(cosines, self._one, out=cosines)
+        alpha, gamma2 = np.arccos(cosines)
+        q = np.empty((3, *h.shape))
+        np.arctan2(self.h_x, h_z, out=q[0])  # psi
+        np.add(gamma2, q[0], out=q[0])
+        np.negative(q[0], out=q[0])  # eq. (1D): -gamma_2 - psi, both signs of h_x
+        np.subtract(self._pi, alpha, out=q[1])
+        np.subtract(self.foot_pitch - q[0], q[1], out=q[2])
+        return h_z, h2, h_pair, cosines, q
+
+    def angles(self, z_b: np.ndarray) -> np.ndarray:
+        """Joint angles (3, 2, n) [rad] for the torso heights ``z_b`` [m] (:meth:`Model2D.joint_angles`)."""
+        return self._triangle(z_b)[4]
+
+    def angles_and_slopes(self, z_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (3, 2, n) [rad] and d q / d z_b (3, 2, n) [rad/m] (zero slope of alpha or gamma_2
+        where its cosine is clipped)."""
+        h_z, h2, slopes, cosines, q = self._triangle(z_b)
+        h = slopes[0]
+        sin = np.subtract(self._one, cosines * cosines)  # 1 - cos^2 > 0 exactly where |cos| < 1
+        inside = None if np.minimum.reduce(sin, axis=None) > 0.0 else sin > 0.0  # NaN: masks as well
+        np.sqrt(np.maximum(sin, self._eps, out=sin), out=sin)  # sin alpha, sin gamma_2
+        dh_dz = h_z / h
+        # slopes[0]: h / (l1 l2 sin alpha), so that d q1 / d z = -slopes[0] dh/dz (eq. 1A);
+        # slopes[1]: -d gamma_2 / d h = (1 / (2 l1) - (l1^2 - l2^2) / (2 l1 h^2)) / sin gamma_2 (eq. 1C).
+        np.subtract(self._inv_two_l1, self._l1_sq_minus_l2_sq / (self._two_l1 * h2), out=slopes[1])
+        np.divide(slopes, np.multiply(self._slope_scale, sin, out=sin), out=slopes)
+        if inside is not None:
+            slopes = np.where(inside, slopes, 0.0)
+        np.multiply(slopes, dh_dz, out=slopes)
+        dq = np.empty_like(q)
+        np.add(slopes[1], self.h_x / h2, out=dq[0])
+        np.negative(slopes[0], out=dq[1])
+        np.subtract(slopes[0], dq[0], out=dq[2])  # -dq0 - dq1
+        return q, dq
 
 
 class Model2DCache:

@@ -271,9 +271,30 @@ class TorsoCost:
         self._upper, self._lower = model.software_upper, model.software_lower
         self._matrix_t = z_map.matrix.T
         self._acceleration_t = None if acceleration_map is None else acceleration_map.matrix.T
+        # The same arithmetic with array operands in place of Python floats (the same bits, about 0.5 us
+        # less per NumPy call; a cycle makes ~40 evaluations of ~80 calls each).
+        self._solver = model.solver(inputs)
+        shape = (3, *inputs.h_x.shape)  # joint, leg, sample
+        self._rate_gains = np.full((*shape[:2], shape[2] - 1), self._rate_gain)
+        self._upper_full = np.broadcast_to(self._upper, shape).copy()
+        self._lower_full = np.broadcast_to(self._lower, shape).copy()
+        self._two_weights = 2.0 * self.weights
+        constants = np.empty((4, inputs.t.size))
+        constants[:] = np.array([0.0, cfg.max_acceleration, -cfg.max_acceleration, cfg.w_acceleration_limit])[
+            :, None
+        ]
+        (
+            self._zeros,
+            self._acceleration_bound,
+            self._minus_acceleration_bound,
+            self._acceleration_limit_weight,
+        ) = constants
         self.evaluations = 0
         """Calls so far (a call at the previous call's parameters included)."""
         self._last: tuple[bytes, float, np.ndarray] | None = None
+        self.best: tuple[float, np.ndarray, np.ndarray] | None = None
+        """(cost, parameters, joint angles (3, 2, n)) of the lowest cost evaluated so far (the first of
+        equal ones): the diagnostics' joint angles at the optimizer's best point without solving again."""
 
     def __call__(self, params: np.ndarray) -> tuple[float, np.ndarray]:
         """Cost and its gradient with respect to the spline parameters.
@@ -290,41 +311,58 @@ class TorsoCost:
         return cost, gradient
 
     def _evaluate(self, params: np.ndarray) -> tuple[float, np.ndarray]:
+        """Eq. (7) and its gradient. A term whose excess is zero at every sample adds exactly 0.0 to the
+        cost and the gradient, so it is left out then (np.count_nonzero of the excess decides: NaN counts)."""
         cfg, weights = self.cfg, self.weights
         z = self.z_map(params)
-        q, dq_dz = self.model.joint_angles_and_slopes(self.inputs, z)
+        q, dq_dz = self._solver.angles_and_slopes(z)
         rate = (q[..., 1:] - q[..., :-1]) * self.inv_dt  # joint velocities between samples
         cost = cfg.w_velocity * _sum(rate * rate / self.inv_dt)
-        g_rate = self._rate_gain * rate
+        g_rate = self._rate_gains * rate
         g_q = np.empty_like(q)  # d cost / d q: the velocity term's two neighbours, then the limit term
         g_q[..., -1] = 0.0
         np.negative(g_rate, out=g_q[..., :-1])
         g_q[..., 1:] += g_rate
-        over = np.maximum(q - self._upper, 0.0) - np.maximum(self._lower - q, 0.0)
-        cost += _sum(self.limit_weight * over * over)
-        g_q += self._limit_gain * over
-        above = np.maximum(z - self.z_max, 0.0)
-        if self.z_max_weight is None:
-            cost += cfg.w_z_max * _sum(weights * above * above)
-        else:
-            cost += _sum(self._z_max_weights * above * above)
-        g_z = _sum(g_q * dq_dz, axis=(0, 1)) + self._z_max_gain * above
+        # max(q - upper, 0) - max(lower - q, 0), the same bits: q - upper, q - lower (= -(lower - q)) or 0
+        over = np.maximum(q, self._lower_full)
+        np.minimum(over, self._upper_full, out=over)
+        np.subtract(q, over, out=over)
+        if np.count_nonzero(over):
+            cost += _sum(self.limit_weight * over * over)
+            g_q += self._limit_gain * over
+        above = np.maximum(z - self.z_max, self._zeros)
+        g_z = _sum(g_q * dq_dz, axis=(0, 1))
+        if np.count_nonzero(above):
+            if self.z_max_weight is None:
+                cost += cfg.w_z_max * _sum(weights * above * above)
+            else:
+                cost += _sum(self._z_max_weights * above * above)
+            g_z += self._z_max_gain * above
         if cfg.w_floor > 0.0:
-            below = np.maximum(self.z_floor - z, 0.0)
-            cost += cfg.w_floor * _sum(weights * below * below)
-            g_z -= self._floor_gain * below
+            below = np.maximum(self.z_floor - z, self._zeros)
+            if np.count_nonzero(below):
+                cost += cfg.w_floor * _sum(weights * below * below)
+                g_z -= self._floor_gain * below
         gradient = self._matrix_t @ g_z
         if self.acceleration_map is not None:
             acc = self.acceleration_map(params)
-            excess = np.maximum(acc - cfg.max_acceleration, 0.0) + np.minimum(acc + cfg.max_acceleration, 0.0)
+            # max(acc - a_max, 0) + min(acc + a_max, 0), the same bits: acc - a_max, acc + a_max or 0
+            excess = np.maximum(acc, self._minus_acceleration_bound)
+            np.minimum(excess, self._acceleration_bound, out=excess)
+            np.subtract(acc, excess, out=excess)
             if cfg.w_acceleration > 0.0:
                 cost += cfg.w_acceleration * _sum(weights * acc * acc)
                 g_acc = 2.0 * weights * (cfg.w_acceleration * acc + cfg.w_acceleration_limit * excess)
-            else:  # the default: the same numbers without the zero-weight term
-                g_acc = 2.0 * weights * (cfg.w_acceleration_limit * excess)
-            cost += cfg.w_acceleration_limit * _sum(weights * excess * excess)
-            gradient += self._acceleration_t @ g_acc
-        return float(cost), gradient
+                cost += cfg.w_acceleration_limit * _sum(weights * excess * excess)
+                gradient += self._acceleration_t @ g_acc
+            elif np.count_nonzero(excess):  # the default: the same numbers without the zero-weight term
+                g_acc = self._two_weights * (self._acceleration_limit_weight * excess)
+                cost += cfg.w_acceleration_limit * _sum(weights * excess * excess)
+                gradient += self._acceleration_t @ g_acc
+        cost = float(cost)
+        if self.best is None or cost < self.best[0]:
+            self.best = (cost, np.array(params, dtype=float), q)
+        return cost, gradient
 
 
 # ---- One cycle's problem: control points, initial solution (eqs. 4-6), cost.
@@ -343,6 +381,8 @@ class OnProblem:
     """Highest torso height (eq. 3) at the samples [m]."""
     z_floor: np.ndarray
     """The height floor of ``w_floor`` at the samples [m]."""
+    z_min_software: np.ndarray
+    """``z_min`` with the software limits [m] (the diagnostics)."""
     t1: tuple[float, ...]
     """The control point t1 of each step [s]."""
     spline: TorsoSpline
@@ -351,6 +391,8 @@ class OnProblem:
     cost: TorsoCost
     p_init: np.ndarray
     """Parameters of the initial solution z_b,init (eqs. 4-6)."""
+    knot_map: LinearMap
+    """The paper's z_k (heights at knots 1 .. N-1) as ``B @ params + b0`` (``TorsoSpline.knot_heights``)."""
 
 
 def control_times(step: Step, t: np.ndarray, z_max: np.ndarray, cfg: OnConfig) -> tuple[float, float]:
@@ -388,14 +430,32 @@ def initial_solution(
     cfg: OnConfig,
 ) -> np.ndarray:
     """Parameters of z_b,init: eqs. (4)-(6) per step, with the initial state fixed."""
+    return initial_solution_and_knot_map(spline, steps, t1, t, z_max, cfg)[0]
+
+
+def initial_solution_and_knot_map(
+    spline: TorsoSpline,
+    steps: tuple[Step, ...],
+    t1: tuple[float, ...],
+    t: np.ndarray,
+    z_max: np.ndarray,
+    cfg: OnConfig,
+) -> tuple[np.ndarray, LinearMap]:
+    """:func:`initial_solution` and the map of the knot heights (:meth:`TorsoSpline.knot_heights`) from one
+    evaluation of the basis and its slope at the knots and the conditions' times (the same rows as one
+    evaluation per time: tests/test_torso_same_numbers.py)."""
+    conditions = [x for s, t_1 in zip(steps, t1, strict=True) for x in (t_1, s.t_start, s.t_end)]
+    times = sorted({*spline.knots.tolist(), *conditions})
+    maps = spline.linear_maps_each(np.array(times), (0, 1))
+    index = {x: k for k, x in enumerate(times)}
     rows, rhs = [], []
 
     def condition(time_a: float, nu: int, time_b: float | None = None, value: float = 0.0) -> None:
-        a = spline.linear_map(np.array([time_a]), nu)
-        row, offset = a.matrix[0], a.offset[0]
+        a = index[time_a]
+        row, offset = maps[nu].matrix[a], maps[nu].offset[a]
         if time_b is not None:
-            b = spline.linear_map(np.array([time_b]), nu)
-            row, offset = row - b.matrix[0], offset - b.offset[0]
+            b = index[time_b]
+            row, offset = row - maps[nu].matrix[b], offset - maps[nu].offset[b]
         rows.append(row)
         rhs.append(value - offset)
 
@@ -410,7 +470,9 @@ def initial_solution(
             condition(step.t_end, 1, step.t_start)
         else:
             condition(step.t_end, 1)
-    return spline.solve_conditions(np.array(rows), np.array(rhs))
+    knots = [index[x] for x in spline.knots[1:].tolist()]
+    knot_map = LinearMap(maps[0].matrix[knots], maps[0].offset[knots])
+    return spline.solve_conditions(np.array(rows), np.array(rhs)), knot_map
 
 
 def top_knee_reserve(steps: tuple[Step, ...], t: np.ndarray, cfg: OnConfig) -> np.ndarray:
@@ -463,7 +525,7 @@ def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCac
     t = horizon_samples(steps, cfg.dt)
     inputs = model.sample_context(context, t)
     model.check_reach(inputs, steps)
-    z_min, z_max = model.z_bounds(inputs)
+    z_min, z_max, z_min_software = model.z_bounds_and_software_z_min(inputs)
     times = [control_times(s, t, z_max, cfg) for s in steps]
     knots = [steps[0].t_start]
     for step, (t1, t2) in zip(steps, times, strict=True):
@@ -474,14 +536,16 @@ def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCac
     z_map, *acceleration_maps = spline.linear_maps(t, (0, 2) if use_acceleration else (0,))
     acceleration = acceleration_maps[0] if use_acceleration else None
     t1 = tuple(t1 for t1, _ in times)
-    p_init = initial_solution(spline, steps, t1, t, z_max, cfg)
+    p_init, knot_map = initial_solution_and_knot_map(spline, steps, t1, t, z_max, cfg)
     z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
     z_top = model.z_at_knee(inputs, top_knee_reserve(steps, t, cfg))  # z_max for zero reserves
     z_max_weight = landing_weight(steps, t, cfg)
     if np.all(z_max_weight == cfg.w_z_max):
         z_max_weight = None  # no deep landing in the horizon
     cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration, z_max_weight)
-    return OnProblem(model, inputs, z_min, z_max, z_floor, t1, spline, z_map, cost, p_init)
+    return OnProblem(
+        model, inputs, z_min, z_max, z_floor, z_min_software, t1, spline, z_map, cost, p_init, knot_map
+    )
 
 
 class OnStrategy:
@@ -535,14 +599,23 @@ class OnStrategy:
                 "t": inputs.t,
                 "z_min": problem.z_min,
                 "z_max": problem.z_max,
-                "z_min_software": model.z_bounds(inputs, software=True)[0],
+                "z_min_software": problem.z_min_software,
                 "z_floor": problem.z_floor,
                 "z_init": problem.z_map(p_init),
-                "q_2d": model.as_dict(model.joint_angles(inputs, problem.z_map(p_best))),
+                "q_2d": model.as_dict(self._best_angles(problem, p_best)),
                 "knots": problem.spline.knots,
-                "knot_heights": problem.spline.knot_heights(p_best),
+                "knot_heights": problem.knot_map(p_best),
             },
         )
+
+    @staticmethod
+    def _best_angles(problem: OnProblem, p_best: np.ndarray) -> np.ndarray:
+        """The 2-D joint angles (3, 2, n) [rad] at ``p_best``: those of the cost's evaluation there (the
+        optimizer's best point is the cost's lowest one), solved again only for another point."""
+        best = problem.cost.best
+        if best is not None and np.array_equal(best[1], p_best):
+            return best[2]
+        return problem.model.joint_angles(problem.inputs, problem.z_map(p_best))
 
     def _optimize(
         self, cost: TorsoCost, p_init: np.ndarray, f_init: float, lower: float, upper: float, real_time: bool
