@@ -234,6 +234,27 @@ def blend(t: np.ndarray | float, t0: float, t1: float, nu: int = 0) -> np.ndarra
     return smoothstep((t - t0) / duration, nu) / duration**nu
 
 
+def blend3(t: np.ndarray | float, t0: float, t1: float) -> np.ndarray:
+    """``[blend(t, t0, t1, nu) for nu in (0, 1, 2)]`` stacked, shape ``(3,) + t.shape``: the clipped time,
+    the inside mask and 1 - x computed once for the three (the same operations per value, so each row
+    equals its :func:`blend` to the bit)."""
+    t = np.asarray(t, dtype=float)
+    out = np.empty((3, *t.shape))
+    if t1 <= t0:
+        out[0] = np.where(t >= t0, 1.0, 0.0)
+        out[1:] = 0.0
+        return out
+    duration = t1 - t0
+    tau = (t - t0) / duration
+    x = np.clip(tau, 0.0, 1.0)
+    inside = (tau >= 0.0) & (tau <= 1.0)
+    one_minus = 1.0 - x
+    out[0] = x**3 * (10.0 + x * (-15.0 + 6.0 * x))
+    out[1] = np.where(inside, 30.0 * x**2 * one_minus**2, 0.0) / duration
+    out[2] = np.where(inside, 60.0 * x * one_minus * (1.0 - 2.0 * x), 0.0) / duration**2
+    return out
+
+
 def _quintic_coefficients(h: np.ndarray, p0, v0, a0, p1, v1, a1) -> np.ndarray:
     """Power-basis coefficients (6, m, ...) highest degree first of the quintics on intervals of length h."""
     h = h.reshape(h.shape + (1,) * (np.ndim(p0) - 1))

@@ -40,7 +40,7 @@ import numpy as np
 
 from .errors import ConfigError, InfeasibleStep
 from .pattern import Step
-from .polynomial import blend
+from .polynomial import blend3
 from .robot import RobotDescription
 from .steps import drop_share, sole_points
 from .terrain import Terrain
@@ -211,7 +211,7 @@ def _angle_terms(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _blend3(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
-    return np.stack([blend(t, t0, t1, nu) for nu in range(3)])
+    return blend3(t, t0, t1)
 
 
 def _heading(yaw: float) -> np.ndarray:
@@ -271,8 +271,8 @@ def swing_motion(plan: SwingPlan, t: np.ndarray) -> tuple[np.ndarray, ...]:
     """
     p0, p1 = plan.liftoff_position, plan.touchdown_position
     up = plan.heel_edge[2] > plan.toe_axis[2] + 1e-6
-    s_all = _blend3(t, plan.t_move, plan.t_arrive) if up else _blend3(t, plan.t_liftoff, plan.t_touchdown)
     s_xy = _blend3(t, plan.t_move, plan.t_arrive)
+    s_all = s_xy if up else _blend3(t, plan.t_liftoff, plan.t_touchdown)
     rise, lower = _blend3(t, plan.t_liftoff, plan.t_apex), _blend3(t, plan.t_lower, plan.t_touchdown)
     pos = np.empty((3, t.size, 3))
     pos[..., :2] = s_xy[..., None] * (p1[:2] - p0[:2])

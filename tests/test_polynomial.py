@@ -7,7 +7,7 @@ import pytest
 from footstep_walks import piece_jumps
 
 from planners.errors import ConfigError
-from planners.polynomial import blend, quintic_hermite, rest_to_rest, smoothstep, step_function
+from planners.polynomial import blend, blend3, quintic_hermite, rest_to_rest, smoothstep, step_function
 
 
 def test_smoothstep_derivatives_match_finite_differences():
@@ -19,6 +19,16 @@ def test_smoothstep_derivatives_match_finite_differences():
     assert smoothstep(-1.0) == 0.0 and smoothstep(2.0) == 1.0 and smoothstep(2.0, 1) == 0.0
     with pytest.raises(ConfigError, match="nu=4"):
         smoothstep(0.5, 4)
+
+
+@pytest.mark.parametrize("t0, t1", [(0.1, 0.7), (0.3, 0.3), (0.5, 0.2), (1e-3, 1.0000001)])
+def test_blend3_is_the_three_blends_to_the_bit(t0, t1):
+    """The swing's motions take value, rate and acceleration of a blend from one call (shared clip)."""
+    t = np.r_[np.random.default_rng(0).uniform(-0.5, 1.5, 500), t0, t1]
+    both = blend3(t, t0, t1)
+    for nu in range(3):
+        np.testing.assert_array_equal(both[nu], blend(t, t0, t1, nu))
+        assert np.array_equal(np.signbit(both[nu]), np.signbit(blend(t, t0, t1, nu)))
 
 
 def test_blend_scales_time():
