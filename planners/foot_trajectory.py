@@ -63,6 +63,52 @@ def _samples(t0: float, t1: float, spacing: float) -> np.ndarray:
     return np.linspace(t0, t1, max(2, int(np.ceil((t1 - t0) / spacing)) + 1))
 
 
+_Part = tuple[np.ndarray, tuple[np.ndarray, ...]]
+"""Knot times (n,) [s] and (position (3, n, 3), yaw, pitch, toe (3, n)) at them: value, first and second
+time derivative on the first axis."""
+
+
+def swing_parts(plan: SwingPlan, robot: RobotDescription, knot_spacing: float) -> tuple[_Part, ...]:
+    """The knots of one swing's pieces in time order: heel-off (if the heel rises before lift-off), swing
+    (lift-off, start and end of the horizontal motion, apex, lowering, touch-down) and roll to flat, the
+    heel-off and roll sampled every ``knot_spacing`` [s]. The roll (last part) is also where a toe-first
+    landing continues in the next window.
+
+    A function of the plan (immutable), the robot's foot geometry and the spacing, so it is cached: each
+    step is in two windows of the two-step horizon, and a toe-first landing's roll in a third. The arrays
+    are read-only (shared by every window that holds the step)."""
+    key = (id(plan), id(robot), float(knot_spacing))
+    entry = _SWING_PARTS.get(key)
+    if entry is not None and entry[0] is plan and entry[1] is robot:
+        return entry[2]
+    if len(_SWING_PARTS) >= _SWING_PARTS_MAX:
+        _SWING_PARTS.clear()
+    parts = _compute_swing_parts(plan, robot, knot_spacing)
+    for tk, motion in parts:
+        for array in (tk, *motion):
+            array.flags.writeable = False
+    _SWING_PARTS[key] = (plan, robot, parts)  # holds both, so their ids cannot be reused meanwhile
+    return parts
+
+
+_SWING_PARTS: dict[tuple[int, int, float], tuple[SwingPlan, RobotDescription, tuple[_Part, ...]]] = {}
+"""Cache of :func:`swing_parts` by the identity of the plan and the robot (a few walks' worth)."""
+_SWING_PARTS_MAX = 256
+
+
+def _compute_swing_parts(plan: SwingPlan, robot: RobotDescription, knot_spacing: float) -> tuple[_Part, ...]:
+    """:func:`swing_parts`, computed."""
+    parts = []
+    if plan.t_heel_off < plan.t_liftoff:
+        tk = _samples(plan.t_heel_off, plan.t_liftoff, knot_spacing)
+        parts.append((tk, heel_off_motion(plan, tk, robot)))
+    tk = np.unique([plan.t_liftoff, plan.t_move, plan.t_apex, plan.t_lower, plan.t_arrive, plan.t_touchdown])
+    parts.append((tk, swing_motion(plan, tk)))
+    tk = _samples(plan.t_touchdown, plan.t_flat, knot_spacing)
+    parts.append((tk, roll_motion(plan, tk, robot)))
+    return tuple(parts)
+
+
 def foot_trajectories(
     steps: Sequence[Step],
     robot: RobotDescription,
@@ -114,23 +160,10 @@ def foot_trajectories(
             parts = []  # its heel-off began in the step before (stepping down, planners/swing.py)
         elif previous is not None and previous.side == side:
             # The roll's own knots (from its touch-down), so the window's curves equal the whole walk's.
-            tk = _samples(previous.t_touchdown, previous.t_flat, config.knot_spacing)
-            parts = [(tk, roll_motion(previous, tk, robot))]
+            parts = [swing_parts(previous, robot, config.knot_spacing)[-1]]
         switches = []
         for plan in (p for p in swings if p.side == side):
-            if plan.t_heel_off < plan.t_liftoff:
-                parts.append(
-                    (
-                        tk := _samples(plan.t_heel_off, plan.t_liftoff, config.knot_spacing),
-                        heel_off_motion(plan, tk, robot),
-                    )
-                )
-            tk = np.unique(
-                [plan.t_liftoff, plan.t_move, plan.t_apex, plan.t_lower, plan.t_arrive, plan.t_touchdown]
-            )
-            parts.append((tk, swing_motion(plan, tk)))
-            tk = _samples(plan.t_touchdown, plan.t_flat, config.knot_spacing)
-            parts.append((tk, roll_motion(plan, tk, robot)))
+            parts += swing_parts(plan, robot, config.knot_spacing)
             switches += [plan.t_liftoff, plan.t_touchdown]
         last_t = parts[-1][0][-1]
         if steps[-1].t_end > last_t + 1e-12:

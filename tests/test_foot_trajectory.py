@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from footstep_walks import SCENARIOS, WIDTH, piece_jumps, standing_feet
 
 from planners.errors import ConfigError, InfeasibleStep
-from planners.foot_trajectory import FootTrajectoryConfig, contact_soles, foot_trajectories
+from planners.foot_trajectory import (
+    FootTrajectoryConfig,
+    _compute_swing_parts,
+    contact_soles,
+    foot_trajectories,
+    swing_parts,
+)
 from planners.frames import rot_y, rot_z
 from planners.pattern import FootPose, StepCommand
 from planners.robot import SIDES
@@ -277,6 +285,25 @@ def test_given_swing_plans_give_the_trajectories_planned_here(walk, robot):
             np.testing.assert_array_equal(getattr(given, name)[side](t), getattr(planned, name)[side](t))
     with pytest.raises(ConfigError, match="swing plans"):
         foot_trajectories(window, robot, terrain, swings=given.swings[:1])
+
+
+def test_cached_swing_parts_equal_a_fresh_computation(walk, robot):
+    """Each step's sampled heel-off, swing and roll (foot_trajectory.swing_parts) are cached by the plan's
+    identity for every window that holds the step; the cache must give what a fresh computation gives."""
+    feet = walk[3]
+    for plan in feet.swings:
+        cached = swing_parts(plan, robot, 0.01)
+        assert swing_parts(plan, robot, 0.01) is cached
+        fresh = _compute_swing_parts(plan, robot, 0.01)
+        assert len(cached) == len(fresh)
+        for (t_c, m_c), (t_f, m_f) in zip(cached, fresh, strict=True):
+            np.testing.assert_array_equal(t_c, t_f)
+            for a, b in zip(m_c, m_f, strict=True):
+                np.testing.assert_array_equal(a, b)
+                assert not a.flags.writeable  # shared by the windows: nobody may change it
+        # Another spacing, or an equal plan that is another object, is not served from the entry.
+        assert swing_parts(plan, robot, 0.02) is not cached
+        assert swing_parts(replace(plan), robot, 0.01) is not cached
 
 
 def _stone_walk(robot, extra=()):
