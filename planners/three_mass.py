@@ -69,15 +69,21 @@ class FootMassPoint:
     ) -> np.ndarray:
         """The ``nu``-th derivative (1 or 2) from the heading ``psi``, its :func:`turned_offset`, its
         derivatives psi' (and psi'') and the sole point's ``nu``-th derivative at t."""
-        w = turned[..., :2]  # the horizontal offset turned by psi; its derivatives turn with psi'
-        perp = np.stack([-w[..., 1], w[..., 0]], axis=-1)
+        # The horizontal offset w turned by psi; its derivatives turn with psi': d/dt w = psi' perp(w),
+        # perp(w) = (-w_y, w_x), and d^2/dt^2 w = psi'' perp(w) - psi'^2 w. Component by component, the
+        # sole point's derivative plus that (plus 0.0 in z, as the stacked form added).
+        w_x, w_y = turned[..., 0], turned[..., 1]
+        rate = np.asarray(yaw_rates[0])
+        out = np.array(sole, dtype=float)
         if nu == 1:
-            d_xy = np.asarray(yaw_rates[0])[..., None] * perp
-            d = np.concatenate([d_xy, np.zeros((*psi.shape, 1))], axis=-1)
+            out[..., 0] += rate * -w_y
+            out[..., 1] += rate * w_x
         else:
-            d_xy = np.asarray(yaw_rates[1])[..., None] * perp - np.asarray(yaw_rates[0])[..., None] ** 2 * w
-            d = np.concatenate([d_xy, np.zeros((*psi.shape, 1))], axis=-1)
-        return np.asarray(sole) + d
+            turn, spin = np.asarray(yaw_rates[1]), rate**2
+            out[..., 0] += turn * -w_y - spin * w_x
+            out[..., 1] += turn * w_x - spin * w_y
+        out[..., 2] += 0.0
+        return out
 
 
 def _position_and_acceleration(point: Trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -93,7 +99,11 @@ def turned_offset(offset: np.ndarray, yaw: np.ndarray | float) -> np.ndarray:
     psi = np.asarray(yaw, dtype=float)
     c, s = np.cos(psi), np.sin(psi)
     ox, oy, oz = offset
-    return np.stack([c * ox - s * oy, s * ox + c * oy, np.full(psi.shape, float(oz))], axis=-1)
+    out = np.empty((*psi.shape, 3))
+    out[..., 0] = c * ox - s * oy
+    out[..., 1] = s * ox + c * oy
+    out[..., 2] = float(oz)
+    return out
 
 
 @dataclass(frozen=True)

@@ -202,6 +202,34 @@ def test_foot_mass_point_derivatives_match_finite_differences(robot, nu):
     np.testing.assert_allclose(point(t, nu), fd, atol=1e-5)
 
 
+def _stacked_derivative(nu, turned, rates, sole):
+    """The foot mass point's derivative as first written (stacked (x, y) and a concatenated zero z)."""
+    w = turned[..., :2]
+    perp = np.stack([-w[..., 1], w[..., 0]], axis=-1)
+    d_xy = (
+        rates[0][..., None] * perp if nu == 1 else rates[1][..., None] * perp - rates[0][..., None] ** 2 * w
+    )
+    return sole + np.concatenate([d_xy, np.zeros((*w.shape[:-1], 1))], axis=-1)
+
+
+@pytest.mark.parametrize("nu", [1, 2])
+def test_foot_mass_point_derivatives_are_the_stacked_formula_to_the_bit(nu):
+    """Component by component (planners/three_mass.py) as the stacked form: every value and sign of zero."""
+    rng = np.random.default_rng(3)
+    psi, rates = rng.uniform(-1.0, 1.0, 50), [rng.uniform(-2.0, 2.0, 50) for _ in range(2)]
+    rates[0][:5] = 0.0
+    sole = rng.uniform(-1.0, 1.0, (50, 3))
+    sole[:10, 2] = -0.0
+    turned = turned_offset(np.array([0.03, -0.01, 0.08]), psi)
+    got = FootMassPoint._derivative(nu, psi, turned, rates, sole)
+    expected = _stacked_derivative(nu, turned, rates, sole)
+    np.testing.assert_array_equal(got, expected)
+    assert np.array_equal(np.signbit(got), np.signbit(expected))
+    c, s = np.cos(psi), np.sin(psi)
+    stacked = np.stack([c * 0.03 - s * -0.01, s * 0.03 + c * -0.01, np.full(50, 0.08)], axis=-1)
+    np.testing.assert_array_equal(turned, stacked)
+
+
 def test_torso_below_the_support_is_a_planning_error(robot):
     model = _model(robot)
     z_b = lambda t, nu=0: np.full(np.shape(t), -0.1 if nu == 0 else 0.0)  # noqa: E731
