@@ -23,6 +23,7 @@ Choices (DESIGN.md "The planning cycle", stage 1):
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -85,11 +86,29 @@ def sole_points(robot: RobotDescription, n_x: int = 9, n_y: int = 5, inflate: fl
     """A grid (n_x * n_y, 2) over the flat sole rectangle, heel to toe tip, in the sole frame [m].
 
     The outer rows are the rectangle's edges (the corners included); ``inflate`` [m] grows it on all sides.
+    A read-only array, cached by the foot's dimensions (every swing check asks for the same grid).
     """
-    x = np.linspace(-robot.heel_length - inflate, robot.toe_axis_x + robot.toe_length + inflate, n_x)
-    y = np.linspace(-0.5 * robot.foot_width - inflate, 0.5 * robot.foot_width + inflate, n_y)
+    dimensions = (robot.heel_length, robot.toe_axis_x, robot.toe_length, robot.foot_width)
+    return _sole_grid(*(float(v) for v in dimensions), int(n_x), int(n_y), float(inflate))
+
+
+@functools.lru_cache(maxsize=64)
+def _sole_grid(
+    heel_length: float,
+    toe_axis_x: float,
+    toe_length: float,
+    foot_width: float,
+    n_x: int,
+    n_y: int,
+    inflate: float,
+) -> np.ndarray:
+    """:func:`sole_points` for these foot dimensions [m], computed."""
+    x = np.linspace(-heel_length - inflate, toe_axis_x + toe_length + inflate, n_x)
+    y = np.linspace(-0.5 * foot_width - inflate, 0.5 * foot_width + inflate, n_y)
     gx, gy = np.meshgrid(x, y, indexing="ij")
-    return np.stack([gx.ravel(), gy.ravel()], axis=-1)
+    grid = np.stack([gx.ravel(), gy.ravel()], axis=-1)
+    grid.flags.writeable = False
+    return grid
 
 
 def _heading(yaw: float) -> tuple[np.ndarray, np.ndarray]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -181,3 +182,16 @@ def test_limits_derive_from_the_robot(robot):
     assert limits.max_length == pytest.approx(0.65 * 0.88)
     assert 0.2 <= limits.max_height_change <= 0.21
     assert 0.3 < limits.max_turn < 0.5
+
+
+def test_the_cached_sole_grid_equals_a_fresh_one_and_follows_the_foot(robot):
+    """sole_points is cached by the foot's dimensions (the swing checks ask for it every time)."""
+    for n_x, n_y, inflate in ((9, 5, 0.0), (2, 2, 0.0), (9, 5, 0.01)):
+        grid = sole_points(robot, n_x, n_y, inflate)
+        x = np.linspace(-robot.heel_length - inflate, robot.toe_axis_x + robot.toe_length + inflate, n_x)
+        y = np.linspace(-0.5 * robot.foot_width - inflate, 0.5 * robot.foot_width + inflate, n_y)
+        gx, gy = np.meshgrid(x, y, indexing="ij")
+        np.testing.assert_array_equal(grid, np.stack([gx.ravel(), gy.ravel()], axis=-1))
+        assert not grid.flags.writeable
+    longer = dataclasses.replace(robot, heel_length=robot.heel_length + 0.05)
+    assert sole_points(longer)[:, 0].min() == pytest.approx(sole_points(robot)[:, 0].min() - 0.05)
