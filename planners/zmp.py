@@ -221,7 +221,33 @@ def _on_foot(
     pose: FootPose, along: float, robot: RobotDescription, terrain: Terrain, margin: float
 ) -> np.ndarray:
     """(x, y, z) [m] ``along`` the foot axis from the sole point, kept ``margin`` [m] from a nosing that cuts
-    the sole (the sole's part on the tread, ``Terrain.cut``)."""
+    the sole (the sole's part on the tread, ``Terrain.cut``).
+
+    A function of the pose, the distances, the foot geometry and the terrain, so it is cached by value like
+    :func:`transfer_point`: each step's waypoints are asked for in both windows that hold it."""
+    key = (
+        _pose_key(pose),
+        float(along),
+        tuple(float(v) for v in (robot.foot_width, robot.heel_length, robot.toe_axis_x, robot.toe_length)),
+        terrain,
+        float(margin),
+    )
+    point = _ON_FOOT.get(key)
+    if point is None:
+        if len(_ON_FOOT) >= _TRANSFER_POINTS_MAX:
+            _ON_FOOT.clear()
+        point = _ON_FOOT[key] = _compute_on_foot(pose, along, robot, terrain, margin)
+    return point.copy()
+
+
+_ON_FOOT: dict[tuple, np.ndarray] = {}
+"""Cache of :func:`_on_foot`, by value."""
+
+
+def _compute_on_foot(
+    pose: FootPose, along: float, robot: RobotDescription, terrain: Terrain, margin: float
+) -> np.ndarray:
+    """:func:`_on_foot`, computed."""
     p = np.asarray(pose.position, dtype=float)
     u = np.array([np.cos(pose.yaw), np.sin(pose.yaw), 0.0])
     back, front = -robot.heel_length, robot.toe_axis_x + robot.toe_length

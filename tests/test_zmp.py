@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from footstep_walks import SCENARIOS, WIDTH, piece_jumps, standing_feet
 
+from planners import zmp
 from planners.errors import ConfigError
 from planners.foot_trajectory import foot_trajectories
 from planners.pattern import FootPose, StepCommand
@@ -149,6 +150,27 @@ def test_transfer_point_is_a_function_of_the_feet_poses(robot):
     assert np.all(np.abs(again) < 1.0)
     moved = transfer_point(trail, FootPose(np.array([0.35, -0.09, 0.1]), 0.05), robot, ZmpConfig())
     assert moved[0] > again[0]
+
+
+def test_cached_points_on_a_foot_equal_a_fresh_computation(robot):
+    """The single-support waypoints on a foot (zmp._on_foot) are cached by value for both windows of a step:
+    the cached point equals a fresh computation, on the floor and on a tread whose nosing cuts the sole, and
+    a caller's change to its copy does not reach the cache."""
+    tread = Terrain((TerrainBox("tread", (1.14, 0.0), (0.28, 1.0), 0.15, 0.04),))
+    for terrain, pose in (
+        (Terrain(), FootPose(np.array([0.3, -0.09, 0.0]), 0.1)),
+        (tread, FootPose(np.array([1.03, 0.09, 0.15]), 0.0)),  # heel over the nosing
+    ):
+        for along in (-0.02, 0.04, robot.toe_axis_x + 0.025):
+            fresh = zmp._compute_on_foot(pose, along, robot, terrain, 0.03)
+            cached = zmp._on_foot(pose, along, robot, terrain, 0.03)
+            np.testing.assert_array_equal(cached, fresh)
+            cached[:] = 99.0
+            np.testing.assert_array_equal(zmp._on_foot(pose, along, robot, terrain, 0.03), fresh)
+    # A cut sole moves the point: the cache tells the terrains apart.
+    on_floor = zmp._on_foot(FootPose(np.array([1.03, 0.09, 0.15]), 0.0), -0.05, robot, Terrain(), 0.03)
+    on_tread = zmp._on_foot(FootPose(np.array([1.03, 0.09, 0.15]), 0.0), -0.05, robot, tread, 0.03)
+    assert on_tread[0] > on_floor[0] + 1e-3
 
 
 def _tread_walk(robot):
