@@ -19,7 +19,7 @@ from .bspline import BSplineBasis
 from .errors import ConfigError, PlanningError
 from .lapack import solveh_banded_upper
 from .pattern import PlannedState, Trajectory
-from .polynomial import PPoly
+from .polynomial import PPoly, derivatives
 from .three_mass import GRAVITY, ThreeMassModel
 
 
@@ -118,6 +118,14 @@ def _banded_least_squares(lhs: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         return solveh_banded_upper(band, lhs.T @ rhs)
     except np.linalg.LinAlgError as exc:
         raise PlanningError(f"three-mass collocation: singular normal equations ({exc})") from None
+
+
+@functools.cache
+def _factorials(degree: int) -> np.ndarray:
+    """m! for m = degree .. 0 (the Taylor coefficients' divisors of the piecewise-polynomial form)."""
+    factorials = np.array([float(np.prod(np.arange(1, m + 1))) for m in range(degree, -1, -1)])
+    factorials.flags.writeable = False
+    return factorials
 
 
 @functools.cache
@@ -265,11 +273,13 @@ class HorizontalProblem:
         self.support_end = float(model.support_height(t_e))
         # Piecewise-polynomial form: local Taylor coefficients at each knot.
         self.basis_knots = basis.derivatives(x[:-1], tuple(range(k, -1, -1)))
-        self.fact = np.array([float(np.prod(np.arange(1, m + 1))) for m in range(k, -1, -1)])
+        self.fact = _factorials(k)
         self.sqrt_dt = np.sqrt(np.diff(ts)[:, None])
         pinned_end = [n - 1] if terminal == "capture" else [n - 3, n - 2, n - 1]
         self.pinned = np.array([0, 1, 2, *pinned_end])
-        self.free = np.setdiff1d(np.arange(n), self.pinned)
+        free = np.ones(n, dtype=bool)
+        free[self.pinned] = False
+        self.free = np.flatnonzero(free)  # np.setdiff1d(arange(n), pinned): ascending, the same indices
 
     def solve(self, z_b: Trajectory) -> HorizontalSolution:
         """x_b(t), y_b(t) for the torso height ``z_b`` [m] (see :func:`solve_horizontal`).
@@ -281,7 +291,7 @@ class HorizontalProblem:
         config, model, terminal, ts, n = self.config, self.model, self.terminal, self.ts, self.n
         k = config.degree
         fz_f, s, p_z = self.fz_f, self.s, self.p_z
-        zb, zb_dd = np.asarray(z_b(ts)), np.asarray(z_b(ts, 2))
+        zb, zb_dd = (np.asarray(v) for v in derivatives(z_b, ts, (0, 2)))
         m_b = model.body_mass
         lift = m_b * (zb_dd + GRAVITY)
         arm = zb - p_z
@@ -301,7 +311,8 @@ class HorizontalProblem:
         t_a, t_e = self.breaks[0], self.breaks[-1]
         start, d_start, end_rest, b_end = self.start, self.d_start, self.end_rest, self.b_end
         if terminal == "capture":
-            omega = np.sqrt((float(z_b(t_e, 2)) + GRAVITY) / (float(z_b(t_e)) - self.support_end))
+            z_e, z_e_dd = (float(v) for v in derivatives(z_b, t_e, (0, 2)))
+            omega = np.sqrt((z_e_dd + GRAVITY) / (z_e - self.support_end))
             end, d_end = (b_end[0] + b_end[1] / omega)[None, :], end_rest[None, :]
         else:
             end, d_end = np.vstack(b_end), np.vstack([end_rest, np.zeros(2), np.zeros(2)])
