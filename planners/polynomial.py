@@ -255,25 +255,30 @@ def blend3(t: np.ndarray | float, t0: float, t1: float) -> np.ndarray:
     return out
 
 
-def _quintic_coefficients(h: np.ndarray, p0, v0, a0, p1, v1, a1) -> np.ndarray:
-    """Power-basis coefficients (6, m, ...) highest degree first of the quintics on intervals of length h."""
+def _quintic_coefficients(h: np.ndarray, p0, v0, a0, p1, v1, a1, out: np.ndarray) -> None:
+    """Power-basis coefficients, highest degree first, of the quintics on intervals of length h, written to
+    ``out`` (6, m, ...); h^2 and da h^2 / 2, which several coefficients share, computed once (the same
+    operations per value as written out term by term)."""
     h = h.reshape(h.shape + (1,) * (np.ndim(p0) - 1))
-    dp = p1 - p0 - v0 * h - 0.5 * a0 * h**2
+    h2 = h**2
+    dp = p1 - p0 - v0 * h - 0.5 * a0 * h2
     dv = v1 - v0 - a0 * h
     da = a1 - a0
-    c3 = (10.0 * dp - 4.0 * dv * h + 0.5 * da * h**2) / h**3
-    c4 = (-15.0 * dp + 7.0 * dv * h - da * h**2) / h**4
-    c5 = (6.0 * dp - 3.0 * dv * h + 0.5 * da * h**2) / h**5
-    return np.stack([c5, c4, c3, 0.5 * a0, v0, p0])
+    half_da_h2 = 0.5 * da * h2
+    out[2] = (10.0 * dp - 4.0 * dv * h + half_da_h2) / h**3
+    out[1] = (-15.0 * dp + 7.0 * dv * h - da * h2) / h**4
+    out[0] = (6.0 * dp - 3.0 * dv * h + half_da_h2) / h**5
+    out[3] = 0.5 * a0
+    out[4] = v0
+    out[5] = p0
 
 
-def _taylor_piece(p: np.ndarray, v: np.ndarray, a: np.ndarray, shift: float) -> np.ndarray:
-    """Coefficients (6, 1, ...) of p + v (t - t_k) + a/2 (t - t_k)^2 on a piece that starts at t_k + shift."""
-    zero = np.zeros_like(p)
-    c2 = 0.5 * a
-    c1 = v + a * shift
-    c0 = p + v * shift + 0.5 * a * shift**2
-    return np.stack([zero, zero, zero, c2, c1, c0])[:, None]
+def _taylor_piece(p: np.ndarray, v: np.ndarray, a: np.ndarray, shift: float, out: np.ndarray) -> None:
+    """Coefficients (6, ...) of p + v (t - t_k) + a/2 (t - t_k)^2 on a piece that starts at t_k + shift,
+    written to ``out`` (its three highest rows stay zero)."""
+    out[3] = 0.5 * a
+    out[4] = v + a * shift
+    out[5] = p + v * shift + 0.5 * a * shift**2
 
 
 def quintic_hermite(
@@ -313,14 +318,17 @@ def quintic_hermite(
             f"{t.size} knots but shapes {p.shape}, {v.shape}, {a.shape}",
             "one row per knot, the same shapes",
         )
-    if np.any(np.diff(t) <= 0.0):
+    h = np.diff(t)
+    if np.any(h <= 0.0):
         raise ConfigError("quintic_hermite", "knots", "not increasing", "strictly increasing knot times")
-    pieces = [_taylor_piece(p[0], v[0], a[0], -pad)]
+    coefficients = np.zeros((6, t.size + 1, *p.shape[1:]))  # the pad pieces, the quintics, the pad piece
+    _taylor_piece(p[0], v[0], a[0], -pad, coefficients[:, 0])
     if t.size > 1:
-        pieces.append(_quintic_coefficients(np.diff(t), p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:]))
-    pieces.append(_taylor_piece(p[-1], v[-1], a[-1], 0.0))
-    breaks = np.concatenate([[t[0] - pad], t, [t[-1] + pad]])
-    return PPoly(np.concatenate(pieces, axis=1), breaks, extrapolate=True)
+        _quintic_coefficients(h, p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:], coefficients[:, 1:-1])
+    _taylor_piece(p[-1], v[-1], a[-1], 0.0, coefficients[:, -1])
+    breaks = np.empty(t.size + 2)
+    breaks[0], breaks[1:-1], breaks[-1] = t[0] - pad, t, t[-1] + pad
+    return PPoly(coefficients, breaks, extrapolate=True)
 
 
 def rest_to_rest(t: np.ndarray, points: np.ndarray, pad: float = 1.0) -> PPoly:

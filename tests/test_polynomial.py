@@ -54,6 +54,42 @@ def test_quintic_hermite_reproduces_a_quintic_and_extends_c2():
     np.testing.assert_allclose(curve(t[-1] + dt), taylor, atol=1e-10)
 
 
+def _term_by_term_hermite(t, p, v, a, pad):
+    """quintic_hermite's coefficients as first written: every term spelled out, pieces stacked."""
+
+    def taylor(p, v, a, shift):
+        zero = np.zeros_like(p)
+        return np.stack([zero, zero, zero, 0.5 * a, v + a * shift, p + v * shift + 0.5 * a * shift**2])[
+            :, None
+        ]
+
+    h = np.diff(t).reshape(-1, *([1] * (p.ndim - 1)))
+    p0, v0, a0, p1, v1, a1 = p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:]
+    dp = p1 - p0 - v0 * h - 0.5 * a0 * h**2
+    dv = v1 - v0 - a0 * h
+    da = a1 - a0
+    c3 = (10.0 * dp - 4.0 * dv * h + 0.5 * da * h**2) / h**3
+    c4 = (-15.0 * dp + 7.0 * dv * h - da * h**2) / h**4
+    c5 = (6.0 * dp - 3.0 * dv * h + 0.5 * da * h**2) / h**5
+    inner = np.stack([c5, c4, c3, 0.5 * a0, v0, p0])
+    c = np.concatenate([taylor(p[0], v[0], a[0], -pad), inner, taylor(p[-1], v[-1], a[-1], 0.0)], axis=1)
+    return c, np.concatenate([[t[0] - pad], t, [t[-1] + pad]])
+
+
+@pytest.mark.parametrize("columns", [(), (3,), (6,)])
+def test_quintic_hermite_is_the_term_by_term_formula_to_the_bit(columns):
+    """The shared h^2 and the pieces written in place (planners/polynomial.py) change no operation."""
+    rng = np.random.default_rng(7)
+    t = np.cumsum(rng.uniform(0.01, 0.3, 12))
+    p, v, a = (rng.normal(size=(12, *columns)) for _ in range(3))
+    v[3], a[5] = -0.0, 0.0
+    curve = quintic_hermite(t, p, v, a, pad=0.7)
+    c, x = _term_by_term_hermite(t, p, v, a, 0.7)
+    np.testing.assert_array_equal(curve.c, c)
+    assert np.array_equal(np.signbit(curve.c), np.signbit(c))
+    np.testing.assert_array_equal(curve.x, x)
+
+
 def test_rest_to_rest_stops_at_every_waypoint():
     points = np.array([[0.0, 0.0], [1.0, 2.0], [1.0, -1.0]])
     path = rest_to_rest(np.array([0.0, 1.0, 3.0]), points)
