@@ -32,13 +32,16 @@ class TorsoPoint:
     def derivatives(self, t: np.ndarray | float, orders: tuple[int, ...]) -> list[np.ndarray]:
         """``[self(t, nu) for nu in orders]`` with one evaluation of each coordinate."""
         t = np.asarray(t, dtype=float)
-        tc = np.minimum(t, self.t_hold)
+        holds = self.t_hold != np.inf  # else min(t, t_hold) is t and no derivative is held at zero
+        tc = np.minimum(t, self.t_hold) if holds else t
         out = []
         for nu, xy, z in zip(
             orders, derivatives(self.xy, tc, orders), derivatives(self.z, tc, orders), strict=True
         ):
-            r = np.concatenate([np.asarray(xy), np.asarray(z)[..., None]], axis=-1)
-            out.append(r if nu == 0 else np.where((t > self.t_hold)[..., None], 0.0, r))
+            xy, z = np.asarray(xy), np.asarray(z)
+            r = np.empty((*z.shape, xy.shape[-1] + 1))
+            r[..., :-1], r[..., -1] = xy, z
+            out.append(r if nu == 0 or not holds else np.where((t > self.t_hold)[..., None], 0.0, r))
         return out
 
 

@@ -114,6 +114,13 @@ class PPoly:
         powers = [s]  # powers[j - 1] = s^j, by repeated multiplication
         for _ in range(2, most):
             powers.append(powers[-1] * s)
+        gathered: dict[int, np.ndarray] = {}  # coefficient row m at each sample, shared by the orders
+
+        def row(m: int) -> np.ndarray:
+            if m not in gathered:
+                gathered[m] = np.take(pieces[m], i, axis=1)
+            return gathered[m]
+
         results = []
         for nu in orders:
             count = k - nu
@@ -121,13 +128,10 @@ class PPoly:
                 results.append(self._constant(np.zeros((pieces.shape[1], flat.size)), flat, t))
                 continue
             factors = _derivative_factors(k, nu).ravel().tolist() if nu > 0 else None
-            values = np.take(pieces[count - 1], i, axis=1)
-            if factors:
-                values *= factors[0]
+            values = row(count - 1) * factors[0] if factors else row(count - 1).copy()
             values += 0.0
             for j in range(1, count):
-                term = np.take(pieces[count - 1 - j], i, axis=1)
-                term *= powers[j - 1]
+                term = row(count - 1 - j) * powers[j - 1]
                 if factors:
                     term *= factors[j]
                 values += term
