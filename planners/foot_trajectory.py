@@ -49,23 +49,31 @@ class FootTrajectories:
     """The step before the first one, if its toe-first landing roll runs on past the first step's start."""
 
 
-def _unique_knots(
-    parts: list[tuple[np.ndarray, tuple[np.ndarray, ...]]],
-) -> tuple[np.ndarray, list[np.ndarray]]:
+def _unique_knots(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
     """Concatenate phase samples in time order, dropping a knot that repeats the previous one's time."""
     t = np.concatenate([p[0] for p in parts])
-    values = [np.concatenate([p[1][k] for p in parts], axis=1) for k in range(4)]
+    values = np.concatenate([p[1] for p in parts], axis=1)
     keep = np.concatenate([[True], np.diff(t) > 1e-12])
-    return t[keep], [v[:, keep] for v in values]
+    return t[keep], values[:, keep]
 
 
 def _samples(t0: float, t1: float, spacing: float) -> np.ndarray:
     return np.linspace(t0, t1, max(2, int(np.ceil((t1 - t0) / spacing)) + 1))
 
 
-_Part = tuple[np.ndarray, tuple[np.ndarray, ...]]
-"""Knot times (n,) [s] and (position (3, n, 3), yaw, pitch, toe (3, n)) at them: value, first and second
-time derivative on the first axis."""
+_Part = tuple[np.ndarray, np.ndarray]
+"""Knot times (n,) [s] and the foot's six columns at them, (3, n, 6): sole point (x, y, z) [m], yaw, pitch
+and toe angle [rad]; value, first and second time derivative on the first axis."""
+
+
+def _columns(motion: tuple[np.ndarray, ...]) -> np.ndarray:
+    """(position (3, n, 3), yaw, pitch, toe (3, n)) of planners/swing.py's motions as one (3, n, 6) array."""
+    position, *angles = motion
+    out = np.empty((*position.shape[:2], 6))
+    out[..., :3] = position
+    for j, angle in enumerate(angles, start=3):
+        out[..., j] = angle
+    return out
 
 
 def swing_parts(plan: SwingPlan, robot: RobotDescription, knot_spacing: float) -> tuple[_Part, ...]:
@@ -84,9 +92,8 @@ def swing_parts(plan: SwingPlan, robot: RobotDescription, knot_spacing: float) -
     if len(_SWING_PARTS) >= _SWING_PARTS_MAX:
         _SWING_PARTS.clear()
     parts = _compute_swing_parts(plan, robot, knot_spacing)
-    for tk, motion in parts:
-        for array in (tk, *motion):
-            array.flags.writeable = False
+    for tk, columns in parts:
+        tk.flags.writeable = columns.flags.writeable = False
     _SWING_PARTS[key] = (plan, robot, parts)  # holds both, so their ids cannot be reused meanwhile
     return parts
 
@@ -101,11 +108,11 @@ def _compute_swing_parts(plan: SwingPlan, robot: RobotDescription, knot_spacing:
     parts = []
     if plan.t_heel_off < plan.t_liftoff:
         tk = _samples(plan.t_heel_off, plan.t_liftoff, knot_spacing)
-        parts.append((tk, heel_off_motion(plan, tk, robot)))
+        parts.append((tk, _columns(heel_off_motion(plan, tk, robot))))
     tk = np.unique([plan.t_liftoff, plan.t_move, plan.t_apex, plan.t_lower, plan.t_arrive, plan.t_touchdown])
-    parts.append((tk, swing_motion(plan, tk)))
+    parts.append((tk, _columns(swing_motion(plan, tk))))
     tk = _samples(plan.t_touchdown, plan.t_flat, knot_spacing)
-    parts.append((tk, roll_motion(plan, tk, robot)))
+    parts.append((tk, _columns(roll_motion(plan, tk, robot))))
     return tuple(parts)
 
 
@@ -151,9 +158,8 @@ def foot_trajectories(
     position, yaw, pitch, toe, contact = {}, {}, {}, {}, {}
     for side in SIDES:
         first = steps[0].start[side]
-        hold = (np.zeros((3, 1, 3)), np.zeros((3, 1)), np.zeros((3, 1)), np.zeros((3, 1)))
-        start = tuple(v.copy() for v in hold)
-        start[0][0, 0], start[1][0, 0] = first.position, first.yaw
+        start = np.zeros((3, 1, 6))  # at rest, flat
+        start[0, 0, :3], start[0, 0, 3] = first.position, first.yaw
         parts = [(np.array([steps[0].t_start]), start)]
         first_swing = swings[0]
         if first_swing.side == side and first_swing.t_heel_off < t_first - 1e-9:
@@ -167,15 +173,12 @@ def foot_trajectories(
             switches += [plan.t_liftoff, plan.t_touchdown]
         last_t = parts[-1][0][-1]
         if steps[-1].t_end > last_t + 1e-12:
-            end = tuple(v[:, -1:].copy() for v in parts[-1][1])
-            for v in end:
-                v[1:] = 0.0
+            end = parts[-1][1][:, -1:].copy()
+            end[1:] = 0.0
             parts.append((np.array([steps[-1].t_end]), end))
-        t, (pos, yw, ph, tq) = _unique_knots(parts)
+        t, values = _unique_knots(parts)
         # One quintic Hermite for the six columns (elementwise, so each column is what its own would be).
-        columns = quintic_hermite(
-            t, *(np.concatenate([pos[k], np.stack([yw[k], ph[k], tq[k]], 1)], 1) for k in range(3))
-        )
+        columns = quintic_hermite(t, values[0], values[1], values[2])
         position[side] = PPoly(columns.c[..., :3], columns.x, extrapolate=True)
         yaw[side], pitch[side], toe[side] = (
             PPoly(columns.c[..., j], columns.x, extrapolate=True) for j in (3, 4, 5)

@@ -298,9 +298,12 @@ def test_cached_swing_parts_equal_a_fresh_computation(walk, robot):
         assert len(cached) == len(fresh)
         for (t_c, m_c), (t_f, m_f) in zip(cached, fresh, strict=True):
             np.testing.assert_array_equal(t_c, t_f)
-            for a, b in zip(m_c, m_f, strict=True):
-                np.testing.assert_array_equal(a, b)
-                assert not a.flags.writeable  # shared by the windows: nobody may change it
+            np.testing.assert_array_equal(m_c, m_f)
+            assert not (t_c.flags.writeable or m_c.flags.writeable)  # shared by the windows
+        t_swing, columns = cached[-2]  # the swing proper: lift-off to touch-down
+        position, *angles = swing_motion(plan, t_swing)
+        np.testing.assert_array_equal(columns[..., :3], position)
+        np.testing.assert_array_equal(columns[..., 3:], np.stack(angles, axis=-1))
         # Another spacing, or an equal plan that is another object, is not served from the entry.
         assert swing_parts(plan, robot, 0.02) is not cached
         assert swing_parts(replace(plan), robot, 0.01) is not cached
