@@ -28,6 +28,8 @@ from typing import Protocol
 
 import numpy as np
 
+from .polynomial import derivatives
+
 
 class Trajectory(Protocol):
     """A C^k function of time [s]; ``f(t, nu)`` is its ``nu``-th derivative, shape ``t.shape + value``."""
@@ -203,10 +205,12 @@ class Pattern:
     """Numbers of the cycle beyond timings (e.g. the CoM solution's collocation times and ZMP residual)."""
 
     def state_at(self, t: float) -> PlannedState:
-        """The planned r_b state at ``t``, for the next cycle to join C2-smoothly."""
+        """The planned r_b state at ``t``, for the next cycle to join C2-smoothly (one evaluation of r_b for
+        the three orders where it offers ``derivatives``)."""
+        position, velocity, acceleration = derivatives(self.torso_point, t, (0, 1, 2))
         return PlannedState(
             t=t,
-            position=np.asarray(self.torso_point(t)),
-            velocity=np.asarray(self.torso_point(t, 1)),
-            acceleration=np.asarray(self.torso_point(t, 2)),
+            position=np.asarray(position),
+            velocity=np.asarray(velocity),
+            acceleration=np.asarray(acceleration),
         )
