@@ -114,12 +114,23 @@ class PPoly:
         powers = [s]  # powers[j - 1] = s^j, by repeated multiplication
         for _ in range(2, most):
             powers.append(powers[-1] * s)
-        gathered: dict[int, np.ndarray] = {}  # coefficient row m at each sample, shared by the orders
+        # Coefficient row m gathered at the samples once for all the orders that use it; its last use may
+        # change it in place (as a row used once always was).
+        single = len(orders) == 1
+        uses = None if single else [sum(1 for nu in orders if m < k - nu) for m in range(k)]
+        gathered: dict[int, np.ndarray] = {}
 
-        def row(m: int) -> np.ndarray:
-            if m not in gathered:
-                gathered[m] = np.take(pieces[m], i, axis=1)
-            return gathered[m]
+        def row(m: int) -> tuple[np.ndarray, bool]:
+            """Row m at the samples and whether the caller may change it (its last use)."""
+            if single:
+                return np.take(pieces[m], i, axis=1), True
+            uses[m] -= 1
+            values = gathered.pop(m) if uses[m] == 0 and m in gathered else gathered.get(m)
+            if values is None:
+                values = np.take(pieces[m], i, axis=1)
+            if uses[m] > 0:
+                gathered[m] = values
+            return values, uses[m] == 0
 
         results = []
         for nu in orders:
@@ -128,10 +139,18 @@ class PPoly:
                 results.append(self._constant(np.zeros((pieces.shape[1], flat.size)), flat, t))
                 continue
             factors = _derivative_factors(k, nu).ravel().tolist() if nu > 0 else None
-            values = row(count - 1) * factors[0] if factors else row(count - 1).copy()
+            values, own = row(count - 1)
+            if not own:
+                values = values.copy()
+            if factors:
+                values *= factors[0]
             values += 0.0
             for j in range(1, count):
-                term = row(count - 1 - j) * powers[j - 1]
+                term, own = row(count - 1 - j)
+                if own:
+                    term *= powers[j - 1]
+                else:
+                    term = term * powers[j - 1]
                 if factors:
                     term *= factors[j]
                 values += term
