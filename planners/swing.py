@@ -40,7 +40,7 @@ import numpy as np
 
 from .errors import ConfigError, InfeasibleStep
 from .pattern import Step
-from .polynomial import blend
+from .polynomial import blend3
 from .robot import RobotDescription
 from .steps import drop_share, sole_points
 from .terrain import Terrain
@@ -211,7 +211,7 @@ def _angle_terms(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _blend3(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
-    return np.stack([blend(t, t0, t1, nu) for nu in range(3)])
+    return blend3(t, t0, t1)
 
 
 def _heading(yaw: float) -> np.ndarray:
@@ -271,8 +271,8 @@ def swing_motion(plan: SwingPlan, t: np.ndarray) -> tuple[np.ndarray, ...]:
     """
     p0, p1 = plan.liftoff_position, plan.touchdown_position
     up = plan.heel_edge[2] > plan.toe_axis[2] + 1e-6
-    s_all = _blend3(t, plan.t_move, plan.t_arrive) if up else _blend3(t, plan.t_liftoff, plan.t_touchdown)
     s_xy = _blend3(t, plan.t_move, plan.t_arrive)
+    s_all = s_xy if up else _blend3(t, plan.t_liftoff, plan.t_touchdown)
     rise, lower = _blend3(t, plan.t_liftoff, plan.t_apex), _blend3(t, plan.t_lower, plan.t_touchdown)
     pos = np.empty((3, t.size, 3))
     pos[..., :2] = s_xy[..., None] * (p1[:2] - p0[:2])
@@ -361,15 +361,16 @@ def _clearance(
     d = pts[..., 2] - terrain.height_at(pts[..., 0], pts[..., 1])
     moving = (t > plan.t_move) & (t < plan.t_arrive)
     m = config.edge_margin
-    around = terrain.height_near(pts[moving, :, 0], pts[moving, :, 1], m)
+    pts_moving = pts[moving]  # (moving times, points, 3), gathered once
+    around = terrain.height_near(pts_moving[..., 0], pts_moving[..., 1], m)
     d_margin = np.full_like(d, np.inf)
-    d_margin[moving] = pts[moving, :, 2] - around
-    xy = pts[moving, :, :2]
+    margin_moving = pts_moving[..., 2] - around
+    xy = pts_moving[..., :2]
     own = _over_foothold(xy, step.start[step.swing_side].position, step.start[step.swing_side].yaw, robot)
     own |= _over_foothold(xy, step.target.position, step.target.yaw, robot)
     higher = max(float(step.start[step.swing_side].position[2]), float(step.target.position[2]))
     tall = around > higher + 1e-6
-    d_margin[moving] = np.where(tall & ~own, d_margin[moving] - m, d_margin[moving])
+    d_margin[moving] = np.where(tall & ~own, margin_moving - m, margin_moving)
     margins = np.minimum(d, d_margin)
     i, k = np.unravel_index(int(np.argmin(margins)), margins.shape)
     moving_clearance = float(d[moving].min()) if np.any(moving) else float(d.min())
