@@ -19,7 +19,7 @@ from .bspline import BSplineBasis
 from .errors import ConfigError, PlanningError
 from .lapack import solveh_banded_upper
 from .pattern import PlannedState, Trajectory
-from .polynomial import PPoly, derivatives
+from .polynomial import PPoly, derivatives, sorted_unique
 from .three_mass import GRAVITY, ThreeMassModel
 
 
@@ -147,7 +147,7 @@ def _collocation_points(
     extra[0] = repeat[0] - 4
     counts = per_interval + extra
     t, w = np.empty(0), np.empty(0)
-    for count in np.unique(counts):
+    for count in sorted_unique(counts):
         nodes, weights = _gauss_legendre(int(count))
         sel = counts == count
         t = np.r_[t, (x[:-1][sel, None] + 0.5 * h[sel, None] * (nodes[None, :] + 1.0)).ravel()]

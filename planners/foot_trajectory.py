@@ -15,7 +15,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .pattern import Step, Trajectory
-from .polynomial import PPoly, quintic_hermite, step_function
+from .polynomial import PPoly, quintic_hermite, sorted_unique, step_function
 from .robot import SIDES, RobotDescription
 from .swing import (
     FootTrajectoryConfig as FootTrajectoryConfig,
@@ -109,7 +109,9 @@ def _compute_swing_parts(plan: SwingPlan, robot: RobotDescription, knot_spacing:
     if plan.t_heel_off < plan.t_liftoff:
         tk = _samples(plan.t_heel_off, plan.t_liftoff, knot_spacing)
         parts.append((tk, _columns(heel_off_motion(plan, tk, robot))))
-    tk = np.unique([plan.t_liftoff, plan.t_move, plan.t_apex, plan.t_lower, plan.t_arrive, plan.t_touchdown])
+    tk = sorted_unique(
+        [plan.t_liftoff, plan.t_move, plan.t_apex, plan.t_lower, plan.t_arrive, plan.t_touchdown]
+    )
     parts.append((tk, _columns(swing_motion(plan, tk))))
     tk = _samples(plan.t_touchdown, plan.t_flat, knot_spacing)
     parts.append((tk, _columns(roll_motion(plan, tk, robot))))

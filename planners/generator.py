@@ -26,7 +26,7 @@ from .errors import ConfigError, PlanningError
 from .foot_trajectory import FootTrajectoryConfig, foot_trajectories
 from .pattern import FootPose, Pattern, PlannedState, Step, StepCommand
 from .pattern_tables import MeanYaw, TorsoPoint, motion_tables, sample_grid
-from .polynomial import PPoly
+from .polynomial import PPoly, sorted_unique
 from .robot import SIDES, RobotDescription
 from .steps import plan_steps
 from .swing import SwingPlan, plan_swing
@@ -259,7 +259,7 @@ class PatternGenerator:
             initial = PlannedState(t0, np.r_[xy0, z0], np.zeros(3), np.zeros(3))
         # Knots at every phase change: the reference ZMP moves fast in double support.
         phases = [(s.t_liftoff, s.t_touchdown, s.t_end - s.settle_time, s.t_end) for s in window]
-        breaks = np.unique(np.round(np.r_[t0, np.ravel(phases)], 12))
+        breaks = sorted_unique(np.round(np.r_[t0, np.ravel(phases)], 12))
         kinks = [t for w in feet.swings for t in (w.t_heel_off, w.t_move, w.t_apex, w.t_arrive, w.t_flat)]
         kinks += [w.t_lower for w in feet.swings if w.t_lower > w.t_apex + 1e-9]  # end of an apex hold
         terminal = "rest" if is_last else "capture"

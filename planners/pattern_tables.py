@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .pattern import Trajectory
-from .polynomial import PPoly, derivatives, quintic_hermite
+from .polynomial import PPoly, derivatives, quintic_hermite, sorted_unique
 from .robot import SIDES
 from .three_mass import ThreeMassModel
 
@@ -67,7 +67,7 @@ def sample_grid(inputs: Sequence[Trajectory], t0: float, t_end: float, spacing: 
     """Sample times [s] of the tables over [t0, t_end]: every knot (``x`` of a PPoly) of the inputs (slopes
     of the ZMP jump there) and the ends, filled so that no two samples are more than ``spacing`` [s] apart.
     """
-    knots = np.unique(np.concatenate([np.asarray(getattr(f, "x", [])) for f in inputs] + [[t0, t_end]]))
+    knots = sorted_unique(np.concatenate([np.asarray(getattr(f, "x", [])) for f in inputs] + [[t0, t_end]]))
     knots = knots[(knots >= t0) & (knots <= t_end)]
     # One sample per event: the inputs' knots of one event (a phase change) differ by rounding, and a table
     # piece that short (4e-16 s) has coefficients of the order of rounding / length^5.

@@ -200,6 +200,17 @@ _LARGE = 4096
 """Samples times values above which :meth:`PPoly.derivatives` sums power by power (:meth:`PPoly._large`)."""
 
 
+def sorted_unique(values) -> np.ndarray:
+    """The distinct values of ``values`` (flattened), ascending: ``np.unique(values)`` for the finite times
+    and knots the planner merges, without NumPy's masked-array module, which ``np.unique`` imports on its
+    first call (18 ms of a run's first planning cycle). Equal values merge to the first in sorted order."""
+    ordered = np.sort(np.ravel(np.asarray(values)))
+    keep = np.empty(ordered.shape, dtype=bool)
+    keep[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=keep[1:])
+    return ordered[keep]
+
+
 @functools.cache
 def _derivative_factors(k: int, nu: int) -> np.ndarray:
     """The factors j (j - 1) ... (j - nu + 1) of the ``nu``-th derivative of s^j, j = nu .. k - 1, shape

@@ -360,6 +360,7 @@ def test_a_walk_with_the_ahead_of_time_tick_imports_neither_numba_nor_llvmlite()
     loaded = set(done.stdout.split())
     assert not {m for m in loaded if m.split(".")[0] in ("numba", "llvmlite")}, loaded
     assert "lola_sim.control.compiled.kernels" in loaded and "mujoco" in loaded
+    assert "numpy.ma" not in loaded  # np.unique/np.median/np.percentile import it (18 ms): not on this path
 
 
 def test_planning_with_the_papers_method_imports_no_scipy_interpolation_or_optimizers():

@@ -70,3 +70,19 @@ def test_a_second_take_replaces_the_first_and_bad_rows_are_refused(robot):
         run_log.set_rows(**{k: v for k, v in rows.items() if k != "sections"} | {"q": rows["q"][:-1]})
     with pytest.raises(ConfigError, match="set_sections"):
         run_log.set_sections(np.zeros((5, 2)))
+
+
+def test_timing_stats_are_numpys_median_and_percentile():
+    """_stats computes median and 99th percentile without np.median/np.percentile (which import numpy.ma):
+    the same values, to the bit, on odd and even counts, ties and one value."""
+    from lola_sim.simulation.run_metrics import _stats
+
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        values = rng.exponential(size=int(rng.integers(1, 300))) * 10.0 ** rng.integers(-6, 1)
+        if rng.random() < 0.3:
+            values = np.round(values, 6)  # ties
+        stats = _stats(values.tolist())
+        assert stats["median"] == float(np.median(values))
+        assert stats["p99"] == float(np.percentile(values, 99.0))
+        assert stats["max"] == float(np.max(values))

@@ -19,11 +19,26 @@ def _stats(values: list[float] | np.ndarray) -> dict[str, float]:
     slow tick from the odd one the operating system or the garbage collector stretched."""
     if len(values) == 0:
         return {"median": 0.0, "p99": 0.0, "max": 0.0}
-    return {
-        "median": float(np.median(values)),
-        "p99": float(np.percentile(values, 99.0)),
-        "max": float(np.max(values)),
-    }
+    ordered = np.sort(np.asarray(values, dtype=float))
+    n = len(ordered)
+    # np.median's and np.percentile's values (a test holds them to NumPy's), without the masked-array module
+    # that both import on their first call (18 ms at a run's end).
+    median = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+    return {"median": float(median), "p99": _percentile(ordered, 99.0 / 100.0), "max": float(ordered[-1])}
+
+
+def _percentile(ordered: np.ndarray, q: float) -> float:
+    """np.percentile(values, 100 q) of the sorted ``ordered``: NumPy's default ("linear"), the virtual index
+    (n - 1) q, its neighbours clamped to the ends, interpolated from the nearer one."""
+    n = len(ordered)
+    virtual = (n - 1) * q
+    if virtual >= n - 1:
+        return float(ordered[-1])
+    below = int(np.floor(virtual))
+    gamma = virtual - below
+    a, b = ordered[below], ordered[below + 1]
+    difference = b - a
+    return float(b - difference * (1.0 - gamma) if gamma >= 0.5 else a + difference * gamma)
 
 
 def timing_stats(values: list[float], with_cycles: bool = False) -> dict[str, object]:
