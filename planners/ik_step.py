@@ -12,7 +12,7 @@ from .ik_config import IKConfig
 from .ik_null_space import NullSpaceStep
 from .ik_tasks import POSTURE_START, TaskStack
 from .kinematics import RobotKinematics
-from .lapack import posv_lower_in_place
+from .lapack import posv_lower_bound
 from .robot import SIDES, RobotDescription
 
 #: ``ndarray.max`` without its Python-level wrapper (the tick calls it twice).
@@ -61,6 +61,8 @@ class GaussNewtonStep:
         self._A_fortran = self._A.T
         self._A_diagonal = self._A.reshape(-1)[:: nv + 1]  # a view of A's diagonal
         self._b = np.empty(nv)  # J^T W e, overwritten in place by the step dv
+        # dposv on A (lower triangle of A.T) and b in place, its ctypes arguments built once
+        self._posv = posv_lower_bound(self._A_fortran, self._b)
         self._abs_dv = np.empty(nv)
         self._damping, self._error_damping = c.damping, c.error_damping
         # The joint velocity coordinates, contiguous and in the order of the joint coordinates in q: the step
@@ -106,7 +108,7 @@ class GaussNewtonStep:
         if not math.isfinite(weighted):
             raise NumericalError(f"IK targets at t={t:.3f} s give a non-finite task error")
         self._A_diagonal += self._damping + self._error_damping * weighted
-        if posv_lower_in_place(self._A_fortran, b) != 0:  # cannot happen with damping > 0; without it, a
+        if self._posv() != 0:  # cannot happen with damping > 0; without it, a
             b[:] = np.linalg.lstsq(Jw, ew, rcond=None)[0]  # singular system: the minimum-norm step
         return self._integrate(q)
 

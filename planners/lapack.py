@@ -17,6 +17,7 @@ import ctypes
 import glob
 import importlib.util
 import os
+from collections.abc import Callable
 
 import numpy as np
 
@@ -127,3 +128,36 @@ def posv_lower_in_place(a: np.ndarray, b: np.ndarray) -> int:
         ctypes.c_size_t(1),
     )  # fmt: skip
     return info.value
+
+
+def posv_lower_bound(a: np.ndarray, b: np.ndarray) -> Callable[[], int]:
+    """:func:`posv_lower_in_place` bound to two work arrays that are solved again and again (the IK step's
+    normal equations): the ``ctypes`` arguments (the pointers to ``a`` and ``b``, the sizes) are built once
+    here instead of at each call, which was most of the call's time (~10 us of ~15 us). Each call of the
+    returned function solves the current contents of ``a`` and ``b`` in place, exactly as
+    ``posv_lower_in_place(a, b)`` does (the same routine, the same arguments; tests/test_lapack.py), and
+    returns LAPACK's ``info``. The arrays must stay alive and in place (never rebound, only written).
+
+    Raises:
+        ValueError: ``a`` is not Fortran-contiguous float64 or ``b`` not contiguous float64.
+    """
+    if not (
+        a.flags.f_contiguous and a.dtype == np.float64 and b.flags.c_contiguous and b.dtype == np.float64
+    ):
+        raise ValueError("posv_lower_bound: a must be Fortran-contiguous float64 and b contiguous float64")
+    if _ROUTINES is None:
+        return lambda: posv_lower_in_place(a, b)
+    n = a.shape[0]
+    info = _INT(0)
+    posv = _ROUTINES[1]
+    arguments = (
+        ctypes.c_char_p(b"L"), ctypes.byref(_INT(n)), ctypes.byref(_INT(1)), a.ctypes.data_as(_P_DOUBLE),
+        ctypes.byref(_INT(n)), b.ctypes.data_as(_P_DOUBLE), ctypes.byref(_INT(n)), ctypes.byref(info),
+        ctypes.c_size_t(1),
+    )  # fmt: skip
+
+    def solve() -> int:
+        posv(*arguments)
+        return info.value
+
+    return solve

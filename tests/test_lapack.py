@@ -78,3 +78,22 @@ def test_dense_solve_reports_a_matrix_that_is_not_positive_definite():
     assert lapack.posv_lower_in_place(a.T, np.ones(4)) == 1
     with pytest.raises(ValueError, match="Fortran-contiguous"):
         lapack.posv_lower_in_place(np.eye(4)[:, ::2], np.ones(4))
+
+
+def test_bound_dense_solve_equals_the_unbound_one_to_the_bit_call_after_call():
+    """posv_lower_bound (the IK step's solve, its ctypes arguments built once) against posv_lower_in_place
+    on the same contents, refilled between calls as the IK step refills its work arrays."""
+    rng = np.random.default_rng(11)
+    a_work, b_work = np.empty((30, 30)), np.empty(30)
+    solve = lapack.posv_lower_bound(a_work.T, b_work)
+    for _ in range(5):
+        j = rng.normal(size=(30, 30))
+        a_c, b = j.T @ j + 1e-6 * np.eye(30), rng.normal(size=30)
+        a_work[:], b_work[:] = a_c, b  # in place: the bound pointers stay valid
+        a_ref, b_ref = a_c.copy(), b.copy()
+        assert solve() == lapack.posv_lower_in_place(a_ref.T, b_ref) == 0
+        assert np.array_equal(b_work, b_ref) and np.array_equal(a_work, a_ref)
+    a_work[:] = -np.eye(30)
+    assert solve() == 1  # not positive definite: LAPACK's info, as unbound
+    with pytest.raises(ValueError, match="Fortran-contiguous"):
+        lapack.posv_lower_bound(np.eye(4)[:, ::2], np.ones(4))
