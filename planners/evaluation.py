@@ -173,6 +173,68 @@ def finite_difference_velocities(times: np.ndarray, values: np.ndarray) -> np.nd
     return np.gradient(np.asarray(values, dtype=float), np.asarray(times, dtype=float), axis=0, edge_order=2)
 
 
+class FiniteDifference:
+    """:func:`finite_difference_velocities` at fixed sample times, its coefficients computed once.
+
+    The formulas and their order of operations are ``np.gradient``'s (``edge_order=2``, axis 0; NumPy 2.x):
+    one divided difference over the uniform spacing when every step is bit-equal, else the three-point
+    weights of each sample; so the values are ``np.gradient``'s to the bit (tests/test_evaluation.py), without
+    its per-call set-up (~0.1 ms of each off candidate, planners/torso/off.py).
+
+    Raises:
+        ConfigError: fewer than 3 samples.
+    """
+
+    def __init__(self, times: np.ndarray):
+        times = np.asarray(times, dtype=float)
+        if len(times) < 3:
+            raise ConfigError("FiniteDifference", "times", f"{len(times)} samples", "at least 3")
+        dx = np.diff(times)
+        self.uniform = bool((dx == dx[0]).all())
+        """Every step equal: ``np.gradient``'s uniform formulas."""
+        if self.uniform:
+            h = dx[0]
+            self._twice_h = 2.0 * h
+            self._first = (-1.5 / h, 2.0 / h, -0.5 / h)
+            self._last = (0.5 / h, -2.0 / h, 1.5 / h)
+        else:
+            dx1, dx2 = dx[0:-1], dx[1:]
+            self._inside = (
+                -(dx2) / (dx1 * (dx1 + dx2)),
+                (dx2 - dx1) / (dx1 * dx2),
+                dx1 / (dx2 * (dx1 + dx2)),
+            )
+            dx1, dx2 = dx[0], dx[1]
+            self._first = (
+                -(2.0 * dx1 + dx2) / (dx1 * (dx1 + dx2)),
+                (dx1 + dx2) / (dx1 * dx2),
+                -dx1 / (dx2 * (dx1 + dx2)),
+            )
+            dx1, dx2 = dx[-2], dx[-1]
+            self._last = (
+                dx2 / (dx1 * (dx1 + dx2)),
+                -(dx2 + dx1) / (dx1 * dx2),
+                (2.0 * dx2 + dx1) / (dx2 * (dx1 + dx2)),
+            )
+        self.n = len(times)
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        """d values / dt along axis 0 (values: (n, ...) at the times given)."""
+        f = np.asarray(values, dtype=float)
+        out = np.empty_like(f)
+        if self.uniform:
+            out[1:-1] = (f[2:] - f[:-2]) / self._twice_h
+        else:
+            column = (slice(None),) + (None,) * (f.ndim - 1)
+            a, b, c = (w[column] for w in self._inside)
+            out[1:-1] = a * f[:-2] + b * f[1:-1] + c * f[2:]
+        a, b, c = self._first
+        out[0] = a * f[0] + b * f[1] + c * f[2]
+        a, b, c = self._last
+        out[-1] = a * f[-3] + b * f[-2] + c * f[-1]
+        return out
+
+
 # ---------------------------------------------------------------------- the evaluation
 def evaluate_pattern(
     pattern: Pattern,

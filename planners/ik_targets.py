@@ -52,6 +52,20 @@ class IKTargets:
                 "IKTargets", "posture", f"shape {np.shape(self.posture)}", "a (24,) vector or None"
             )
 
+    def with_com(self, com: np.ndarray) -> IKTargets:
+        """These targets with the CoM target ``com`` [m] (3,) instead, without checking the other fields
+        again (they were when these were built): the off method's candidates change only the CoM
+        (planners/torso/off.py). The other fields are shared, not copied.
+
+        Raises:
+            ConfigError: ``com`` is not a (3,) vector.
+        """
+        if np.shape(com) != (3,):
+            raise ConfigError("IKTargets.with_com", "com", f"shape {np.shape(com)}", "(3,)")
+        new = object.__new__(IKTargets)
+        new.__dict__.update(self.__dict__, com=com)
+        return new
+
 
 def _foot_rotation(yaw: float, pitch: float) -> np.ndarray:
     """The pattern's foot frame R = Rz(yaw) Ry(pitch) (planners/pattern.py conventions)."""

@@ -31,7 +31,7 @@ from scipy.optimize import minimize_scalar
 from ..errors import ConfigError, PlanningError
 from ..evaluation import (
     EvaluationConfig,
-    finite_difference_velocities,
+    FiniteDifference,
     joint_limit_penalty,
     joint_velocity_cost,
     sample_weights,
@@ -129,8 +129,15 @@ class FinalHeightCost:
         self._shape = np.asarray(
             quintic_hermite(knots, np.array([0.0, 1.0]), np.zeros(2), np.zeros(2))(self.t)
         )
-        self._fixed = _fixed_targets(context, self.t)
+        fixed = _fixed_targets(context, self.t)
+        # Per sample, the targets but the CoM, checked once here (each call only swaps the CoM in), and what
+        # the CoM adds to r_b: m_b r_b + m_f (sum of the foot mass points), over M.
+        self._samples = [_targets(fixed, k, 0.0) for k in range(n)]
+        self._r_b = np.empty((n, 3))
+        self._r_b[:, :2] = fixed["xy"]
+        self._feet_mass, (self._m_b, self._m_total) = fixed["feet_mass"], fixed["masses"]
         self._weights = sample_weights(self.t)
+        self._velocities = FiniteDifference(self.t)
         self._warm: list[np.ndarray | None] = [None] * n
         self._floor = np.full(n, -np.inf) if floor is None else np.interp(self.t, *floor)
         self.configurations = np.empty((n, ik.kinematics.nq))
@@ -141,20 +148,36 @@ class FinalHeightCost:
         """The candidate torso height at the samples [m]."""
         return self._base + height * self._shape
 
+    def com(self, z_b: np.ndarray) -> np.ndarray:
+        """The CoM targets (n, 3) [m] for the torso heights ``z_b`` (n,) [m] at the samples: the superposed
+        CoM (m_b r_b + m_f) / M of r_b = (x_b, y_b, z_b) and the foot mass points, all samples at once (each
+        row the numbers of :func:`_targets`' per-sample sum)."""
+        r_b = self._r_b
+        r_b[:, 2] = z_b
+        return (self._m_b * r_b + self._feet_mass) / self._m_total
+
     def __call__(self, height: float) -> float:
         cfg, ik, e = self.config, self.ik, self.config.evaluation
         z = self.z_b(height)
+        com = self.com(z)
         residual = np.empty(self.t.size)
         q_prev = None
+        warm, samples, iterations, tolerance = (
+            self._warm,
+            self._samples,
+            cfg.ik_max_iterations,
+            cfg.ik_tolerance,
+        )
         for k in range(self.t.size):
-            targets = _targets(self._fixed, k, z[k])
-            q0 = self._warm[k] if self._warm[k] is not None else q_prev
+            targets = samples[k].with_com(com[k])
+            q0 = warm[k] if warm[k] is not None else q_prev
             q0 = ik.initial_guess(targets) if q0 is None else q0
-            result = ik.solve(targets, q0, max_iterations=cfg.ik_max_iterations, tolerance=cfg.ik_tolerance)
+            result = ik.solve(targets, q0, max_iterations=iterations, tolerance=tolerance)
             self.configurations[k], residual[k] = result.q, result.residual
-            q_prev = self._warm[k] = result.q
+            q_prev = warm[k] = result.q
         angles = ik.kinematics.joint_angles(self.configurations)
-        velocity = joint_velocity_cost(self.t, finite_difference_velocities(self.t, angles))
+        rates = self._velocities(angles)
+        velocity = joint_velocity_cost(self.t, rates)
         band = e.joint_limit_band
         limits = float(self._weights @ joint_limit_penalty(angles, self.context.robot.software_limits, band))
         unreachable = float(self._weights @ (residual / e.residual_scale) ** 2)
