@@ -10,7 +10,7 @@ from torso_contexts import NOMINAL_HEIGHT, walk_context
 
 from planners.errors import ConfigError
 from planners.torso import make_strategy
-from planners.torso.nishiwaki import NishiwakiConfig, NishiwakiStrategy
+from planners.torso.nishiwaki import NishiwakiConfig, NishiwakiStrategy, constraint_matrix
 
 UP = ([0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0, 0.0, 0.125, 0.125, 0.125, 0.125])
 FLAT = ([0.0, 0.0, 0.4, 0.8, 1.2, 1.6], [0.0] * 6)
@@ -90,3 +90,52 @@ def test_options_become_the_config_and_bad_values_raise_config_error():
         NishiwakiConfig(max_velocity=0.0)
     with pytest.raises(ConfigError, match="unknown option"):
         make_strategy("nishiwaki", speed=1.0)
+
+
+def _reference_constraints(blocks, m):
+    """NishiwakiStrategy._solve's rows at c0dc300: sparse blocks hstacked per row block, then vstacked."""
+    from scipy import sparse
+
+    eye, zero = sparse.identity(m, format="csr"), sparse.csr_matrix((m, m))
+
+    def block(matrix, sign, slack):
+        cols = [zero, zero, zero]
+        cols[slack] = -eye
+        return sparse.hstack([sparse.csr_matrix(sign * matrix), *cols], format="csr")
+
+    return sparse.vstack([block(*b) for b in blocks])
+
+
+@pytest.mark.parametrize("density", [0.3, 1.0])
+def test_constraint_matrix_is_the_stacked_sparse_blocks_to_the_bit(density):
+    """The CSR arrays built directly equal those of the sparse stacking they replaced (session 8): data,
+    column indices, row pointers, their types; zeros (also -0.0 from a sign) are left out alike."""
+    rng = np.random.default_rng(int(density * 10))
+    m, n = 37, 11
+    mats = [rng.normal(size=(m, n)) * (rng.random((m, n)) < density) for _ in range(3)]
+    mats[1][0, :] = 0.0  # a row of zeros: only its slack
+    blocks = [(mats[0], 1.0, 0), (mats[1], 1.0, 1), (mats[1], -1.0, 1), (mats[2], 1.0, 2), (mats[2], -1.0, 2)]
+    got, ref = constraint_matrix(blocks, m), _reference_constraints(blocks, m)
+    assert got.shape == ref.shape and got.format == ref.format == "csr"
+    for name in ("data", "indices", "indptr"):
+        assert getattr(got, name).dtype == getattr(ref, name).dtype
+        assert np.array_equal(getattr(got, name), getattr(ref, name))
+    assert np.array_equal(np.signbit(got.data), np.signbit(ref.data))
+
+
+def test_constraint_matrix_of_a_plan_is_the_stacked_sparse_blocks(robot):
+    """On a walk context's own linear maps (the spline's basis rows, with their exact zeros)."""
+    context = walk_context(robot, [0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0] * 6, z0=NOMINAL_HEIGHT)
+    strategy = NishiwakiStrategy()
+    from planners.torso.inputs2d import horizon_samples
+    from planners.torso.spline import TorsoSpline
+
+    cfg = strategy.config
+    t = horizon_samples(context.steps, cfg.dt)
+    n_knots = max(2, int(np.ceil((context.t_end - context.t_start) / cfg.knot_spacing)) + 1)
+    spline = TorsoSpline(np.linspace(context.t_start, context.t_end, n_knots), [NOMINAL_HEIGHT, 0.0, 0.0])
+    maps = [spline.linear_map(t, nu).matrix for nu in range(3)]
+    blocks = [(maps[0], 1.0, 0), (maps[1], 1.0, 1), (maps[1], -1.0, 1), (maps[2], 1.0, 2), (maps[2], -1.0, 2)]
+    got, ref = constraint_matrix(blocks, t.size), _reference_constraints(blocks, t.size)
+    for name in ("data", "indices", "indptr"):
+        assert np.array_equal(getattr(got, name), getattr(ref, name))

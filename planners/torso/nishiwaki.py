@@ -113,30 +113,49 @@ class NishiwakiStrategy:
         weights = np.zeros(m)
         weights[:-1] += 0.5 * np.diff(t)
         weights[1:] += 0.5 * np.diff(t)
-        eye = sparse.identity(m, format="csr")
-        zero = sparse.csr_matrix((m, m))
-
-        def block(matrix: np.ndarray, sign: float, slack: int) -> sparse.csr_matrix:
-            cols = [zero, zero, zero]
-            cols[slack] = -eye
-            return sparse.hstack([sparse.csr_matrix(sign * matrix), *cols], format="csr")
-
-        rows = [block(maps[0].matrix, 1.0, 0)]
+        blocks = [(maps[0].matrix, 1.0, 0)]
         rhs = [upper - maps[0].offset]
         for nu, bound, slack in ((1, cfg.max_velocity, 1), (2, cfg.max_acceleration, 2)):
             for sign in (1.0, -1.0):
-                rows.append(block(maps[nu].matrix, sign, slack))
+                blocks.append((maps[nu].matrix, sign, slack))
                 rhs.append(bound - sign * maps[nu].offset)
         cost = np.concatenate(
             [-(weights @ maps[0].matrix), np.tile(cfg.slack_weight * np.maximum(weights, 1e-9), 3)]
         )
         bounds = [(None, None)] * n + [(0.0, None)] * (3 * m)
         result = linprog(
-            cost, A_ub=sparse.vstack(rows), b_ub=np.concatenate(rhs), bounds=bounds, method="highs"
+            cost, A_ub=constraint_matrix(blocks, m), b_ub=np.concatenate(rhs), bounds=bounds, method="highs"
         )
         if result.status != 0:
             raise PlanningError(f"nishiwaki: the height LP failed ({result.message})")
         return result.x[:n], float(result.x[n:].max())
+
+
+def constraint_matrix(blocks: list[tuple[np.ndarray, float, int]], m: int) -> sparse.csr_matrix:
+    """The LP's inequality rows: per block ``(matrix, sign, slack)`` the rows ``[sign matrix | slacks]``,
+    whose slack columns hold -I in slack block ``slack`` (of 3, each m wide) and zeros elsewhere, stacked.
+
+    Built as CSR arrays directly: per row the nonzeros of ``sign matrix`` in column order, then the slack's
+    -1. That is the matrix ``sparse.vstack`` of the blocks ``sparse.hstack([csr_matrix(sign matrix), 0 or
+    -I, ...])`` makes: the same data, column indices, row pointers and index type
+    (tests/test_torso_nishiwaki.py), without its ~30 sparse constructions and checks per cycle.
+    """
+    n = blocks[0][0].shape[1]
+    rows = np.arange(m)
+    values = np.empty((len(blocks) * m, n + 1))
+    columns = np.empty((len(blocks) * m, n + 1), dtype=np.int64)
+    columns[:, :n] = np.arange(n)
+    for j, (matrix, sign, slack) in enumerate(blocks):
+        values[j * m : (j + 1) * m, :n] = sign * matrix
+        columns[j * m : (j + 1) * m, n] = n + slack * m + rows
+    values[:, n] = -1.0
+    keep = values != 0.0
+    keep[:, n] = True
+    indptr = np.zeros(len(blocks) * m + 1, dtype=np.int64)
+    np.cumsum(np.count_nonzero(keep, axis=1), out=indptr[1:])
+    shape = (len(blocks) * m, n + 3 * m)
+    index = np.int32 if max(shape[1], int(indptr[-1])) <= np.iinfo(np.int32).max else np.int64
+    return sparse.csr_matrix((values[keep], columns[keep].astype(index), indptr.astype(index)), shape=shape)
 
 
 register_strategy(
