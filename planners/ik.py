@@ -134,17 +134,30 @@ class WholeBodyIK:
             raise ConfigError(
                 "WholeBodyIK.solve", "targets.posture", f"{len(targets.posture)} angles", f"{n}"
             )
+        # The loop of _errors and the step, its arguments bound once (the off method solves ~170 times a
+        # cycle; tests/test_ik.py checks it against _errors and GaussNewtonStep.take step by step).
+        update, take, null_space = self._tasks.update, self._stepper.take, self._null_space
+        e, abs_e = self._e, self._abs_e
+        task_errors = abs_e[:POSTURE_START] if null_space else abs_e
+        com, torso, feet, soles, toes = (
+            targets.com,
+            targets.torso_rotation,
+            targets.foot_position,
+            targets.foot_rotation,
+            targets.toe_angle,
+        )
         it, moved = 0, math.inf
         while True:
-            residual = self._errors(q, targets, posture, jacobians=it < max_iterations)
+            update(q, com, torso, feet, soles, toes, posture, it < max_iterations)  # = _errors(...)
+            np.abs(e, out=abs_e)
+            residual = float(_max(task_errors))
             if not math.isfinite(residual):
                 raise NumericalError(f"IK targets at t={t:.3f} s give a non-finite task error")
             # null_space: the secondary cost has converged when a step no longer moves q
-            settled = not self._null_space or moved <= tolerance
-            if (residual <= tolerance and settled) or it >= max_iterations:
+            if (residual <= tolerance and (not null_space or moved <= tolerance)) or it >= max_iterations:
                 break
-            q_new = self._stepper.take(q, t)
-            if self._null_space:  # the step actually taken, the joint clamp included
+            q_new = take(q, t)
+            if null_space:  # the step actually taken, the joint clamp included
                 moved = float(_max(np.abs(q_new - q)))
             q = q_new
             it += 1

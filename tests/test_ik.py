@@ -432,3 +432,40 @@ def test_the_knee_floor_brings_a_stretched_knee_back_to_the_bent_target(robot):
 def test_min_knee_flexion_must_be_a_small_angle(value):
     with pytest.raises(ConfigError, match="min_knee_flexion"):
         IKConfig(min_knee_flexion=value)
+
+
+def _reference_solve(
+    ik: WholeBodyIK, targets: IKTargets, q: np.ndarray, max_iterations: int, tolerance: float
+):
+    """WholeBodyIK.solve's loop at c0dc300 (``_errors`` then ``GaussNewtonStep.take``), before session 8 bound
+    its arguments once: (q, residual, iterations)."""
+    posture = (
+        ik._tasks.stand_posture if targets.posture is None else targets.posture[ik._tasks.posture_joints]
+    )
+    it, moved = 0, np.inf
+    while True:
+        residual = ik._errors(q, targets, posture, jacobians=it < max_iterations)
+        settled = not ik._null_space or moved <= tolerance
+        if (residual <= tolerance and settled) or it >= max_iterations:
+            break
+        q_new = ik._stepper.take(q, 0.0)
+        if ik._null_space:
+            moved = float(np.max(np.abs(q_new - q)))
+        q, it = q_new, it + 1
+    return q, residual, it
+
+
+@pytest.mark.parametrize("null_space", [False, True])
+def test_solve_loop_equals_errors_and_steps_to_the_bit(robot, null_space):
+    """The loop with its arguments bound once (session 8) against the loop of _errors and take it replaced:
+    converged, stopped by the budget, with and without a posture, in both modes."""
+    solver = WholeBodyIK(robot, IKConfig(null_space=null_space))
+    rng = np.random.default_rng(5)
+    for k in range(12):
+        targets = _targets_of(solver, _near_stand(solver, rng, scale=0.12), with_posture=k % 2 == 0)
+        for budget, tolerance in ((20, 1e-6), (2, 1e-9), (0, 1e-6)):
+            result = solver.solve(
+                targets, robot.stand_configuration, max_iterations=budget, tolerance=tolerance
+            )
+            q, residual, it = _reference_solve(solver, targets, robot.stand_configuration, budget, tolerance)
+            assert np.array_equal(result.q, q) and result.residual == residual and result.iterations == it
