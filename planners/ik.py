@@ -77,8 +77,14 @@ class WholeBodyIK:
     only.
     """
 
-    def __init__(self, robot: RobotDescription, config: IKConfig | None = None):
-        """Build the solver and its work arrays.
+    def __init__(
+        self,
+        robot: RobotDescription,
+        config: IKConfig | None = None,
+        *,
+        kinematics: RobotKinematics | None = None,
+    ):
+        """Build the solver and its work arrays (on ``kinematics`` of ``robot``, else on its own).
 
         Raises:
             ModelError: the MJCF lacks a frame or joint the tasks use.
@@ -86,18 +92,41 @@ class WholeBodyIK:
         """
         self.robot = robot
         self.config = config if config is not None else IKConfig()
-        self.kinematics = kin = RobotKinematics(robot)
+        self.kinematics = kin = RobotKinematics(robot) if kinematics is None else kinematics
         self._model = kin.model
         self._tasks = tasks = TaskStack(kin, self.config)
         self._stepper = GaussNewtonStep(kin, tasks, self.config)
         self._e, self._abs_e = tasks.e, np.empty(tasks.n_rows)
         self._null_space = self.config.null_space
+        self._last: tuple | None = None
+        """(q, the targets but the CoM, posture) of the last solve's final evaluation when it computed the
+        Jacobians (for ``solve(..., reuse=True)``); ``None``: none to reuse."""
+
+    def twin(self) -> WholeBodyIK:
+        """Another solver of the same robot and config on the same Pinocchio model, with its own data and work
+        arrays (cheap: the model is not loaded again); its solutions are this solver's to the bit."""
+        return WholeBodyIK(self.robot, self.config, kinematics=self.kinematics.twin())
 
     # ------------------------------------------------------------------ public API
     def solve(
-        self, targets: IKTargets, q_init: np.ndarray, *, max_iterations: int, tolerance: float, t: float = 0.0
+        self,
+        targets: IKTargets,
+        q_init: np.ndarray,
+        *,
+        max_iterations: int,
+        tolerance: float,
+        t: float = 0.0,
+        reuse: bool = False,
     ) -> IKResult:
         """Iterate from ``q_init`` until every task error is within ``tolerance`` or the budget is spent.
+
+        With ``reuse``, when ``q_init`` is the very ``q`` this solver's last solve returned and ``targets``
+        share that solve's torso, foot, toe and posture target objects (only the CoM target changed, as from
+        one off candidate to the next at a sample, planners/torso/off.py), the first evaluation reuses the
+        kinematics that solve left at ``q_init`` (the same forward kinematics, Jacobians and errors) and
+        recomputes the CoM error only: the same numbers without one evaluation. The caller promises that
+        nothing else used this solver's kinematics (``kinematics``, ``initial_guess``, ``track``) since;
+        otherwise the evaluation is done as without ``reuse``.
 
         Args:
             targets: the task targets (world).
@@ -146,9 +175,24 @@ class WholeBodyIK:
             targets.foot_rotation,
             targets.toe_angle,
         )
+        last, self._last = self._last, None
+        kept = (
+            reuse
+            and last is not None
+            and last[0] is q_init
+            and last[1] is torso
+            and last[2] is feet
+            and last[3] is soles
+            and last[4] is toes
+            and last[5] is targets.posture
+        )
         it, moved = 0, math.inf
         while True:
-            update(q, com, torso, feet, soles, toes, posture, it < max_iterations)  # = _errors(...)
+            if kept:  # the kinematics and errors at q_init are the last solve's: only the CoM error is new
+                np.subtract(com, self._tasks.model_com(), out=self._tasks.e_com)
+                kept = False
+            else:
+                update(q, com, torso, feet, soles, toes, posture, it < max_iterations)  # = _errors(...)
             np.abs(e, out=abs_e)
             residual = float(_max(task_errors))
             if not math.isfinite(residual):
@@ -163,6 +207,8 @@ class WholeBodyIK:
             it += 1
         if it == 0:
             q = q.copy()  # the result never aliases the caller's array
+        if it < max_iterations:  # the last evaluation at q computed the Jacobians: reusable
+            self._last = (q, torso, feet, soles, toes, targets.posture)
         converged = residual <= tolerance
         worst = "" if converged else self._tasks.worst_task(tasks_only=self._null_space)
         return IKResult(q=q, residual=residual, iterations=it, converged=converged, worst_task=worst)
@@ -211,6 +257,7 @@ class WholeBodyIK:
         Raises:
             NumericalError: the task error is not finite (a NaN in ``q`` or in the targets).
         """
+        self._last = None  # the kinematics are another q's now
         self._tasks.update(
             q, com, torso_rotation, foot_position, foot_rotation, toe_angle, self._tasks.stand_posture, True
         )
@@ -274,6 +321,7 @@ class WholeBodyIK:
         """A cold start: the ``stand`` configuration turned to the torso target and moved so that its CoM
         lies on the CoM target."""
         kin = self.kinematics
+        self._last = None  # kin.com below moves the kinematics to another q
         stand = self.robot.stand_configuration
         position, rotation = kin.base_pose(stand)
         com = kin.com(stand)
@@ -289,6 +337,7 @@ class WholeBodyIK:
         With ``jacobians``, the same kinematics pass also computes the joint Jacobians and the CoM Jacobian
         for a following step.
         """
+        self._last = None
         self._tasks.update(
             q,
             targets.com,

@@ -95,6 +95,8 @@ class TaskStack:
         # The task error and its views, one per task block (written in place every linearization).
         self.e = np.zeros(n_rows)
         self._e_com, self._e_torso = self.e[_COM], self.e[_TORSO]
+        self.e_com = self._e_com
+        """The CoM rows of ``e`` (a view)."""
         self._e_feet = tuple((self.e[r.start : r.start + 3], self.e[r.start + 3 : r.stop]) for r in _FEET)
         self.e_posture = self.e[POSTURE_START:]
 
@@ -156,6 +158,10 @@ class TaskStack:
         np.multiply(
             pin.getFrameJacobian(model, data, second_frame, LWA), self._sqrt_w_feet[1], out=self._Jw_feet[1]
         )
+
+    def model_com(self) -> np.ndarray:
+        """The whole-body CoM [m] (3,) that the last :meth:`update` computed (``data.com[0]``)."""
+        return self._data.com[0]
 
     def worst_task(self, tasks_only: bool) -> str:
         """The task holding the largest component of ``e`` (``posture:<joint>`` for a posture row); with

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pinocchio as pin
 
@@ -61,6 +63,12 @@ class RobotKinematics:
         self.toe_tip_frame = {s: self.frame_id(f"{s}_toe_tip") for s in SIDES}
         self.hip_frame = {s: self.frame_id(f"{s}_hip") for s in SIDES}
         self.torso_point_frame = self.frame_id("torso_point")
+
+    def twin(self) -> RobotKinematics:
+        """The same kinematics (model, frames, indices: shared, never written), a ``pin.Data`` of its own."""
+        twin = copy.copy(self)
+        twin.data = self.model.createData()
+        return twin
 
     @property
     def nq(self) -> int:

@@ -469,3 +469,49 @@ def test_solve_loop_equals_errors_and_steps_to_the_bit(robot, null_space):
             )
             q, residual, it = _reference_solve(solver, targets, robot.stand_configuration, budget, tolerance)
             assert np.array_equal(result.q, q) and result.residual == residual and result.iterations == it
+
+
+def test_reuse_of_the_last_kinematics_gives_the_numbers_of_a_fresh_evaluation(robot):
+    """solve(reuse=True) from the q the solver just returned, with only the CoM target changed (the off
+    candidates, session 8), against a twin solving without reuse: the same q, residual and iterations, one
+    evaluation fewer; a changed target object, a copy of q, initial_guess or track in between: a full
+    evaluation."""
+    solver = WholeBodyIK(robot)
+    twin = solver.twin()
+    assert twin.kinematics.model is solver.kinematics.model
+    assert twin.kinematics.data is not solver.kinematics.data
+    evaluations = []
+    update = solver._tasks.update
+    solver._tasks.update = lambda *a: evaluations.append(1) or update(*a)  # counts the evaluations
+    rng = np.random.default_rng(8)
+    base = _targets_of(solver, _near_stand(solver, rng, scale=0.1), with_posture=False)
+
+    def both(targets, q_init, budget=8, reused=True):
+        evaluations.clear()
+        result = solver.solve(targets, q_init, max_iterations=budget, tolerance=1e-7, reuse=True)
+        fresh = twin.solve(targets, q_init, max_iterations=budget, tolerance=1e-7)
+        assert np.array_equal(result.q, fresh.q) and result.residual == fresh.residual
+        assert result.iterations == fresh.iterations and result.worst_task == fresh.worst_task
+        assert len(evaluations) == result.iterations + (0 if reused else 1)
+        return result
+
+    first = both(base, robot.stand_configuration, budget=30, reused=False)
+    assert first.converged and first.iterations < 30  # its last evaluation computed the Jacobians
+    q = first.q
+    for k in range(8):
+        moved = base.with_com(base.com + 0.004 * rng.normal(size=3))
+        # k = 5 stops at its budget: its last evaluation had no Jacobians, so k = 6 evaluates again
+        q = both(moved, q, budget=1 if k == 5 else 8, reused=k != 6).q
+    other_feet = {s: base.foot_position[s].copy() for s in SIDES}  # equal values, another object
+    other = IKTargets(base.com, base.torso_rotation, other_feet, base.foot_rotation, base.toe_angle)
+    q = both(other, q, reused=False).q
+    q = both(other.with_com(base.com), q).q  # the same objects again
+    q = both(base, q.copy(), reused=False).q
+    q = both(base, q).q
+    solver.initial_guess(base)  # moves the kinematics to another q
+    q = both(base.with_com(base.com + 0.01), q, reused=False).q
+    _track(solver, base, q)
+    after_track = both(base, q, reused=False)
+    assert after_track.converged
+    assert both(base, after_track.q, budget=0).iterations == 0  # reused; no Jacobians: none to reuse next
+    assert solver._last is None

@@ -118,6 +118,7 @@ class FinalHeightCost:
         state: tuple[float, float, float],
         config: OffConfig,
         floor: tuple[np.ndarray, np.ndarray] | None = None,
+        solvers: list[WholeBodyIK] | None = None,
     ):
         step = context.steps[0]
         self.context, self.ik, self.config = context, ik, config
@@ -138,6 +139,11 @@ class FinalHeightCost:
         self._feet_mass, (self._m_b, self._m_total) = fixed["feet_mass"], fixed["masses"]
         self._weights = sample_weights(self.t)
         self._velocities = FiniteDifference(self.t)
+        # One solver per sample (twins of ik: the same numbers), so that each sample's solve starts where the
+        # previous candidate's solve at that sample left its kinematics (WholeBodyIK.solve(reuse=True)).
+        # ``solvers``: a pool kept by the strategy from cycle to cycle, extended here as needed.
+        self._solvers = solvers if solvers is not None else []
+        self._solvers.extend(ik.twin() for _ in range(n - len(self._solvers)))
         self._warm: list[np.ndarray | None] = [None] * n
         self._floor = np.full(n, -np.inf) if floor is None else np.interp(self.t, *floor)
         self.configurations = np.empty((n, ik.kinematics.nq))
@@ -162,17 +168,13 @@ class FinalHeightCost:
         com = self.com(z)
         residual = np.empty(self.t.size)
         q_prev = None
-        warm, samples, iterations, tolerance = (
-            self._warm,
-            self._samples,
-            cfg.ik_max_iterations,
-            cfg.ik_tolerance,
-        )
+        warm, samples, solvers = self._warm, self._samples, self._solvers
+        iterations, tolerance = cfg.ik_max_iterations, cfg.ik_tolerance
         for k in range(self.t.size):
             targets = samples[k].with_com(com[k])
             q0 = warm[k] if warm[k] is not None else q_prev
             q0 = ik.initial_guess(targets) if q0 is None else q0
-            result = ik.solve(targets, q0, max_iterations=iterations, tolerance=tolerance)
+            result = solvers[k].solve(targets, q0, max_iterations=iterations, tolerance=tolerance, reuse=True)
             self.configurations[k], residual[k] = result.q, result.residual
             q_prev = warm[k] = result.q
         angles = ik.kinematics.joint_angles(self.configurations)
@@ -195,11 +197,12 @@ class OffStrategy:
 
     def __init__(self, config: OffConfig | None = None):
         self.config = config or OffConfig()
-        self._tools: dict[int, tuple[Model2D, WholeBodyIK]] = {}
+        self._tools: dict[int, tuple[Model2D, WholeBodyIK, list[WholeBodyIK]]] = {}
 
-    def _tools_for(self, robot: RobotDescription) -> tuple[Model2D, WholeBodyIK]:
+    def _tools_for(self, robot: RobotDescription) -> tuple[Model2D, WholeBodyIK, list[WholeBodyIK]]:
+        """The 2-D model, the IK and the pool of per-sample IK twins (:class:`FinalHeightCost`) of a robot."""
         if id(robot) not in self._tools:
-            self._tools[id(robot)] = (Model2D(robot), WholeBodyIK(robot))
+            self._tools[id(robot)] = (Model2D(robot), WholeBodyIK(robot), [])
         return self._tools[id(robot)]
 
     def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
@@ -215,7 +218,7 @@ class OffStrategy:
                 f"off: initial state at t={context.initial.t} s, horizon starts {context.t_start}"
             )
         start = time.perf_counter()
-        model, ik = self._tools_for(context.robot)
+        model, ik, solvers = self._tools_for(context.robot)
         t2d = horizon_samples(steps, cfg.dt_2d)
         inputs = model.sample_context(context, t2d)
         model.check_reach(inputs, steps)
@@ -233,7 +236,7 @@ class OffStrategy:
         if steps[0].final_torso_height is None:
             top, low = self.search_range(float(z_min[ends[0]]), float(z_max[ends[0]]))
             floor = (t2d, z_floor) if cfg.w_floor > 0.0 else None
-            cost = FinalHeightCost(context, ik, state, cfg, floor)
+            cost = FinalHeightCost(context, ik, state, cfg, floor, solvers)
             finals[0], report, search = self._search(cost, low, top, context.real_time)
         knots = np.array([context.t_start] + [s.t_end for s in steps])
         zeros = np.zeros(len(steps))
