@@ -139,3 +139,19 @@ def test_constraint_matrix_of_a_plan_is_the_stacked_sparse_blocks(robot):
     got, ref = constraint_matrix(blocks, t.size), _reference_constraints(blocks, t.size)
     for name in ("data", "indices", "indptr"):
         assert np.array_equal(getattr(got, name), getattr(ref, name))
+
+
+def test_the_three_maps_of_one_recursion_are_those_of_one_order_each(robot):
+    """nishiwaki takes z, z_dot, z_ddot from one linear_maps call (session 8): linear_map(t, nu)'s bits."""
+    from planners.torso.inputs2d import horizon_samples
+    from planners.torso.spline import TorsoSpline
+
+    for lower in (0.0, 0.05):
+        context = walk_context(robot, [0.0, 0.0, 0.3, 0.6, 0.9, 1.2], [0.0, 0.0, 0.1, 0.1, 0.0, 0.0],
+                               z0=NOMINAL_HEIGHT - lower, z_rate=(0.05, -0.3))  # fmt: skip
+        t = horizon_samples(context.steps, NishiwakiConfig().dt)
+        knots = np.linspace(context.t_start, context.t_end, 13)
+        spline = TorsoSpline(knots, [NOMINAL_HEIGHT - lower, 0.05, -0.3])
+        for nu, both in enumerate(spline.linear_maps(t, (0, 1, 2))):
+            alone = spline.linear_map(t, nu)
+            assert np.array_equal(both.matrix, alone.matrix) and np.array_equal(both.offset, alone.offset)

@@ -23,7 +23,7 @@ from ..validate import check_fields
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .inputs2d import horizon_samples
 from .model2d import Model2DCache
-from .spline import TorsoSpline
+from .spline import LinearMap, TorsoSpline
 
 
 @dataclass(frozen=True)
@@ -85,9 +85,12 @@ class NishiwakiStrategy:
         knots = np.linspace(context.t_start, context.t_end, n_knots)
         initial = [float(context.initial.position[2]), float(context.initial.velocity[2])]
         spline = TorsoSpline(knots, [*initial, float(context.initial.acceleration[2])])
-        params, slack = self._solve(spline, t, z_max - cfg.margin)
+        # z, z_dot, z_ddot at the samples from one basis recursion (each the bits of linear_map(t, nu) alone;
+        # tests/test_torso_nishiwaki.py), for the LP and for the diagnostics' joint angles
+        maps = spline.linear_maps(t, (0, 1, 2))
+        params, slack = self._solve(spline, maps, t, z_max - cfg.margin)
         solve_time = time.perf_counter() - start
-        z = spline.linear_map(t)(params)
+        z = maps[0](params)
         return TorsoHeightPlan(
             method=self.name,
             z_b=spline.ppoly(params),
@@ -101,14 +104,16 @@ class NishiwakiStrategy:
             },
         )
 
-    def _solve(self, spline: TorsoSpline, t: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, float]:
+    def _solve(
+        self, spline: TorsoSpline, maps: list[LinearMap], t: np.ndarray, upper: np.ndarray
+    ) -> tuple[np.ndarray, float]:
         """The LP: maximize the integral of z_b subject to the softened bounds; returns (params, max slack).
+        ``maps``: z_b, z_b_dot and z_b_ddot at the samples ``t`` as linear maps of the parameters.
 
         Variables: the spline parameters, then one slack per sample for the height, velocity and
         acceleration bounds (all >= 0).
         """
         cfg = self.config
-        maps = [spline.linear_map(t, nu) for nu in range(3)]
         n, m = spline.n_params, t.size
         weights = np.zeros(m)
         weights[:-1] += 0.5 * np.diff(t)
