@@ -31,7 +31,7 @@ from scipy.optimize import minimize_scalar
 from ..errors import ConfigError, PlanningError
 from ..evaluation import (
     EvaluationConfig,
-    finite_difference_velocities,
+    FiniteDifference,
     joint_limit_penalty,
     joint_velocity_cost,
     sample_weights,
@@ -118,6 +118,7 @@ class FinalHeightCost:
         state: tuple[float, float, float],
         config: OffConfig,
         floor: tuple[np.ndarray, np.ndarray] | None = None,
+        solvers: list[WholeBodyIK] | None = None,
     ):
         step = context.steps[0]
         self.context, self.ik, self.config = context, ik, config
@@ -129,8 +130,20 @@ class FinalHeightCost:
         self._shape = np.asarray(
             quintic_hermite(knots, np.array([0.0, 1.0]), np.zeros(2), np.zeros(2))(self.t)
         )
-        self._fixed = _fixed_targets(context, self.t)
+        fixed = _fixed_targets(context, self.t)
+        # Per sample, the targets but the CoM, checked once here (each call only swaps the CoM in), and what
+        # the CoM adds to r_b: m_b r_b + m_f (sum of the foot mass points), over M.
+        self._samples = [_targets(fixed, k, 0.0) for k in range(n)]
+        self._r_b = np.empty((n, 3))
+        self._r_b[:, :2] = fixed["xy"]
+        self._feet_mass, (self._m_b, self._m_total) = fixed["feet_mass"], fixed["masses"]
         self._weights = sample_weights(self.t)
+        self._velocities = FiniteDifference(self.t)
+        # One solver per sample (twins of ik: the same numbers), so that each sample's solve starts where the
+        # previous candidate's solve at that sample left its kinematics (WholeBodyIK.solve(reuse=True)).
+        # ``solvers``: a pool kept by the strategy from cycle to cycle, extended here as needed.
+        self._solvers = solvers if solvers is not None else []
+        self._solvers.extend(ik.twin() for _ in range(n - len(self._solvers)))
         self._warm: list[np.ndarray | None] = [None] * n
         self._floor = np.full(n, -np.inf) if floor is None else np.interp(self.t, *floor)
         self.configurations = np.empty((n, ik.kinematics.nq))
@@ -141,20 +154,32 @@ class FinalHeightCost:
         """The candidate torso height at the samples [m]."""
         return self._base + height * self._shape
 
+    def com(self, z_b: np.ndarray) -> np.ndarray:
+        """The CoM targets (n, 3) [m] for the torso heights ``z_b`` (n,) [m] at the samples: the superposed
+        CoM (m_b r_b + m_f) / M of r_b = (x_b, y_b, z_b) and the foot mass points, all samples at once (each
+        row the numbers of :func:`_targets`' per-sample sum)."""
+        r_b = self._r_b
+        r_b[:, 2] = z_b
+        return (self._m_b * r_b + self._feet_mass) / self._m_total
+
     def __call__(self, height: float) -> float:
         cfg, ik, e = self.config, self.ik, self.config.evaluation
         z = self.z_b(height)
+        com = self.com(z)
         residual = np.empty(self.t.size)
         q_prev = None
+        warm, samples, solvers = self._warm, self._samples, self._solvers
+        iterations, tolerance = cfg.ik_max_iterations, cfg.ik_tolerance
         for k in range(self.t.size):
-            targets = _targets(self._fixed, k, z[k])
-            q0 = self._warm[k] if self._warm[k] is not None else q_prev
+            targets = samples[k].with_com(com[k])
+            q0 = warm[k] if warm[k] is not None else q_prev
             q0 = ik.initial_guess(targets) if q0 is None else q0
-            result = ik.solve(targets, q0, max_iterations=cfg.ik_max_iterations, tolerance=cfg.ik_tolerance)
+            result = solvers[k].solve(targets, q0, max_iterations=iterations, tolerance=tolerance, reuse=True)
             self.configurations[k], residual[k] = result.q, result.residual
-            q_prev = self._warm[k] = result.q
+            q_prev = warm[k] = result.q
         angles = ik.kinematics.joint_angles(self.configurations)
-        velocity = joint_velocity_cost(self.t, finite_difference_velocities(self.t, angles))
+        rates = self._velocities(angles)
+        velocity = joint_velocity_cost(self.t, rates)
         band = e.joint_limit_band
         limits = float(self._weights @ joint_limit_penalty(angles, self.context.robot.software_limits, band))
         unreachable = float(self._weights @ (residual / e.residual_scale) ** 2)
@@ -172,11 +197,12 @@ class OffStrategy:
 
     def __init__(self, config: OffConfig | None = None):
         self.config = config or OffConfig()
-        self._tools: dict[int, tuple[Model2D, WholeBodyIK]] = {}
+        self._tools: dict[int, tuple[Model2D, WholeBodyIK, list[WholeBodyIK]]] = {}
 
-    def _tools_for(self, robot: RobotDescription) -> tuple[Model2D, WholeBodyIK]:
+    def _tools_for(self, robot: RobotDescription) -> tuple[Model2D, WholeBodyIK, list[WholeBodyIK]]:
+        """The 2-D model, the IK and the pool of per-sample IK twins (:class:`FinalHeightCost`) of a robot."""
         if id(robot) not in self._tools:
-            self._tools[id(robot)] = (Model2D(robot), WholeBodyIK(robot))
+            self._tools[id(robot)] = (Model2D(robot), WholeBodyIK(robot), [])
         return self._tools[id(robot)]
 
     def plan(self, context: TorsoHeightContext) -> TorsoHeightPlan:
@@ -192,7 +218,7 @@ class OffStrategy:
                 f"off: initial state at t={context.initial.t} s, horizon starts {context.t_start}"
             )
         start = time.perf_counter()
-        model, ik = self._tools_for(context.robot)
+        model, ik, solvers = self._tools_for(context.robot)
         t2d = horizon_samples(steps, cfg.dt_2d)
         inputs = model.sample_context(context, t2d)
         model.check_reach(inputs, steps)
@@ -210,7 +236,7 @@ class OffStrategy:
         if steps[0].final_torso_height is None:
             top, low = self.search_range(float(z_min[ends[0]]), float(z_max[ends[0]]))
             floor = (t2d, z_floor) if cfg.w_floor > 0.0 else None
-            cost = FinalHeightCost(context, ik, state, cfg, floor)
+            cost = FinalHeightCost(context, ik, state, cfg, floor, solvers)
             finals[0], report, search = self._search(cost, low, top, context.real_time)
         knots = np.array([context.t_start] + [s.t_end for s in steps])
         zeros = np.zeros(len(steps))
