@@ -2,7 +2,7 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-export MUJOCO_GL ?= egl
+# MUJOCO_GL is left to lola_sim (lola_sim/gl_backend.py): EGL where a command renders, none for a walk.
 
 .PHONY: setup test test-fast demo lint format bench docs clean
 
