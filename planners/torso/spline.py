@@ -90,11 +90,19 @@ class TorsoSpline:
         Raises:
             PlanningError: an order is not 0, 1 or 2.
         """
+        phis = self._basis_rows(t, orders)
+        return [LinearMap(matrix=phi[:, 3:], offset=phi[:, :3] @ self._fixed) for phi in phis]
+
+    def _basis_rows(self, t: np.ndarray, orders: tuple[int, ...]) -> list[np.ndarray]:
+        """The basis and its derivatives of ``orders`` at ``t`` [s] (one recursion), each (n, n_basis).
+
+        Raises:
+            PlanningError: an order is not 0, 1 or 2.
+        """
         for nu in orders:
             if nu not in (0, 1, 2):
                 raise PlanningError(f"torso spline: derivative order must be 0, 1 or 2, got {nu}")
-        phis = self._basis.derivatives(np.atleast_1d(np.asarray(t, dtype=float)), orders)
-        return [LinearMap(matrix=phi[:, 3:], offset=phi[:, :3] @ self._fixed) for phi in phis]
+        return self._basis.derivatives(np.atleast_1d(np.asarray(t, dtype=float)), orders)
 
     def linear_maps_each(self, t: np.ndarray, orders: tuple[int, ...]) -> list[LinearMap]:
         """:meth:`linear_maps` whose rows are, to the bit, ``linear_map(np.array([t_k]), nu)`` for each
@@ -107,10 +115,7 @@ class TorsoSpline:
         Raises:
             PlanningError: an order is not 0, 1 or 2.
         """
-        for nu in orders:
-            if nu not in (0, 1, 2):
-                raise PlanningError(f"torso spline: derivative order must be 0, 1 or 2, got {nu}")
-        phis = self._basis.derivatives(np.atleast_1d(np.asarray(t, dtype=float)), orders)
+        phis = self._basis_rows(t, orders)
         return [
             LinearMap(
                 matrix=phi[:, 3:],
