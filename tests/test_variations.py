@@ -26,7 +26,9 @@ def test_every_file_loads(tmp_path):
 
 def test_sets_and_overhang_fields():
     names = {s: [v.name for v in var.variations([s])] for s in var.SETS}
-    assert [len(names[s]) for s in var.SETS] == [48, 8, 12]
+    assert [len(names[s]) for s in var.SETS] == [48, 8, 12, 9, 20, 18, 16, 24]
+    every = [n for s in var.SETS for n in names[s]]
+    assert len(every) == len(set(every))  # unique across the sets (one bench folder holds them all)
     short = var.staircase_text(0.15, 3, 0.28, 0.8)
     assert "overhang = 0.02" in short
     assert "overhang" not in var.staircase_text(0.15, 3, 0.31, 0.8)
@@ -56,3 +58,83 @@ def test_command_line(tmp_path, capsys):
     assert len(list(tmp_path.glob("platform_*.toml"))) == 12
     assert "lola-sim bench --scenarios" in capsys.readouterr().out
     assert cli_main(["variations", "--sets", "ramps"]) == 2
+
+
+NEW_SETS = ("step_times", "rises", "long", "high_steps", "stones")
+
+
+def test_new_sets_load(tmp_path):
+    paths = var.write_variations(tmp_path, NEW_SETS)  # each text checked by the loader, swings included
+    assert len(paths) == 9 + 20 + 18 + 16 + 24
+    assert len({p.name for p in paths}) == len(paths)
+    for path in paths:
+        assert load_scenario(path, check_swings=False).name == path.stem
+
+
+def _stairs(scenario):
+    return sorted({b.height for b in scenario.terrain.boxes})
+
+
+@pytest.mark.parametrize("kind", ["step_times", "rises", "long"])
+def test_stairs_names_say_the_parameters(tmp_path, kind):
+    """``stairs[_up]_{n}x{rise mm}mm_tread{run mm}_{step time ms}ms``: the treads, rise, run, step time and
+    (``_up``) no way down are what the loaded scenario holds."""
+    for v in var.variations([kind]):
+        path = tmp_path / f"{v.name}.toml"
+        path.write_text(v.text)
+        sc = load_scenario(path, check_swings=False)
+        head, tread, ms = v.name.split("_")[-3:]
+        n, rise = head.split("x")
+        n, rise = int(n), int(rise.removesuffix("mm")) / 1000.0
+        run, t = int(tread.removeprefix("tread")) / 1000.0, int(ms.removesuffix("ms")) / 1000.0
+        assert all(c.duration == pytest.approx(t) for c in sc.steps)
+        assert _stairs(sc) == pytest.approx([rise * (i + 1) for i in range(n)])
+        up_only = "_up_" in v.name
+        assert len(sc.terrain.boxes) == (n if up_only else 2 * n - 1)
+        lengths = [c.length for c in sc.steps]
+        assert lengths.count(pytest.approx(run)) >= (n - 1 if up_only else 2 * n - 2)
+        end = sc.terrain.height_at(sum(lengths), 0.09)
+        assert end == pytest.approx(rise * n if up_only else 0.0)
+
+
+@pytest.mark.parametrize("up", [True, False])
+def test_high_steps(up):
+    """One step of the name's rise: up onto a platform the walk ends on, or down from one it starts on."""
+    for v in var.variations(["high_steps"]):
+        if v.name.startswith("step_up_") != up:
+            continue
+        rise = int(v.name.split("_")[2].removesuffix("mm")) / 1000.0
+        sc = var.scenario_from_text(v.text, f"{v.name}.toml")
+        (box,) = sc.terrain.boxes
+        assert box.height == pytest.approx(rise)
+        start_z = sc.terrain.height_at(0.0, 0.09)
+        end_z = sc.terrain.height_at(sum(c.length for c in sc.steps), 0.09)
+        assert (start_z, end_z) == pytest.approx((0.0, rise) if up else (rise, 0.0))
+        assert all(c.duration == pytest.approx(int(v.name.split("_")[-1][:-2]) / 1000.0) for c in sc.steps)
+
+
+def test_stones_heights_and_gaps():
+    """``stones_{heights cm}cm_gap{gap mm}mm_{ms}ms``: one stone per step, at the heights and gaps named."""
+    for v in var.variations(["stones"]):
+        _, cm, gap, _ = v.name.split("_")
+        heights = [int(h) / 100.0 for h in cm.removesuffix("cm").split("-")]
+        gap = int(gap.removeprefix("gap").removesuffix("mm")) / 1000.0
+        sc = var.scenario_from_text(v.text, f"{v.name}.toml")
+        boxes = sorted(sc.terrain.boxes, key=lambda b: b.center_xy[0])
+        assert [b.height for b in boxes] == pytest.approx([h for h in heights if h > 0.0])
+        x = var.STONE_FIRST  # the left sole point after the first step; then one stone per step
+        step = var.STONE_LENGTH + gap
+        assert [c.length for c in sc.steps[1 : len(heights) + 1]] == pytest.approx([step] * len(heights))
+        for i, h in enumerate(heights):
+            assert sc.terrain.height_at(x + (i + 1) * step + 0.07, 0.09) == pytest.approx(h)
+        centres = [b.center_xy[0] for b in boxes]
+        idx = [i for i, h in enumerate(heights) if h > 0.0]
+        for k in range(len(idx) - 1):
+            assert centres[k + 1] - centres[k] == pytest.approx((idx[k + 1] - idx[k]) * step)
+        if idx[1] == idx[0] + 1:
+            assert boxes[1].center_xy[0] - boxes[0].center_xy[0] - var.STONE_LENGTH == pytest.approx(gap)
+
+
+def test_new_sets_from_the_command_line(tmp_path):
+    assert cli_main(["variations", "--out", str(tmp_path), "--sets", "all"]) == 0
+    assert len(list(tmp_path.glob("*.toml"))) == 68 + 87

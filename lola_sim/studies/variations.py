@@ -18,6 +18,21 @@ the loader refuses is an error here):
 - ``platforms`` (12): rise 0.18 / 0.20 m x the step up and the step down 0.35 / 0.40 m x 0.8 / 0.9 / 1.0 s,
   written as ``platform_20`` (which is the 0.20 m / 0.35 m / 0.8 s file): every sole 0.10 m (sole point)
   past the edge it crossed.
+
+Sets added in session 9 (docs/DESIGN_NOTES.md "Terrain swept wider (session 9)"), same layouts:
+
+- ``step_times`` (9): 3 treads of 0.10 / 0.15 / 0.18 m x 0.31 m x 0.7 / 0.9 / 1.2 s steps.
+- ``rises`` (20): 0.05 / 0.08 / 0.13 / 0.16 / 0.20 m x 3 or 5 treads x 0.31 m x 0.8 / 1.0 s steps.
+- ``long`` (18): 8 treads of 0.10 / 0.12 m and 6 of 0.15 m on 0.31 m (the format caps a staircase at 1 m:
+  8 x 0.15 m is refused), up and down (``stairs_8x...``) or up only, ending on a 1.2 m top landing
+  (``stairs_up_8x...``), at 0.8 s; 3 treads of 0.10 / 0.15 / 0.18 m on 0.40 and 0.45 m treads (sole
+  centred, 0.40 / 0.45 m steps) x 0.8 / 1.0 s (the loader refuses treads under 0.28 m, any ``overhang``).
+- ``high_steps`` (16): one step of 0.05 / 0.10 / 0.15 / 0.20 m x 0.8 / 1.0 s, up onto a 3 m platform and three
+  steps on it, ending there (``step_up_...``), or down from a platform the robot starts on (``walk.start``
+  on it) and four steps on the floor (``step_down_...``); each sole 0.10 m past the edge, as ``platform_20``.
+- ``stones`` (24): a row of 6 stones 0.32 m long (0.44 m wide), one per step of 0.32 m + the gap, at
+  heights 5/10/15/15/10/5, 10 x 6, 15/0/15/0/15/0 and 0/10/5/15/0/10 cm (0: no stone, the floor between
+  two boxes) x gaps 0.02 / 0.05 / 0.08 m x 0.8 / 1.0 s; each sole centred on its stone (3 cm from its ends).
 """
 
 from __future__ import annotations
@@ -56,7 +71,50 @@ PLATFORM_ALONG = (0.3, 0.3, 0.3)
 """Steps along the platform after the step up [m] (as ``platform_20``)."""
 PLATFORM_PAST_EDGE = 0.10
 """Sole point past the edge it crossed [m] (``platform_20``: the heel 4 cm past it)."""
-SETS = ("stairs", "overhang", "platforms")
+STEP_TIME_RISES = (0.10, 0.15, 0.18)
+STEP_TIME_RUN = 0.31
+STEP_TIMES = (0.7, 0.9, 1.2)
+"""Step times [s] of the ``step_times`` set (3 treads of 0.31 m)."""
+RISES = (0.05, 0.08, 0.13, 0.16, 0.20)
+RISE_RUN = 0.31
+LONG_STAIRS = ((8, 0.10), (8, 0.12), (6, 0.15))
+"""(treads, rise [m]) of the ``long`` set's 0.31 m staircases: the format's n x rise <= 1 m
+(``terrain.stairs.rise`` in (0, 1/n]) refuses 8 x 0.15 m, so 8 x 0.12 and 6 x 0.15 m."""
+LONG_STEP_TIME = 0.8
+UP_ONLY_TOP = 1.2
+"""Top landing of an up-only staircase [m]: the last tread's step plus :data:`CLOSING` and the sole fit."""
+LONG_RUNS = (0.40, 0.45)
+"""Treads [m] of the ``long`` set's 3-tread staircases (one step per tread). Shorter than 0.28 m the loader
+refuses any tread (``_check_tread``: sole + 2 cm, whatever ``overhang``), so no 0.26 m."""
+RUN_EXTREME_RISES = (0.10, 0.15, 0.18)
+HIGH_STEP_RISES = (0.05, 0.10, 0.15, 0.20)
+HIGH_STEP = 0.35
+"""The step up or down of the ``high_steps`` set [m] (as ``platform_20``)."""
+HIGH_STEP_TIMES = (0.8, 1.0)
+HIGH_STEP_TOP = 3.0
+"""Length of the platform stepped up onto [m] (no way down)."""
+HIGH_STEP_BEHIND = 1.0
+"""How far the platform stepped down from reaches behind the start x = 0 [m]."""
+STONE_LENGTH = 0.32
+"""Stone extent along x [m] (``stepping_stones``): the sole 0.26 m and 3 cm at each end."""
+STONE_WIDTH = 0.44
+STONE_HEIGHTS = (
+    (0.05, 0.10, 0.15, 0.15, 0.10, 0.05),
+    (0.10,) * 6,
+    (0.15, 0.0, 0.15, 0.0, 0.15, 0.0),
+    (0.0, 0.10, 0.05, 0.15, 0.0, 0.10),
+)
+"""Heights of the 6 stones of a row [m]; 0: no stone (the sole on the floor between two stones)."""
+STONE_GAPS = (0.02, 0.05, 0.08)
+STONE_STEP_TIMES = (0.8, 1.0)
+STONE_FIRST = 0.2
+"""The first step onto the floor before the first stone [m] (``stepping_stones``)."""
+STONE_AFTER = 2
+"""Steps on the floor after the last stone."""
+SETS = ("stairs", "overhang", "platforms", "step_times", "rises", "long", "high_steps", "stones")
+DEFAULT_SETS = ("stairs", "overhang", "platforms")
+"""The sets ``lola-sim variations`` writes without ``--sets`` (the 68 files of the tables before session 9);
+``--sets all``: every set."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +147,7 @@ def staircase_text(
     *,
     hang: float | None = None,
     overhang: float | None = None,
+    descend: bool = True,
     robot: RobotDescription | None = None,
 ) -> str:
     """A staircase of ``treads`` treads of ``rise`` [m] and ``run`` [m] up (the last the top landing, two
@@ -97,6 +156,7 @@ def staircase_text(
     ``hang`` [m]: how far the sole reaches over each nosing (the heel going up, the toe going down);
     ``None``: the sole centred on a tread of at least sole + 2 margins, else the margin kept at the riser.
     ``overhang`` [m]: the tread's field (``None``: 0, or :data:`SHORT_TREAD_OVERHANG` for a short tread).
+    ``descend=False``: up only, onto a top landing :data:`UP_ONLY_TOP` long, the :data:`CLOSING` steps on it.
     """
     robot = robot or describe_robot()
     heel, toe = robot.heel_length, robot.toe_axis_x + robot.toe_length
@@ -112,14 +172,17 @@ def staircase_text(
         overhang = hang if overhang is None else overhang
         up = heel - hang
         down = run + hang - toe
-    top = 2.0 * run
+    top = 2.0 * run if descend else UP_ONLY_TOP
     first = STAIRS_START + up - sum(APPROACH)
     # up: onto treads 1 .. n-1 and onto the top; across the top; down: the first from the top's far
     # foothold (up + run past the top's start) to ``down`` past its far edge, then one tread each
-    lengths = [*APPROACH, first, *[run] * (treads - 1), run, top - up - run + down, *[run] * (treads - 1)]
+    lengths = [*APPROACH, first, *[run] * (treads - 1)]
+    if descend:
+        lengths += [run, top - up - run + down, *[run] * (treads - 1)]
     lengths += CLOSING
     text = [
-        f'description = "Variation: {treads} x {100 * rise:g} cm stairs, {run:g} m treads'
+        f'description = "Variation: {treads} x {100 * rise:g} cm stairs{"" if descend else " up only"}, '
+        f"{run:g} m treads"
         f'{f", sole {100 * hang:g} cm over the nosings" if hang else ""}, {step_time:g} s steps"',
         "",
         "[[terrain.stairs]]",
@@ -129,7 +192,7 @@ def staircase_text(
         f"rise = {rise}",
         f"run = {run}",
         f"top = {top:.4f}",
-        "down = true",
+        *(["down = true"] if descend else []),
         *([f"overhang = {overhang}"] if overhang else []),
         *_walk(step_time, lengths),
     ]
@@ -158,11 +221,65 @@ def platform_text(rise: float, step: float, step_time: float) -> str:
     return "\n".join(text) + "\n"
 
 
+def high_step_text(rise: float, step_time: float, *, up: bool) -> str:
+    """One step of ``rise`` [m] and :data:`HIGH_STEP` [m], ``step_time`` [s] per step: up (``up``) onto a
+    platform :data:`HIGH_STEP_TOP` long and three steps on it, ending there; or down from a platform the
+    walk starts on (``walk.start`` x = 0 on it, :data:`HIGH_STEP_BEHIND` behind) and four steps on the floor.
+    The sole point of the step :data:`PLATFORM_PAST_EDGE` past the edge (as ``platform_20``)."""
+    edge = sum(APPROACH) + HIGH_STEP - PLATFORM_PAST_EDGE
+    if up:
+        start, length, after = edge, HIGH_STEP_TOP, PLATFORM_ALONG
+        what = f"{100 * rise:g} cm step up onto a platform, ending on it"
+    else:
+        start, length, after = -HIGH_STEP_BEHIND, edge + HIGH_STEP_BEHIND, (*PLATFORM_ALONG, 0.3)
+        what = f"{100 * rise:g} cm step down from a platform the walk starts on"
+    text = [
+        f'description = "Variation: {what}, {HIGH_STEP:g} m step, {step_time:g} s steps"',
+        "",
+        "[[terrain.platform]]",
+        'name = "platform"',
+        f"start = {start:.4f}",
+        f"length = {length:.4f}",
+        "width = 1.0",
+        f"height = {rise}",
+        *_walk(step_time, [*APPROACH, HIGH_STEP, *after]),
+    ]
+    return "\n".join(text) + "\n"
+
+
+def stones_text(heights: Sequence[float], gap: float, step_time: float) -> str:
+    """A row of stones :data:`STONE_LENGTH` long at ``heights`` [m] (0: no stone), ``gap`` [m] apart, one
+    per step of :data:`STONE_LENGTH` + ``gap``, ``step_time`` [s] per step, each sole centred on its stone
+    (the first step :data:`STONE_FIRST` on the floor, :data:`STONE_AFTER` steps on the floor after)."""
+    step = STONE_LENGTH + gap
+    robot = describe_robot()
+    heel, toe = robot.heel_length, robot.toe_axis_x + robot.toe_length
+    inside = 0.5 * (STONE_LENGTH - heel - toe)  # the sole's distance to either end of its stone
+    first = STONE_FIRST + step - heel - inside  # near end of stone 1
+    text = [
+        f'description = "Variation: stones at {"/".join(f"{100 * h:g}" for h in heights)} cm, '
+        f'{100 * gap:g} cm gaps, {step:g} m steps, {step_time:g} s steps"',
+    ]
+    for i, h in enumerate(heights):
+        if h > 0.0:
+            centre = first + i * step + 0.5 * STONE_LENGTH
+            text += [
+                "",
+                "[[terrain.box]]",
+                f'name = "s{i + 1}"',
+                f"center = [{centre:.4f}, 0.0]",
+                f"size = [{STONE_LENGTH}, {STONE_WIDTH}]",
+                f"height = {h}",
+            ]
+    text += _walk(step_time, [STONE_FIRST, *[step] * (len(heights) + STONE_AFTER)])
+    return "\n".join(text) + "\n"
+
+
 def _mm(v: float) -> int:
     return round(1000 * v)
 
 
-def variations(sets: Sequence[str] = SETS) -> Iterator[Variation]:
+def variations(sets: Sequence[str] = DEFAULT_SETS) -> Iterator[Variation]:
     """The variation files of ``sets`` (names from :data:`SETS`), in a fixed order."""
     unknown = sorted(set(sets) - set(SETS))
     if unknown:
@@ -181,9 +298,34 @@ def variations(sets: Sequence[str] = SETS) -> Iterator[Variation]:
         for rise, step, t in itertools.product(PLATFORM_RISES, PLATFORM_STEPS, PLATFORM_STEP_TIMES):
             name = f"platform_{_mm(rise)}mm_step{_mm(step)}_{_mm(t)}ms"
             yield Variation(name, platform_text(rise, step, t))
+    if "step_times" in sets:
+        for rise, t in itertools.product(STEP_TIME_RISES, STEP_TIMES):
+            name = f"stairs_3x{_mm(rise)}mm_tread{_mm(STEP_TIME_RUN)}_{_mm(t)}ms"
+            yield Variation(name, staircase_text(rise, 3, STEP_TIME_RUN, t))
+    if "rises" in sets:
+        for rise, n, t in itertools.product(RISES, STAIR_TREADS, STAIR_STEP_TIMES):
+            name = f"stairs_{n}x{_mm(rise)}mm_tread{_mm(RISE_RUN)}_{_mm(t)}ms"
+            yield Variation(name, staircase_text(rise, n, RISE_RUN, t))
+    if "long" in sets:
+        for (n, rise), descend in itertools.product(LONG_STAIRS, (True, False)):
+            t = LONG_STEP_TIME
+            name = f"stairs{'' if descend else '_up'}_{n}x{_mm(rise)}mm_tread{_mm(RISE_RUN)}_{_mm(t)}ms"
+            yield Variation(name, staircase_text(rise, n, RISE_RUN, t, descend=descend))
+        for run, rise, t in itertools.product(LONG_RUNS, RUN_EXTREME_RISES, STAIR_STEP_TIMES):
+            name = f"stairs_3x{_mm(rise)}mm_tread{_mm(run)}_{_mm(t)}ms"
+            yield Variation(name, staircase_text(rise, 3, run, t))
+    if "high_steps" in sets:
+        for up, rise, t in itertools.product((True, False), HIGH_STEP_RISES, HIGH_STEP_TIMES):
+            name = f"step_{'up' if up else 'down'}_{_mm(rise)}mm_step{_mm(HIGH_STEP)}_{_mm(t)}ms"
+            yield Variation(name, high_step_text(rise, t, up=up))
+    if "stones" in sets:
+        for heights, gap, t in itertools.product(STONE_HEIGHTS, STONE_GAPS, STONE_STEP_TIMES):
+            cm = "-".join(f"{round(100 * h)}" for h in heights)
+            name = f"stones_{cm}cm_gap{_mm(gap)}mm_{_mm(t)}ms"
+            yield Variation(name, stones_text(heights, gap, t))
 
 
-def write_variations(out: Path, sets: Sequence[str] = SETS) -> list[Path]:
+def write_variations(out: Path, sets: Sequence[str] = DEFAULT_SETS) -> list[Path]:
     """Write the files of ``sets`` into ``out`` (created), each checked by the scenario loader first.
 
     Raises:
@@ -200,15 +342,17 @@ def write_variations(out: Path, sets: Sequence[str] = SETS) -> list[Path]:
 
 
 def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.studies.variations") -> int:
-    """``lola-sim variations --out DIR [--sets stairs overhang platforms]``: write the files, list them."""
+    """``lola-sim variations --out DIR [--sets SET ... | all]``: write the files, list them."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--out", metavar="DIR", type=Path, default=Path("out/variations"),
                         help="folder for the .toml files (default: out/variations)")  # fmt: skip
-    parser.add_argument("--sets", nargs="+", choices=SETS, default=list(SETS), metavar="SET",
-                        help=f"which sets: {', '.join(SETS)} (default: all)")  # fmt: skip
+    sets_help = f"which sets: {', '.join(SETS)}, or all (default: {' '.join(DEFAULT_SETS)})"
+    parser.add_argument("--sets", nargs="+", choices=[*SETS, "all"], default=list(DEFAULT_SETS),
+                        metavar="SET", help=sets_help)  # fmt: skip
     args = parser.parse_args(argv)
+    sets = SETS if "all" in args.sets else args.sets
     try:
-        paths = write_variations(args.out, args.sets)
+        paths = write_variations(args.out, sets)
     except ScenarioError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
