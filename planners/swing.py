@@ -18,8 +18,8 @@ Per step, the swing foot (planners/pattern.py conventions: sole point, pitch + =
    foot's footprint (grown by the margin) sweeps, boxes between and beside the footholds included; the
    window and a hold at the apex are chosen so that, while moving, the whole sole (toe included) keeps the
    margin from all terrain and above every box rising over both footholds, raising the apex if no window
-   does
-   (:func:`plan_swing`);
+   does; a shape whose quintics ask more than ``max_swing_acceleration`` of the foot is taken only when no
+   gentler one clears at any apex (:func:`plan_swing`);
 4. heel strike: touch-down on the heel edge, then the foot rolls flat about it (toe up -> flat); stepping
    down (``toe_strike_drop``), a toe-first landing instead: touch-down on the toe segment, flat on the lower
    tread with the heel up, then the foot rolls about its toe axis to flat. That roll ends after the step
@@ -115,6 +115,16 @@ class FootTrajectoryConfig:
     """Highest apex of the sole point above the stance foot's sole [m]; a swing that needs more is refused."""
     apex_raise: float = 0.02
     """Increment by which the apex is raised when no window clears the terrain [m]."""
+    max_swing_acceleration: float = 40.0
+    """Peak acceleration of the swing foot [m/s^2], horizontal, rising and lowering (each a rest-to-rest
+    quintic: 10 / sqrt(3) D / T^2 over the distance D in the time T), up to which a shape is taken at the
+    lowest apex that clears; shapes asking for more are tried only after every apex up to
+    ``max_swing_height`` failed with the gentler ones (then in the order of :func:`_shapes`, as before).
+    40: above every swing of the shipped scenarios and the 68 variations of the default sets (fast_walk's
+    0.99 m in 0.39 s: 37 m/s^2), so their plans are unchanged. Floor to floor over a 15 cm stone at 0.8 s
+    steps, the narrowest nominal window (0.26 s for 0.67 m) asked 59 m/s^2: the foot overshot its target by
+    12 cm onto the next stone's edge and the stance foot spun; holding the apex with a 0.38 s window asks
+    37 (docs/DESIGN_NOTES.md, "Terrain swept wider (session 9)")."""
     knot_spacing: float = 0.01
     """Knot spacing of the sampled heel-off and roll pieces [s]."""
     check_spacing: float = 0.004
@@ -397,6 +407,8 @@ def _edge_supported(center: np.ndarray, yaw: float, robot: RobotDescription, ter
 #: rise first) and mirrored for stepping down. Tried after the nominal windows, up to rising fully before
 #: moving forward and lowering only after arriving.
 _HOLD_SHAPES = ((0.25, 0.35, 0.2, 0.2), (0.3, 0.3, 0.25, 0.25), (0.3, 0.3, 0.3, 0.3))
+#: Peak second derivative of the rest-to-rest quintic blend over a unit distance and time, 10 / sqrt(3).
+_QUINTIC_PEAK = 10.0 / np.sqrt(3.0)
 
 
 def _shapes(dz: float, lift_share: float) -> list[tuple[float, float, float, float]]:
@@ -412,6 +424,15 @@ def _shapes(dz: float, lift_share: float) -> list[tuple[float, float, float, flo
         out.append((f_apex, 1.0 - f_apex, f_move, f_arrive))
     hold = [(b, a, d, c) for a, b, c, d in _HOLD_SHAPES] if dz < -1e-6 else list(_HOLD_SHAPES)
     return out + hold
+
+
+def _peak_acceleration(duration: float, distance: float, rise: float, fall: float, *shares: float) -> float:
+    """Largest peak acceleration [m/s^2] of a swing shape's three rest-to-rest quintics: the horizontal
+    ``distance`` [m] in its window, the ``rise`` [m] to the apex and the ``fall`` [m] from it, over a swing
+    of ``duration`` [s]; ``shares``: (f_apex, f_lower, f_move, f_arrive) as :func:`_shapes` gives them."""
+    f_apex, f_lower, f_move, f_arrive = shares
+    pieces = ((distance, 1.0 - f_move - f_arrive), (rise, f_apex), (fall, f_lower))
+    return max(_QUINTIC_PEAK * abs(d) / (f * duration) ** 2 for d, f in pieces)
 
 
 def plan_swing(
@@ -517,42 +538,51 @@ def plan_swing(
         )
 
     duration = step.t_touchdown - step.t_liftoff
+    distance = float(np.linalg.norm(p_td[:2] - p_lo[:2]))
     best: tuple[SwingPlan, _Check] | None = None
-    while True:
-        for f_apex, f_lower, f_move, f_arrive in _shapes(dz, config.lift_share):
-            plan = SwingPlan(
-                step=step.index,
-                side=step.swing_side,
-                t_heel_off=t_ho,
-                t_heel_up=t_up,
-                t_liftoff=step.t_liftoff,
-                t_touchdown=step.t_touchdown,
-                t_flat=t_flat,
-                heel_off_pitch=phi_lo,
-                heel_strike_pitch=phi_hs,
-                toe_axis=toe_axis,
-                heel_edge=heel_edge,
-                liftoff_position=p_lo,
-                touchdown_position=p_td,
-                yaw_start=float(swing.yaw),
-                yaw_target=float(step.target.yaw),
-                apex_height=float(apex),
-                t_apex=step.t_liftoff + f_apex * duration,
-                t_lower=step.t_touchdown - f_lower * duration,
-                t_move=step.t_liftoff + f_move * duration,
-                t_arrive=step.t_touchdown - f_arrive * duration,
-                min_clearance=0.0,
-                toe_strike_pitch=phi_ts,
-                toe_strike_axis=strike_axis if phi_ts > 0.0 else None,
-            )
-            check = _clearance(plan, step, robot, terrain, config)
-            if check.worst >= -_TOLERANCE:
-                return replace(plan, min_clearance=check.clearance)
-            if best is None or check.worst > best[1].worst:
-                best = (plan, check)
-        if apex >= max_apex - 1e-9:
-            break
-        apex = min(apex + config.apex_raise, max_apex)
+    lowest = apex
+    # First the shapes within max_swing_acceleration at every apex, then all of them (the order before).
+    for gentle in (True, False):
+        apex = lowest
+        while True:
+            for f_apex, f_lower, f_move, f_arrive in _shapes(dz, config.lift_share):
+                shares = (f_apex, f_lower, f_move, f_arrive)
+                peak = _peak_acceleration(duration, distance, apex - p_lo[2], apex - p_td[2], *shares)
+                if gentle and peak > config.max_swing_acceleration:
+                    continue
+                plan = SwingPlan(
+                    step=step.index,
+                    side=step.swing_side,
+                    t_heel_off=t_ho,
+                    t_heel_up=t_up,
+                    t_liftoff=step.t_liftoff,
+                    t_touchdown=step.t_touchdown,
+                    t_flat=t_flat,
+                    heel_off_pitch=phi_lo,
+                    heel_strike_pitch=phi_hs,
+                    toe_axis=toe_axis,
+                    heel_edge=heel_edge,
+                    liftoff_position=p_lo,
+                    touchdown_position=p_td,
+                    yaw_start=float(swing.yaw),
+                    yaw_target=float(step.target.yaw),
+                    apex_height=float(apex),
+                    t_apex=step.t_liftoff + f_apex * duration,
+                    t_lower=step.t_touchdown - f_lower * duration,
+                    t_move=step.t_liftoff + f_move * duration,
+                    t_arrive=step.t_touchdown - f_arrive * duration,
+                    min_clearance=0.0,
+                    toe_strike_pitch=phi_ts,
+                    toe_strike_axis=strike_axis if phi_ts > 0.0 else None,
+                )
+                check = _clearance(plan, step, robot, terrain, config)
+                if check.worst >= -_TOLERANCE:
+                    return replace(plan, min_clearance=check.clearance)
+                if best is None or check.worst > best[1].worst:
+                    best = (plan, check)
+            if apex >= max_apex - 1e-9:
+                break
+            apex = min(apex + config.apex_raise, max_apex)
     plan, check = best
     box = _box_at(terrain, check.point, config.edge_margin)
     raise refuse(

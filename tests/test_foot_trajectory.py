@@ -351,6 +351,43 @@ def test_a_taller_stone_inside_the_swept_corridor_raises_the_swing_and_one_besid
     assert plans["outside"].apex_height == pytest.approx(0.15 + 0.06)
 
 
+def _peak_accelerations(plan) -> tuple[float, float, float]:
+    """Peak horizontal, rising and lowering accelerations [m/s^2] of a swing's quintics, from its plan."""
+    k = 10.0 / np.sqrt(3.0)
+    p_lo, p_td = np.asarray(plan.liftoff_position), np.asarray(plan.touchdown_position)
+    return (
+        k * np.linalg.norm(p_td[:2] - p_lo[:2]) / (plan.t_arrive - plan.t_move) ** 2,
+        k * (plan.apex_height - p_lo[2]) / (plan.t_apex - plan.t_liftoff) ** 2,
+        k * (plan.apex_height - p_td[2]) / (plan.t_touchdown - plan.t_lower) ** 2,
+    )
+
+
+def test_a_swing_over_a_high_stone_holds_its_apex_rather_than_rush_across(robot):
+    """Floor to floor over a 15 cm stone (0.32 m, 2 cm gaps, 0.34 m steps at 0.8 s, the variation
+    stones_15-0-15-0-15-0cm_gap20mm_800ms, step 4): the narrowest nominal window clears it but asks 59 m/s^2
+    of the foot (in closed loop it overshot 12 cm onto the next stone and the stance foot spun); a hold at
+    the apex with a wider window asks at most max_swing_acceleration and clears it too."""
+    stones = tuple(TerrainBox(f"s{i}", (0.61 + 0.68 * i, 0.0), (0.32, 0.44), 0.15) for i in range(3))
+    terrain = Terrain(stones)
+    commands = [StepCommand(0.2, duration=0.8)] + [StepCommand(0.34, duration=0.8)] * 8
+    steps = plan_steps(commands, terrain, robot, standing_feet(), "left", WIDTH)
+    step = steps[4]
+    assert step.start[step.swing_side].position[2] == step.target.position[2] == 0.0  # floor to floor
+    gentle = plan_swing(step, robot, terrain, FootTrajectoryConfig())
+    rushed = plan_swing(step, robot, terrain, FootTrajectoryConfig(max_swing_acceleration=1e9))
+    assert max(_peak_accelerations(rushed)) > 55.0  # the pick before the limit: the narrow window
+    assert max(_peak_accelerations(gentle)) <= FootTrajectoryConfig().max_swing_acceleration
+    assert gentle.min_clearance >= 0.0 and gentle.apex_height == pytest.approx(rushed.apex_height)
+    assert gentle.t_arrive - gentle.t_move > 1.4 * (rushed.t_arrive - rushed.t_move)
+    # A swing without a box in the way is as before (the nominal window is within the limit).
+    flat = plan_steps([StepCommand(0.3)] * 3, Terrain(()), robot, standing_feet(), "left", WIDTH)
+    shape = ("apex_height", "t_apex", "t_lower", "t_move", "t_arrive")
+    for s in flat:
+        a = plan_swing(s, robot, Terrain(()), FootTrajectoryConfig())
+        b = plan_swing(s, robot, Terrain(()), FootTrajectoryConfig(max_swing_acceleration=1e9))
+        assert [getattr(a, f) for f in shape] == [getattr(b, f) for f in shape]
+
+
 def test_feet_standing_a_little_above_the_floor_keep_their_heel_off_and_heel_strike(robot):
     # stand_at puts the soles of the `stand` keyframe a few tenths of a mm above the floor: still supported.
     terrain = Terrain()
