@@ -19,13 +19,14 @@ the loader refuses is an error here):
   written as ``platform_20`` (which is the 0.20 m / 0.35 m / 0.8 s file): every sole 0.10 m (sole point)
   past the edge it crossed.
 
-Sets added in session 9 (docs/DESIGN_NOTES.md "Terrain swept wider (session 9)"), same layouts:
+Sets added in session 9 (docs/DESIGN_NOTES.md "Terrain swept wider (session 9)"), same layouts, written only
+when named in ``--sets`` (or ``--sets all``):
 
 - ``step_times`` (9): 3 treads of 0.10 / 0.15 / 0.18 m x 0.31 m x 0.7 / 0.9 / 1.2 s steps.
 - ``rises`` (20): 0.05 / 0.08 / 0.13 / 0.16 / 0.20 m x 3 or 5 treads x 0.31 m x 0.8 / 1.0 s steps.
 - ``long`` (18): 8 treads of 0.10 / 0.12 m and 6 of 0.15 m on 0.31 m (the format caps a staircase at 1 m:
-  8 x 0.15 m is refused), up and down (``stairs_8x...``) or up only, ending on a 1.2 m top landing
-  (``stairs_up_8x...``), at 0.8 s; 3 treads of 0.10 / 0.15 / 0.18 m on 0.40 and 0.45 m treads (sole
+  8 x 0.15 m is refused), up and down (``stairs_{n}x...``) or up only, ending on a 1.2 m top landing
+  (``stairs_up_{n}x...``), at 0.8 s; 3 treads of 0.10 / 0.15 / 0.18 m on 0.40 and 0.45 m treads (sole
   centred, 0.40 / 0.45 m steps) x 0.8 / 1.0 s (the loader refuses treads under 0.28 m, any ``overhang``).
 - ``high_steps`` (16): one step of 0.05 / 0.10 / 0.15 / 0.20 m x 0.8 / 1.0 s, up onto a 3 m platform and three
   steps on it, ending there (``step_up_...``), or down from a platform the robot starts on (``walk.start``
