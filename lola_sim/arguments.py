@@ -5,7 +5,9 @@ allowed; the options every study shares (--jobs, --backend, --address, --shard).
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Callable
+from pathlib import Path
 
 
 def bounded(
@@ -27,7 +29,26 @@ def bounded(
 
 positive_int = bounded(int, lambda v: v >= 1, "a positive integer")
 seed = bounded(int, lambda v: v >= 0, "an integer >= 0")
-positive_float = bounded(float, lambda v: v > 0.0, "a positive number")
+positive_float = bounded(float, lambda v: 0.0 < v < math.inf, "a positive finite number")
+
+
+def int_in(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse ``type``: an integer in [lo, hi] (the range the configuration it feeds allows, so that
+    the error names the option, not the configuration's field)."""
+    return bounded(int, lambda v: lo <= v <= hi, f"an integer in [{lo}, {hi}]")
+
+
+def float_in(lo: float, hi: float) -> Callable[[str], float]:
+    """An argparse ``type``: a number in [lo, hi] (NaN and inf are not)."""
+    return bounded(float, lambda v: lo <= v <= hi, f"a number in [{lo:g}, {hi:g}]")
+
+
+def output_file(text: str) -> Path:
+    """An argparse ``type`` for a file to write: a path, refused when it ends in ``/`` (a folder's name:
+    ``Path`` would drop the slash and the file be written under the folder's name)."""
+    if text.endswith("/"):
+        raise argparse.ArgumentTypeError(f"expected a file name, got the folder name '{text}'")
+    return Path(text)
 
 
 def _shard(text: str) -> str:

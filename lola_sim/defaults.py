@@ -15,6 +15,17 @@ NOISE_LEVELS = ("ideal", "moderate")
 #: The implementations of the 1 kHz tick (``RunConfig.tick``).
 TICKS = ("compiled", "python")
 
+#: The ranges ``RunConfig`` allows (closed intervals), which the command line's options check too, so that
+#: a bad value is named by its option (``--n-steps``), not by the field it feeds.
+N_STEPS_RANGE = (1, 10)
+"""Planning horizon [steps] (``RunConfig.n_steps``, ``--n-steps``): it bounds a planning cycle's time."""
+MAX_STEPS_RANGE = (1, 100_000)
+"""Commanded steps walked (``RunConfig.max_steps``, ``--steps``)."""
+MAX_SIM_TIME_RANGE = (1e-3, 86_400.0)
+"""Simulated time [s] (``RunConfig.max_sim_time``, ``--max-sim-time``)."""
+SEED_RANGE = (0, 2**63 - 1)
+"""Seed of the sensor noise (``SensorNoise.seed``, ``--noise-seed``): NumPy's generators take 64 bits."""
+
 #: The sample rates of a run's recording, here so that the compiled tick (which samples the poses) and a run
 #: without recording never import Rerun.
 

@@ -41,11 +41,14 @@ def write_failure(path: Path, exc: BaseException) -> str:
 
 
 def _make_folder(option: str, folder: Path, given: str) -> None:
-    for parent in (folder, *folder.parents):
-        if parent.exists():
-            if not parent.is_dir():
-                raise OutputPathError(option, given, f"{parent} is a file, not a folder")
-            break
+    try:
+        for parent in (folder, *folder.parents):
+            if parent.exists():
+                if not parent.is_dir():
+                    raise OutputPathError(option, given, f"{parent} is a file, not a folder")
+                break
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise OutputPathError(option, given, f"cannot be used: {exc.strerror or exc}") from None
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -63,17 +66,32 @@ def _make_folder(option: str, folder: Path, given: str) -> None:
 def check_output_file(option: str, path: str | os.PathLike | None) -> Path | None:
     """Check that ``path`` can be written as a file (its folder is created); ``None`` passes.
 
+    Every file is written to a temporary file and renamed over ``path`` (:func:`temporary_name`), so an
+    existing ``path`` must be a regular file: renaming over a device, a pipe or a socket replaces it (as
+    root, ``--json /dev/null`` left a regular file in place of ``/dev/null``).
+
     Raises:
-        OutputPathError: an empty path, an existing folder, a path below a regular file, or a folder that
-            cannot be created or written; the message names ``option`` (e.g. ``--json``) and the reason.
+        OutputPathError: an empty path, a path ending in ``/``, an existing folder, device, pipe or socket,
+            a path below a regular file, or a folder that cannot be created or written; the message names
+            ``option`` (e.g. ``--json``) and the reason.
     """
     if path is None:
         return None
-    if not str(path).strip() or str(path) in (".", ".."):
-        raise OutputPathError(option, str(path), "an empty path; give a file name")
+    text = str(path)
+    if not text.strip() or text in (".", ".."):
+        raise OutputPathError(option, text, "an empty path; give a file name")
+    if text.endswith(("/", os.sep)):
+        raise OutputPathError(option, text, "ends in '/', a folder's name; give a file name")
     path = Path(path)
-    if path.is_dir():
-        raise OutputPathError(option, str(path), "is a folder; give a file name")
+    try:
+        if path.is_dir():
+            raise OutputPathError(option, str(path), "is a folder; give a file name")
+        if path.exists() and not path.is_file():
+            raise OutputPathError(
+                option, str(path), "is not a regular file (a device, pipe or socket); give a file name"
+            )
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise OutputPathError(option, str(path), f"cannot be used: {exc.strerror or exc}") from None
     _make_folder(option, path.parent, str(path))
     if path.exists() and not os.access(path, os.W_OK):
         raise OutputPathError(option, str(path), "the file exists and is not writable")
@@ -89,7 +107,11 @@ def check_output_dir(option: str, path: str | os.PathLike) -> Path:
     if not str(path).strip():
         raise OutputPathError(option, str(path), "an empty path; give a folder")
     path = Path(path)
-    if path.exists() and not path.is_dir():
+    try:
+        is_file = path.exists() and not path.is_dir()
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise OutputPathError(option, str(path), f"cannot be used: {exc.strerror or exc}") from None
+    if is_file:
         raise OutputPathError(option, str(path), "is a file; give a folder")
     _make_folder(option, path, str(path))
     return path

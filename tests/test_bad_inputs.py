@@ -3,6 +3,7 @@ is allowed, when the configuration is made (never an AttributeError or TypeError
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -98,6 +99,14 @@ def _file(tmp: Path, name: str, data: bytes) -> str:
     return str(tmp / name)
 
 
+def _fifo(tmp: Path, name: str) -> str:
+    os.mkfifo(tmp / name)
+    return str(tmp / name)
+
+
+LONG = "a" * 300  # longer than a file name may be (255 bytes)
+
+
 def _flat(*args: str):
     """The argv of ``lola-sim run flat_walk ARGS`` (the test's folder not needed)."""
     return lambda t: ["run", "flat_walk", *args]
@@ -115,10 +124,10 @@ CLI_CASES = [
      "field '(encoding)'"),
     ("scenario field unknown", lambda t: ["run", _file(t, "x.toml", FLAT_TOML + b"\nspeed = 3\n")], 2,
      "speed"),
-    ("steps 0", _flat("--steps", "0"), 2, "argument --steps: expected a positive integer"),
+    ("steps 0", _flat("--steps", "0"), 2, "argument --steps: expected an integer in [1, 100000], got 0"),
     ("steps a float", _flat("--steps", "1.5"), 2, "argument --steps"),
     ("horizon 0", _flat("--n-steps", "0"), 2, "argument --n-steps"),
-    ("horizon 99", _flat("--n-steps", "99"), 2, "'n_steps': got 99 (allowed: an integer in"),
+    ("horizon 99", _flat("--n-steps", "99"), 2, "argument --n-steps: expected an integer in [1, 10], got 99"),
     ("sim time NaN", _flat("--max-sim-time", "nan"), 2, "argument --max-sim-time"),
     ("sim time negative", _flat("--max-sim-time", "-1"), 2, "argument --max-sim-time"),
     ("method unknown", _flat("--method", "upright"), 2, "unknown torso-height method"),
@@ -160,6 +169,40 @@ CLI_CASES = [
      "no such recording"),
     ("render not a recording", lambda t: ["render", "flat_walk", "--recording", _file(t, "x.rrd", b"junk"),
      "--out", str(t / "r.png")], 2, "not a readable Rerun recording"),
+    # Found by the fuzz driver of session 9 (docs/DESIGN_NOTES.md, "Inputs fuzzed (session 9)"): each gave a
+    # traceback-free but wrong answer before (exit 3, a file written where none was asked, or the message
+    # naming RunConfig's field instead of the option typed).
+    ("--json a pipe (as root: a device replaced)", lambda t: ["run", "flat_walk", "--json", _fifo(t, "p")], 2,
+     "is not a regular file (a device, pipe or socket); give a file name"),
+    ("--record a pipe", lambda t: ["run", "flat_walk", "--record", _fifo(t, "p.rrd")], 2,
+     "is not a regular file"),
+    ("--json ending in a slash", _flat("--json", "out/"), 2,
+     "argument --json: expected a file name, got the folder name 'out/'"),
+    ("render --out ending in a slash", lambda t: ["render", "flat_walk", "--out", "pictures/"], 2,
+     "argument --out: expected a file name"),
+    ("--json name too long", _flat("--json", LONG + ".json"), 2, "cannot be used: File name too long"),
+    ("bench --out name too long", lambda t: ["bench", "--out", LONG], 2, "cannot be used: File name too"),
+    ("scenario a pipe", lambda t: ["run", _fifo(t, "s.toml")], 2,
+     "field '(file)': is not a regular file (a device, pipe or socket)"),
+    ("scenario name too long", lambda t: ["run", LONG], 2, f"unknown scenario '{LONG}'"),
+    ("scenario path too long", lambda t: ["run", f"{t}/{LONG}.toml"], 2,
+     "field '(file)': cannot be used as a file name: File name too long"),
+    ("steps beyond RunConfig's", _flat("--steps", "100001"), 2,
+     "argument --steps: expected an integer in [1, 100000], got 100001"),
+    ("sim time inf", _flat("--max-sim-time", "inf"), 2, "argument --max-sim-time: expected a number in"),
+    ("sim time 1e20", _flat("--max-sim-time", "1e20"), 2, "argument --max-sim-time"),
+    ("noise seed 2**64", _flat("--noise-seed", str(2**64)), 2, "argument --noise-seed: expected an integer"),
+    ("bench horizon 11", lambda t: ["bench", "--n-steps", "11"], 2, "argument --n-steps"),
+    ("render fps inf", lambda t: ["render", "flat_walk", "--fps", "inf"], 2,
+     "argument --fps: expected a positive finite number, got inf"),
+    ("view speed inf", lambda t: ["view", "flat_walk", "--speed", "inf"], 2, "argument --speed"),
+    ("perf long run inf", lambda t: ["perf", "--long-run-time", "inf"], 2, "argument --long-run-time"),
+    ("bench --address where no Ray head is (hung for minutes)", lambda t: [
+     "bench", "--backend", "ray", "--address", "127.0.0.1:1", "--scenarios", "flat_walk", "--methods",
+     "constant", "--out", str(t / "b")], 2, "--address 127.0.0.1:1: no Ray head there (Connection refused)"),
+    ("bench --address without a port", lambda t: ["bench", "--backend", "ray", "--address", "head",
+     "--scenarios", "flat_walk", "--methods", "constant", "--out", str(t / "b")], 2,
+     "--address 'head': expected HOST:PORT"),
 ]  # fmt: skip
 
 

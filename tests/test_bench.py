@@ -162,7 +162,7 @@ def test_a_noisy_bench_run_walks_with_the_moderate_noise_of_its_seed(tmp_path):
         (["--methods", "tallest"], "unknown torso-height method 'tallest'"),
         (["--scenarios", "moon_walk"], "unknown scenario 'moon_walk'"),
         (["--jobs", "0"], "expected a positive integer"),
-        (["--steps", "-1"], "expected a positive integer"),
+        (["--steps", "-1"], "expected an integer in [1, 100000]"),
     ],
 )
 def test_bad_bench_input_exits_2_with_a_message(args, message, tmp_path, capsys):

@@ -94,9 +94,10 @@ BAD_INPUT = [
      "step 0 (left foot): infeasible step: step longer than the legs reach"),
     ("unknown method", lambda p: ["run", "flat_walk", "--method", "magic"],
      "unknown torso-height method 'magic'; available:"),
-    ("bad step count", lambda p: ["run", "flat_walk", "--steps", "0"], "expected a positive integer, got 0"),
+    ("bad step count", lambda p: ["run", "flat_walk", "--steps", "0"],
+     "expected an integer in [1, 100000], got 0"),
     ("bad horizon", lambda p: ["run", "flat_walk", "--n-steps", "two"],
-     "expected a positive integer, got 'two'"),
+     "expected an integer in [1, 10], got 'two'"),
     ("unknown option", lambda p: ["run", "flat_walk", "--fast"], "unrecognized arguments: --fast"),
     ("torso option without value", lambda p: ["run", "flat_walk", "--torso-option", "w_floor"],
      "expected KEY=VALUE (e.g. w_floor=1e4), got 'w_floor'"),
@@ -113,7 +114,7 @@ BAD_INPUT = [
     ("unknown noise", lambda p: ["run", "flat_walk", "--sensor-noise", "loud"], "invalid choice: 'loud'"),
     ("unknown tick", lambda p: ["run", "flat_walk", "--tick", "cython"], "invalid choice: 'cython'"),
     ("negative noise seed", lambda p: ["run", "flat_walk", "--noise-seed", "-1"],
-     "expected an integer >= 0, got -1"),
+     "expected an integer in [0, 9223372036854775807], got -1"),
     ("no command", lambda p: [], "required: COMMAND"),
 ]  # fmt: skip
 

@@ -6,13 +6,36 @@ import argparse
 import sys
 from pathlib import Path
 
-from lola_sim.arguments import add_study_options, positive_float, positive_int, seed
-from lola_sim.defaults import DEFAULT_METHOD, DEFAULT_METHODS, NOISE_LEVELS, TICKS
+from lola_sim.arguments import (
+    add_study_options,
+    float_in,
+    int_in,
+    output_file,
+    positive_float,
+    positive_int,
+    seed,
+)
+from lola_sim.defaults import (
+    DEFAULT_METHOD,
+    DEFAULT_METHODS,
+    MAX_SIM_TIME_RANGE,
+    MAX_STEPS_RANGE,
+    N_STEPS_RANGE,
+    NOISE_LEVELS,
+    SEED_RANGE,
+    TICKS,
+)
 from planners.robots import DEFAULT_ROBOT, ROBOTS
 
 #: Where ``lola-sim demo`` writes by default (the Makefile's ``make demo``).
 DEMO_DIR = Path("out/demo")
 DEMO_SCENARIO = "flat_walk"
+
+# The option types of the run settings, with RunConfig's ranges (lola_sim.defaults).
+steps_count = int_in(*MAX_STEPS_RANGE)
+horizon = int_in(*N_STEPS_RANGE)
+sim_time = float_in(*MAX_SIM_TIME_RANGE)
+noise_seed = int_in(*SEED_RANGE)
 
 
 def _torso_option(text: str) -> tuple[str, str]:
@@ -77,18 +100,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     add_method(p)
     add_robot(p)
-    p.add_argument("--record", metavar="FILE.rrd", type=Path, help="write a Rerun recording")
-    p.add_argument("--json", metavar="FILE.json", type=Path,
+    p.add_argument("--record", metavar="FILE.rrd", type=output_file, help="write a Rerun recording")
+    p.add_argument("--json", metavar="FILE.json", type=output_file,
                    help="result file (default: out/runs/<scenario>-<method>.json)")  # fmt: skip
-    p.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps",
+    p.add_argument("--steps", metavar="N", type=steps_count, dest="max_steps",
                    help="walk only the first N commanded steps")  # fmt: skip
-    p.add_argument("--n-steps", metavar="N", type=positive_int, default=2,
+    p.add_argument("--n-steps", metavar="N", type=horizon, default=2,
                    help="planning horizon in steps (default: 2)")  # fmt: skip
-    p.add_argument("--max-sim-time", metavar="SECONDS", type=positive_float,
+    p.add_argument("--max-sim-time", metavar="SECONDS", type=sim_time,
                    help="stop at this simulated time")  # fmt: skip
     p.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors (default: ideal)")  # fmt: skip
-    p.add_argument("--noise-seed", metavar="N", type=seed, default=0, help="seed of the sensor noise (0)")
+    p.add_argument("--noise-seed", metavar="N", type=noise_seed, default=0, help="sensor noise seed (0)")
     p.add_argument("--tick", choices=TICKS, default="compiled",
                    help="the 1 kHz tick: compiled (Numba; default) or python (the reference)")  # fmt: skip
     p.add_argument("--real-time", action="store_true",
@@ -124,19 +147,17 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b.add_argument(
         "--steps",
         metavar="N",
-        type=positive_int,
+        type=steps_count,
         dest="max_steps",
         help="walk only the first N commanded steps of each scenario",
     )
-    b.add_argument(
-        "--n-steps", metavar="N", type=positive_int, default=2, help="planning horizon (default: 2)"
-    )
+    b.add_argument("--n-steps", metavar="N", type=horizon, default=2, help="planning horizon (default: 2)")
     b.add_argument("--robots", nargs="+", choices=ROBOTS, default=[DEFAULT_ROBOT], metavar="ROBOT",
                    help=f"robots: {', '.join(ROBOTS)} (default: {DEFAULT_ROBOT})")  # fmt: skip
     b.add_argument("--no-figures", action="store_true", help="skip the figures")
     b.add_argument("--sensor-noise", choices=NOISE_LEVELS, default="ideal",
                    help="noise on the simulated sensors of every run (default: ideal)")  # fmt: skip
-    b.add_argument("--noise-seed", metavar="N", type=seed, default=0, help="seed of the sensor noise (0)")
+    b.add_argument("--noise-seed", metavar="N", type=noise_seed, default=0, help="sensor noise seed (0)")
     b.add_argument("--real-time", action="store_true",
                    help="real-time mode for every run (as run --real-time): the rows then say "
                         "wall_clock_bounded and depend on machine load")  # fmt: skip
@@ -173,11 +194,14 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     r = sub.add_parser("render", help="pictures of a walk, headless: animated GIF or PNG strip")
     r.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     r.add_argument(
-        "--out", metavar="FILE", type=Path, help="FILE.gif or FILE.png (default: out/render/<scenario>.png)"
+        "--out",
+        metavar="FILE",
+        type=output_file,
+        help="FILE.gif or FILE.png (default: out/render/<scenario>.png)",
     )
     add_method(r)
     add_robot(r)
-    r.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
+    r.add_argument("--steps", metavar="N", type=steps_count, dest="max_steps", help="first N steps only")
     r.add_argument("--fps", type=positive_float, default=10.0, help="GIF frames per simulated second (10)")
     r.add_argument("--width", type=positive_int, default=480, help="frame width [px] (480)")
     r.add_argument("--height", type=positive_int, default=400, help="frame height [px] (400)")
@@ -193,5 +217,5 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     v.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a scenario .toml file")
     add_method(v)
     add_robot(v)
-    v.add_argument("--steps", metavar="N", type=positive_int, dest="max_steps", help="first N steps only")
+    v.add_argument("--steps", metavar="N", type=steps_count, dest="max_steps", help="first N steps only")
     v.add_argument("--speed", type=positive_float, default=1.0, help="times real time (default: 1)")

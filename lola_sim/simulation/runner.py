@@ -25,7 +25,14 @@ from lola_sim.control.python_tick import ClosedLoop, FallDetection, stand_at
 from lola_sim.control.reference import ReferenceSamples, sample_pattern
 from lola_sim.control.sensors import SensorNoise
 from lola_sim.control.tick import Tick
-from lola_sim.defaults import DEFAULT_METHOD, SCALAR_RATE, TICKS
+from lola_sim.defaults import (
+    DEFAULT_METHOD,
+    MAX_SIM_TIME_RANGE,
+    MAX_STEPS_RANGE,
+    N_STEPS_RANGE,
+    SCALAR_RATE,
+    TICKS,
+)
 from lola_sim.output_paths import check_output_file
 from lola_sim.result import Outcome, RunResult
 from lola_sim.simulation.run_metrics import RunLog, timing_stats
@@ -109,7 +116,8 @@ class RunConfig:
         if self.on_tick is not None and not callable(self.on_tick):
             raise ConfigError("RunConfig", "on_tick", f"got {self.on_tick!r}", "None or a callable")
         # Types and ranges of the rest; the horizon bounds a planning cycle's time.
-        check_fields(self, {"n_steps": (1, 10), "max_steps": (1, 100_000), "max_sim_time": (1e-3, 86_400.0)})
+        ranges = {"n_steps": N_STEPS_RANGE, "max_steps": MAX_STEPS_RANGE, "max_sim_time": MAX_SIM_TIME_RANGE}
+        check_fields(self, ranges)
         if self.tick not in TICKS:
             raise ConfigError("RunConfig", "tick", f"got {self.tick!r}", " or ".join(TICKS))
         if self.robot not in ROBOTS:

@@ -251,6 +251,37 @@ class PoolBackend:
             pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: How long ``--address HOST:PORT`` may take to accept a connection before the study gives up [s].
+HEAD_CONNECT_TIMEOUT = 5.0
+
+
+def _check_head(address: str) -> None:
+    """Refuse an ``--address`` that no one answers at, at once: ``ray.init`` retries a refused or silent
+    address for minutes (the fuzz driver of session 9 stopped ``--address 127.0.0.1:1`` after 180 s).
+
+    ``auto`` and ``ray://`` addresses are left to Ray.
+
+    Raises:
+        StudyError: not ``HOST:PORT`` with a port in 1..65535, or nothing accepts a TCP connection there
+            within :data:`HEAD_CONNECT_TIMEOUT`.
+    """
+    import socket
+
+    if address == "auto" or "://" in address:
+        return
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise StudyError(f"--address {address!r}: expected HOST:PORT (e.g. 10.0.0.5:6379), or auto")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=HEAD_CONNECT_TIMEOUT).close()
+    except OSError as exc:
+        why = f"no answer within {HEAD_CONNECT_TIMEOUT:g} s" if isinstance(exc, TimeoutError) else exc
+        raise StudyError(
+            f"--address {address}: no Ray head there ({getattr(why, 'strerror', None) or why}); start one "
+            "with 'ray start --head' or leave --address out for a local instance"
+        ) from None
+
+
 class RayBackend:
     """Ray tasks of one CPU each: on a local Ray instance started here, or on a running cluster."""
 
@@ -271,6 +302,8 @@ class RayBackend:
             options: dict[str, Any] = {"include_dashboard": False, "logging_level": "warning"}
             if self.address is None:
                 options["num_cpus"] = self.jobs or os.cpu_count() or 1
+            else:
+                _check_head(self.address)
             try:
                 ray.init(address=self.address, **options)
             except (ConnectionError, ValueError, RuntimeError) as exc:

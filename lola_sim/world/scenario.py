@@ -307,12 +307,22 @@ def load_scenario(
     is_path = isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text
     path = Path(name_or_path) if is_path else SCENARIO_DIR / f"{text}.toml"
     own = None if is_path or robot is None else SCENARIO_DIR / robot.name / f"{text}.toml"
-    if own is not None and own.is_file():
-        path = own
-    if path.is_dir():
-        raise ScenarioError(str(path), "(file)", "is a folder", "a scenario .toml file or a shipped name")
-    if not path.is_file():
+    try:
+        if own is not None and own.is_file():
+            path = own
+        if path.is_dir():
+            raise ScenarioError(str(path), "(file)", "is a folder", "a scenario .toml file or a shipped name")
+        kind = "file" if path.is_file() else "other" if path.exists() else None
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        if not is_path:  # no shipped scenario has such a name
+            raise UnknownScenario(text, shipped_names()) from None
+        problem = f"cannot be used as a file name: {exc.strerror or exc}"
+        raise ScenarioError(text, "(file)", problem, "a scenario .toml file or a shipped name") from None
+    if kind is None:
         raise UnknownScenario(text, shipped_names())
+    if kind == "other":  # a device, a pipe or a socket: reading one may never end
+        raise ScenarioError(str(path), "(file)", "is not a regular file (a device, pipe or socket)",
+                            "a scenario .toml file or a shipped name")  # fmt: skip
     try:  # utf-8-sig: a byte-order mark some editors write is not part of the TOML
         source = path.read_text(encoding="utf-8-sig")
     except OSError as exc:
