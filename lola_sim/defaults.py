@@ -26,6 +26,16 @@ MAX_SIM_TIME_RANGE = (1e-3, 86_400.0)
 SEED_RANGE = (0, 2**63 - 1)
 """Seed of the sensor noise (``SensorNoise.seed``, ``--noise-seed``): NumPy's generators take 64 bits."""
 
+#: What ``lola-sim render`` draws (``lola_sim.display.render.RenderConfig``, ``--width`` ... ``--frames``).
+RENDER_WIDTH_RANGE = (16, 1280)
+"""Frame width [px]: at most the scene's offscreen buffer."""
+RENDER_HEIGHT_RANGE = (16, 720)
+"""Frame height [px]: at most the scene's offscreen buffer."""
+RENDER_MAX_FPS = 100.0
+"""GIF frames per simulated second [1/s]: a GIF counts frame times in 10 ms."""
+RENDER_MAX_STRIP_FRAMES = 20
+"""Frames side by side in a PNG strip (20 x 1280 px wide at most)."""
+
 #: The sample rates of a run's recording, here so that the compiled tick (which samples the poses) and a run
 #: without recording never import Rerun.
 

@@ -53,7 +53,15 @@ def test_render_of_a_closed_loop_walk_from_the_command_line(tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    ("field", "value"), [("out", "walk.jpg"), ("fps", 0.0), ("width", 4000), ("strip_frames", 0)]
+    ("field", "value"),
+    [
+        ("out", "walk.jpg"),
+        ("fps", 0.0),
+        ("fps", 1e11),
+        ("width", 4000),
+        ("strip_frames", 0),
+        ("strip_frames", 10**11),
+    ],
 )
 def test_bad_render_configuration_is_a_config_error(field, value):
     kwargs = {"out": Path("walk.gif"), field: Path(value) if field == "out" else value}

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from lola_sim.arguments import (
     add_study_options,
+    bounded,
     float_in,
     int_in,
     output_file,
@@ -22,6 +23,10 @@ from lola_sim.defaults import (
     MAX_STEPS_RANGE,
     N_STEPS_RANGE,
     NOISE_LEVELS,
+    RENDER_HEIGHT_RANGE,
+    RENDER_MAX_FPS,
+    RENDER_MAX_STRIP_FRAMES,
+    RENDER_WIDTH_RANGE,
     SEED_RANGE,
     TICKS,
 )
@@ -202,10 +207,12 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     add_method(r)
     add_robot(r)
     r.add_argument("--steps", metavar="N", type=steps_count, dest="max_steps", help="first N steps only")
-    r.add_argument("--fps", type=positive_float, default=10.0, help="GIF frames per simulated second (10)")
-    r.add_argument("--width", type=positive_int, default=480, help="frame width [px] (480)")
-    r.add_argument("--height", type=positive_int, default=400, help="frame height [px] (400)")
-    r.add_argument("--frames", type=positive_int, default=4, help="frames in a PNG strip (4)")
+    fps = bounded(float, lambda v: 0.0 < v <= RENDER_MAX_FPS, f"a number in (0, {RENDER_MAX_FPS:g}]")
+    r.add_argument("--fps", type=fps, default=10.0, help="GIF frames per simulated second (10)")
+    r.add_argument("--width", type=int_in(*RENDER_WIDTH_RANGE), default=480, help="frame width [px] (480)")
+    r.add_argument("--height", type=int_in(*RENDER_HEIGHT_RANGE), default=400, help="frame height [px] (400)")
+    r.add_argument("--frames", type=int_in(1, RENDER_MAX_STRIP_FRAMES), default=4,
+                   help="frames in a PNG strip (4)")  # fmt: skip
     r.add_argument("--fast", action="store_true", help="no shadows or reflections (about 5x faster)")
     r.add_argument(
         "--recording",

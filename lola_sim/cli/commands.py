@@ -233,7 +233,7 @@ def bench(args: argparse.Namespace, command: str) -> int:
         rerun=args.rerun,
         robots=tuple(args.robots),
     )
-    result = run_bench(config)
+    result = run_bench(config, progress=sys.stderr)  # the stream of now (a default binds the one of import)
     print(result.results_md.read_text(encoding="utf-8"))
     print(f"results: {result.results_md}  (JSON rows and recordings in {config.out / 'runs'})")
     print(f"bench wall time: {result.wall_time:.1f} s")
@@ -296,7 +296,7 @@ def perf(args: argparse.Namespace, command: str) -> int:
         bench=args.bench,
         process_repeats=args.process_repeats,
     )
-    result = run_perf(config, command=command)
+    result = run_perf(config, progress=sys.stderr, command=command)
     print(result.markdown.read_text(encoding="utf-8"))
     print(f"perf: {result.markdown}, {result.json}")
     return EXIT_COMPLETED

@@ -17,6 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from lola_sim.defaults import (
+    RENDER_HEIGHT_RANGE,
+    RENDER_MAX_FPS,
+    RENDER_MAX_STRIP_FRAMES,
+    RENDER_WIDTH_RANGE,
+)
 from lola_sim.recording.reader import Recording, read_recording
 from lola_sim.world.scenario import Scenario
 from planners.errors import ConfigError, ModelError, ReadError
@@ -57,14 +63,18 @@ class RenderConfig:
     def __post_init__(self) -> None:
         if Path(self.out).suffix.lower() not in IMAGE_SUFFIXES:
             raise ConfigError("RenderConfig", "out", f"'{self.out}'", "a file ending in .gif or .png")
-        if not self.fps > 0.0:
-            raise ConfigError("RenderConfig", "fps", f"got {self.fps}", "> 0 frames per second")
-        for name, top in (("width", 1280), ("height", 720)):
+        if not 0.0 < self.fps <= RENDER_MAX_FPS:  # a huge rate asked for terabytes of frame times
+            raise ConfigError(
+                "RenderConfig", "fps", f"got {self.fps}", f"(0, {RENDER_MAX_FPS:g}] frames per second"
+            )
+        for name, (low, top) in (("width", RENDER_WIDTH_RANGE), ("height", RENDER_HEIGHT_RANGE)):
             value = getattr(self, name)
-            if not 16 <= value <= top:
-                raise ConfigError("RenderConfig", name, f"got {value} px", f"16 .. {top} px")
-        if self.strip_frames < 1:
-            raise ConfigError("RenderConfig", "strip_frames", f"got {self.strip_frames}", ">= 1")
+            if not low <= value <= top:
+                raise ConfigError("RenderConfig", name, f"got {value} px", f"{low} .. {top} px")
+        if not 1 <= self.strip_frames <= RENDER_MAX_STRIP_FRAMES:
+            raise ConfigError(
+                "RenderConfig", "strip_frames", f"got {self.strip_frames}", f"1 .. {RENDER_MAX_STRIP_FRAMES}"
+            )
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from lola_sim.arguments import add_study_options, bounded, check_study_options, positive_int
 from lola_sim.defaults import DEFAULT_METHODS
+from lola_sim.output_paths import check_output_dir
 from lola_sim.simulation.runner import RunConfig, run
 from lola_sim.studies.runner import Row, Shard, StudyKind, Task, make_backend, run_study
 from lola_sim.studies.sweep import code_digest
@@ -360,6 +361,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     cells = [(m, x) for m in dict.fromkeys(args.methods) for x in dict.fromkeys(args.directions)]
     command = shlex.join([*prog.split(), *argv])
     try:
+        check_output_dir("--out", args.out)  # a file there: one line, not a traceback from the first write
         md, png = run_push_map(
             settings, cells, args.out, args.jobs, command, backend=args.backend, address=args.address,
             shard=args.shard, rerun=args.rerun,

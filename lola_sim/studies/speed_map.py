@@ -16,6 +16,7 @@ from pathlib import Path
 
 from lola_sim.arguments import add_study_options, bounded, check_study_options
 from lola_sim.defaults import DEFAULT_METHODS
+from lola_sim.output_paths import check_output_dir
 from lola_sim.result import RunResult
 from lola_sim.studies.bench import write_report
 from lola_sim.studies.runner import Shard, Task, make_backend, run_study
@@ -353,6 +354,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     command = shlex.join([*prog.split(), *argv])
     methods = list(dict.fromkeys(args.methods))
     try:
+        check_output_dir("--out", args.out)  # a file there: one line, not a traceback from the first write
         md, png = run_speed_map(
             cells, methods, args.out, args.jobs, command, backend=args.backend, address=args.address,
             shard=args.shard, rerun=args.rerun,

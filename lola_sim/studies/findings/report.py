@@ -7,10 +7,11 @@ import argparse
 import sys
 from collections.abc import Sequence
 from datetime import UTC, datetime
-from pathlib import Path
 
 import numpy as np
 
+from lola_sim.arguments import output_file
+from lola_sim.output_paths import check_output_file
 from lola_sim.studies.findings.ankle import ankle_step_down
 from lola_sim.studies.findings.fast_walk import FastWalkCost, fast_walk_cost
 from lola_sim.studies.findings.knee import KNEE_IK_VARIANTS, KneeModelGap, LegLengths, knee_model_gap
@@ -117,8 +118,11 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     README)."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--no-closed-loop", action="store_true", help="planner-only findings (seconds)")
-    parser.add_argument("--out", metavar="FILE.md", type=Path, help="also write the report to this file")
+    parser.add_argument(
+        "--out", metavar="FILE.md", type=output_file, help="also write the report to this file"
+    )
     args = parser.parse_args(argv)
+    check_output_file("--out", args.out)  # before the minutes of measuring, not after them
     closed = not args.no_closed_loop
     text = markdown(
         ankle_step_down() if closed else None,
