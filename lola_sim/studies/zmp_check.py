@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lola_sim.arguments import bounded
 from lola_sim.defaults import DEFAULT_METHOD
 from lola_sim.simulation.planner_only import plan_walk
 from lola_sim.world.scenario import load_scenario
@@ -104,7 +105,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     parser.add_argument(
         "--method", default=DEFAULT_METHOD, help=f"torso-height method (default: {DEFAULT_METHOD})"
     )
-    parser.add_argument("--dt", type=float, default=0.005, help="sample spacing [s]")
+    spacing = bounded(float, lambda v: 1e-3 <= v <= 0.1, "a sample spacing in [0.001, 0.1] s")
+    parser.add_argument("--dt", type=spacing, default=0.005, help="sample spacing [s] (0.005)")
     args = parser.parse_args(argv)
     c = zmp_cross_check(args.scenario, args.method, args.dt)
     print(
