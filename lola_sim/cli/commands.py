@@ -282,8 +282,11 @@ def figures(args: argparse.Namespace) -> int:
 def perf(args: argparse.Namespace, command: str) -> int:
     """``lola-sim perf``: speed and memory into ``DIR/perf.md`` and ``perf.json``."""
     from lola_sim.studies.perf import PerfConfig, run_perf
+    from lola_sim.world.scenario import load_scenario
 
     check_output_dir("--out", args.out)
+    # Before any timing: a bad --scenario came out as a timed subprocess's missing result file.
+    load_scenario(args.scenario, check_swings=False)
     if args.bench is not None and not (Path(args.bench) / "runs").is_dir():
         raise OutputPathError("--bench", str(args.bench), "not a bench folder (no runs/ inside)")
     config = PerfConfig(
@@ -393,6 +396,9 @@ def _main(argv: Sequence[str] | None) -> int:
         except LolaSimError as exc:
             print(f"lola-sim {argv[0]}: error: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        except OSError as exc:  # a file or folder the study could not write, unchecked before (as run's)
+            print(f"lola-sim {argv[0]}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+            return EXIT_WRITE_FAILED
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -49,9 +49,16 @@ class NishiwakiConfig:
         check_fields(self, bounds, "torso method 'nishiwaki' (NishiwakiConfig)")
         for name in ("dt", "max_velocity", "max_acceleration", "knot_spacing", "slack_weight"):
             if not getattr(self, name) > 0.0:
-                raise ConfigError("NishiwakiConfig", name, f"must be > 0, got {getattr(self, name)}")
+                raise ConfigError(
+                    "torso method 'nishiwaki' (NishiwakiConfig)",
+                    name,
+                    f"got {getattr(self, name)}",
+                    "a number > 0",
+                )
         if not self.margin >= 0.0:
-            raise ConfigError("NishiwakiConfig", "margin", f"must be >= 0, got {self.margin}")
+            raise ConfigError(
+                "torso method 'nishiwaki' (NishiwakiConfig)", "margin", f"got {self.margin}", "a number >= 0"
+            )
 
 
 class NishiwakiStrategy:

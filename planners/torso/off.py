@@ -90,10 +90,14 @@ class OffConfig:
         check_fields(self, bounds | counts, "torso method 'off' (OffConfig)")
         for name in ("dt", "dt_2d", "search_span", "h_tolerance", "max_time", "ik_tolerance"):
             if not getattr(self, name) > 0.0:
-                raise ConfigError("OffConfig", name, f"must be > 0, got {getattr(self, name)}")
+                raise ConfigError(
+                    "torso method 'off' (OffConfig)", name, f"got {getattr(self, name)}", "a number > 0"
+                )
         for name in ("top_margin", "w_floor", "floor_knee"):
             if not getattr(self, name) >= 0.0:
-                raise ConfigError("OffConfig", name, f"must be >= 0, got {getattr(self, name)}")
+                raise ConfigError(
+                    "torso method 'off' (OffConfig)", name, f"got {getattr(self, name)}", "a number >= 0"
+                )
 
 
 class _BudgetSpent(Exception):

@@ -154,7 +154,9 @@ class OnConfig:
         positive = ("dt", "max_time", "ftol_rel", "xtol_abs", "min_knot_spacing", "bound_margin")
         for name in positive:
             if not getattr(self, name) > 0.0:
-                raise ConfigError("OnConfig", name, f"must be > 0, got {getattr(self, name)}")
+                raise ConfigError(
+                    "torso method 'on' (OnConfig)", name, f"got {getattr(self, name)}", "a number > 0"
+                )
         weights = (
             "w_velocity",
             "w_joint_limit",
@@ -170,7 +172,9 @@ class OnConfig:
         )
         for name in (*weights, "level_tolerance"):
             if not getattr(self, name) >= 0.0:
-                raise ConfigError("OnConfig", name, f"must be >= 0, got {getattr(self, name)}")
+                raise ConfigError(
+                    "torso method 'on' (OnConfig)", name, f"got {getattr(self, name)}", "a number >= 0"
+                )
         if not 0.0 < self.landing_drop < self.landing_drop_full:
             raise ConfigError(
                 "OnConfig",
