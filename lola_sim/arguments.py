@@ -44,10 +44,21 @@ def float_in(lo: float, hi: float) -> Callable[[str], float]:
 
 
 def output_file(text: str) -> Path:
-    """An argparse ``type`` for a file to write: a path, refused when it ends in ``/`` (a folder's name:
-    ``Path`` would drop the slash and the file be written under the folder's name)."""
+    """An argparse ``type`` for a file to write: a path, refused when empty (``Path("")`` is ``.``) or
+    ending in ``/`` (a folder's name: ``Path`` would drop the slash and the file be written under the
+    folder's name)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a file name, got an empty path '{text}'")
     if text.endswith("/"):
         raise argparse.ArgumentTypeError(f"expected a file name, got the folder name '{text}'")
+    return Path(text)
+
+
+def output_dir(text: str) -> Path:
+    """An argparse ``type`` for a folder to write into, refused when empty: ``Path("")`` is ``.``, and an
+    unset shell variable (``--out "$DIR"``) wrote the outputs into the working folder."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a folder, got an empty path '{text}'")
     return Path(text)
 
 

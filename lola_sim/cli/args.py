@@ -11,6 +11,7 @@ from lola_sim.arguments import (
     bounded,
     float_in,
     int_in,
+    output_dir,
     output_file,
     positive_float,
     positive_int,
@@ -126,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
                    dest="torso_options",
                    help="a torso-height method option, repeatable (e.g. w_floor=1e4)")  # fmt: skip
     d = sub.add_parser("demo", help=f"run {DEMO_SCENARIO} with recording and JSON into a folder")
-    d.add_argument("--out", metavar="DIR", type=Path, default=DEMO_DIR, help=f"default: {DEMO_DIR}")
+    d.add_argument("--out", metavar="DIR", type=output_dir, default=DEMO_DIR, help=f"default: {DEMO_DIR}")
     add_method(d)
     _bench_parsers(sub)
     return parser
@@ -147,7 +148,9 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
     b = sub.add_parser("bench", help="run the scenario x method matrix headless: table, JSON rows, figures")
     b.add_argument("--scenarios", nargs="+", metavar="SCENARIO", help="default: every shipped scenario")
     add_methods(b)
-    b.add_argument("--out", metavar="DIR", type=Path, default=Path("out/bench"), help="default: out/bench")
+    b.add_argument(
+        "--out", metavar="DIR", type=output_dir, default=Path("out/bench"), help="default: out/bench"
+    )
     add_study_options(b, "on 2 CPUs 2 from 6 runs on, else 1; more CPUs: 1 per 4 runs; Ray: every CPU")
     b.add_argument(
         "--steps",
@@ -170,12 +173,14 @@ def _bench_parsers(sub: argparse._SubParsersAction) -> None:
         sub.add_parser(name, help=what, add_help=False)
     m = sub.add_parser("merge", help="join study folders (shards of several machines) into one: rows, report")
     m.add_argument("folders", nargs="+", metavar="DIR", type=Path, help="study folders of one kind")
-    m.add_argument("--out", metavar="DIR", type=Path, required=True, help="the merged folder")
+    m.add_argument("--out", metavar="DIR", type=output_dir, required=True, help="the merged folder")
     f = sub.add_parser("figures", help="redraw the paper's figures from a bench folder")
     f.add_argument("dir", metavar="DIR", type=Path, help="a lola-sim bench output folder")
     f.add_argument("--no-dt-exp", action="store_true", help="skip the planner-only dt_exp figure (fig. 15)")
     p = sub.add_parser("perf", help="speed and memory numbers against the budgets (perf.md, perf.json)")
-    p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/perf"), help="default: out/perf")
+    p.add_argument(
+        "--out", metavar="DIR", type=output_dir, default=Path("out/perf"), help="default: out/perf"
+    )
     p.add_argument(
         "--scenario", default="platform_12_5", help="planner-only timings (default: platform_12_5)"
     )

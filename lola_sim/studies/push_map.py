@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from lola_sim.arguments import add_study_options, bounded, check_study_options, positive_int
+from lola_sim.arguments import add_study_options, bounded, check_study_options, output_dir, positive_int
 from lola_sim.defaults import DEFAULT_METHODS
 from lola_sim.output_paths import check_output_dir
 from lola_sim.simulation.runner import RunConfig, run
@@ -336,7 +336,9 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     p.add_argument("--max-sim-time", metavar="SECONDS", type=seconds,
                    help="where each trial stops [s] (default: the scenario's end)")  # fmt: skip
     add_study_options(p, "CPU count; Ray: every CPU")
-    p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
+    p.add_argument(
+        "--out", metavar="DIR", type=output_dir, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}"
+    )
     return p
 
 

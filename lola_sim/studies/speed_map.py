@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from lola_sim.arguments import add_study_options, bounded, check_study_options
+from lola_sim.arguments import add_study_options, bounded, check_study_options, output_dir
 from lola_sim.defaults import DEFAULT_METHODS
 from lola_sim.output_paths import check_output_dir
 from lola_sim.result import RunResult
@@ -332,7 +332,9 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     steady = bounded(int, lambda n: 1 <= n <= MAX_REPEAT, f"an integer in 1 .. {MAX_REPEAT}")
     p.add_argument("--steady-steps", metavar="N", type=steady, default=6, help="steps of L at T (default: 6)")
     add_study_options(p, "on 2 CPUs 2 from 6 runs on, else 1; more CPUs: 1 per 4 runs; Ray: every CPU")
-    p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
+    p.add_argument(
+        "--out", metavar="DIR", type=output_dir, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}"
+    )
     return p
 
 
