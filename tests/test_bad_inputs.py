@@ -104,6 +104,11 @@ def _fifo(tmp: Path, name: str) -> str:
     return str(tmp / name)
 
 
+LONG_WALK = (
+    "description = 'long'\n[walk]\nsteps = [{ repeat = 100, steps = ["
+    + ", ".join(["{ length = 0.3 }"] * 100)
+    + "] }]\n"
+).encode()
 LONG = "a" * 300  # longer than a file name may be (255 bytes)
 
 
@@ -227,6 +232,8 @@ CLI_CASES = [
      "argument --out: expected a folder, got an empty path"),
     ("bench --out empty", lambda t: ["bench", "--out", " "], 2, "argument --out: expected a folder"),
     ("speed-map --out empty", lambda t: ["speed-map", "--out", ""], 2, "argument --out: expected a folder"),
+    ("10000 steps (about 20 GB to walk)", lambda t: ["run", _file(t, "long.toml", LONG_WALK)], 2,
+     "field 'walk.steps': 10000 steps once repeats and groups are expanded (allowed: at most 1000 steps"),
     ("bench --address without a port", lambda t: ["bench", "--backend", "ray", "--address", "head",
      "--scenarios", "flat_walk", "--methods", "constant", "--out", str(t / "b")], 2,
      "--address 'head': expected HOST:PORT"),

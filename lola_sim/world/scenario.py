@@ -47,6 +47,10 @@ STEP_WIDTH_RANGE = (0.16, 0.4)
 SETTLE_TIME_RANGE = (0.0, 10.0)
 """Standing time after the last step [s]."""
 MAX_REPEAT = 100
+MAX_TOTAL_STEPS = 1000
+"""Commanded steps of a whole walk, repeats and groups expanded: a run keeps every 1 ms tick, and 1000 steps
+of 0.8 s (802 s simulated) took 2.0 GB and 47 s; ``repeat = 100`` of a group of 100 steps (10000) would have
+taken about 20 GB (docs/DESIGN_NOTES.md, "Inputs fuzzed (session 9)")."""
 MAX_BOX_HEIGHT = 1.0
 """Terrain box height [m]."""
 MAX_OVERHANG = 0.06
@@ -259,6 +263,13 @@ def _parse(path: Path, data: dict, robot: RobotDescription, check_swings: bool =
     settle = walk.number("settle_time", 1.0, lo=SETTLE_TIME_RANGE[0], hi=SETTLE_TIME_RANGE[1], unit="s")
     timing = _timing(walk, _step_defaults())
     steps = _walk_entries(walk.tables("steps", required=True), timing)
+    if len(steps) > MAX_TOTAL_STEPS:
+        raise walk.error(
+            "steps",
+            f"{len(steps)} steps once repeats and groups are expanded",
+            f"at most {MAX_TOTAL_STEPS} steps in all (a run keeps every 1 ms tick: 1000 steps of 0.8 s "
+            "took 2 GB); split the walk into several files",
+        )
     walk.close()
     top.close()
     scenario = Scenario(
