@@ -233,7 +233,7 @@ def bench(args: argparse.Namespace, command: str) -> int:
         rerun=args.rerun,
         robots=tuple(args.robots),
     )
-    result = run_bench(config)
+    result = run_bench(config, progress=sys.stderr)  # the stream of now (a default binds the one of import)
     print(result.results_md.read_text(encoding="utf-8"))
     print(f"results: {result.results_md}  (JSON rows and recordings in {config.out / 'runs'})")
     print(f"bench wall time: {result.wall_time:.1f} s")
@@ -282,8 +282,11 @@ def figures(args: argparse.Namespace) -> int:
 def perf(args: argparse.Namespace, command: str) -> int:
     """``lola-sim perf``: speed and memory into ``DIR/perf.md`` and ``perf.json``."""
     from lola_sim.studies.perf import PerfConfig, run_perf
+    from lola_sim.world.scenario import load_scenario
 
     check_output_dir("--out", args.out)
+    # Before any timing: a bad --scenario came out as a timed subprocess's missing result file.
+    load_scenario(args.scenario, check_swings=False)
     if args.bench is not None and not (Path(args.bench) / "runs").is_dir():
         raise OutputPathError("--bench", str(args.bench), "not a bench folder (no runs/ inside)")
     config = PerfConfig(
@@ -296,7 +299,7 @@ def perf(args: argparse.Namespace, command: str) -> int:
         bench=args.bench,
         process_repeats=args.process_repeats,
     )
-    result = run_perf(config, command=command)
+    result = run_perf(config, progress=sys.stderr, command=command)
     print(result.markdown.read_text(encoding="utf-8"))
     print(f"perf: {result.markdown}, {result.json}")
     return EXIT_COMPLETED
@@ -393,6 +396,9 @@ def _main(argv: Sequence[str] | None) -> int:
         except LolaSimError as exc:
             print(f"lola-sim {argv[0]}: error: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        except OSError as exc:  # a file or folder the study could not write, unchecked before (as run's)
+            print(f"lola-sim {argv[0]}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+            return EXIT_WRITE_FAILED
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

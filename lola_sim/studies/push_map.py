@@ -14,8 +14,9 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from lola_sim.arguments import add_study_options, bounded, check_study_options, positive_int
+from lola_sim.arguments import add_study_options, bounded, check_study_options, output_dir, positive_int
 from lola_sim.defaults import DEFAULT_METHODS
+from lola_sim.output_paths import check_output_dir
 from lola_sim.simulation.runner import RunConfig, run
 from lola_sim.studies.runner import Row, Shard, StudyKind, Task, make_backend, run_study
 from lola_sim.studies.sweep import code_digest
@@ -335,7 +336,9 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     p.add_argument("--max-sim-time", metavar="SECONDS", type=seconds,
                    help="where each trial stops [s] (default: the scenario's end)")  # fmt: skip
     add_study_options(p, "CPU count; Ray: every CPU")
-    p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
+    p.add_argument(
+        "--out", metavar="DIR", type=output_dir, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}"
+    )
     return p
 
 
@@ -360,6 +363,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     cells = [(m, x) for m in dict.fromkeys(args.methods) for x in dict.fromkeys(args.directions)]
     command = shlex.join([*prog.split(), *argv])
     try:
+        check_output_dir("--out", args.out)  # a file there: one line, not a traceback from the first write
         md, png = run_push_map(
             settings, cells, args.out, args.jobs, command, backend=args.backend, address=args.address,
             shard=args.shard, rerun=args.rerun,

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from lola_sim.arguments import add_study_options, bounded, check_study_options
+from lola_sim.arguments import add_study_options, bounded, check_study_options, output_dir
 from lola_sim.defaults import DEFAULT_METHODS
+from lola_sim.output_paths import check_output_dir
 from lola_sim.result import RunResult
 from lola_sim.studies.bench import write_report
 from lola_sim.studies.runner import Shard, Task, make_backend, run_study
@@ -331,7 +332,9 @@ def _parser(prog: str) -> argparse.ArgumentParser:
     steady = bounded(int, lambda n: 1 <= n <= MAX_REPEAT, f"an integer in 1 .. {MAX_REPEAT}")
     p.add_argument("--steady-steps", metavar="N", type=steady, default=6, help="steps of L at T (default: 6)")
     add_study_options(p, "on 2 CPUs 2 from 6 runs on, else 1; more CPUs: 1 per 4 runs; Ray: every CPU")
-    p.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}")
+    p.add_argument(
+        "--out", metavar="DIR", type=output_dir, default=DEFAULT_OUT, help=f"default: {DEFAULT_OUT}"
+    )
     return p
 
 
@@ -353,6 +356,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     command = shlex.join([*prog.split(), *argv])
     methods = list(dict.fromkeys(args.methods))
     try:
+        check_output_dir("--out", args.out)  # a file there: one line, not a traceback from the first write
         md, png = run_speed_map(
             cells, methods, args.out, args.jobs, command, backend=args.backend, address=args.address,
             shard=args.shard, rerun=args.rerun,

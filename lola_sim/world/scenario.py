@@ -47,6 +47,10 @@ STEP_WIDTH_RANGE = (0.16, 0.4)
 SETTLE_TIME_RANGE = (0.0, 10.0)
 """Standing time after the last step [s]."""
 MAX_REPEAT = 100
+MAX_TOTAL_STEPS = 1000
+"""Commanded steps of a whole walk, repeats and groups expanded: a run keeps every 1 ms tick, and 1000 steps
+of 0.8 s (802 s simulated) took 2.0 GB and 47 s; ``repeat = 100`` of a group of 100 steps (10000) would have
+taken about 20 GB (docs/DESIGN_NOTES.md, "Inputs fuzzed (session 9)")."""
 MAX_BOX_HEIGHT = 1.0
 """Terrain box height [m]."""
 MAX_OVERHANG = 0.06
@@ -259,6 +263,13 @@ def _parse(path: Path, data: dict, robot: RobotDescription, check_swings: bool =
     settle = walk.number("settle_time", 1.0, lo=SETTLE_TIME_RANGE[0], hi=SETTLE_TIME_RANGE[1], unit="s")
     timing = _timing(walk, _step_defaults())
     steps = _walk_entries(walk.tables("steps", required=True), timing)
+    if len(steps) > MAX_TOTAL_STEPS:
+        raise walk.error(
+            "steps",
+            f"{len(steps)} steps once repeats and groups are expanded",
+            f"at most {MAX_TOTAL_STEPS} steps in all (a run keeps every 1 ms tick: 1000 steps of 0.8 s "
+            "took 2 GB); split the walk into several files",
+        )
     walk.close()
     top.close()
     scenario = Scenario(
@@ -307,12 +318,22 @@ def load_scenario(
     is_path = isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text
     path = Path(name_or_path) if is_path else SCENARIO_DIR / f"{text}.toml"
     own = None if is_path or robot is None else SCENARIO_DIR / robot.name / f"{text}.toml"
-    if own is not None and own.is_file():
-        path = own
-    if path.is_dir():
-        raise ScenarioError(str(path), "(file)", "is a folder", "a scenario .toml file or a shipped name")
-    if not path.is_file():
+    try:
+        if own is not None and own.is_file():
+            path = own
+        if path.is_dir():
+            raise ScenarioError(str(path), "(file)", "is a folder", "a scenario .toml file or a shipped name")
+        kind = "file" if path.is_file() else "other" if path.exists() else None
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        if not is_path:  # no shipped scenario has such a name
+            raise UnknownScenario(text, shipped_names()) from None
+        problem = f"cannot be used as a file name: {exc.strerror or exc}"
+        raise ScenarioError(text, "(file)", problem, "a scenario .toml file or a shipped name") from None
+    if kind is None:
         raise UnknownScenario(text, shipped_names())
+    if kind == "other":  # a device, a pipe or a socket: reading one may never end
+        raise ScenarioError(str(path), "(file)", "is not a regular file (a device, pipe or socket)",
+                            "a scenario .toml file or a shipped name")  # fmt: skip
     try:  # utf-8-sig: a byte-order mark some editors write is not part of the TOML
         source = path.read_text(encoding="utf-8-sig")
     except OSError as exc:
