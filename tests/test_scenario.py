@@ -368,7 +368,8 @@ def test_tread_shorter_than_the_sole_and_margins_names_the_run_and_the_shortest_
     err = info.value
     assert err.field == "terrain.stairs[0].run"
     assert "tread of 0.28 m" in err.problem and "0.300 m" in err.problem and "foothold" not in str(err)
-    assert "run >= 0.300 m" in err.allowed and "'overhang' up to 0.06 m" in err.allowed
+    assert "run >= 0.300 m" in err.allowed and "any 'overhang' > 0 m" in err.allowed
+    assert "'overhang' is at most 0.06 m (treads from 0.22 m)" in err.allowed
 
 
 def test_overhang_lets_soles_reach_over_the_nosing_of_0_28_m_treads(tmp_path, robot):
@@ -432,3 +433,72 @@ def test_a_tread_as_long_as_the_sole_and_margins_holds_a_centred_sole(tmp_path, 
     np.testing.assert_allclose(on_treads, [1.40, 1.70, 2.00, 2.30, 2.60, 2.90], atol=1e-9)
     with pytest.raises(ScenarioError, match=r"walk.steps\[2\].*within 0.02 m of the edge"):
         load_scenario(write(tmp_path, STAIRS_30.format(first=0.351)))
+
+
+def _short_stairs(run: float, hang: float, overhang: float, rise: float = 0.15) -> str:
+    """3 treads of ``run`` up and down, the sole ``hang`` over each nosing, the tread's ``overhang``."""
+    from lola_sim.studies.variations import staircase_text
+
+    return staircase_text(rise, 3, run, 1.0, hang=hang, overhang=overhang)
+
+
+@pytest.mark.parametrize("overhang", [0.02, 0.03, 0.04])
+def test_a_0_26_m_tread_holds_the_sole_reaching_over_its_nosing_by_the_overhang(tmp_path, robot, overhang):
+    """Treads of 0.26 m (DIN 18065's shortest for main stairs): the sole keeps 2 cm at the riser and reaches
+    2 cm over the nosing, the heel going up, the toe going down; the loader used to refuse any tread under
+    0.28 m, whatever the overhang."""
+    scenario = load_scenario(write(tmp_path, _short_stairs(0.26, 0.02, overhang)))
+    assert all(box.overhang == overhang for box in scenario.terrain.boxes)
+    heel, toe = robot.heel_length, robot.toe_axis_x + robot.toe_length
+    up = [x for _, (x, _, z), _ in footholds(scenario, robot)[6:9]]  # the steps onto treads 1, 2 and the top
+    np.testing.assert_allclose(np.subtract(up, [1.32, 1.58, 1.84]), heel - 0.02, atol=1e-9)  # heel 2 cm over
+    np.testing.assert_allclose(np.add(up, toe), [1.56, 1.82, 2.08], atol=1e-9)  # the toe 2 cm from the riser
+
+
+def test_a_short_tread_is_refused_naming_the_shortest_tread_and_the_overhang_that_holds_it(tmp_path):
+    """0.25 m without overhang: refused with the sole plus both margins (0.30 m) and the overhang the check
+    accepts (0.03 m); exactly that loads, a millimetre less is refused naming 0.251 m."""
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, _short_stairs(0.25, 0.03, 0.0)))
+    err = info.value
+    assert err.field == "terrain.stairs[0].run"
+    assert "a tread of 0.25 m" in err.problem and "need 0.300 m" in err.problem
+    hint = re.search(r"overhang >= (\d\.\d+) m", err.allowed)
+    assert "run >= 0.300 m" in err.allowed and hint and float(hint[1]) == pytest.approx(0.03)
+    load_scenario(write(tmp_path, _short_stairs(0.25, 0.03, float(hint[1]))))  # the hint's number loads
+    with pytest.raises(ScenarioError, match=r"run'.*0.029 m it may reach over the nosing.*need 0.251 m"):
+        load_scenario(write(tmp_path, _short_stairs(0.25, 0.029, 0.029)))
+    # The hint's "treads from 0.22 m" with the largest overhang: the heel (0.06 m) all over the nosing.
+    load_scenario(write(tmp_path, _short_stairs(0.22, 0.06, 0.06, rise=0.10)))
+    with pytest.raises(ScenarioError, match=r"tread of 0.219 m .*need 0.220 m"):
+        load_scenario(write(tmp_path, _short_stairs(0.219, 0.06, 0.06, rise=0.10)))
+
+
+HIGH_STAIRS = """
+description = "a staircase beside the walk"
+[[terrain.stairs]]
+name = "s"
+start = 5.0
+n = {n}
+rise = {rise}
+run = 0.30
+[walk]
+[[walk.steps]]
+length = 0.3
+"""
+
+
+@pytest.mark.parametrize(("n", "rise"), [(16, 0.175), (20, 0.2), (16, 0.25), (4, 1.0), (1, 1.0)])
+def test_a_staircase_may_rise_a_whole_storey(tmp_path, n, rise):
+    """Up to 4 m (20 treads of the 0.2 m a step may climb), each riser at most 1 m (a box's height)."""
+    scenario = load_scenario(write(tmp_path, HIGH_STAIRS.format(n=n, rise=rise)))
+    assert max(b.height for b in scenario.terrain.boxes) == pytest.approx(n * rise)
+
+
+@pytest.mark.parametrize(
+    ("n", "rise", "allowed"), [(20, 0.2001, "0.2]"), (16, 0.2501, "0.25]"), (2, 1.001, "1]")]
+)
+def test_a_staircase_higher_than_4_m_or_a_riser_over_1_m_is_refused(tmp_path, n, rise, allowed):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, HIGH_STAIRS.format(n=n, rise=rise)))
+    assert info.value.field == "terrain.stairs[0].rise" and allowed in info.value.allowed

@@ -48,7 +48,13 @@ SETTLE_TIME_RANGE = (0.0, 10.0)
 """Standing time after the last step [s]."""
 MAX_REPEAT = 100
 MAX_BOX_HEIGHT = 1.0
-"""Terrain box height [m]."""
+"""Height of a terrain box or platform, and of one riser of a staircase [m]."""
+MAX_STAIRS_HEIGHT = 4.0
+"""Height of a whole staircase, ``n`` x ``rise`` [m]: 20 treads (the most ``n`` allows) of 0.2 m (the most one
+step may climb: the planner's 0.23 L_max), so a storey of 16-17 risers of 17-18 cm fits. Nothing above the
+scenario loader assumes a lower terrain: the scene's boxes, the fall check (the upper body over the terrain
+under it), the swing planner (its apex 0.3 m above the stance foot) and the cameras (they follow the upper
+body) all measure from the terrain under the robot (docs/DESIGN_NOTES.md, "Stairs as built")."""
 MAX_OVERHANG = 0.06
 """Largest ``overhang`` of stair treads [m]: Lola's heel length, so that the sole point (going up) and the toe
 axis (going down, 0.13 m ahead of it on a 0.20 m toe) stay above the tread."""
@@ -167,25 +173,44 @@ def _platform(t: Table) -> list[TerrainBox]:
     return [TerrainBox(name, (start + length / 2.0, y), (length, width), height)]
 
 
-def _check_tread(t: Table, key: str, length: float, overhang: float, robot: RobotDescription) -> None:
-    """A tread must hold the sole with :data:`EDGE_MARGIN` at its riser, the rest reaching over the nosing."""
+def shortest_tread(overhang: float, robot: RobotDescription) -> float:
+    """The shortest tread [m] a sole stands on with ``overhang`` [m]: the foothold check's rule
+    (:func:`_edge_problem`). The sole keeps :data:`EDGE_MARGIN` at the riser; with an ``overhang`` it may
+    reach that far over the nosing, without one it keeps the margin there too."""
     sole = robot.heel_length + robot.toe_axis_x + robot.toe_length
-    shortest = sole + EDGE_MARGIN + max(EDGE_MARGIN - overhang, 0.0)
+    return sole + EDGE_MARGIN - overhang if overhang > 0.0 else sole + 2.0 * EDGE_MARGIN
+
+
+def _mm_up(value: float) -> float:
+    """``value`` [m] rounded up to the millimetre (a hint's number the check accepts)."""
+    return math.ceil(round(value * 1000.0, 6)) / 1000.0
+
+
+def _check_tread(t: Table, key: str, length: float, overhang: float, robot: RobotDescription) -> None:
+    """A tread must hold the sole with :data:`EDGE_MARGIN` at its riser; the sole may reach over the nosing by
+    ``overhang``, without one it keeps the margin there too (:func:`shortest_tread`)."""
+    shortest = shortest_tread(overhang, robot)
     if length >= shortest - 1e-9:
         return
-    with_overhang = sole + EDGE_MARGIN - MAX_OVERHANG
-    fix = (
-        f"; or let the sole reach over the nosing with 'overhang' up to {MAX_OVERHANG} m (then treads "
-        f"from {max(with_overhang, EDGE_MARGIN):.2f} m)"
-        if overhang < MAX_OVERHANG
-        else ""
+    sole = robot.heel_length + robot.toe_axis_x + robot.toe_length
+    nosing = (
+        f"less the {overhang} m it may reach over the nosing (overhang)"
+        if overhang > 0.0
+        else f"and {EDGE_MARGIN} m at the nosing (no overhang)"
     )
+    needed = _mm_up(sole + EDGE_MARGIN - length)  # the overhang that makes ``length`` enough
+    if needed <= 0.0:
+        fix = "; or any 'overhang' > 0 m (the sole may then reach over the nosing by it)"
+    elif needed <= MAX_OVERHANG:
+        fix = f"; or overhang >= {needed:.3f} m (the sole reaching over the nosing by it)"
+    else:
+        fix = ""
     raise t.error(
         key,
         f"a tread of {length} m is shorter than the robot can stand on: the {sole:.2f} m sole plus "
-        f"{EDGE_MARGIN} m at the riser and {max(EDGE_MARGIN - overhang, 0.0):.2f} m at the nosing "
-        f"(overhang {overhang} m) need {shortest:.3f} m",
-        f"{key} >= {shortest:.3f} m with overhang = {overhang} m{fix}",
+        f"{EDGE_MARGIN} m at the riser {nosing} need {shortest:.3f} m",
+        f"{key} >= {_mm_up(shortest):.3f} m with overhang = {overhang} m{fix}; 'overhang' is at most "
+        f"{MAX_OVERHANG} m (treads from {shortest_tread(MAX_OVERHANG, robot):.2f} m)",
     )
 
 
@@ -200,7 +225,8 @@ def _stairs(t: Table, robot: RobotDescription) -> list[TerrainBox]:
     name = t.string("name")
     start = t.number("start", lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m")
     n = t.integer("n", lo=1, hi=20)
-    rise = t.number("rise", lo=0.0, hi=MAX_BOX_HEIGHT / n, unit="m", positive=True)
+    rise_max = min(MAX_BOX_HEIGHT, MAX_STAIRS_HEIGHT / n)  # the whole staircase at most MAX_STAIRS_HEIGHT
+    rise = t.number("rise", lo=0.0, hi=rise_max, unit="m", positive=True)
     run = t.number("run", lo=0.0, hi=5.0, unit="m", positive=True)
     top = t.number("top", run, lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
     width = t.number("width", 1.0, lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
