@@ -3,6 +3,7 @@ and the generator's default cases are the shipped files they were modelled on.""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from lola_sim.cli import main as cli_main
@@ -26,13 +27,17 @@ def test_every_file_loads(tmp_path):
 
 def test_sets_and_overhang_fields():
     names = {s: [v.name for v in var.variations([s])] for s in var.SETS}
-    assert [len(names[s]) for s in var.SETS] == [48, 8, 12, 9, 20, 18, 16, 24]
+    assert [len(names[s]) for s in var.SETS] == [48, 8, 12, 9, 20, 18, 16, 24, 28]
     every = [n for s in var.SETS for n in names[s]]
     assert len(every) == len(set(every))  # unique across the sets (one bench folder holds them all)
     short = var.staircase_text(0.15, 3, 0.28, 0.8)
     assert "overhang = 0.02" in short
     assert "overhang" not in var.staircase_text(0.15, 3, 0.31, 0.8)
     assert "overhang = 0.05" in var.staircase_text(0.1, 3, 0.30, 1.0, hang=0.04, overhang=0.05)
+    assert "overhang = 0.02" in var.staircase_text(0.15, 3, 0.26, 0.8)  # what the sole reaches over
+    assert "overhang = 0.03" in var.staircase_text(0.15, 3, 0.25, 0.8)
+    with pytest.raises(ValueError, match=r"0\.21 m tread is shorter than the robot can stand on"):
+        var.staircase_text(0.15, 3, 0.21, 0.8)
     with pytest.raises(ValueError, match="unknown variation set"):
         list(var.variations(["ramps"]))
 
@@ -137,4 +142,41 @@ def test_stones_heights_and_gaps():
 
 def test_new_sets_from_the_command_line(tmp_path):
     assert cli_main(["variations", "--out", str(tmp_path), "--sets", "all"]) == 0
-    assert len(list(tmp_path.glob("*.toml"))) == 68 + 87
+    assert len(list(tmp_path.glob("*.toml"))) == 68 + 87 + 28
+
+
+def test_building_set_loads(tmp_path):
+    paths = var.write_variations(tmp_path, ["building"])  # each text checked by the loader, swings included
+    assert len(paths) == 24 + 4
+
+
+@pytest.mark.parametrize("way", ["", "up", "down"])
+def test_building_names_say_the_parameters(way):
+    """``stairs[_up|_down]_{n}x{rise mm}mm_tread{run mm}_{ms}ms``: short treads up and down, the storey up
+    only (ending on its top landing) or down only (starting on it), one tread per step (the loader has
+    checked every foothold's 2 cm at the riser)."""
+    for v in var.variations(["building"]):
+        parts = v.name.split("_")
+        if (parts[1] if parts[1] in ("up", "down") else "") != way:
+            continue
+        n, rise = parts[-3].split("x")
+        n, rise = int(n), int(rise.removesuffix("mm")) / 1000.0
+        run, t = int(parts[-2].removeprefix("tread")) / 1000.0, int(parts[-1].removesuffix("ms")) / 1000.0
+        sc = var.scenario_from_text(v.text, f"{v.name}.toml")
+        assert all(c.duration == pytest.approx(t) for c in sc.steps)
+        assert max(b.height for b in sc.terrain.boxes) == pytest.approx(n * rise)
+        assert all(b.overhang == pytest.approx(0.02) for b in sc.terrain.boxes)
+        assert sorted(b.size_xy[0] for b in sc.terrain.boxes)[0] == pytest.approx(run)
+        x, z = 0.0, []  # the left sole point and the terrain under each foothold
+        for c in sc.steps:
+            x += c.length
+            z.append(sc.terrain.height_at(x, 0.09))
+        start, end = sc.terrain.height_at(0.0, 0.09), z[-1]
+        climbs = np.diff([start, *z])
+        assert climbs.max() <= rise + 1e-9 and climbs.min() >= -rise - 1e-9
+        if way == "down":
+            assert (start, end) == pytest.approx((n * rise, 0.0))
+            assert np.count_nonzero(np.abs(climbs + rise) < 1e-9) == n  # one tread per step down
+        else:
+            assert start == 0.0 and end == pytest.approx(n * rise if way == "up" else 0.0)
+            assert np.count_nonzero(np.abs(climbs - rise) < 1e-9) == n

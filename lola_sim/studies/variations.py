@@ -24,13 +24,17 @@ when named in ``--sets`` (or ``--sets all``):
 
 - ``step_times`` (9): 3 treads of 0.10 / 0.15 / 0.18 m x 0.31 m x 0.7 / 0.9 / 1.2 s steps.
 - ``rises`` (20): 0.05 / 0.08 / 0.13 / 0.16 / 0.20 m x 3 or 5 treads x 0.31 m x 0.8 / 1.0 s steps.
-- ``long`` (18): 8 treads of 0.10 / 0.12 m and 6 of 0.15 m on 0.31 m (the format caps a staircase at 1 m:
-  8 x 0.15 m is refused), up and down (``stairs_{n}x...``) or up only, ending on a 1.2 m top landing
+- ``long`` (18): 8 treads of 0.10 / 0.12 m and 6 of 0.15 m on 0.31 m (the format capped a staircase at 1 m
+  then: 8 x 0.15 m was refused), up and down (``stairs_{n}x...``) or up only, ending on a 1.2 m top landing
   (``stairs_up_{n}x...``), at 0.8 s; 3 treads of 0.10 / 0.15 / 0.18 m on 0.40 and 0.45 m treads (sole
-  centred, 0.40 / 0.45 m steps) x 0.8 / 1.0 s (the loader refuses treads under 0.28 m, any ``overhang``).
+  centred, 0.40 / 0.45 m steps) x 0.8 / 1.0 s.
 - ``high_steps`` (16): one step of 0.05 / 0.10 / 0.15 / 0.20 m x 0.8 / 1.0 s, up onto a 3 m platform and three
   steps on it, ending there (``step_up_...``), or down from a platform the robot starts on (``walk.start``
   on it) and four steps on the floor (``step_down_...``); each sole 0.10 m past the edge, as ``platform_20``.
+- ``building`` (28, session 9, "Stairs as built"): 3 or 5 treads of 0.10 / 0.15 / 0.175 m on 0.26 and
+  0.27 m treads (``overhang = 0.02``, the toe 2 cm from the riser) x 0.8 / 1.0 s, up and down; one storey,
+  16 x 0.175 m = 2.8 m on 0.28 m treads, up only onto a landing (``stairs_up_...``) or down only from the top
+  landing the walk starts on (``stairs_down_...``) x 0.8 / 1.0 s.
 - ``stones`` (24): a row of 6 stones 0.32 m long (0.44 m wide), one per step of 0.32 m + the gap, at
   heights 5/10/15/15/10/5, 10 x 6, 15/0/15/0/15/0 and 0/10/5/15/0/10 cm (0: no stone, the floor between
   two boxes) x gaps 0.02 / 0.05 / 0.08 m x 0.8 / 1.0 s; each sole centred on its stone (3 cm from its ends).
@@ -40,12 +44,13 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from lola_sim.world.scenario import EDGE_MARGIN, scenario_from_text
+from lola_sim.world.scenario import EDGE_MARGIN, MAX_OVERHANG, scenario_from_text, shortest_tread
 from planners.errors import ScenarioError
 from planners.robot import RobotDescription, describe_robot
 
@@ -60,7 +65,8 @@ STAIR_TREADS = (3, 5)
 STAIR_RUNS = (0.28, 0.31, 0.34)
 STAIR_STEP_TIMES = (0.8, 1.0)
 SHORT_TREAD_OVERHANG = 0.02
-"""``overhang`` [m] of treads shorter than the sole plus two margins: the margin at the nosing falls to 0."""
+"""The least ``overhang`` [m] of a tread shorter than the sole plus two margins (0.30 m); a tread shorter than
+the sole plus one margin (0.28 m) gets what its sole reaches over the nosing (0.26 m: 0.02 m)."""
 OVERHANG_RISES = (0.10, 0.15)
 OVERHANG_STEP_TIMES = (0.8, 1.0)
 OVERHANG_CASES = ((0.28, 0.02, 0.04), (0.30, 0.04, 0.05))
@@ -79,14 +85,14 @@ STEP_TIMES = (0.7, 0.9, 1.2)
 RISES = (0.05, 0.08, 0.13, 0.16, 0.20)
 RISE_RUN = 0.31
 LONG_STAIRS = ((8, 0.10), (8, 0.12), (6, 0.15))
-"""(treads, rise [m]) of the ``long`` set's 0.31 m staircases: the format's n x rise <= 1 m
-(``terrain.stairs.rise`` in (0, 1/n]) refuses 8 x 0.15 m, so 8 x 0.12 and 6 x 0.15 m."""
+"""(treads, rise [m]) of the ``long`` set's 0.31 m staircases, written when the format capped n x rise at 1 m
+(8 x 0.15 m refused, so 8 x 0.12 and 6 x 0.15 m); the ``building`` set's storey is 2.8 m."""
 LONG_STEP_TIME = 0.8
 UP_ONLY_TOP = 1.2
 """Top landing of an up-only staircase [m]: the last tread's step plus :data:`CLOSING` and the sole fit."""
 LONG_RUNS = (0.40, 0.45)
-"""Treads [m] of the ``long`` set's 3-tread staircases (one step per tread). Shorter than 0.28 m the loader
-refuses any tread (``_check_tread``: sole + 2 cm, whatever ``overhang``), so no 0.26 m."""
+"""Treads [m] of the ``long`` set's 3-tread staircases (one step per tread); the short ones are the
+``building`` set's."""
 RUN_EXTREME_RISES = (0.10, 0.15, 0.18)
 HIGH_STEP_RISES = (0.05, 0.10, 0.15, 0.20)
 HIGH_STEP = 0.35
@@ -112,7 +118,13 @@ STONE_FIRST = 0.2
 """The first step onto the floor before the first stone [m] (``stepping_stones``)."""
 STONE_AFTER = 2
 """Steps on the floor after the last stone."""
-SETS = ("stairs", "overhang", "platforms", "step_times", "rises", "long", "high_steps", "stones")
+BUILDING_RISES = (0.10, 0.15, 0.175)
+BUILDING_RUNS = (0.26, 0.27)
+"""Short treads of the ``building`` set [m] (DIN 18065 allows main stairs from 0.26 m): the toe 2 cm from the
+riser, the heel over the nosing by 2 / 1 cm going up, the toe going down (``overhang = 0.02``)."""
+STOREY = (16, 0.175, 0.28)
+"""(risers, rise [m], tread [m]) of the ``building`` set's storey: 2.8 m."""
+SETS = ("stairs", "overhang", "platforms", "step_times", "rises", "long", "high_steps", "stones", "building")
 DEFAULT_SETS = ("stairs", "overhang", "platforms")
 """The sets ``lola-sim variations`` writes without ``--sets`` (the 68 files of the tables before session 9);
 ``--sets all``: every set."""
@@ -140,6 +152,18 @@ def _walk(step_time: float, lengths: Sequence[float]) -> list[str]:
     return ["", "[walk]", 'first_swing = "left"', f"step_time = {step_time}", *_steps(lengths)]
 
 
+def short_tread_overhang(run: float, robot: RobotDescription) -> float:
+    """``overhang`` [m] of a ``run`` [m] tread shorter than the sole plus two margins whose sole keeps the
+    margin at the riser: what the sole then reaches over the nosing (to the millimetre, up), at least
+    :data:`SHORT_TREAD_OVERHANG`."""
+    reach = robot.heel_length + robot.toe_axis_x + robot.toe_length + EDGE_MARGIN - run
+    overhang = max(SHORT_TREAD_OVERHANG, math.ceil(round(1000.0 * reach, 6)) / 1000.0)
+    if overhang > MAX_OVERHANG + 1e-9:
+        shortest = shortest_tread(MAX_OVERHANG, robot)
+        raise ValueError(f"a {run} m tread is shorter than the robot can stand on ({shortest:.2f} m)")
+    return overhang
+
+
 def staircase_text(
     rise: float,
     treads: int,
@@ -156,7 +180,7 @@ def staircase_text(
 
     ``hang`` [m]: how far the sole reaches over each nosing (the heel going up, the toe going down);
     ``None``: the sole centred on a tread of at least sole + 2 margins, else the margin kept at the riser.
-    ``overhang`` [m]: the tread's field (``None``: 0, or :data:`SHORT_TREAD_OVERHANG` for a short tread).
+    ``overhang`` [m]: the tread's field (``None``: 0, or :func:`short_tread_overhang` for a short tread).
     ``descend=False``: up only, onto a top landing :data:`UP_ONLY_TOP` long, the :data:`CLOSING` steps on it.
     """
     robot = robot or describe_robot()
@@ -165,7 +189,7 @@ def staircase_text(
     if hang is None:
         centred = run >= sole + 2.0 * EDGE_MARGIN - 1e-9
         if overhang is None:
-            overhang = 0.0 if centred else SHORT_TREAD_OVERHANG
+            overhang = 0.0 if centred else short_tread_overhang(run, robot)
         # sole point past the riser / nosing it crossed, going up / down
         up = 0.5 * (run - sole) + heel if centred else run - EDGE_MARGIN - toe
         down = up if centred else EDGE_MARGIN + heel
@@ -194,6 +218,38 @@ def staircase_text(
         f"run = {run}",
         f"top = {top:.4f}",
         *(["down = true"] if descend else []),
+        *([f"overhang = {overhang}"] if overhang else []),
+        *_walk(step_time, lengths),
+    ]
+    return "\n".join(text) + "\n"
+
+
+def descent_text(rise: float, treads: int, run: float, step_time: float) -> str:
+    """Down a staircase of ``treads`` risers of ``rise`` [m] and ``run`` [m] from its top landing, where the
+    walk starts (``walk.start`` x = 0 on it, :data:`HIGH_STEP_BEHIND` behind it): the :data:`APPROACH`
+    steps on the landing, one step per tread down to the floor, the :data:`CLOSING` steps on it. A
+    ``down = true`` staircase whose way up lies behind the landing; its first nosing at
+    :data:`STAIRS_START`, each sole placed as :func:`staircase_text` places it going down."""
+    robot = describe_robot()
+    heel, toe = robot.heel_length, robot.toe_axis_x + robot.toe_length
+    sole = heel + toe
+    centred = run >= sole + 2.0 * EDGE_MARGIN - 1e-9
+    overhang = 0.0 if centred else short_tread_overhang(run, robot)
+    down = 0.5 * (run - sole) + heel if centred else EDGE_MARGIN + heel  # sole point past the nosing
+    top = STAIRS_START + HIGH_STEP_BEHIND
+    lengths = [*APPROACH, STAIRS_START + down - sum(APPROACH), *[run] * (treads - 1), *CLOSING]
+    text = [
+        f'description = "Variation: {treads} x {100 * rise:g} cm stairs down only, from the top landing, '
+        f'{run:g} m treads, {step_time:g} s steps"',
+        "",
+        "[[terrain.stairs]]",
+        'name = "stairs"',
+        f"start = {-HIGH_STEP_BEHIND - (treads - 1) * run:.4f}",
+        f"n = {treads}",
+        f"rise = {rise}",
+        f"run = {run}",
+        f"top = {top:.4f}",
+        "down = true",
         *([f"overhang = {overhang}"] if overhang else []),
         *_walk(step_time, lengths),
     ]
@@ -319,6 +375,21 @@ def variations(sets: Sequence[str] = DEFAULT_SETS) -> Iterator[Variation]:
         for up, rise, t in itertools.product((True, False), HIGH_STEP_RISES, HIGH_STEP_TIMES):
             name = f"step_{'up' if up else 'down'}_{_mm(rise)}mm_step{_mm(HIGH_STEP)}_{_mm(t)}ms"
             yield Variation(name, high_step_text(rise, t, up=up))
+    if "building" in sets:
+        for rise, n, run, t in itertools.product(
+            BUILDING_RISES, STAIR_TREADS, BUILDING_RUNS, STAIR_STEP_TIMES
+        ):
+            name = f"stairs_{n}x{_mm(rise)}mm_tread{_mm(run)}_{_mm(t)}ms"
+            yield Variation(name, staircase_text(rise, n, run, t))
+        n, rise, run = STOREY
+        for way, t in itertools.product(("up", "down"), STAIR_STEP_TIMES):
+            name = f"stairs_{way}_{n}x{_mm(rise)}mm_tread{_mm(run)}_{_mm(t)}ms"
+            text = (
+                staircase_text(rise, n, run, t, descend=False)
+                if way == "up"
+                else descent_text(rise, n, run, t)
+            )
+            yield Variation(name, text)
     if "stones" in sets:
         for heights, gap, t in itertools.product(STONE_HEIGHTS, STONE_GAPS, STONE_STEP_TIMES):
             cm = "-".join(f"{round(100 * h)}" for h in heights)
