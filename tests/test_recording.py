@@ -12,7 +12,7 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
-from lola_sim.recording.layout import VISUAL_GROUP, body_shapes
+from lola_sim.recording.layout import VISUAL_GROUP, body_shapes, floor_extent
 from lola_sim.recording.recorder import POSE_RATE, Recorder
 from lola_sim.result import RunResult
 from planners.errors import ConfigError
@@ -366,3 +366,12 @@ def test_com_points_of_a_log_ending_just_below_a_pose_sample_time(tmp_path):
     rec.save(tmp_path / "points.rrd")
     _points(rec, "world/com/measured", t, np.zeros((t.size, 3)), (1, 2, 3))
     rec.flush()
+
+
+def test_the_floor_drawn_reaches_past_a_storey_of_stairs():
+    """The origin's 10 m square, grown 2 m past every box: a 2.8 m storey's stairs end 6.7 m out."""
+    lo, hi = floor_extent(Terrain())
+    np.testing.assert_allclose([*lo, *hi], [-5.0, -5.0, 5.0, 5.0])
+    landing = TerrainBox("landing", (6.12, 0.0), (1.2, 1.0), 2.8)
+    lo, hi = floor_extent(Terrain((landing,)))
+    np.testing.assert_allclose([*lo, *hi], [-5.0, -5.0, 8.72, 5.0])

@@ -166,12 +166,32 @@ def _body_mesh(model: mujoco.MjModel, geoms: list[int]) -> rr.Mesh3D:
     )
 
 
+FLOOR_HALF_SIZE = 5.0
+"""The drawn floor reaches at least this far from the origin along x and y [m]..."""
+FLOOR_BEYOND_TERRAIN = 2.0
+"""... and this far beyond every terrain box [m] (a storey's staircase ends 6-7 m out)."""
+
+
+def floor_extent(terrain: Terrain) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) x, y corners [m] of the floor drawn under ``terrain``: the origin's square, grown to
+    reach :data:`FLOOR_BEYOND_TERRAIN` past every box."""
+    lo, hi = np.full(2, -FLOOR_HALF_SIZE), np.full(2, FLOOR_HALF_SIZE)
+    for box in terrain.boxes:
+        half = np.divide(box.size_xy, 2.0) + FLOOR_BEYOND_TERRAIN
+        lo, hi = np.minimum(lo, np.subtract(box.center_xy, half)), np.maximum(hi, np.add(box.center_xy, half))
+    return lo, hi
+
+
 def world_statics(model: mujoco.MjModel, bodies: list[int], terrain: Terrain) -> dict[str, object]:
     """The static 3-D content by entity path: axes convention, floor, terrain boxes, the bodies' shapes."""
+    lo, hi = floor_extent(terrain)
     out: dict[str, object] = {
         "world": rr.ViewCoordinates.RIGHT_HAND_Z_UP,
         "world/floor": rr.Boxes3D(
-            centers=[0.0, 0.0, -0.005], half_sizes=[5.0, 5.0, 0.005], colors=(90, 100, 115), fill_mode="solid"
+            centers=[*(0.5 * (lo + hi)), -0.005],
+            half_sizes=[*(0.5 * (hi - lo)), 0.005],
+            colors=(90, 100, 115),
+            fill_mode="solid",
         ),
     }
     for box in terrain.boxes:
