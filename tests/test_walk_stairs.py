@@ -14,7 +14,7 @@ import pytest
 
 from lola_sim.control.sensors import SensorNoise
 from lola_sim.simulation.runner import RunConfig, run
-from lola_sim.studies.variations import platform_text
+from lola_sim.studies.variations import descent_text, platform_text, staircase_text
 from lola_sim.world.scenario import load_scenario, planned_steps
 from planners.robot import describe_robot
 
@@ -128,3 +128,30 @@ def test_on_steps_down_20cm_with_0_40m_steps_within_the_ankle_limits_and_lands_s
         k: np.rad2deg(v) for k, v in legs.items()
     }
     assert result.com_tracking_error["max"] < 0.03, result.com_tracking_error
+
+
+#: The stairs people build (docs/DESIGN_NOTES.md, "Stairs as built"): 5 x 17.5 cm over 0.26 m treads (the
+#: heel 2 cm over each nosing going up, the toe going down) at 0.8 s, and a 2.8 m storey, 16 x 17.5 cm over
+#: 0.28 m treads, up onto its landing and down from it at 1.0 s.
+AS_BUILT = {
+    "stairs_5x175_26_800": lambda: staircase_text(0.175, 5, 0.26, 0.8),
+    "storey_up_1000": lambda: staircase_text(0.175, 16, 0.28, 1.0, descend=False),
+    "storey_down_1000": lambda: descent_text(0.175, 16, 0.28, 1.0),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("noise", [None, "moderate"])
+@pytest.mark.parametrize("name", sorted(AS_BUILT))
+def test_on_walks_short_treads_and_a_whole_storey_within_the_hardware_limits(name, noise, tmp_path):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(AS_BUILT[name]())
+    scenario = load_scenario(path)
+    sensor_noise = SensorNoise.moderate(seed=0) if noise else SensorNoise()
+    result = run(RunConfig(scenario, "on", sensor_noise=sensor_noise))
+    assert result.outcome == "completed", result.message
+    legs = {k: v for k, v in result.joint_limit_margin.items() if k.split("_", 1)[1] in LEG_JOINTS}
+    assert len(legs) == 14 and min(legs.values()) > 0.0, legs
+    end = scenario.terrain.height_at(*result.final_position[:2])
+    assert end == pytest.approx(2.8 if name.startswith("storey_up") else 0.0)
+    assert result.final_position_error < 0.05, result.final_position_error
