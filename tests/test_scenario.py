@@ -502,3 +502,4 @@ def test_a_staircase_higher_than_4_m_or_a_riser_over_1_m_is_refused(tmp_path, n,
     with pytest.raises(ScenarioError) as info:
         load_scenario(write(tmp_path, HIGH_STAIRS.format(n=n, rise=rise)))
     assert info.value.field == "terrain.stairs[0].rise" and allowed in info.value.allowed
+    assert n == 2 or f"{n} risers of {rise:g} m make a staircase" in info.value.problem

@@ -225,8 +225,14 @@ def _stairs(t: Table, robot: RobotDescription) -> list[TerrainBox]:
     name = t.string("name")
     start = t.number("start", lo=-MAX_TERRAIN_EXTENT, hi=MAX_TERRAIN_EXTENT, unit="m")
     n = t.integer("n", lo=1, hi=20)
-    rise_max = min(MAX_BOX_HEIGHT, MAX_STAIRS_HEIGHT / n)  # the whole staircase at most MAX_STAIRS_HEIGHT
-    rise = t.number("rise", lo=0.0, hi=rise_max, unit="m", positive=True)
+    rise = t.number("rise", lo=0.0, hi=MAX_BOX_HEIGHT, unit="m", positive=True)
+    if n * rise > MAX_STAIRS_HEIGHT + 1e-9:
+        raise t.error(
+            "rise",
+            f"{n} risers of {rise:g} m make a staircase {n * rise:.4g} m high",
+            f"a number in (0, {MAX_STAIRS_HEIGHT / n:.4g}] m with n = {n}: a staircase at most "
+            f"{MAX_STAIRS_HEIGHT:g} m high (20 risers of 0.2 m)",
+        )
     run = t.number("run", lo=0.0, hi=5.0, unit="m", positive=True)
     top = t.number("top", run, lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
     width = t.number("width", 1.0, lo=0.0, hi=MAX_TERRAIN_EXTENT, unit="m", positive=True)
