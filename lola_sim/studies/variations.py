@@ -50,8 +50,10 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from lola_sim.arguments import output_dir
+from lola_sim.output_paths import check_output_dir
 from lola_sim.world.scenario import EDGE_MARGIN, MAX_OVERHANG, scenario_from_text, shortest_tread
-from planners.errors import ScenarioError
+from planners.errors import LolaSimError
 from planners.robot import RobotDescription, describe_robot
 
 APPROACH = (0.15, 0.3, 0.3, 0.3)
@@ -416,7 +418,7 @@ def write_variations(out: Path, sets: Sequence[str] = DEFAULT_SETS) -> list[Path
 def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.studies.variations") -> int:
     """``lola-sim variations --out DIR [--sets SET ... | all]``: write the files, list them."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
-    parser.add_argument("--out", metavar="DIR", type=Path, default=Path("out/variations"),
+    parser.add_argument("--out", metavar="DIR", type=output_dir, default=Path("out/variations"),
                         help="folder for the .toml files (default: out/variations)")  # fmt: skip
     sets_help = f"which sets: {', '.join(SETS)}, or all (default: {' '.join(DEFAULT_SETS)})"
     parser.add_argument("--sets", nargs="+", choices=[*SETS, "all"], default=list(DEFAULT_SETS),
@@ -424,8 +426,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     args = parser.parse_args(argv)
     sets = SETS if "all" in args.sets else args.sets
     try:
+        check_output_dir("--out", args.out)  # a file there: one line and exit 2, before any file is written
         paths = write_variations(args.out, sets)
-    except ScenarioError as exc:
+    except LolaSimError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     print(f"{len(paths)} scenario files in {args.out}; walk them with")
