@@ -183,6 +183,16 @@ def test_progress_without_a_terminal_prints_one_line_per_run():
     assert len(lines) == 2 and lines[1].startswith("[" + "#" * 24 + "] 2/2") and lines[1].endswith("fell")
 
 
+def test_the_first_progress_line_names_a_long_list_of_scenarios_in_brief():
+    from lola_sim.studies.bench import _scenarios_in_brief
+
+    assert _scenarios_in_brief(["flat_walk", "d/a.toml"]) == "flat_walk a"
+    five = [f"d/s{k}.toml" for k in range(5)]
+    assert _scenarios_in_brief(five) == "s0 s1 s2 s3 s4"
+    many = [f"d/s{k}.toml" for k in range(183)]
+    assert _scenarios_in_brief(many) == "183 scenarios (s0 s1 s2 s3 and 179 more)"
+
+
 def test_progress_says_what_it_does_from_the_start_to_the_figures(tmp_path, monkeypatch):
     """A line before the scenarios load, one when the workers start, 'running: ...' lines while a run is
     in flight, one per run, one per figure."""

@@ -199,6 +199,15 @@ def write_report(
     return results_md, tuple(make_figures(out, only=only, progress=progress))
 
 
+def _scenarios_in_brief(scenarios: Sequence[str], shown: int = 4) -> str:
+    """The scenarios of the first progress line: all of them up to ``shown + 1``, else the first ``shown``
+    and how many more (``variations --sets all`` gives 183 paths: one line, not a screenful)."""
+    names = [Path(s).stem if s.endswith(".toml") else s for s in scenarios]
+    if len(names) <= shown + 1:
+        return " ".join(names)
+    return f"{len(names)} scenarios ({' '.join(names[:shown])} and {len(names) - shown} more)"
+
+
 def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> BenchResult:
     """Walk the matrix (the runs ``config.out`` does not hold yet), then write ``results.md`` and
     (``config.figures``) the figures.
@@ -210,7 +219,7 @@ def run_bench(config: BenchConfig, progress: TextIO | None = sys.stderr) -> Benc
     t0 = time.perf_counter()
     out = Path(config.out)
     if progress is not None:  # at once: loading the scenarios and starting the workers take seconds
-        what = " ".join(config.scenarios) if config.scenarios else "every shipped scenario"
+        what = _scenarios_in_brief(config.scenarios) if config.scenarios else "every shipped scenario"
         print(f"lola-sim bench: {what} x {' '.join(config.methods)} -> {out}", file=progress, flush=True)
     tasks = tasks_of(config)
     backend = make_backend(config.backend, config.jobs, config.address)
