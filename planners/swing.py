@@ -541,14 +541,15 @@ def plan_swing(
     distance = float(np.linalg.norm(p_td[:2] - p_lo[:2]))
     best: tuple[SwingPlan, _Check] | None = None
     lowest = apex
-    # First the shapes within max_swing_acceleration at every apex, then all of them (the order before).
+    # First the shapes within max_swing_acceleration at every apex, then the others (each pass in the order
+    # of _shapes): the gentle ones already failed at every apex, so the second pass leaves them out.
     for gentle in (True, False):
         apex = lowest
         while True:
             for f_apex, f_lower, f_move, f_arrive in _shapes(dz, config.lift_share):
                 shares = (f_apex, f_lower, f_move, f_arrive)
                 peak = _peak_acceleration(duration, distance, apex - p_lo[2], apex - p_td[2], *shares)
-                if gentle and peak > config.max_swing_acceleration:
+                if (peak <= config.max_swing_acceleration) != gentle:
                     continue
                 plan = SwingPlan(
                     step=step.index,

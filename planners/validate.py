@@ -97,3 +97,16 @@ def check_fields(obj: object, ranges: Mapping[str, Range] | None = None, name: s
         elif isinstance(hint, type) and not (optional and value is None) and not isinstance(value, hint):
             allowed = f"a {hint.__name__}" + (" or None" if optional else "")
             raise ConfigError(config, f.name, f"got {value!r}", allowed)
+
+
+def check_signs(
+    obj: object, name: str, positive: tuple[str, ...] = (), non_negative: tuple[str, ...] = ()
+) -> None:
+    """Raise :class:`ConfigError` (config ``name``, the field, ``got <value>``, ``a number > 0`` or ``>= 0``)
+    for the first field of ``positive`` that is not > 0, then of ``non_negative`` that is not >= 0."""
+    for fields_, test, allowed in ((positive, lambda v: v > 0.0, "a number > 0"),
+                                   (non_negative, lambda v: v >= 0.0, "a number >= 0")):  # fmt: skip
+        for field in fields_:
+            value = getattr(obj, field)
+            if not test(value):
+                raise ConfigError(name, field, f"got {value}", allowed)

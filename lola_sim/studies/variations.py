@@ -258,6 +258,19 @@ def descent_text(rise: float, treads: int, run: float, step_time: float) -> str:
     return "\n".join(text) + "\n"
 
 
+def _platform(start: float, length: float, rise: float) -> list[str]:
+    """The ``[[terrain.platform]]`` entry of a platform from x = ``start`` [m], ``length`` [m] long, 1 m wide,
+    ``rise`` [m] high."""
+    return [
+        "[[terrain.platform]]",
+        'name = "platform"',
+        f"start = {start:.4f}",
+        f"length = {length:.4f}",
+        "width = 1.0",
+        f"height = {rise}",
+    ]
+
+
 def platform_text(rise: float, step: float, step_time: float) -> str:
     """A platform of ``rise`` [m], walked up with a ``step`` [m] step, along it, down with a ``step`` [m]
     step and on to a stop, ``step_time`` [s] per step; each sole point :data:`PLATFORM_PAST_EDGE` past the
@@ -269,12 +282,7 @@ def platform_text(rise: float, step: float, step_time: float) -> str:
         f'description = "Variation: {100 * rise:g} cm platform, {step:g} m steps up and down, '
         f'{step_time:g} s steps"',
         "",
-        "[[terrain.platform]]",
-        'name = "platform"',
-        f"start = {start:.4f}",
-        f"length = {length:.4f}",
-        "width = 1.0",
-        f"height = {rise}",
+        *_platform(start, length, rise),
         *_walk(step_time, lengths),
     ]
     return "\n".join(text) + "\n"
@@ -295,12 +303,7 @@ def high_step_text(rise: float, step_time: float, *, up: bool) -> str:
     text = [
         f'description = "Variation: {what}, {HIGH_STEP:g} m step, {step_time:g} s steps"',
         "",
-        "[[terrain.platform]]",
-        'name = "platform"',
-        f"start = {start:.4f}",
-        f"length = {length:.4f}",
-        "width = 1.0",
-        f"height = {rise}",
+        *_platform(start, length, rise),
         *_walk(step_time, [*APPROACH, HIGH_STEP, *after]),
     ]
     return "\n".join(text) + "\n"

@@ -17,9 +17,9 @@ import numpy as np
 from scipy import sparse
 from scipy.optimize import linprog
 
-from ..errors import ConfigError, PlanningError
+from ..errors import PlanningError
 from ..pattern import TorsoHeightPlan, TorsoSolveReport
-from ..validate import check_fields
+from ..validate import check_fields, check_signs
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .inputs2d import horizon_samples
 from .model2d import Model2DCache
@@ -46,19 +46,14 @@ class NishiwakiConfig:
     def __post_init__(self) -> None:
         # Types and finiteness of every field; the sample step and the knot spacing bound the LP's size.
         bounds = {"dt": (1e-3, 0.1), "knot_spacing": (0.02, 1.0)}
-        check_fields(self, bounds, "torso method 'nishiwaki' (NishiwakiConfig)")
-        for name in ("dt", "max_velocity", "max_acceleration", "knot_spacing", "slack_weight"):
-            if not getattr(self, name) > 0.0:
-                raise ConfigError(
-                    "torso method 'nishiwaki' (NishiwakiConfig)",
-                    name,
-                    f"got {getattr(self, name)}",
-                    "a number > 0",
-                )
-        if not self.margin >= 0.0:
-            raise ConfigError(
-                "torso method 'nishiwaki' (NishiwakiConfig)", "margin", f"got {self.margin}", "a number >= 0"
-            )
+        label = "torso method 'nishiwaki' (NishiwakiConfig)"
+        check_fields(self, bounds, label)
+        check_signs(
+            self,
+            label,
+            ("dt", "max_velocity", "max_acceleration", "knot_spacing", "slack_weight"),
+            ("margin",),
+        )
 
 
 class NishiwakiStrategy:

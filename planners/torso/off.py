@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..errors import ConfigError, PlanningError
+from ..errors import PlanningError
 from ..evaluation import (
     EvaluationConfig,
     FiniteDifference,
@@ -43,7 +43,7 @@ from ..pattern import Step, TorsoHeightPlan, TorsoSolveReport
 from ..polynomial import quintic_hermite
 from ..robot import SIDES, RobotDescription
 from ..three_mass import turned_offset
-from ..validate import check_fields
+from ..validate import check_fields, check_signs
 from .base import TorsoHeightContext, config_from_options, mean_foothold_heights, register_strategy
 from .inputs2d import headings, horizon_samples
 from .model2d import Model2D
@@ -88,16 +88,8 @@ class OffConfig:
         bounds = {"dt": (5e-3, 0.2), "dt_2d": (1e-3, 0.1), "max_time": (1e-6, 60.0)}
         counts = {"max_candidates": (1, 100), "ik_max_iterations": (1, 100)}
         check_fields(self, bounds | counts, "torso method 'off' (OffConfig)")
-        for name in ("dt", "dt_2d", "search_span", "h_tolerance", "max_time", "ik_tolerance"):
-            if not getattr(self, name) > 0.0:
-                raise ConfigError(
-                    "torso method 'off' (OffConfig)", name, f"got {getattr(self, name)}", "a number > 0"
-                )
-        for name in ("top_margin", "w_floor", "floor_knee"):
-            if not getattr(self, name) >= 0.0:
-                raise ConfigError(
-                    "torso method 'off' (OffConfig)", name, f"got {getattr(self, name)}", "a number >= 0"
-                )
+        positive = ("dt", "dt_2d", "search_span", "h_tolerance", "max_time", "ik_tolerance")
+        check_signs(self, "torso method 'off' (OffConfig)", positive, ("top_margin", "w_floor", "floor_knee"))
 
 
 class _BudgetSpent(Exception):

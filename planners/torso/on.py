@@ -56,7 +56,7 @@ from ..errors import ConfigError, PlanningError
 from ..pattern import Step, TorsoHeightPlan, TorsoSolveReport
 from ..robot import SIDES
 from ..steps import drop_share
-from ..validate import check_fields
+from ..validate import check_fields, check_signs
 from .base import TorsoHeightContext, config_from_options, register_strategy
 from .inputs2d import SagittalInputs, horizon_samples
 from .model2d import Model2D, Model2DCache
@@ -146,17 +146,11 @@ class OnConfig:
 
     def __post_init__(self) -> None:
         # Types and finiteness of every field; the sample step and the budgets bound a cycle's memory, time.
+        label = "torso method 'on' (OnConfig)"
         check_fields(
-            self,
-            {"dt": (1e-3, 0.1), "max_evaluations": (1, 100_000), "max_time": (1e-6, 60.0)},
-            "torso method 'on' (OnConfig)",
+            self, {"dt": (1e-3, 0.1), "max_evaluations": (1, 100_000), "max_time": (1e-6, 60.0)}, label
         )
         positive = ("dt", "max_time", "ftol_rel", "xtol_abs", "min_knot_spacing", "bound_margin")
-        for name in positive:
-            if not getattr(self, name) > 0.0:
-                raise ConfigError(
-                    "torso method 'on' (OnConfig)", name, f"got {getattr(self, name)}", "a number > 0"
-                )
         weights = (
             "w_velocity",
             "w_joint_limit",
@@ -170,11 +164,7 @@ class OnConfig:
             "w_z_max_landing",
             "landing_window",
         )
-        for name in (*weights, "level_tolerance"):
-            if not getattr(self, name) >= 0.0:
-                raise ConfigError(
-                    "torso method 'on' (OnConfig)", name, f"got {getattr(self, name)}", "a number >= 0"
-                )
+        check_signs(self, label, positive, (*weights, "level_tolerance"))
         if not 0.0 < self.landing_drop < self.landing_drop_full:
             raise ConfigError(
                 "OnConfig",
