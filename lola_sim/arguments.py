@@ -8,14 +8,18 @@ import argparse
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
+
+#: The number type an argparse ``type`` of :func:`bounded` gives.
+_Number = TypeVar("_Number", int, float)
 
 
 def bounded(
-    convert: Callable[[str], float], ok: Callable[[float], bool], allowed: str
-) -> Callable[[str], float]:
+    convert: Callable[[str], _Number], ok: Callable[[_Number], bool], allowed: str
+) -> Callable[[str], _Number]:
     """An argparse ``type``: ``convert`` the text, and reject what is not ``ok`` ("expected <allowed>")."""
 
-    def parse(text: str) -> float:
+    def parse(text: str) -> _Number:
         try:
             value = convert(text)
         except ValueError:

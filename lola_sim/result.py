@@ -240,19 +240,19 @@ class RunResult:
         """A short Markdown table of the headline numbers, for the terminal."""
 
         def ms(d: dict) -> str:
-            v = [d.get(k) if isinstance(d, dict) else None for k in ("median", "max")]
-            if any(x is None or not math.isfinite(x) for x in v):
+            median, top = (d.get(k) if isinstance(d, dict) else None for k in ("median", "max"))
+            if median is None or top is None or not (math.isfinite(median) and math.isfinite(top)):
                 return "n/a"
-            return f"{1e3 * v[0]:.2f} ms / {1e3 * v[1]:.2f} ms"
+            return f"{1e3 * median:.2f} ms / {1e3 * top:.2f} ms"
 
         def num(v: float | None, unit: str = "", fmt: str = ".3f") -> str:
             return "n/a" if v is None or not math.isfinite(v) else f"{v:{fmt}}{' ' + unit if unit else ''}"
 
         margins = {k: v for k, v in self.joint_limit_margin.items() if v is not None}
-        worst = min(margins, key=margins.get) if margins else None
+        worst = min(margins, key=lambda k: margins[k]) if margins else None
         leg_joints = leg_joint_names(str(self.config.get("robot", DEFAULT_ROBOT)))
         legs = {k: v for k, v in margins.items() if k in leg_joints}
-        worst_leg = min(legs, key=legs.get) if legs else None
+        worst_leg = min(legs, key=lambda k: legs[k]) if legs else None
         at_limit = sum(v for v in self.time_at_limit.values() if v is not None)
         rows = [
             ("scenario", self.scenario),

@@ -148,13 +148,13 @@ class BSplineBasis:
                 out.append(row.reshape((*x.shape, self.n)))
             return out
         flat = x.reshape(-1)
-        interval, values, nan = self._nonzero(flat, orders)
+        interval, basis, nan = self._nonzero(flat, orders)
         rows = np.arange(flat.size)[:, None]
         columns = interval[:, None] + self._columns
         out = []
         for nu in orders:
             matrix = np.zeros((flat.size, self.n))
-            matrix[rows, columns] = values[nu].T + 0.0  # SciPy's 0.0 + sum: no -0.0
+            matrix[rows, columns] = basis[nu].T + 0.0  # SciPy's 0.0 + sum: no -0.0
             if nan.any():
                 matrix[nan] = np.nan
             out.append(matrix.reshape((*x.shape, self.n)))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -207,7 +208,12 @@ def contact_soles(feet: FootTrajectories, robot: RobotDescription, t: float) -> 
         if plan is not None and t < plan.t_liftoff and plan.heel_off_pitch > 0.0:
             x, origin, yaw = np.array([0.0, robot.toe_length]), plan.toe_axis, plan.yaw_start
         elif plan is not None and t >= plan.t_touchdown and plan.toe_strike_pitch > 0.0:
-            x, origin, yaw = np.array([0.0, robot.toe_length]), plan.toe_strike_axis, plan.yaw_target
+            # toe_strike_axis: set with every toe_strike_pitch > 0 (plan_swing)
+            x, origin, yaw = (
+                np.array([0.0, robot.toe_length]),
+                cast(np.ndarray, plan.toe_strike_axis),
+                plan.yaw_target,
+            )
         elif plan is not None and t >= plan.t_touchdown and plan.heel_strike_pitch > 0.0:
             x, origin, yaw = np.array([0.0]), plan.heel_edge, plan.yaw_target
         else:

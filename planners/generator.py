@@ -16,6 +16,7 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -188,7 +189,7 @@ class PatternGenerator:
         """Planned final (x, y) of the midpoint of the two sole points [m]."""
         last = self.steps[-1]
         feet = {**last.start, last.swing_side: last.target}
-        return 0.5 * sum(np.asarray(feet[s].position[:2], float) for s in SIDES)
+        return cast(np.ndarray, 0.5 * sum(np.asarray(feet[s].position[:2], float) for s in SIDES))
 
     def first_pattern(self) -> Pattern:
         """The first cycle: the robot at rest in ``stand`` at ``t = steps[0].t_start``: r_b at the ``stand``
@@ -265,6 +266,7 @@ class PatternGenerator:
         terminal = "rest" if is_last else "capture"
         point = None
         if not is_last:  # the CoM's divergent component that walks on over the later steps
+            assert self._virtual_zmp is not None  # a later step exists
             point = capture_point(self._virtual_zmp, model, t_end, omega)
         torso_yaw = MeanYaw(feet.yaw)
         z_est = nominal_height_quintic(window, initial, self.nominal_height)  # z_b,est

@@ -134,6 +134,7 @@ class GaussNewtonStep:
         if not math.isfinite(weighted):
             raise NumericalError(f"IK targets at t={t:.3f} s give a non-finite task error")
         delta = self._damping + self._error_damping * weighted
+        assert self._null_space_step_solver is not None  # take() calls this only with IKConfig.null_space
         self._b[:] = self._null_space_step_solver.solve(
             self._Jw[:POSTURE_START], e1w, self._tasks.e_posture, q, delta
         )

@@ -25,7 +25,7 @@ _INT = ctypes.c_int
 _P_DOUBLE = ctypes.POINTER(ctypes.c_double)
 
 
-def _scipy_lapack() -> tuple[object, object] | None:
+def _scipy_lapack() -> tuple[Callable[..., None], Callable[..., None]] | None:
     """``(dpbsv_, dposv_)`` of the LAPACK library in SciPy's wheel; ``None``: use ``scipy.linalg``."""
     spec = importlib.util.find_spec("scipy")  # finds the package without importing it
     if spec is None or spec.origin is None:

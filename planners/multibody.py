@@ -24,6 +24,7 @@ def _manifold_derivatives(
     v = np.empty((n, model.nv))
     a = np.empty((n, model.nv))
     for k in range(n):
+        neighbours: tuple[int, ...]
         if 0 < k < n - 1:
             neighbours = (k - 1, k + 1)
         else:

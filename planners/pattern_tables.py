@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -52,7 +53,7 @@ class MeanYaw:
     foot_yaw: Mapping[str, Trajectory]
 
     def __call__(self, t: np.ndarray | float, nu: int = 0) -> np.ndarray:
-        return 0.5 * sum(np.asarray(self.foot_yaw[s](t, nu)) for s in SIDES)
+        return cast(np.ndarray, 0.5 * sum(np.asarray(self.foot_yaw[s](t, nu)) for s in SIDES))
 
 
 _STEP = 1e-4

@@ -117,7 +117,7 @@ class PPoly:
         # Coefficient row m gathered at the samples once for all the orders that use it; its last use may
         # change it in place (as a row used once always was).
         single = len(orders) == 1
-        uses = None if single else [sum(1 for nu in orders if m < k - nu) for m in range(k)]
+        uses = [] if single else [sum(1 for nu in orders if m < k - nu) for m in range(k)]  # single: unused
         gathered: dict[int, np.ndarray] = {}
 
         def row(m: int) -> tuple[np.ndarray, bool]:

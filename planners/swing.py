@@ -258,6 +258,7 @@ def roll_motion(plan: SwingPlan, t: np.ndarray, robot: RobotDescription) -> tupl
         pitch = plan.toe_strike_pitch * (
             np.array([1.0, 0.0, 0.0])[:, None] - _blend3(t, plan.t_touchdown, plan.t_flat)
         )
+        assert plan.toe_strike_axis is not None  # plan_swing sets it with every toe_strike_pitch > 0
         return _about_toe_axis(plan.toe_strike_axis, plan.yaw_target, pitch, robot)
     pitch = -plan.heel_strike_pitch * (
         np.array([1.0, 0.0, 0.0])[:, None] - _blend3(t, plan.t_touchdown, plan.t_flat)
@@ -584,6 +585,7 @@ def plan_swing(
             if apex >= max_apex - 1e-9:
                 break
             apex = min(apex + config.apex_raise, max_apex)
+    assert best is not None  # every shape of _shapes is tried in one of the two passes
     plan, check = best
     box = _box_at(terrain, check.point, config.edge_margin)
     raise refuse(

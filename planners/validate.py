@@ -23,7 +23,7 @@ Range = tuple[float | None, float | None]
 
 
 @functools.cache
-def _hints(config_type: type) -> dict[str, object]:
+def _hints(config_type: typing.Hashable) -> dict[str, object]:
     return typing.get_type_hints(config_type)
 
 
@@ -58,14 +58,17 @@ def check_number(
     ok_type = not isinstance(value, bool) and isinstance(
         value, numbers.Integral if kind is int else numbers.Real
     )
-    if not ok_type or not math.isfinite(value):
+    if not ok_type:
+        raise ConfigError(config, name, f"got {value!r}", allowed)
+    number = typing.cast(float, value)  # an Integral or Real that is no bool (checked above)
+    if not math.isfinite(number):
         raise ConfigError(config, name, f"got {value!r}", allowed)
     low, high = bounds
-    if (low is not None and value < low) or (high is not None and value > high):
+    if (low is not None and number < low) or (high is not None and number > high):
         raise ConfigError(config, name, f"got {value!r}", allowed)
 
 
-def check_fields(obj: object, ranges: Mapping[str, Range] | None = None, name: str | None = None) -> None:
+def check_fields(obj: typing.Any, ranges: Mapping[str, Range] | None = None, name: str | None = None) -> None:
     """Check every field of the dataclass instance ``obj`` against its annotation.
 
     bool fields take a bool; int fields a finite integer; float fields a finite real number; a field typed
@@ -79,7 +82,7 @@ def check_fields(obj: object, ranges: Mapping[str, Range] | None = None, name: s
     """
     config = name or type(obj).__name__
     ranges = ranges or {}
-    hints = _hints(type(obj))
+    hints = _hints(typing.cast(typing.Hashable, type(obj)))
     for f in dataclasses.fields(obj):
         value, (hint, optional) = getattr(obj, f.name), _optional(hints[f.name])
         bounds = ranges.get(f.name, (None, None))

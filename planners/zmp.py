@@ -270,7 +270,8 @@ def _compute_on_foot(
 
 
 def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescription, config: ZmpConfig):
-    times, points = [], []
+    times: list[float] = []
+    points: list[np.ndarray] = []
 
     def add(t: float, p: np.ndarray) -> None:
         if times and t <= times[-1] + 1e-9:
@@ -296,14 +297,15 @@ def _waypoints(steps: Sequence[Step], feet: FootTrajectories, robot: RobotDescri
         later = [p for p in feet.swings if p.step == step.index + 1]
         margin = config.cut_margin
         if later and later[0].t_heel_off < step.t_touchdown - 1e-9:  # the stance heel rises before touch-down
-            on_toe = _on_foot(stance, robot.toe_axis_x + config.toe_zmp, robot, feet.terrain, margin)
-            add(later[0].t_heel_off, on_toe)
-            add(step.t_touchdown, on_toe)
+            toe_point = _on_foot(stance, robot.toe_axis_x + config.toe_zmp, robot, feet.terrain, margin)
+            add(later[0].t_heel_off, toe_point)
+            add(step.t_touchdown, toe_point)
         else:
             add(step.t_touchdown, _on_foot(stance, config.ahead_ankle, robot, feet.terrain, margin))
     last = steps[-1]
     lead, trail = last.target, last.start[last.stance_side]
-    w = transfer_point(trail, lead, robot, config, feet.terrain, before.toe_strike_pitch > 0.0)
+    last_plan = feet.swings[-1]  # ``before`` after the loop
+    w = transfer_point(trail, lead, robot, config, feet.terrain, last_plan.toe_strike_pitch > 0.0)
     add(last.t_end - last.settle_time, np.r_[w, 0.5 * (lead.position[2] + trail.position[2])])
     return np.array(times), np.array(points)
 

@@ -265,3 +265,25 @@ def test_the_recording_draws_talos_from_its_visual_meshes(model):
         and model.geom_group[g] == layout.VISUAL_GROUP
     )
     assert len(mesh.vertex_positions.as_arrow_array()) == n_vertices > 100
+
+
+def test_an_srdf_sole_size_without_an_attribute_is_a_model_error_naming_it(tmp_path):
+    text = talos.srdf_path().read_text(encoding="utf-8")
+    broken = tmp_path / "talos.srdf"
+    broken.write_text(text.replace('depth="', 'deep="'), encoding="utf-8")  # both feet
+    assert talos.sole_size().ankle_height > 0.0  # the installed file has it
+    with pytest.raises(ModelError, match=r"talos\.srdf: no attribute named '.*size@depth'"):
+        talos.sole_size(broken)
+
+
+def test_a_urdf_or_srdf_element_without_an_attribute_is_a_model_error_naming_it():
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    joint = ET.fromstring('<joint name="j"><child link="body"/></joint>')
+    assert talos_mujoco._attribute(joint, "child", "link", Path("x.urdf")) == "body"
+    assert talos_mujoco._attribute(joint, ".", "name", Path("x.urdf")) == "j"
+    with pytest.raises(ModelError, match=r"x\.urdf: no attribute named 'joint/child@mass'"):
+        talos_mujoco._attribute(joint, "child", "mass", Path("x.urdf"))
+    with pytest.raises(ModelError, match=r"x\.urdf: no attribute named 'joint/parent@link'"):
+        talos_mujoco._attribute(joint, "parent", "link", Path("x.urdf"))

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import Any
 
 from lola_sim.result import without_timings
 
 
-def differences(a: object, b: object, path: str = "") -> list[str]:
+def differences(a: Any, b: Any, path: str = "") -> list[str]:
     """The paths at which two JSON values differ."""
     if type(a) is not type(b):
         return [f"{path}: {type(a).__name__} / {type(b).__name__}"]

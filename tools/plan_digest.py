@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from typing import Any
 
 import numpy as np
 
@@ -94,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
         return 1 if compare(*args.compare) else 0
     if not args.out:
         parser.error("give the digest file to write, or --compare BEFORE AFTER")
-    np.savez_compressed(args.out, **digest(args.scenarios, args.methods))
+    arrays: dict[str, Any] = digest(args.scenarios, args.methods)  # (numpy's stub types **kwds as bool)
+    np.savez_compressed(args.out, **arrays)
     print("wrote", args.out)
     return 0
 

@@ -43,7 +43,7 @@ from lola_sim.control.force_control import (
 from lola_sim.control.reference import ReferenceSamples
 from lola_sim.control.support import SupportOffsets
 from planners.errors import UsageError
-from planners.ik import WholeBodyIK
+from planners.ik import IKResult, IKStep, WholeBodyIK
 from planners.ik_config import IKConfig
 from planners.ik_targets import IKTargets
 from planners.robot import SIDES, RobotDescription
@@ -233,7 +233,7 @@ class WalkingController:
         Raises:
             UsageError: called before :meth:`set_reference` and :meth:`reset`.
         """
-        if self._ref is None or self._q_ik is None:
+        if self._ref is None or self._columns is None or self._q_ik is None:
             raise UsageError("WalkingController.update called before set_reference and reset")
         cfg, ref, col = self.config, self._ref, self._columns
         first, second = SIDES  # per-side dicts written out: a comprehension costs a call every tick
@@ -281,6 +281,7 @@ class WalkingController:
         shift = self.support.shift
         com_target = np.array([cx + dc[0] - shift[0], cy_ + dc[1] - shift[1], cz])
         t_ik = time.perf_counter()
+        result: IKStep | IKResult
         if cfg.ik_iterations == 1:  # the default: one step, no second model evaluation for the residual
             foot_position, foot_rotation = self._modified_feet(k)
             result = self.ik.track(
@@ -340,11 +341,12 @@ class WalkingController:
     def _modified_feet(self, k: int) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         """Sole targets of sample ``k`` in the IK frame with the admittance modifications: positions [m] and
         orientations per side (what :meth:`_targets` puts into its :class:`IKTargets`)."""
-        ref, admittance, offset = self._ref, self.admittance, self.support.offset
+        ref, col = self._loaded("_modified_feet")
+        admittance, offset = self.admittance, self.support.offset
         d0, d1 = self.support.shift
         position, rotation = {}, {}
         for s in SIDES:
-            xs, ys, zs = self._columns.foot_position[s]
+            xs, ys, zs = col.foot_position[s]
             x, y, z = xs[k], ys[k], zs[k]
             o = offset[s]
             position[s] = np.array((x + (o[0] - d0), y + (o[1] - d1), z + admittance.height(s)))
@@ -355,7 +357,7 @@ class WalkingController:
     def _targets(self, k: int, com_target: np.ndarray, modified: bool = True) -> IKTargets:
         """IK targets of sample ``k``: CoM target, torso heading, soles with the admittance modifications of
         :meth:`_modified_feet` (``modified``) or as planned."""
-        ref = self._ref
+        ref, col = self._loaded("_targets")
         if modified:
             foot_position, foot_rotation = self._modified_feet(k)
         else:
@@ -366,8 +368,18 @@ class WalkingController:
             torso_rotation=ref.torso_rotation[k],
             foot_position=foot_position,
             foot_rotation=foot_rotation,
-            toe_angle={s: self._columns.toe_angle[s][k] for s in SIDES},
+            toe_angle={s: col.toe_angle[s][k] for s in SIDES},
         )
+
+    def _loaded(self, caller: str) -> tuple[ReferenceSamples, _Columns]:
+        """The reference and its columns (:meth:`set_reference`).
+
+        Raises:
+            UsageError: no reference yet.
+        """
+        if self._ref is None or self._columns is None:
+            raise UsageError(f"WalkingController.{caller} called before set_reference")
+        return self._ref, self._columns
 
     def _filter_wrenches(
         self, state: EstimatedState, ref: ReferenceSamples, k: int

@@ -10,7 +10,7 @@ same holds for roll (positive roll lifts the foot's left edge): d(roll)/dt = K_T
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -180,7 +180,7 @@ class FootAdmittance:
         """Height modification of one foot [m]."""
         return 0.5 * self.height_difference if side == SIDES[0] else -0.5 * self.height_difference
 
-    def update(self, desired: Mapping[str, Wrench], measured: Mapping[str, Wrench]) -> None:
+    def update(self, desired: Mapping[str, Wrench], measured: Mapping[str, Sequence[float]]) -> None:
         """One tick. ``desired`` holds the contact feet only; the others relax to the plan.
 
         In double support the height difference follows the vertical force difference: a foot that

@@ -23,9 +23,7 @@ def measured_zmp(
     return zmp_of_foot_wrenches(feet, min_force)
 
 
-def zmp_of_foot_wrenches(
-    feet: Sequence[tuple[Sequence[float], Sequence[float], Sequence[float]]], min_force: float
-) -> np.ndarray:
+def zmp_of_foot_wrenches(feet: Sequence[tuple[Sequence[float], ...]], min_force: float) -> np.ndarray:
     """:func:`measured_zmp` on (sole point [m], force [N], torque [N m]) per foot as floats, world axes.
 
     The scalar form the estimator calls every tick (no per-foot numpy arrays). Feet whose vertical force is

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
@@ -155,8 +156,15 @@ class ClosedLoop:
 
     #: The wall-clock sections of a tick: the controller without its IK, the whole-body IK, the MuJoCo step,
     #: sensor read plus state estimation, the log row (and the recording's, when one is due), the fall check.
-    SECTIONS = ("control", "ik", "physics", "sensing_estimation", "logging", "fall_check")
-    RELEASES_GIL = False  # Python code throughout
+    SECTIONS: ClassVar[tuple[str, ...]] = (
+        "control",
+        "ik",
+        "physics",
+        "sensing_estimation",
+        "logging",
+        "fall_check",
+    )
+    RELEASES_GIL: ClassVar[bool] = False  # Python code throughout
     tick_build = "python"
 
     @property
@@ -180,13 +188,14 @@ class ClosedLoop:
 
     def _log_row(self) -> int:
         """The last tick's row of :attr:`log` (measured and planned quantities, tick time, IK residual)."""
-        out, frame, log = self.output, self.frame, self._log
+        out, frame, state, log = self.output, self.frame, self.state, self._log
+        assert out is not None and frame is not None and state is not None  # a tick has run (step)
         row = log.next_row()
         log.q[row] = frame.q
         log.q_dot[row] = frame.q_dot
         log.com[row] = self.ground_truth_com()
         log.com_planned[row] = out.com_reference
-        log.zmp[row] = self.state.zmp
+        log.zmp[row] = state.zmp
         log.zmp_planned[row] = out.zmp_reference
         log.tick_time[row] = self.tick_time
         log.ik_residual[row] = out.ik_residual
@@ -223,6 +232,7 @@ class ClosedLoop:
         d = self.data
         out, frame, state = self.output, self.frame, self.state
         ref = self.controller.reference  # the sample the controller tracked, as for the other planned series
+        assert out is not None and frame is not None and state is not None and ref is not None  # after step
         sink.log_tick(
             d.time,
             q=frame.q,
@@ -238,7 +248,7 @@ class ClosedLoop:
             xquat=d.xquat,
         )
 
-    def reset(self, qpos: np.ndarray, feet: dict[str, FootPose], reference: ReferenceSamples) -> None:
+    def reset(self, qpos: np.ndarray, feet: Mapping[str, FootPose], reference: ReferenceSamples) -> None:
         """Put the robot at rest in the IK solution of the reference's first sample (solved to convergence
         from ``qpos``, whose soles are ``feet``), start the odometry at ``feet`` and the IK there.
 
@@ -263,6 +273,7 @@ class ClosedLoop:
         """One tick: control from the current sensors, then one MuJoCo step, then read the sensors."""
         clock = time.perf_counter
         t0 = clock()
+        assert self.state is not None  # reset() estimated the first state
         self.output = self.controller.update(self.state)
         self.data.ctrl[self.actuators] = self.output.joint_targets
         t1 = clock()

@@ -219,9 +219,11 @@ class SensorReader:
 
     def _noisy(self, f: SensorFrame) -> SensorFrame:
         n, rng = self.noise, self._rng
+        assert rng is not None  # read() calls this only with noise
         tilt = rng.normal(0.0, n.tilt_std, 3) if n.tilt_std > 0.0 else np.zeros(3)
         quat = np.zeros(4)
-        mujoco.mju_axisAngle2Quat(quat, tilt / max(np.linalg.norm(tilt), 1e-12), np.linalg.norm(tilt))
+        angle = float(np.linalg.norm(tilt))
+        mujoco.mju_axisAngle2Quat(quat, tilt / max(angle, 1e-12), angle)
         dmat = np.zeros(9)
         mujoco.mju_quat2Mat(dmat, quat)
         std = np.array([[n.force_std] * 3, [n.torque_std] * 3])

@@ -96,12 +96,43 @@ class RecordingSink(Protocol):
         """Whether a sample at ``t`` would keep anything (a tick skips gathering its values otherwise)."""
         ...
 
-    def log_tick(self, t: float, **series: np.ndarray | float | Mapping[str, np.ndarray]) -> None:
-        """One tick's measured and planned series and body poses (the Python tick)."""
+    def log_tick(
+        self,
+        t: float,
+        *,
+        q: np.ndarray,
+        q_planned: np.ndarray,
+        torso_height: float,
+        torso_height_planned: float,
+        com: np.ndarray,
+        com_planned: np.ndarray,
+        zmp: np.ndarray,
+        zmp_planned: np.ndarray,
+        foot_wrench: Mapping[str, np.ndarray],
+        xpos: np.ndarray,
+        xquat: np.ndarray,
+    ) -> None:
+        """One tick's measured and planned series and body poses (the Python tick): joint angles [rad],
+        torso-point heights, CoM [m], ZMP (x, y) [m], per foot (6,) force [N] and torque [N m], MuJoCo's
+        xpos and xquat."""
         ...
 
-    def log_ticks(self, t: np.ndarray, **series: np.ndarray) -> None:
-        """Many ticks' series at once, a row per time in ``t`` (the compiled tick)."""
+    def log_ticks(
+        self,
+        t: np.ndarray,
+        *,
+        q: np.ndarray,
+        q_planned: np.ndarray,
+        torso_height: np.ndarray,
+        torso_height_planned: np.ndarray,
+        com: np.ndarray,
+        com_planned: np.ndarray,
+        zmp: np.ndarray,
+        zmp_planned: np.ndarray,
+        foot_wrench: np.ndarray,
+    ) -> None:
+        """Many ticks' series at once, a row per time in ``t`` (the compiled tick); the quantities of
+        :meth:`log_tick` as arrays with a row per time (``foot_wrench`` (n, 2, 6) in ``SIDES`` order)."""
         ...
 
     def log_poses(self, t: np.ndarray, xpos: np.ndarray, xquat: np.ndarray) -> None:
@@ -122,9 +153,14 @@ class Tick(Protocol):
     RELEASES_GIL: ClassVar[bool]
     """Whether :meth:`advance` releases Python's GIL while it walks (so that a planning thread runs
     meanwhile)."""
-    tick_build: str
-    """How this tick's code runs: ``python`` (the reference), ``aot`` (the compiled tick's extension built
-    ahead of time) or ``jit`` (the compiled tick by Numba's JIT); the result's ``extra["tick_build"]``."""
+
+    @property
+    def tick_build(self) -> str:
+        """How this tick's code runs: ``python`` (the reference), ``aot`` (the compiled tick's extension
+        built ahead of time) or ``jit`` (the compiled tick by Numba's JIT); the result's
+        ``extra["tick_build"]``."""
+        ...
+
     scene: Scene
     robot: RobotDescription
     model: mujoco.MjModel

@@ -165,7 +165,7 @@ def save_image(frames: list[np.ndarray], config: RenderConfig) -> tuple[Path, tu
             optimize=True,
         )
         with Image.open(out) as gif:  # Pillow merges identical consecutive frames (a robot standing still)
-            return out, images[0].size, gif.n_frames
+            return out, images[0].size, int(getattr(gif, "n_frames", 1))  # a GIF's frame count (Pillow)
     strip = np.concatenate(frames, axis=1)
     Image.fromarray(strip).save(out)
     return out, (strip.shape[1], strip.shape[0]), 1

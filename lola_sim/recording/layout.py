@@ -87,7 +87,7 @@ def body_name(model: mujoco.MjModel, body: int) -> str:
     return model.body(body).name or f"body_{body}"
 
 
-def body_shapes(model: mujoco.MjModel, body: int) -> dict[str, object]:
+def body_shapes(model: mujoco.MjModel, body: int) -> dict[str, rr.AsComponents]:
     """The visual geoms of ``body`` as Rerun primitives in the body frame, by child entity name."""
     geoms = [
         g for g in range(model.ngeom) if model.geom_bodyid[g] == body and model.geom_group[g] == VISUAL_GROUP
@@ -106,7 +106,7 @@ def body_shapes(model: mujoco.MjModel, body: int) -> dict[str, object]:
             kinds[kind].append(g)
         elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
             meshes.append(g)
-    shapes: dict[str, object] = {}
+    shapes: dict[str, rr.AsComponents] = {}
     if meshes:  # the mesh geoms of a body as one triangle mesh (Talos' URDF meshes)
         shapes["meshes"] = _body_mesh(model, meshes)
     for kind, ids in kinds.items():
@@ -182,10 +182,10 @@ def floor_extent(terrain: Terrain) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def world_statics(model: mujoco.MjModel, bodies: list[int], terrain: Terrain) -> dict[str, object]:
+def world_statics(model: mujoco.MjModel, bodies: list[int], terrain: Terrain) -> dict[str, rr.AsComponents]:
     """The static 3-D content by entity path: axes convention, floor, terrain boxes, the bodies' shapes."""
     lo, hi = floor_extent(terrain)
-    out: dict[str, object] = {
+    out: dict[str, rr.AsComponents] = {
         "world": rr.ViewCoordinates.RIGHT_HAND_Z_UP,
         "world/floor": rr.Boxes3D(
             centers=[*(0.5 * (lo + hi)), -0.005],

@@ -71,8 +71,9 @@ class PlanHistory:
             for key in ("z_min", "z_max"):
                 if key in diag:
                     plan[key] = np.asarray(diag[key], float)[keep]
-            if isinstance(diag.get("q_2d"), Mapping):
-                plan["q_2d"] = {j: np.asarray(v, float)[keep] for j, v in diag["q_2d"].items()}
+            q_2d = diag.get("q_2d")
+            if isinstance(q_2d, Mapping):
+                plan["q_2d"] = {j: np.asarray(v, float)[keep] for j, v in q_2d.items()}
         self._plans.append(plan)
 
     def send(self, rec: rr.RecordingStream, robot: RobotDescription, joint_names: tuple[str, ...]) -> None:

@@ -8,8 +8,10 @@ holds.
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pyarrow as pa
@@ -112,8 +114,10 @@ def read_recording(path: str | Path) -> Recording:
             poses[entity].append((t, _column(batch, _TRANSLATION), _column(batch, _QUATERNION)))
     return Recording(
         path=path,
-        scalars={e: _sorted(parts) for e, parts in scalars.items()},
-        transforms={e: _sorted(parts) for e, parts in poses.items()},
+        scalars={e: cast(tuple[np.ndarray, np.ndarray], _sorted(parts)) for e, parts in scalars.items()},
+        transforms={
+            e: cast(tuple[np.ndarray, np.ndarray, np.ndarray], _sorted(parts)) for e, parts in poses.items()
+        },
         scenario=scenario,
     )
 
@@ -130,7 +134,7 @@ def _scenario_of(batch: pa.RecordBatch) -> str | None:
     return None
 
 
-def _sorted(parts: list[tuple[np.ndarray, ...]]) -> tuple[np.ndarray, ...]:
+def _sorted(parts: Sequence[tuple[np.ndarray, ...]]) -> tuple[np.ndarray, ...]:
     arrays = [np.concatenate([p[k] for p in parts]) for k in range(len(parts[0]))]
     order = np.argsort(arrays[0], kind="stable")
     return tuple(a[order] for a in arrays)

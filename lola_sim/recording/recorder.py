@@ -163,7 +163,7 @@ class Recorder:
                 f"{q.size}, {q_planned.size} angles",
                 f"{n} joint angles each",
             )
-        parts = [
+        parts: list[np.ndarray | list[float]] = [
             [t],
             q,
             q_planned,

@@ -18,11 +18,12 @@ import contextlib
 import signal
 import threading
 from collections.abc import Iterator
+from typing import Any
 
 #: The signals handled: Ctrl-C and the polite kill (``kill PID``, a service manager's stop).
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-_state = {"shield": 0, "received": [], "installed": False, "start_up": False}
+_state: dict[str, Any] = {"shield": 0, "received": [], "installed": False, "start_up": False}
 
 
 def _handler(signum: int, frame: object) -> None:
@@ -70,11 +71,12 @@ def interruption_in(exc: BaseException) -> KeyboardInterrupt | None:
     """The :class:`KeyboardInterrupt` that is ``exc`` or caused it (an extension module whose import a
     signal interrupted raises ``ImportError("initialization failed")`` from it), or ``None``."""
     seen: set[int] = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return exc
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return current
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
     return None
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -137,7 +137,7 @@ class RunLog:
         times = self._section_times
         return {name: _stats(times[:, i]) for i, name in enumerate(self.section_names) if len(times)}
 
-    def result_fields(self) -> dict[str, object]:
+    def result_fields(self) -> dict[str, Any]:
         """Joint-limit margins and time at limit, joint-velocity cost, CoM/ZMP errors, tick timing.
 
         The joint measures are those of :mod:`planners.evaluation` on the tick times ``arange(n) * dt``

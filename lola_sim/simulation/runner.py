@@ -289,9 +289,9 @@ class _Run:
         time of the thread that planned it [s]. Reads only ``previous`` and the generator, so it may run in
         the planning thread (:meth:`_plan_and_walk`)."""
         t0, c0 = time.perf_counter(), time.thread_time()
-        pattern = (
-            self.generator.first_pattern() if previous is None else self.generator.next_pattern(previous)
-        )
+        generator = self.generator
+        assert generator is not None  # built before the first cycle (_plan_and_walk)
+        pattern = generator.first_pattern() if previous is None else generator.next_pattern(previous)
         return pattern, time.perf_counter() - t0, time.thread_time() - c0
 
     def _take(self, pattern: Pattern, seconds: float, cpu_seconds: float) -> Pattern:

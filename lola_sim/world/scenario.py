@@ -16,6 +16,7 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -97,7 +98,7 @@ class Scenario:
 
 def _step_defaults() -> dict[str, float]:
     """Defaults of step time, double-support share and clearance: those of :class:`StepCommand`."""
-    fields = {f.name: f.default for f in dataclasses.fields(StepCommand)}
+    fields = {f.name: cast(float, f.default) for f in dataclasses.fields(StepCommand)}  # each has a default
     return {
         "step_time": fields["duration"],
         "double_support": fields["double_support_share"],

@@ -97,11 +97,12 @@ def sole_size(srdf: Path | None = None) -> SoleSize:
     size = ET.parse(srdf).getroot().find("specificities/feet/left/size")
     if size is None:
         raise ModelError(str(srdf), "element", "specificities/feet/left/size")
-    return SoleSize(
-        length=float(size.get("width")),
-        width=float(size.get("height")),
-        ankle_height=float(size.get("depth")),
-    )
+    values = [size.get(key) for key in ("width", "height", "depth")]
+    for key, value in zip(("width", "height", "depth"), values, strict=True):
+        if value is None:
+            raise ModelError(str(srdf), "attribute", f"specificities/feet/left/size@{key}")
+    width, height, depth = (float(v) for v in values if v is not None)
+    return SoleSize(length=width, width=height, ankle_height=depth)
 
 
 @dataclass(frozen=True)

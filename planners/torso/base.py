@@ -6,7 +6,7 @@ import importlib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Protocol, TypeVar, get_type_hints
+from typing import Any, Protocol, TypeVar, cast, get_type_hints
 
 import numpy as np
 
@@ -136,7 +136,7 @@ def config_from_options(config_type: type[_Config], options: Mapping[str, object
             raises for a value out of range.
     """
     hints = get_type_hints(config_type)
-    names = [f.name for f in fields(config_type)]
+    names = [f.name for f in fields(cast(Any, config_type))]
     values = {}
     for key, value in options.items():
         if key not in names:
@@ -168,9 +168,12 @@ def _typed(field_type: object, value: object, config: str, key: str) -> object:
             else not isinstance(value, bool)
             and (isinstance(value, int) or (field_type is float and isinstance(value, float)))
         )
-        if not ok or not math.isfinite(value):
+        if not ok:
             raise ConfigError(config, key, f"got {value!r}", _KIND[field_type])
-        return float(value) if field_type is float else value
+        number = cast(float, value)  # a bool, or an int or float that is no bool (checked above)
+        if not math.isfinite(number):
+            raise ConfigError(config, key, f"got {value!r}", _KIND[field_type])
+        return float(number) if field_type is float else value
     if isinstance(field_type, type) and not isinstance(value, field_type):
         raise ConfigError(config, key, f"got {value!r}", f"a {field_type.__name__} (not settable as text)")
     return value

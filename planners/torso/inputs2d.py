@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -73,7 +74,7 @@ def headings(context: TorsoHeightContext, t: np.ndarray) -> tuple[dict[str, np.n
     torso_yaw = context.torso_yaw
     if isinstance(torso_yaw, MeanYaw) and torso_yaw.foot_yaw is context.foot_yaw:
         # MeanYaw's sum over the foot yaws sampled above (the generator's torso yaw), not sampled again
-        return foot_yaw, 0.5 * sum(foot_yaw[s] for s in SIDES)
+        return foot_yaw, cast(np.ndarray, 0.5 * sum(foot_yaw[s] for s in SIDES))
     if torso_yaw is not None:
         return foot_yaw, np.asarray(torso_yaw(t), dtype=float).reshape(t.shape)
     left, right = foot_yaw["left"], foot_yaw["right"]

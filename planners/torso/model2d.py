@@ -175,7 +175,7 @@ class Model2D:
         z_min = hip_min.max(axis=1) + self.hip_drop
         return z_min[0], hip_max.min(axis=0) + self.hip_drop, z_min[1]
 
-    def z_at_knee(self, inputs: SagittalInputs, knee: float) -> np.ndarray:
+    def z_at_knee(self, inputs: SagittalInputs, knee: float | np.ndarray) -> np.ndarray:
         """Highest torso height z_b [m] at which both legs keep at least ``knee`` [rad] of knee flexion, (n,).
 
         Eqs. (2)-(3) with the hip-ankle distance of a leg bent by ``knee`` in place of L_max (``knee = 0``

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -226,7 +227,7 @@ class OffStrategy:
             float(context.initial.acceleration[2]),
         )
         finals = [self._preview_height(context, s, float(z_max[i])) for s, i in zip(steps, ends, strict=True)]
-        report = {"status": "given", "cost_final": np.nan, "evaluations": 0}
+        report: dict[str, Any] = {"status": "given", "cost_final": np.nan, "evaluations": 0}
         search: dict[str, object] = {"candidates": np.empty((0, 2))}
         z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
         if steps[0].final_torso_height is None:
@@ -296,7 +297,7 @@ class OffStrategy:
         except _BudgetSpent:
             status = "max_time"
         best = min(cost.record, key=lambda r: r[1])
-        report = {
+        report: dict[str, Any] = {
             "status": status,
             "cost_final": best[1],
             "evaluations": len(cost.record),

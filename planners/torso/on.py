@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import nlopt
 import numpy as np
@@ -529,16 +530,15 @@ def build_problem(context: TorsoHeightContext, cfg: OnConfig, models: Model2DCac
     use_acceleration = cfg.w_acceleration > 0.0 or cfg.w_acceleration_limit > 0.0
     z_map, *acceleration_maps = spline.linear_maps(t, (0, 2) if use_acceleration else (0,))
     acceleration = acceleration_maps[0] if use_acceleration else None
-    t1 = tuple(t1 for t1, _ in times)
-    p_init, knot_map = initial_solution_and_knot_map(spline, steps, t1, t, z_max, cfg)
+    t1s = tuple(t1 for t1, _ in times)
+    p_init, knot_map = initial_solution_and_knot_map(spline, steps, t1s, t, z_max, cfg)
     z_floor = height_floor(model, inputs, steps, context.nominal_height, cfg.floor_knee)
     z_top = model.z_at_knee(inputs, top_knee_reserve(steps, t, cfg))  # z_max for zero reserves
-    z_max_weight = landing_weight(steps, t, cfg)
-    if np.all(z_max_weight == cfg.w_z_max):
-        z_max_weight = None  # no deep landing in the horizon
+    landing = landing_weight(steps, t, cfg)
+    z_max_weight = None if np.all(landing == cfg.w_z_max) else landing  # None: no deep landing in the horizon
     cost = TorsoCost(model, inputs, z_map, z_top, cfg, z_floor, acceleration, z_max_weight)
     return OnProblem(
-        model, inputs, z_min, z_max, z_floor, z_min_software, t1, spline, z_map, cost, p_init, knot_map
+        model, inputs, z_min, z_max, z_floor, z_min_software, t1s, spline, z_map, cost, p_init, knot_map
     )
 
 
@@ -616,7 +616,7 @@ class OnStrategy:
     ):
         """SLSQP within the evaluation budget (and the wall-clock cap in real-time mode); returns the best
         point seen (never worse than the start)."""
-        best = {"p": p_init.copy(), "f": f_init}
+        best: dict[str, Any] = {"p": p_init.copy(), "f": f_init}
         # NLopt's SLSQP with box bounds stops after one evaluation when the gradient is huge (~1e6, a bad
         # initial solution): it sees a scaled cost, of order one at the start.
         scale = 1.0 / max(f_init, 1.0)

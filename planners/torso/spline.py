@@ -51,7 +51,7 @@ class TorsoSpline:
         PlanningError: fewer than two knots, knots not strictly increasing, or a non-finite initial state.
     """
 
-    def __init__(self, knots: Sequence[float], initial: Sequence[float]):
+    def __init__(self, knots: Sequence[float] | np.ndarray, initial: Sequence[float] | np.ndarray):
         self.knots = np.asarray(knots, dtype=float)
         self.initial = np.asarray(initial, dtype=float)
         if self.knots.ndim != 1 or self.knots.size < 2:

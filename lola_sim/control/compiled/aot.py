@@ -39,8 +39,10 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -142,7 +144,20 @@ def c_compiler() -> str | None:
     return shutil.which(program)
 
 
-class AotTick:
+class TickFunctions:
+    """The tick's functions of one build, an attribute per name of :data:`EXPORTS` (set by the build:
+    :class:`AotTick`, ``tick_arguments.JitTick``); the annotations say what a caller may use."""
+
+    walk_ticks: Callable[..., Any]
+    estimate: Callable[..., Any]
+    reset: Callable[..., Any]
+    control_tick: Callable[..., Any]
+    write_ctrl: Callable[..., Any]
+    sense_tick: Callable[..., Any]
+    record_tick: Callable[..., Any]
+
+
+class AotTick(TickFunctions):
     """The functions of one built extension (the names of :data:`EXPORTS`), with their argument types."""
 
     build = "aot"

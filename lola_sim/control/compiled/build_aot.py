@@ -54,10 +54,12 @@ def build(specs: dict[str, list], output: Path, cpu: str = "host") -> None:
             flags.release_gil = True
         return compile_extra(typingctx, targetctx, func, args, return_type, flags, **kwargs)
 
-    pycc_compiler.compile_extra = compile_export  # this child process builds nothing else
+    # this child process builds nothing else (Numba's stub types compile_extra narrower than it is called)
+    pycc_compiler.compile_extra = compile_export  # type: ignore[assignment]
 
     class TickCC(CC):  # the guard's C source compiled and linked into the extension with Numba's helpers
-        _mixin_sources: ClassVar[list[str]] = [*CC._mixin_sources, str(aot.GUARD_SOURCE)]
+        # CC assigns it per instance in its __init__ from the class attribute (mypy: an instance variable)
+        _mixin_sources: ClassVar[list[str]] = [*CC._mixin_sources, str(aot.GUARD_SOURCE)]  # type: ignore[misc]
 
     cc = TickCC(output.name.split(".")[0])
     cc.output_dir = str(output.parent)

@@ -277,7 +277,8 @@ class EstimateArrays(NamedTuple):
         """Zeroed outputs for ``n_joints`` encoders and a configuration of ``nq`` coordinates."""
         shapes = [(n_joints,), (n_joints,), (nq,), (3,), (3, 3), (3,), (3,), (2,), (2,), (3,), (3,), (3,)]
         more = [np.zeros((2, 3)), np.zeros((2, 3, 3)), np.zeros((2, 3)), np.zeros((2, 3))]
-        return cls(*(np.zeros(shape) for shape in shapes), np.zeros(2, dtype=np.bool_), *more)
+        # (mypy cannot count the unpacked arrays: twelve of `shapes`, the contact flags, the four of `more`)
+        return cls(*(np.zeros(shape) for shape in shapes), np.zeros(2, dtype=np.bool_), *more)  # type: ignore[call-arg]
 
 
 def estimator_arrays(

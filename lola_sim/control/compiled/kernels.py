@@ -150,7 +150,8 @@ def jit() -> None:
 
     from lola_sim.control.compiled import cache_dir
 
-    numba.config.CACHE_DIR = str(cache_dir())  # read when each cached function is decorated (below)
+    # read when each cached function is decorated (below); numba.config sets its names at import (untyped)
+    numba.config.CACHE_DIR = str(cache_dir())  # type: ignore[attr-defined]
     for name in KERNEL_MODULES:
         importlib.import_module(f"{_PACKAGE}.{name}")
     for prepare in _BEFORE_JIT:  # c_calls: libmujoco's symbols and the mj_step guard, for Numba's linking

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
@@ -56,8 +56,8 @@ class CompiledClosedLoop:
     ``frame``, ``state`` and ``output`` are snapshots of the compiled arrays, built when read.
     """
 
-    SECTIONS = SECTIONS
-    RELEASES_GIL = True  # walk_ticks is compiled with nogil=True
+    SECTIONS: ClassVar[tuple[str, ...]] = SECTIONS
+    RELEASES_GIL: ClassVar[bool] = True  # walk_ticks is compiled with nogil=True
 
     def __init__(
         self,
@@ -152,7 +152,7 @@ class CompiledClosedLoop:
         rng = self.sensors.rng
         state = None if rng is None else rng.bit_generator.state
         self.python.reset(qpos, feet, reference)
-        if rng is not None:
+        if rng is not None and state is not None:  # (state is None exactly when rng is)
             rng.bit_generator.state = state
         tick = self.tick
         self.set_reference(reference)

@@ -3,6 +3,7 @@ code."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -61,7 +62,7 @@ class ReferenceArrays(NamedTuple):
         def arr(x: object) -> np.ndarray:
             return np.ascontiguousarray(np.asarray(x, dtype=np.float64))
 
-        def sides(per_side: object) -> np.ndarray:
+        def sides(per_side: Mapping[str, object]) -> np.ndarray:
             return arr(np.stack([np.asarray(per_side[s], dtype=np.float64) for s in SIDES]))
 
         return cls(

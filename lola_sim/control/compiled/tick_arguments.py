@@ -13,6 +13,7 @@ the ahead-of-time built extension (lola_sim.control.compiled.aot; no Numba in th
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -37,8 +38,11 @@ from lola_sim.world.scene import Scene, robot_root_body
 from planners.errors import NumericalError, SimulationError, UsageError
 from planners.robot import RobotDescription
 
+if TYPE_CHECKING:
+    import pinocchio as pin
 
-class JitTick:
+
+class JitTick(aot.TickFunctions):
     """The functions of :data:`~lola_sim.control.compiled.aot.EXPORTS` compiled by Numba's JIT in this
     process (kernels: Numba is imported, and each compiles or loads from its disk cache on first use)."""
 
@@ -93,7 +97,7 @@ class TickArguments:
         joints: JointTable,
         controller: ControllerConfig,
         estimator: EstimatorConfig | None,
-        pin_model: object,
+        pin_model: pin.Model,
         sensors: SensorReader,
         min_upper_body_height: float,
     ):

@@ -49,6 +49,7 @@ class TickRecord:
 
     def reserve(self, rows: int, ticks: int) -> None:
         """Room for ``rows`` tick rows in all and the poses of ``ticks`` more ticks (grown, rows kept)."""
+        old: tuple[np.ndarray, ...]
         while rows > len(self.t):
             old = (self.t, self.q_planned, self.torso, self.wrench)
             self._allocate_ticks(2 * len(self.t))

@@ -61,7 +61,7 @@ def _urdf_for_mujoco(pin_model: pin.Model) -> str:
     joints = root.findall("joint")
     for joint in joints:
         root.remove(joint)
-    for joint in sorted(joints, key=lambda j: order[j.find("child").get("link")]):
+    for joint in sorted(joints, key=lambda j: order[_attribute(j, "child", "link", talos.urdf_path())]):
         root.append(joint)
     extension = ET.SubElement(root, "mujoco")
     ET.SubElement(extension, "compiler", discardvisual="false", fusestatic="true")
@@ -71,7 +71,25 @@ def _urdf_for_mujoco(pin_model: pin.Model) -> str:
 def _rotor_armature() -> dict[str, float]:
     """Reflected rotor inertia I_rotor * n^2 of each joint in the SRDF's ``<rotor_params>`` [kg m^2]."""
     params = ET.parse(talos.srdf_path()).getroot().findall("rotor_params/joint")
-    return {p.get("name"): float(p.get("mass")) * float(p.get("gear_ratio")) ** 2 for p in params}
+    path = talos.srdf_path()
+    return {
+        _attribute(p, ".", "name", path): float(_attribute(p, ".", "mass", path))
+        * float(_attribute(p, ".", "gear_ratio", path)) ** 2
+        for p in params
+    }
+
+
+def _attribute(element: ET.Element, child: str, name: str, path: Path) -> str:
+    """Attribute ``name`` of ``element``'s ``child`` (``.``: the element itself) in the file ``path``.
+
+    Raises:
+        ModelError: the child or the attribute is missing (a broken example-robot-data install).
+    """
+    found = element.find(child)
+    value = None if found is None else found.get(name)
+    if value is None:
+        raise ModelError(str(path), "attribute", f"{element.tag}/{child}@{name}")
+    return value
 
 
 def _style_geoms(spec: mujoco.MjSpec) -> None:
