@@ -10,16 +10,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TypeVar
 
-#: The number type an argparse ``type`` of :func:`bounded` gives.
-_Number = TypeVar("_Number", int, float)
+#: The type an argparse ``type`` of :func:`bounded` gives (a number, or a name checked against a list).
+_Value = TypeVar("_Value", int, float, str)
 
 
 def bounded(
-    convert: Callable[[str], _Number], ok: Callable[[_Number], bool], allowed: str
-) -> Callable[[str], _Number]:
+    convert: Callable[[str], _Value], ok: Callable[[_Value], bool], allowed: str
+) -> Callable[[str], _Value]:
     """An argparse ``type``: ``convert`` the text, and reject what is not ``ok`` ("expected <allowed>")."""
 
-    def parse(text: str) -> _Number:
+    def parse(text: str) -> _Value:
         try:
             value = convert(text)
         except ValueError:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import cast
 
 from lola_sim.result import RunResult
 from planners.robots import DEFAULT_ROBOT, leg_joint_names
@@ -33,7 +34,9 @@ def _finite(*values: object) -> bool:
 
 def _pair(d: dict, keys: tuple[str, str], scale: float, fmt: str) -> str:
     a, b = (d.get(k) if isinstance(d, dict) else None for k in keys)
-    return f"{scale * a:{fmt}} / {scale * b:{fmt}}" if _finite(a, b) else NA
+    if not _finite(a, b):
+        return NA
+    return f"{scale * cast(float, a):{fmt}} / {scale * cast(float, b):{fmt}}"
 
 
 def _margin(result: RunResult) -> str:
@@ -42,7 +45,7 @@ def _margin(result: RunResult) -> str:
     margins = {k: v for k, v in result.joint_limit_margin.items() if k in legs and _finite(v)}
     if not margins:
         return NA
-    joint = min(margins, key=margins.get)
+    joint = min(margins, key=lambda k: margins[k])
     return f"{math.degrees(margins[joint]):.1f} ({joint})"
 
 
@@ -56,7 +59,7 @@ def _at_limit(result: RunResult) -> str:
     if not times:
         return NA
     total = sum(times.values())
-    joint = max(times, key=times.get)
+    joint = max(times, key=lambda k: times[k])
     return f"{total:.3f}" + (f" ({joint})" if total > 0.0 else "")
 
 

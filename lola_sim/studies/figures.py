@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
+from typing import TextIO, cast
 
 import matplotlib
 
@@ -42,7 +42,7 @@ class BenchRuns:
         self._cache: dict[tuple[str, str], Recording] = {}
 
     def available(self) -> list[tuple[str, str]]:
-        found = (tuple(p.stem.split("__", 1)) for p in self.runs_dir.glob("*__*.rrd"))
+        found = (cast(tuple[str, str], tuple(p.stem.split("__", 1))) for p in self.runs_dir.glob("*__*.rrd"))
         return sorted(k for k in found if self.only is None or k in self.only)
 
     def methods(self, scenario: str) -> list[str]:

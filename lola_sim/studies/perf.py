@@ -21,7 +21,7 @@ import resource
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -112,10 +112,12 @@ def planner_timings(config: PerfConfig, progress: TextIO | None = None) -> list[
     from lola_sim.simulation.planner_only import plan_walk
 
     scenario = load_scenario(config.scenario)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for method in config.methods:
         for n_steps in config.horizons:
-            cycles, torso, failures = [], [], []
+            cycles: list[float] = []
+            torso: list[float] = []
+            failures: list[str] = []
             for _ in range(config.repeats):
                 walk = plan_walk(scenario, method, n_steps=n_steps)
                 cycles += walk.cycle_time

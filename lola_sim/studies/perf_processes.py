@@ -16,6 +16,7 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import lola_sim.gl_backend as gl_backend
 from lola_sim.defaults import DEFAULT_METHOD
@@ -104,7 +105,7 @@ def measure(case: ProcessCase, repeats: int = 3) -> dict:
                 sim_time, outcome = result["sim_time"], result["outcome"]
                 loop_factors.append(result["real_time_factor"])
                 builds.add(str(result.get("extra", {}).get("tick_build", "?")))
-    row = {
+    row: dict[str, Any] = {
         "name": case.name,
         "command": " ".join(["lola-sim", *case.args]),
         "repeats": repeats,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from datetime import datetime
+from typing import cast
 
 MIB = 1024.0 * 1024.0
 
@@ -14,13 +15,13 @@ def _factors(run: dict) -> str:
     return ", ".join(f"{f:.2f} x" if _finite(f) else "n/a" for f in factors)
 
 
-def _ms(d: dict | None, keys: tuple[str, str] = ("median", "max"), fmt: str = ".2f") -> str:
+def _ms(d: dict | None, keys: tuple[str, ...] = ("median", "max"), fmt: str = ".2f") -> str:
     if not isinstance(d, dict):
         return "n/a"
     values = [d.get(k) for k in keys]
     if any(not isinstance(v, int | float) or not math.isfinite(v) for v in values):
         return "n/a"
-    return " / ".join(f"{1e3 * v:{fmt}}" for v in values)
+    return " / ".join(f"{1e3 * cast(float, v):{fmt}}" for v in values)
 
 
 def _tick(d: dict | None) -> str:

@@ -13,6 +13,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from lola_sim.arguments import add_study_options, bounded, check_study_options, output_dir, positive_int
 from lola_sim.defaults import DEFAULT_METHODS
@@ -253,7 +254,10 @@ def push_map_figure(cells: Sequence[PushCell], settings: PushSettings, path: Pat
         xs = [i + (k - (len(methods) - 1) / 2) * width for i in range(len(directions))]
         brackets = [by[m, x].bracket if (m, x) in by else Bracket(()) for x in directions]
         low = [b.survived or 0.0 for b in brackets]
-        up = [b.fell - b.survived if None not in (b.survived, b.fell) else math.nan for b in brackets]
+        up = [
+            b.fell - b.survived if b.survived is not None and b.fell is not None else math.nan
+            for b in brackets
+        ]
         ax.bar(xs, low, width, yerr=[[0.0] * len(xs), up], capsize=3, label=m)
         for x, b, h in zip(xs, brackets, low, strict=True):
             mark = "falls\nunpushed" if b.survived is None else "≥" if b.fell is None else ""
@@ -261,7 +265,14 @@ def push_map_figure(cells: Sequence[PushCell], settings: PushSettings, path: Pat
     ax.set_xticks(range(len(directions)), directions)
     ax.set_xlabel("push direction (world frame)")
     ax.set(ylabel="largest push survived [N]", ylim=(0, 1.1 * task.high))
-    ax.secondary_yaxis("right", functions=(lambda f: f * d, lambda i: i / d)).set_ylabel("impulse [N s]")
+
+    def impulse(force: Any) -> Any:  # force [N] (arrays from matplotlib) -> impulse [N s] of a d-second push
+        return force * d
+
+    def force(impulse: Any) -> Any:
+        return impulse / d
+
+    ax.secondary_yaxis("right", functions=(impulse, force)).set_ylabel("impulse [N s]")
     ax.set_title(f"Push map: {task.scenario}, push on the upper body at t = {task.at} s for {d} s\nbar: "
                  "largest force survived, error bar: up to the smallest that fell", fontsize=9)  # fmt: skip
     ax.legend(title="torso height", fontsize=8)

@@ -217,7 +217,9 @@ def speed_map_figure(speed_map: SpeedMap, path: Path) -> Path:
             kind, row = speed_map.kind(s, method), speed_map.rows.get((s.cell.name, method))
             x, y = lengths.index(s.cell.length), times.index(s.cell.step_time)
             ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, facecolor=COLORS[kind], edgecolor="white"))
-            note = f"\nfell {row.fall_time:.1f} s" if kind == "fell" and row.fall_time is not None else ""
+            note = ""
+            if kind == "fell" and row is not None and row.fall_time is not None:
+                note = f"\nfell {row.fall_time:.1f} s"
             ax.text(x, y, f"{s.cell.speed:.2f} m/s{note}", ha="center", va="center", fontsize=7)
         ax.set(xlim=(-0.5, len(lengths) - 0.5), ylim=(-0.5, len(times) - 0.5), xlabel="step length L [m]")
         ax.set_xticks(range(len(lengths)), [_num(v) for v in lengths])

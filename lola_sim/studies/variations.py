@@ -294,6 +294,7 @@ def high_step_text(rise: float, step_time: float, *, up: bool) -> str:
     walk starts on (``walk.start`` x = 0 on it, :data:`HIGH_STEP_BEHIND` behind) and four steps on the floor.
     The sole point of the step :data:`PLATFORM_PAST_EDGE` past the edge (as ``platform_20``)."""
     edge = sum(APPROACH) + HIGH_STEP - PLATFORM_PAST_EDGE
+    after: tuple[float, ...]
     if up:
         start, length, after = edge, HIGH_STEP_TOP, PLATFORM_ALONG
         what = f"{100 * rise:g} cm step up onto a platform, ending on it"

@@ -54,13 +54,13 @@ def ankle_step_down(
     sc = load_scenario(scenario)
     t0, t1, down = step_window(planned_steps(plan_walk(sc, "constant")), -1.0)
     back = robot.leg_joint(down[0].stance_side, "ankle_pitch")
-    out = {}
+    out: dict[str, AnkleMargin] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for method in methods:
             path = Path(tmp) / f"{method}.rrd"
             result = run(RunConfig(sc, method, record_path=path))
             rec = read_recording(path)
-            best = None
+            best: AnkleMargin | None = None
             for side in SIDES:
                 joint = robot.leg_joint(side, "ankle_pitch")
                 t, q = rec.series(f"joints/{joint}/measured")
@@ -79,5 +79,6 @@ def ankle_step_down(
                 )  # fmt: skip
                 if best is None or row.hardware_margin < best.hardware_margin:
                     best = row
+            assert best is not None  # a row per side of SIDES (or FindingError)
             out[method] = best
     return out

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from lola_sim.simulation.planner_only import plan_walk
-from lola_sim.studies.findings import planned_steps, step_window
+from lola_sim.studies.findings import FindingError, planned_steps, step_window
 from lola_sim.world.scenario import load_scenario
 from planners.evaluation import evaluate_pattern
 from planners.ik import WholeBodyIK
@@ -107,7 +108,7 @@ def knee_model_gap(
         if step.index not in up:
             continue
         ev = evaluate_pattern(pattern, robot, step.t_start, step.t_end, dt=dt, ik=ik)
-        d = pattern.torso_height.diagnostics
+        d: dict[str, Any] = dict(pattern.torso_height.diagnostics)
         converged &= ev.converged
         pelvis = max(
             pelvis, float(np.abs(ev.joint_angles[:, names.index(robot.pelvis_joints["roll"])]).max())
@@ -129,6 +130,8 @@ def knee_model_gap(
                 best = (knee, t, abs(float(diff[k])), float(diff[k]), legs)
         z3 = np.array([ik.kinematics.torso_point(q)[2] for q in ev.configurations])
         dz = max(dz, float(np.abs(z3 - np.asarray(pattern.torso_height.z_b(ev.times))).max()))
+    if best is None:
+        raise FindingError(f"findings: {scenario} with '{method}' has no step up to measure the knee on")
     joint, t, gap, difference, legs = best
     return KneeModelGap(
         joint, t, gap, difference, below / total, pelvis, yaw, hip, dz, bool(converged), legs
