@@ -55,4 +55,4 @@ docs: setup
 	$(PY) -m lola_sim.studies.docs_sync
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache
+	rm -rf $(VENV) out .pytest_cache .ruff_cache .mypy_cache
