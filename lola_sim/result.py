@@ -15,6 +15,7 @@ import dataclasses
 import json
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -279,10 +280,34 @@ class RunResult:
             ("CoM tracking error rms / max", _rms_max(self.com_tracking_error)),
             ("ZMP tracking error rms / max", _rms_max(self.zmp_tracking_error)),
             ("final position error", num(self.final_position_error, "m")),
+            *([("first signs of the fall", fall_text(self.extra["fall"]))] if "fall" in self.extra else []),
         ]  # fmt: skip
         lines = ["| quantity | value |", "| --- | --- |"]
         lines += [f"| {name} | {value} |" for name, value in rows]
         return "\n".join(lines)
+
+
+def fall_text(fall: Mapping[str, Any]) -> str:
+    """``extra["fall"]`` (``RunLog.fall_signs``) in one line: when and where the CoM left its plan, the leg
+    joints at a limit, the step of the fall."""
+
+    def where(sign: Mapping[str, Any]) -> str:
+        return f"step {sign['step']} of {sign['steps']} ({sign['kind']}, {sign['phase']})"
+
+    parts = []
+    off = fall.get("com_off_plan")
+    if off:
+        mm = 1e3 * float(fall.get("com_off_plan_threshold", 0.0))
+        parts.append(f"CoM {mm:.0f} mm off its plan from t = {off['t']:.2f} s, {where(off)}")
+    else:
+        parts.append("the CoM on its plan until the fall")
+    limits = fall.get("joints_at_limit") or []
+    if limits:
+        parts.append("at a limit: " + ", ".join(f"{j['joint']} {j['t']:.2f} s" for j in limits[:3]))
+    at = fall.get("at_fall")
+    if at:
+        parts.append(f"fell in {where(at)}")
+    return "; ".join(parts).replace("|", "/")
 
 
 def _rms_max(d: dict) -> str:

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import json
 import math
 import threading
+from pathlib import Path
 
+import jsonschema
 import mujoco
 import numpy as np
 import pytest
@@ -85,6 +88,38 @@ def test_a_fall_is_an_outcome_with_its_reason(flat_walk):
     assert result.outcome == "fell"
     assert "upper body" in result.message and "1.2 m" in result.message
     assert result.fall_time == pytest.approx(0.001)
+    # What went wrong first: nothing yet, at the first step's double support.
+    fall = result.extra["fall"]
+    assert fall["com_off_plan"] is None and fall["joints_at_limit"] == []
+    assert fall["at_fall"]["step"] == 0 and fall["at_fall"]["phase"] == "double support"
+    assert (
+        "| first signs of the fall | the CoM on its plan until the fall; fell in step 0 of"
+        in result.summary()
+    )
+
+
+def test_a_walk_that_completes_has_no_fall_signs(short_walk):
+    result, _ = short_walk
+    assert "fall" not in result.extra and "first signs" not in result.summary()
+
+
+@pytest.mark.slow
+def test_the_fall_signs_of_a_real_fall_say_when_the_com_left_its_plan_and_in_which_step(tmp_path):
+    """``constant`` falls on platform_12_5 (bench: at 7.92 s): the CoM leaves its plan before the fall, in a
+    step of the walk, and the leg joints at a limit are listed in time order."""
+    result = run(RunConfig(load_scenario("platform_12_5"), "constant"))
+    assert result.outcome == "fell"
+    fall = result.extra["fall"]
+    off = fall["com_off_plan"]
+    assert off is not None and 0.0 < off["t"] < result.fall_time
+    assert off["error"] > fall["com_off_plan_threshold"] and off["error_at_fall"] > off["error"]
+    assert 0 <= off["step"] <= fall["at_fall"]["step"] < fall["at_fall"]["steps"]
+    times = [sign["t"] for sign in fall["joints_at_limit"]]
+    assert times == sorted(times) and all(t <= result.fall_time for t in times)
+    result.to_json(tmp_path / "result.json")  # the file validates (tests/test_result_schema.py's schema)
+    schema = json.loads((Path(__file__).resolve().parents[1] / "schemas" / "result.schema.json").read_text())
+    jsonschema.validate(json.loads((tmp_path / "result.json").read_text()), schema)
+    assert RunResult.from_json(tmp_path / "result.json").extra["fall"]["at_fall"] == fall["at_fall"]
 
 
 def test_a_robot_geom_on_the_floor_is_a_fall(robot):

@@ -11,7 +11,18 @@ from planners.evaluation import AT_LIMIT_BAND, joint_limit_margins, joint_veloci
 from planners.robot import RobotDescription
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from lola_sim.control.tick import TickLog
+    from planners.pattern import Step
+
+#: CoM error [m] (measured minus planned, 3-D) from which a run that fell counts as off its plan
+#: (:meth:`RunLog.fall_signs`): about the lateral room of the CoP on the sole (docs/DESIGN_NOTES.md, "Going
+#: down: where the CoM leaves the plan").
+COM_OFF_PLAN = 0.03
+
+#: How long before the CoM left its plan a joint at a limit still counts as a first sign [s].
+FALL_SIGN_LEAD = 0.5
 
 
 def _stats(values: list[float] | np.ndarray) -> dict[str, float]:
@@ -169,6 +180,69 @@ class RunLog:
             "zmp_tracking_error": _error_stats(zmp_err),
             "controller_tick_time": _stats(self.tick_time),
         }
+
+    def fall_signs(self, steps: Sequence[Step], fall_time: float) -> dict[str, Any]:
+        """What went wrong first in a run that fell at ``fall_time`` [s], from its ticks and planned steps
+        (the result's ``extra["fall"]``):
+
+        - ``com_off_plan``: from when the CoM stayed more than :data:`COM_OFF_PLAN` from its plan up to the
+          fall (``t`` [s], the error then and at the fall [m], and :func:`step_phase` there); ``None`` when
+          it never left it (the fall came at once: a trip, a slip);
+        - ``joints_at_limit``: the leg joints within ``AT_LIMIT_BAND`` of a hardware limit from
+          :data:`FALL_SIGN_LEAD` before that (or 1 s before the fall) on, each with the first time and
+          :func:`step_phase`, in time order;
+        - ``at_fall``: :func:`step_phase` at the fall.
+        """
+        n = len(self.q)
+        t = np.arange(n) * self.dt
+        out: dict[str, Any] = {
+            "com_off_plan_threshold": COM_OFF_PLAN,
+            "com_off_plan": None,
+            "joints_at_limit": [],
+            "at_fall": step_phase(steps, fall_time),
+        }
+        if n == 0:
+            return out
+        err = np.linalg.norm(self.com - self.com_planned, axis=1)
+        inside = np.flatnonzero(~(err > COM_OFF_PLAN))  # NaN counts as inside
+        first = 0 if inside.size == 0 else int(inside[-1]) + 1
+        if first < n:
+            out["com_off_plan"] = {
+                "t": float(t[first]),
+                "error": float(err[first]),
+                "error_at_fall": float(err[-1]),
+                **step_phase(steps, float(t[first])),
+            }
+            since = max(0.0, float(t[first]) - FALL_SIGN_LEAD)
+        else:
+            since = max(0.0, fall_time - 1.0)
+        limits, names = self.robot.hardware_limits, self.robot.joint_names
+        legs = {joint for side in self.robot.leg_joints.values() for joint in side.values()}
+        window = t >= since
+        signs = []
+        for i, name in enumerate(names):
+            if name not in legs:
+                continue
+            q = self.q[window, i]
+            near = np.flatnonzero(np.minimum(q - limits.lower[i], limits.upper[i] - q) < AT_LIMIT_BAND)
+            if near.size:
+                when = float(t[window][near[0]])
+                signs.append({"joint": name, "t": when, **step_phase(steps, when)})
+        out["joints_at_limit"] = sorted(signs, key=lambda sign: (sign["t"], sign["joint"]))
+        return out
+
+
+def step_phase(steps: Sequence[Step], t: float) -> dict[str, Any]:
+    """Where the walk was at ``t`` [s]: the step holding it (index, how many, its height change [m] and
+    kind), and the phase: ``double support``, or ``single support on <side>`` while the other foot swings.
+    Before the first step: the first; after the last: the last."""
+    k = next((i for i, s in enumerate(steps) if t < s.t_end), len(steps) - 1)
+    step = steps[k]
+    rise = step.height_change
+    kind = "level" if abs(rise) < 0.01 else f"{abs(rise):.3f} m {'up' if rise > 0.0 else 'down'}"
+    alone = step.t_liftoff <= t < step.t_touchdown
+    phase = f"single support on {step.stance_side}" if alone else "double support"
+    return {"step": step.index, "steps": len(steps), "height_change": rise, "kind": kind, "phase": phase}
 
 
 def _error_stats(err: np.ndarray) -> dict[str, float]:

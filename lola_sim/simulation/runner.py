@@ -383,6 +383,9 @@ class _Run:
         planned = (
             None if self.generator is None else np.asarray(self.generator.final_feet_midpoint(), float)[:2]
         )
+        fall = {}  # what went wrong first, for a run that fell (RunLog.fall_signs)
+        if outcome == Outcome.FELL and fall_time is not None and self.generator is not None:
+            fall["fall"] = self.log.fall_signs(self.generator.steps, fall_time)
         return RunResult(
             scenario=self.config.scenario.name,
             method=self.config.torso_height,
@@ -413,6 +416,7 @@ class _Run:
                 "planning_cpu_time": timing_stats(self.planning_cpu),
                 "ticks": len(self.log),
                 "tick_build": self.loop.tick_build,
+                **fall,
             },
         )
 
