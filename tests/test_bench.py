@@ -127,6 +127,16 @@ def test_failed_runs_are_listed_under_the_table():
     assert "- flat_walk x off: fell: the torso touched the floor" in text
     assert "Completed per method: off 0/1." in text
     assert NA in text
+    # A fall's first signs (RunLog.fall_signs) follow its message.
+    where = {"step": 3, "steps": 9, "height_change": 0.0, "kind": "level", "phase": "double support"}
+    off = {"t": 2.1, "error": 0.031, "error_at_fall": 0.5, **where}
+    fell.extra["fall"] = {"com_off_plan_threshold": 0.03, "com_off_plan": off, "joints_at_limit": [],
+                          "at_fall": {**where, "step": 4}}  # fmt: skip
+    text = results_markdown([fell], command="c", date="d", runs_line="1 on 1 worker")
+    assert (
+        "- flat_walk x off: fell: the torso touched the floor; first signs: CoM 30 mm off its plan from "
+        "t = 2.10 s, step 3 of 9 (level, double support); fell in step 4 of 9 (level, double support)"
+    ) in text
 
 
 def test_default_matrix_is_every_shipped_scenario_times_four_methods(tmp_path):

@@ -6,7 +6,7 @@ import math
 from collections.abc import Sequence
 from typing import cast
 
-from lola_sim.result import RunResult
+from lola_sim.result import RunResult, fall_text
 from planners.robots import DEFAULT_ROBOT, leg_joint_names
 
 #: Column headers of the results table, in order (units in brackets).
@@ -141,7 +141,12 @@ def results_markdown(
         for r in failed:
             first = r.message.strip().splitlines()[-1] if r.message.strip() else "(no message)"
             robot = "" if robot_of(r) == DEFAULT_ROBOT else f" ({robot_of(r)})"
-            lines.append(f"- {r.scenario} x {r.method}{robot}: {r.outcome}: {first}")
+            signs = (
+                f"; first signs: {fall_text(r.extra['fall'])}"
+                if isinstance(r.extra.get("fall"), dict)
+                else ""
+            )
+            lines.append(f"- {r.scenario} x {r.method}{robot}: {r.outcome}: {first}{signs}")
     if results:
         versions = ", ".join(f"{k} {v}" for k, v in results[0].versions.items() if v is not None)
         lines += ["", f"Versions: {versions}."]
