@@ -38,6 +38,31 @@ def for_command(command: str) -> None:
         os.environ.setdefault("MUJOCO_GL", "egl")
 
 
+#: The values of ``MUJOCO_GL`` that mujoco's import accepts on Linux (any case, blanks around ignored;
+#: ``mujoco/rendering/classic/gl_context.py``): a backend, or rendering turned off.
+VALID_VALUES = ("", "enable", "enabled", "on", "true", "1", "glfw", "glx", "egl", "osmesa",
+                "disable", "disabled", "off", "false", "0")  # fmt: skip
+
+
+def check_value() -> None:
+    """Refuse a ``MUJOCO_GL`` that mujoco's import would reject with a ``RuntimeError`` (every command
+    imports mujoco): call before mujoco is imported.
+
+    Raises:
+        ConfigError: another value, naming the variable and the values allowed.
+    """
+    from planners.errors import ConfigError
+
+    value = os.environ.get("MUJOCO_GL")
+    if value is not None and value.strip().lower() not in VALID_VALUES and "mujoco" not in sys.modules:
+        raise ConfigError(
+            "$MUJOCO_GL",
+            "value",
+            f"got {value!r}",
+            "egl (headless), osmesa, glfw or glx (a display), disable",
+        )
+
+
 def caller_environment() -> dict[str, str]:
     """``os.environ`` without a ``MUJOCO_GL`` that :func:`default_headless` set: for a child ``lola-sim``
     process that should choose its own backend as a user's command does."""

@@ -141,7 +141,7 @@ def test_without_a_c_compiler_the_jit_build_runs_with_one_line(lola, tmp_path, m
         err == "lola-sim: no ahead-of-time tick (no C compiler (sysconfig CC) on PATH); using Numba's JIT\n"
     )
     monkeypatch.setenv("LOLA_SIM_TICK_BUILD", "aot")  # asked for explicitly: an error
-    with pytest.raises(RuntimeError, match="no C compiler"):
+    with pytest.raises(ConfigError, match=r"LOLA_SIM_TICK_BUILD.*'aot'.*no C compiler.*auto"):
         tick_arguments.tick_functions(calls)
     monkeypatch.setenv("LOLA_SIM_TICK_BUILD", "fast")
     with pytest.raises(ConfigError, match=r"LOLA_SIM_TICK_BUILD.*'fast'.*auto or aot or jit"):

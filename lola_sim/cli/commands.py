@@ -386,10 +386,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        os.getcwd()
+    except FileNotFoundError:  # relative paths, Python's imports and the bench's workers need it
+        print("lola-sim: error: the working folder no longer exists (deleted after the shell entered it); "
+              "cd into an existing folder and run the command again", file=sys.stderr)  # fmt: skip
+        return EXIT_BAD_INPUT
     command_line = shlex.join(["lola-sim", *argv])
     if argv and argv[0] in STUDY_COMMANDS:
         os.environ.setdefault("MUJOCO_GL", "egl")
         try:
+            gl_backend.check_value()
             return study_command(argv[0], argv[1:])
         except SystemExit as exc:  # their argparse: 2 on bad arguments, 0 on --help
             return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
@@ -409,8 +416,9 @@ def _main(argv: Sequence[str] | None) -> int:
             check_study_options(parser, args)
         except SystemExit as exc:
             return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
-    gl_backend.for_command(args.command)
     try:
+        gl_backend.check_value()
+        gl_backend.for_command(args.command)
         if args.command == "scenarios":
             return print_scenarios(robot=args.robot)
         if args.command == "demo":

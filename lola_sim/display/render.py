@@ -171,6 +171,46 @@ def save_image(frames: list[np.ndarray], config: RenderConfig) -> tuple[Path, tu
     return out, (strip.shape[1], strip.shape[0]), 1
 
 
+#: What ``MUJOCO_GL`` can be for headless rendering on Linux (the message of :func:`check_rendering`).
+RENDERING_BACKENDS = (
+    "egl (headless, the default), osmesa where libOSMesa is installed, glfw or glx with a display"
+)
+
+
+def check_rendering() -> None:
+    """Open and close a 16 x 16 ``mujoco.Renderer`` of an empty model: before the walk, so that a
+    ``MUJOCO_GL`` that cannot render here (``disable``, ``osmesa`` without libOSMesa, ``glfw`` without a
+    display) is one line and exit 2, not a traceback after the walk. About 10 ms with EGL.
+
+    Raises:
+        ConfigError: no OpenGL context could be made, naming ``$MUJOCO_GL`` and what it can be.
+    """
+    import gc
+    import sys
+    import warnings
+
+    import mujoco
+
+    value = os.environ.get("MUJOCO_GL", "")
+    unraisable = sys.unraisablehook  # a half-made GL context complains from its __del__
+    sys.unraisablehook = lambda _: None
+    try:
+        with warnings.catch_warnings():  # GLFW warns on stderr before it fails
+            warnings.simplefilter("ignore")
+            try:
+                with mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), height=16, width=16):
+                    pass
+            except Exception as exc:
+                why = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+                raise ConfigError(
+                    "$MUJOCO_GL", "value", f"{value!r} cannot render here: {why}", RENDERING_BACKENDS
+                ) from None
+            finally:
+                gc.collect()
+    finally:
+        sys.unraisablehook = unraisable
+
+
 def render_run(scenario: Scenario, config: RenderConfig, recording_path: Path | None = None) -> Rendered:
     """Walk ``scenario`` in closed loop with a recording (or take ``recording_path``), render, save.
 
@@ -182,8 +222,10 @@ def render_run(scenario: Scenario, config: RenderConfig, recording_path: Path | 
     Raises:
         ConfigError: bad configuration (from :class:`RenderConfig` or the run).
         ReadError: the recording is unreadable, of another scenario, or lacks what the replay needs.
+        ConfigError: ``MUJOCO_GL`` cannot render here (:func:`check_rendering`).
     """
     os.environ.setdefault("MUJOCO_GL", "egl")
+    check_rendering()  # before the walk
     outcome = "replayed"
     with tempfile.TemporaryDirectory(prefix="lola-sim-render-") as tmp:
         if recording_path is None:

@@ -74,12 +74,37 @@ EXPORTS = {
 BUILD_TIMEOUT = 900.0
 
 
-def requested_build() -> str:
-    """The value of :data:`BUILD_VARIABLE` (``auto`` when unset).
+#: Numba's variables that its import parses, and that it rejects with a traceback (0, negative) or with a
+#: warning that prints one (not a whole number): the JIT build and the ahead-of-time build import Numba.
+NUMBA_THREAD_VARIABLES = ("NUMBA_NUM_THREADS",)
+
+
+def check_numba_environment() -> None:
+    """Refuse a :data:`NUMBA_THREAD_VARIABLES` value Numba cannot use, before Numba is imported.
 
     Raises:
-        ConfigError: another value.
+        ConfigError: not a whole number >= 1, naming the variable.
     """
+    for name in NUMBA_THREAD_VARIABLES:
+        value = os.environ.get(name)
+        if value is None:
+            continue
+        try:
+            ok = int(value.strip()) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ConfigError(f"${name}", "value", f"got {value!r}", "a whole number >= 1, or unset")
+
+
+def requested_build() -> str:
+    """The value of :data:`BUILD_VARIABLE` (``auto`` when unset), once Numba's own variables are checked
+    (:func:`check_numba_environment`).
+
+    Raises:
+        ConfigError: another value, or a Numba variable Numba would reject.
+    """
+    check_numba_environment()
     value = os.environ.get(BUILD_VARIABLE, "auto").strip().lower() or "auto"
     if value not in BUILDS:
         raise ConfigError(f"${BUILD_VARIABLE}", "value", f"got {value!r}", " or ".join(BUILDS))

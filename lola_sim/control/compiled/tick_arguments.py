@@ -34,7 +34,7 @@ from lola_sim.control.sensors import SensorReader
 from lola_sim.control.tick import INITIAL_ROWS, TickLog
 from lola_sim.world.model import JointTable
 from lola_sim.world.scene import Scene, robot_root_body
-from planners.errors import NumericalError, SimulationError, UsageError
+from planners.errors import ConfigError, NumericalError, SimulationError, UsageError
 from planners.robot import RobotDescription
 
 
@@ -66,7 +66,8 @@ def tick_functions(calls: dict[str, tuple]) -> aot.AotTick | JitTick:
     stderr says why, once per process) Numba's JIT.
 
     Raises:
-        RuntimeError, ImportError, OSError: ``aot`` was asked for and cannot be had.
+        ConfigError: ``aot`` was asked for and cannot be had (the reason: no C compiler, the build failed,
+            the extension does not load), naming the variable; or the variable has another value.
     """
     build = aot.requested_build()
     if build == "jit" or (build == "auto" and _FALLBACK):
@@ -75,7 +76,12 @@ def tick_functions(calls: dict[str, tuple]) -> aot.AotTick | JitTick:
         return aot.load(calls)
     except (RuntimeError, ImportError, OSError) as exc:
         if build == "aot":
-            raise
+            raise ConfigError(
+                f"${aot.BUILD_VARIABLE}",
+                "value",
+                f"'aot', but the ahead-of-time tick cannot be had here: {exc}",
+                "auto (Numba's JIT where the ahead-of-time tick cannot be built) or jit",
+            ) from None
         _FALLBACK.append(str(exc))
         print(f"lola-sim: no ahead-of-time tick ({exc}); using Numba's JIT", file=sys.stderr)
         return JitTick()

@@ -1,0 +1,100 @@
+"""The environment and file system a user's machine has, and the files lola-sim reads back (round 2 of the
+fuzzing, docs/DESIGN_NOTES.md "Inputs fuzzed, round 2 (session 10)"): each case failed before its fix with
+a traceback or a wrong exit status; now one line naming the variable, folder or file, and exit 2.
+
+Where mujoco must not be imported yet (``MUJOCO_GL`` is read once, at its import) the case is a subprocess
+of the command line, as a user runs it; the others call :func:`lola_sim.cli.commands.main`."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lola_sim.cli import commands as cli
+from lola_sim.control.compiled import aot, tick_arguments
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _lola(argv, cwd: Path, **env) -> subprocess.CompletedProcess:
+    environment = {
+        k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")
+    }
+    environment.update(PYTHONPATH=str(ROOT), **env)
+    return subprocess.run([sys.executable, "-m", "lola_sim.cli", *argv], cwd=cwd, env=environment,
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+
+
+def _one_error(err: str) -> str:
+    assert "Traceback" not in err, err
+    errors = [line for line in err.splitlines() if "error:" in line]
+    assert len(errors) == 1, err
+    return errors[0]
+
+
+@pytest.mark.parametrize("argv", [["run", "flat_walk", "--json", "r.json"], ["zmp-check", "flat_walk"]])
+def test_a_mujoco_gl_mujoco_refuses_is_one_line_naming_the_variable(argv, tmp_path):
+    """Was: mujoco's import raised RuntimeError (a traceback, exit 1, no result file)."""
+    p = _lola(argv, tmp_path, MUJOCO_GL="garbage")
+    assert p.returncode == 2, p.stderr
+    assert "$MUJOCO_GL: 'value': got 'garbage' (allowed: egl" in _one_error(p.stderr)
+    assert not (tmp_path / "r.json").exists()
+
+
+@pytest.mark.parametrize("backend", ["disable", "glfw"])
+def test_render_with_a_backend_that_cannot_render_here_stops_before_the_walk(backend, tmp_path):
+    """Was: the walk, then a traceback from mujoco.Renderer (AttributeError for disable, mujoco.FatalError
+    for glfw without a display, OpenGL's NullFunctionError for osmesa without libOSMesa)."""
+    p = _lola(["render", "flat_walk", "--out", "x.png"], tmp_path, MUJOCO_GL=backend)
+    assert p.returncode == 2, p.stderr
+    message = _one_error(p.stderr)
+    assert f"$MUJOCO_GL: 'value': '{backend}' cannot render here" in message and "allowed: egl" in message
+    assert not (tmp_path / "x.png").exists() and "lola-sim render:" not in p.stderr  # no walk, no progress
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "abc", ""])
+def test_a_numba_thread_count_numba_rejects_is_one_line(value, tmp_path, monkeypatch, capsys):
+    """Was (with the JIT build, or the first build of a source change): Numba's ValueError traceback, exit
+    1; ``abc`` printed Numba's warning with a traceback in it."""
+    monkeypatch.setenv("NUMBA_NUM_THREADS", value)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "flat_walk", "--steps", "1", "--json", "r.json"]) == 2
+    assert f"$NUMBA_NUM_THREADS: 'value': got '{value}' (allowed: a whole number >= 1" in _one_error(
+        capsys.readouterr().err
+    )
+
+
+def test_aot_asked_for_where_it_cannot_be_built_is_one_line_naming_the_variable(
+    tmp_path, monkeypatch, capsys
+):
+    """Was: ``LOLA_SIM_TICK_BUILD=aot`` with ``CC=/nonexistent`` or no compiler on PATH: RuntimeError
+    traceback, exit 1, no result file."""
+    monkeypatch.setattr(aot, "extension_path", lambda key: tmp_path / "aot" / f"lola_tick_{key}.so")
+    monkeypatch.setattr(aot, "c_compiler", lambda: None)
+    monkeypatch.setattr(tick_arguments, "_FALLBACK", [])
+    monkeypatch.setenv("LOLA_SIM_TICK_BUILD", "aot")
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "flat_walk", "--steps", "1", "--json", "r.json"]) == 2
+    message = _one_error(capsys.readouterr().err)
+    assert (
+        "$LOLA_SIM_TICK_BUILD: 'value': 'aot', but the ahead-of-time tick cannot be had here: no C compiler"
+        in (message)
+    )
+    assert "(allowed: auto" in message
+
+
+@pytest.mark.parametrize("argv", [["scenarios"], ["bench", "--scenarios", "flat_walk", "--methods", "on"]])
+def test_a_deleted_working_folder_is_one_line(argv, tmp_path, monkeypatch, capsys):
+    """Was (bench with an absolute --out): ``lola-sim: error: : No such file or directory``, exit 3, from
+    an import's look into the missing folder."""
+    gone = tmp_path / "gone"
+    gone.mkdir()
+    monkeypatch.chdir(gone)
+    gone.rmdir()
+    assert cli.main([*argv, *(["--out", str(tmp_path / "b")] if argv[0] == "bench" else [])]) == 2
+    assert "the working folder no longer exists" in _one_error(capsys.readouterr().err)
+    assert not (tmp_path / "b").exists()
