@@ -98,3 +98,39 @@ def test_a_deleted_working_folder_is_one_line(argv, tmp_path, monkeypatch, capsy
     assert cli.main([*argv, *(["--out", str(tmp_path / "b")] if argv[0] == "bench" else [])]) == 2
     assert "the working folder no longer exists" in _one_error(capsys.readouterr().err)
     assert not (tmp_path / "b").exists()
+
+
+def _file_below(tmp: Path) -> dict[str, str]:
+    (tmp / "afile").write_text("x")
+    return {"NUMBA_CACHE_DIR": str(tmp / "afile")}
+
+
+@pytest.mark.parametrize(
+    ("case", "env", "named"),
+    [
+        ("NUMBA_CACHE_DIR a file", lambda t: _file_below(t), "$NUMBA_CACHE_DIR"),
+        (
+            "XDG_CACHE_HOME below a file",
+            lambda t: {**_file_below(t), "NUMBA_CACHE_DIR": "", "XDG_CACHE_HOME": str(t / "afile" / "sub")},
+            "$XDG_CACHE_HOME",
+        ),
+        (
+            "NUMBA_CACHE_DIR a 300-character name",
+            lambda t: {"NUMBA_CACHE_DIR": str(t / ("x" * 300))},
+            "$NUMBA_CACHE_DIR",
+        ),
+    ],
+)
+def test_a_cache_folder_that_cannot_be_written_is_one_line_naming_the_variable(
+    case, env, named, tmp_path, monkeypatch, capsys
+):
+    """Was: "no ahead-of-time tick ([Errno 20] Not a directory ...); using Numba's JIT", and Numba's JIT
+    then wrote its cache (79 files) into ``__pycache__`` beside the installed sources."""
+    for name, value in env(tmp_path).items():
+        monkeypatch.setenv(name, value)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "flat_walk", "--steps", "1", "--json", "r.json"]) == 2
+    message = _one_error(capsys.readouterr().err)
+    assert f"{named}: 'value': the compiled tick's cache folder" in message and "cannot be written" in message
+    assert not (tmp_path / "r.json").exists()
+    assert not (ROOT / "lola_sim" / "control" / "compiled" / "__pycache__").exists()

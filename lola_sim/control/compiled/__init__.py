@@ -49,3 +49,40 @@ def cache_dir(digest: str | None = None) -> Path:
         os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "lola-sim", "numba"
     )
     return Path(base) / (digest or source_digest())
+
+
+def cache_variable() -> str:
+    """The environment variable that chose :func:`cache_dir`'s base (for messages): ``$NUMBA_CACHE_DIR``,
+    ``$XDG_CACHE_HOME`` or ``$HOME`` (``~/.cache``)."""
+    for name in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME"):
+        if os.environ.get(name):
+            return f"${name}"
+    return "$HOME"
+
+
+def check_cache_dir() -> Path:
+    """:func:`cache_dir`, made (with its parents) and written to once: a folder that cannot hold the cache
+    (a file, below a file, no write permission, a name too long) is an error here, before Numba is imported.
+    Numba's JIT falls back to ``__pycache__`` next to the installed sources otherwise (it wrote 79 files
+    into the package's own folder).
+
+    Raises:
+        ConfigError: naming the variable that chose the folder, the folder and the system's reason.
+    """
+    import tempfile
+
+    from planners.errors import ConfigError
+
+    folder = cache_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ConfigError(
+            cache_variable(),
+            "value",
+            f"the compiled tick's cache folder {str(folder)!r} cannot be written: {exc.strerror or exc}",
+            "a folder this user can write, or NUMBA_CACHE_DIR / XDG_CACHE_HOME set to one",
+        ) from None
+    return folder

@@ -44,7 +44,7 @@ from types import ModuleType
 
 import numpy as np
 
-from lola_sim.control.compiled import cache_dir
+from lola_sim.control.compiled import cache_dir, check_cache_dir
 from lola_sim.control.compiled.c_calls import load_mujoco_globally, mujoco_error_message
 from planners.errors import ConfigError, UsageError
 
@@ -99,12 +99,14 @@ def check_numba_environment() -> None:
 
 def requested_build() -> str:
     """The value of :data:`BUILD_VARIABLE` (``auto`` when unset), once Numba's own variables are checked
-    (:func:`check_numba_environment`).
+    (:func:`check_numba_environment`) and the cache folder is made (:func:`check_cache_dir`).
 
     Raises:
-        ConfigError: another value, or a Numba variable Numba would reject.
+        ConfigError: another value, a Numba variable Numba would reject, or a cache folder that cannot be
+            written.
     """
     check_numba_environment()
+    check_cache_dir()
     value = os.environ.get(BUILD_VARIABLE, "auto").strip().lower() or "auto"
     if value not in BUILDS:
         raise ConfigError(f"${BUILD_VARIABLE}", "value", f"got {value!r}", " or ".join(BUILDS))
