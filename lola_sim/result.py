@@ -73,6 +73,21 @@ TIMING_CYCLE_KEYS = ("optimize_time",)
 _FLOAT_FIELDS = ("sim_time", "wall_time", "real_time_factor", "joint_velocity_cost", "final_position_error")
 
 
+_NUMBER = (int, float)
+#: A result field's annotation (``from __future__ import annotations``: text) -> the JSON types it reads
+#: back from, and how a message says so (a bool is no number; the float fields may be null: NaN).
+_ANNOTATION_TYPES = {
+    "str": ((str,), "a string"),
+    "Outcome": ((str,), "a string"),
+    "float": ((*_NUMBER, type(None)), "a number or null"),
+    "float | None": ((*_NUMBER, type(None)), "a number or null"),
+    "int": ((int,), "an integer"),
+    "bool": ((bool,), "true or false"),
+    "dict": ((dict,), "a JSON object"),
+    "list": ((list,), "a JSON array"),
+}
+
+
 def without_timings(result: dict[str, Any]) -> dict[str, Any]:
     """A result's plain data (:meth:`RunResult.to_dict`) without its timings, package versions and how the
     tick was built (:data:`PROCESS_EXTRA`): what must be equal between two runs of one configuration
@@ -209,7 +224,7 @@ class RunResult:
         path = Path(path)
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, ValueError) as exc:  # JSONDecodeError, UnicodeDecodeError, a 5000-digit integer
             raise ReadError(str(path), f"not a readable result file: {exc}") from None
         return cls.from_dict(data, str(path))
 
@@ -218,7 +233,8 @@ class RunResult:
         """The result of :meth:`to_dict`'s data (as JSON gives it back); ``source`` names it in errors.
 
         Raises:
-            ReadError: not a result of this schema (fields missing or unknown).
+            ReadError: not a result of this schema (fields missing or unknown, or of another JSON type than
+                the schema's: a text where a number goes, a number where a table goes).
         """
         path = source
         if not isinstance(data, dict) or data.get("schema") != SCHEMA:
@@ -232,9 +248,17 @@ class RunResult:
             raise ReadError(
                 str(path), f"result fields missing: {missing or 'none'}; unknown: {unknown or 'none'}"
             )
+        for name, value in data.items():
+            allowed, what = _FIELD_TYPES[name]
+            if (isinstance(value, bool) and bool not in allowed) or not isinstance(value, allowed):
+                shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+                raise ReadError(str(path), f"result field '{name}': got {shown} (allowed: {what})")
         for name in _FLOAT_FIELDS:
             data[name] = math.nan if data[name] is None else float(data[name])
-        return cls(**data)
+        try:
+            return cls(**data)
+        except ConfigError as exc:  # the outcome is not one of OUTCOMES
+            raise ReadError(str(path), f"result {exc}") from None
 
     def summary(self) -> str:
         """A short Markdown table of the headline numbers, for the terminal."""
@@ -283,6 +307,11 @@ class RunResult:
         lines = ["| quantity | value |", "| --- | --- |"]
         lines += [f"| {name} | {value} |" for name, value in rows]
         return "\n".join(lines)
+
+
+#: Each :class:`RunResult` field -> (JSON types it reads back from, their description): what
+#: :meth:`RunResult.from_dict` checks.
+_FIELD_TYPES = {f.name: _ANNOTATION_TYPES[str(f.type)] for f in dataclasses.fields(RunResult)}
 
 
 def _rms_max(d: dict) -> str:

@@ -134,3 +134,77 @@ def test_a_cache_folder_that_cannot_be_written_is_one_line_naming_the_variable(
     assert f"{named}: 'value': the compiled tick's cache folder" in message and "cannot be written" in message
     assert not (tmp_path / "r.json").exists()
     assert not (ROOT / "lola_sim" / "control" / "compiled" / "__pycache__").exists()
+
+
+# --- files read back: result rows of a bench folder (figures, merge, bench's resume) -----------------------
+
+
+@pytest.fixture(scope="module")
+def bench_folder(tmp_path_factory) -> Path:
+    """A one-run bench folder (flat_walk x constant, 1 step, no figures)."""
+    out = tmp_path_factory.mktemp("bench") / "b"
+    argv = ["bench", "--scenarios", "flat_walk", "--methods", "constant", "--steps", "1", "--jobs", "1"]
+    assert cli.main([*argv, "--no-figures", "--out", str(out)]) == 0
+    return out
+
+
+def _copy(bench: Path, tmp: Path) -> tuple[Path, Path]:
+    import shutil
+
+    shutil.copytree(bench, tmp / "b")
+    return tmp / "b", tmp / "b" / "runs" / "flat_walk__constant.json"
+
+
+def _edited(row: Path, field: str, value) -> bytes:
+    import json
+
+    data = json.loads(row.read_text())
+    data[field] = value
+    return json.dumps(data).encode()
+
+
+ROW_EDITS = [
+    ("config a string", lambda row: _edited(row, "config", "text"), "field 'config': got 'text' (allowed"),
+    ("config null", lambda row: _edited(row, "config", None), "result field 'config': got None"),
+    ("method a number", lambda row: _edited(row, "method", 3.0), "field 'method': got 3.0 (allowed"),
+    ("sim_time a string", lambda row: _edited(row, "sim_time", "x"), "field 'sim_time': got 'x' (allowed"),
+    ("sim_time a list", lambda row: _edited(row, "sim_time", [1]), "field 'sim_time': got [1]"),
+    ("outcome a number", lambda row: _edited(row, "outcome", 12.5), "'outcome': got 12.5 (allowed"),
+    ("UTF-16", lambda row: row.read_text().encode("utf-16"), "not a readable result file: 'utf-8' codec"),
+    ("a 5000-digit number", lambda row: row.read_bytes().replace(b"{", b'{"x": 1' + b"0" * 5000 + b",", 1),
+     "not a readable result file: Exceeds the limit"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("case", "edit", "named"), ROW_EDITS, ids=[c[0] for c in ROW_EDITS])
+def test_figures_of_a_row_of_another_type_names_the_file_and_field(
+    case, edit, named, bench_folder, tmp_path, capsys
+):
+    """Was: AttributeError, ValueError, TypeError, UnicodeDecodeError tracebacks from RunResult.from_json."""
+    folder, row = _copy(bench_folder, tmp_path)
+    row.write_bytes(edit(row))
+    (folder / "runs" / "fast_walk__on.json").write_bytes(
+        row.read_bytes()
+    )  # the figures read fast_walk's rows
+    assert cli.main(["figures", str(folder), "--no-dt-exp"]) == 2
+    message = _one_error(capsys.readouterr().err)
+    assert "fast_walk__on.json: " in message and named in message
+
+
+@pytest.mark.parametrize(("case", "edit", "named"), ROW_EDITS[:6], ids=[c[0] for c in ROW_EDITS[:6]])
+def test_merge_and_resume_take_a_row_of_another_type_as_not_finished(
+    case, edit, named, bench_folder, tmp_path, capsys
+):
+    """Was: merge's AttributeError traceback (``'float' object has no attribute 'replace'``) or a message
+    naming the task key only; bench's resume kept the row and failed the same way. Now the row is not
+    finished: merge says so (exit 1), the same bench command walks it again (exit 0) and the row is valid."""
+    from lola_sim.result import RunResult
+
+    folder, row = _copy(bench_folder, tmp_path)
+    row.write_bytes(edit(row))
+    assert cli.main(["merge", str(folder), "--out", str(tmp_path / "m")]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "no finished row in any folder: flat_walk__constant" in err
+    argv = ["bench", "--scenarios", "flat_walk", "--methods", "constant", "--steps", "1", "--jobs", "1"]
+    assert cli.main([*argv, "--no-figures", "--out", str(folder)]) == 0, capsys.readouterr().err
+    assert RunResult.from_json(row).outcome == "completed"

@@ -46,7 +46,7 @@ from lola_sim.studies.runner import (
     make_backend,
     run_study,
 )
-from planners.errors import ConfigError
+from planners.errors import ConfigError, ReadError
 from planners.robot import DEFAULT_MODEL_PATH
 from planners.robots import DEFAULT_ROBOT, describe
 
@@ -211,8 +211,16 @@ def place_walk(task: Task, row: Row, rows_dir: Path) -> Row:
 
 
 def walk_final(data: JSON) -> bool:
-    """A stored run counts unless Ctrl-C interrupted it (an error or a fall is a result)."""
-    return data.get("outcome") != "interrupted"
+    """A stored run counts unless Ctrl-C interrupted it (an error or a fall is a result) or it does not read
+    back as a result (another schema, a field missing or of another type: edited, or of another version);
+    such a row runs again on resume, and a merge finds no finished row in it."""
+    if data.get("outcome") == "interrupted":
+        return False
+    try:
+        RunResult.from_dict(data)
+    except ReadError:
+        return False
+    return True
 
 
 def _failed_walk(task: Task, message: str) -> Row:
