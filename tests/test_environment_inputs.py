@@ -208,3 +208,52 @@ def test_merge_and_resume_take_a_row_of_another_type_as_not_finished(
     argv = ["bench", "--scenarios", "flat_walk", "--methods", "constant", "--steps", "1", "--jobs", "1"]
     assert cli.main([*argv, "--no-figures", "--out", str(folder)]) == 0, capsys.readouterr().err
     assert RunResult.from_json(row).outcome == "completed"
+
+
+def _manifest(folder: Path, **changes) -> None:
+    import json
+
+    path = folder / "study.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), **changes}))
+
+
+MANIFEST_EDITS = [
+    ("kind unknown", {"kind": "nosuch"}, "study.json: unknown study kind 'nosuch'"),
+    ("kind a number", {"kind": 3}, "study.json: manifest field 'kind': got 3 (allowed: a string)"),
+    ("tasks a string", {"tasks": "abc"}, "study.json: manifest field 'tasks': got 'abc' (allowed: a JSON"),
+    ("a task without digest", {"tasks": [{"key": 1}]}, "manifest field 'tasks[0]': got {'key': 1} (allowed"),
+    ("settings null", {"settings": None}, "study.json: manifest field 'settings': got None (allowed: a JSON"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("case", "changes", "named"), MANIFEST_EDITS, ids=[c[0] for c in MANIFEST_EDITS])
+def test_merge_of_a_manifest_of_other_types_names_the_file(
+    case, changes, named, bench_folder, tmp_path, capsys
+):
+    """Was: TypeError / KeyError tracebacks, or "unknown study kind" without the file."""
+    folder, _ = _copy(bench_folder, tmp_path)
+    _manifest(folder, **changes)
+    assert cli.main(["merge", str(folder), "--out", str(tmp_path / "m")]) == 2
+    assert named in _one_error(capsys.readouterr().err)
+
+
+def test_bench_into_a_folder_whose_manifest_is_a_folder_stops_before_the_runs(bench_folder, tmp_path, capsys):
+    """Was: exit 3 ("could not write .../study.json: Is a directory") after deciding what to run."""
+    folder, row = _copy(bench_folder, tmp_path)
+    (folder / "study.json").unlink()
+    (folder / "study.json").mkdir()
+    row.unlink()
+    argv = ["bench", "--scenarios", "flat_walk", "--methods", "constant", "--steps", "1", "--jobs", "1"]
+    assert cli.main([*argv, "--no-figures", "--out", str(folder)]) == 2
+    assert "study.json: not a readable study manifest: [Errno 21] Is a directory" in _one_error(
+        capsys.readouterr().err
+    )
+    assert not row.exists()
+
+
+def test_figures_where_the_figures_folder_is_a_file_is_bad_input(bench_folder, tmp_path, capsys):
+    """Was: exit 3, ``.../figures: File exists``."""
+    folder, _ = _copy(bench_folder, tmp_path)
+    (folder / "figures").write_text("a file")
+    assert cli.main(["figures", str(folder), "--no-dt-exp"]) == 2
+    assert "DIR/figures" in _one_error(capsys.readouterr().err)

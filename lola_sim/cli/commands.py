@@ -273,6 +273,7 @@ def figures(args: argparse.Namespace) -> int:
 
     if not (args.dir / "runs").is_dir():
         raise ReadError(str(args.dir), "not a bench folder (no runs/ inside); make one with lola-sim bench")
+    check_output_dir("DIR/figures", args.dir / "figures")  # where they go: a file there is bad input
     paths = make_figures(args.dir, dt_exp=False if args.no_dt_exp else None, progress=sys.stderr)
     print(paths[-1].read_text(encoding="utf-8"))
     print(f"figures: {paths[-1].parent}")

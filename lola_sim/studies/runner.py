@@ -501,6 +501,16 @@ def read_manifest(out: Path) -> JSON:
     missing = sorted({"kind", "settings", "tasks", "rows"} - set(data))
     if missing:
         raise ReadError(str(path), f"manifest fields missing: {', '.join(missing)}")
+    for name, kind, what in (("kind", str, "a string"), ("settings", dict, "a JSON object"),
+                             ("rows", str, "a string"), ("tasks", list, "a JSON array")):  # fmt: skip
+        if not isinstance(data[name], kind):
+            raise ReadError(str(path), f"manifest field '{name}': got {data[name]!r:.60} (allowed: {what})")
+    for k, entry in enumerate(data["tasks"]):
+        if not (isinstance(entry, dict) and all(isinstance(entry.get(f), str) for f in ("key", "digest"))):
+            raise ReadError(
+                str(path),
+                f"manifest field 'tasks[{k}]': got {entry!r:.60} (allowed: strings 'key', 'digest')",
+            )
     return data
 
 
@@ -553,7 +563,7 @@ def run_study(
     if len(set(keys)) != len(keys):
         twice = sorted({k for k in keys if keys.count(k) > 1})
         raise ConfigError(kind.name, "tasks", f"keys given twice: {', '.join(twice)}", "each key once")
-    if (out / MANIFEST).is_file():
+    if (out / MANIFEST).exists():  # a folder or a device there: read_manifest says so, before any run
         held = read_manifest(out)["kind"]
         if held != kind.name:
             raise StudyError(f"{out}: holds a {held} study, not a {kind.name} one; choose another folder")
@@ -649,7 +659,10 @@ def merge_folders(kind_of: Callable[[str], StudyKind], sources: Sequence[Path], 
     if len(names) > 1:
         held = ", ".join(f"{folder}: {m['kind']}" for folder, m in manifests)
         raise StudyError(f"only studies of one kind merge; got {held}")
-    kind = kind_of(manifests[0][1]["kind"])
+    try:
+        kind = kind_of(manifests[0][1]["kind"])
+    except StudyError as exc:
+        raise StudyError(f"{manifests[0][0] / MANIFEST}: {exc}") from None
     settings = _combine_settings(kind, manifests)
     tasks: dict[str, str] = {}
     for folder, manifest in manifests:
