@@ -257,3 +257,12 @@ def test_figures_where_the_figures_folder_is_a_file_is_bad_input(bench_folder, t
     (folder / "figures").write_text("a file")
     assert cli.main(["figures", str(folder), "--no-dt-exp"]) == 2
     assert "DIR/figures" in _one_error(capsys.readouterr().err)
+
+
+def test_a_scenario_only_lola_walks_given_to_talos_says_whose_legs(tmp_path, monkeypatch, capsys):
+    """Was: the foothold's message as for Lola (it named the file and field, not the robot)."""
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "stairs_18", "--robot", "talos", "--json", "r.json"]) == 2
+    message = _one_error(capsys.readouterr().err)
+    assert "stairs_18.toml: field 'walk.steps[2]'" in message and "for the robot talos" in message
+    assert not (tmp_path / "r.json").exists()

@@ -520,6 +520,8 @@ def planned_steps(scenario: Scenario, robot: RobotDescription) -> tuple[Step, ..
             field, where = "walk.start", "the initial stance"
         limits = [f"{k} = {v:.4g}" for k, v in exc.values.items() if k.startswith(("max_", "min_"))]
         allowed = ", ".join(limits) if limits else "a foothold the legs reach, flat on one terrain level"
+        if robot.name != "lola":  # the shipped scenarios are Lola's: say whose legs and soles
+            allowed += f"; for the robot {robot.name}, whose legs and soles differ from Lola's"
         values = ", ".join(f"{k}={v:.4g}" for k, v in exc.values.items())
         problem = f"{where}: infeasible step: {exc.reason} ({values}) at t={exc.t:.2f} s"
         raise ScenarioError(str(scenario.path), field, problem, allowed) from exc
