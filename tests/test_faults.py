@@ -72,7 +72,10 @@ def _walking(tmp_path: Path, proc: subprocess.Popen) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("signals", [["SIGTERM"], ["SIGINT"], ["SIGINT"] * 8, ["SIGTERM", "SIGINT"] * 4])
+@pytest.mark.parametrize(
+    "signals",
+    [["SIGTERM"], ["SIGINT"], ["SIGHUP"], ["SIGINT"] * 8, ["SIGTERM", "SIGINT"] * 4, ["SIGINT", "SIGHUP"]],
+)
 def test_signals_mid_walk_leave_an_interrupted_result_and_a_valid_recording(tmp_path, signals):
     proc = _start(tmp_path, "stairs", "--method", "off", "--tick", "python", "--record", "run.rrd",
                   "--json", "run.json")  # fmt: skip
@@ -89,7 +92,7 @@ def test_signals_mid_walk_leave_an_interrupted_result_and_a_valid_recording(tmp_
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("name", ["SIGINT", "SIGTERM", "SIGHUP"])
 def test_a_signal_at_start_up_gives_one_line_and_no_files(tmp_path, name):
     proc = _start(tmp_path, "flat_walk", "--record", "run.rrd", "--json", "run.json")
     _wait_for(lambda: proc.poll() is not None or _handlers_installed(proc.pid))
@@ -115,7 +118,7 @@ sys.exit(main())
 """
 
 
-@pytest.mark.parametrize("name", ["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("name", ["SIGINT", "SIGTERM", "SIGHUP"])
 def test_a_signal_while_the_program_imports_gives_one_line_and_exit_130(tmp_path, name):
     """The console script's entry point handles signals before the command line's modules import: a signal
     then (SIGTERM used to end the process silently, SIGINT with a traceback) gets the one line and 130."""

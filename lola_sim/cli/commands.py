@@ -6,7 +6,7 @@ failed (outcome ``error``) or the run was interrupted (the result file and the r
 written); 2 bad input (arguments, scenario file, method name, an output path that cannot be written, checked
 before the walk) or no display for ``view``; 3 a file could not be written after the walk (a full disk: the
 result JSON is still written where it can be); 130 interrupted before the walk started (nothing written).
-Every failure is one line on stderr, never a traceback. SIGINT and SIGTERM are handled alike
+Every failure is one line on stderr, never a traceback. SIGINT, SIGTERM and SIGHUP are handled alike
 (:mod:`lola_sim.simulation.interrupts`).
 """
 

@@ -1,6 +1,8 @@
-"""SIGINT and SIGTERM as a clean stop: the first one stops the walk, none cuts the writing of its files short.
+"""SIGINT, SIGTERM and SIGHUP as a clean stop: the first one stops the walk, none cuts the writing of its
+files short.
 
-:func:`install` (the command line calls it first) makes SIGTERM behave as Ctrl-C: the signal raises
+:func:`install` (the command line calls it first) makes SIGTERM and SIGHUP (the terminal closed, an ssh
+session lost; it used to kill the process with no result) behave as Ctrl-C: the signal raises
 :class:`KeyboardInterrupt` where the program is, and :func:`lola_sim.simulation.runner.run` turns that into
 the outcome ``interrupted``. Inside :func:`shielded` (the simulation's result and recording close, the result
 file's write) a signal raises nothing: it is counted (:func:`received`) and the block runs to its end, so a
@@ -19,8 +21,9 @@ import signal
 import threading
 from collections.abc import Iterator
 
-#: The signals handled: Ctrl-C and the polite kill (``kill PID``, a service manager's stop).
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: The signals handled: Ctrl-C, the polite kill (``kill PID``, a service manager's stop) and the hang-up (the
+#: terminal or ssh session closed: Python's default ended the process with no result and exit -1).
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 _state = {"shield": 0, "received": [], "installed": False, "start_up": False}
 
