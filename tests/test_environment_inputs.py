@@ -266,3 +266,20 @@ def test_a_scenario_only_lola_walks_given_to_talos_says_whose_legs(tmp_path, mon
     message = _one_error(capsys.readouterr().err)
     assert "stairs_18.toml: field 'walk.steps[2]'" in message and "for the robot talos" in message
     assert not (tmp_path / "r.json").exists()
+
+
+@pytest.mark.parametrize("study", ["variations", "zmp-check", "findings"])
+def test_a_study_command_interrupted_says_what_finished_is_written(study, monkeypatch, capsys):
+    """Was: ``interrupted (SIGINT) before the walk started; nothing written`` and exit 130 from
+    ``variations`` after it had written 40 of its scenario files."""
+    import importlib
+
+    module = {"variations": "variations", "zmp-check": "zmp_check", "findings": "findings.report"}[study]
+
+    def interrupted(argv, prog):
+        raise KeyboardInterrupt("SIGTERM")
+
+    monkeypatch.setattr(importlib.import_module(f"lola_sim.studies.{module}"), "main", interrupted)
+    assert cli.main([study]) == 1
+    err = capsys.readouterr().err
+    assert err == f"lola-sim {study}: interrupted (SIGTERM); what finished is written\n"

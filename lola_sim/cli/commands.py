@@ -407,6 +407,10 @@ def _main(argv: Sequence[str] | None) -> int:
         except OSError as exc:  # a file or folder the study could not write, unchecked before (as run's)
             print(f"lola-sim {argv[0]}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
             return EXIT_WRITE_FAILED
+        except KeyboardInterrupt as exc:  # a study writes as it goes (variations: file by file)
+            why = exc.args[0] if exc.args else "SIGINT"
+            print(f"lola-sim {argv[0]}: interrupted ({why}); what finished is written", file=sys.stderr)
+            return EXIT_FAILED
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
