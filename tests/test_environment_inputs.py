@@ -283,3 +283,18 @@ def test_a_study_command_interrupted_says_what_finished_is_written(study, monkey
     assert cli.main([study]) == 1
     err = capsys.readouterr().err
     assert err == f"lola-sim {study}: interrupted (SIGTERM); what finished is written\n"
+
+
+def test_findings_stop_at_an_interrupted_run_instead_of_reading_its_recording(monkeypatch):
+    """Was: ``findings`` interrupted mid-run read the cut-short recording and said ``error: /tmp/.../off.rrd:
+    no scalar series 'joints/left_ankle_pitch/measured'``, exit 2 (bad input)."""
+    import types
+
+    from lola_sim.studies.findings import ankle
+
+    monkeypatch.setattr(ankle, "run", lambda config: types.SimpleNamespace(outcome="interrupted", message=""))
+    monkeypatch.setattr(
+        ankle, "read_recording", lambda path: pytest.fail("read an interrupted run's recording")
+    )
+    with pytest.raises(KeyboardInterrupt):
+        ankle.ankle_step_down()

@@ -121,3 +121,14 @@ def shielded() -> Iterator[None]:
 def interrupted_since(count: int) -> bool:
     """Whether a signal arrived after the first ``count`` of :func:`received`."""
     return len(_state["received"]) > count
+
+
+def stop_if_interrupted(outcome: str) -> None:
+    """For a study that walks runs in its own process, one after another (findings): a run whose outcome is
+    ``interrupted`` stops the study too, instead of reading its cut-short recording as a finished run.
+
+    Raises:
+        KeyboardInterrupt: ``outcome`` is ``interrupted`` (the last signal's name as the argument).
+    """
+    if outcome == "interrupted":
+        raise KeyboardInterrupt(*(received()[-1:] or ("SIGINT",)))

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+import lola_sim.simulation.interrupts as interrupts
 from lola_sim.recording.reader import read_recording
 from lola_sim.simulation.planner_only import plan_walk
 from lola_sim.simulation.runner import RunConfig, run
@@ -59,6 +60,7 @@ def ankle_step_down(
         for method in methods:
             path = Path(tmp) / f"{method}.rrd"
             result = run(RunConfig(sc, method, record_path=path))
+            interrupts.stop_if_interrupted(result.outcome)
             rec = read_recording(path)
             best = None
             for side in SIDES:

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import lola_sim.simulation.interrupts as interrupts
 from lola_sim.simulation.planner_only import plan_walk
 from lola_sim.simulation.runner import RunConfig, run
 from lola_sim.studies.findings import planned_steps
@@ -89,6 +90,7 @@ def fast_walk_cost(scenario: str = "fast_walk", closed_loop: bool = True) -> Fas
     if closed_loop:
         for label, (m, options) in FAST_WALK_VARIANTS.items():
             result = run(RunConfig(sc, m, torso_options=options))
+            interrupts.stop_if_interrupted(result.outcome)
             cost[label], outcome[label] = result.joint_velocity_cost, result.outcome
     others = [label for label in FAST_WALK_VARIANTS if label != "on"]
     ratio = {label: cost["on"] / cost[label] for label in others} if cost else {}
