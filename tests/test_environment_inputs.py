@@ -298,3 +298,19 @@ def test_findings_stop_at_an_interrupted_run_instead_of_reading_its_recording(mo
     )
     with pytest.raises(KeyboardInterrupt):
         ankle.ankle_step_down()
+
+
+def test_a_signal_inside_an_extensions_import_mid_command_is_an_interruption(tmp_path, monkeypatch, capsys):
+    """Was: ``perf`` given SIGHUP 5 s in (a module importing as it went): ``interrupted (SIGHUP) before the
+    walk started; nothing written``, exit 130, with perf's first numbers measured."""
+    from lola_sim.studies import perf
+
+    def interrupted(config, progress, command):
+        try:
+            raise KeyboardInterrupt("SIGHUP")
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(perf, "run_perf", interrupted)
+    assert cli.main(["perf", "--out", str(tmp_path / "p")]) == 1
+    assert capsys.readouterr().err == "lola-sim: interrupted; what finished is written\n"

@@ -455,7 +455,12 @@ def _main(argv: Sequence[str] | None) -> int:
     except OSError as exc:  # a file or folder the command reads or writes (a full disk, a permission)
         print(f"lola-sim: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_WRITE_FAILED
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ImportError) as exc:
+        # A signal inside a C extension's module init (perf, render import as they go) is an ImportError.
+        import lola_sim.simulation.interrupts as interrupts
+
+        if isinstance(exc, ImportError) and interrupts.interruption_in(exc) is None:
+            raise
         if args.command in ("run", "demo"):  # the walk had not started: a run keeps its own interruption
             raise
         print("lola-sim: interrupted; what finished is written", file=sys.stderr)  # bench, perf, render
