@@ -16,7 +16,7 @@ import shutil
 import uuid
 from pathlib import Path
 
-from planners.errors import OutputPathError
+from planners.errors import OutputPathError, WriteError
 
 #: Less free space than this in an output's file system is reported as a full disk [bytes].
 FULL_DISK_BYTES = 1 << 20
@@ -132,3 +132,20 @@ def check_distinct(paths: dict[str, Path | None]) -> None:
             reason = f"the same file as {seen[key]}; give two different files"
             raise OutputPathError(option, str(path), reason)
         seen[key] = option
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8) into ``path`` whole or not at all: a temporary file next to it, renamed over it.
+
+    Raises:
+        WriteError: it cannot be written (a full disk), naming the file; no temporary file is left.
+    """
+    path = Path(path)
+    tmp = temporary_name(path, ".tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        reason = write_failure(tmp, exc)  # before the unlink frees the space
+        tmp.unlink(missing_ok=True)
+        raise WriteError(str(path), reason) from None

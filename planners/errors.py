@@ -6,7 +6,23 @@ from collections.abc import Iterable
 
 
 class LolaSimError(Exception):
-    """Base class of every error lola-sim raises on purpose."""
+    """Base class of every error lola-sim raises on purpose.
+
+    Every one pickles (a process pool's worker sends it back to the main process): as its message and
+    attributes, whatever its own ``__init__`` takes (``WriteError(path, reason)`` came back as
+    ``TypeError: missing 1 required positional argument`` and broke the pool).
+    """
+
+    def __reduce__(self):
+        return _rebuild, (type(self), self.args, self.__dict__)
+
+
+def _rebuild(cls: type, args: tuple, state: dict) -> LolaSimError:
+    """The error :meth:`LolaSimError.__reduce__` pickled, without calling its ``__init__``."""
+    exc = cls.__new__(cls)
+    exc.args = args
+    exc.__dict__.update(state)
+    return exc
 
 
 class ModelError(LolaSimError):

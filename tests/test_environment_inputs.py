@@ -314,3 +314,97 @@ def test_a_signal_inside_an_extensions_import_mid_command_is_an_interruption(tmp
     monkeypatch.setattr(perf, "run_perf", interrupted)
     assert cli.main(["perf", "--out", str(tmp_path / "p")]) == 1
     assert capsys.readouterr().err == "lola-sim: interrupted; what finished is written\n"
+
+
+# --- a full disk -------------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A 200 KiB tmpfs filled to its last block (skipped where it cannot be mounted)."""
+    full = tmp_path / "full"
+    full.mkdir()
+    done = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(full)], capture_output=True
+    )
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {done.stderr.decode().strip()}")
+    fill = os.open(full / "fill", os.O_WRONLY | os.O_CREAT)
+    try:
+        while os.write(fill, b"\0" * 4096):
+            pass
+    except OSError:
+        pass
+    finally:
+        os.close(fill)
+    yield full
+    subprocess.run(["umount", str(full)], check=False)
+
+
+def _left(full: Path) -> list[str]:
+    return sorted(str(p.relative_to(full)) for p in full.rglob("*") if p.name != "fill")
+
+
+def test_variations_on_a_full_disk_names_the_file_exit_3(full_disk, capsys):
+    """Was: ``lola-sim variations: error: : No space left on device`` (no file named), exit 3."""
+    assert cli.main(["variations", "--out", str(full_disk / "v")]) == 3
+    message = _one_error(capsys.readouterr().err)
+    assert f"could not write {full_disk}/v/" in message and "no space left on the device" in message
+    assert all(not Path(p).name.startswith(".") for p in _left(full_disk))
+
+
+def test_a_render_on_a_full_disk_leaves_no_half_image(full_disk):
+    """Was: ``error: : No space left on device`` and a truncated x.png left looking like an image."""
+    import numpy as np
+
+    from lola_sim.display.render import RenderConfig, save_image
+    from planners.errors import WriteError
+
+    frames = [np.random.default_rng(0).integers(0, 255, (200, 300, 3), dtype=np.uint8)] * 2
+    for name in ("x.png", "x.gif"):
+        with pytest.raises(
+            WriteError, match=f"could not write {full_disk}/{name}: no space left on the device"
+        ):
+            save_image(frames, RenderConfig(out=full_disk / name))
+    assert _left(full_disk) == []
+
+
+def test_a_recording_that_cannot_be_opened_on_a_full_disk_is_one_line_exit_3(full_disk, tmp_path, capsys):
+    """Was: Rerun's ``RuntimeError: Failed to encode LogMsg: ... No space left on device`` traceback."""
+    argv = ["run", "flat_walk", "--steps", "1", "--json", str(tmp_path / "r.json")]
+    assert cli.main([*argv, "--record", str(full_disk / "r.rrd")]) == 3
+    assert f"could not write {full_disk}/r.rrd: no space left on the device" in _one_error(
+        capsys.readouterr().err
+    )
+    assert _left(full_disk) == []
+
+
+def test_write_text_on_a_full_disk_names_the_file_and_leaves_nothing(full_disk):
+    """speed-map's and push-map's reports and scenario files (were: ``error: : No space left on device``)."""
+    from lola_sim.output_paths import write_text
+    from planners.errors import WriteError
+
+    with pytest.raises(WriteError, match=r"could not write .*/s\.toml: no space left on the device"):
+        write_text(full_disk / "s.toml", "x" * 100_000)
+    assert _left(full_disk) == []
+
+
+def test_every_lola_sim_error_pickles_as_it_was():
+    """Was: a WriteError in a process pool's worker (perf's long run on a full disk) came back as
+    ``TypeError: WriteError.__init__() missing 1 required positional argument`` and BrokenProcessPool."""
+    import pickle
+
+    from planners.errors import ConfigError, InfeasibleStep, ReadError, ScenarioError, WriteError
+
+    errors = [
+        WriteError("/x.rrd", "no space left on the device"),
+        ScenarioError("f.toml", "walk", "bad", "ok"),
+    ]
+    errors += [
+        ConfigError("C", "f", "p", "a"),
+        InfeasibleStep(3, 1.0, "why", a=1.0),
+        ReadError("r.json", "bad"),
+    ]
+    for exc in errors:
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is type(exc) and str(back) == str(exc) and back.__dict__ == exc.__dict__

@@ -25,7 +25,7 @@ from lola_sim.defaults import (
 )
 from lola_sim.recording.reader import Recording, read_recording
 from lola_sim.world.scenario import Scenario
-from planners.errors import ConfigError, ModelError, ReadError
+from planners.errors import ConfigError, ModelError, ReadError, WriteError
 from planners.frames import quat_xyzw_to_wxyz
 
 IMAGE_SUFFIXES = (".gif", ".png")
@@ -149,26 +149,44 @@ def replay_frames(scenario: Scenario, recording: Recording, config: RenderConfig
 
 
 def save_image(frames: list[np.ndarray], config: RenderConfig) -> tuple[Path, tuple[int, int], int]:
-    """Write ``frames`` as a GIF (an animation) or a PNG strip (side by side); returns path, size, count."""
+    """Write ``frames`` as a GIF (an animation) or a PNG strip (side by side); returns path, size, count.
+
+    The image is written to a temporary file next to ``config.out`` and renamed over it: a full disk
+    leaves no half image.
+
+    Raises:
+        WriteError: the image cannot be written (a full disk), naming it.
+    """
     from PIL import Image
+
+    from lola_sim.output_paths import temporary_name, write_failure
 
     out = Path(config.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    if out.suffix.lower() == ".gif":
-        images = [Image.fromarray(f).quantize(colors=128) for f in frames]
-        images[0].save(
-            out,
-            save_all=True,
-            append_images=images[1:],
-            duration=round(1000.0 / config.fps),
-            loop=0,
-            optimize=True,
-        )
-        with Image.open(out) as gif:  # Pillow merges identical consecutive frames (a robot standing still)
-            return out, images[0].size, gif.n_frames
-    strip = np.concatenate(frames, axis=1)
-    Image.fromarray(strip).save(out)
-    return out, (strip.shape[1], strip.shape[0]), 1
+    tmp = temporary_name(out, out.suffix)  # Pillow picks the format by the suffix
+    try:
+        if out.suffix.lower() == ".gif":
+            images = [Image.fromarray(f).quantize(colors=128) for f in frames]
+            images[0].save(
+                tmp,
+                save_all=True,
+                append_images=images[1:],
+                duration=round(1000.0 / config.fps),
+                loop=0,
+                optimize=True,
+            )
+            with Image.open(tmp) as gif:  # Pillow merges identical consecutive frames (standing still)
+                size, count = images[0].size, gif.n_frames
+        else:
+            strip = np.concatenate(frames, axis=1)
+            Image.fromarray(strip).save(tmp)
+            size, count = (strip.shape[1], strip.shape[0]), 1
+        os.replace(tmp, out)
+    except OSError as exc:
+        reason = write_failure(tmp, exc)  # before the unlink frees the space
+        tmp.unlink(missing_ok=True)
+        raise WriteError(str(out), reason) from None
+    return out, size, count
 
 
 #: What ``MUJOCO_GL`` can be for headless rendering on Linux (the message of :func:`check_rendering`).

@@ -97,10 +97,13 @@ class Recorder:
         try:
             self._rec.save(self._partial, default_blueprint=layout.blueprint(self._joints, self._leg_joints))
             self._log_static(mj_model)
-        except BaseException:  # Ctrl-C or an error while opening: no half-started file stays behind
+        except BaseException as exc:  # Ctrl-C or an error while opening: no half-started file stays behind
             self._closed = True
+            reason = write_failure(self._partial, exc) if isinstance(exc, RuntimeError | OSError) else ""
             self._rec.disconnect()
             self._partial.unlink(missing_ok=True)
+            if reason:  # Rerun's "Failed to encode LogMsg: ... No space left on device" (a full disk)
+                raise WriteError(str(self.path), reason) from None
             raise
 
     # -- during the run -------------------------------------------------------------------------------------

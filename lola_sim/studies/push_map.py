@@ -16,13 +16,13 @@ from pathlib import Path
 
 from lola_sim.arguments import add_study_options, bounded, check_study_options, output_dir, positive_int
 from lola_sim.defaults import DEFAULT_METHODS
-from lola_sim.output_paths import check_output_dir
+from lola_sim.output_paths import check_output_dir, write_text
 from lola_sim.simulation.runner import RunConfig, run
 from lola_sim.studies.runner import Row, Shard, StudyKind, Task, make_backend, run_study
 from lola_sim.studies.sweep import code_digest
 from lola_sim.world.disturbance import DIRECTIONS, push
 from lola_sim.world.scenario import load_scenario, scenario_from_text
-from planners.errors import LolaSimError
+from planners.errors import LolaSimError, WriteError
 from planners.torso import available_strategies
 
 DEFAULT_OUT = Path("out/push_map")
@@ -276,7 +276,7 @@ def _write(cells: Sequence[PushCell], settings: PushSettings, out: Path, command
     date = datetime.now().astimezone().isoformat(timespec="seconds")
     out.mkdir(parents=True, exist_ok=True)
     md = out / "push_map.md"
-    md.write_text(push_map_markdown(cells, settings, command=command, date=date, wall_time=wall), "utf-8")
+    write_text(md, push_map_markdown(cells, settings, command=command, date=date, wall_time=wall))
     return md, push_map_figure(cells, settings, out / "push_map.png")
 
 
@@ -368,6 +368,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
             settings, cells, args.out, args.jobs, command, backend=args.backend, address=args.address,
             shard=args.shard, rerun=args.rerun,
         )  # fmt: skip
+    except WriteError as exc:  # a full disk: exit 3, as the command line's own writes
+        print(f"push_map: error: {exc}", file=sys.stderr)
+        return 3
     except LolaSimError as exc:
         print(f"push_map: error: {exc}", file=sys.stderr)
         return 2

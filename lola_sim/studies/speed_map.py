@@ -16,13 +16,13 @@ from pathlib import Path
 
 from lola_sim.arguments import add_study_options, bounded, check_study_options, output_dir
 from lola_sim.defaults import DEFAULT_METHODS
-from lola_sim.output_paths import check_output_dir
+from lola_sim.output_paths import check_output_dir, write_text
 from lola_sim.result import RunResult
 from lola_sim.studies.bench import write_report
 from lola_sim.studies.runner import Shard, Task, make_backend, run_study
 from lola_sim.studies.sweep import walk_kind, walk_point
 from lola_sim.world.scenario import MAX_LENGTH, MAX_REPEAT, STEP_TIME_RANGE, load_scenario, planned_steps
-from planners.errors import ConfigError, LolaSimError, ScenarioError
+from planners.errors import ConfigError, LolaSimError, ScenarioError, WriteError
 from planners.robot import describe_robot
 from planners.torso import available_strategies
 
@@ -123,7 +123,7 @@ def write_scenarios(cells: Sequence[SpeedCell], folder: Path) -> list[CellScenar
     robot, out = describe_robot(), []
     for cell in cells:
         path = folder / f"{cell.name}.toml"
-        path.write_text(cell.toml(), encoding="utf-8")
+        write_text(path, cell.toml())
         try:
             steps = planned_steps(load_scenario(path, robot), robot)
         except ScenarioError as exc:  # physically out of reach: a result of the map, not a bad input
@@ -263,7 +263,7 @@ def _write(
     speed_map = SpeedMap(tuple(scenarios), tuple(methods), rows)
     date = datetime.now().astimezone().isoformat(timespec="seconds")
     md = out / "speed_map.md"
-    md.write_text(speed_map_markdown(speed_map, command=command, date=date, wall_time=wall_time), "utf-8")
+    write_text(md, speed_map_markdown(speed_map, command=command, date=date, wall_time=wall_time))
     return md, speed_map_figure(speed_map, out / "speed_map.png")
 
 
@@ -361,6 +361,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
             cells, methods, args.out, args.jobs, command, backend=args.backend, address=args.address,
             shard=args.shard, rerun=args.rerun,
         )  # fmt: skip
+    except WriteError as exc:  # a full disk: exit 3, as the command line's own writes
+        print(f"speed_map: error: {exc}", file=sys.stderr)
+        return 3
     except LolaSimError as exc:
         print(f"speed_map: error: {exc}", file=sys.stderr)
         return 2

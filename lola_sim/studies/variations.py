@@ -51,9 +51,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from lola_sim.arguments import output_dir
-from lola_sim.output_paths import check_output_dir
+from lola_sim.output_paths import check_output_dir, write_text
 from lola_sim.world.scenario import EDGE_MARGIN, MAX_OVERHANG, scenario_from_text, shortest_tread
-from planners.errors import LolaSimError
+from planners.errors import LolaSimError, WriteError
 from planners.robot import RobotDescription, describe_robot
 
 APPROACH = (0.15, 0.3, 0.3, 0.3)
@@ -413,7 +413,7 @@ def write_variations(out: Path, sets: Sequence[str] = DEFAULT_SETS) -> list[Path
     for v in variations(sets):
         path = out / f"{v.name}.toml"
         scenario_from_text(v.text, path)  # refused here, not mid-bench
-        path.write_text(v.text)
+        write_text(path, v.text)
         paths.append(path)
     return paths
 
@@ -431,6 +431,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m lola_sim.stud
     try:
         check_output_dir("--out", args.out)  # a file there: one line and exit 2, before any file is written
         paths = write_variations(args.out, sets)
+    except WriteError as exc:  # a full disk: exit 3, as the command line's own writes
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 3
     except LolaSimError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
