@@ -220,11 +220,11 @@ def check_rendering() -> None:
                     pass
             except Exception as exc:
                 why = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+                del exc
+                gc.collect()  # the half-made context's __del__ runs now, under the quiet hook
                 raise ConfigError(
                     "$MUJOCO_GL", "value", f"{value!r} cannot render here: {why}", RENDERING_BACKENDS
                 ) from None
-            finally:
-                gc.collect()
     finally:
         sys.unraisablehook = unraisable
 
