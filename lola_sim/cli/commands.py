@@ -6,7 +6,7 @@ failed (outcome ``error``) or the run was interrupted (the result file and the r
 written); 2 bad input (arguments, scenario file, method name, an output path that cannot be written, checked
 before the walk) or no display for ``view``; 3 a file could not be written after the walk (a full disk: the
 result JSON is still written where it can be); 130 interrupted before the walk started (nothing written).
-Every failure is one line on stderr, never a traceback. SIGINT and SIGTERM are handled alike
+Every failure is one line on stderr, never a traceback. SIGINT, SIGTERM and SIGHUP are handled alike
 (:mod:`lola_sim.simulation.interrupts`).
 """
 
@@ -273,6 +273,7 @@ def figures(args: argparse.Namespace) -> int:
 
     if not (args.dir / "runs").is_dir():
         raise ReadError(str(args.dir), "not a bench folder (no runs/ inside); make one with lola-sim bench")
+    check_output_dir("DIR/figures", args.dir / "figures")  # where they go: a file there is bad input
     paths = make_figures(args.dir, dt_exp=False if args.no_dt_exp else None, progress=sys.stderr)
     print(paths[-1].read_text(encoding="utf-8"))
     print(f"figures: {paths[-1].parent}")
@@ -386,10 +387,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        os.getcwd()
+    except FileNotFoundError:  # relative paths, Python's imports and the bench's workers need it
+        print("lola-sim: error: the working folder no longer exists (deleted after the shell entered it); "
+              "cd into an existing folder and run the command again", file=sys.stderr)  # fmt: skip
+        return EXIT_BAD_INPUT
     command_line = shlex.join(["lola-sim", *argv])
     if argv and argv[0] in STUDY_COMMANDS:
         os.environ.setdefault("MUJOCO_GL", "egl")
         try:
+            gl_backend.check_value()
             return study_command(argv[0], argv[1:])
         except SystemExit as exc:  # their argparse: 2 on bad arguments, 0 on --help
             return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
@@ -399,6 +407,10 @@ def _main(argv: Sequence[str] | None) -> int:
         except OSError as exc:  # a file or folder the study could not write, unchecked before (as run's)
             print(f"lola-sim {argv[0]}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
             return EXIT_WRITE_FAILED
+        except KeyboardInterrupt as exc:  # a study writes as it goes (variations: file by file)
+            why = exc.args[0] if exc.args else "SIGINT"
+            print(f"lola-sim {argv[0]}: interrupted ({why}); what finished is written", file=sys.stderr)
+            return EXIT_FAILED
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -409,8 +421,9 @@ def _main(argv: Sequence[str] | None) -> int:
             check_study_options(parser, args)
         except SystemExit as exc:
             return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
-    gl_backend.for_command(args.command)
     try:
+        gl_backend.check_value()
+        gl_backend.for_command(args.command)
         if args.command == "scenarios":
             return print_scenarios(robot=args.robot)
         if args.command == "demo":
@@ -442,7 +455,12 @@ def _main(argv: Sequence[str] | None) -> int:
     except OSError as exc:  # a file or folder the command reads or writes (a full disk, a permission)
         print(f"lola-sim: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_WRITE_FAILED
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ImportError) as exc:
+        # A signal inside a C extension's module init (perf, render import as they go) is an ImportError.
+        import lola_sim.simulation.interrupts as interrupts
+
+        if isinstance(exc, ImportError) and interrupts.interruption_in(exc) is None:
+            raise
         if args.command in ("run", "demo"):  # the walk had not started: a run keeps its own interruption
             raise
         print("lola-sim: interrupted; what finished is written", file=sys.stderr)  # bench, perf, render

@@ -46,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from lola_sim.control.compiled import cache_dir
+from lola_sim.control.compiled import cache_dir, check_cache_dir
 from lola_sim.control.compiled.c_calls import load_mujoco_globally, mujoco_error_message
 from planners.errors import ConfigError, UsageError
 
@@ -76,12 +76,39 @@ EXPORTS = {
 BUILD_TIMEOUT = 900.0
 
 
-def requested_build() -> str:
-    """The value of :data:`BUILD_VARIABLE` (``auto`` when unset).
+#: Numba's variables that its import parses, and that it rejects with a traceback (0, negative) or with a
+#: warning that prints one (not a whole number): the JIT build and the ahead-of-time build import Numba.
+NUMBA_THREAD_VARIABLES = ("NUMBA_NUM_THREADS",)
+
+
+def check_numba_environment() -> None:
+    """Refuse a :data:`NUMBA_THREAD_VARIABLES` value Numba cannot use, before Numba is imported.
 
     Raises:
-        ConfigError: another value.
+        ConfigError: not a whole number >= 1, naming the variable.
     """
+    for name in NUMBA_THREAD_VARIABLES:
+        value = os.environ.get(name)
+        if value is None:
+            continue
+        try:
+            ok = int(value.strip()) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ConfigError(f"${name}", "value", f"got {value!r}", "a whole number >= 1, or unset")
+
+
+def requested_build() -> str:
+    """The value of :data:`BUILD_VARIABLE` (``auto`` when unset), once Numba's own variables are checked
+    (:func:`check_numba_environment`) and the cache folder is made (:func:`check_cache_dir`).
+
+    Raises:
+        ConfigError: another value, a Numba variable Numba would reject, or a cache folder that cannot be
+            written.
+    """
+    check_numba_environment()
+    check_cache_dir()
     value = os.environ.get(BUILD_VARIABLE, "auto").strip().lower() or "auto"
     if value not in BUILDS:
         raise ConfigError(f"${BUILD_VARIABLE}", "value", f"got {value!r}", " or ".join(BUILDS))
