@@ -171,3 +171,15 @@ def test_package_versions_are_the_installed_distributions():
             expected = None
         assert versions[name] == expected, name
     assert distribution_version("no-such-distribution-lola-sim") is None
+
+
+def test_fall_signs_read_back_malformed_are_na_not_a_traceback():
+    from lola_sim.result import fall_text
+
+    assert fall_text({"com_off_plan": {"t": "soon"}}) == "n/a"  # a number expected
+    assert fall_text({"com_off_plan": {"t": 1.0}}) == "n/a"  # no step
+    assert fall_text({"joints_at_limit": [3]}) == "n/a"
+    where = {"step": 1, "steps": 5, "kind": "level", "phase": "double support"}
+    assert fall_text({"com_off_plan": None, "at_fall": where}) == (
+        "the CoM on its plan until the fall; fell in step 1 of 5 (level, double support)"
+    )
