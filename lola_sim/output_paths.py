@@ -15,6 +15,7 @@ import os
 import shutil
 import uuid
 from pathlib import Path
+from typing import overload
 
 from planners.errors import OutputPathError, WriteError
 
@@ -63,6 +64,10 @@ def _make_folder(option: str, folder: Path, given: str) -> None:
         raise OutputPathError(option, given, reason) from None
 
 
+@overload
+def check_output_file(option: str, path: str | os.PathLike) -> Path: ...
+@overload
+def check_output_file(option: str, path: None) -> None: ...
 def check_output_file(option: str, path: str | os.PathLike | None) -> Path | None:
     """Check that ``path`` can be written as a file (its folder is created); ``None`` passes.
 

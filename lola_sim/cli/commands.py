@@ -19,7 +19,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO, cast
 
 import lola_sim.gl_backend as gl_backend
 from lola_sim.arguments import check_study_options
@@ -36,6 +36,9 @@ from planners.errors import (
     WriteError,
 )
 from planners.robots import DEFAULT_ROBOT
+
+if TYPE_CHECKING:
+    from lola_sim.result import RunResult
 
 # Only what --help and argument errors need is imported here: each command imports its own modules
 # (scenarios: the scenario loader and Pinocchio; run: MuJoCo, the planner, the Numba tick; Rerun only to
@@ -142,7 +145,7 @@ def run(command: RunCommand, out: TextIO | None = None) -> int:
     except WriteError as exc:  # the recording could not be written: the result still can
         if exc.result is None:
             raise
-        result, failures = exc.result, [exc]
+        result, failures = cast("RunResult", exc.result), [exc]  # a WriteError of a run holds its result
     with interrupts.shielded():  # the walk is over: whatever comes now, the files and the summary get out
         try:
             result.to_json(json_path)
@@ -301,6 +304,7 @@ def perf(args: argparse.Namespace, command: str) -> int:
         process_repeats=args.process_repeats,
     )
     result = run_perf(config, progress=sys.stderr, command=command)
+    assert result.markdown is not None  # run_perf writes it
     print(result.markdown.read_text(encoding="utf-8"))
     print(f"perf: {result.markdown}, {result.json}")
     return EXIT_COMPLETED

@@ -182,7 +182,10 @@ class Backend(Protocol):
     """Runs the work of tasks somewhere; yields a :class:`Finished` per task in the order they finish, and
     a tuple of the tasks in flight when :data:`HEARTBEAT` passed without one."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """What the progress lines and the report call it (``pool``, ``ray``)."""
+        ...
 
     def workers(self, n_tasks: int) -> int: ...
 
@@ -401,9 +404,10 @@ class ProgressBar:
 
 
 def _get(data: Mapping[str, Any], path: Sequence[str]) -> Any:
+    value: Any = data
     for key in path:
-        data = data.get(key) if isinstance(data, Mapping) else None
-    return data
+        value = value.get(key) if isinstance(value, Mapping) else None
+    return value
 
 
 def _write_atomic(path: Path, content: bytes) -> None:
@@ -558,7 +562,8 @@ def run_study(
         WriteError: a row or the manifest cannot be written.
     """
     t0 = time.perf_counter()
-    out, backend = Path(out), backend or PoolBackend()
+    out = Path(out)
+    backend = PoolBackend() if backend is None else backend
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
         twice = sorted({k for k in keys if keys.count(k) > 1})

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from lola_sim.defaults import DEFAULT_METHODS, NOISE_LEVELS, TICKS
-from lola_sim.result import RunResult
+from lola_sim.result import Outcome, RunResult
 from lola_sim.studies.runner import (
     JSON,
     Backend,
@@ -151,7 +151,7 @@ def error_result(point: Mapping[str, Any], message: str) -> RunResult:
     return RunResult(
         scenario=point["scenario"],
         method=point["method"],
-        outcome="error",
+        outcome=Outcome.ERROR,
         message=message,
         fall_time=None,
         sim_time=nan,
