@@ -292,3 +292,16 @@ def test_render_of_another_scenarios_recording_names_both(tmp_path, capsys):
     message = _one_error(capsys.readouterr().err)
     assert "a recording of scenario 'stairs', not 'flat_walk'" in message
     assert not out.exists()
+
+
+def test_render_of_another_robots_recording_names_the_robot_to_render_it_with(tmp_path, capsys):
+    from lola_sim.simulation.runner import run
+
+    recording = tmp_path / "lola.rrd"
+    run(RunConfig(load_scenario("flat_walk"), "constant", max_steps=1, record_path=recording))
+    out = tmp_path / "r.png"
+    args = ["render", "flat_walk", "--robot", "talos", "--recording", str(recording), "--out", str(out)]
+    assert cli.main(args) == 2
+    message = _one_error(capsys.readouterr().err)
+    assert "lola.rrd: a recording of lola's walk, not talos's; render it with `--robot lola`" in message
+    assert not out.exists()

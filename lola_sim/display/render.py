@@ -103,7 +103,8 @@ def replay_frames(scenario: Scenario, recording: Recording, config: RenderConfig
     """Render the recorded motion at :func:`frame_times`: a list of (height, width, 3) uint8 images.
 
     Raises:
-        ReadError: the recording lacks the joint angles or the floating-base pose.
+        ReadError: the recording lacks the joint angles or the floating-base pose (of another robot: it
+            names the robot to render it with).
         ModelError: the scene has not one free joint.
     """
     import mujoco
@@ -118,6 +119,8 @@ def replay_frames(scenario: Scenario, recording: Recording, config: RenderConfig
             "the render scene", "", "", problem=f"{len(free)} free joints, expected 1 (the floating base)"
         )
     root = model.body(model.jnt_bodyid[free[0]]).name
+    if f"world/robot/{root}" not in recording.transforms:
+        _check_robot(recording, config.robot)
     t_pose, position, quat_xyzw = recording.pose(f"world/robot/{root}")
     joints = [
         model.joint(j).name
@@ -227,6 +230,27 @@ def check_rendering() -> None:
                 ) from None
     finally:
         sys.unraisablehook = unraisable
+
+
+def _check_robot(recording: Recording, robot: str) -> None:
+    """Raise :class:`ReadError` naming the robot whose joints ``recording`` holds, when that is a registered
+    robot other than ``robot`` (a render of Talos' walk as Lola's, or the other way round)."""
+    from planners.errors import LolaSimError
+    from planners.robots import ROBOTS, describe
+
+    recorded = {entity.split("/")[1] for entity in recording.scalars if entity.startswith("joints/")}
+    for name in ROBOTS:
+        if name == robot or not recorded:
+            continue
+        try:
+            joints = set(describe(name).joint_names)
+        except LolaSimError:  # its files are not installed: it made no recording here
+            continue
+        if recorded <= joints:
+            raise ReadError(
+                str(recording.path),
+                f"a recording of {name}'s walk, not {robot}'s; render it with `--robot {name}`",
+            )
 
 
 def render_run(scenario: Scenario, config: RenderConfig, recording_path: Path | None = None) -> Rendered:
