@@ -302,7 +302,7 @@ class RunResult:
             ("time within 1 deg of a limit (all joints)", num(at_limit, "s")),
             ("joint-velocity cost", num(self.joint_velocity_cost, "rad^2/s")),
             ("CoM tracking error rms / max", _rms_max(self.com_tracking_error)),
-            ("ZMP tracking error rms / max", _rms_max(self.zmp_tracking_error)),
+            ("ZMP tracking error rms / p99 / max", _rms_p99_max(self.zmp_tracking_error)),
             ("final position error", num(self.final_position_error, "m")),
             *([("first signs of the fall", fall_text(self.extra["fall"]))] if "fall" in self.extra else []),
         ]  # fmt: skip
@@ -346,8 +346,18 @@ def _fall_text(fall: Mapping[str, Any]) -> str:
     return "; ".join(parts).replace("|", "/")
 
 
-def _rms_max(d: dict) -> str:
-    rms, mx = d.get("rms"), d.get("max")
-    if rms is None or mx is None or not (math.isfinite(rms) and math.isfinite(mx)):
+def _rms_p99_max(d: dict) -> str:
+    """rms / p99 / max [mm] (rms / max for a result written before the 99th percentile was kept)."""
+    return _errors_mm(d, ("rms", "p99", "max") if "p99" in d else ("rms", "max"))
+
+
+def _errors_mm(d: dict, keys: tuple[str, ...]) -> str:
+    """``d``'s errors [m] at ``keys`` in mm, joined by " / "; n/a unless all are finite numbers."""
+    numbers = [v for v in (d.get(k) for k in keys) if v is not None and math.isfinite(v)]
+    if len(numbers) < len(keys):
         return "n/a"
-    return f"{1e3 * rms:.1f} / {1e3 * mx:.1f} mm"
+    return " / ".join(f"{1e3 * v:.1f}" for v in numbers) + " mm"
+
+
+def _rms_max(d: dict) -> str:
+    return _errors_mm(d, ("rms", "max"))

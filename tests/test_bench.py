@@ -33,9 +33,9 @@ def parse_table(text: str) -> list[dict[str, str]]:
     ]
 
 
-def pair(cell: str) -> tuple[float, float]:
-    a, b = cell.split(" / ")
-    return float(a), float(b)
+def pair(cell: str) -> tuple[float, ...]:
+    """The numbers of a "a / b" (or "a / b / c") cell."""
+    return tuple(float(x) for x in cell.split(" / "))
 
 
 @pytest.fixture(scope="module")
@@ -79,10 +79,10 @@ def test_results_table_holds_the_numbers_of_the_json_rows(bench_out):
         )
         for column, d, keys in (
             ("CoM error rms / max [mm]", r.com_tracking_error, ("rms", "max")),
-            ("ZMP error rms / max [mm]", r.zmp_tracking_error, ("rms", "max")),
+            ("ZMP error rms / p99 / max [mm]", r.zmp_tracking_error, ("rms", "p99", "max")),
             ("planning median / max [ms]", r.planning_time, ("median", "max")),
         ):
-            assert pair(cells[column]) == pytest.approx((1e3 * d[keys[0]], 1e3 * d[keys[1]]), abs=0.051)
+            assert pair(cells[column]) == pytest.approx(tuple(1e3 * d[k] for k in keys), abs=0.051)
         torso = (1e3 * r.torso_optimization_time["median"], 1e3 * r.torso_optimization_time["max"])
         assert pair(cells["torso opt. median / max [ms]"]) == pytest.approx(torso, abs=0.0051)
         assert float(cells["real-time factor"]) == pytest.approx(r.real_time_factor, abs=0.051)

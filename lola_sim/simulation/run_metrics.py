@@ -161,7 +161,7 @@ class RunLog:
                 "time_at_limit": {},
                 "joint_velocity_cost": 0.0,
                 "com_tracking_error": {"rms": 0.0, "max": 0.0},
-                "zmp_tracking_error": {"rms": 0.0, "max": 0.0},
+                "zmp_tracking_error": {"rms": 0.0, "p99": 0.0, "max": 0.0},
                 "controller_tick_time": _stats([]),
             }
         q, q_dot = self.q, self.q_dot
@@ -177,7 +177,9 @@ class RunLog:
             "time_at_limit": {n: float(v) for n, v in zip(names, at_limit, strict=True)},
             "joint_velocity_cost": joint_velocity_cost(t, q_dot),
             "com_tracking_error": _error_stats(com_err),
-            "zmp_tracking_error": _error_stats(zmp_err),
+            # with its 99th percentile: the largest errors come from the few ticks at landing and lift-off
+            # where a foot carries a few newtons and its CoP jumps (stairs_18 on: 1157 mm at 47 N)
+            "zmp_tracking_error": _error_stats(zmp_err, with_p99=True),
             "controller_tick_time": _stats(self.tick_time),
         }
 
@@ -245,7 +247,9 @@ def step_phase(steps: Sequence[Step], t: float) -> dict[str, Any]:
     return {"step": step.index, "steps": len(steps), "height_change": rise, "kind": kind, "phase": phase}
 
 
-def _error_stats(err: np.ndarray) -> dict[str, float]:
+def _error_stats(err: np.ndarray, with_p99: bool = False) -> dict[str, float]:
+    """{"rms", "max"} [m] of the per-tick errors ``err``, with ``with_p99`` also their 99th percentile."""
     if err.size == 0:
-        return {"rms": float("nan"), "max": float("nan")}
-    return {"rms": float(np.sqrt(np.mean(err**2))), "max": float(np.max(err))}
+        return {"rms": float("nan"), **({"p99": float("nan")} if with_p99 else {}), "max": float("nan")}
+    p99 = {"p99": _percentile(np.sort(err), 0.99)} if with_p99 else {}
+    return {"rms": float(np.sqrt(np.mean(err**2))), **p99, "max": float(np.max(err))}

@@ -20,7 +20,7 @@ COLUMNS = (
     "time at a limit [s] (joint)",
     "joint-velocity cost [rad^2/s]",
     "CoM error rms / max [mm]",
-    "ZMP error rms / max [mm]",
+    "ZMP error rms / p99 / max [mm]",
     "planning median / max [ms]",
     "torso opt. median / max [ms]",
     "real-time factor",
@@ -32,11 +32,12 @@ def _finite(*values: object) -> bool:
     return all(isinstance(v, int | float) and math.isfinite(v) for v in values)
 
 
-def _pair(d: dict, keys: tuple[str, str], scale: float, fmt: str) -> str:
-    a, b = (d.get(k) if isinstance(d, dict) else None for k in keys)
-    if not _finite(a, b):
+def _pair(d: dict, keys: tuple[str, ...], scale: float, fmt: str) -> str:
+    """``d``'s values at ``keys`` scaled, joined by " / "; n/a unless all are finite numbers."""
+    values = [d.get(k) if isinstance(d, dict) else None for k in keys]
+    if not _finite(*values):
         return NA
-    return f"{scale * cast(float, a):{fmt}} / {scale * cast(float, b):{fmt}}"
+    return " / ".join(f"{scale * cast(float, v):{fmt}}" for v in values)
 
 
 def _margin(result: RunResult) -> str:
@@ -78,7 +79,7 @@ def table_row(result: RunResult) -> tuple[str, ...]:
         _at_limit(result),
         cost,
         _pair(result.com_tracking_error, ("rms", "max"), 1e3, ".1f"),
-        _pair(result.zmp_tracking_error, ("rms", "max"), 1e3, ".1f"),
+        _pair(result.zmp_tracking_error, ("rms", "p99", "max"), 1e3, ".1f"),
         _pair(result.planning_time, ("median", "max"), 1e3, ".1f"),
         _pair(result.torso_optimization_time, ("median", "max"), 1e3, ".2f"),
         rtf,
