@@ -10,10 +10,12 @@ a mix. :func:`write_failure` words an ``OSError`` (a full disk first) as a one-l
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import shutil
 import uuid
+from collections.abc import Iterator
 from pathlib import Path
 from typing import overload
 
@@ -139,18 +141,34 @@ def check_distinct(paths: dict[str, Path | None]) -> None:
         seen[key] = option
 
 
-def write_text(path: Path, text: str) -> None:
-    """Write ``text`` (UTF-8) into ``path`` whole or not at all: a temporary file next to it, renamed over it.
+@contextlib.contextmanager
+def replacing(path: str | os.PathLike, suffix: str = ".tmp", result: object = None) -> Iterator[Path]:
+    """Write a file whole or not at all: the block writes the temporary file this yields (next to ``path``,
+    unique to this writer, ending in ``suffix``: Pillow picks an image's format by it), which then replaces
+    ``path`` (a reader never sees half a file; concurrent writers to one path leave one whole file).
+
+    Raises:
+        WriteError: the folder, the file or the rename failed (an ``OSError``: a full disk, no permission),
+            naming ``path`` and why (:func:`write_failure`), with ``result`` (a run's result that must not be
+            lost); no temporary file is left.
+    """
+    path = Path(path)
+    tmp = temporary_name(path, suffix)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as exc:
+        reason = write_failure(tmp, exc)  # before the unlink frees the space (tmp is next to path)
+        tmp.unlink(missing_ok=True)
+        raise WriteError(str(path), reason, result=result) from None
+
+
+def write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` (UTF-8) into ``path`` whole or not at all (:func:`replacing`).
 
     Raises:
         WriteError: it cannot be written (a full disk), naming the file; no temporary file is left.
     """
-    path = Path(path)
-    tmp = temporary_name(path, ".tmp")
-    try:
+    with replacing(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError as exc:
-        reason = write_failure(tmp, exc)  # before the unlink frees the space
-        tmp.unlink(missing_ok=True)
-        raise WriteError(str(path), reason) from None

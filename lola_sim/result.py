@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -24,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from lola_sim.versions import package_versions
-from planners.errors import ConfigError, ReadError, WriteError
+from planners.errors import ConfigError, ReadError
 from planners.robots import DEFAULT_ROBOT, leg_joint_names
 
 #: Written into every result file; bump when a field changes meaning.
@@ -201,19 +200,11 @@ class RunResult:
         Raises:
             WriteError: the file cannot be written (full disk, no permission); no partial file is left.
         """
-        from lola_sim.output_paths import temporary_name, write_failure
+        from lola_sim.output_paths import replacing
 
-        path = Path(path)
-        tmp = temporary_name(path, ".tmp")
         text = json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
+        with replacing(path, result=self) as tmp:
             tmp.write_text(text, encoding="utf-8")
-            os.replace(tmp, path)
-        except OSError as exc:
-            reason = write_failure(path, exc)
-            tmp.unlink(missing_ok=True)
-            raise WriteError(str(path), reason, result=self) from None
 
     @classmethod
     def from_json(cls, path: str | Path) -> RunResult:

@@ -25,7 +25,7 @@ from lola_sim.defaults import (
 )
 from lola_sim.recording.reader import Recording, read_recording
 from lola_sim.world.scenario import Scenario
-from planners.errors import ConfigError, ModelError, ReadError, WriteError
+from planners.errors import ConfigError, ModelError, ReadError
 from planners.frames import quat_xyzw_to_wxyz
 
 IMAGE_SUFFIXES = (".gif", ".png")
@@ -162,12 +162,10 @@ def save_image(frames: list[np.ndarray], config: RenderConfig) -> tuple[Path, tu
     """
     from PIL import Image
 
-    from lola_sim.output_paths import temporary_name, write_failure
+    from lola_sim.output_paths import replacing
 
     out = Path(config.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = temporary_name(out, out.suffix)  # Pillow picks the format by the suffix
-    try:
+    with replacing(out, out.suffix) as tmp:  # Pillow picks the format by the suffix
         if out.suffix.lower() == ".gif":
             images = [Image.fromarray(f).quantize(colors=128) for f in frames]
             images[0].save(
@@ -184,11 +182,6 @@ def save_image(frames: list[np.ndarray], config: RenderConfig) -> tuple[Path, tu
             strip = np.concatenate(frames, axis=1)
             Image.fromarray(strip).save(tmp)
             size, count = (strip.shape[1], strip.shape[0]), 1
-        os.replace(tmp, out)
-    except OSError as exc:
-        reason = write_failure(tmp, exc)  # before the unlink frees the space
-        tmp.unlink(missing_ok=True)
-        raise WriteError(str(out), reason) from None
     return out, size, count
 
 
@@ -201,7 +194,7 @@ RENDERING_BACKENDS = (
 def check_rendering() -> None:
     """Open and close a 16 x 16 ``mujoco.Renderer`` of an empty model: before the walk, so that a
     ``MUJOCO_GL`` that cannot render here (``disable``, ``osmesa`` without libOSMesa, ``glfw`` without a
-    display) is one line and exit 2, not a traceback after the walk. About 10 ms with EGL.
+    display) is one line and exit 2, not a traceback after the walk. About 80 ms of CPU with EGL.
 
     Raises:
         ConfigError: no OpenGL context could be made, naming ``$MUJOCO_GL`` and what it can be.

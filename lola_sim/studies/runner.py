@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol, TextIO
 
-from lola_sim.output_paths import temporary_name, write_failure
-from planners.errors import ConfigError, LolaSimError, ReadError, WriteError
+from lola_sim.output_paths import replacing
+from planners.errors import ConfigError, LolaSimError, ReadError
 
 #: The manifest's file name inside a study folder.
 MANIFEST = "study.json"
@@ -411,14 +411,8 @@ def _get(data: Mapping[str, Any], path: Sequence[str]) -> Any:
 
 
 def _write_atomic(path: Path, content: bytes) -> None:
-    tmp = temporary_name(path, ".tmp")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+    with replacing(path) as tmp:
         tmp.write_bytes(content)
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise WriteError(str(path), write_failure(path, exc)) from None
 
 
 def stored_row(kind: StudyKind, out: Path, task: Task) -> JSON | None:
